@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.25)
+project(oldex VERSION 0.1.0 LANGUAGES CXX)
+
+# oldex: robots that learn behaviours by watching each other.  See README.md and docs/.
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(OLDEX_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(OLDEX_BENCHMARKS "Build the Google Benchmark programs under tests/bench" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(OldexTargets)
+
+find_package(absl CONFIG REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(GTest REQUIRED)
+
+enable_testing()
+
+add_subdirectory(proto)
+add_subdirectory(common)
+add_subdirectory(clients)
+add_subdirectory(tests)

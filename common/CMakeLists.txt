@@ -1,0 +1,3 @@
+add_subdirectory(util)
+add_subdirectory(iti)
+add_subdirectory(dataset)

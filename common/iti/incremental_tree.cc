@@ -1,0 +1,498 @@
+#include "common/iti/incremental_tree.h"
+
+#include <algorithm>
+#include <cassert>
+#include <numeric>
+
+namespace oldex::iti::internal {
+
+// ---------------------------------------------------------------------------------------------
+// InstanceStore
+
+InstanceId InstanceStore::Add(std::span<const double> slot_values, ClassId label) {
+  InstanceId id;
+  if (!free_.empty()) {
+    id = free_.back();
+    free_.pop_back();
+  } else {
+    id = static_cast<InstanceId>(live_.size());
+    live_.push_back(0);
+    labels_.push_back(0);
+    for (auto& col : columns_) col.push_back(kMissing);
+  }
+  live_[id] = 1;
+  labels_[id] = label;
+  for (std::size_t s = 0; s < columns_.size(); ++s) {
+    if (!columns_[s].empty()) columns_[s][id] = slot_values[s];
+  }
+  ++size_;
+  return id;
+}
+
+void InstanceStore::Remove(InstanceId id) {
+  live_[id] = 0;
+  free_.push_back(id);
+  --size_;
+}
+
+void InstanceStore::AddSlot() { columns_.emplace_back(live_.size(), kMissing); }
+
+void InstanceStore::DropSlot(std::uint32_t slot) { std::vector<double>().swap(columns_[slot]); }
+
+std::size_t InstanceStore::bytes() const {
+  std::size_t b = labels_.capacity() * sizeof(ClassId) + live_.capacity() +
+                  free_.capacity() * sizeof(InstanceId);
+  for (const auto& c : columns_) b += c.capacity() * sizeof(double);
+  return b;
+}
+
+// ---------------------------------------------------------------------------------------------
+// IncrementalTree: set-up and schema changes
+
+namespace {
+
+std::unique_ptr<Node> EmptyLeaf(std::size_t num_classes) {
+  auto n = std::make_unique<Node>();
+  n->counts.assign(num_classes, 0);
+  n->stale = false;
+  return n;
+}
+
+std::unique_ptr<Node> CloneNode(const Node& n) {
+  auto c = std::make_unique<Node>();
+  c->counts = n.counts;
+  c->stale = n.stale;
+  c->leaf = n.leaf;
+  c->instances = n.instances;
+  c->test = n.test;
+  c->numeric = n.numeric;
+  c->symbolic = n.symbolic;
+  if (!n.leaf) {
+    c->left = CloneNode(*n.left);
+    c->right = CloneNode(*n.right);
+  }
+  return c;
+}
+
+template <typename F>
+void ForEachNode(Node& n, const F& f) {
+  f(n);
+  if (!n.leaf) {
+    ForEachNode(*n.left, f);
+    ForEachNode(*n.right, f);
+  }
+}
+
+std::vector<std::uint32_t> SymbolOrder(const Attribute& a) {
+  std::vector<std::uint32_t> order(a.symbols.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::uint32_t x, std::uint32_t y) { return a.symbols[x] < a.symbols[y]; });
+  return order;
+}
+
+}  // namespace
+
+IncrementalTree::IncrementalTree(std::size_t num_classes, Metric metric)
+    : num_classes_(num_classes), root_(EmptyLeaf(num_classes)) {
+  search_.metric = metric;
+}
+
+IncrementalTree::IncrementalTree(const IncrementalTree& other)
+    : num_classes_(other.num_classes_),
+      search_(other.search_),
+      slots_(other.slots_),
+      store_(other.store_),
+      root_(CloneNode(*other.root_)) {}
+
+std::uint32_t IncrementalTree::AddSlot(const Attribute& attribute) {
+  slots_.push_back({attribute, true, SymbolOrder(attribute)});
+  store_.AddSlot();
+  // Every stored instance has the new attribute missing: no counts change, no test changes.
+  ForEachNode(*root_, [&](Node& n) {
+    if (n.leaf) return;
+    n.numeric.emplace_back(num_classes_);
+    n.symbolic.emplace_back(num_classes_);
+  });
+  return static_cast<std::uint32_t>(slots_.size() - 1);
+}
+
+namespace {
+
+// MarkTestingSlot marks stale every node testing `slot` and all of their ancestors.
+bool MarkTestingSlot(Node& n, std::uint32_t slot) {
+  if (n.leaf) return false;
+  bool below = MarkTestingSlot(*n.left, slot);
+  below = MarkTestingSlot(*n.right, slot) || below;
+  if (below || n.test.attribute == slot) {
+    n.stale = true;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+void IncrementalTree::DeactivateSlot(std::uint32_t slot) {
+  slots_[slot].active = false;
+  ForEachNode(*root_, [&](Node& n) {
+    if (n.leaf) return;
+    n.numeric[slot] = NumericCounts(num_classes_);
+    n.symbolic[slot] = SymbolicCounts(num_classes_);
+  });
+  MarkTestingSlot(*root_, slot);
+  // Tests on the slot must go before anything routes an instance through them again.
+  EnsureBest();
+  store_.DropSlot(slot);
+}
+
+void IncrementalTree::AddClass() {
+  ++num_classes_;
+  ForEachNode(*root_, [&](Node& n) {
+    n.counts.push_back(0);
+    for (auto& c : n.numeric) c.AddClass();
+    for (auto& c : n.symbolic) c.AddClass();
+  });
+}
+
+void IncrementalTree::AddSymbol(std::uint32_t slot, std::string symbol) {
+  slots_[slot].attribute.symbols.push_back(std::move(symbol));
+  slots_[slot].symbol_order = SymbolOrder(slots_[slot].attribute);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Adding and removing instances
+
+InstanceId IncrementalTree::Insert(std::span<const double> slot_values, ClassId label) {
+  const InstanceId id = store_.Add(slot_values, label);
+  Route(root_.get(), id, +1);
+  return id;
+}
+
+void IncrementalTree::Erase(InstanceId id) {
+  Route(root_.get(), id, -1);
+  store_.Remove(id);
+}
+
+void IncrementalTree::Route(Node* n, InstanceId id, int delta) {
+  const ClassId cls = store_.Label(id);
+  while (true) {
+    n->counts[cls] = static_cast<std::uint32_t>(n->counts[cls] + delta);
+    n->stale = true;
+    if (n->leaf) break;
+    for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+      if (!slots_[s].active) continue;
+      const double v = store_.Value(s, id);
+      if (IsMissing(v)) continue;
+      if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
+        if (delta > 0) {
+          n->numeric[s].Add(v, cls);
+        } else {
+          n->numeric[s].Remove(v, cls);
+        }
+      } else {
+        n->symbolic[s].Add(static_cast<std::uint32_t>(v), cls, delta);
+      }
+    }
+    n = Holds(n->test, id) ? n->left.get() : n->right.get();
+  }
+  if (delta > 0) {
+    n->instances.push_back(id);
+  } else {
+    auto it = std::find(n->instances.begin(), n->instances.end(), id);
+    assert(it != n->instances.end());
+    *it = n->instances.back();
+    n->instances.pop_back();
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Statistics and the best test
+
+std::vector<AttributeView> IncrementalTree::Views(const Node& n) const {
+  std::vector<AttributeView> views;
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (!slots_[s].active) continue;
+    views.push_back({s, &slots_[s].attribute.name, slots_[s].attribute.kind, &n.numeric[s],
+                     &n.symbolic[s], &slots_[s].symbol_order});
+  }
+  return views;
+}
+
+std::optional<Test> IncrementalTree::Best(const Node& n) const {
+  const std::vector<AttributeView> views = Views(n);
+  return BestTest(n.counts, views, search_);
+}
+
+namespace {
+
+// Counts of (value, class) pairs from ids sorted by (value, class).
+NumericCounts CompressSorted(std::size_t num_classes, const InstanceStore& store,
+                             std::uint32_t slot, std::span<const InstanceId> sorted) {
+  std::vector<ValueClassCount> entries;
+  entries.reserve(sorted.size());
+  for (InstanceId id : sorted) {
+    const double v = store.Value(slot, id);
+    const ClassId c = store.Label(id);
+    if (!entries.empty() && entries.back().value == v && entries.back().cls == c) {
+      ++entries.back().count;
+    } else {
+      entries.push_back({v, c, 1});
+    }
+  }
+  return NumericCounts::FromSorted(num_classes, std::move(entries));
+}
+
+}  // namespace
+
+void IncrementalTree::ComputeStats(std::span<const InstanceId> ids, Node& n) const {
+  n.numeric.assign(slots_.size(), NumericCounts(num_classes_));
+  n.symbolic.assign(slots_.size(), SymbolicCounts(num_classes_));
+  std::vector<InstanceId> sorted;
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (!slots_[s].active) continue;
+    if (slots_[s].attribute.kind == AttributeKind::kSymbolic) {
+      for (InstanceId id : ids) {
+        const double v = store_.Value(s, id);
+        if (!IsMissing(v)) n.symbolic[s].Add(static_cast<std::uint32_t>(v), store_.Label(id));
+      }
+      continue;
+    }
+    sorted.clear();
+    for (InstanceId id : ids) {
+      if (!IsMissing(store_.Value(s, id))) sorted.push_back(id);
+    }
+    std::sort(sorted.begin(), sorted.end(), [&](InstanceId a, InstanceId b) {
+      const double va = store_.Value(s, a), vb = store_.Value(s, b);
+      return va < vb || (va == vb && store_.Label(a) < store_.Label(b));
+    });
+    n.numeric[s] = CompressSorted(num_classes_, store_, s, sorted);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Top-down building
+
+void IncrementalTree::Rebuild() {
+  std::vector<InstanceId> ids;
+  ids.reserve(store_.size());
+  for (InstanceId id = 0; id < store_.capacity(); ++id) {
+    if (store_.Contains(id)) ids.push_back(id);
+  }
+  BuildSubtree(*root_, std::move(ids));
+}
+
+void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids) {
+  n.leaf = true;
+  n.stale = false;
+  n.counts.assign(num_classes_, 0);
+  for (InstanceId id : ids) ++n.counts[store_.Label(id)];
+  n.instances = std::move(ids);
+  n.left.reset();
+  n.right.reset();
+  std::vector<NumericCounts>().swap(n.numeric);
+  std::vector<SymbolicCounts>().swap(n.symbolic);
+}
+
+void IncrementalTree::BuildSubtree(Node& n, std::vector<InstanceId> ids) {
+  // Sort once per numeric attribute here; below, children inherit sorted lists by stable
+  // partition, so the build costs O(n · attributes · depth) after this sort.
+  std::vector<std::vector<InstanceId>> sorted(slots_.size());
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (!slots_[s].active || slots_[s].attribute.kind != AttributeKind::kNumeric) continue;
+    for (InstanceId id : ids) {
+      if (!IsMissing(store_.Value(s, id))) sorted[s].push_back(id);
+    }
+    std::sort(sorted[s].begin(), sorted[s].end(), [&](InstanceId a, InstanceId b) {
+      const double va = store_.Value(s, a), vb = store_.Value(s, b);
+      return va < vb || (va == vb && store_.Label(a) < store_.Label(b));
+    });
+  }
+  BuildSorted(n, std::move(ids), std::move(sorted));
+}
+
+void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids,
+                                  std::vector<std::vector<InstanceId>> sorted) {
+  n.counts.assign(num_classes_, 0);
+  for (InstanceId id : ids) ++n.counts[store_.Label(id)];
+  if (IsPure(n.counts)) return MakeLeaf(n, std::move(ids));
+  n.numeric.assign(slots_.size(), NumericCounts(num_classes_));
+  n.symbolic.assign(slots_.size(), SymbolicCounts(num_classes_));
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (!slots_[s].active) continue;
+    if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
+      n.numeric[s] = CompressSorted(num_classes_, store_, s, sorted[s]);
+    } else {
+      for (InstanceId id : ids) {
+        const double v = store_.Value(s, id);
+        if (!IsMissing(v)) n.symbolic[s].Add(static_cast<std::uint32_t>(v), store_.Label(id));
+      }
+    }
+  }
+  const std::optional<Test> best = Best(n);
+  if (!best) return MakeLeaf(n, std::move(ids));
+  n.leaf = false;
+  n.stale = false;
+  n.test = *best;
+  n.instances.clear();
+  n.instances.shrink_to_fit();
+
+  auto split = [&](std::vector<InstanceId>& v, std::vector<InstanceId>& l,
+                   std::vector<InstanceId>& r) {
+    for (InstanceId id : v) (Holds(*best, id) ? l : r).push_back(id);
+    std::vector<InstanceId>().swap(v);
+  };
+  std::vector<InstanceId> left_ids, right_ids;
+  split(ids, left_ids, right_ids);
+  std::vector<std::vector<InstanceId>> left_sorted(slots_.size()), right_sorted(slots_.size());
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) split(sorted[s], left_sorted[s], right_sorted[s]);
+  std::vector<std::vector<InstanceId>>().swap(sorted);
+
+  n.left = std::make_unique<Node>();
+  n.right = std::make_unique<Node>();
+  BuildSorted(*n.left, std::move(left_ids), std::move(left_sorted));
+  BuildSorted(*n.right, std::move(right_ids), std::move(right_sorted));
+}
+
+void IncrementalTree::CollectInstances(Node& n, std::vector<InstanceId>& out) {
+  if (n.leaf) {
+    out.insert(out.end(), n.instances.begin(), n.instances.end());
+    return;
+  }
+  CollectInstances(*n.left, out);
+  CollectInstances(*n.right, out);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Restructuring
+
+void IncrementalTree::EnsureBest() { EnsureBest(*root_); }
+
+void IncrementalTree::EnsureBest(Node& n) {
+  if (!n.stale) return;
+  if (n.leaf) {
+    if (IsPure(n.counts)) {
+      n.stale = false;
+    } else {
+      BuildSubtree(n, std::move(n.instances));  // an impure leaf splits as a batch build would
+    }
+    return;
+  }
+  const std::optional<Test> best = Best(n);
+  if (!best) {  // pure, or no test with merit > 0: the subtree collapses to a leaf
+    std::vector<InstanceId> ids;
+    CollectInstances(n, ids);
+    return MakeLeaf(n, std::move(ids));
+  }
+  if (!best->SameSplit(n.test)) InstallTest(n, *best);
+  n.test = *best;
+  n.stale = false;
+  EnsureBest(*n.left);
+  EnsureBest(*n.right);
+}
+
+void IncrementalTree::InstallTest(Node& n, const Test& t) {
+  PullUp(*n.left, t);
+  PullUp(*n.right, t);
+  Transpose(n);
+}
+
+void IncrementalTree::PullUp(Node& n, const Test& t) {
+  n.stale = true;
+  if (n.leaf) return SplitLeaf(n, t);
+  if (!n.test.SameSplit(t)) InstallTest(n, t);
+}
+
+void IncrementalTree::SplitLeaf(Node& n, const Test& t) {
+  // The node's own statistics are not computed: PullUp() is only ever followed by the parent's
+  // Transpose(), which gives this node new children and new statistics.
+  auto left = EmptyLeaf(num_classes_), right = EmptyLeaf(num_classes_);
+  for (InstanceId id : n.instances) {
+    Node& to = Holds(t, id) ? *left : *right;
+    to.instances.push_back(id);
+    ++to.counts[store_.Label(id)];
+  }
+  left->stale = right->stale = true;
+  std::vector<InstanceId>().swap(n.instances);
+  n.leaf = false;
+  n.test = t;
+  n.left = std::move(left);
+  n.right = std::move(right);
+}
+
+void IncrementalTree::Transpose(Node& n) {
+  // Before: n(old) -> a(t), b(t).  After: n(t) -> a'(old) over (a.left, b.left),
+  //                                               b'(old) over (a.right, b.right).
+  std::unique_ptr<Node> a = std::move(n.left), b = std::move(n.right);
+  const Test old = n.test;
+  n.test = a->test;
+  std::unique_ptr<Node> al = std::move(a->left), ar = std::move(a->right);
+  std::unique_ptr<Node> bl = std::move(b->left), br = std::move(b->right);
+  a->test = old;
+  b->test = old;
+  SetLevelOne(*a, std::move(al), std::move(bl));
+  SetLevelOne(*b, std::move(ar), std::move(br));
+  n.left = std::move(a);
+  n.right = std::move(b);
+}
+
+void IncrementalTree::SetLevelOne(Node& n, std::unique_ptr<Node> left,
+                                  std::unique_ptr<Node> right) {
+  // The level-one counts are rebuilt from the two children (ITI's transpose_tree).
+  for (std::size_t c = 0; c < num_classes_; ++c) n.counts[c] = left->counts[c] + right->counts[c];
+  Node tmp_l, tmp_r;
+  const Node* sl = left.get();
+  const Node* sr = right.get();
+  if (left->leaf) {
+    ComputeStats(left->instances, tmp_l);
+    sl = &tmp_l;
+  }
+  if (right->leaf) {
+    ComputeStats(right->instances, tmp_r);
+    sr = &tmp_r;
+  }
+  n.numeric.resize(slots_.size());
+  n.symbolic.resize(slots_.size());
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (!slots_[s].active) {
+      n.numeric[s] = NumericCounts(num_classes_);
+      n.symbolic[s] = SymbolicCounts(num_classes_);
+      continue;
+    }
+    if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
+      n.numeric[s] = NumericCounts::Merge(sl->numeric[s], sr->numeric[s]);
+    } else {
+      n.symbolic[s] = sl->symbolic[s];
+      n.symbolic[s].MergeFrom(sr->symbolic[s]);
+    }
+  }
+  n.leaf = false;
+  n.stale = true;
+  n.left = std::move(left);
+  n.right = std::move(right);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+MemoryUsage IncrementalTree::Memory() const {
+  MemoryUsage m;
+  m.instances = store_.bytes();
+  std::vector<const Node*> todo{root_.get()};
+  while (!todo.empty()) {
+    const Node* n = todo.back();
+    todo.pop_back();
+    m.nodes += sizeof(Node) + n->counts.capacity() * sizeof(std::uint32_t) +
+               n->instances.capacity() * sizeof(InstanceId);
+    m.statistics += (n->numeric.capacity() * sizeof(NumericCounts)) +
+                    (n->symbolic.capacity() * sizeof(SymbolicCounts));
+    for (const auto& c : n->numeric) m.statistics += c.bytes();
+    for (const auto& c : n->symbolic) m.statistics += c.bytes();
+    if (!n->leaf) {
+      todo.push_back(n->left.get());
+      todo.push_back(n->right.get());
+    }
+  }
+  return m;
+}
+
+}  // namespace oldex::iti::internal

@@ -1,0 +1,128 @@
+// incremental_tree.h (internal) — ITI's tree and its restructuring machinery.
+//
+// The tree owns a column store of instances and a node tree.  Leaves hold instance ids;
+// decision nodes hold class counts and, per attribute slot, the value counts of the instances
+// below them.  Insert/Erase update the counts along an instance's path and mark those nodes
+// stale; EnsureBest() then revisits stale nodes top-down, and where a node's best test differs
+// from the installed one, installs it by pulling it up to both children (recursively) and
+// transposing the two levels — ITI's ensure_best_variable / pull_up / transpose_tree.
+//
+// Invariant after EnsureBest(): every decision node's test is BestTest() of its instances and
+// every leaf is pure or has no test with merit > 0.  That is also how BuildFrom() builds, and
+// the best test is a function of a node's instance multiset only, so the trees are equal.
+//
+// Attribute slots: every attribute ever added has a slot; a removed one is inactive (its
+// statistics are freed and no test uses it).  Slot numbers never change.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "common/iti/inducer.h"
+#include "common/iti/split.h"
+#include "common/iti/tree.h"
+#include "common/iti/value_counts.h"
+
+namespace oldex::iti::internal {
+
+struct SlotInfo {
+  Attribute attribute;
+  bool active = true;
+  std::vector<std::uint32_t> symbol_order;  // symbols sorted by name (kSymbolic)
+};
+
+// InstanceStore keeps instance values column by column (one column per slot) and labels.
+class InstanceStore {
+ public:
+  InstanceId Add(std::span<const double> slot_values, ClassId label);
+  void Remove(InstanceId id);
+  bool Contains(InstanceId id) const { return id < live_.size() && live_[id]; }
+  double Value(std::uint32_t slot, InstanceId id) const { return columns_[slot][id]; }
+  ClassId Label(InstanceId id) const { return labels_[id]; }
+  std::size_t size() const { return size_; }
+  std::size_t capacity() const { return live_.size(); }
+  void AddSlot();                   // every stored instance gets a missing value
+  void DropSlot(std::uint32_t slot);  // frees the column
+  std::size_t bytes() const;
+
+ private:
+  std::vector<std::vector<double>> columns_;
+  std::vector<ClassId> labels_;
+  std::vector<std::uint8_t> live_;
+  std::vector<InstanceId> free_;
+  std::size_t size_ = 0;
+};
+
+struct Node {
+  std::vector<std::uint32_t> counts;  // per class
+  bool stale = true;
+  bool leaf = true;
+  std::vector<InstanceId> instances;  // leaves only
+  Test test;                          // decision nodes only; test.attribute is a slot
+  std::unique_ptr<Node> left, right;  // decision nodes only
+  // Decision nodes only, per slot (empty for inactive slots):
+  std::vector<NumericCounts> numeric;
+  std::vector<SymbolicCounts> symbolic;
+};
+
+class IncrementalTree {
+ public:
+  IncrementalTree(std::size_t num_classes, Metric metric);
+  IncrementalTree(const IncrementalTree& other);
+
+  std::uint32_t AddSlot(const Attribute& attribute);
+  // DeactivateSlot drops the slot's statistics and marks every node testing it stale.
+  void DeactivateSlot(std::uint32_t slot);
+  void AddClass();
+  void AddSymbol(std::uint32_t slot, std::string symbol);
+  const std::vector<SlotInfo>& slots() const { return slots_; }
+
+  // Insert stores an instance (values per slot) and updates its path; tree left stale.
+  InstanceId Insert(std::span<const double> slot_values, ClassId label);
+  // Erase removes a stored instance and updates its path; tree left stale.
+  // REQUIRES: store().Contains(id).
+  void Erase(InstanceId id);
+  // Rebuild replaces the tree by a top-down build over every stored instance.
+  void Rebuild();
+  // EnsureBest restructures every stale node (see the invariant above).
+  void EnsureBest();
+  bool stale() const { return root_->stale; }
+
+  const InstanceStore& store() const { return store_; }
+  const Node& root() const { return *root_; }
+  SearchOptions& search_options() { return search_; }
+  std::size_t num_classes() const { return num_classes_; }
+  MemoryUsage Memory() const;
+
+ private:
+  std::vector<AttributeView> Views(const Node& n) const;
+  std::optional<Test> Best(const Node& n) const;
+  void Route(Node* n, InstanceId id, int delta);
+  // Statistics of a node's instances, computed from a leaf's list or taken from a node.
+  void ComputeStats(std::span<const InstanceId> ids, Node& n) const;
+  void BuildSubtree(Node& n, std::vector<InstanceId> ids);
+  void BuildSorted(Node& n, std::vector<InstanceId> ids,
+                   std::vector<std::vector<InstanceId>> sorted);
+  void MakeLeaf(Node& n, std::vector<InstanceId> ids);
+  void CollectInstances(Node& n, std::vector<InstanceId>& out);
+  void EnsureBest(Node& n);
+  void InstallTest(Node& n, const Test& t);
+  void PullUp(Node& n, const Test& t);
+  void SplitLeaf(Node& n, const Test& t);
+  void Transpose(Node& n);
+  void SetLevelOne(Node& n, std::unique_ptr<Node> left, std::unique_ptr<Node> right);
+  bool Holds(const Test& t, InstanceId id) const {
+    return t.Holds(store_.Value(t.attribute, id));
+  }
+
+  std::size_t num_classes_;
+  SearchOptions search_;
+  std::vector<SlotInfo> slots_;
+  InstanceStore store_;
+  std::unique_ptr<Node> root_;
+};
+
+}  // namespace oldex::iti::internal

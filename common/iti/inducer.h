@@ -1,0 +1,111 @@
+// inducer.h — ITI, the incremental tree inducer of Utgoff, Berkman & Clouse (1997).
+//
+//   Inducer iti(schema);                       // KS metric, eager restructuring
+//   iti.Add(x);                                // one instance: tree brought up to date
+//   iti.AddBatch(iteration);                   // a chunk: tree brought up to date once
+//   Tree t = iti.Snapshot();                   // the tree, identical to a batch build
+//   iti.RemoveBatch(ids);                      // back to the tree before that chunk
+//
+// Exactness: for any order of the same instances, one at a time or in chunks of any size,
+// eager or lazy, with or without removals in between, the tree is the one BuildBatch gives on
+// the instances present: same tests, same cuts, same class counts.  Instances are kept at the
+// leaves; decision nodes keep per-attribute class counts and are restructured by transposition
+// when their best test changes (docs/iti.md).
+//
+// Thread safety: none; one thread at a time (the server gives each session one worker).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "common/iti/schema.h"
+#include "common/iti/tree.h"
+
+namespace oldex::iti {
+
+// InstanceId names a stored instance; ids of removed instances are reused.
+using InstanceId = std::uint32_t;
+
+struct InducerOptions {
+  Metric metric = Metric::kKs;
+  // lazy defers restructuring until the tree is read (Snapshot, Classify, Restructure),
+  // as the 1997 paper's lazy mode does.  The tree read is the same.
+  bool lazy = false;
+};
+
+// MemoryUsage is the heap the inducer holds, by part.
+struct MemoryUsage {
+  std::size_t instances = 0;   // the stored instance values and labels
+  std::size_t statistics = 0;  // per-node, per-attribute class counts
+  std::size_t nodes = 0;       // node records and leaf instance lists
+  std::size_t total() const { return instances + statistics + nodes; }
+};
+
+namespace internal {
+class IncrementalTree;
+}  // namespace internal
+
+class Inducer {
+ public:
+  // REQUIRES: schema.Validate().ok().
+  explicit Inducer(Schema schema, InducerOptions options = {});
+  ~Inducer();
+  Inducer(Inducer&&) noexcept;
+  Inducer& operator=(Inducer&&) noexcept;
+
+  // BuildBatch builds the tree top-down from all instances at once.
+  static absl::StatusOr<Inducer> BuildBatch(Schema schema, std::span<const Instance> instances,
+                                            InducerOptions options = {});
+
+  // Clone returns an independent copy (instances, statistics and tree).
+  Inducer Clone() const;
+
+  const Schema& schema() const { return schema_; }
+  const InducerOptions& options() const { return options_; }
+  std::size_t num_instances() const;
+
+  // Add stores one instance and, unless lazy, brings the tree up to date.
+  // Errors: INVALID_ARGUMENT if `x` does not fit the schema; nothing is changed then.
+  absl::StatusOr<InstanceId> Add(const Instance& x);
+  // AddBatch stores all of `xs` (all or none: each is validated first) and then, unless lazy,
+  // brings the tree up to date once.
+  absl::StatusOr<std::vector<InstanceId>> AddBatch(std::span<const Instance> xs);
+  // RemoveBatch takes stored instances away; the tree becomes the one of the instances left.
+  // Errors: NOT_FOUND for an id that is not stored (nothing is changed then).
+  absl::Status RemoveBatch(std::span<const InstanceId> ids);
+  // Stored returns a stored instance's values (parallel to schema()) and label.
+  absl::StatusOr<Instance> Stored(InstanceId id) const;
+  // StoredIds lists the stored instances' ids in increasing order.
+  std::vector<InstanceId> StoredIds() const;
+
+  // RemoveAttribute deletes an attribute, and every test on it; the tree becomes the best
+  // tree without it.  Errors: NOT_FOUND.
+  absl::Status RemoveAttribute(std::string_view name);
+  // AddAttribute appends an attribute; every stored instance has it missing.
+  // Errors: ALREADY_EXISTS, INVALID_ARGUMENT (empty name).
+  absl::Status AddAttribute(Attribute attribute);
+  // AddClass appends a class (stored counts of it are zero, so the tree is unchanged).
+  absl::StatusOr<ClassId> AddClass(std::string name);
+  // AddSymbol appends a symbol to a symbolic attribute.
+  absl::StatusOr<std::uint32_t> AddSymbol(std::string_view attribute, std::string symbol);
+
+  // Restructure brings a lazy tree up to date (no-op when eager).
+  void Restructure();
+  // Snapshot returns the current tree (restructuring first if lazy); classify with it.
+  // Costs O(nodes).
+  Tree Snapshot();
+
+  MemoryUsage Memory() const;
+
+ private:
+  void ReadySchema();
+
+  Schema schema_;  // the active attributes, in slot order
+  InducerOptions options_;
+  std::unique_ptr<internal::IncrementalTree> tree_;
+};
+
+}  // namespace oldex::iti

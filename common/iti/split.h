@@ -1,0 +1,57 @@
+// split.h (internal) — choosing the test at a node: the metrics and the search over cut
+// points.  The rules (candidate cuts, KS superclasses, merit rounding, ties) are ITI 3.10's as
+// written down in shared/reference/iti.md; docs/iti.md says where we had to choose.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "common/iti/tree.h"
+#include "common/iti/value_counts.h"
+
+namespace oldex::iti::internal {
+
+// kMeritScale: merits are compared after rounding to 1e-5, as ITI 3.10 does.
+inline constexpr double kMeritScale = 1e5;
+std::int64_t RoundMerit(double merit);
+
+// KsDistance is ITI's Kolmogorov–Smirnov distance of `x` against the totals `t`, over the
+// classes listed in `present` (those with t > 0), by the two-superclass rule.
+double KsDistance(const std::uint32_t* x, const std::uint32_t* t,
+                  std::span<const ClassId> present);
+
+// Entropy of a count vector, in bits.
+double Entropy(const std::uint32_t* x, std::size_t k);
+
+// AttributeView is what the search needs to know of one attribute slot.
+struct AttributeView {
+  std::uint32_t slot;
+  const std::string* name;
+  AttributeKind kind;
+  const NumericCounts* numeric;    // kNumeric
+  const SymbolicCounts* symbolic;  // kSymbolic
+  const std::vector<std::uint32_t>* symbol_order;  // kSymbolic: symbols by name
+};
+
+struct SearchOptions {
+  Metric metric = Metric::kKs;
+  // prune lets the KS search skip chunks whose merit bound cannot reach the best found;
+  // it never changes the result (a test checks this) and is only off for that test.
+  bool prune = true;
+};
+
+// IsPure is ITI's stopping rule: the second-largest class count is below 1.
+bool IsPure(std::span<const std::uint32_t> counts);
+
+// BestTest returns the best test for a node with class totals `totals` over `attributes`,
+// or nothing when the node is pure or no test has merit > 0.  Ties: greater rounded merit,
+// then the lexicographically smaller attribute name, then the lower cut (or the symbol whose
+// name sorts first).
+std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
+                             std::span<const AttributeView> attributes,
+                             const SearchOptions& options);
+
+}  // namespace oldex::iti::internal

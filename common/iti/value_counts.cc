@@ -1,0 +1,205 @@
+#include "common/iti/value_counts.h"
+
+#include <algorithm>
+#include <cassert>
+
+namespace oldex::iti::internal {
+namespace {
+
+// A chunk holds between kChunkTarget/2 and 2*kChunkTarget entries, give or take one value's
+// entries (a value is never split across chunks).
+constexpr std::size_t kChunkTarget = 128;
+
+bool Less(const ValueClassCount& a, double value, ClassId cls) {
+  return a.value < value || (a.value == value && a.cls < cls);
+}
+
+}  // namespace
+
+NumericCounts NumericCounts::FromSorted(std::size_t num_classes,
+                                        std::vector<ValueClassCount> sorted) {
+  NumericCounts out(num_classes);
+  AppendChunks(out, sorted);
+  return out;
+}
+
+void NumericCounts::AppendChunks(NumericCounts& out, std::vector<ValueClassCount>& run) {
+  std::size_t i = 0;
+  while (i < run.size()) {
+    std::size_t end = std::min(run.size(), i + kChunkTarget);
+    while (end < run.size() && run[end].value == run[end - 1].value) ++end;
+    Chunk c;
+    c.entries.assign(run.begin() + static_cast<std::ptrdiff_t>(i),
+                     run.begin() + static_cast<std::ptrdiff_t>(end));
+    out.Summarise(c);
+    out.chunks_.push_back(std::move(c));
+    i = end;
+  }
+}
+
+NumericCounts NumericCounts::Merge(const NumericCounts& a, const NumericCounts& b) {
+  if (a.chunks_.empty()) return b;
+  if (b.chunks_.empty()) return a;
+  std::vector<ValueClassCount> ea = a.Entries(), eb = b.Entries(), out;
+  out.reserve(ea.size() + eb.size());
+  std::size_t i = 0, j = 0;
+  while (i < ea.size() || j < eb.size()) {
+    if (j == eb.size() || (i < ea.size() && Less(ea[i], eb[j].value, eb[j].cls))) {
+      out.push_back(ea[i++]);
+    } else if (i == ea.size() || Less(eb[j], ea[i].value, ea[i].cls)) {
+      out.push_back(eb[j++]);
+    } else {
+      out.push_back({ea[i].value, ea[i].cls, ea[i].count + eb[j].count});
+      ++i, ++j;
+    }
+  }
+  return FromSorted(a.num_classes_, std::move(out));
+}
+
+std::size_t NumericCounts::ChunkFor(double value) const {
+  // The first chunk whose last value is >= value; else the last chunk.
+  auto it = std::lower_bound(chunks_.begin(), chunks_.end(), value,
+                             [](const Chunk& c, double v) { return c.entries.back().value < v; });
+  if (it == chunks_.end()) return chunks_.size() - 1;
+  return static_cast<std::size_t>(it - chunks_.begin());
+}
+
+void NumericCounts::Summarise(Chunk& c) const {
+  c.class_totals.assign(num_classes_, 0);
+  c.max_at_value.assign(num_classes_, 0);
+  for (const ValueClassCount& e : c.entries) {
+    c.class_totals[e.cls] += e.count;
+    c.max_at_value[e.cls] = std::max(c.max_at_value[e.cls], e.count);
+  }
+}
+
+void NumericCounts::Add(double value, ClassId cls) {
+  if (chunks_.empty()) {
+    Chunk c;
+    c.entries.push_back({value, cls, 1});
+    Summarise(c);
+    chunks_.push_back(std::move(c));
+    return;
+  }
+  const std::size_t ci = ChunkFor(value);
+  Chunk& c = chunks_[ci];
+  auto it = std::lower_bound(
+      c.entries.begin(), c.entries.end(), 0,
+      [&](const ValueClassCount& e, int) { return Less(e, value, cls); });
+  std::uint32_t now = 1;
+  if (it != c.entries.end() && it->value == value && it->cls == cls) {
+    now = ++it->count;
+  } else {
+    c.entries.insert(it, {value, cls, 1});
+  }
+  c.class_totals[cls] += 1;
+  c.max_at_value[cls] = std::max(c.max_at_value[cls], now);
+  SplitIfLarge(ci);
+}
+
+void NumericCounts::Remove(double value, ClassId cls) {
+  assert(!chunks_.empty());
+  const std::size_t ci = ChunkFor(value);
+  Chunk& c = chunks_[ci];
+  auto it = std::lower_bound(
+      c.entries.begin(), c.entries.end(), 0,
+      [&](const ValueClassCount& e, int) { return Less(e, value, cls); });
+  assert(it != c.entries.end() && it->value == value && it->cls == cls);
+  const bool was_max = it->count == c.max_at_value[cls];
+  if (--it->count == 0) c.entries.erase(it);
+  c.class_totals[cls] -= 1;
+  if (c.entries.empty()) {
+    chunks_.erase(chunks_.begin() + static_cast<std::ptrdiff_t>(ci));
+    return;
+  }
+  if (was_max) Summarise(c);
+  // Keep chunks from thinning out: fold a small chunk into its right neighbour.
+  if (c.entries.size() < kChunkTarget / 4 && ci + 1 < chunks_.size()) {
+    Chunk& next = chunks_[ci + 1];
+    c.entries.insert(c.entries.end(), next.entries.begin(), next.entries.end());
+    chunks_.erase(chunks_.begin() + static_cast<std::ptrdiff_t>(ci) + 1);
+    Summarise(chunks_[ci]);
+    SplitIfLarge(ci);
+  }
+}
+
+void NumericCounts::SplitIfLarge(std::size_t i) {
+  if (chunks_[i].entries.size() <= 2 * kChunkTarget) return;
+  std::vector<ValueClassCount> entries = std::move(chunks_[i].entries);
+  std::size_t mid = entries.size() / 2;
+  while (mid < entries.size() && entries[mid].value == entries[mid - 1].value) ++mid;
+  if (mid == entries.size()) {  // one value fills the back half; split before it instead
+    mid = entries.size() / 2;
+    while (mid > 0 && entries[mid].value == entries[mid - 1].value) --mid;
+    if (mid == 0) {
+      chunks_[i].entries = std::move(entries);
+      return;
+    }
+  }
+  Chunk hi;
+  hi.entries.assign(entries.begin() + static_cast<std::ptrdiff_t>(mid), entries.end());
+  entries.resize(mid);
+  chunks_[i].entries = std::move(entries);
+  Summarise(chunks_[i]);
+  Summarise(hi);
+  chunks_.insert(chunks_.begin() + static_cast<std::ptrdiff_t>(i) + 1, std::move(hi));
+}
+
+std::size_t NumericCounts::num_entries() const {
+  std::size_t n = 0;
+  for (const Chunk& c : chunks_) n += c.entries.size();
+  return n;
+}
+
+std::size_t NumericCounts::bytes() const {
+  std::size_t b = chunks_.capacity() * sizeof(Chunk);
+  for (const Chunk& c : chunks_) {
+    b += c.entries.capacity() * sizeof(ValueClassCount) +
+         (c.class_totals.capacity() + c.max_at_value.capacity()) * sizeof(std::uint32_t);
+  }
+  return b;
+}
+
+void NumericCounts::AddClass() {
+  ++num_classes_;
+  for (Chunk& c : chunks_) {
+    c.class_totals.push_back(0);
+    c.max_at_value.push_back(0);
+  }
+}
+
+std::vector<ValueClassCount> NumericCounts::Entries() const {
+  std::vector<ValueClassCount> out;
+  out.reserve(num_entries());
+  for (const Chunk& c : chunks_) out.insert(out.end(), c.entries.begin(), c.entries.end());
+  return out;
+}
+
+void SymbolicCounts::Add(std::uint32_t symbol, ClassId cls, std::int64_t n) {
+  const std::size_t need = (static_cast<std::size_t>(symbol) + 1) * num_classes_;
+  if (counts_.size() < need) counts_.resize(need, 0);
+  counts_[symbol * num_classes_ + cls] =
+      static_cast<std::uint32_t>(counts_[symbol * num_classes_ + cls] + n);
+}
+
+void SymbolicCounts::MergeFrom(const SymbolicCounts& o) {
+  if (counts_.size() < o.counts_.size()) counts_.resize(o.counts_.size(), 0);
+  for (std::size_t i = 0; i < o.counts_.size(); ++i) counts_[i] += o.counts_[i];
+}
+
+const std::uint32_t* SymbolicCounts::Count(std::uint32_t symbol) const {
+  const std::size_t at = static_cast<std::size_t>(symbol) * num_classes_;
+  return at + num_classes_ <= counts_.size() ? counts_.data() + at : nullptr;
+}
+
+void SymbolicCounts::AddClass() {
+  std::vector<std::uint32_t> wider(num_symbols() * (num_classes_ + 1), 0);
+  for (std::size_t s = 0; s < num_symbols(); ++s) {
+    std::copy_n(counts_.begin() + static_cast<std::ptrdiff_t>(s * num_classes_), num_classes_,
+                wider.begin() + static_cast<std::ptrdiff_t>(s * (num_classes_ + 1)));
+  }
+  counts_ = std::move(wider);
+  ++num_classes_;
+}
+
+}  // namespace oldex::iti::internal

@@ -1,0 +1,6 @@
+include(GoogleTest)
+add_subdirectory(unit)
+add_subdirectory(e2e)
+if(OLDEX_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

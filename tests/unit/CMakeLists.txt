@@ -1,0 +1,2 @@
+add_subdirectory(iti)
+add_subdirectory(dataset)

@@ -1,0 +1,5 @@
+oldex_library(oldex_iti_testing SOURCES testing.cc DEPS oldex_iti oldex_dataset GTest::gtest)
+target_compile_definitions(oldex_iti_testing PUBLIC
+  OLDEX_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/../shared/reference")
+
+oldex_test(iti_golden_test SOURCES golden_test.cc DEPS oldex_iti_testing LABELS unit)
