@@ -18,12 +18,14 @@ InstanceId InstanceStore::Add(std::span<const double> slot_values, ClassId label
     id = static_cast<InstanceId>(live_.size());
     live_.push_back(0);
     labels_.push_back(0);
-    for (auto& col : columns_) col.push_back(kMissing);
+    for (std::size_t s = 0; s < columns_.size(); ++s) {
+      if (column_live_[s]) columns_[s].push_back(kMissing);
+    }
   }
   live_[id] = 1;
   labels_[id] = label;
   for (std::size_t s = 0; s < columns_.size(); ++s) {
-    if (!columns_[s].empty()) columns_[s][id] = slot_values[s];
+    if (column_live_[s]) columns_[s][id] = slot_values[s];
   }
   ++size_;
   return id;
@@ -35,9 +37,15 @@ void InstanceStore::Remove(InstanceId id) {
   --size_;
 }
 
-void InstanceStore::AddSlot() { columns_.emplace_back(live_.size(), kMissing); }
+void InstanceStore::AddSlot() {
+  columns_.emplace_back(live_.size(), kMissing);
+  column_live_.push_back(1);
+}
 
-void InstanceStore::DropSlot(std::uint32_t slot) { std::vector<double>().swap(columns_[slot]); }
+void InstanceStore::DropSlot(std::uint32_t slot) {
+  std::vector<double>().swap(columns_[slot]);
+  column_live_[slot] = 0;
+}
 
 std::size_t InstanceStore::bytes() const {
   std::size_t b = labels_.capacity() * sizeof(ClassId) + live_.capacity() +

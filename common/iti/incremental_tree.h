@@ -49,7 +49,8 @@ class InstanceStore {
   std::size_t bytes() const;
 
  private:
-  std::vector<std::vector<double>> columns_;
+  std::vector<std::vector<double>> columns_;  // per slot; empty once dropped
+  std::vector<std::uint8_t> column_live_;
   std::vector<ClassId> labels_;
   std::vector<std::uint8_t> live_;
   std::vector<InstanceId> free_;

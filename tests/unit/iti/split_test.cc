@@ -1,0 +1,161 @@
+// The metric and search rules of shared/reference/iti.md, checked on small hand cases, and
+// the chunk-bound pruning checked against the full scan.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "common/iti/incremental_tree.h"
+#include "common/iti/split.h"
+#include "tests/unit/iti/testing.h"
+
+namespace oldex::iti::internal {
+namespace {
+
+TEST(KsDistance, TwoClassesIsTheDifferenceOfTheirFractions) {
+  const std::uint32_t t[] = {10, 20};
+  const std::uint32_t x[] = {8, 5};
+  const ClassId present[] = {0, 1};
+  EXPECT_DOUBLE_EQ(KsDistance(x, t, present), 0.8 - 0.25);
+}
+
+TEST(KsDistance, SuperclassesSplitAtTheLastLargestGap) {
+  // p = (1.0, 0.5, 0.0): both gaps are 0.5; the last one wins, so A = {0, 1}, B = {2}.
+  const std::uint32_t t[] = {4, 4, 4};
+  const std::uint32_t x[] = {4, 2, 0};
+  const ClassId present[] = {0, 1, 2};
+  EXPECT_DOUBLE_EQ(KsDistance(x, t, present), 6.0 / 8.0 - 0.0);
+  // p = (0.9, 0.8, 0.1): largest gap is the second: A = {0, 1}.
+  const std::uint32_t t2[] = {10, 10, 10};
+  const std::uint32_t x2[] = {9, 8, 1};
+  EXPECT_DOUBLE_EQ(KsDistance(x2, t2, present), 17.0 / 20.0 - 0.1);
+}
+
+TEST(KsDistance, OnlyClassesPresentAtTheNodeTakePart) {
+  const std::uint32_t t[] = {0, 10, 10};
+  const std::uint32_t x[] = {0, 10, 0};
+  const ClassId present[] = {1, 2};
+  EXPECT_DOUBLE_EQ(KsDistance(x, t, present), 1.0);
+}
+
+TEST(RoundMerit, RoundsToFiveDecimalsHalfAwayFromZero) {
+  EXPECT_EQ(RoundMerit(0.123455), 12346);
+  EXPECT_EQ(RoundMerit(0.1234549), 12345);
+  EXPECT_EQ(RoundMerit(0), 0);
+}
+
+// Numeric counts for one attribute from (value, class) pairs.
+NumericCounts Counts(std::size_t k, std::vector<std::pair<double, ClassId>> vc) {
+  NumericCounts n(k);
+  for (auto [v, c] : vc) n.Add(v, c);
+  return n;
+}
+
+std::optional<Test> Search(std::vector<std::uint32_t> totals,
+                           const std::vector<NumericCounts>& numeric, bool prune,
+                           Metric metric = Metric::kKs) {
+  static const std::vector<std::string> names = {"a", "b", "c", "d", "e", "f"};
+  static const std::vector<std::uint32_t> no_symbols;
+  std::vector<AttributeView> views;
+  for (std::uint32_t i = 0; i < numeric.size(); ++i) {
+    views.push_back({i, &names[i], AttributeKind::kNumeric, &numeric[i], nullptr, &no_symbols});
+  }
+  return BestTest(totals, views, {.metric = metric, .prune = prune});
+}
+
+TEST(BestTest, CutIsTheMidpointBetweenAdjacentValues) {
+  const auto a = Counts(2, {{1, 0}, {2, 0}, {4, 1}, {5, 1}});
+  const auto t = Search({2, 2}, {a}, true);
+  ASSERT_TRUE(t);
+  EXPECT_DOUBLE_EQ(t->cut, 3.0);
+}
+
+TEST(BestTest, BoundaryBetweenTwoValuesOfTheSameSingleClassIsNoCandidate) {
+  // Class runs 0 0 | 1 1: only 2|4 qualifies; 1|2 and 4|5 do not.
+  const auto a = Counts(2, {{1, 0}, {2, 0}, {4, 1}, {5, 1}});
+  const auto t = Search({2, 2}, {a}, false);
+  ASSERT_TRUE(t);
+  EXPECT_DOUBLE_EQ(t->cut, 3.0);
+}
+
+TEST(BestTest, EqualMeritsGoToTheSmallerAttributeName) {
+  const auto a = Counts(2, {{1, 0}, {2, 1}});
+  const auto b = Counts(2, {{1, 0}, {2, 1}});
+  const auto t = Search({1, 1}, {a, b}, true);
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->attribute, 0u);  // "a" < "b"
+}
+
+TEST(BestTest, PureNodeHasNoTest) {
+  const auto a = Counts(2, {{1, 0}, {2, 0}});
+  EXPECT_FALSE(Search({2, 0}, {a}, true));
+}
+
+TEST(BestTest, PruningNeverChangesTheChosenTest) {
+  // Large random nodes (many chunks), several attributes, ties from coarse values.
+  std::mt19937_64 rng(11);
+  int found = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const std::size_t k = 2 + rng() % 8;
+    const int rows = 300 + static_cast<int>(rng() % 3000);
+    const int distinct = trial % 3 == 0 ? 20 : 100000;
+    std::vector<NumericCounts> attrs(4, NumericCounts(k));
+    std::vector<std::uint32_t> totals(k, 0);
+    for (int r = 0; r < rows; ++r) {
+      const ClassId c = static_cast<ClassId>(rng() % k);
+      ++totals[c];
+      for (std::size_t a = 0; a < attrs.size(); ++a) {
+        const double signal = static_cast<int>(a) == trial % 4 ? static_cast<double>(c) * 3 : 0;
+        attrs[a].Add(std::floor(static_cast<double>(rng() % distinct) / 1000.0 + signal), c);
+      }
+    }
+    const auto pruned = Search(totals, attrs, true);
+    const auto full = Search(totals, attrs, false);
+    ASSERT_EQ(pruned.has_value(), full.has_value()) << trial;
+    if (!full) continue;
+    ++found;
+    EXPECT_EQ(*pruned, *full) << "trial " << trial;
+  }
+  EXPECT_GT(found, 50);
+}
+
+TEST(NumericCounts, AddRemoveAndMergeKeepSortedDistinctEntries) {
+  std::mt19937_64 rng(3);
+  NumericCounts a(3), b(3);
+  std::vector<std::pair<double, ClassId>> added;
+  for (int i = 0; i < 2000; ++i) {
+    const double v = static_cast<double>(rng() % 300);
+    const ClassId c = static_cast<ClassId>(rng() % 3);
+    (i % 2 ? a : b).Add(v, c);
+    added.emplace_back(v, c);
+  }
+  NumericCounts m = NumericCounts::Merge(a, b);
+  for (std::size_t i = 0; i < added.size(); i += 2) m.Remove(added[i].first, added[i].second);
+  std::vector<ValueClassCount> e = m.Entries();
+  std::uint64_t total = 0;
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    total += e[i].count;
+    EXPECT_GT(e[i].count, 0u);
+    if (i) {
+      EXPECT_TRUE(e[i - 1].value < e[i].value ||
+                  (e[i - 1].value == e[i].value && e[i - 1].cls < e[i].cls));
+    }
+  }
+  EXPECT_EQ(total, added.size() / 2);
+  // No chunk splits a value, and the summaries are exact.
+  const auto& chunks = m.chunks();
+  for (std::size_t i = 0; i + 1 < chunks.size(); ++i) {
+    EXPECT_LT(chunks[i].entries.back().value, chunks[i + 1].entries.front().value);
+  }
+  for (const auto& c : chunks) {
+    std::vector<std::uint32_t> totals(3, 0), max_at(3, 0);
+    for (const auto& x : c.entries) {
+      totals[x.cls] += x.count;
+      max_at[x.cls] = std::max(max_at[x.cls], x.count);
+    }
+    EXPECT_EQ(c.class_totals, totals);
+    for (int k = 0; k < 3; ++k) EXPECT_GE(c.max_at_value[k], max_at[k]);
+  }
+}
+
+}  // namespace
+}  // namespace oldex::iti::internal

@@ -1,0 +1,156 @@
+// The Tree value: classification (paths, missing values), renderings, and the proto form.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "common/iti/render.h"
+#include "common/iti/tree_proto.h"
+#include "tests/unit/iti/testing.h"
+
+namespace oldex::iti {
+namespace {
+
+// colour = red & size < 5 -> yes; everything else -> no.
+Inducer SmallTree() {
+  Schema schema({Attribute::Numeric("size"), Attribute::Symbolic("colour", {"red", "blue"})},
+                {"yes", "no"});
+  Inducer iti(schema);
+  for (int i = 0; i < 40; ++i) {
+    const double size = i % 10;
+    const double colour = (i / 10) % 2;
+    const ClassId label = (colour == 0 && size < 5) ? 0 : 1;
+    EXPECT_TRUE(iti.Add({{size, colour}, label}).ok());
+  }
+  return iti;
+}
+
+TEST(Tree, ClassifyReturnsLabelCountsAndPath) {
+  Inducer iti = SmallTree();
+  const Tree t = iti.Snapshot();
+  const Prediction p = t.Classify({{2, 0}, 0});
+  EXPECT_EQ(t.schema().classes()[p.label], "yes");
+  EXPECT_EQ(p.path.size(), t.depth());
+  EXPECT_DOUBLE_EQ(p.probabilities[p.label], 1.0);
+  EXPECT_EQ(t.Classify({{7, 0}, 0}).label, 1u);
+  EXPECT_EQ(t.Classify({{2, 1}, 0}).label, 1u);
+}
+
+TEST(Tree, MissingValueFailsEveryTestAndGoesRight) {
+  Inducer iti = SmallTree();
+  const Tree t = iti.Snapshot();
+  const Prediction p = t.Classify({{kMissing, kMissing}, 0});
+  for (const PathStep& s : p.path) EXPECT_FALSE(s.went_left);
+}
+
+TEST(Tree, TrainingWithMissingValuesRoutesThemRight) {
+  Schema schema({Attribute::Numeric("x")}, {"a", "b"});
+  Inducer iti(schema);
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE(iti.Add({{double(i)}, i < 5 ? 0u : 1u}).ok());
+  ASSERT_TRUE(iti.Add({{kMissing}, 1}).ok());
+  const Tree t = iti.Snapshot();
+  ASSERT_FALSE(t.root().is_leaf);
+  EXPECT_EQ(t.DescribeTest(t.root().test), "x < 4.5");
+  EXPECT_EQ(t.nodes()[t.root().right].class_counts, (std::vector<std::uint64_t>{0, 6}));
+}
+
+TEST(Tree, ProtoRoundTripIsExactAndCanonical) {
+  std::mt19937_64 rng(9);
+  testing::RandomSpec spec{.numeric = 3, .symbolic = 2, .classes = 4, .rows = 150,
+                           .distinct = 30, .missing = 0.05};
+  const Schema schema = testing::RandomSchema(spec);
+  Inducer iti = testing::IncrementalBuild(schema, testing::RandomInstances(schema, spec, rng), rng);
+  const Tree t = iti.Snapshot();
+  ASSERT_GT(t.num_tests(), 3u);
+  const oldex::v1::Tree m = ToProto(t);
+  auto back = FromProto(m);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(*back, t);
+  std::string a, b;
+  ASSERT_TRUE(m.SerializeToString(&a));
+  ASSERT_TRUE(ToProto(*back).SerializeToString(&b));
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(ToText(*back), ToText(t));
+  EXPECT_EQ(ToJson(*back), ToJson(t));
+  EXPECT_EQ(ToDot(*back), ToDot(t));
+}
+
+TEST(Tree, FromProtoRejectsMalformedTrees) {
+  Inducer iti = SmallTree();
+  const oldex::v1::Tree good = ToProto(iti.Snapshot());
+  ASSERT_TRUE(FromProto(good).ok());
+  auto expect_invalid = [](oldex::v1::Tree m, const char* what) {
+    auto r = FromProto(m);
+    EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument) << what;
+  };
+  oldex::v1::Tree m = good;
+  m.mutable_nodes(0)->set_left(0);
+  expect_invalid(m, "self loop");
+  m = good;
+  m.mutable_nodes(0)->set_right(999);
+  expect_invalid(m, "child out of range");
+  m = good;
+  m.mutable_nodes(0)->mutable_test()->set_attribute("nope");
+  expect_invalid(m, "unknown attribute");
+  m = good;
+  m.mutable_nodes(1)->add_class_counts(3);
+  expect_invalid(m, "count length");
+  m = good;
+  m.clear_nodes();
+  expect_invalid(m, "no nodes");
+  m = good;
+  m.set_metric("entropy?");
+  expect_invalid(m, "metric");
+  m = good;
+  m.add_classes("yes");
+  expect_invalid(m, "duplicate class");
+  m = good;
+  m.mutable_nodes()->SwapElements(1, 2);
+  expect_invalid(m, "not preorder");
+}
+
+TEST(Render, DotHighlightsChosenNodes) {
+  Inducer iti = SmallTree();
+  const std::string dot = ToDot(iti.Snapshot(), {.title = "t", .highlight = {0}});
+  EXPECT_NE(dot.find("n0 [shape=ellipse"), std::string::npos);
+  EXPECT_NE(dot.find("color=red"), std::string::npos);
+  EXPECT_NE(dot.find("n0 -> n1 [label=\"true\"]"), std::string::npos);
+}
+
+TEST(Inducer, BadInstancesAreRejectedAndChangeNothing) {
+  Inducer iti = SmallTree();
+  const Tree before = iti.Snapshot();
+  EXPECT_EQ(iti.Add({{1.0}, 0}).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(iti.Add({{1.0, 0}, 7}).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(iti.Add({{std::numeric_limits<double>::infinity(), 0}, 0}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(iti.Add({{1.0, 5}, 0}).status().code(), absl::StatusCode::kInvalidArgument);
+  std::vector<Instance> batch = {{{1.0, 0}, 0}, {{1.0, 0.5}, 0}};
+  EXPECT_EQ(iti.AddBatch(batch).status().code(), absl::StatusCode::kInvalidArgument);
+  const InstanceId missing_id = 12345;
+  EXPECT_EQ(iti.RemoveBatch(std::span(&missing_id, 1)).code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(iti.RemoveAttribute("nope").code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(iti.AddAttribute(Attribute::Numeric("size")).code(), absl::StatusCode::kAlreadyExists);
+  EXPECT_EQ(iti.Snapshot(), before);
+  EXPECT_EQ(iti.num_instances(), 40u);
+}
+
+TEST(Inducer, NewClassesAndSymbolsCanArriveOnline) {
+  Inducer iti = SmallTree();
+  const Tree before = iti.Snapshot();
+  ASSERT_TRUE(iti.AddClass("maybe").ok());
+  ASSERT_TRUE(iti.AddSymbol("colour", "green").ok());
+  EXPECT_EQ(ToText(iti.Snapshot()).size(), ToText(before).size() + 2 * iti.Snapshot().nodes().size());
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE(iti.Add({{double(i), 2}, 2}).ok());
+  const Tree t = iti.Snapshot();
+  EXPECT_EQ(t.schema().classes()[t.Classify({{3, 2}, 0}).label], "maybe");
+  auto batch = Inducer::BuildBatch(t.schema(), [&] {
+    std::vector<Instance> all;
+    for (InstanceId id : iti.StoredIds()) all.push_back(*iti.Stored(id));
+    return all;
+  }());
+  ASSERT_TRUE(batch.ok());
+  EXPECT_EQ(testing::Diff(batch->Snapshot(), t), "");
+}
+
+}  // namespace
+}  // namespace oldex::iti
