@@ -1,1 +1,3 @@
-
+oldex_executable(oldexctl
+  SOURCES main.cc iti_command.cc
+  DEPS oldex_iti oldex_iti_proto oldex_dataset CLI11::CLI11)

@@ -204,6 +204,7 @@ void IncrementalTree::Route(Node* n, InstanceId id, int delta) {
     }
     n = Holds(n->test, id) ? n->left.get() : n->right.get();
   }
+  n->sorted.clear();
   if (delta > 0) {
     n->instances.push_back(id);
   } else {
@@ -228,6 +229,7 @@ std::vector<AttributeView> IncrementalTree::Views(const Node& n) const {
 }
 
 std::optional<Test> IncrementalTree::Best(const Node& n) const {
+  ++counts_.test_evaluations;
   const std::vector<AttributeView> views = Views(n);
   return BestTest(n.counts, views, search_);
 }
@@ -253,29 +255,63 @@ NumericCounts CompressSorted(std::size_t num_classes, const InstanceStore& store
 
 }  // namespace
 
-void IncrementalTree::ComputeStats(std::span<const InstanceId> ids, Node& n) const {
-  n.numeric.assign(slots_.size(), NumericCounts(num_classes_));
-  n.symbolic.assign(slots_.size(), SymbolicCounts(num_classes_));
-  std::vector<InstanceId> sorted;
+std::vector<std::vector<InstanceId>> IncrementalTree::SortedBySlot(
+    std::span<const InstanceId> ids) const {
+  struct Key {
+    double value;
+    ClassId cls;
+    InstanceId id;
+  };
+  std::vector<std::vector<InstanceId>> sorted(slots_.size());
+  std::vector<Key> keys;
+  keys.reserve(ids.size());
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (!slots_[s].active || slots_[s].attribute.kind != AttributeKind::kNumeric) continue;
+    keys.clear();
+    for (InstanceId id : ids) {
+      const double v = store_.Value(s, id);
+      if (!IsMissing(v)) keys.push_back({v, store_.Label(id), id});
+    }
+    // Sorting the keys themselves (not ids through the columns) keeps the sort in cache.
+    std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+      return a.value < b.value || (a.value == b.value && a.cls < b.cls);
+    });
+    sorted[s].reserve(keys.size());
+    for (const Key& k : keys) sorted[s].push_back(k.id);
+  }
+  return sorted;
+}
+
+void IncrementalTree::StatsFromSorted(std::span<const InstanceId> ids,
+                                      const std::vector<std::vector<InstanceId>>& sorted,
+                                      Node& out) const {
+  out.numeric.assign(slots_.size(), NumericCounts(num_classes_));
+  out.symbolic.assign(slots_.size(), SymbolicCounts(num_classes_));
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active) continue;
-    if (slots_[s].attribute.kind == AttributeKind::kSymbolic) {
-      for (InstanceId id : ids) {
-        const double v = store_.Value(s, id);
-        if (!IsMissing(v)) n.symbolic[s].Add(static_cast<std::uint32_t>(v), store_.Label(id));
-      }
+    if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
+      out.numeric[s] = CompressSorted(num_classes_, store_, s, sorted[s]);
       continue;
     }
-    sorted.clear();
     for (InstanceId id : ids) {
-      if (!IsMissing(store_.Value(s, id))) sorted.push_back(id);
+      const double v = store_.Value(s, id);
+      if (!IsMissing(v)) out.symbolic[s].Add(static_cast<std::uint32_t>(v), store_.Label(id));
     }
-    std::sort(sorted.begin(), sorted.end(), [&](InstanceId a, InstanceId b) {
-      const double va = store_.Value(s, a), vb = store_.Value(s, b);
-      return va < vb || (va == vb && store_.Label(a) < store_.Label(b));
-    });
-    n.numeric[s] = CompressSorted(num_classes_, store_, s, sorted);
   }
+}
+
+void IncrementalTree::LeafStats(Node& n, Node& out) const {
+  if (n.sorted.empty()) n.sorted = SortedBySlot(n.instances);
+  StatsFromSorted(n.instances, n.sorted, out);
+}
+
+void IncrementalTree::ReleaseSorted(Node& n) {
+  if (n.leaf) {
+    std::vector<std::vector<InstanceId>>().swap(n.sorted);
+    return;
+  }
+  ReleaseSorted(*n.left);
+  ReleaseSorted(*n.right);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -296,6 +332,7 @@ void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids) {
   n.counts.assign(num_classes_, 0);
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
   n.instances = std::move(ids);
+  n.sorted.clear();
   n.left.reset();
   n.right.reset();
   std::vector<NumericCounts>().swap(n.numeric);
@@ -305,17 +342,9 @@ void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids) {
 void IncrementalTree::BuildSubtree(Node& n, std::vector<InstanceId> ids) {
   // Sort once per numeric attribute here; below, children inherit sorted lists by stable
   // partition, so the build costs O(n · attributes · depth) after this sort.
-  std::vector<std::vector<InstanceId>> sorted(slots_.size());
-  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
-    if (!slots_[s].active || slots_[s].attribute.kind != AttributeKind::kNumeric) continue;
-    for (InstanceId id : ids) {
-      if (!IsMissing(store_.Value(s, id))) sorted[s].push_back(id);
-    }
-    std::sort(sorted[s].begin(), sorted[s].end(), [&](InstanceId a, InstanceId b) {
-      const double va = store_.Value(s, a), vb = store_.Value(s, b);
-      return va < vb || (va == vb && store_.Label(a) < store_.Label(b));
-    });
-  }
+  std::vector<std::vector<InstanceId>> sorted =
+      n.leaf && !n.sorted.empty() ? std::move(n.sorted) : SortedBySlot(ids);
+  n.sorted.clear();
   BuildSorted(n, std::move(ids), std::move(sorted));
 }
 
@@ -324,19 +353,7 @@ void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids,
   n.counts.assign(num_classes_, 0);
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
   if (IsPure(n.counts)) return MakeLeaf(n, std::move(ids));
-  n.numeric.assign(slots_.size(), NumericCounts(num_classes_));
-  n.symbolic.assign(slots_.size(), SymbolicCounts(num_classes_));
-  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
-    if (!slots_[s].active) continue;
-    if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
-      n.numeric[s] = CompressSorted(num_classes_, store_, s, sorted[s]);
-    } else {
-      for (InstanceId id : ids) {
-        const double v = store_.Value(s, id);
-        if (!IsMissing(v)) n.symbolic[s].Add(static_cast<std::uint32_t>(v), store_.Label(id));
-      }
-    }
-  }
+  StatsFromSorted(ids, sorted, n);
   const std::optional<Test> best = Best(n);
   if (!best) return MakeLeaf(n, std::move(ids));
   n.leaf = false;
@@ -374,7 +391,10 @@ void IncrementalTree::CollectInstances(Node& n, std::vector<InstanceId>& out) {
 // ---------------------------------------------------------------------------------------------
 // Restructuring
 
-void IncrementalTree::EnsureBest() { EnsureBest(*root_); }
+void IncrementalTree::EnsureBest() {
+  EnsureBest(*root_);
+  ReleaseSorted(*root_);
+}
 
 void IncrementalTree::EnsureBest(Node& n) {
   if (!n.stale) return;
@@ -382,6 +402,7 @@ void IncrementalTree::EnsureBest(Node& n) {
     if (IsPure(n.counts)) {
       n.stale = false;
     } else {
+      ++counts_.leaf_splits;
       BuildSubtree(n, std::move(n.instances));  // an impure leaf splits as a batch build would
     }
     return;
@@ -390,13 +411,54 @@ void IncrementalTree::EnsureBest(Node& n) {
   if (!best) {  // pure, or no test with merit > 0: the subtree collapses to a leaf
     std::vector<InstanceId> ids;
     CollectInstances(n, ids);
+    ++counts_.collapses;
     return MakeLeaf(n, std::move(ids));
   }
-  if (!best->SameSplit(n.test)) InstallTest(n, *best);
+  if (!best->SameSplit(n.test) && !ShiftCut(n, *best)) InstallTest(n, *best);
   n.test = *best;
   n.stale = false;
   EnsureBest(*n.left);
   EnsureBest(*n.right);
+}
+
+// When only a numeric test's cut moves, the instances between the old and the new cut change
+// sides.  If they are few, removing them from one subtree and adding them to the other is far
+// cheaper than pulling the new test up through both subtrees, and gives the same instance sets
+// (the subtrees are then stale and EnsureBest() revises them as usual).
+bool IncrementalTree::ShiftCut(Node& n, const Test& t) {
+  const Test& old = n.test;
+  if (old.kind != AttributeKind::kNumeric || t.kind != AttributeKind::kNumeric ||
+      old.attribute != t.attribute) {
+    return false;
+  }
+  const double lo = std::min(old.cut, t.cut), hi = std::max(old.cut, t.cut);
+  std::uint64_t total = 0;
+  for (std::uint32_t c : n.counts) total += c;
+  if (n.numeric[t.attribute].CountInRange(lo, hi) * 4 > total) return false;
+  // Raising the cut moves [old, new) from the false side to the true side; lowering it, back.
+  Node& from = t.cut > old.cut ? *n.right : *n.left;
+  Node& to = t.cut > old.cut ? *n.left : *n.right;
+  ++counts_.cut_shifts;
+  std::vector<InstanceId> moving;
+  CollectInRange(from, t.attribute, lo, hi, moving);
+  for (InstanceId id : moving) Route(&from, id, -1);
+  for (InstanceId id : moving) Route(&to, id, +1);
+  return true;
+}
+
+void IncrementalTree::CollectInRange(Node& n, std::uint32_t slot, double lo, double hi,
+                                     std::vector<InstanceId>& out) const {
+  if (n.leaf) {
+    for (InstanceId id : n.instances) {
+      const double v = store_.Value(slot, id);
+      if (v >= lo && v < hi) out.push_back(id);  // false for a missing value
+    }
+    return;
+  }
+  // A test on the same attribute bounds what each side can hold.
+  const bool same = n.test.kind == AttributeKind::kNumeric && n.test.attribute == slot;
+  if (!same || lo < n.test.cut) CollectInRange(*n.left, slot, lo, hi, out);
+  if (!same || hi > n.test.cut) CollectInRange(*n.right, slot, lo, hi, out);
 }
 
 void IncrementalTree::InstallTest(Node& n, const Test& t) {
@@ -414,14 +476,22 @@ void IncrementalTree::PullUp(Node& n, const Test& t) {
 void IncrementalTree::SplitLeaf(Node& n, const Test& t) {
   // The node's own statistics are not computed: PullUp() is only ever followed by the parent's
   // Transpose(), which gives this node new children and new statistics.
+  // The children's sorted lists come from this leaf's by stable partition: no sort.
   auto left = EmptyLeaf(num_classes_), right = EmptyLeaf(num_classes_);
   for (InstanceId id : n.instances) {
     Node& to = Holds(t, id) ? *left : *right;
     to.instances.push_back(id);
     ++to.counts[store_.Label(id)];
   }
+  if (n.sorted.empty()) n.sorted = SortedBySlot(n.instances);
+  left->sorted.resize(slots_.size());
+  right->sorted.resize(slots_.size());
+  for (std::size_t s = 0; s < slots_.size(); ++s) {
+    for (InstanceId id : n.sorted[s]) (Holds(t, id) ? left : right)->sorted[s].push_back(id);
+  }
   left->stale = right->stale = true;
   std::vector<InstanceId>().swap(n.instances);
+  std::vector<std::vector<InstanceId>>().swap(n.sorted);
   n.leaf = false;
   n.test = t;
   n.left = std::move(left);
@@ -431,6 +501,7 @@ void IncrementalTree::SplitLeaf(Node& n, const Test& t) {
 void IncrementalTree::Transpose(Node& n) {
   // Before: n(old) -> a(t), b(t).  After: n(t) -> a'(old) over (a.left, b.left),
   //                                               b'(old) over (a.right, b.right).
+  ++counts_.transpositions;
   std::unique_ptr<Node> a = std::move(n.left), b = std::move(n.right);
   const Test old = n.test;
   n.test = a->test;
@@ -452,11 +523,11 @@ void IncrementalTree::SetLevelOne(Node& n, std::unique_ptr<Node> left,
   const Node* sl = left.get();
   const Node* sr = right.get();
   if (left->leaf) {
-    ComputeStats(left->instances, tmp_l);
+    LeafStats(*left, tmp_l);
     sl = &tmp_l;
   }
   if (right->leaf) {
-    ComputeStats(right->instances, tmp_r);
+    LeafStats(*right, tmp_r);
     sr = &tmp_r;
   }
   n.numeric.resize(slots_.size());

@@ -62,6 +62,10 @@ struct Node {
   bool stale = true;
   bool leaf = true;
   std::vector<InstanceId> instances;  // leaves only
+  // Leaves only, and only during a restructuring pass: per slot, the leaf's instances with a
+  // present value sorted by (value, class).  Splitting a leaf partitions these instead of
+  // sorting again; EnsureBest() releases them when it ends, and Route() drops a stale one.
+  std::vector<std::vector<InstanceId>> sorted;
   Test test;                          // decision nodes only; test.attribute is a slot
   std::unique_ptr<Node> left, right;  // decision nodes only
   // Decision nodes only, per slot (empty for inactive slots):
@@ -97,13 +101,19 @@ class IncrementalTree {
   SearchOptions& search_options() { return search_; }
   std::size_t num_classes() const { return num_classes_; }
   MemoryUsage Memory() const;
+  const RestructureCounts& counts() const { return counts_; }
 
  private:
   std::vector<AttributeView> Views(const Node& n) const;
   std::optional<Test> Best(const Node& n) const;
   void Route(Node* n, InstanceId id, int delta);
-  // Statistics of a node's instances, computed from a leaf's list or taken from a node.
-  void ComputeStats(std::span<const InstanceId> ids, Node& n) const;
+  // SortedBySlot sorts `ids` by (value, class) for every active numeric slot.
+  std::vector<std::vector<InstanceId>> SortedBySlot(std::span<const InstanceId> ids) const;
+  // LeafStats fills `out` with the statistics of leaf `n`, caching its sorted lists.
+  void LeafStats(Node& n, Node& out) const;
+  void StatsFromSorted(std::span<const InstanceId> ids,
+                       const std::vector<std::vector<InstanceId>>& sorted, Node& out) const;
+  void ReleaseSorted(Node& n);
   void BuildSubtree(Node& n, std::vector<InstanceId> ids);
   void BuildSorted(Node& n, std::vector<InstanceId> ids,
                    std::vector<std::vector<InstanceId>> sorted);
@@ -111,6 +121,9 @@ class IncrementalTree {
   void CollectInstances(Node& n, std::vector<InstanceId>& out);
   void EnsureBest(Node& n);
   void InstallTest(Node& n, const Test& t);
+  bool ShiftCut(Node& n, const Test& t);
+  void CollectInRange(Node& n, std::uint32_t slot, double lo, double hi,
+                      std::vector<InstanceId>& out) const;
   void PullUp(Node& n, const Test& t);
   void SplitLeaf(Node& n, const Test& t);
   void Transpose(Node& n);
@@ -124,6 +137,7 @@ class IncrementalTree {
   std::vector<SlotInfo> slots_;
   InstanceStore store_;
   std::unique_ptr<Node> root_;
+  mutable RestructureCounts counts_;
 };
 
 }  // namespace oldex::iti::internal

@@ -213,4 +213,6 @@ Tree Inducer::Snapshot() {
 
 MemoryUsage Inducer::Memory() const { return tree_->Memory(); }
 
+const RestructureCounts& Inducer::Counts() const { return tree_->counts(); }
+
 }  // namespace oldex::iti

@@ -44,6 +44,15 @@ struct MemoryUsage {
   std::size_t total() const { return instances + statistics + nodes; }
 };
 
+// RestructureCounts says what restructuring did since the inducer was made (cumulative).
+struct RestructureCounts {
+  std::uint64_t test_evaluations = 0;  // best-test searches at stale nodes
+  std::uint64_t transpositions = 0;    // two-level swaps (pull-up of a test)
+  std::uint64_t cut_shifts = 0;        // cut moved by moving instances across instead
+  std::uint64_t leaf_splits = 0;       // impure leaves grown into subtrees
+  std::uint64_t collapses = 0;         // subtrees collapsed to a leaf
+};
+
 namespace internal {
 class IncrementalTree;
 }  // namespace internal
@@ -99,6 +108,7 @@ class Inducer {
   Tree Snapshot();
 
   MemoryUsage Memory() const;
+  const RestructureCounts& Counts() const;
 
  private:
   void ReadySchema();

@@ -48,6 +48,64 @@ double KsDistance(const std::uint32_t* x, const std::uint32_t* t,
                    static_cast<double>(xb) / static_cast<double>(tb));
 }
 
+KsGrowing::KsGrowing(const std::uint32_t* x, const std::uint32_t* t,
+                     std::span<const ClassId> present)
+    : t_(t), order_(present.begin(), present.end()) {
+  std::size_t k = 0;
+  for (ClassId c : present) k = std::max<std::size_t>(k, c + 1);
+  x_.assign(k, 0);
+  p_.assign(k, 0);
+  pos_.assign(k, 0);
+  for (ClassId c : present) {
+    x_[c] = x[c];
+    p_[c] = static_cast<double>(x[c]) / static_cast<double>(t[c]);
+  }
+  std::stable_sort(order_.begin(), order_.end(),
+                   [&](ClassId a, ClassId b) { return p_[a] > p_[b]; });
+  for (std::uint32_t i = 0; i < order_.size(); ++i) pos_[order_[i]] = i;
+}
+
+void KsGrowing::Add(ClassId c, std::uint32_t n) {
+  x_[c] += n;
+  p_[c] = static_cast<double>(x_[c]) / static_cast<double>(t_[c]);
+  // p rose: move c forward past every class it now precedes in (p desc, class asc) order.
+  std::uint32_t i = pos_[c];
+  while (i > 0) {
+    const ClassId prev = order_[i - 1];
+    if (p_[prev] > p_[c] || (p_[prev] == p_[c] && prev < c)) break;
+    order_[i] = prev;
+    pos_[prev] = i;
+    --i;
+  }
+  order_[i] = c;
+  pos_[c] = i;
+}
+
+double KsGrowing::Value() const {
+  const std::size_t m = order_.size();
+  if (m < 2) return 0;
+  double max_gap = -1;
+  std::size_t last_of_a = 0;
+  for (std::size_t k = 0; k + 1 < m; ++k) {
+    const double gap = p_[order_[k]] - p_[order_[k + 1]];
+    if (gap >= max_gap) {
+      max_gap = gap;
+      last_of_a = k;
+    }
+  }
+  std::uint64_t xa = 0, ta = 0, xb = 0, tb = 0;
+  for (std::size_t k = 0; k < m; ++k) {
+    const ClassId c = order_[k];
+    if (k <= last_of_a) {
+      xa += x_[c], ta += t_[c];
+    } else {
+      xb += x_[c], tb += t_[c];
+    }
+  }
+  return std::fabs(static_cast<double>(xa) / static_cast<double>(ta) -
+                   static_cast<double>(xb) / static_cast<double>(tb));
+}
+
 double Entropy(const std::uint32_t* x, std::size_t k) {
   std::uint64_t n = 0;
   for (std::size_t c = 0; c < k; ++c) n += x[c];
@@ -101,13 +159,19 @@ class Scorer {
   std::span<const ClassId> present() const { return present_; }
   const std::uint32_t* totals() const { return t_.data(); }
 
-  // Numeric: L below the boundary, `at` = counts exactly at v(j).
-  double NumericMerit(const std::uint32_t* left, const std::uint32_t* at) {
-    if (metric_ == Metric::kKs) {
-      for (ClassId c : present_) right_[c] = t_[c] - at[c];
-      return KsDistance(left, t_.data(), present_) + KsDistance(right_.data(), t_.data(), present_);
+  // Numeric, entropy metrics: L below the boundary.
+  double NumericMerit(const std::uint32_t* left) { return EntropyMerit(left); }
+
+  // Numeric, KS: ks(G) for G = T - N(v(j)), `at` = N(v(j)), `single` = its only class if one.
+  // With one class c at v(j), every other class has p = 1 and c is alone in superclass B, so
+  // KsDistance() computes |1 - (T_c - N_c)/T_c|; this returns that same expression.
+  double KsAtValue(const std::uint32_t* at, std::optional<ClassId> single) {
+    if (single) {
+      const ClassId c = *single;
+      return std::fabs(1.0 - static_cast<double>(t_[c] - at[c]) / static_cast<double>(t_[c]));
     }
-    return EntropyMerit(left);
+    for (ClassId c : present_) right_[c] = t_[c] - at[c];
+    return KsDistance(right_.data(), t_.data(), present_);
   }
 
   // A binary partition given by its left counts (symbolic tests).
@@ -190,6 +254,9 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t> lef
                std::optional<Candidate>& best) {
   thread_local std::vector<std::uint32_t> at;
   at.assign(left.size(), 0);
+  const bool ks = s.metric() == Metric::kKs;
+  std::optional<KsGrowing> ks_left;
+  if (ks) ks_left.emplace(left.data(), s.totals(), s.present());
   const auto& e = chunk.entries;
   std::size_t i = 0;
   while (i < e.size()) {
@@ -201,7 +268,10 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t> lef
     }
     const bool single = j - i == 1;
     if (prev.exists && !(single && prev.single && prev.cls == e[i].cls)) {
-      const double merit = s.NumericMerit(left.data(), at.data());
+      const double merit =
+          ks ? ks_left->Value() + s.KsAtValue(at.data(), single ? std::optional(e[i].cls)
+                                                                 : std::nullopt)
+             : s.NumericMerit(left.data());
       const std::int64_t rounded = RoundMerit(merit);
       if (rounded > 0) {
         Candidate c;
@@ -217,6 +287,7 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t> lef
     }
     for (std::size_t k = i; k < j; ++k) {
       left[e[k].cls] += e[k].count;
+      if (ks) ks_left->Add(e[k].cls, e[k].count);
       at[e[k].cls] = 0;
     }
     prev = {true, v, single, e[i].cls};

@@ -23,6 +23,24 @@ std::int64_t RoundMerit(double merit);
 double KsDistance(const std::uint32_t* x, const std::uint32_t* t,
                   std::span<const ClassId> present);
 
+// KsGrowing is KsDistance(x, t, present) for an x that only grows, kept up to date as it does:
+// the classes stay ordered by (p descending, class ascending), the very order the stable sort
+// gives, so Value() is bit-identical to KsDistance() at every step.
+class KsGrowing {
+ public:
+  KsGrowing(const std::uint32_t* x, const std::uint32_t* t, std::span<const ClassId> present);
+  // Add adds n to x[c].  REQUIRES: t[c] > 0.
+  void Add(ClassId c, std::uint32_t n);
+  double Value() const;
+
+ private:
+  const std::uint32_t* t_;
+  std::vector<std::uint32_t> x_;   // by class
+  std::vector<double> p_;          // by class
+  std::vector<ClassId> order_;     // present classes, by (p desc, class asc)
+  std::vector<std::uint32_t> pos_;  // position of each class in order_
+};
+
 // Entropy of a count vector, in bits.
 double Entropy(const std::uint32_t* x, std::size_t k);
 

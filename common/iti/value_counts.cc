@@ -145,6 +145,18 @@ void NumericCounts::SplitIfLarge(std::size_t i) {
   chunks_.insert(chunks_.begin() + static_cast<std::ptrdiff_t>(i) + 1, std::move(hi));
 }
 
+std::uint64_t NumericCounts::CountInRange(double lo, double hi) const {
+  std::uint64_t n = 0;
+  if (chunks_.empty()) return 0;
+  for (std::size_t ci = ChunkFor(lo); ci < chunks_.size(); ++ci) {
+    for (const ValueClassCount& e : chunks_[ci].entries) {
+      if (e.value >= hi) return n;
+      if (e.value >= lo) n += e.count;
+    }
+  }
+  return n;
+}
+
 std::size_t NumericCounts::num_entries() const {
   std::size_t n = 0;
   for (const Chunk& c : chunks_) n += c.entries.size();

@@ -42,6 +42,9 @@ class NumericCounts {
   // Remove takes one instance away.  REQUIRES: (value, cls) is counted.
   void Remove(double value, ClassId cls);
 
+  // CountInRange returns how many instances have lo <= value < hi.
+  std::uint64_t CountInRange(double lo, double hi) const;
+
   const std::vector<Chunk>& chunks() const { return chunks_; }
   std::size_t num_classes() const { return num_classes_; }
   std::size_t num_entries() const;

@@ -37,6 +37,27 @@ TEST(KsDistance, OnlyClassesPresentAtTheNodeTakePart) {
   EXPECT_DOUBLE_EQ(KsDistance(x, t, present), 1.0);
 }
 
+TEST(KsGrowing, IsBitIdenticalToKsDistanceAtEveryStep) {
+  std::mt19937_64 rng(17);
+  for (int trial = 0; trial < 200; ++trial) {
+    const std::size_t k = 2 + rng() % 11;
+    std::vector<std::uint32_t> t(k), x(k, 0);
+    std::vector<ClassId> present;
+    for (std::size_t c = 0; c < k; ++c) {
+      t[c] = trial % 5 == 0 && c == 1 ? 0 : 1 + static_cast<std::uint32_t>(rng() % 6);
+      if (t[c]) present.push_back(static_cast<ClassId>(c));
+    }
+    KsGrowing ks(x.data(), t.data(), present);
+    for (int step = 0; step < 40; ++step) {
+      const ClassId c = present[rng() % present.size()];
+      if (x[c] == t[c]) continue;
+      ++x[c];
+      ks.Add(c, 1);
+      ASSERT_EQ(ks.Value(), KsDistance(x.data(), t.data(), present)) << trial << "/" << step;
+    }
+  }
+}
+
 TEST(RoundMerit, RoundsToFiveDecimalsHalfAwayFromZero) {
   EXPECT_EQ(RoundMerit(0.123455), 12346);
   EXPECT_EQ(RoundMerit(0.1234549), 12345);

@@ -1,0 +1,278 @@
+#include "clients/oldexctl/iti_command.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <numeric>
+#include <random>
+
+#include "absl/strings/str_cat.h"
+#include "common/dataset/dataset.h"
+#include "common/iti/inducer.h"
+#include "common/iti/render.h"
+
+namespace oldex::oldexctl {
+namespace {
+
+struct ItiArgs {
+  std::string data;
+  std::string class_column;
+  std::string names;
+  bool batch = false;
+  bool incremental = false;
+  std::int64_t shuffle_seed = -1;
+  std::size_t chunk = 1;
+  bool lazy = false;
+  std::string metric = "ks";
+  std::string test;
+  bool predictions = false;
+  std::string tree_out;
+  std::string format;
+  bool quiet = false;
+};
+
+// CommandError carries a message to print as "oldexctl: error: ..." and the exit status.
+struct CommandError {
+  std::string message;
+  int exit_code = 1;
+};
+
+using Clock = std::chrono::steady_clock;
+
+double MillisSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+std::string FormatFor(const ItiArgs& a) {
+  if (!a.format.empty()) return a.format;
+  for (const char* ext : {"json", "dot", "svg", "png"}) {
+    if (a.tree_out.size() > 4 && a.tree_out.ends_with(std::string(".") + ext)) return ext;
+  }
+  return "text";
+}
+
+void WriteTree(const iti::Tree& tree, const ItiArgs& a) {
+  const std::string format = FormatFor(a);
+  std::string body;
+  if (format == "text") {
+    body = iti::ToText(tree);
+  } else if (format == "json") {
+    body = iti::ToJson(tree);
+  } else {  // dot, svg, png
+    body = iti::ToDot(tree, {.title = a.data});
+  }
+  if (format == "svg" || format == "png") {
+    if (a.tree_out == "-" || a.tree_out.empty()) {
+      throw CommandError{"--format " + format + " needs --tree-out FILE", 2};
+    }
+    // Graphviz lays the picture out; we only write the DOT it reads.
+    const std::string cmd = "dot -T" + format + " -o '" + a.tree_out + "'";
+    std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "w"), pclose);
+    if (!pipe) throw CommandError{"cannot run Graphviz 'dot'"};
+    std::fwrite(body.data(), 1, body.size(), pipe.get());
+    if (pclose(pipe.release()) != 0) {
+      throw CommandError{"Graphviz 'dot' failed (is graphviz installed?) writing " + a.tree_out};
+    }
+    return;
+  }
+  if (a.tree_out == "-") {
+    std::cout << body;
+    return;
+  }
+  std::ofstream out(a.tree_out, std::ios::binary | std::ios::trunc);
+  out << body;
+  if (!out.flush()) throw CommandError{"cannot write " + a.tree_out};
+}
+
+// Progress prints a line to stderr at most every two seconds while a long job runs.
+class Progress {
+ public:
+  Progress(bool quiet, std::size_t total) : quiet_(quiet), total_(total) {}
+  void Update(std::size_t done) {
+    if (quiet_ || Clock::now() - last_ < std::chrono::seconds(2)) return;
+    last_ = Clock::now();
+    std::fprintf(stderr, "oldexctl: trained %zu of %zu instances (%.0f%%)\n", done, total_,
+                 100.0 * static_cast<double>(done) / static_cast<double>(total_));
+  }
+
+ private:
+  bool quiet_;
+  std::size_t total_;
+  Clock::time_point last_ = Clock::now();
+};
+
+iti::Inducer Train(const dataset::Dataset& d, const ItiArgs& a, iti::Metric metric) {
+  const iti::InducerOptions options{.metric = metric, .lazy = a.lazy};
+  if (!a.incremental) {
+    auto built = iti::Inducer::BuildBatch(d.schema, d.instances, options);
+    if (!built.ok()) throw CommandError{std::string(built.status().message())};
+    return *std::move(built);
+  }
+  std::vector<std::size_t> order(d.instances.size());
+  std::iota(order.begin(), order.end(), 0);
+  if (a.shuffle_seed >= 0) {
+    std::mt19937_64 rng(static_cast<std::uint64_t>(a.shuffle_seed));
+    std::shuffle(order.begin(), order.end(), rng);
+  }
+  iti::Inducer iti(d.schema, options);
+  Progress progress(a.quiet, order.size());
+  std::vector<iti::Instance> chunk;
+  for (std::size_t i = 0; i < order.size(); i += a.chunk) {
+    chunk.clear();
+    for (std::size_t j = i; j < std::min(order.size(), i + a.chunk); ++j) {
+      chunk.push_back(d.instances[order[j]]);
+    }
+    auto added = iti.AddBatch(chunk);
+    if (!added.ok()) throw CommandError{std::string(added.status().message())};
+    progress.Update(i + chunk.size());
+  }
+  return iti;
+}
+
+void Evaluate(const iti::Tree& tree, const dataset::Dataset& test, const ItiArgs& a) {
+  const std::vector<std::string>& classes = test.schema.classes();
+  const std::size_t k = classes.size();
+  std::vector<std::vector<std::size_t>> confusion(k, std::vector<std::size_t>(k, 0));
+  std::size_t right = 0;
+  if (a.predictions) std::cout << "line,actual,predicted,probability\n";
+  for (std::size_t i = 0; i < test.instances.size(); ++i) {
+    const iti::Instance& x = test.instances[i];
+    const iti::Prediction p = tree.Classify(x);
+    ++confusion[x.label][p.label];
+    right += p.label == x.label;
+    if (a.predictions) {
+      std::printf("%zu,%s,%s,%.4f\n", test.lines[i], classes[x.label].c_str(),
+                  classes[p.label].c_str(), p.probabilities[p.label]);
+    }
+  }
+  const double n = static_cast<double>(test.instances.size());
+  std::printf("accuracy: %.2f%% (%zu of %zu) on %s\n", n ? 100.0 * static_cast<double>(right) / n : 0.0,
+              right, test.instances.size(), a.test.empty() ? a.data.c_str() : a.test.c_str());
+  std::size_t width = 9;
+  for (const std::string& c : classes) width = std::max(width, c.size() + 1);
+  std::printf("confusion (rows: actual, columns: predicted)\n%*s", static_cast<int>(width), "");
+  for (const std::string& c : classes) std::printf("%*s", static_cast<int>(width), c.c_str());
+  std::printf("\n");
+  for (std::size_t r = 0; r < k; ++r) {
+    std::printf("%*s", static_cast<int>(width), classes[r].c_str());
+    for (std::size_t c = 0; c < k; ++c) {
+      std::printf("%*zu", static_cast<int>(width), confusion[r][c]);
+    }
+    std::printf("\n");
+  }
+}
+
+void RunIti(const ItiArgs& a) {
+  const std::optional<iti::Metric> metric = iti::ParseMetric(a.metric);
+  if (!metric) throw CommandError{"--metric must be ks, gain or gain-ratio", 2};
+  if (a.chunk == 0) throw CommandError{"--chunk must be at least 1", 2};
+  if ((a.shuffle_seed >= 0 || a.chunk != 1 || a.lazy) && !a.incremental) {
+    throw CommandError{"--shuffle, --chunk and --lazy go with --incremental", 2};
+  }
+  const dataset::ReadOptions read{.class_column = a.class_column, .names_path = a.names};
+  auto train = dataset::ReadDataset(a.data, read);
+  if (!train.ok()) throw CommandError{std::string(train.status().message())};
+  if (train->instances.empty()) throw CommandError{a.data + ": no instances"};
+
+  const auto t0 = Clock::now();
+  iti::Inducer iti = Train(*train, a, *metric);
+  iti::Tree tree = iti.Snapshot();
+  const double train_ms = MillisSince(t0);
+  const iti::MemoryUsage mem = iti.Memory();
+
+  if (!a.quiet) {
+    std::printf("%s: %zu instances, %zu attributes, %zu classes\n", a.data.c_str(),
+                train->instances.size(), train->schema.num_attributes(),
+                train->schema.num_classes());
+    std::string mode = a.incremental ? absl::StrCat("incremental, chunks of ", a.chunk,
+                                                    a.shuffle_seed >= 0
+                                                        ? absl::StrCat(", shuffled (seed ",
+                                                                       a.shuffle_seed, ")")
+                                                        : ", file order",
+                                                    a.lazy ? ", lazy" : "")
+                                     : "batch";
+    std::printf("tree: %zu tests, %zu leaves, depth %zu (metric %s, %s)\n", tree.num_tests(),
+                tree.num_leaves(), tree.depth(), a.metric.c_str(), mode.c_str());
+    std::printf("trained in %.1f ms; memory %.1f MiB (%.0f bytes per instance)\n", train_ms,
+                static_cast<double>(mem.total()) / (1 << 20),
+                static_cast<double>(mem.total()) / static_cast<double>(train->instances.size()));
+    if (a.incremental) {
+      const iti::RestructureCounts& c = iti.Counts();
+      std::printf(
+          "restructuring: %llu test evaluations, %llu transpositions, %llu cut shifts, "
+          "%llu leaf splits, %llu collapses\n",
+          static_cast<unsigned long long>(c.test_evaluations),
+          static_cast<unsigned long long>(c.transpositions),
+          static_cast<unsigned long long>(c.cut_shifts),
+          static_cast<unsigned long long>(c.leaf_splits),
+          static_cast<unsigned long long>(c.collapses));
+    }
+  }
+  if (!a.tree_out.empty()) WriteTree(tree, a);
+  if (!a.test.empty()) {
+    auto test = dataset::ReadDataset(a.test, read, &train->schema);
+    if (!test.ok()) throw CommandError{std::string(test.status().message())};
+    Evaluate(tree, *test, a);
+  } else if (a.predictions) {
+    Evaluate(tree, *train, a);
+  }
+}
+
+}  // namespace
+
+void AddItiCommand(CLI::App& app) {
+  auto args = std::make_shared<ItiArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "iti",
+      "Train an ITI decision tree on DATA (.csv, .data with a C4.5 names file, or .arff), "
+      "optionally test it and write the tree.");
+  cmd->footer(
+      "Examples:\n"
+      "  oldexctl iti pima.data --test pima.test\n"
+      "  oldexctl iti stream.csv --class label --incremental --chunk 100 --tree-out tree.dot\n"
+      "  oldexctl iti train.arff --metric gain-ratio --tree-out tree.svg\n"
+      "The incremental tree equals the batch tree; --incremental shows it (and its cost).");
+  cmd->add_option("DATA", args->data, "training data file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--class", args->class_column,
+                  "CSV/ARFF: name of the class column (default: the last column)");
+  cmd->add_option("--names", args->names,
+                  "C4.5: the names file (default: STEM.names or 'names' beside DATA)");
+  auto* batch = cmd->add_flag("--batch", args->batch, "build the tree top-down at once (default)");
+  auto* inc = cmd->add_flag("--incremental", args->incremental,
+                            "add instances one at a time (or --chunk K at a time)");
+  batch->excludes(inc);
+  cmd->add_option("--shuffle", args->shuffle_seed, "with --incremental: shuffle with this seed")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--chunk", args->chunk,
+                  "with --incremental: instances per chunk; the tree is brought up to date "
+                  "after each chunk, as an OLDEX iteration does")
+      ->capture_default_str();
+  cmd->add_flag("--lazy", args->lazy, "with --incremental: restructure only when the tree is read");
+  cmd->add_option("--metric", args->metric, "ks (ITI 3.10's default), gain or gain-ratio")
+      ->check(CLI::IsMember({"ks", "gain", "gain-ratio"}))
+      ->capture_default_str();
+  cmd->add_option("--test", args->test, "test data: print accuracy and a confusion matrix")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--predictions", args->predictions,
+                "print one CSV line per test row (line, actual, predicted, probability)");
+  cmd->add_option("--tree-out", args->tree_out, "write the tree to FILE ('-' for stdout)");
+  cmd->add_option("--format", args->format,
+                  "tree format: text, json, dot, svg, png (svg/png need Graphviz; default: "
+                  "from --tree-out's extension, else text)")
+      ->check(CLI::IsMember({"text", "json", "dot", "svg", "png"}));
+  cmd->add_flag("-q,--quiet", args->quiet, "no summary or progress");
+  cmd->callback([args] {
+    try {
+      RunIti(*args);
+    } catch (const CommandError& e) {
+      std::fprintf(stderr, "oldexctl: error: %s\n", e.message.c_str());
+      std::fflush(stdout);
+      std::exit(e.exit_code);
+    }
+  });
+}
+
+}  // namespace oldex::oldexctl

@@ -1,0 +1,20 @@
+// oldexctl — the oldex admin CLI and offline tools.  `oldexctl --help` lists the commands.
+#include <cstdio>
+
+#include "CLI/CLI.hpp"
+#include "clients/oldexctl/iti_command.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "oldexctl: offline tools and administration for oldex (ITI decision trees and OLDEX "
+      "context delimiting)."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "oldexctl 0.1.0");
+  oldex::oldexctl::AddItiCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return 0;
+}
