@@ -231,7 +231,7 @@ std::vector<AttributeView> IncrementalTree::Views(const Node& n) const {
 std::optional<Test> IncrementalTree::Best(const Node& n) const {
   ++counts_.test_evaluations;
   const std::vector<AttributeView> views = Views(n);
-  return BestTest(n.counts, views, search_);
+  return BestTest(n.counts, views, search_, n.leaf ? nullptr : &n.test);
 }
 
 namespace {

@@ -8,6 +8,11 @@ namespace oldex::iti::internal {
 
 std::int64_t RoundMerit(double merit) { return std::llround(merit * kMeritScale); }
 
+namespace {
+double KsOfOrder(std::span<const std::pair<double, ClassId>> order, const std::uint32_t* x,
+                 const std::uint32_t* t);
+}  // namespace
+
 double KsDistance(const std::uint32_t* x, const std::uint32_t* t,
                   std::span<const ClassId> present) {
   const std::size_t m = present.size();
@@ -26,6 +31,15 @@ double KsDistance(const std::uint32_t* x, const std::uint32_t* t,
     order[i] = {p, c};
   }
   // Superclass A is every class up to the last gap that reaches the running maximum.
+  return KsOfOrder(order, x, t);
+}
+
+namespace {
+
+// KsOfOrder finishes KsDistance() for classes already in (p desc, class asc) order.
+double KsOfOrder(std::span<const std::pair<double, ClassId>> order, const std::uint32_t* x,
+                 const std::uint32_t* t) {
+  const std::size_t m = order.size();
   double max_gap = -1;
   std::size_t last_of_a = 0;
   for (std::size_t k = 0; k + 1 < m; ++k) {
@@ -46,6 +60,39 @@ double KsDistance(const std::uint32_t* x, const std::uint32_t* t,
   }
   return std::fabs(static_cast<double>(xa) / static_cast<double>(ta) -
                    static_cast<double>(xb) / static_cast<double>(tb));
+}
+
+}  // namespace
+
+double KsComplement(const std::uint32_t* n, const std::uint32_t* t,
+                    std::span<const ClassId> present, std::span<const ClassId> n_classes) {
+  if (present.size() < 2) return 0;
+  thread_local std::vector<std::pair<double, ClassId>> order;
+  thread_local std::vector<std::uint32_t> x;
+  order.clear();
+  x.resize(std::max<std::size_t>(x.size(), present.back() + 1));
+  std::size_t next = 0;  // walks n_classes alongside present (both in class order)
+  for (ClassId c : present) {
+    x[c] = t[c];
+    if (next < n_classes.size() && n_classes[next] == c) {
+      ++next;
+      continue;
+    }
+    order.emplace_back(1.0, c);  // t_c / t_c is exactly 1
+  }
+  const std::size_t ones = order.size();
+  for (ClassId c : n_classes) {
+    x[c] = t[c] - n[c];
+    const double p = static_cast<double>(x[c]) / static_cast<double>(t[c]);
+    std::size_t i = order.size();
+    order.emplace_back(p, c);
+    while (i > ones && order[i - 1].first < p) {
+      order[i] = order[i - 1];
+      --i;
+    }
+    order[i] = {p, c};
+  }
+  return KsOfOrder(order, x.data(), t);
 }
 
 KsGrowing::KsGrowing(const std::uint32_t* x, const std::uint32_t* t,
@@ -162,16 +209,15 @@ class Scorer {
   // Numeric, entropy metrics: L below the boundary.
   double NumericMerit(const std::uint32_t* left) { return EntropyMerit(left); }
 
-  // Numeric, KS: ks(G) for G = T - N(v(j)), `at` = N(v(j)), `single` = its only class if one.
+  // Numeric, KS: ks(G) for G = T - N(v(j)); `at` = N(v(j)), `at_classes` its classes.
   // With one class c at v(j), every other class has p = 1 and c is alone in superclass B, so
   // KsDistance() computes |1 - (T_c - N_c)/T_c|; this returns that same expression.
-  double KsAtValue(const std::uint32_t* at, std::optional<ClassId> single) {
-    if (single) {
-      const ClassId c = *single;
+  double KsAtValue(const std::uint32_t* at, std::span<const ClassId> at_classes) {
+    if (at_classes.size() == 1 && present_.size() >= 2) {
+      const ClassId c = at_classes[0];
       return std::fabs(1.0 - static_cast<double>(t_[c] - at[c]) / static_cast<double>(t_[c]));
     }
-    for (ClassId c : present_) right_[c] = t_[c] - at[c];
-    return KsDistance(right_.data(), t_.data(), present_);
+    return KsComplement(at, t_.data(), present_, at_classes);
   }
 
   // A binary partition given by its left counts (symbolic tests).
@@ -210,19 +256,41 @@ class Scorer {
 };
 
 // Bound on the KS merit of any boundary whose upper value v(j) lies in chunk `c`, given the
-// counts L0 below the chunk.  ks(X) never exceeds max p - min p (a difference of two weighted
-// means of the p's), L only grows across the chunk, and ks(G) <= max_c N_c(v)/T_c.
-double KsChunkBound(const NumericCounts::Chunk& c, const std::vector<std::uint32_t>& below,
-                    const Scorer& s) {
-  double lo = std::numeric_limits<double>::infinity(), hi = 0, g = 0;
-  const std::uint32_t* t = s.totals();
-  for (ClassId k : s.present()) {
-    const double tk = static_cast<double>(t[k]);
-    lo = std::min(lo, below[k] / tk);
-    hi = std::max(hi, (below[k] + c.class_totals[k]) / tk);
-    g = std::max(g, c.max_at_value[k] / tk);
+// counts `below` the chunk.  With p_c = L_c/T_c:
+//  - ks(L) = wavg_A(p) - wavg_B(p) (T-weighted means) for a partition of *all* present classes,
+//    so ks(L) <= M(p) = the largest such difference over partitions.  An optimal partition has
+//    no class of B above a class of A (moving or swapping one would gain), so M(p) is reached
+//    at a threshold of the p-sorted order: O(m log m) to compute.
+//  - Across the chunk, p_c(j) lies in [lo_c, hi_c] (L only grows); every wavg difference is
+//    linear in p with coefficients of total weight 2, so M(p(j)) <= M(hi) + max_c (hi_c - lo_c).
+//  - ks(G) <= max_c N_c(v)/T_c (its p's are 1 - N_c/T_c).
+// `inv_t` holds 1/T_c: the bound need not be bit-exact, the search allows a margin.
+double KsChunkBound(const NumericCounts::Chunk& c, const std::uint32_t* below,
+                    const std::vector<double>& inv_t, std::span<const ClassId> present,
+                    const std::uint32_t* t) {
+  thread_local std::vector<std::pair<double, double>> hi;  // (hi_c, T_c)
+  hi.clear();
+  double lo_min = std::numeric_limits<double>::infinity(), hi_max = 0, width = 0, g = 0;
+  double weight = 0, mass = 0;
+  for (ClassId k : present) {
+    const double l = below[k] * inv_t[k];
+    const double h = (below[k] + c.class_totals[k]) * inv_t[k];
+    lo_min = std::min(lo_min, l);
+    hi_max = std::max(hi_max, h);
+    width = std::max(width, h - l);
+    g = std::max(g, c.max_at_value[k] * inv_t[k]);
+    hi.emplace_back(h, static_cast<double>(t[k]));
+    weight += t[k];
+    mass += h * t[k];
   }
-  return (hi - lo) + g;
+  std::sort(hi.begin(), hi.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  double best = 0, wa = 0, ma = 0;
+  for (std::size_t i = 0; i + 1 < hi.size(); ++i) {
+    wa += hi[i].second;
+    ma += hi[i].first * hi[i].second;
+    best = std::max(best, ma / wa - (mass - ma) / (weight - wa));
+  }
+  return std::min(hi_max - lo_min, best + width) + g;
 }
 
 // The value groups of a numeric attribute are scanned chunk by chunk.  A boundary belongs to
@@ -249,10 +317,11 @@ PrevValue LastValueOf(const NumericCounts::Chunk& c) {
 }
 
 // ScanChunk scores every candidate boundary whose upper value is in `chunk`, updating `best`.
-void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t> left, PrevValue prev,
+void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& left, PrevValue prev,
                const AttributeView& a, std::size_t rank_base, Scorer& s,
                std::optional<Candidate>& best) {
   thread_local std::vector<std::uint32_t> at;
+  thread_local std::vector<ClassId> at_classes;
   at.assign(left.size(), 0);
   const bool ks = s.metric() == Metric::kKs;
   std::optional<KsGrowing> ks_left;
@@ -262,16 +331,16 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t> lef
   while (i < e.size()) {
     const double v = e[i].value;
     std::size_t j = i;
+    at_classes.clear();
     while (j < e.size() && e[j].value == v) {
       at[e[j].cls] = e[j].count;
+      at_classes.push_back(e[j].cls);
       ++j;
     }
     const bool single = j - i == 1;
     if (prev.exists && !(single && prev.single && prev.cls == e[i].cls)) {
       const double merit =
-          ks ? ks_left->Value() + s.KsAtValue(at.data(), single ? std::optional(e[i].cls)
-                                                                 : std::nullopt)
-             : s.NumericMerit(left.data());
+          ks ? ks_left->Value() + s.KsAtValue(at.data(), at_classes) : s.NumericMerit(left.data());
       const std::int64_t rounded = RoundMerit(merit);
       if (rounded > 0) {
         Candidate c;
@@ -295,12 +364,13 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t> lef
   }
 }
 
+// A numeric chunk still to scan: its bound and where its counts-below live.
 struct PendingChunk {
   double bound;
   const AttributeView* attribute;
   std::size_t chunk;
   std::size_t rank_base;
-  std::vector<std::uint32_t> below;
+  std::size_t below;  // offset into the search's prefix-count buffer
 };
 
 void SearchSymbolic(const AttributeView& a, Scorer& s, std::optional<Candidate>& best) {
@@ -335,46 +405,89 @@ void SearchSymbolic(const AttributeView& a, Scorer& s, std::optional<Candidate>&
 
 std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
                              std::span<const AttributeView> attributes,
-                             const SearchOptions& options) {
+                             const SearchOptions& options, const Test* hint) {
   if (IsPure(totals)) return std::nullopt;
   Scorer scorer(options.metric, totals);
   std::optional<Candidate> best;
   const bool prune = options.prune && options.metric == Metric::kKs;
+  const std::size_t k = totals.size();
+  std::vector<double> inv_t(k, 0);
+  for (ClassId c : scorer.present()) inv_t[c] = 1.0 / static_cast<double>(totals[c]);
 
-  // Every numeric chunk becomes a pending scan with its bound; symbolic attributes are small
-  // and scanned at once.
-  std::vector<PendingChunk> pending;
+  // Every numeric chunk becomes a pending scan with its bound and its counts below; symbolic
+  // attributes are small and scanned at once.
+  thread_local std::vector<std::uint32_t> below;
+  thread_local std::vector<PendingChunk> pending;
+  below.clear();
+  pending.clear();
   for (const AttributeView& a : attributes) {
     if (a.kind == AttributeKind::kSymbolic) {
       SearchSymbolic(a, scorer, best);
       continue;
     }
-    std::vector<std::uint32_t> below(totals.size(), 0);
-    std::size_t rank_base = 0;
     const auto& chunks = a.numeric->chunks();
-    for (std::size_t ci = 0; ci < chunks.size(); ++ci) {
-      const double bound =
-          prune ? KsChunkBound(chunks[ci], below, scorer) : std::numeric_limits<double>::infinity();
-      pending.push_back({bound, &a, ci, rank_base, below});
-      for (std::size_t k = 0; k < below.size(); ++k) below[k] += chunks[ci].class_totals[k];
+    std::size_t rank_base = 0;
+    std::size_t at = below.size();
+    below.resize(below.size() + k * chunks.size(), 0);
+    for (std::size_t ci = 0; ci < chunks.size(); ++ci, at += k) {
+      if (ci > 0) {
+        for (std::size_t c = 0; c < k; ++c) {
+          below[at + c] = below[at - k + c] + chunks[ci - 1].class_totals[c];
+        }
+      }
+      const double bound = prune ? KsChunkBound(chunks[ci], &below[at], inv_t, scorer.present(),
+                                              totals.data())
+                                 : std::numeric_limits<double>::infinity();
+      pending.push_back({bound, &a, ci, rank_base, at});
       rank_base += chunks[ci].entries.size();
     }
   }
-  // Most promising first, so the best merit rises fast and the rest are skipped.  A chunk is
-  // skipped only when its bound rounds strictly below the best rounded merit found, so ties
-  // (which the name and cut order settle) are always scanned.
-  if (prune) {
-    std::stable_sort(pending.begin(), pending.end(),
-                     [](const PendingChunk& x, const PendingChunk& y) { return x.bound > y.bound; });
-  }
-  for (PendingChunk& p : pending) {
-    if (prune && best && p.bound * kMeritScale + 1e-6 < static_cast<double>(best->rounded) - 0.5) {
-      break;  // sorted by bound: no later chunk can do better
-    }
+  std::vector<std::uint32_t> left(k);
+  auto scan = [&](const PendingChunk& p) {
     const auto& chunks = p.attribute->numeric->chunks();
     PrevValue prev;
     if (p.chunk > 0) prev = LastValueOf(chunks[p.chunk - 1]);
-    ScanChunk(chunks[p.chunk], std::move(p.below), prev, *p.attribute, p.rank_base, scorer, best);
+    left.assign(below.begin() + static_cast<std::ptrdiff_t>(p.below),
+                below.begin() + static_cast<std::ptrdiff_t>(p.below + k));
+    ScanChunk(chunks[p.chunk], left, prev, *p.attribute, p.rank_base, scorer, best);
+  };
+  // A chunk is skipped only when its bound rounds strictly below the best rounded merit found,
+  // so ties (which the name and cut order settle) are always scanned.  The margin covers the
+  // bound's own rounding error, which is far below 1e-11.
+  auto hopeless = [&](const PendingChunk& p) {
+    return prune && best && p.bound * kMeritScale + 1e-6 < static_cast<double>(best->rounded) - 0.5;
+  };
+  if (!prune) {
+    for (const PendingChunk& p : pending) scan(p);
+  } else {
+    // Scan the hint's chunk first: the old best is usually close to the new one, so the
+    // threshold starts high and most chunks are dropped unsorted.
+    std::size_t hinted = pending.size();
+    if (hint && hint->kind == AttributeKind::kNumeric) {
+      for (std::size_t i = 0; i < pending.size(); ++i) {
+        const PendingChunk& p = pending[i];
+        if (p.attribute->slot != hint->attribute) continue;
+        const auto& e = p.attribute->numeric->chunks()[p.chunk].entries;
+        if (e.back().value > hint->cut || i + 1 == pending.size() ||
+            pending[i + 1].attribute != p.attribute) {
+          hinted = i;
+          break;
+        }
+      }
+    }
+    if (hinted < pending.size()) scan(pending[hinted]);
+    std::vector<const PendingChunk*> order;
+    for (std::size_t i = 0; i < pending.size(); ++i) {
+      if (i != hinted && !hopeless(pending[i])) order.push_back(&pending[i]);
+    }
+    // Most promising first, so the best merit rises fast and the rest are skipped.
+    std::sort(order.begin(), order.end(), [](const PendingChunk* x, const PendingChunk* y) {
+      return x->bound > y->bound || (x->bound == y->bound && x < y);
+    });
+    for (const PendingChunk* p : order) {
+      if (hopeless(*p)) break;  // sorted by bound: no later chunk can do better
+      scan(*p);
+    }
   }
   if (!best) return std::nullopt;
   return best->test;

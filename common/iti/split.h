@@ -23,6 +23,12 @@ std::int64_t RoundMerit(double merit);
 double KsDistance(const std::uint32_t* x, const std::uint32_t* t,
                   std::span<const ClassId> present);
 
+// KsComplement is KsDistance(t - n, t, present) for a sparse n: `n_classes` lists the classes
+// with n > 0, in class order.  Every other class has p = 1 exactly and leads the order, so only
+// the listed classes are sorted; the result is bit-identical to KsDistance().
+double KsComplement(const std::uint32_t* n, const std::uint32_t* t,
+                    std::span<const ClassId> present, std::span<const ClassId> n_classes);
+
 // KsGrowing is KsDistance(x, t, present) for an x that only grows, kept up to date as it does:
 // the classes stay ordered by (p descending, class ascending), the very order the stable sort
 // gives, so Value() is bit-identical to KsDistance() at every step.
@@ -68,8 +74,10 @@ bool IsPure(std::span<const std::uint32_t> counts);
 // or nothing when the node is pure or no test has merit > 0.  Ties: greater rounded merit,
 // then the lexicographically smaller attribute name, then the lower cut (or the symbol whose
 // name sorts first).
+// `hint` (optional) is a test likely to be near the best, e.g. the one installed before the
+// node's counts changed; it only orders the search and never changes its result.
 std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
                              std::span<const AttributeView> attributes,
-                             const SearchOptions& options);
+                             const SearchOptions& options, const Test* hint = nullptr);
 
 }  // namespace oldex::iti::internal

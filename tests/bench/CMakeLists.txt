@@ -1,1 +1,22 @@
+find_package(benchmark REQUIRED)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
+# The data the issue's figures are measured on: shared/bench/gen_paperlike.py STEM N SEED.
+set(OLDEX_BENCH_DATA ${CMAKE_CURRENT_BINARY_DIR}/data)
+set(OLDEX_GEN ${PROJECT_SOURCE_DIR}/../shared/bench/gen_paperlike.py)
+set(bench_files "")
+foreach(n 1000 10000 100000)
+  add_custom_command(
+    OUTPUT ${OLDEX_BENCH_DATA}/paper${n}.data
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${OLDEX_BENCH_DATA}
+    COMMAND ${Python3_EXECUTABLE} ${OLDEX_GEN} ${OLDEX_BENCH_DATA}/paper${n} ${n} 1
+    DEPENDS ${OLDEX_GEN}
+    COMMENT "Generating benchmark data: ${n} instances")
+  list(APPEND bench_files ${OLDEX_BENCH_DATA}/paper${n}.data)
+endforeach()
+add_custom_target(bench_data DEPENDS ${bench_files})
+
+oldex_executable(iti_bench SOURCES iti_bench.cc
+  DEPS oldex_iti oldex_dataset benchmark::benchmark)
+target_compile_definitions(iti_bench PRIVATE OLDEX_BENCH_DATA="${OLDEX_BENCH_DATA}")
+add_dependencies(iti_bench bench_data)

@@ -58,6 +58,28 @@ TEST(KsGrowing, IsBitIdenticalToKsDistanceAtEveryStep) {
   }
 }
 
+TEST(KsComplement, IsBitIdenticalToKsDistanceOfTheComplement) {
+  std::mt19937_64 rng(23);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const std::size_t k = 2 + rng() % 11;
+    std::vector<std::uint32_t> t(k), n(k, 0), g(k);
+    std::vector<ClassId> present, n_classes;
+    for (std::size_t c = 0; c < k; ++c) {
+      t[c] = trial % 7 == 0 && c == 0 ? 0 : 1 + static_cast<std::uint32_t>(rng() % 9);
+      if (!t[c]) continue;
+      present.push_back(static_cast<ClassId>(c));
+      if (rng() % 3 == 0) {
+        n[c] = 1 + static_cast<std::uint32_t>(rng() % t[c]);
+        n_classes.push_back(static_cast<ClassId>(c));
+      }
+    }
+    for (std::size_t c = 0; c < k; ++c) g[c] = t[c] - n[c];
+    ASSERT_EQ(KsComplement(n.data(), t.data(), present, n_classes),
+              KsDistance(g.data(), t.data(), present))
+        << trial;
+  }
+}
+
 TEST(RoundMerit, RoundsToFiveDecimalsHalfAwayFromZero) {
   EXPECT_EQ(RoundMerit(0.123455), 12346);
   EXPECT_EQ(RoundMerit(0.1234549), 12345);
