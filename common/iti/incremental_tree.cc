@@ -72,6 +72,8 @@ std::unique_ptr<Node> CloneNode(const Node& n) {
   c->stale = n.stale;
   c->leaf = n.leaf;
   c->instances = n.instances;
+  c->sorted = n.sorted;
+  c->pending = n.pending;
   c->test = n.test;
   c->numeric = n.numeric;
   c->symbolic = n.symbolic;
@@ -118,7 +120,10 @@ std::uint32_t IncrementalTree::AddSlot(const Attribute& attribute) {
   store_.AddSlot();
   // Every stored instance has the new attribute missing: no counts change, no test changes.
   ForEachNode(*root_, [&](Node& n) {
-    if (n.leaf) return;
+    if (n.leaf) {
+      if (!n.sorted.empty()) n.sorted.emplace_back();  // no instance has a value for it
+      return;
+    }
     n.numeric.emplace_back(num_classes_);
     n.symbolic.emplace_back(num_classes_);
   });
@@ -144,7 +149,10 @@ bool MarkTestingSlot(Node& n, std::uint32_t slot) {
 void IncrementalTree::DeactivateSlot(std::uint32_t slot) {
   slots_[slot].active = false;
   ForEachNode(*root_, [&](Node& n) {
-    if (n.leaf) return;
+    if (n.leaf) {
+      if (!n.sorted.empty()) std::vector<InstanceId>().swap(n.sorted[slot]);
+      return;
+    }
     n.numeric[slot] = NumericCounts(num_classes_);
     n.symbolic[slot] = SymbolicCounts(num_classes_);
   });
@@ -204,14 +212,15 @@ void IncrementalTree::Route(Node* n, InstanceId id, int delta) {
     }
     n = Holds(n->test, id) ? n->left.get() : n->right.get();
   }
-  n->sorted.clear();
   if (delta > 0) {
     n->instances.push_back(id);
+    if (!n->sorted.empty()) n->pending.push_back(id);
   } else {
     auto it = std::find(n->instances.begin(), n->instances.end(), id);
     assert(it != n->instances.end());
     *it = n->instances.back();
     n->instances.pop_back();
+    ForgetSorted(*n, id);
   }
 }
 
@@ -300,18 +309,59 @@ void IncrementalTree::StatsFromSorted(std::span<const InstanceId> ids,
   }
 }
 
-void IncrementalTree::LeafStats(Node& n, Node& out) const {
-  if (n.sorted.empty()) n.sorted = SortedBySlot(n.instances);
-  StatsFromSorted(n.instances, n.sorted, out);
+namespace {
+
+bool KeyLess(const InstanceStore& store, std::uint32_t slot, InstanceId a, InstanceId b) {
+  const double va = store.Value(slot, a), vb = store.Value(slot, b);
+  return va < vb || (va == vb && store.Label(a) < store.Label(b));
 }
 
-void IncrementalTree::ReleaseSorted(Node& n) {
-  if (n.leaf) {
-    std::vector<std::vector<InstanceId>>().swap(n.sorted);
+}  // namespace
+
+void IncrementalTree::EnsureSorted(Node& n) const {
+  if (n.sorted.empty()) {
+    n.sorted = SortedBySlot(n.instances);
+    n.pending.clear();
     return;
   }
-  ReleaseSorted(*n.left);
-  ReleaseSorted(*n.right);
+  if (n.pending.empty()) return;
+  // Sort the few new instances and merge them in: O(m) per attribute, not O(m log m).
+  std::vector<std::vector<InstanceId>> fresh = SortedBySlot(n.pending);
+  std::vector<InstanceId> merged;
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (fresh[s].empty()) continue;
+    merged.resize(n.sorted[s].size() + fresh[s].size());
+    std::merge(n.sorted[s].begin(), n.sorted[s].end(), fresh[s].begin(), fresh[s].end(),
+               merged.begin(),
+               [&](InstanceId a, InstanceId b) { return KeyLess(store_, s, a, b); });
+    n.sorted[s].swap(merged);
+  }
+  n.pending.clear();
+}
+
+void IncrementalTree::ForgetSorted(Node& leaf, InstanceId id) const {
+  if (leaf.sorted.empty()) return;
+  auto p = std::find(leaf.pending.begin(), leaf.pending.end(), id);
+  if (p != leaf.pending.end()) {
+    *p = leaf.pending.back();
+    leaf.pending.pop_back();
+    return;
+  }
+  for (std::uint32_t s = 0; s < leaf.sorted.size(); ++s) {
+    std::vector<InstanceId>& v = leaf.sorted[s];
+    if (v.empty() || IsMissing(store_.Value(s, id))) continue;
+    auto it = std::lower_bound(v.begin(), v.end(), id, [&](InstanceId a, InstanceId b) {
+      return KeyLess(store_, s, a, b);
+    });
+    while (it != v.end() && *it != id) ++it;  // past equal keys to the instance itself
+    assert(it != v.end());
+    v.erase(it);
+  }
+}
+
+void IncrementalTree::LeafStats(Node& n, Node& out) const {
+  EnsureSorted(n);
+  StatsFromSorted(n.instances, n.sorted, out);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -326,13 +376,15 @@ void IncrementalTree::Rebuild() {
   BuildSubtree(*root_, std::move(ids));
 }
 
-void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids) {
+void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids,
+                               std::vector<std::vector<InstanceId>> sorted) {
   n.leaf = true;
   n.stale = false;
   n.counts.assign(num_classes_, 0);
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
   n.instances = std::move(ids);
-  n.sorted.clear();
+  n.sorted = std::move(sorted);
+  n.pending.clear();
   n.left.reset();
   n.right.reset();
   std::vector<NumericCounts>().swap(n.numeric);
@@ -342,9 +394,7 @@ void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids) {
 void IncrementalTree::BuildSubtree(Node& n, std::vector<InstanceId> ids) {
   // Sort once per numeric attribute here; below, children inherit sorted lists by stable
   // partition, so the build costs O(n · attributes · depth) after this sort.
-  std::vector<std::vector<InstanceId>> sorted =
-      n.leaf && !n.sorted.empty() ? std::move(n.sorted) : SortedBySlot(ids);
-  n.sorted.clear();
+  std::vector<std::vector<InstanceId>> sorted = SortedBySlot(ids);
   BuildSorted(n, std::move(ids), std::move(sorted));
 }
 
@@ -352,10 +402,11 @@ void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids,
                                   std::vector<std::vector<InstanceId>> sorted) {
   n.counts.assign(num_classes_, 0);
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
-  if (IsPure(n.counts)) return MakeLeaf(n, std::move(ids));
+  // A leaf keeps the sorted lists it was built from (see Node::sorted).
+  if (IsPure(n.counts)) return MakeLeaf(n, std::move(ids), std::move(sorted));
   StatsFromSorted(ids, sorted, n);
   const std::optional<Test> best = Best(n);
-  if (!best) return MakeLeaf(n, std::move(ids));
+  if (!best) return MakeLeaf(n, std::move(ids), std::move(sorted));
   n.leaf = false;
   n.stale = false;
   n.test = *best;
@@ -379,13 +430,24 @@ void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids,
   BuildSorted(*n.right, std::move(right_ids), std::move(right_sorted));
 }
 
-void IncrementalTree::CollectInstances(Node& n, std::vector<InstanceId>& out) {
-  if (n.leaf) {
-    out.insert(out.end(), n.instances.begin(), n.instances.end());
-    return;
+void IncrementalTree::Collapse(Node& n) {
+  if (n.leaf) return;
+  Collapse(*n.left);
+  Collapse(*n.right);
+  Node& l = *n.left;
+  Node& r = *n.right;
+  EnsureSorted(l);
+  EnsureSorted(r);
+  std::vector<InstanceId> ids = std::move(l.instances);
+  ids.insert(ids.end(), r.instances.begin(), r.instances.end());
+  std::vector<std::vector<InstanceId>> sorted(slots_.size());
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    sorted[s].resize(l.sorted[s].size() + r.sorted[s].size());
+    std::merge(l.sorted[s].begin(), l.sorted[s].end(), r.sorted[s].begin(), r.sorted[s].end(),
+               sorted[s].begin(),
+               [&](InstanceId a, InstanceId b) { return KeyLess(store_, s, a, b); });
   }
-  CollectInstances(*n.left, out);
-  CollectInstances(*n.right, out);
+  MakeLeaf(n, std::move(ids), std::move(sorted));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -393,7 +455,6 @@ void IncrementalTree::CollectInstances(Node& n, std::vector<InstanceId>& out) {
 
 void IncrementalTree::EnsureBest() {
   EnsureBest(*root_);
-  ReleaseSorted(*root_);
 }
 
 void IncrementalTree::EnsureBest(Node& n) {
@@ -403,16 +464,18 @@ void IncrementalTree::EnsureBest(Node& n) {
       n.stale = false;
     } else {
       ++counts_.leaf_splits;
-      BuildSubtree(n, std::move(n.instances));  // an impure leaf splits as a batch build would
+      // An impure leaf grows a subtree as a batch build would, from its own sorted lists.
+      EnsureSorted(n);
+      std::vector<InstanceId> ids = std::move(n.instances);
+      std::vector<std::vector<InstanceId>> sorted = std::move(n.sorted);
+      BuildSorted(n, std::move(ids), std::move(sorted));
     }
     return;
   }
   const std::optional<Test> best = Best(n);
   if (!best) {  // pure, or no test with merit > 0: the subtree collapses to a leaf
-    std::vector<InstanceId> ids;
-    CollectInstances(n, ids);
     ++counts_.collapses;
-    return MakeLeaf(n, std::move(ids));
+    return Collapse(n);
   }
   if (!best->SameSplit(n.test) && !ShiftCut(n, *best)) InstallTest(n, *best);
   n.test = *best;
@@ -483,7 +546,7 @@ void IncrementalTree::SplitLeaf(Node& n, const Test& t) {
     to.instances.push_back(id);
     ++to.counts[store_.Label(id)];
   }
-  if (n.sorted.empty()) n.sorted = SortedBySlot(n.instances);
+  EnsureSorted(n);
   left->sorted.resize(slots_.size());
   right->sorted.resize(slots_.size());
   for (std::size_t s = 0; s < slots_.size(); ++s) {
@@ -492,6 +555,7 @@ void IncrementalTree::SplitLeaf(Node& n, const Test& t) {
   left->stale = right->stale = true;
   std::vector<InstanceId>().swap(n.instances);
   std::vector<std::vector<InstanceId>>().swap(n.sorted);
+  n.pending.clear();
   n.leaf = false;
   n.test = t;
   n.left = std::move(left);
@@ -561,7 +625,8 @@ MemoryUsage IncrementalTree::Memory() const {
     const Node* n = todo.back();
     todo.pop_back();
     m.nodes += sizeof(Node) + n->counts.capacity() * sizeof(std::uint32_t) +
-               n->instances.capacity() * sizeof(InstanceId);
+               (n->instances.capacity() + n->pending.capacity()) * sizeof(InstanceId);
+    for (const auto& v : n->sorted) m.nodes += v.capacity() * sizeof(InstanceId);
     m.statistics += (n->numeric.capacity() * sizeof(NumericCounts)) +
                     (n->symbolic.capacity() * sizeof(SymbolicCounts));
     for (const auto& c : n->numeric) m.statistics += c.bytes();

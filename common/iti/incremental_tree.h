@@ -62,10 +62,11 @@ struct Node {
   bool stale = true;
   bool leaf = true;
   std::vector<InstanceId> instances;  // leaves only
-  // Leaves only, and only during a restructuring pass: per slot, the leaf's instances with a
-  // present value sorted by (value, class).  Splitting a leaf partitions these instead of
-  // sorting again; EnsureBest() releases them when it ends, and Route() drops a stale one.
+  // Leaves only: per slot, the leaf's instances with a present value, sorted by (value, class),
+  // or empty when not made yet.  `pending` are instances added since, not yet merged in.
+  // Splitting a leaf and computing its statistics use these instead of sorting again.
   std::vector<std::vector<InstanceId>> sorted;
+  std::vector<InstanceId> pending;
   Test test;                          // decision nodes only; test.attribute is a slot
   std::unique_ptr<Node> left, right;  // decision nodes only
   // Decision nodes only, per slot (empty for inactive slots):
@@ -109,16 +110,20 @@ class IncrementalTree {
   void Route(Node* n, InstanceId id, int delta);
   // SortedBySlot sorts `ids` by (value, class) for every active numeric slot.
   std::vector<std::vector<InstanceId>> SortedBySlot(std::span<const InstanceId> ids) const;
-  // LeafStats fills `out` with the statistics of leaf `n`, caching its sorted lists.
+  // EnsureSorted brings leaf `n`'s sorted lists up to date.
+  void EnsureSorted(Node& n) const;
+  void ForgetSorted(Node& leaf, InstanceId id) const;
+  // LeafStats fills `out` with the statistics of leaf `n`.
   void LeafStats(Node& n, Node& out) const;
   void StatsFromSorted(std::span<const InstanceId> ids,
                        const std::vector<std::vector<InstanceId>>& sorted, Node& out) const;
-  void ReleaseSorted(Node& n);
   void BuildSubtree(Node& n, std::vector<InstanceId> ids);
   void BuildSorted(Node& n, std::vector<InstanceId> ids,
                    std::vector<std::vector<InstanceId>> sorted);
-  void MakeLeaf(Node& n, std::vector<InstanceId> ids);
-  void CollectInstances(Node& n, std::vector<InstanceId>& out);
+  void MakeLeaf(Node& n, std::vector<InstanceId> ids,
+                std::vector<std::vector<InstanceId>> sorted = {});
+  // Collapse turns a subtree into one leaf, merging its leaves' sorted lists.
+  void Collapse(Node& n);
   void EnsureBest(Node& n);
   void InstallTest(Node& n, const Test& t);
   bool ShiftCut(Node& n, const Test& t);

@@ -265,33 +265,58 @@ class Scorer {
 //    linear in p with coefficients of total weight 2, so M(p(j)) <= M(hi) + max_c (hi_c - lo_c).
 //  - ks(G) <= max_c N_c(v)/T_c (its p's are 1 - N_c/T_c).
 // `inv_t` holds 1/T_c: the bound need not be bit-exact, the search allows a margin.
-double KsChunkBound(const NumericCounts::Chunk& c, const std::uint32_t* below,
-                    const std::vector<double>& inv_t, std::span<const ClassId> present,
-                    const std::uint32_t* t) {
-  thread_local std::vector<std::pair<double, double>> hi;  // (hi_c, T_c)
-  hi.clear();
-  double lo_min = std::numeric_limits<double>::infinity(), hi_max = 0, width = 0, g = 0;
-  double weight = 0, mass = 0;
-  for (ClassId k : present) {
-    const double l = below[k] * inv_t[k];
-    const double h = (below[k] + c.class_totals[k]) * inv_t[k];
-    lo_min = std::min(lo_min, l);
-    hi_max = std::max(hi_max, h);
-    width = std::max(width, h - l);
-    g = std::max(g, c.max_at_value[k] * inv_t[k]);
-    hi.emplace_back(h, static_cast<double>(t[k]));
-    weight += t[k];
-    mass += h * t[k];
+class KsChunkBound {
+ public:
+  KsChunkBound(std::span<const std::uint32_t> totals, std::span<const ClassId> present)
+      : t_(totals), present_(present), inv_t_(totals.size(), 0) {
+    for (ClassId c : present) {
+      inv_t_[c] = 1.0 / static_cast<double>(totals[c]);
+      weight_ += totals[c];
+    }
   }
-  std::sort(hi.begin(), hi.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-  double best = 0, wa = 0, ma = 0;
-  for (std::size_t i = 0; i + 1 < hi.size(); ++i) {
-    wa += hi[i].second;
-    ma += hi[i].first * hi[i].second;
-    best = std::max(best, ma / wa - (mass - ma) / (weight - wa));
+
+  // Simple is the max - min bound; at least Tight().
+  double Simple(const NumericCounts::Chunk& c, const std::uint32_t* below) const {
+    double lo = std::numeric_limits<double>::infinity(), hi = 0, g = 0;
+    for (ClassId k : present_) {
+      const double b = below[k] * inv_t_[k];
+      lo = std::min(lo, b);
+      hi = std::max(hi, b + c.class_totals[k] * inv_t_[k]);
+      g = std::max(g, c.max_at_value[k] * inv_t_[k]);
+    }
+    return (hi - lo) + g;
   }
-  return std::min(hi_max - lo_min, best + width) + g;
-}
+
+  // Tight is M(hi) + width + g as explained above.
+  double Tight(const NumericCounts::Chunk& c, const std::uint32_t* below) {
+    hi_.clear();
+    double width = 0, g = 0, mass = 0;
+    for (ClassId k : present_) {
+      const double l = below[k] * inv_t_[k];
+      const double h = (below[k] + c.class_totals[k]) * inv_t_[k];
+      width = std::max(width, h - l);
+      g = std::max(g, c.max_at_value[k] * inv_t_[k]);
+      hi_.emplace_back(h, static_cast<double>(t_[k]));
+      mass += h * t_[k];
+    }
+    std::sort(hi_.begin(), hi_.end(),
+              [](const auto& a, const auto& b) { return a.first > b.first; });
+    double best = 0, wa = 0, ma = 0;
+    for (std::size_t i = 0; i + 1 < hi_.size(); ++i) {
+      wa += hi_[i].second;
+      ma += hi_[i].first * hi_[i].second;
+      best = std::max(best, ma / wa - (mass - ma) / (weight_ - wa));
+    }
+    return best + width + g;
+  }
+
+ private:
+  std::span<const std::uint32_t> t_;
+  std::span<const ClassId> present_;
+  std::vector<double> inv_t_;
+  double weight_ = 0;
+  std::vector<std::pair<double, double>> hi_;  // (hi_c, T_c)
+};
 
 // The value groups of a numeric attribute are scanned chunk by chunk.  A boundary belongs to
 // the chunk holding its upper value; to score a chunk's first boundary the scan needs the
@@ -411,8 +436,7 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
   std::optional<Candidate> best;
   const bool prune = options.prune && options.metric == Metric::kKs;
   const std::size_t k = totals.size();
-  std::vector<double> inv_t(k, 0);
-  for (ClassId c : scorer.present()) inv_t[c] = 1.0 / static_cast<double>(totals[c]);
+  KsChunkBound bounds(totals, scorer.present());
 
   // Every numeric chunk becomes a pending scan with its bound and its counts below; symbolic
   // attributes are small and scanned at once.
@@ -435,9 +459,8 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
           below[at + c] = below[at - k + c] + chunks[ci - 1].class_totals[c];
         }
       }
-      const double bound = prune ? KsChunkBound(chunks[ci], &below[at], inv_t, scorer.present(),
-                                              totals.data())
-                                 : std::numeric_limits<double>::infinity();
+      const double bound =
+          prune ? bounds.Simple(chunks[ci], &below[at]) : std::numeric_limits<double>::infinity();
       pending.push_back({bound, &a, ci, rank_base, at});
       rank_base += chunks[ci].entries.size();
     }
@@ -476,9 +499,14 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
       }
     }
     if (hinted < pending.size()) scan(pending[hinted]);
+    // The tight bound costs a small sort; only chunks the simple bound keeps get it.
     std::vector<const PendingChunk*> order;
     for (std::size_t i = 0; i < pending.size(); ++i) {
-      if (i != hinted && !hopeless(pending[i])) order.push_back(&pending[i]);
+      PendingChunk& p = pending[i];
+      if (i == hinted || hopeless(p)) continue;
+      p.bound = std::min(p.bound, bounds.Tight(p.attribute->numeric->chunks()[p.chunk],
+                                               &below[p.below]));
+      if (!hopeless(p)) order.push_back(&p);
     }
     // Most promising first, so the best merit rises fast and the rest are skipped.
     std::sort(order.begin(), order.end(), [](const PendingChunk* x, const PendingChunk* y) {

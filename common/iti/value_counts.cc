@@ -35,6 +35,12 @@ void NumericCounts::AppendChunks(NumericCounts& out, std::vector<ValueClassCount
     out.chunks_.push_back(std::move(c));
     i = end;
   }
+  out.SyncLast();
+}
+
+void NumericCounts::SyncLast() {
+  last_.resize(chunks_.size());
+  for (std::size_t i = 0; i < chunks_.size(); ++i) last_[i] = chunks_[i].entries.back().value;
 }
 
 NumericCounts NumericCounts::Merge(const NumericCounts& a, const NumericCounts& b) {
@@ -58,10 +64,9 @@ NumericCounts NumericCounts::Merge(const NumericCounts& a, const NumericCounts& 
 
 std::size_t NumericCounts::ChunkFor(double value) const {
   // The first chunk whose last value is >= value; else the last chunk.
-  auto it = std::lower_bound(chunks_.begin(), chunks_.end(), value,
-                             [](const Chunk& c, double v) { return c.entries.back().value < v; });
-  if (it == chunks_.end()) return chunks_.size() - 1;
-  return static_cast<std::size_t>(it - chunks_.begin());
+  auto it = std::lower_bound(last_.begin(), last_.end(), value);
+  if (it == last_.end()) return chunks_.size() - 1;
+  return static_cast<std::size_t>(it - last_.begin());
 }
 
 void NumericCounts::Summarise(Chunk& c) const {
@@ -79,6 +84,7 @@ void NumericCounts::Add(double value, ClassId cls) {
     c.entries.push_back({value, cls, 1});
     Summarise(c);
     chunks_.push_back(std::move(c));
+    SyncLast();
     return;
   }
   const std::size_t ci = ChunkFor(value);
@@ -94,6 +100,7 @@ void NumericCounts::Add(double value, ClassId cls) {
   }
   c.class_totals[cls] += 1;
   c.max_at_value[cls] = std::max(c.max_at_value[cls], now);
+  last_[ci] = c.entries.back().value;
   SplitIfLarge(ci);
 }
 
@@ -110,14 +117,18 @@ void NumericCounts::Remove(double value, ClassId cls) {
   c.class_totals[cls] -= 1;
   if (c.entries.empty()) {
     chunks_.erase(chunks_.begin() + static_cast<std::ptrdiff_t>(ci));
+    last_.erase(last_.begin() + static_cast<std::ptrdiff_t>(ci));
     return;
   }
+  last_[ci] = c.entries.back().value;
   if (was_max) Summarise(c);
   // Keep chunks from thinning out: fold a small chunk into its right neighbour.
   if (c.entries.size() < kChunkTarget / 4 && ci + 1 < chunks_.size()) {
     Chunk& next = chunks_[ci + 1];
     c.entries.insert(c.entries.end(), next.entries.begin(), next.entries.end());
     chunks_.erase(chunks_.begin() + static_cast<std::ptrdiff_t>(ci) + 1);
+    last_.erase(last_.begin() + static_cast<std::ptrdiff_t>(ci) + 1);
+    last_[ci] = chunks_[ci].entries.back().value;
     Summarise(chunks_[ci]);
     SplitIfLarge(ci);
   }
@@ -142,6 +153,8 @@ void NumericCounts::SplitIfLarge(std::size_t i) {
   chunks_[i].entries = std::move(entries);
   Summarise(chunks_[i]);
   Summarise(hi);
+  last_.insert(last_.begin() + static_cast<std::ptrdiff_t>(i) + 1, hi.entries.back().value);
+  last_[i] = chunks_[i].entries.back().value;
   chunks_.insert(chunks_.begin() + static_cast<std::ptrdiff_t>(i) + 1, std::move(hi));
 }
 
@@ -164,7 +177,7 @@ std::size_t NumericCounts::num_entries() const {
 }
 
 std::size_t NumericCounts::bytes() const {
-  std::size_t b = chunks_.capacity() * sizeof(Chunk);
+  std::size_t b = chunks_.capacity() * sizeof(Chunk) + last_.capacity() * sizeof(double);
   for (const Chunk& c : chunks_) {
     b += c.entries.capacity() * sizeof(ValueClassCount) +
          (c.class_totals.capacity() + c.max_at_value.capacity()) * sizeof(std::uint32_t);

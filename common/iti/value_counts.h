@@ -63,8 +63,12 @@ class NumericCounts {
   void SplitIfLarge(std::size_t i);
   static void AppendChunks(NumericCounts& out, std::vector<ValueClassCount>& run);
 
+  // SyncLast refreshes last_ after chunks_ changed shape (or a chunk's last value changed).
+  void SyncLast();
+
   std::size_t num_classes_ = 0;
   std::vector<Chunk> chunks_;
+  std::vector<double> last_;  // last_[i] = chunks_[i].entries.back().value, for ChunkFor()
 };
 
 // SymbolicCounts holds, per symbol, the class counts of the instances with that symbol.
