@@ -149,8 +149,9 @@ void Evaluate(const iti::Tree& tree, const dataset::Dataset& test, const ItiArgs
     }
   }
   const double n = static_cast<double>(test.instances.size());
-  std::printf("accuracy: %.2f%% (%zu of %zu) on %s\n", n ? 100.0 * static_cast<double>(right) / n : 0.0,
-              right, test.instances.size(), a.test.empty() ? a.data.c_str() : a.test.c_str());
+  std::printf("accuracy: %.2f%% (%zu of %zu) on %s\n",
+              n ? 100.0 * static_cast<double>(right) / n : 0.0, right, test.instances.size(),
+              a.test.empty() ? a.data.c_str() : a.test.c_str());
   std::size_t width = 9;
   for (const std::string& c : classes) width = std::max(width, c.size() + 1);
   std::printf("confusion (rows: actual, columns: predicted)\n%*s", static_cast<int>(width), "");
@@ -187,13 +188,13 @@ void RunIti(const ItiArgs& a) {
     std::printf("%s: %zu instances, %zu attributes, %zu classes\n", a.data.c_str(),
                 train->instances.size(), train->schema.num_attributes(),
                 train->schema.num_classes());
-    std::string mode = a.incremental ? absl::StrCat("incremental, chunks of ", a.chunk,
-                                                    a.shuffle_seed >= 0
-                                                        ? absl::StrCat(", shuffled (seed ",
-                                                                       a.shuffle_seed, ")")
-                                                        : ", file order",
-                                                    a.lazy ? ", lazy" : "")
-                                     : "batch";
+    std::string mode =
+        a.incremental ? absl::StrCat("incremental, chunks of ", a.chunk,
+                                     a.shuffle_seed >= 0
+                                         ? absl::StrCat(", shuffled (seed ", a.shuffle_seed, ")")
+                                         : ", file order",
+                                     a.lazy ? ", lazy" : "")
+                      : "batch";
     std::printf("tree: %zu tests, %zu leaves, depth %zu (metric %s, %s)\n", tree.num_tests(),
                 tree.num_leaves(), tree.depth(), a.metric.c_str(), mode.c_str());
     std::printf("trained in %.1f ms; memory %.1f MiB (%.0f bytes per instance)\n", train_ms,

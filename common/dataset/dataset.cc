@@ -120,8 +120,8 @@ class Builder {
         std::optional<std::uint32_t> s = attr.SymbolIndex(f.text);
         if (!s && grow_) s = schema_.AddSymbol(a, f.text);
         if (!s) {
-          return where.Error(f.column, absl::StrCat("'", f.text, "' is not a value of '",
-                                                    attr.name, "'"));
+          return where.Error(f.column,
+                             absl::StrCat("'", f.text, "' is not a value of '", attr.name, "'"));
         }
         x.values[a] = *s;
       }
@@ -149,9 +149,8 @@ class Builder {
 
 // Rows of `lines` from `first` on, each split into exactly `width` fields, after `clean`.
 template <typename Clean, typename Row>
-absl::Status ForEachRow(const std::vector<std::string>& lines, std::size_t first,
-                        std::size_t width, const std::string& path, const Clean& clean,
-                        const Row& row) {
+absl::Status ForEachRow(const std::vector<std::string>& lines, std::size_t first, std::size_t width,
+                        const std::string& path, const Clean& clean, const Row& row) {
   for (std::size_t i = first; i < lines.size(); ++i) {
     const std::string text = clean(lines[i]);
     if (text.empty()) continue;
@@ -244,8 +243,7 @@ absl::StatusOr<Dataset> ReadC45(const std::string& path, const ReadOptions& opti
   Builder builder(like ? *like : names.schema, like != nullptr);
   const std::size_t width = names.ignored.size() + 1;
   OLDEX_RETURN_IF_ERROR(ForEachRow(
-      lines, 0, width, path,
-      [](const std::string& l) { return ChopPeriod(StripComment(l, '|')); },
+      lines, 0, width, path, [](const std::string& l) { return ChopPeriod(StripComment(l, '|')); },
       [&](const std::vector<Field>& fields, const Where& where) {
         std::vector<const Field*> values;
         for (std::size_t c = 0; c + 1 < fields.size(); ++c) {
@@ -305,10 +303,10 @@ absl::StatusOr<Dataset> ReadCsv(const std::string& path, const ReadOptions& opti
     }
     columns.clear();
     for (const Attribute& a : like->attributes()) {
-      columns.push_back(static_cast<std::size_t>(
-          std::find_if(header.begin(), header.end(),
-                       [&](const Field& f) { return f.text == a.name; }) -
-          header.begin()));
+      columns.push_back(
+          static_cast<std::size_t>(std::find_if(header.begin(), header.end(),
+                                                [&](const Field& f) { return f.text == a.name; }) -
+                                   header.begin()));
     }
     schema = *like;
   } else {
@@ -321,9 +319,9 @@ absl::StatusOr<Dataset> ReadCsv(const std::string& path, const ReadOptions& opti
         symbols.insert(r[c].text);
         if (numeric && !ParseNumber(r[c].text)) numeric = false;
       }
-      attributes.push_back(numeric ? Attribute::Numeric(header[c].text)
-                                   : Attribute::Symbolic(header[c].text,
-                                                         {symbols.begin(), symbols.end()}));
+      attributes.push_back(
+          numeric ? Attribute::Numeric(header[c].text)
+                  : Attribute::Symbolic(header[c].text, {symbols.begin(), symbols.end()}));
     }
     std::set<std::string> classes;
     for (const auto& r : rows) {
@@ -403,9 +401,8 @@ absl::StatusOr<Dataset> ReadArff(const std::string& path, const ReadOptions& opt
     class_col = static_cast<std::size_t>(it - columns.begin());
   }
   if (columns[class_col].kind != AttributeKind::kSymbolic) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(path, ": the class attribute '", columns[class_col].name,
-                     "' must be nominal ({a,b,...})"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": the class attribute '", columns[class_col].name, "' must be nominal ({a,b,...})"));
   }
   std::vector<Attribute> attributes;
   for (std::size_t c = 0; c < columns.size(); ++c) {
@@ -440,8 +437,8 @@ absl::StatusOr<Dataset> ReadDataset(const std::string& path, const ReadOptions& 
   if (ext == ".csv") return ReadCsv(path, options, like);
   if (ext == ".arff") return ReadArff(path, options, like);
   if (ext == ".data" || ext == ".test") return ReadC45(path, options, like);
-  return absl::InvalidArgumentError(
-      absl::StrCat(path, ": unknown data format '", ext, "' (expected .csv, .data, .test or .arff)"));
+  return absl::InvalidArgumentError(absl::StrCat(path, ": unknown data format '", ext,
+                                                 "' (expected .csv, .data, .test or .arff)"));
 }
 
 }  // namespace oldex::dataset

@@ -421,7 +421,8 @@ void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids,
   std::vector<InstanceId> left_ids, right_ids;
   split(ids, left_ids, right_ids);
   std::vector<std::vector<InstanceId>> left_sorted(slots_.size()), right_sorted(slots_.size());
-  for (std::uint32_t s = 0; s < slots_.size(); ++s) split(sorted[s], left_sorted[s], right_sorted[s]);
+  for (std::uint32_t s = 0; s < slots_.size(); ++s)
+    split(sorted[s], left_sorted[s], right_sorted[s]);
   std::vector<std::vector<InstanceId>>().swap(sorted);
 
   n.left = std::make_unique<Node>();
@@ -453,9 +454,7 @@ void IncrementalTree::Collapse(Node& n) {
 // ---------------------------------------------------------------------------------------------
 // Restructuring
 
-void IncrementalTree::EnsureBest() {
-  EnsureBest(*root_);
-}
+void IncrementalTree::EnsureBest() { EnsureBest(*root_); }
 
 void IncrementalTree::EnsureBest(Node& n) {
   if (!n.stale) return;

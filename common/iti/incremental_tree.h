@@ -44,7 +44,7 @@ class InstanceStore {
   ClassId Label(InstanceId id) const { return labels_[id]; }
   std::size_t size() const { return size_; }
   std::size_t capacity() const { return live_.size(); }
-  void AddSlot();                   // every stored instance gets a missing value
+  void AddSlot();                     // every stored instance gets a missing value
   void DropSlot(std::uint32_t slot);  // frees the column
   std::size_t bytes() const;
 
@@ -133,9 +133,7 @@ class IncrementalTree {
   void SplitLeaf(Node& n, const Test& t);
   void Transpose(Node& n);
   void SetLevelOne(Node& n, std::unique_ptr<Node> left, std::unique_ptr<Node> right);
-  bool Holds(const Test& t, InstanceId id) const {
-    return t.Holds(store_.Value(t.attribute, id));
-  }
+  bool Holds(const Test& t, InstanceId id) const { return t.Holds(store_.Value(t.attribute, id)); }
 
   std::size_t num_classes_;
   SearchOptions search_;

@@ -153,10 +153,12 @@ absl::StatusOr<ClassId> Inducer::AddClass(std::string name) {
 
 absl::StatusOr<std::uint32_t> Inducer::AddSymbol(std::string_view attribute, std::string symbol) {
   const auto index = schema_.AttributeIndex(attribute);
-  if (!index) return absl::NotFoundError(absl::StrCat("no attribute '", std::string(attribute), "'"));
+  if (!index)
+    return absl::NotFoundError(absl::StrCat("no attribute '", std::string(attribute), "'"));
   const Attribute& a = schema_.attributes()[*index];
   if (a.kind != AttributeKind::kSymbolic) {
-    return absl::FailedPreconditionError(absl::StrCat("attribute '", std::string(attribute), "' is numeric"));
+    return absl::FailedPreconditionError(
+        absl::StrCat("attribute '", std::string(attribute), "' is numeric"));
   }
   if (a.SymbolIndex(symbol)) {
     return absl::AlreadyExistsError(absl::StrCat("symbol '", symbol, "' exists"));

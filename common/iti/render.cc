@@ -20,8 +20,8 @@ std::vector<std::size_t> SortedClassOrder(const Schema& schema) {
   return order;
 }
 
-void TextNode(const Tree& tree, std::uint32_t at, int depth,
-              const std::vector<std::size_t>& order, std::string& out) {
+void TextNode(const Tree& tree, std::uint32_t at, int depth, const std::vector<std::size_t>& order,
+              std::string& out) {
   const TreeNode& n = tree.nodes()[at];
   for (int i = 0; i < depth; ++i) out += "| ";
   if (n.is_leaf) {
@@ -92,7 +92,9 @@ std::string ToDot(const Tree& tree, const DotOptions& options) {
   if (!options.title.empty()) {
     absl::StrAppend(&out, "  labelloc=t;\n  label=\"", DotEscape(options.title), "\";\n");
   }
-  out += "  node [fontname=\"Helvetica\", fontsize=10];\n  edge [fontname=\"Helvetica\", fontsize=9];\n";
+  out +=
+      "  node [fontname=\"Helvetica\", fontsize=10];\n  edge [fontname=\"Helvetica\", "
+      "fontsize=9];\n";
   for (std::uint32_t i = 0; i < tree.nodes().size(); ++i) {
     const TreeNode& n = tree.nodes()[i];
     std::string counts;

@@ -34,7 +34,9 @@ struct Attribute {
   AttributeKind kind = AttributeKind::kNumeric;
   std::vector<std::string> symbols;  // kSymbolic only; the value i means symbols[i]
 
-  static Attribute Numeric(std::string name) { return {std::move(name), AttributeKind::kNumeric, {}}; }
+  static Attribute Numeric(std::string name) {
+    return {std::move(name), AttributeKind::kNumeric, {}};
+  }
   static Attribute Symbolic(std::string name, std::vector<std::string> symbols) {
     return {std::move(name), AttributeKind::kSymbolic, std::move(symbols)};
   }

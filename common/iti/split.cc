@@ -9,8 +9,42 @@ namespace oldex::iti::internal {
 std::int64_t RoundMerit(double merit) { return std::llround(merit * kMeritScale); }
 
 namespace {
+
+// SuperclassDistance finishes KsDistance() for m classes already in (p desc, class asc) order:
+// `p(k)` and `cls(k)` give the k-th class's fraction and id.  Superclass A is every class up to
+// the last gap that reaches the running maximum; B is the rest.
+template <typename P, typename Cls>
+double SuperclassDistance(std::size_t m, const P& p, const Cls& cls, const std::uint32_t* x,
+                          const std::uint32_t* t) {
+  double max_gap = -1;
+  std::size_t last_of_a = 0;
+  for (std::size_t k = 0; k + 1 < m; ++k) {
+    const double gap = p(k) - p(k + 1);
+    if (gap >= max_gap) {
+      max_gap = gap;
+      last_of_a = k;
+    }
+  }
+  std::uint64_t xa = 0, ta = 0, xb = 0, tb = 0;
+  for (std::size_t k = 0; k < m; ++k) {
+    const ClassId c = cls(k);
+    if (k <= last_of_a) {
+      xa += x[c], ta += t[c];
+    } else {
+      xb += x[c], tb += t[c];
+    }
+  }
+  return std::fabs(static_cast<double>(xa) / static_cast<double>(ta) -
+                   static_cast<double>(xb) / static_cast<double>(tb));
+}
+
 double KsOfOrder(std::span<const std::pair<double, ClassId>> order, const std::uint32_t* x,
-                 const std::uint32_t* t);
+                 const std::uint32_t* t) {
+  return SuperclassDistance(
+      order.size(), [&](std::size_t k) { return order[k].first; },
+      [&](std::size_t k) { return order[k].second; }, x, t);
+}
+
 }  // namespace
 
 double KsDistance(const std::uint32_t* x, const std::uint32_t* t,
@@ -30,39 +64,8 @@ double KsDistance(const std::uint32_t* x, const std::uint32_t* t,
     }
     order[i] = {p, c};
   }
-  // Superclass A is every class up to the last gap that reaches the running maximum.
   return KsOfOrder(order, x, t);
 }
-
-namespace {
-
-// KsOfOrder finishes KsDistance() for classes already in (p desc, class asc) order.
-double KsOfOrder(std::span<const std::pair<double, ClassId>> order, const std::uint32_t* x,
-                 const std::uint32_t* t) {
-  const std::size_t m = order.size();
-  double max_gap = -1;
-  std::size_t last_of_a = 0;
-  for (std::size_t k = 0; k + 1 < m; ++k) {
-    const double gap = order[k].first - order[k + 1].first;
-    if (gap >= max_gap) {
-      max_gap = gap;
-      last_of_a = k;
-    }
-  }
-  std::uint64_t xa = 0, ta = 0, xb = 0, tb = 0;
-  for (std::size_t k = 0; k < m; ++k) {
-    const ClassId c = order[k].second;
-    if (k <= last_of_a) {
-      xa += x[c], ta += t[c];
-    } else {
-      xb += x[c], tb += t[c];
-    }
-  }
-  return std::fabs(static_cast<double>(xa) / static_cast<double>(ta) -
-                   static_cast<double>(xb) / static_cast<double>(tb));
-}
-
-}  // namespace
 
 double KsComplement(const std::uint32_t* n, const std::uint32_t* t,
                     std::span<const ClassId> present, std::span<const ClassId> n_classes) {
@@ -129,28 +132,10 @@ void KsGrowing::Add(ClassId c, std::uint32_t n) {
 }
 
 double KsGrowing::Value() const {
-  const std::size_t m = order_.size();
-  if (m < 2) return 0;
-  double max_gap = -1;
-  std::size_t last_of_a = 0;
-  for (std::size_t k = 0; k + 1 < m; ++k) {
-    const double gap = p_[order_[k]] - p_[order_[k + 1]];
-    if (gap >= max_gap) {
-      max_gap = gap;
-      last_of_a = k;
-    }
-  }
-  std::uint64_t xa = 0, ta = 0, xb = 0, tb = 0;
-  for (std::size_t k = 0; k < m; ++k) {
-    const ClassId c = order_[k];
-    if (k <= last_of_a) {
-      xa += x_[c], ta += t_[c];
-    } else {
-      xb += x_[c], tb += t_[c];
-    }
-  }
-  return std::fabs(static_cast<double>(xa) / static_cast<double>(ta) -
-                   static_cast<double>(xb) / static_cast<double>(tb));
+  if (order_.size() < 2) return 0;
+  return SuperclassDistance(
+      order_.size(), [&](std::size_t k) { return p_[order_[k]]; },
+      [&](std::size_t k) { return order_[k]; }, x_.data(), t_);
 }
 
 double Entropy(const std::uint32_t* x, std::size_t k) {
@@ -504,8 +489,8 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
     for (std::size_t i = 0; i < pending.size(); ++i) {
       PendingChunk& p = pending[i];
       if (i == hinted || hopeless(p)) continue;
-      p.bound = std::min(p.bound, bounds.Tight(p.attribute->numeric->chunks()[p.chunk],
-                                               &below[p.below]));
+      p.bound =
+          std::min(p.bound, bounds.Tight(p.attribute->numeric->chunks()[p.chunk], &below[p.below]));
       if (!hopeless(p)) order.push_back(&p);
     }
     // Most promising first, so the best merit rises fast and the rest are skipped.

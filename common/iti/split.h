@@ -20,8 +20,7 @@ std::int64_t RoundMerit(double merit);
 
 // KsDistance is ITI's Kolmogorov–Smirnov distance of `x` against the totals `t`, over the
 // classes listed in `present` (those with t > 0), by the two-superclass rule.
-double KsDistance(const std::uint32_t* x, const std::uint32_t* t,
-                  std::span<const ClassId> present);
+double KsDistance(const std::uint32_t* x, const std::uint32_t* t, std::span<const ClassId> present);
 
 // KsComplement is KsDistance(t - n, t, present) for a sparse n: `n_classes` lists the classes
 // with n > 0, in class order.  Every other class has p = 1 exactly and leads the order, so only
@@ -41,9 +40,9 @@ class KsGrowing {
 
  private:
   const std::uint32_t* t_;
-  std::vector<std::uint32_t> x_;   // by class
-  std::vector<double> p_;          // by class
-  std::vector<ClassId> order_;     // present classes, by (p desc, class asc)
+  std::vector<std::uint32_t> x_;    // by class
+  std::vector<double> p_;           // by class
+  std::vector<ClassId> order_;      // present classes, by (p desc, class asc)
   std::vector<std::uint32_t> pos_;  // position of each class in order_
 };
 
@@ -55,8 +54,8 @@ struct AttributeView {
   std::uint32_t slot;
   const std::string* name;
   AttributeKind kind;
-  const NumericCounts* numeric;    // kNumeric
-  const SymbolicCounts* symbolic;  // kSymbolic
+  const NumericCounts* numeric;                    // kNumeric
+  const SymbolicCounts* symbolic;                  // kSymbolic
   const std::vector<std::uint32_t>* symbol_order;  // kSymbolic: symbols by name
 };
 

@@ -47,10 +47,10 @@ struct Test {
 struct TreeNode {
   std::vector<std::uint64_t> class_counts;  // parallel to the schema's classes
   bool is_leaf = true;
-  Test test;                 // decision nodes only
-  std::uint32_t left = 0;    // true child
-  std::uint32_t right = 0;   // false child
-  ClassId label = 0;         // majority class (ties: the earliest class in schema order)
+  Test test;                // decision nodes only
+  std::uint32_t left = 0;   // true child
+  std::uint32_t right = 0;  // false child
+  ClassId label = 0;        // majority class (ties: the earliest class in schema order)
 
   std::uint64_t total() const;
   bool operator==(const TreeNode&) const = default;

@@ -25,8 +25,7 @@ absl::StatusOr<Attribute> FromProto(const oldex::v1::Attribute& m) {
     case oldex::v1::ATTRIBUTE_KIND_SYMBOLIC:
       return Attribute::Symbolic(m.name(), {m.values().begin(), m.values().end()});
     default:
-      return absl::InvalidArgumentError(
-          absl::StrCat("attribute '", m.name(), "' has no kind"));
+      return absl::InvalidArgumentError(absl::StrCat("attribute '", m.name(), "' has no kind"));
   }
 }
 
@@ -74,8 +73,8 @@ absl::StatusOr<Tree> FromProto(const oldex::v1::Tree& m) {
     TreeNode& out = nodes[i];
     if (static_cast<std::size_t>(in.class_counts_size()) != schema.num_classes()) {
       return absl::InvalidArgumentError(absl::StrCat("node ", i, " has ", in.class_counts_size(),
-                                                     " class counts for ",
-                                                     schema.num_classes(), " classes"));
+                                                     " class counts for ", schema.num_classes(),
+                                                     " classes"));
     }
     out.class_counts.assign(in.class_counts().begin(), in.class_counts().end());
     out.label = MajorityClass(out.class_counts);

@@ -89,9 +89,8 @@ void NumericCounts::Add(double value, ClassId cls) {
   }
   const std::size_t ci = ChunkFor(value);
   Chunk& c = chunks_[ci];
-  auto it = std::lower_bound(
-      c.entries.begin(), c.entries.end(), 0,
-      [&](const ValueClassCount& e, int) { return Less(e, value, cls); });
+  auto it = std::lower_bound(c.entries.begin(), c.entries.end(), 0,
+                             [&](const ValueClassCount& e, int) { return Less(e, value, cls); });
   std::uint32_t now = 1;
   if (it != c.entries.end() && it->value == value && it->cls == cls) {
     now = ++it->count;
@@ -108,9 +107,8 @@ void NumericCounts::Remove(double value, ClassId cls) {
   assert(!chunks_.empty());
   const std::size_t ci = ChunkFor(value);
   Chunk& c = chunks_[ci];
-  auto it = std::lower_bound(
-      c.entries.begin(), c.entries.end(), 0,
-      [&](const ValueClassCount& e, int) { return Less(e, value, cls); });
+  auto it = std::lower_bound(c.entries.begin(), c.entries.end(), 0,
+                             [&](const ValueClassCount& e, int) { return Less(e, value, cls); });
   assert(it != c.entries.end() && it->value == value && it->cls == cls);
   const bool was_max = it->count == c.max_at_value[cls];
   if (--it->count == 0) c.entries.erase(it);

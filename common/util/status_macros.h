@@ -13,10 +13,10 @@
 #define OLDEX_STATUS_CONCAT(a, b) OLDEX_STATUS_CONCAT_INNER(a, b)
 
 // OLDEX_RETURN_IF_ERROR(expr) returns expr's status from the calling function if it is not OK.
-#define OLDEX_RETURN_IF_ERROR(expr)                 \
-  do {                                              \
-    const absl::Status oldex_status_ = (expr);      \
-    if (!oldex_status_.ok()) return oldex_status_;  \
+#define OLDEX_RETURN_IF_ERROR(expr)                \
+  do {                                             \
+    const absl::Status oldex_status_ = (expr);     \
+    if (!oldex_status_.ok()) return oldex_status_; \
   } while (false)
 
 // OLDEX_ASSIGN_OR_RETURN(lhs, expr) evaluates the StatusOr expr; on error returns its status,

@@ -43,14 +43,17 @@ Inducer Build(const oldex::dataset::Dataset& d, std::size_t count) {
 
 void BM_Batch(benchmark::State& state) {
   const auto& d = Data(state.range(0));
-  std::size_t bytes = 0;
+  oldex::iti::MemoryUsage memory;
   for (auto _ : state) {
     Inducer iti = Build(d, d.instances.size());
-    bytes = iti.Memory().total();
-    benchmark::DoNotOptimize(bytes);
+    memory = iti.Memory();
+    benchmark::DoNotOptimize(memory);
   }
-  state.counters["bytes_per_instance"] =
-      static_cast<double>(bytes) / static_cast<double>(d.instances.size());
+  const double n = static_cast<double>(d.instances.size());
+  state.counters["bytes_per_instance"] = static_cast<double>(memory.total()) / n;
+  state.counters["of_which_values"] = static_cast<double>(memory.instances) / n;
+  state.counters["of_which_node_counts"] = static_cast<double>(memory.statistics) / n;
+  state.counters["of_which_leaf_lists"] = static_cast<double>(memory.nodes) / n;
   state.counters["instances"] = static_cast<double>(d.instances.size());
 }
 
@@ -110,7 +113,11 @@ void BM_Classify(benchmark::State& state) {
 BENCHMARK(BM_Batch)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Iteration)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OneInstance)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Stream)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_Stream)
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Arg(100000)
+    ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 BENCHMARK(BM_Classify)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMicrosecond);
 

@@ -68,7 +68,7 @@ TEST_F(OldexctlIti, BatchAndIncrementalWriteItiThreeTenTree) {
 
 TEST_F(OldexctlIti, TestFilePrintsAccuracyAndConfusion) {
   const CliRun r = Oldexctl("iti " + ReferencePath("iti-golden/synth300/train.data") + " --test " +
-                         ReferencePath("iti-golden/synth300/test.data"));
+                            ReferencePath("iti-golden/synth300/test.data"));
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("accuracy: 79.50% (159 of 200)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("confusion"), std::string::npos);
@@ -104,8 +104,8 @@ TEST_F(OldexctlIti, ArffAndJsonAndDot) {
 }
 
 TEST_F(OldexctlIti, SvgIsDrawnByGraphviz) {
-  const CliRun r = Oldexctl("iti " + ReferencePath("iti-golden/pima/pima.data") + " -q --tree-out " +
-                         (dir_ / "pima.svg").string());
+  const CliRun r = Oldexctl("iti " + ReferencePath("iti-golden/pima/pima.data") +
+                            " -q --tree-out " + (dir_ / "pima.svg").string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const std::string svg = Slurp(dir_ / "pima.svg");
   EXPECT_NE(svg.find("<svg"), std::string::npos);

@@ -31,8 +31,13 @@ std::vector<RandomSpec> Specs() {
   specs.push_back({.numeric = 0, .symbolic = 3, .classes = 3, .rows = 90});
   specs.push_back({.numeric = 2, .symbolic = 2, .classes = 4, .rows = 100, .distinct = 9});
   specs.push_back({.numeric = 3, .classes = 3, .rows = 100, .distinct = 12, .missing = 0.15});
-  specs.push_back({.numeric = 2, .symbolic = 1, .classes = 12, .rows = 150, .distinct = 40,
-                   .missing = 0.05, .noise = 0.3});
+  specs.push_back({.numeric = 2,
+                   .symbolic = 1,
+                   .classes = 12,
+                   .rows = 150,
+                   .distinct = 40,
+                   .missing = 0.05,
+                   .noise = 0.3});
   specs.push_back({.numeric = 5, .classes = 2, .rows = 60, .distinct = 3, .noise = 0.5});
   return specs;
 }
@@ -80,8 +85,8 @@ TEST_P(Exactness, RemovingTheLastChunkRestoresTheTreeBeforeIt) {
 }
 
 TEST_P(Exactness, RemovingInstancesGivesTheBatchTreeOfTheRest) {
-  const RandomSpec spec{.numeric = 3, .symbolic = 1, .classes = 3, .rows = 120, .distinct = 10,
-                        .missing = 0.1};
+  const RandomSpec spec{
+      .numeric = 3, .symbolic = 1, .classes = 3, .rows = 120, .distinct = 10, .missing = 0.1};
   const Schema schema = RandomSchema(spec);
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     std::mt19937_64 rng(seed);

@@ -55,8 +55,7 @@ std::vector<TextNode> ParseTreeText(const std::string& text) {
   return out;
 }
 
-void ExpectSameTree(const Tree& tree, const std::vector<TextNode>& expected,
-                    double cut_tolerance) {
+void ExpectSameTree(const Tree& tree, const std::vector<TextNode>& expected, double cut_tolerance) {
   const std::vector<TextNode> ours = ParseTreeText(ToText(tree));
   ASSERT_EQ(ours.size(), expected.size()) << "node count differs";
   for (std::size_t i = 0; i < ours.size(); ++i) {
@@ -73,9 +72,11 @@ void ExpectSameTree(const Tree& tree, const std::vector<TextNode>& expected,
 
 Schema RandomSchema(const RandomSpec& spec) {
   std::vector<Attribute> attributes;
-  for (int i = 0; i < spec.numeric; ++i) attributes.push_back(Attribute::Numeric(absl::StrCat("n", i)));
+  for (int i = 0; i < spec.numeric; ++i)
+    attributes.push_back(Attribute::Numeric(absl::StrCat("n", i)));
   for (int i = 0; i < spec.symbolic; ++i) {
-    attributes.push_back(Attribute::Symbolic(absl::StrCat("s", i), {"red", "green", "blue", "amber"}));
+    attributes.push_back(
+        Attribute::Symbolic(absl::StrCat("s", i), {"red", "green", "blue", "amber"}));
   }
   std::vector<std::string> classes;
   for (int c = 0; c < spec.classes; ++c) classes.push_back(absl::StrCat("k", c));

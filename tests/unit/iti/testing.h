@@ -34,8 +34,7 @@ std::vector<TextNode> ParseTreeText(const std::string& text);
 
 // ExpectSameTree compares `tree` with a parsed text tree: shape, tests, cuts within
 // `cut_tolerance`, counts (in sorted class-name order, as the text format lists them).
-void ExpectSameTree(const Tree& tree, const std::vector<TextNode>& expected,
-                    double cut_tolerance);
+void ExpectSameTree(const Tree& tree, const std::vector<TextNode>& expected, double cut_tolerance);
 
 // RandomSpec describes a random data set for property tests.
 struct RandomSpec {
@@ -43,9 +42,9 @@ struct RandomSpec {
   int symbolic = 0;
   int classes = 2;
   int rows = 60;
-  int distinct = 8;          // values per numeric attribute: small => many duplicates/ties
-  double missing = 0;        // probability a value is missing
-  double noise = 0.2;        // probability the label is random
+  int distinct = 8;    // values per numeric attribute: small => many duplicates/ties
+  double missing = 0;  // probability a value is missing
+  double noise = 0.2;  // probability the label is random
 };
 Schema RandomSchema(const RandomSpec& spec);
 std::vector<Instance> RandomInstances(const Schema& schema, const RandomSpec& spec,

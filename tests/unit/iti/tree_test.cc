@@ -55,8 +55,8 @@ TEST(Tree, TrainingWithMissingValuesRoutesThemRight) {
 
 TEST(Tree, ProtoRoundTripIsExactAndCanonical) {
   std::mt19937_64 rng(9);
-  testing::RandomSpec spec{.numeric = 3, .symbolic = 2, .classes = 4, .rows = 150,
-                           .distinct = 30, .missing = 0.05};
+  testing::RandomSpec spec{
+      .numeric = 3, .symbolic = 2, .classes = 4, .rows = 150, .distinct = 30, .missing = 0.05};
   const Schema schema = testing::RandomSchema(spec);
   Inducer iti = testing::IncrementalBuild(schema, testing::RandomInstances(schema, spec, rng), rng);
   const Tree t = iti.Snapshot();
@@ -139,7 +139,8 @@ TEST(Inducer, NewClassesAndSymbolsCanArriveOnline) {
   const Tree before = iti.Snapshot();
   ASSERT_TRUE(iti.AddClass("maybe").ok());
   ASSERT_TRUE(iti.AddSymbol("colour", "green").ok());
-  EXPECT_EQ(ToText(iti.Snapshot()).size(), ToText(before).size() + 2 * iti.Snapshot().nodes().size());
+  EXPECT_EQ(ToText(iti.Snapshot()).size(),
+            ToText(before).size() + 2 * iti.Snapshot().nodes().size());
   for (int i = 0; i < 10; ++i) ASSERT_TRUE(iti.Add({{double(i), 2}, 2}).ok());
   const Tree t = iti.Snapshot();
   EXPECT_EQ(t.schema().classes()[t.Classify({{3, 2}, 0}).label], "maybe");
