@@ -274,6 +274,13 @@ absl::StatusOr<Dataset> ReadCsv(const std::string& path, const ReadOptions& opti
       return header_where.Error(1, absl::StrCat("no column named '", options.class_column, "'"));
     }
     class_col = static_cast<std::size_t>(it - header.begin());
+  } else if (like) {
+    // A test file's class column is the one column that is not a training attribute.
+    std::vector<std::size_t> others;
+    for (std::size_t c = 0; c < header.size(); ++c) {
+      if (!like->AttributeIndex(header[c].text)) others.push_back(c);
+    }
+    if (others.size() == 1) class_col = others[0];
   }
   if (header.size() < 2) return header_where.Error(1, "need at least one attribute and a class");
 

@@ -108,6 +108,35 @@ TEST(Tree, FromProtoRejectsMalformedTrees) {
   expect_invalid(m, "not preorder");
 }
 
+TEST(Tree, CorruptedProtoBytesNeverCrashFromProto) {
+  std::mt19937_64 rng(4);
+  testing::RandomSpec spec{.numeric = 2, .symbolic = 1, .classes = 3, .rows = 80, .distinct = 9};
+  const Schema schema = testing::RandomSchema(spec);
+  Inducer iti = testing::IncrementalBuild(schema, testing::RandomInstances(schema, spec, rng), rng);
+  std::string bytes;
+  ASSERT_TRUE(ToProto(iti.Snapshot()).SerializeToString(&bytes));
+  int parsed = 0, accepted = 0;
+  for (int trial = 0; trial < 5000; ++trial) {
+    std::string b = bytes;
+    for (int e = 0; e < 1 + static_cast<int>(rng() % 3); ++e) b[rng() % b.size()] = char(rng());
+    oldex::v1::Tree m;
+    if (!m.ParseFromString(b)) continue;
+    ++parsed;
+    auto t = FromProto(m);
+    if (!t.ok()) {
+      ASSERT_EQ(t.status().code(), absl::StatusCode::kInvalidArgument);
+      continue;
+    }
+    ++accepted;
+    // An accepted tree is usable: every node's children exist and classification ends.
+    for (const TreeNode& n : t->nodes())
+      ASSERT_EQ(n.class_counts.size(), t->schema().num_classes());
+    t->Classify({std::vector<double>(t->schema().num_attributes(), 1.0), 0});
+  }
+  EXPECT_GT(parsed, 1000);
+  EXPECT_GT(accepted, 10);
+}
+
 TEST(Render, DotHighlightsChosenNodes) {
   Inducer iti = SmallTree();
   const std::string dot = ToDot(iti.Snapshot(), {.title = "t", .highlight = {0}});

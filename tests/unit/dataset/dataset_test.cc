@@ -1,0 +1,124 @@
+// The readers: what each format accepts, and that malformed input of any kind gets a clear
+// error (never a crash, never a half-read data set).
+#include "common/dataset/dataset.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+namespace oldex::dataset {
+namespace {
+
+namespace fs = std::filesystem;
+
+class Readers : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("oldex_dataset_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Write(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name, std::ios::binary) << text;
+    return (dir_ / name).string();
+  }
+  fs::path dir_;
+};
+
+TEST_F(Readers, C45ReadsNamesMissingValuesCommentsAndIgnoredColumns) {
+  Write("names", "| a comment\nyes, no.\nx: continuous.\nid: ignore.\ncolour: red, blue.\n");
+  const auto d = ReadDataset(Write("t.data", "1.5,7,red,yes.\n?,8,blue,no | note\n\n"), {});
+  ASSERT_TRUE(d.ok()) << d.status();
+  ASSERT_EQ(d->instances.size(), 2u);
+  EXPECT_EQ(d->schema.num_attributes(), 2u);
+  EXPECT_EQ(d->schema.classes(), (std::vector<std::string>{"yes", "no"}));
+  EXPECT_DOUBLE_EQ(d->instances[0].values[0], 1.5);
+  EXPECT_TRUE(iti::IsMissing(d->instances[1].values[0]));
+  EXPECT_EQ(d->instances[1].values[1], 1.0);  // blue
+  EXPECT_EQ(d->lines, (std::vector<std::size_t>{1, 2}));
+}
+
+TEST_F(Readers, CsvInfersKindsAndSortsClassesAndSymbols) {
+  const auto d = ReadDataset(Write("t.csv", "b,a,label\n2,z,k2\n,y,k1\n3,?,k2\n"), {});
+  ASSERT_TRUE(d.ok()) << d.status();
+  EXPECT_EQ(d->schema.classes(), (std::vector<std::string>{"k1", "k2"}));
+  EXPECT_EQ(d->schema.attributes()[0].kind, iti::AttributeKind::kNumeric);
+  EXPECT_EQ(d->schema.attributes()[1].symbols, (std::vector<std::string>{"y", "z"}));
+  EXPECT_EQ(d->instances[0].label, 1u);
+}
+
+TEST_F(Readers, TestFilesMapOntoTheTrainingSchema) {
+  const auto train = ReadDataset(Write("train.csv", "x,c\n1,a\n2,b\n"), {});
+  ASSERT_TRUE(train.ok());
+  const auto test = ReadDataset(Write("test.csv", "c,x\nb,5\nnew,6\n"), {}, &train->schema);
+  ASSERT_TRUE(test.ok()) << test.status();
+  EXPECT_EQ(test->instances[0].values[0], 5.0);
+  EXPECT_EQ(test->schema.classes(), (std::vector<std::string>{"a", "b", "new"}));
+  const auto wrong = ReadDataset(Write("wrong.csv", "y,c\n1,a\n"), {}, &train->schema);
+  EXPECT_EQ(wrong.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST_F(Readers, MissingFileIsNotFound) {
+  EXPECT_EQ(ReadDataset((dir_ / "nope.csv").string(), {}).status().code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(ReadDataset(Write("x.txt", "a"), {}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+// Mutations of valid files — bytes changed, deleted, duplicated, lines cut — must give either
+// a data set or INVALID_ARGUMENT, whose message names the file.
+TEST_F(Readers, MutatedFilesNeverCrashAndSayWhere) {
+  const std::string csv = "x,colour,label\n1.5,red,a\n2,'blue',b\n?,red,a\n3e2,green,b\n";
+  const std::string arff =
+      "@relation r\n@attribute x numeric\n@attribute 'c c' {u,v}\n@attribute k {a,b}\n@data\n"
+      "1,u,a\n2,v,b\n?,u,a\n";
+  const std::string data = "1,2,yes.\n3,4,no\n";
+  Write("m.names", "yes,no.\np: continuous.\nq: continuous.\n");
+  const std::string alphabet = ",.'\"?|%{}@\n\r\t -+e0123456789abcxyz\xff";
+  std::mt19937_64 rng(42);
+  int ok = 0, invalid = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int which = trial % 3;
+    std::string text = which == 0 ? csv : which == 1 ? arff : data;
+    const int edits = 1 + static_cast<int>(rng() % 4);
+    for (int e = 0; e < edits && !text.empty(); ++e) {
+      const std::size_t at = rng() % text.size();
+      switch (rng() % 4) {
+        case 0:
+          text[at] = alphabet[rng() % alphabet.size()];
+          break;
+        case 1:
+          text.erase(at, 1 + rng() % 5);
+          break;
+        case 2:
+          text.insert(at, text.substr(at, rng() % 8));
+          break;
+        default:
+          text.resize(at);
+      }
+    }
+    const char* ext = which == 0 ? "m.csv" : which == 1 ? "m.arff" : "m.data";
+    const std::string path = Write(ext, text);
+    const auto r = ReadDataset(path, {});
+    if (r.ok()) {
+      ++ok;
+      for (const auto& x : r->instances) {
+        ASSERT_TRUE(iti::ValidateInstance(r->schema, x).ok()) << text;
+      }
+    } else {
+      ++invalid;
+      ASSERT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument) << r.status() << "\n"
+                                                                       << text;
+      ASSERT_NE(r.status().message().find("m."), absl::string_view::npos) << r.status();
+    }
+  }
+  EXPECT_GT(ok, 100);
+  EXPECT_GT(invalid, 100);
+}
+
+}  // namespace
+}  // namespace oldex::dataset
