@@ -1,2 +1,3 @@
 add_subdirectory(iti)
 add_subdirectory(dataset)
+add_subdirectory(oldex)

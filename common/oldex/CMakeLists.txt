@@ -1,0 +1,2 @@
+# common/oldex — OLDEX: the context delimiter and the library of context models (ITI only).
+oldex_library(oldex_oldex SOURCES example.cc context_library.cc delimiter.cc DEPS oldex_iti)

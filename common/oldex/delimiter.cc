@@ -1,0 +1,315 @@
+#include "common/oldex/delimiter.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+
+namespace oldex::context {
+
+std::string_view EventKindName(EventKind kind) {
+  switch (kind) {
+    case EventKind::kStart:
+      return "start";
+    case EventKind::kDrift:
+      return "drift";
+    case EventKind::kConfiguration:
+      return "configuration";
+    case EventKind::kRecurrence:
+      return "recurrence";
+  }
+  return "start";
+}
+
+Delimiter::Delimiter(DelimiterOptions options)
+    : options_(options), old_tree_(iti::Schema({}, {"?"}), options.metric) {}
+
+namespace {
+
+bool IsPresent(const Value& v) {
+  const double* d = std::get_if<double>(&v);
+  return d == nullptr || !std::isnan(*d);
+}
+
+// ValuesUnder lays an example's values out along `schema`'s attributes: a missing attribute,
+// or a symbol the schema does not know, is missing (it fails every test either way).
+std::vector<double> ValuesUnder(const iti::Schema& schema, const Example& e) {
+  std::vector<double> out;
+  for (const iti::Attribute& a : schema.attributes()) {
+    auto it = e.values.find(a.name);
+    double v = iti::kMissing;
+    if (it != e.values.end()) {
+      if (const double* d = std::get_if<double>(&it->second)) {
+        v = *d;
+      } else if (auto s = a.SymbolIndex(std::get<std::string>(it->second))) {
+        v = *s;
+      }
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
+std::vector<std::string> Minus(const Configuration& a, const Configuration& b) {
+  std::vector<std::string> out;
+  std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+  return out;
+}
+
+}  // namespace
+
+absl::Status Delimiter::Observe(Example example) {
+  if (example.label.empty()) return absl::InvalidArgumentError("example without a label");
+  for (const auto& [name, value] : example.values) {
+    if (name.empty()) return absl::InvalidArgumentError("attribute with an empty name");
+    const bool symbol = std::holds_alternative<std::string>(value);
+    if (!symbol && std::isinf(std::get<double>(value))) {
+      return absl::InvalidArgumentError(absl::StrCat("attribute '", name, "' is infinite"));
+    }
+    auto it = symbolic_.find(name);
+    if (it != symbolic_.end() && it->second != symbol) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "attribute '", name, "' was ", it->second ? "a symbol" : "a number", " before"));
+    }
+  }
+  for (const auto& [name, value] : example.values) {
+    if (!symbolic_.emplace(name, std::holds_alternative<std::string>(value)).second) continue;
+    const AttributePlace place = PlaceOf(name);
+    std::vector<std::string>& names = frames_[place.source];
+    names.push_back(name);
+    std::stable_sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
+      const int fa = PlaceOf(a).frame, fb = PlaceOf(b).frame;
+      return fa < fb || (fa == fb && a < b);
+    });
+  }
+  pending_.push_back(std::move(example));
+  return absl::OkStatus();
+}
+
+std::vector<std::string> Delimiter::AttributesOf(const Configuration& configuration) const {
+  std::vector<std::string> out;
+  for (const std::string& source : configuration) {
+    auto it = frames_.find(source);
+    if (it != frames_.end()) out.insert(out.end(), it->second.begin(), it->second.end());
+  }
+  return out;
+}
+
+void Delimiter::EnsureAttributes(iti::Inducer& model, const Configuration& configuration) {
+  for (const std::string& name : AttributesOf(configuration)) {
+    if (model.schema().AttributeIndex(name)) continue;
+    const absl::Status s = model.AddAttribute(
+        symbolic_.at(name) ? iti::Attribute::Symbolic(name, {}) : iti::Attribute::Numeric(name));
+    (void)s;  // cannot fail: the name is new and not empty
+  }
+}
+
+std::vector<iti::Instance> Delimiter::ToInstances(iti::Inducer& model,
+                                                  const std::vector<Example>& xs) {
+  // New classes and symbols join in name order, so arrival order inside an iteration does not
+  // matter.
+  std::set<std::string> labels;
+  std::map<std::string, std::set<std::string>> symbols;
+  for (const Example& e : xs) {
+    if (!model.schema().ClassIndex(e.label)) labels.insert(e.label);
+    for (const auto& [name, value] : e.values) {
+      const std::string* s = std::get_if<std::string>(&value);
+      const auto a = model.schema().AttributeIndex(name);
+      if (s && a && !model.schema().attributes()[*a].SymbolIndex(*s)) symbols[name].insert(*s);
+    }
+  }
+  for (const std::string& l : labels) (void)model.AddClass(l);
+  for (const auto& [name, set] : symbols) {
+    for (const std::string& s : set) (void)model.AddSymbol(name, s);
+  }
+  std::vector<iti::Instance> out;
+  const iti::Schema& schema = model.schema();
+  for (const Example& e : xs) out.push_back({ValuesUnder(schema, e), *schema.ClassIndex(e.label)});
+  return out;
+}
+
+std::vector<std::string> Delimiter::Compared(const iti::Tree& tree) const {
+  if (options_.compare == CompareMode::kAttributeSet) {
+    std::vector<std::string> a = tree.TestedAttributes(options_.compare_depth);
+    std::sort(a.begin(), a.end());
+    a.erase(std::unique(a.begin(), a.end()), a.end());
+    return a;
+  }
+  // By position: "path:attribute" for each decision node, the path as L/R steps from the root.
+  std::vector<std::string> out;
+  std::vector<std::pair<std::uint32_t, std::string>> todo{{0, ""}};
+  while (!todo.empty()) {
+    auto [at, path] = todo.back();
+    todo.pop_back();
+    const iti::TreeNode& n = tree.nodes()[at];
+    if (n.is_leaf) continue;
+    if (options_.compare_depth >= 0 && static_cast<int>(path.size()) > options_.compare_depth) {
+      continue;
+    }
+    out.push_back(path + ":" + tree.schema().attributes()[n.test.attribute].name);
+    todo.emplace_back(n.right, path + "R");
+    todo.emplace_back(n.left, path + "L");
+  }
+  return out;
+}
+
+int Delimiter::Open(EventKind reason, int derived_from, const Configuration& configuration) {
+  Context c;
+  c.id = static_cast<int>(contexts_.size());
+  c.configuration = configuration;
+  c.spans.push_back({iteration_, iteration_});
+  c.reason = reason;
+  c.derived_from = derived_from;
+  contexts_.push_back(std::move(c));
+  return contexts_.back().id;
+}
+
+void Delimiter::Close(int context, iti::Tree final_tree) {
+  Context& c = contexts_[static_cast<std::size_t>(context)];
+  c.spans.back().last = iteration_ - 1;
+  c.final_tree = std::move(final_tree);
+}
+
+std::vector<ContextEvent> Delimiter::EndIteration() {
+  ++iteration_;
+  std::vector<Example> examples = std::move(pending_);
+  pending_.clear();
+  if (examples.empty()) return {};
+  std::set<std::string> present;
+  for (Example& e : examples) {
+    Compensate(e, frames_);
+    for (const auto& [name, value] : e.values) {
+      if (IsPresent(value)) present.insert(PlaceOf(name).source);
+    }
+  }
+  const Configuration seen(present.begin(), present.end());
+
+  if (current_ < 0) {  // the first iteration opens the first context
+    std::set<std::string> labels;
+    for (const Example& e : examples) labels.insert(e.label);
+    iti::Inducer model(iti::Schema({}, {labels.begin(), labels.end()}),
+                       {.metric = options_.metric});
+    EnsureAttributes(model, seen);
+    configuration_ = seen;
+    current_ = Open(EventKind::kStart, -1, seen);
+    (void)model.AddBatch(ToInstances(model, examples));
+    contexts_[0].instances = model.num_instances();
+    old_tree_ = model.Snapshot();
+    library_.Store(seen, current_, std::move(model));
+    iterations_in_context_ = 1;
+    ContextEvent ev{iteration_, EventKind::kStart, -1, current_, {}, AttributesOf(seen), {}, {}};
+    events_.push_back(ev);
+    return {ev};
+  }
+
+  // Configuration: a source lost for `missing_patience` iterations, or a new one.
+  Configuration next;
+  bool changed = false;
+  for (const std::string& s : configuration_) {
+    int& absent = absent_for_[s];
+    absent = present.count(s) ? 0 : absent + 1;
+    if (absent >= options_.missing_patience) {
+      changed = true;
+    } else {
+      next.push_back(s);
+    }
+  }
+  for (const std::string& s : seen) {
+    if (!std::binary_search(configuration_.begin(), configuration_.end(), s)) {
+      next.push_back(s);
+      changed = true;
+    }
+  }
+  std::sort(next.begin(), next.end());
+  if (changed) return {ChangeConfiguration(std::move(next), std::move(examples))};
+  std::optional<ContextEvent> drift = AddAndCompare(std::move(examples));
+  if (!drift) return {};
+  return {*drift};
+}
+
+ContextEvent Delimiter::ChangeConfiguration(Configuration next, std::vector<Example> examples) {
+  ContextEvent ev;
+  ev.iteration = iteration_;
+  ev.from_context = current_;
+  ev.removed = AttributesOf(Minus(configuration_, next));
+  ev.added = AttributesOf(Minus(next, configuration_));
+  Close(current_, old_tree_);
+  if (const std::optional<int> found = library_.Find(next)) {
+    ev.kind = EventKind::kRecurrence;
+    current_ = *found;
+    contexts_[static_cast<std::size_t>(current_)].spans.push_back({iteration_, iteration_});
+    contexts_[static_cast<std::size_t>(current_)].final_tree.reset();
+  } else {
+    // Derive from the most recently used model: removed attributes (and every test on them)
+    // go, added ones are appended, old instances stay (paper §3.3.3 a/b).
+    ev.kind = EventKind::kConfiguration;
+    iti::Inducer derived = library_.Model(current_).Clone();
+    for (const std::string& a : ev.removed) {
+      if (derived.schema().AttributeIndex(a)) (void)derived.RemoveAttribute(a);
+    }
+    const int id = Open(EventKind::kConfiguration, current_, next);
+    library_.Store(next, id, std::move(derived));
+    current_ = id;
+  }
+  configuration_ = next;
+  for (const std::string& s : configuration_) absent_for_[s] = 0;
+  iti::Inducer& model = library_.Model(current_);
+  EnsureAttributes(model, configuration_);
+  (void)model.AddBatch(ToInstances(model, examples));
+  contexts_[static_cast<std::size_t>(current_)].instances = model.num_instances();
+  old_tree_ = model.Snapshot();
+  iterations_in_context_ = 1;
+  ev.to_context = current_;
+  events_.push_back(ev);
+  return ev;
+}
+
+std::optional<ContextEvent> Delimiter::AddAndCompare(std::vector<Example> examples) {
+  iti::Inducer& model = library_.Model(current_);
+  EnsureAttributes(model, configuration_);
+  const std::vector<iti::Instance> xs = ToInstances(model, examples);
+  (void)model.AddBatch(xs);
+  iti::Tree tree = model.Snapshot();
+  ++iterations_in_context_;
+  Context& cur = contexts_[static_cast<std::size_t>(current_)];
+  cur.spans.back().last = iteration_;
+  cur.instances = model.num_instances();
+  if (iterations_in_context_ > options_.warmup_iterations) {
+    std::vector<std::string> before = Compared(old_tree_), after = Compared(tree);
+    if (before != after) {
+      // Drift: the context closes with its tree before E_t; a new one learns from E_t alone.
+      ContextEvent ev;
+      ev.iteration = iteration_;
+      ev.kind = EventKind::kDrift;
+      ev.from_context = current_;
+      ev.old_tests = std::move(before);
+      ev.new_tests = std::move(after);
+      cur.instances -= xs.size();
+      Close(current_, old_tree_);
+      iti::Inducer fresh(model.schema(), {.metric = options_.metric});
+      (void)fresh.AddBatch(xs);
+      const int id = Open(EventKind::kDrift, current_, configuration_);
+      contexts_[static_cast<std::size_t>(id)].instances = fresh.num_instances();
+      old_tree_ = fresh.Snapshot();
+      library_.Store(configuration_, id, std::move(fresh));  // the closed model is released
+      current_ = id;
+      iterations_in_context_ = 1;
+      ev.to_context = id;
+      events_.push_back(ev);
+      return ev;
+    }
+  }
+  old_tree_ = std::move(tree);
+  return std::nullopt;
+}
+
+absl::StatusOr<ContextPrediction> Delimiter::Classify(const Example& example) const {
+  if (current_ < 0) return absl::FailedPreconditionError("no iteration has ended yet");
+  ContextPrediction p;
+  p.prediction = old_tree_.Classify({ValuesUnder(old_tree_.schema(), example), 0});
+  p.label = old_tree_.schema().classes()[p.prediction.label];
+  p.context = current_;
+  return p;
+}
+
+}  // namespace oldex::context

@@ -1,0 +1,57 @@
+#include "common/oldex/example.h"
+
+#include <cctype>
+#include <cmath>
+
+namespace oldex::context {
+
+AttributePlace PlaceOf(const std::string& attribute) {
+  const std::size_t us = attribute.rfind('_');
+  if (us == std::string::npos || us == 0 || us + 1 == attribute.size()) return {attribute, 0};
+  for (std::size_t i = us + 1; i < attribute.size(); ++i) {
+    if (!std::isdigit(static_cast<unsigned char>(attribute[i]))) return {attribute, 0};
+  }
+  if (attribute.size() - us - 1 > 6) return {attribute, 0};
+  return {attribute.substr(0, us), std::stoi(attribute.substr(us + 1))};
+}
+
+namespace {
+
+bool Present(const Example& e, const std::string& attribute, double* number) {
+  auto it = e.values.find(attribute);
+  if (it == e.values.end()) return false;
+  if (const double* d = std::get_if<double>(&it->second)) {
+    if (std::isnan(*d)) return false;
+    if (number) *number = *d;
+    return true;
+  }
+  return true;  // a symbol
+}
+
+}  // namespace
+
+void Compensate(Example& e, const std::map<std::string, std::vector<std::string>>& frames) {
+  for (const auto& [source, names] : frames) {
+    if (names.size() < 3) continue;
+    // The last present frame seen so far: its index and value.
+    int last = -1;
+    double last_value = 0;
+    for (int i = 0; i < static_cast<int>(names.size()); ++i) {
+      double v = 0;
+      if (!Present(e, names[i], &v)) continue;
+      auto it = e.values.find(names[i]);
+      if (!std::holds_alternative<double>(it->second)) break;  // symbols are not interpolated
+      if (last >= 0 && i - last > 1) {
+        const int f0 = PlaceOf(names[last]).frame, f1 = PlaceOf(names[i]).frame;
+        for (int j = last + 1; j < i; ++j) {
+          const double t = static_cast<double>(PlaceOf(names[j]).frame - f0) / (f1 - f0);
+          e.values[names[j]] = last_value + t * (v - last_value);
+        }
+      }
+      last = i;
+      last_value = v;
+    }
+  }
+}
+
+}  // namespace oldex::context
