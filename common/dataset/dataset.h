@@ -9,9 +9,9 @@
 //                  (final period optional), `?` missing, `|` starts a comment.
 //   .csv           a header row; the class column is ReadOptions::class_column (default: the
 //                  last; for a file read `like` a training schema, the one column that is not a
-//                  training attribute, if there is exactly one); empty or `?` is missing; a column is numeric when every present value
-//                  is a number, else symbolic.  Classes and symbols are sorted by name, so the
-//                  schema does not depend on row order.
+//                  training attribute, if there is exactly one); empty or `?` is missing; a column
+//                  is numeric when every present value is a number, else symbolic.  Classes and
+//                  symbols are sorted by name, so the schema does not depend on row order.
 //   .arff          Weka's ARFF: @attribute NAME numeric|real|integer|{a,b}; @data; `%` comments;
 //                  the class is the last attribute unless class_column names another.
 // Errors are INVALID_ARGUMENT (NOT_FOUND for a missing file) and say file:line:column.

@@ -99,7 +99,6 @@ class IncrementalTree {
 
   const InstanceStore& store() const { return store_; }
   const Node& root() const { return *root_; }
-  SearchOptions& search_options() { return search_; }
   std::size_t num_classes() const { return num_classes_; }
   MemoryUsage Memory() const;
   const RestructureCounts& counts() const { return counts_; }

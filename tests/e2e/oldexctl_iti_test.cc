@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "tests/testing/scratch_dir.h"
 #include "tests/unit/iti/testing.h"
 
 namespace {
@@ -37,21 +38,7 @@ std::string Slurp(const fs::path& p) {
   return ss.str();
 }
 
-class OldexctlIti : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("oldexctl_e2e_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path Write(const std::string& name, const std::string& text) {
-    std::ofstream(dir_ / name) << text;
-    return dir_ / name;
-  }
-  fs::path dir_;
-};
+using OldexctlIti = oldex::testing::ScratchDir;
 
 TEST_F(OldexctlIti, BatchAndIncrementalWriteItiThreeTenTree) {
   const std::string train = ReferencePath("iti-golden/synth300/train.data");

@@ -4,29 +4,18 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
 #include <random>
+
+#include "tests/testing/scratch_dir.h"
 
 namespace oldex::dataset {
 namespace {
 
-namespace fs = std::filesystem;
-
-class Readers : public ::testing::Test {
+class Readers : public testing::ScratchDir {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("oldex_dataset_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string Write(const std::string& name, const std::string& text) {
-    std::ofstream(dir_ / name, std::ios::binary) << text;
-    return (dir_ / name).string();
+    return ScratchDir::Write(name, text).string();
   }
-  fs::path dir_;
 };
 
 TEST_F(Readers, C45ReadsNamesMissingValuesCommentsAndIgnoredColumns) {
