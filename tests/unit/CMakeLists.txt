@@ -1,3 +1,4 @@
 add_subdirectory(iti)
 add_subdirectory(dataset)
 add_subdirectory(oldex)
+add_subdirectory(behavior)

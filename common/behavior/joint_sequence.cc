@@ -1,0 +1,61 @@
+#include "common/behavior/joint_sequence.h"
+
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "absl/strings/str_cat.h"
+
+namespace oldex::behavior {
+
+std::string AttributeName(std::string_view joint, int frame) {
+  char num[16];
+  std::snprintf(num, sizeof num, "_%02d", frame);
+  return std::string(joint) + num;
+}
+
+absl::Status Validate(const JointSequence& s, int frames) {
+  if (s.joints.empty()) return absl::InvalidArgumentError("sequence has no joints");
+  if (s.angles.size() != s.joints.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("sequence has ", s.joints.size(), " joints but ",
+                                                   s.angles.size(), " angle rows"));
+  }
+  std::set<std::string> seen;
+  for (std::size_t j = 0; j < s.joints.size(); ++j) {
+    const std::string& name = s.joints[j];
+    if (name.empty()) return absl::InvalidArgumentError("joint with an empty name");
+    if (!seen.insert(name).second) {
+      return absl::InvalidArgumentError(absl::StrCat("joint '", name, "' appears twice"));
+    }
+    if (context::PlaceOf(name).frame != 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("joint name '", name, "' ends in _<digits>, which names frames"));
+    }
+    if (static_cast<int>(s.angles[j].size()) != frames) {
+      return absl::InvalidArgumentError(absl::StrCat("joint '", name, "' has ", s.angles[j].size(),
+                                                     " frames; expected ", frames));
+    }
+    for (std::size_t f = 0; f < s.angles[j].size(); ++f) {
+      if (std::isinf(s.angles[j][f])) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("joint '", name, "' frame ", f + 1, " is infinite"));
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
+context::Example ToExample(const JointSequence& s) {
+  context::Example e;
+  e.label = s.label;
+  for (std::size_t j = 0; j < s.joints.size(); ++j) {
+    for (std::size_t f = 0; f < s.angles[j].size(); ++f) {
+      if (!std::isnan(s.angles[j][f])) {
+        e.values[AttributeName(s.joints[j], static_cast<int>(f) + 1)] = s.angles[j][f];
+      }
+    }
+  }
+  return e;
+}
+
+}  // namespace oldex::behavior

@@ -1,0 +1,103 @@
+#include "common/behavior/simulator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+
+namespace oldex::behavior {
+namespace {
+
+// Table I: (actual angle, error Δ) per joint, repeated angles averaged.
+const std::vector<std::pair<double, double>>& TableOne(const std::string& joint) {
+  static const std::vector<std::pair<double, double>> theta2 = {
+      {0, 1.25}, {40, 2.35}, {90, 1.33}, {130, (5.91 + 5.0 + 6.74) / 3}};
+  static const std::vector<std::pair<double, double>> theta3 = {
+      {90, (2.64 + 3.3 + 0.22 + 2.43) / 4}, {140, 3.72}, {160, 0.43}};
+  return joint == "theta2" ? theta2 : theta3;
+}
+
+}  // namespace
+
+double TableOneDelta(const std::string& joint, double angle) {
+  const auto& t = TableOne(joint);
+  if (angle <= t.front().first) return t.front().second;
+  if (angle >= t.back().first) return t.back().second;
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    if (angle <= t[i].first) {
+      const double w = (angle - t[i - 1].first) / (t[i].first - t[i - 1].first);
+      return t[i - 1].second + w * (t[i].second - t[i - 1].second);
+    }
+  }
+  return t.back().second;
+}
+
+std::vector<SimulatedSequence> Simulate(const SimulatorOptions& o) {
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  std::vector<const BehaviorTemplate*> behaviors;
+  for (const BehaviorTemplate& b : PaperBehaviors()) {
+    if (o.behaviors.empty() ||
+        std::find(o.behaviors.begin(), o.behaviors.end(), b.name) != o.behaviors.end()) {
+      behaviors.push_back(&b);
+    }
+  }
+  const char* joints[] = {"theta2", "theta3"};
+  // Double-sided error: one sign per behaviour, joint and frame.
+  std::map<std::pair<const BehaviorTemplate*, int>, std::vector<double>> sign;
+  for (const BehaviorTemplate* b : behaviors) {
+    for (int j = 0; j < 2; ++j) {
+      std::vector<double>& s = sign[{b, j}];
+      for (int f = 0; f < kDefaultFrames; ++f) {
+        s.push_back(o.double_sided ? (rng() % 2 ? 1.0 : -1.0) : 1.0);
+      }
+    }
+  }
+  auto broken = [&](const std::string& robot, int r) {
+    if (o.break_at < 0 || r < o.break_at) return false;
+    return o.broken == Broken::kBoth || (o.broken == Broken::kOne && robot == "A");
+  };
+  // The last elbow angles each robot observed, per behaviour (for the extra-joint rule).
+  std::map<std::pair<std::string, const BehaviorTemplate*>, double> last_elbow;
+  std::vector<SimulatedSequence> out;
+  std::uint64_t next_id[2] = {1, 1};
+  for (int r = 0; r < o.repetitions; ++r) {
+    const std::string robot = r % 2 == 0 ? "A" : "B";
+    const std::string teacher = r % 2 == 0 ? "B" : "A";
+    for (const BehaviorTemplate* b : behaviors) {
+      const std::vector<double>* tmpl[] = {&b->theta2, &b->theta3};
+      for (int k = 0; k < o.instances_per_behavior; ++k) {
+        SimulatedSequence s;
+        s.simulated = r > o.measured;
+        JointSequence& q = s.sequence;
+        q.robot_id = robot;
+        q.sequence_id = next_id[r % 2]++;
+        q.iteration = r;
+        q.label = b->name;
+        for (int j = 0; j < 2; ++j) {
+          if (j == 1 && broken(robot, r)) continue;  // the lost elbow delivers nothing
+          q.joints.push_back(joints[j]);
+          std::vector<double> row(kDefaultFrames);
+          const bool hold = j == 1 && r > 0 && broken(teacher, r - 1) && !broken(robot, r);
+          for (int f = 0; f < kDefaultFrames; ++f) {
+            const double base = (*tmpl[j])[static_cast<std::size_t>(f)];
+            const double delta = TableOneDelta(joints[j], base);
+            if (hold) {
+              // The teacher showed no elbow: perform it at the last angle observed.
+              row[static_cast<std::size_t>(f)] = last_elbow[{robot, b}] + unit(rng) * delta;
+            } else {
+              row[static_cast<std::size_t>(f)] =
+                  base + sign[{b, j}][static_cast<std::size_t>(f)] * r * delta + unit(rng) * delta;
+            }
+          }
+          if (j == 1 && !hold) last_elbow[{teacher, b}] = row.back();
+          q.angles.push_back(std::move(row));
+        }
+        out.push_back(std::move(s));
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace oldex::behavior

@@ -1,0 +1,53 @@
+// simulator.h — the paper's data (§5.3–5.5): behaviours performed over repetitions of the
+// telephone game with error that accumulates, and robots that break down.
+//
+//   SimulatorOptions o{.seed = 7, .break_at = 12, .broken = Broken::kOne};
+//   std::vector<SimulatedSequence> data = Simulate(o);
+//
+// The model, as the paper describes it:
+//  - Repetition 0 is the original input angles; repetitions 1..5 are the "measured" ones and
+//    6..19 are simulated by adding the same average change again (20 in all; §5.3).
+//  - Each repetition adds a one-sided error step to every angle: the measured error Δ of
+//    Table I for that joint at that angle (linear interpolation between Table I's angles,
+//    repeated angles averaged, held constant beyond them).  Over r repetitions the drift is r·Δ.
+//  - Each instance gets a random error uniform in ±(0–100 %) of Δ (§5.4).
+//  - Double-sided error (Fig. 8): the step's sign is drawn once per behaviour, joint and frame.
+//  - Two robots take turns: robot "A" performs even repetitions, "B" odd ones.  From
+//    repetition `break_at` on, a broken robot has lost its elbow: its sequences have no
+//    theta3.  An intact robot imitating a broken teacher has more joints than it: it performs
+//    the extra joint at its last observed angle (§5.5.2), so its theta3 is constant.
+//  - The same seed gives the same data.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "common/behavior/catalog.h"
+#include "common/behavior/joint_sequence.h"
+
+namespace oldex::behavior {
+
+enum class Broken { kNone, kOne, kBoth };
+
+struct SimulatorOptions {
+  std::uint64_t seed = 1;
+  int repetitions = 20;            // 0 .. repetitions-1
+  int measured = 5;                // repetitions 1..measured count as measured
+  int instances_per_behavior = 5;  // per repetition
+  bool double_sided = false;
+  int break_at = -1;                   // repetition the elbow is lost; -1 never
+  Broken broken = Broken::kNone;       // which robots lose it ("A" for kOne)
+  std::vector<std::string> behaviors;  // names from PaperBehaviors(); empty = all nine
+};
+
+struct SimulatedSequence {
+  JointSequence sequence;  // iteration = repetition
+  bool simulated = false;  // false for repetition 0 and the measured ones
+};
+
+// TableOneDelta is Table I's error Δ for joint "theta2" or "theta3" at `angle`, interpolated.
+double TableOneDelta(const std::string& joint, double angle);
+
+std::vector<SimulatedSequence> Simulate(const SimulatorOptions& options);
+
+}  // namespace oldex::behavior
