@@ -10,6 +10,7 @@
 #include <random>
 
 #include "absl/strings/str_cat.h"
+#include "clients/oldexctl/command_error.h"
 #include "common/dataset/dataset.h"
 #include "common/iti/inducer.h"
 #include "common/iti/render.h"
@@ -32,12 +33,6 @@ struct ItiArgs {
   std::string tree_out;
   std::string format;
   bool quiet = false;
-};
-
-// CommandError carries a message to print as "oldexctl: error: ..." and the exit status.
-struct CommandError {
-  std::string message;
-  int exit_code = 1;
 };
 
 using Clock = std::chrono::steady_clock;
@@ -265,15 +260,7 @@ void AddItiCommand(CLI::App& app) {
                   "from --tree-out's extension, else text)")
       ->check(CLI::IsMember({"text", "json", "dot", "svg", "png"}));
   cmd->add_flag("-q,--quiet", args->quiet, "no summary or progress");
-  cmd->callback([args] {
-    try {
-      RunIti(*args);
-    } catch (const CommandError& e) {
-      std::fprintf(stderr, "oldexctl: error: %s\n", e.message.c_str());
-      std::fflush(stdout);
-      std::exit(e.exit_code);
-    }
-  });
+  cmd->callback([args] { RunCommand([&] { RunIti(*args); }); });
 }
 
 }  // namespace oldex::oldexctl

@@ -3,6 +3,7 @@
 
 #include "CLI/CLI.hpp"
 #include "clients/oldexctl/iti_command.h"
+#include "clients/oldexctl/replay_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -11,6 +12,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "oldexctl 0.1.0");
   oldex::oldexctl::AddItiCommand(app);
+  oldex::oldexctl::AddReplayCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

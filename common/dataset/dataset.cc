@@ -19,11 +19,7 @@ using iti::Attribute;
 using iti::AttributeKind;
 using iti::Schema;
 
-// Field is one comma-separated value with its 1-based column.
-struct Field {
-  std::string text;
-  std::size_t column;
-};
+using Field = CsvCell;
 
 // Where an error is: "file:line:column: ".
 struct Where {
@@ -75,16 +71,6 @@ absl::StatusOr<std::vector<Field>> SplitFields(std::string_view line, const Wher
     ++i;  // the comma
   }
   return out;
-}
-
-bool IsMissingText(std::string_view s) { return s.empty() || s == "?"; }
-
-std::optional<double> ParseNumber(std::string_view s) {
-  double v = 0;
-  const char* end = s.data() + s.size();
-  auto [p, ec] = std::from_chars(s.data(), end, v);
-  if (ec != std::errc() || p != end || !std::isfinite(v)) return std::nullopt;
-  return v;
 }
 
 std::string StripComment(std::string_view line, char marker) {
@@ -258,22 +244,16 @@ absl::StatusOr<Dataset> ReadC45(const std::string& path, const ReadOptions& opti
 
 absl::StatusOr<Dataset> ReadCsv(const std::string& path, const ReadOptions& options,
                                 const Schema* like) {
-  OLDEX_ASSIGN_OR_RETURN(std::vector<std::string> lines, ReadLines(path));
-  std::size_t header_at = 0;
-  while (header_at < lines.size() && util::Trim(lines[header_at]).empty()) {
-    ++header_at;
-  }
-  if (header_at == lines.size()) return absl::InvalidArgumentError(path + ": the file is empty");
-  const Where header_where{&path, header_at + 1};
-  OLDEX_ASSIGN_OR_RETURN(std::vector<Field> header, SplitFields(lines[header_at], header_where));
+  OLDEX_ASSIGN_OR_RETURN(CsvTable table, ReadCsvTable(path));
+  const std::vector<Field>& header = table.header;
+  const Where header_where{&path, table.header_line};
   std::size_t class_col = header.size() - 1;
   if (!options.class_column.empty()) {
-    auto it = std::find_if(header.begin(), header.end(),
-                           [&](const Field& f) { return f.text == options.class_column; });
-    if (it == header.end()) {
+    const std::optional<std::size_t> c = table.Column(options.class_column);
+    if (!c) {
       return header_where.Error(1, absl::StrCat("no column named '", options.class_column, "'"));
     }
-    class_col = static_cast<std::size_t>(it - header.begin());
+    class_col = *c;
   } else if (like) {
     // A test file's class column is the one column that is not a training attribute.
     std::vector<std::size_t> others;
@@ -283,18 +263,8 @@ absl::StatusOr<Dataset> ReadCsv(const std::string& path, const ReadOptions& opti
     if (others.size() == 1) class_col = others[0];
   }
   if (header.size() < 2) return header_where.Error(1, "need at least one attribute and a class");
-
-  // First pass: split every row, decide column kinds, collect symbols and classes.
-  std::vector<std::vector<Field>> rows;
-  std::vector<std::size_t> row_lines;
-  OLDEX_RETURN_IF_ERROR(ForEachRow(
-      lines, header_at + 1, header.size(), path,
-      [](const std::string& l) { return std::string(util::Trim(l)); },
-      [&](const std::vector<Field>& fields, const Where& where) {
-        rows.push_back(fields);
-        row_lines.push_back(where.line);
-        return absl::OkStatus();
-      }));
+  const std::vector<std::vector<Field>>& rows = table.rows;
+  const std::vector<std::size_t>& row_lines = table.lines;
   std::vector<std::size_t> columns;  // attribute columns in header order
   for (std::size_t c = 0; c < header.size(); ++c) {
     if (c != class_col) columns.push_back(c);
@@ -437,6 +407,48 @@ absl::StatusOr<Dataset> ReadArff(const std::string& path, const ReadOptions& opt
 }
 
 }  // namespace
+
+bool IsMissingText(std::string_view s) { return s.empty() || s == "?"; }
+
+std::optional<double> ParseNumber(std::string_view s) {
+  double v = 0;
+  const char* end = s.data() + s.size();
+  auto [p, ec] = std::from_chars(s.data(), end, v);
+  if (ec != std::errc() || p != end || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+absl::Status CsvTable::Error(std::size_t row, const CsvCell& cell, const std::string& what) const {
+  return Where{&path, lines[row]}.Error(cell.column, what);
+}
+
+std::optional<std::size_t> CsvTable::Column(std::string_view name) const {
+  for (std::size_t c = 0; c < header.size(); ++c) {
+    if (header[c].text == name) return c;
+  }
+  return std::nullopt;
+}
+
+absl::StatusOr<CsvTable> ReadCsvTable(const std::string& path) {
+  OLDEX_ASSIGN_OR_RETURN(std::vector<std::string> lines, ReadLines(path));
+  CsvTable table;
+  table.path = path;
+  std::size_t header_at = 0;
+  while (header_at < lines.size() && util::Trim(lines[header_at]).empty()) ++header_at;
+  if (header_at == lines.size()) return absl::InvalidArgumentError(path + ": the file is empty");
+  table.header_line = header_at + 1;
+  OLDEX_ASSIGN_OR_RETURN(table.header,
+                         SplitFields(lines[header_at], Where{&path, table.header_line}));
+  OLDEX_RETURN_IF_ERROR(ForEachRow(
+      lines, header_at + 1, table.header.size(), path,
+      [](const std::string& l) { return std::string(util::Trim(l)); },
+      [&](const std::vector<Field>& fields, const Where& where) {
+        table.rows.push_back(fields);
+        table.lines.push_back(where.line);
+        return absl::OkStatus();
+      }));
+  return table;
+}
 
 absl::StatusOr<Dataset> ReadDataset(const std::string& path, const ReadOptions& options,
                                     const Schema* like) {

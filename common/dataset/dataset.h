@@ -17,7 +17,9 @@
 // Errors are INVALID_ARGUMENT (NOT_FOUND for a missing file) and say file:line:column.
 #pragma once
 
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -35,6 +37,35 @@ struct ReadOptions {
   std::string class_column;  // CSV/ARFF: the class column's name; empty = the last column
   std::string names_path;    // C4.5: the names file; empty = default (see above)
 };
+
+// CsvCell is one comma-separated value and its 1-based column.
+struct CsvCell {
+  std::string text;
+  std::size_t column = 0;
+};
+
+// CsvTable is a CSV file cut into cells: its header and its rows (every row as wide as the
+// header; blank lines skipped), with each row's 1-based line for error messages.
+struct CsvTable {
+  std::string path;
+  std::vector<CsvCell> header;
+  std::size_t header_line = 0;
+  std::vector<std::vector<CsvCell>> rows;
+  std::vector<std::size_t> lines;
+
+  // Error is INVALID_ARGUMENT "path:line:column: what" for a cell of row `row`.
+  absl::Status Error(std::size_t row, const CsvCell& cell, const std::string& what) const;
+  // Column returns the index of the header cell named `name`.
+  std::optional<std::size_t> Column(std::string_view name) const;
+};
+
+// ReadCsvTable reads a CSV file with a header row.  Quotes ('…' or "…") group a value.
+absl::StatusOr<CsvTable> ReadCsvTable(const std::string& path);
+
+// IsMissingText: empty or "?" marks a missing value.
+bool IsMissingText(std::string_view s);
+// ParseNumber parses a whole cell as a finite number.
+std::optional<double> ParseNumber(std::string_view s);
 
 // ReadDataset reads `path`.  With `like` (the training schema) the file must have the same
 // attributes (by name for CSV/ARFF, by position for C4.5); classes and symbols the training data

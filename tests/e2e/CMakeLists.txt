@@ -1,3 +1,7 @@
 oldex_test(oldexctl_iti_e2e_test SOURCES oldexctl_iti_test.cc DEPS oldex_iti_testing LABELS e2e)
 target_compile_definitions(oldexctl_iti_e2e_test PRIVATE OLDEXCTL="$<TARGET_FILE:oldexctl>")
 add_dependencies(oldexctl_iti_e2e_test oldexctl)
+oldex_test(oldexctl_replay_e2e_test SOURCES oldexctl_replay_test.cc DEPS oldex_iti_testing LABELS e2e)
+target_compile_definitions(oldexctl_replay_e2e_test PRIVATE OLDEXCTL="$<TARGET_FILE:oldexctl>")
+add_dependencies(oldexctl_replay_e2e_test oldexctl)
+target_link_libraries(oldexctl_replay_e2e_test PRIVATE nlohmann_json::nlohmann_json)

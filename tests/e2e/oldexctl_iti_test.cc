@@ -1,12 +1,12 @@
 // `oldexctl iti` run as a user runs it: the real binary, real files, exit codes and output.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
 #include "tests/unit/iti/testing.h"
 
@@ -15,20 +15,10 @@ namespace {
 namespace fs = std::filesystem;
 using oldex::iti::testing::ReferencePath;
 
-struct CliRun {
-  int exit_code;
-  std::string out;  // stdout and stderr together
-};
+using CliRun = oldex::testing::CommandResult;
 
 CliRun Oldexctl(const std::string& args) {
-  const std::string cmd = std::string(OLDEXCTL) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return oldex::testing::RunCommand(std::string(OLDEXCTL) + " " + args + " 2>&1");
 }
 
 std::string Slurp(const fs::path& p) {

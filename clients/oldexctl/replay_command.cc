@@ -1,0 +1,208 @@
+#include "clients/oldexctl/replay_command.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include "absl/strings/str_cat.h"
+#include "clients/oldexctl/command_error.h"
+#include "common/dataset/dataset.h"
+#include "common/iti/render.h"
+#include "common/oldex/delimiter.h"
+#include "nlohmann/json.hpp"
+
+namespace oldex::oldexctl {
+namespace {
+
+struct ReplayArgs {
+  std::string file;
+  std::string iteration_column;
+  std::string label_column;
+  int missing_patience = context::DelimiterOptions{}.missing_patience;
+  int warmup = context::DelimiterOptions{}.warmup_iterations;
+  std::string compare = "set";
+  int depth = context::DelimiterOptions{}.compare_depth;
+  std::string metric = "ks";
+  std::string trees_out;
+};
+
+// A stream iteration's name as JSON: a number when it reads as one, else the text.
+nlohmann::ordered_json IterationJson(const std::string& text) {
+  if (const auto v = dataset::ParseNumber(text)) {
+    if (*v == std::floor(*v) && std::fabs(*v) < 9e15) return static_cast<std::int64_t>(*v);
+    return *v;
+  }
+  return text;
+}
+
+void Throw(const absl::Status& s) { throw CommandError{std::string(s.message())}; }
+
+void Run(const ReplayArgs& a) {
+  auto table = dataset::ReadCsvTable(a.file);
+  if (!table.ok()) Throw(table.status());
+  const auto it_col = table->Column(a.iteration_column);
+  const auto label_col = table->Column(a.label_column);
+  if (!it_col) throw CommandError{a.file + ": no column named '" + a.iteration_column + "'", 2};
+  if (!label_col) throw CommandError{a.file + ": no column named '" + a.label_column + "'", 2};
+  // Attribute columns; numeric when every present value is a number.
+  std::vector<std::size_t> columns;
+  std::vector<bool> numeric;
+  for (std::size_t c = 0; c < table->header.size(); ++c) {
+    if (c == *it_col || c == *label_col) continue;
+    bool all_numbers = true;
+    for (const auto& row : table->rows) {
+      const std::string& t = row[c].text;
+      if (!dataset::IsMissingText(t) && !dataset::ParseNumber(t)) all_numbers = false;
+    }
+    columns.push_back(c);
+    numeric.push_back(all_numbers);
+  }
+
+  context::DelimiterOptions options;
+  options.missing_patience = a.missing_patience;
+  options.warmup_iterations = a.warmup;
+  options.compare =
+      a.compare == "set" ? context::CompareMode::kAttributeSet : context::CompareMode::kByPosition;
+  options.compare_depth = a.depth;
+  options.metric = *iti::ParseMetric(a.metric);
+  context::Delimiter oldex(options);
+
+  std::vector<std::string> names;            // stream iteration names, by OLDEX iteration (1-based)
+  std::map<std::string, std::size_t> ended;  // name -> its first row, for iterations done
+  auto print = [&](const std::vector<context::ContextEvent>& events) {
+    for (const context::ContextEvent& e : events) {
+      nlohmann::ordered_json j;
+      j["iteration"] = IterationJson(names[static_cast<std::size_t>(e.iteration - 1)]);
+      j["kind"] = context::EventKindName(e.kind);
+      j["from_context"] = e.from_context;
+      j["to_context"] = e.to_context;
+      j["removed"] = e.removed;
+      j["added"] = e.added;
+      j["old_tests"] = e.old_tests;
+      j["new_tests"] = e.new_tests;
+      std::cout << j.dump() << "\n";
+    }
+  };
+  std::size_t first_row = 0;
+  for (std::size_t r = 0; r < table->rows.size(); ++r) {
+    const auto& row = table->rows[r];
+    const std::string& name = row[*it_col].text;
+    if (dataset::IsMissingText(name))
+      Throw(table->Error(r, row[*it_col], "the iteration is missing"));
+    if (names.empty() || name != names.back()) {
+      if (!names.empty()) {
+        ended[names.back()] = first_row;
+        print(oldex.EndIteration());
+      }
+      if (auto prior = ended.find(name); prior != ended.end()) {
+        Throw(table->Error(r, row[*it_col],
+                           absl::StrCat("iteration '", name, "' already ended (it began on line ",
+                                        table->lines[prior->second],
+                                        "); rows of one iteration must be together")));
+      }
+      names.push_back(name);
+      first_row = r;
+    }
+    context::Example e;
+    e.label = row[*label_col].text;
+    if (dataset::IsMissingText(e.label))
+      Throw(table->Error(r, row[*label_col], "the label is missing"));
+    for (std::size_t k = 0; k < columns.size(); ++k) {
+      const dataset::CsvCell& cell = row[columns[k]];
+      if (dataset::IsMissingText(cell.text)) continue;
+      const std::string& attr = table->header[columns[k]].text;
+      if (numeric[k]) {
+        e.values[attr] = *dataset::ParseNumber(cell.text);
+      } else {
+        e.values[attr] = cell.text;
+      }
+    }
+    if (const absl::Status s = oldex.Observe(std::move(e)); !s.ok()) {
+      Throw(table->Error(r, row[0], std::string(s.message())));
+    }
+  }
+  if (!names.empty()) print(oldex.EndIteration());
+
+  // The summary: every context with its spans (in the stream's iteration names) and reason.
+  nlohmann::ordered_json contexts = nlohmann::ordered_json::array();
+  for (const context::Context& c : oldex.contexts()) {
+    const iti::Tree& tree = c.final_tree ? *c.final_tree : oldex.CurrentTree();
+    nlohmann::ordered_json j;
+    j["id"] = c.id;
+    j["reason"] = context::EventKindName(c.reason);
+    j["derived_from"] = c.derived_from;
+    j["configuration"] = c.configuration;
+    nlohmann::ordered_json spans = nlohmann::ordered_json::array();
+    for (const context::Span& s : c.spans) {
+      spans.push_back({IterationJson(names[static_cast<std::size_t>(s.first - 1)]),
+                       IterationJson(names[static_cast<std::size_t>(s.last - 1)])});
+    }
+    j["spans"] = spans;
+    j["instances"] = c.instances;
+    j["open"] = !c.final_tree.has_value();
+    j["tests"] = tree.num_tests();
+    std::vector<std::string> tested = tree.TestedAttributes();
+    std::sort(tested.begin(), tested.end());
+    tested.erase(std::unique(tested.begin(), tested.end()), tested.end());
+    j["tested_attributes"] = tested;
+    contexts.push_back(j);
+    if (!a.trees_out.empty()) {
+      std::filesystem::create_directories(a.trees_out);
+      const std::string stem = a.trees_out + "/context_" + std::to_string(c.id);
+      std::ofstream(stem + ".txt") << iti::ToText(tree);
+      std::ofstream(stem + ".dot") << iti::ToDot(
+          tree, {.title = absl::StrCat("context ", c.id, " (",
+                                       std::string(context::EventKindName(c.reason)), ")")});
+    }
+  }
+  nlohmann::ordered_json summary;
+  summary["summary"] = {
+      {"iterations", names.size()}, {"events", oldex.events().size()}, {"contexts", contexts}};
+  std::cout << summary.dump() << "\n";
+}
+
+}  // namespace
+
+void AddReplayCommand(CLI::App& app) {
+  auto args = std::make_shared<ReplayArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "replay",
+      "Run OLDEX over a CSV stream (an iteration column, a label column, attribute columns; "
+      "empty or '?' = missing) and print one JSON line per context event, then a summary.");
+  cmd->footer(
+      "Rows of one iteration must be together; OLDEX decides when an iteration ends.\n"
+      "Attributes named <source>_<NN> (theta3_07) are frames of one source (a joint): a\n"
+      "source absent for --missing-patience iterations is a configuration change.\n"
+      "Example:\n"
+      "  oldexctl replay stream.csv --iteration repetition --label behavior --trees-out trees/");
+  cmd->add_option("FILE", args->file, "the stream, CSV with a header")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--iteration", args->iteration_column, "the iteration column")->required();
+  cmd->add_option("--label", args->label_column, "the label (class) column")->required();
+  cmd->add_option("--missing-patience", args->missing_patience,
+                  "iterations a source may be absent before it counts as lost")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--warmup", args->warmup,
+                  "iterations a context absorbs before its tree is compared")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--compare", args->compare,
+                  "set: the sets of tested attributes; position: the attribute at each node")
+      ->check(CLI::IsMember({"set", "position"}))
+      ->capture_default_str();
+  cmd->add_option("--depth", args->depth, "compare decision nodes down to this depth; -1 = all")
+      ->check(CLI::Range(-1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--metric", args->metric, "ITI's metric: ks, gain or gain-ratio")
+      ->check(CLI::IsMember({"ks", "gain", "gain-ratio"}))
+      ->capture_default_str();
+  cmd->add_option("--trees-out", args->trees_out,
+                  "write each context's tree to DIR/context_<id>.txt and .dot");
+  cmd->callback([args] { RunCommand([&] { Run(*args); }); });
+}
+
+}  // namespace oldex::oldexctl

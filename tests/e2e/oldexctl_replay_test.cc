@@ -1,0 +1,118 @@
+// `oldexctl replay` on real CSV streams, run as a user runs it.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "nlohmann/json.hpp"
+#include "tests/testing/run_command.h"
+#include "tests/testing/scratch_dir.h"
+
+namespace {
+
+struct CliRun {
+  int exit_code;
+  std::string out, err;
+};
+
+CliRun Oldexctl(const std::string& args, const std::string& err_file) {
+  const auto r = oldex::testing::RunCommand(std::string(OLDEXCTL) + " " + args + " 2>" + err_file);
+  std::ifstream in(err_file);
+  std::stringstream err;
+  err << in.rdbuf();
+  return {r.exit_code, r.out, err.str()};
+}
+
+std::vector<nlohmann::json> Lines(const std::string& out) {
+  std::vector<nlohmann::json> v;
+  std::istringstream in(out);
+  for (std::string line; std::getline(in, line);) v.push_back(nlohmann::json::parse(line));
+  return v;
+}
+
+class OldexctlReplay : public oldex::testing::ScratchDir {
+ protected:
+  CliRun Replay(const std::string& args) {
+    return Oldexctl("replay " + args, (dir_ / "stderr.txt").string());
+  }
+};
+
+// STAGGER (shared/reference/streams.md): concepts A A A B B B C C per iteration of 40.
+std::string Stagger() {
+  std::mt19937_64 rng(3);
+  const char* sizes[] = {"small", "medium", "large"};
+  const char* colours[] = {"red", "green", "blue"};
+  const char* shapes[] = {"square", "circle", "triangle"};
+  std::string csv = "t,size,colour,shape,class\n";
+  const std::string concepts = "AAABBBCC";
+  for (std::size_t t = 0; t < concepts.size(); ++t) {
+    for (int i = 0; i < 40; ++i) {
+      const std::string s = sizes[rng() % 3], c = colours[rng() % 3], h = shapes[rng() % 3];
+      const bool pos = concepts[t] == 'A'   ? s == "small" && c == "red"
+                       : concepts[t] == 'B' ? c == "green" || h == "circle"
+                                            : s != "small";
+      csv +=
+          std::to_string(t + 1) + "," + s + "," + c + "," + h + "," + (pos ? "yes" : "no") + "\n";
+    }
+  }
+  return csv;
+}
+
+TEST_F(OldexctlReplay, StaggerGivesOneDriftEventPerConceptChangeAndASummary) {
+  const auto file = Write("stagger.csv", Stagger());
+  const CliRun r = Replay(file.string() + " --iteration t --label class --trees-out " +
+                          (dir_ / "trees").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 4u) << r.out;  // start, two drifts, summary
+  EXPECT_EQ(lines[0]["kind"], "start");
+  EXPECT_EQ(lines[1]["kind"], "drift");
+  EXPECT_EQ(lines[1]["iteration"], 4);
+  EXPECT_EQ(lines[2]["iteration"], 7);
+  EXPECT_EQ(lines[1]["old_tests"], nlohmann::json({"colour", "size"}));
+  const auto& contexts = lines[3]["summary"]["contexts"];
+  ASSERT_EQ(contexts.size(), 3u);
+  EXPECT_EQ(contexts[0]["spans"], nlohmann::json::parse("[[1,3]]"));
+  EXPECT_EQ(contexts[2]["open"], true);
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "trees" / "context_1.dot"));
+}
+
+TEST_F(OldexctlReplay, ALostJointIsAConfigurationEventWithItsAttributes) {
+  std::string csv = "rep,label,theta2_01,theta2_02,theta3_01,theta3_02\n";
+  for (int t = 1; t <= 6; ++t) {
+    for (int i = 0; i < 6; ++i) {
+      const bool up = i % 2 == 0;
+      const std::string elbow = t >= 4 ? ",," : (up ? ",90,95" : ",150,155");
+      csv += std::to_string(t) + (up ? ",wave," : ",cheer,") + (up ? "10,20" : "100,120") + elbow +
+             "\n";
+    }
+  }
+  const CliRun r = Replay(Write("arm.csv", csv).string() + " --iteration rep --label label");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 3u) << r.out;
+  EXPECT_EQ(lines[1]["kind"], "configuration");
+  EXPECT_EQ(lines[1]["iteration"], 4);
+  EXPECT_EQ(lines[1]["removed"], nlohmann::json({"theta3_01", "theta3_02"}));
+  EXPECT_EQ(lines[2]["summary"]["contexts"][1]["configuration"], nlohmann::json({"theta2"}));
+}
+
+TEST_F(OldexctlReplay, BadStreamsGetClearErrors) {
+  CliRun r = Replay(Write("a.csv", "t,x,y\n1,1,a\n").string() + " --iteration t --label z");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("no column named 'z'"), std::string::npos) << r.err;
+  r = Replay(Write("b.csv", "t,x,y\n1,1,a\n2,1,b\n1,2,a\n").string() + " --iteration t --label y");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("b.csv:4:1: iteration '1' already ended (it began on line 2)"),
+            std::string::npos)
+      << r.err;
+  r = Replay(Write("c.csv", "t,x,y\n1,1,\n").string() + " --iteration t --label y");
+  EXPECT_NE(r.err.find("c.csv:2:5: the label is missing"), std::string::npos) << r.err;
+  r = Replay("--help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("--missing-patience"), std::string::npos);
+}
+
+}  // namespace
