@@ -1,3 +1,3 @@
 oldex_executable(oldexctl
-  SOURCES main.cc iti_command.cc replay_command.cc
-  DEPS oldex_iti oldex_iti_proto oldex_dataset oldex_oldex CLI11::CLI11)
+  SOURCES main.cc iti_command.cc replay_command.cc simulate_command.cc
+  DEPS oldex_iti oldex_iti_proto oldex_dataset oldex_oldex oldex_behavior CLI11::CLI11)

@@ -4,6 +4,7 @@
 #include "CLI/CLI.hpp"
 #include "clients/oldexctl/iti_command.h"
 #include "clients/oldexctl/replay_command.h"
+#include "clients/oldexctl/simulate_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -13,6 +14,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "oldexctl 0.1.0");
   oldex::oldexctl::AddItiCommand(app);
   oldex::oldexctl::AddReplayCommand(app);
+  oldex::oldexctl::AddSimulateCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

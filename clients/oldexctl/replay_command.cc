@@ -1,5 +1,6 @@
 #include "clients/oldexctl/replay_command.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +27,7 @@ struct ReplayArgs {
   int depth = context::DelimiterOptions{}.compare_depth;
   std::string metric = "ks";
   std::string trees_out;
+  std::vector<std::string> ignore;
 };
 
 // A stream iteration's name as JSON: a number when it reads as one, else the text.
@@ -47,10 +49,16 @@ void Run(const ReplayArgs& a) {
   if (!it_col) throw CommandError{a.file + ": no column named '" + a.iteration_column + "'", 2};
   if (!label_col) throw CommandError{a.file + ": no column named '" + a.label_column + "'", 2};
   // Attribute columns; numeric when every present value is a number.
+  for (const std::string& name : a.ignore) {
+    if (!table->Column(name)) throw CommandError{a.file + ": no column named '" + name + "'", 2};
+  }
   std::vector<std::size_t> columns;
   std::vector<bool> numeric;
   for (std::size_t c = 0; c < table->header.size(); ++c) {
     if (c == *it_col || c == *label_col) continue;
+    if (std::find(a.ignore.begin(), a.ignore.end(), table->header[c].text) != a.ignore.end()) {
+      continue;
+    }
     bool all_numbers = true;
     for (const auto& row : table->rows) {
       const std::string& t = row[c].text;
@@ -176,7 +184,8 @@ void AddReplayCommand(CLI::App& app) {
       "Attributes named <source>_<NN> (theta3_07) are frames of one source (a joint): a\n"
       "source absent for --missing-patience iterations is a configuration change.\n"
       "Example:\n"
-      "  oldexctl replay stream.csv --iteration repetition --label behavior --trees-out trees/");
+      "  oldexctl replay run.csv --iteration repetition --label behavior --ignore robot,simulated\n"
+      "      --trees-out trees/");
   cmd->add_option("FILE", args->file, "the stream, CSV with a header")
       ->required()
       ->check(CLI::ExistingFile);
@@ -200,6 +209,8 @@ void AddReplayCommand(CLI::App& app) {
   cmd->add_option("--metric", args->metric, "ITI's metric: ks, gain or gain-ratio")
       ->check(CLI::IsMember({"ks", "gain", "gain-ratio"}))
       ->capture_default_str();
+  cmd->add_option("--ignore", args->ignore, "columns that are not attributes (comma-separated)")
+      ->delimiter(',');
   cmd->add_option("--trees-out", args->trees_out,
                   "write each context's tree to DIR/context_<id>.txt and .dot");
   cmd->callback([args] { RunCommand([&] { Run(*args); }); });

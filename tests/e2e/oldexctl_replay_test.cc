@@ -99,6 +99,33 @@ TEST_F(OldexctlReplay, ALostJointIsAConfigurationEventWithItsAttributes) {
   EXPECT_EQ(lines[2]["summary"]["contexts"][1]["configuration"], nlohmann::json({"theta2"}));
 }
 
+// The paper's data from `oldexctl simulate`, both robots losing the elbow at repetition 12:
+// replay names the repetition and the lost joint's attributes.
+TEST_F(OldexctlReplay, SimulatedBreakdownIsFoundAtItsRepetition) {
+  const std::string csv = (dir_ / "sim.csv").string();
+  const auto sim = oldex::testing::RunCommand(std::string(OLDEXCTL) +
+                                              " simulate --seed 4 --break-at 12 --broken both "
+                                              "--out " +
+                                              csv);
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  const CliRun r =
+      Replay(csv + " --iteration repetition --label behavior --ignore robot,simulated");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  int configurations = 0;
+  for (const auto& line : Lines(r.out)) {
+    if (!line.contains("kind") || line["kind"] != "configuration") continue;
+    ++configurations;
+    EXPECT_EQ(line["iteration"], 12);
+    EXPECT_EQ(line["removed"].size(), 15u);
+    EXPECT_EQ(line["removed"][0], "theta3_01");
+  }
+  EXPECT_EQ(configurations, 1);
+  const auto bad =
+      oldex::testing::RunCommand(std::string(OLDEXCTL) + " simulate --broken one 2>&1");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.out.find("--broken needs --break-at"), std::string::npos) << bad.out;
+}
+
 TEST_F(OldexctlReplay, BadStreamsGetClearErrors) {
   CliRun r = Replay(Write("a.csv", "t,x,y\n1,1,a\n").string() + " --iteration t --label z");
   EXPECT_EQ(r.exit_code, 2);
