@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "CLI/CLI.hpp"
+#include "clients/oldexctl/experiment_command.h"
 #include "clients/oldexctl/iti_command.h"
 #include "clients/oldexctl/replay_command.h"
 #include "clients/oldexctl/simulate_command.h"
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   oldex::oldexctl::AddItiCommand(app);
   oldex::oldexctl::AddReplayCommand(app);
   oldex::oldexctl::AddSimulateCommand(app);
+  oldex::oldexctl::AddExperimentCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -5,3 +5,7 @@ oldex_test(oldexctl_replay_e2e_test SOURCES oldexctl_replay_test.cc DEPS oldex_i
 target_compile_definitions(oldexctl_replay_e2e_test PRIVATE OLDEXCTL="$<TARGET_FILE:oldexctl>")
 add_dependencies(oldexctl_replay_e2e_test oldexctl)
 target_link_libraries(oldexctl_replay_e2e_test PRIVATE nlohmann_json::nlohmann_json)
+oldex_test(oldexctl_experiment_e2e_test SOURCES oldexctl_experiment_test.cc DEPS oldex_iti_testing
+           LABELS e2e)
+target_compile_definitions(oldexctl_experiment_e2e_test PRIVATE OLDEXCTL="$<TARGET_FILE:oldexctl>")
+add_dependencies(oldexctl_experiment_e2e_test oldexctl)

@@ -21,25 +21,20 @@ CliRun Oldexctl(const std::string& args) {
   return oldex::testing::RunCommand(std::string(OLDEXCTL) + " " + args + " 2>&1");
 }
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using oldex::testing::ReadFile;
 
 using OldexctlIti = oldex::testing::ScratchDir;
 
 TEST_F(OldexctlIti, BatchAndIncrementalWriteItiThreeTenTree) {
   const std::string train = ReferencePath("iti-golden/synth300/train.data");
-  const std::string expected = Slurp(ReferencePath("iti-golden/synth300/expected_tree.txt"));
+  const std::string expected = ReadFile(ReferencePath("iti-golden/synth300/expected_tree.txt"));
   CliRun r = Oldexctl("iti " + train + " --tree-out " + (dir_ / "b.txt").string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_EQ(Slurp(dir_ / "b.txt"), expected);
+  EXPECT_EQ(ReadFile(dir_ / "b.txt"), expected);
   r = Oldexctl("iti " + train + " --incremental --shuffle 9 --chunk 7 --tree-out " +
                (dir_ / "i.txt").string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_EQ(Slurp(dir_ / "i.txt"), expected);
+  EXPECT_EQ(ReadFile(dir_ / "i.txt"), expected);
   EXPECT_NE(r.out.find("transpositions"), std::string::npos) << r.out;
 }
 
@@ -72,19 +67,19 @@ TEST_F(OldexctlIti, ArffAndJsonAndDot) {
                               "1,a,yes\n2,a,yes\n3,b,no\n4,b,no\n");
   CliRun r = Oldexctl("iti " + arff.string() + " --tree-out " + (dir_ / "t.json").string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  const std::string json = Slurp(dir_ / "t.json");
+  const std::string json = ReadFile(dir_ / "t.json");
   EXPECT_NE(json.find("\"classes\": [\n    \"yes\",\n    \"no\"\n  ]"), std::string::npos) << json;
   EXPECT_NE(json.find("\"attribute\": \"kind\""), std::string::npos) << json;
   r = Oldexctl("iti " + arff.string() + " --format dot --tree-out " + (dir_ / "t.gv").string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_EQ(Slurp(dir_ / "t.gv").rfind("digraph tree {", 0), 0u);
+  EXPECT_EQ(ReadFile(dir_ / "t.gv").rfind("digraph tree {", 0), 0u);
 }
 
 TEST_F(OldexctlIti, SvgIsDrawnByGraphviz) {
   const CliRun r = Oldexctl("iti " + ReferencePath("iti-golden/pima/pima.data") +
                             " -q --tree-out " + (dir_ / "pima.svg").string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  const std::string svg = Slurp(dir_ / "pima.svg");
+  const std::string svg = ReadFile(dir_ / "pima.svg");
   EXPECT_NE(svg.find("<svg"), std::string::npos);
   EXPECT_NE(svg.find("glucose &lt; 127.5"), std::string::npos);
 }

@@ -6,9 +6,18 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 namespace oldex::testing {
+
+// ReadFile returns a file's whole text ("" if it cannot be read).
+inline std::string ReadFile(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
 
 // ScratchDir is a fixture: dir_ is fresh for each test; Write() puts a file in it.
 class ScratchDir : public ::testing::Test {
