@@ -129,8 +129,33 @@ void Run(const ExperimentArgs& a) {
       "%s.\n\n![delimiters](delimiters.svg)\n\n",
       a.seeds, list);
 
+  // SLICE-1: time as an attribute of a batch tree.
+  Progress("SLICE-1 baseline");
+  csv = "seed,tests,time_tests,shallowest_time_depth,time_cuts\n";
+  int tested = 0;
+  std::string cuts_seen;
+  for (int i = 0; i < a.seeds; ++i) {
+    const std::uint64_t seed = a.base_seed + static_cast<std::uint64_t>(i);
+    const SliceOneResult s = SliceOne(seed);
+    std::string cuts;
+    for (double c : s.cuts) cuts += absl::StrFormat("%s%g", cuts.empty() ? "" : " ", c);
+    csv +=
+        absl::StrFormat("%d,%d,%d,%d,%s\n", seed, s.tests, s.cuts.size(), s.shallowest_depth, cuts);
+    tested += !s.cuts.empty();
+    if (!s.cuts.empty()) {
+      cuts_seen += absl::StrFormat("%sseed %d: repetition < %s (depth %d)",
+                                   cuts_seen.empty() ? "" : "; ", seed, cuts, s.shallowest_depth);
+    }
+  }
+  WriteFile(dir / "slice1.csv", csv);
+  report += absl::StrFormat(
+      "## SLICE-1 baseline (repetition as an attribute, batch tree)\n\n| | paper | ours |\n"
+      "|---|---|---|\n| does the tree test time? | no | in %d of %d seeds |\n\n%s\n\n"
+      "Per seed: `slice1.csv`.\n\n",
+      tested, a.seeds, cuts_seen.empty() ? "No seed's tree tests the repetition." : cuts_seen);
+
   report +=
-      "## Not reproduced yet\n\nThe SLICE-1 baseline, Table II (10-fold CV of original and "
+      "## Not reproduced yet\n\nTable II (10-fold CV of original and "
       "damaged models), the trees of the two drift contexts (Figs. 11, 12) and the sensitivity "
       "and generality study (STAGGER, SEA) are still to come (issue 3).\n";
   WriteFile(dir / "report.md", report);

@@ -105,6 +105,31 @@ std::vector<OutOfContextPoint> OutOfContext(std::uint64_t seed, std::uint64_t te
   return out;
 }
 
+SliceOneResult SliceOne(std::uint64_t seed) {
+  Data d = ToData(behavior::Simulate({.seed = seed, .behaviors = kDriftSubset}), kDriftSubset);
+  std::vector<iti::Attribute> attributes = d.schema.attributes();
+  attributes.push_back(iti::Attribute::Numeric("repetition"));
+  const iti::Schema schema(std::move(attributes), d.schema.classes());
+  for (std::size_t i = 0; i < d.instances.size(); ++i) {
+    d.instances[i].values.push_back(d.repetition[i]);
+  }
+  const iti::Tree tree = iti::Inducer::BuildBatch(schema, d.instances)->Snapshot();
+  SliceOneResult out;
+  out.tests = tree.num_tests();
+  const std::uint32_t time = static_cast<std::uint32_t>(schema.num_attributes() - 1);
+  std::vector<int> depth(tree.nodes().size(), 0);
+  for (std::size_t i = 0; i < tree.nodes().size(); ++i) {
+    const iti::TreeNode& n = tree.nodes()[i];
+    if (n.is_leaf) continue;
+    depth[n.left] = depth[n.right] = depth[i] + 1;
+    if (n.test.attribute != time) continue;
+    out.cuts.push_back(n.test.cut);
+    if (out.shallowest_depth < 0 || depth[i] < out.shallowest_depth)
+      out.shallowest_depth = depth[i];
+  }
+  return out;
+}
+
 int FirstDelimiter(std::uint64_t seed) {
   context::Delimiter oldex;
   int at = 0;

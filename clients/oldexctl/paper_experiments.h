@@ -31,6 +31,16 @@ struct OutOfContextPoint {
 };
 std::vector<OutOfContextPoint> OutOfContext(std::uint64_t seed, std::uint64_t test_seed);
 
+// SliceOne (SLICE-1, Harries et al., paper §4.2/§5.5): the repetition number added as an
+// attribute and a batch tree built on the drift subset; the tests on it (cuts) are the context
+// boundaries SLICE-1 would propose, with the depth of the shallowest.
+struct SliceOneResult {
+  std::vector<double> cuts;   // cuts of tests on "repetition", preorder
+  int shallowest_depth = -1;  // -1 when time is not tested
+  std::size_t tests = 0;      // all tests in the tree
+};
+SliceOneResult SliceOne(std::uint64_t seed);
+
 // FirstDelimiter: the first repetition where OLDEX (default options) delimits a drift context
 // on the drift subset, or -1 when it never does.
 int FirstDelimiter(std::uint64_t seed);

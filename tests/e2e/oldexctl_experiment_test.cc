@@ -20,9 +20,9 @@ TEST_F(OldexctlExperiment, PaperWritesReportDataAndPlots) {
       std::string(OLDEXCTL) + " experiment paper --seeds 3 --out " + out.string() + " 2>&1");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const std::string report = ReadFile(out / "report.md");
-  for (const char* section :
-       {"## ITI trained on all repetitions", "## Out-of-context accuracy",
-        "## Where OLDEX places the drift delimiter", "## Not reproduced yet"}) {
+  for (const char* section : {"## ITI trained on all repetitions", "## Out-of-context accuracy",
+                              "## Where OLDEX places the drift delimiter", "## SLICE-1 baseline",
+                              "## Not reproduced yet"}) {
     EXPECT_NE(report.find(section), std::string::npos) << section;
   }
   // 20 repetitions, 9 points of Fig. 10, 3 seeds.
@@ -33,6 +33,7 @@ TEST_F(OldexctlExperiment, PaperWritesReportDataAndPlots) {
   EXPECT_EQ(rows("accuracy_by_repetition.csv"), 20);
   EXPECT_EQ(rows("fig10.csv"), 9);
   EXPECT_EQ(rows("delimiters.csv"), 3);
+  EXPECT_EQ(rows("slice1.csv"), 3);
   for (const char* svg : {"fig10.svg", "delimiters.svg"}) {
     const std::string s = ReadFile(out / svg);
     EXPECT_NE(s.find("<svg"), std::string::npos) << svg;
