@@ -132,18 +132,9 @@ SliceOneResult SliceOne(std::uint64_t seed) {
 
 int FirstDelimiter(std::uint64_t seed) {
   context::Delimiter oldex;
-  int at = 0;
-  for (const SimulatedSequence& s : behavior::Simulate({.seed = seed, .behaviors = kDriftSubset})) {
-    if (s.sequence.iteration != at) {
-      for (const auto& e : oldex.EndIteration()) {
-        if (e.kind == context::EventKind::kDrift) return e.iteration - 1;  // repetitions from 0
-      }
-      at = s.sequence.iteration;
-    }
-    (void)oldex.Observe(behavior::ToExample(s.sequence));
-  }
-  for (const auto& e : oldex.EndIteration()) {
-    if (e.kind == context::EventKind::kDrift) return e.iteration - 1;
+  const auto data = behavior::Simulate({.seed = seed, .behaviors = kDriftSubset});
+  for (const context::ContextEvent& e : behavior::DelimitRepetitions(data, oldex)) {
+    if (e.kind == context::EventKind::kDrift) return e.iteration - 1;  // repetitions from 0
   }
   return -1;
 }

@@ -100,4 +100,23 @@ std::vector<SimulatedSequence> Simulate(const SimulatorOptions& o) {
   return out;
 }
 
+std::vector<context::ContextEvent> DelimitRepetitions(const std::vector<SimulatedSequence>& data,
+                                                      context::Delimiter& oldex) {
+  std::vector<context::ContextEvent> events;
+  auto end = [&] {
+    for (context::ContextEvent& e : oldex.EndIteration()) events.push_back(std::move(e));
+  };
+  int at = data.empty() ? 0 : data.front().sequence.iteration;
+  for (const SimulatedSequence& s : data) {
+    if (s.sequence.iteration != at) {
+      end();
+      at = s.sequence.iteration;
+    }
+    // Simulate() produces valid sequences, which Observe() always accepts.
+    (void)oldex.Observe(ToExample(s.sequence));
+  }
+  if (!data.empty()) end();
+  return events;
+}
+
 }  // namespace oldex::behavior

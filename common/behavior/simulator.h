@@ -24,6 +24,7 @@
 
 #include "common/behavior/catalog.h"
 #include "common/behavior/joint_sequence.h"
+#include "common/oldex/delimiter.h"
 
 namespace oldex::behavior {
 
@@ -49,5 +50,10 @@ struct SimulatedSequence {
 double TableOneDelta(const std::string& joint, double angle);
 
 std::vector<SimulatedSequence> Simulate(const SimulatorOptions& options);
+
+// DelimitRepetitions feeds `data` (in Simulate()'s order) to `oldex`, one OLDEX iteration per
+// repetition, and returns every event.  OLDEX iteration i is repetition i - 1.
+std::vector<context::ContextEvent> DelimitRepetitions(const std::vector<SimulatedSequence>& data,
+                                                      context::Delimiter& oldex);
 
 }  // namespace oldex::behavior

@@ -140,22 +140,6 @@ TEST(Simulator, ABrokenRobotLosesItsElbowAndItsStudentHoldsTheLastAngle) {
 namespace oldex::behavior {
 namespace {
 
-// One OLDEX iteration per repetition of the telephone game.
-std::vector<context::ContextEvent> RunOldex(const std::vector<SimulatedSequence>& data,
-                                            context::Delimiter& d) {
-  std::vector<context::ContextEvent> events;
-  int at = 0;
-  for (const SimulatedSequence& s : data) {
-    if (s.sequence.iteration != at) {
-      for (const auto& e : d.EndIteration()) events.push_back(e);
-      at = s.sequence.iteration;
-    }
-    EXPECT_TRUE(d.Observe(ToExample(s.sequence)).ok());
-  }
-  for (const auto& e : d.EndIteration()) events.push_back(e);
-  return events;
-}
-
 std::vector<context::ContextEvent> ConfigurationEvents(std::vector<context::ContextEvent> all) {
   std::erase_if(all, [](const auto& e) {
     return e.kind != context::EventKind::kConfiguration &&
@@ -167,7 +151,7 @@ std::vector<context::ContextEvent> ConfigurationEvents(std::vector<context::Cont
 TEST(OldexOnThePapersData, LosingTheElbowOpensAConfigurationContextAtThatRepetition) {
   context::Delimiter d;
   const auto events = ConfigurationEvents(
-      RunOldex(Simulate({.seed = 11, .break_at = 12, .broken = Broken::kBoth}), d));
+      DelimitRepetitions(Simulate({.seed = 11, .break_at = 12, .broken = Broken::kBoth}), d));
   ASSERT_EQ(events.size(), 1u);
   EXPECT_EQ(events[0].iteration, 13);  // repetition 12 is the 13th iteration
   EXPECT_EQ(events[0].kind, context::EventKind::kConfiguration);
@@ -181,7 +165,7 @@ TEST(OldexOnThePapersData, LosingTheElbowOpensAConfigurationContextAtThatRepetit
 TEST(OldexOnThePapersData, AlternatingConfigurationsReuseTheirModels) {
   context::Delimiter d;
   const auto events = ConfigurationEvents(
-      RunOldex(Simulate({.seed = 12, .break_at = 12, .broken = Broken::kOne}), d));
+      DelimitRepetitions(Simulate({.seed = 12, .break_at = 12, .broken = Broken::kOne}), d));
   ASSERT_EQ(events.size(), 8u);  // repetitions 12..19
   EXPECT_EQ(events[0].kind, context::EventKind::kConfiguration);
   for (std::size_t i = 1; i < events.size(); ++i) {
