@@ -1,9 +1,11 @@
 #include "clients/oldexctl/experiment_command.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -11,6 +13,8 @@
 #include "absl/strings/str_format.h"
 #include "clients/oldexctl/command_error.h"
 #include "clients/oldexctl/paper_experiments.h"
+#include "clients/oldexctl/sensitivity_study.h"
+#include "common/iti/render.h"
 
 namespace oldex::oldexctl {
 namespace {
@@ -40,7 +44,352 @@ void Plot(const fs::path& dir, const std::string& name, const std::string& scrip
   }
 }
 
-void Progress(const char* what) { std::fprintf(stderr, "oldexctl: %s\n", what); }
+// Progress says on stderr what is being computed and how long the run has taken so far.
+void Progress(const std::string& what) {
+  static const auto start = std::chrono::steady_clock::now();
+  const std::chrono::duration<double> t = std::chrono::steady_clock::now() - start;
+  std::fprintf(stderr, "oldexctl: [%5.1f s] %s\n", t.count(), what.c_str());
+}
+
+std::string Percent(const Cell& c) {
+  return c.available ? absl::StrFormat("%.1f %% ± %.1f", 100 * c.mean, 100 * c.sd) : "n/a";
+}
+
+std::string TableTwoSection(const fs::path& dir, std::uint64_t seed) {
+  const std::vector<TableTwoRow> rows = TableTwo(seed);
+  static const char* kScenario[] = {"No robots break down", "One robot breaks down",
+                                    "Both robots break down"};
+  static const char* kPaper[3][4] = {
+      {"99.98 ± 6.67", "n/a", "n/a", "18.22 ± 2.18"},
+      {"99.98 ± 6.67", "67.21 ± 4.76", "18.22 ± 2.18", "67.21 ± 4.76"},
+      {"66.77 ± 3.24", "63.43 ± 6.69", "63.13 ± 7.79", "63.43 ± 6.69"}};
+  std::string csv = "scenario,test,model,available,mean,sd\n";
+  std::string table =
+      "| training context | test original: model 1 | model 2 | model 2′ | test damaged: model 1 "
+      "| model 2 | model 2′ |\n|---|---|---|---|---|---|---|\n";
+  std::string paper =
+      "| training context | test original: model 1 | model 2 | test damaged: model 1 | model 2 "
+      "|\n|---|---|---|---|---|\n";
+  static const char* kTest[] = {"original", "damaged"};
+  static const char* kModel[] = {"1", "2", "2'"};
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    table += absl::StrFormat("| %s |", kScenario[r]);
+    paper += absl::StrFormat("| %s |", kScenario[r]);
+    for (int t = 0; t < 2; ++t) {
+      for (int m = 0; m < 3; ++m) {
+        const Cell& c = rows[r].cells[t][m];
+        table += " " + Percent(c) + " |";
+        csv += absl::StrFormat("%d,%s,%s,%d,%.4f,%.4f\n", r, kTest[t], kModel[m], c.available,
+                               c.mean, c.sd);
+      }
+      for (int m = 0; m < 2; ++m) paper += absl::StrFormat(" %s |", kPaper[r][2 * t + m]);
+    }
+    table += "\n";
+    paper += "\n";
+  }
+  WriteFile(dir / "table2.csv", csv);
+  return "## Table II: models per configuration (§5.5.2)\n\n"
+         "All nine behaviours, 20 repetitions, the elbow lost from repetition 10 on by robot A "
+         "(one) or both robots; 10-fold cross-validation over the run's sequences, mean ± sd over "
+         "folds. Model 1 is trained on the sequences with the elbow, model 2 on those without "
+         "(the paper's \"trained exclusively\" on the damaged robot), model 2′ as OLDEX derives "
+         "it (§3.3.3: model 1's instances with theta3 removed, plus the damaged ones). n/a: no "
+         "training data for that model (no damaged robot when none breaks). When none breaks, the "
+         "damaged test set comes from an independent run in which both robots "
+         "break.\n\n**Ours**\n\n" +
+         table + "\n**Paper** (%)\n\n" + paper +
+         "\nData: `table2.csv`. The paper's claim is that the model of the matching "
+         "configuration classifies best; compare each test column's models.\n\n";
+}
+
+// RenderTree writes NAME.dot and NAME.svg (Graphviz) with the nodes testing `marked` in red.
+void RenderTree(const fs::path& dir, const std::string& name, const iti::Tree& tree,
+                const std::vector<std::string>& marked, const std::string& title) {
+  iti::DotOptions options{.title = title, .highlight = {}};
+  for (std::uint32_t i = 0; i < tree.nodes().size(); ++i) {
+    const iti::TreeNode& n = tree.nodes()[i];
+    if (n.is_leaf) continue;
+    const std::string& a = tree.schema().attributes()[n.test.attribute].name;
+    if (std::find(marked.begin(), marked.end(), a) != marked.end()) options.highlight.insert(i);
+  }
+  WriteFile(dir / (name + ".dot"), iti::ToDot(tree, options));
+  const std::string cmd = "dot -Tsvg '" + (dir / (name + ".dot")).string() + "' -o '" +
+                          (dir / (name + ".svg")).string() + "'";
+  if (std::system(cmd.c_str()) != 0) {
+    throw CommandError{"Graphviz dot failed on " + name + ".dot (is graphviz installed?)"};
+  }
+}
+
+std::string Join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const std::string& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out.empty() ? "none" : out;
+}
+
+// Minus: the names in `a` that are not in `b`.
+std::vector<std::string> Minus(std::vector<std::string> a, std::vector<std::string> b) {
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  std::vector<std::string> out;
+  std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+std::string DriftTreesSection(const fs::path& dir, std::uint64_t seed) {
+  std::string out = "## The trees of the two drift contexts (Figs. 11, 12)\n\n";
+  const std::optional<DriftTrees> d = FirstDrift(seed, seed + 1000);
+  if (!d) return out + "OLDEX delimited no drift on this seed.\n\n";
+  const std::vector<std::string> before = d->before.tree.TestedAttributes(),
+                                 after = d->after.tree.TestedAttributes();
+  const std::vector<std::string> dropped = Minus(d->old_tests, d->new_tests),
+                                 picked = Minus(d->new_tests, d->old_tests),
+                                 only_after = Minus(after, before),
+                                 only_before = Minus(before, after);
+  RenderTree(dir, "fig11", d->before.tree, dropped,
+             absl::StrFormat("context 0: repetitions %d-%d", d->before.first_repetition,
+                             d->before.last_repetition));
+  RenderTree(dir, "fig11_trigger", d->trigger, picked,
+             absl::StrFormat("context 0 + repetition %d: the tree OLDEX compared", d->repetition));
+  RenderTree(dir, "fig12", d->after.tree, only_after,
+             absl::StrFormat("context 1: repetitions %d-%d", d->after.first_repetition,
+                             d->after.last_repetition));
+  auto cuts = [](const iti::Tree& t) {
+    std::string c;
+    for (const iti::TreeNode& n : t.nodes()) {
+      if (n.is_leaf) continue;
+      c += absl::StrFormat("%s%s < %.1f", c.empty() ? "" : ", ",
+                           t.schema().attributes()[n.test.attribute].name, n.test.cut);
+    }
+    return c;
+  };
+  return out +
+         absl::StrFormat(
+             "Paper: Fig. 11 is trained on repetitions 0–12, Fig. 12 on 13–20, both 100 %% "
+             "accurate on test data of their own context; \"note the changes in the branch "
+             "nodes\". Ours (seed %d, OLDEX defaults): adding repetition %d to the first context "
+             "made ITI test {%s} where it had tested {%s}, so OLDEX closed it (repetitions %d–%d) "
+             "and opened a second (repetitions %d–%d). Red nodes: in context 0, the tests the "
+             "closing repetition replaced; in the compared tree, the tests it brought; in "
+             "context 1, attributes context 0 does not test.\n\n"
+             "| | repetitions | tests | same-context test accuracy | tests (preorder) |\n"
+             "|---|---|---|---|---|\n"
+             "| context 0 (cf. Fig. 11) | %d–%d | %d | %.1f %% | %s |\n"
+             "| context 1 (cf. Fig. 12) | %d–%d | %d | %.1f %% | %s |\n\n"
+             "%s\n\n![context 0](fig11.svg) ![compared](fig11_trigger.svg) "
+             "![context 1](fig12.svg)\n\n",
+             seed, d->repetition, Join(d->new_tests), Join(d->old_tests),
+             d->before.first_repetition, d->before.last_repetition, d->after.first_repetition,
+             d->after.last_repetition, d->before.first_repetition, d->before.last_repetition,
+             d->before.tree.num_tests(), 100 * d->before.same_context_accuracy,
+             cuts(d->before.tree), d->after.first_repetition, d->after.last_repetition,
+             d->after.tree.num_tests(), 100 * d->after.same_context_accuracy, cuts(d->after.tree),
+             only_after.empty() && only_before.empty()
+                 ? "Here the two contexts' trees test the same attributes and the drift shows in "
+                   "the cuts, which moved with the accumulated error; the attribute change that "
+                   "delimited them was the compared tree's."
+                 : absl::StrFormat("Context 0 alone tests %s; context 1 alone tests %s.",
+                                   Join(only_before), Join(only_after)));
+}
+
+// Evidence: the study's numbers the choice of defaults rests on (filled by the sections).
+struct Evidence {
+  RobotDriftResult still[2], drifting[2];  // nine behaviours, ×0 and ×1; [paper, default]
+  StreamResult stagger[2], sea[2];
+  ConfigurationResult one_broken[2];  // missing patience 1, 2
+};
+
+bool IsDefault(const Variant& v) {
+  const context::DelimiterOptions d;
+  return v.options.compare == d.compare && v.options.compare_depth == d.compare_depth &&
+         v.options.warmup_iterations == d.warmup_iterations;
+}
+
+std::string VariantName(const Variant& v) {
+  return v.name + (IsDefault(v) ? " **[default]**" : "");
+}
+
+// Slot: 0 for the paper's rule (the first variant), 1 for the defaults, -1 otherwise.
+std::vector<int> Slots(const std::vector<Variant>& variants, std::size_t v) {
+  std::vector<int> out;
+  if (v == 0) out.push_back(0);
+  if (IsDefault(variants[v])) out.push_back(1);
+  return out;
+}
+
+std::string SensitivitySection(const fs::path& dir, std::uint64_t seed, int seeds,
+                               Evidence& evidence) {
+  const std::vector<Variant> variants = ComparisonVariants();
+  const double scales[] = {0, 0.5, 1, 2};
+  std::string csv = "variant,behaviors,drift_scale,runs_with_drift,mean_delimiters,median_first\n";
+  std::string table = "| comparison | behaviours |";
+  for (double s : scales) table += absl::StrFormat(" drift ×%g |", s);
+  table += "\n|---|---|---|---|---|---|\n";
+  std::string gp_plot;
+  for (std::size_t v = 0; v < variants.size(); ++v) {
+    for (int all : {0, 1}) {
+      const std::vector<std::string> behaviors = all ? std::vector<std::string>{} : kDriftSubset;
+      table += absl::StrFormat("| %s | %s |", VariantName(variants[v]), all ? "nine" : "three");
+      for (double s : scales) {
+        const RobotDriftResult r = RobotDrift(variants[v], behaviors, s, seed, seeds);
+        for (int slot : Slots(variants, v)) {
+          if (all && s == 0) evidence.still[slot] = r;
+          if (all && s == 1) evidence.drifting[slot] = r;
+        }
+        csv += absl::StrFormat("%d,%s,%g,%.3f,%.3f,%g\n", v, all ? "nine" : "three", s,
+                               r.runs_with_drift, r.mean_delimiters, r.median_first);
+        table += r.median_first < 0
+                     ? absl::StrFormat(" %.1f / – |", r.mean_delimiters)
+                     : absl::StrFormat(" %.1f / %g |", r.mean_delimiters, r.median_first);
+      }
+      table += "\n";
+    }
+  }
+  WriteFile(dir / "sensitivity.csv", csv);
+  // One curve per variant: drift delimiters per run against the drift scale, nine behaviours
+  // (on three, all but the root-only variant coincide; see the table).
+  std::string plot =
+      "set terminal svg size 720,440 font 'Helvetica,11'\nset output 'sensitivity.svg'\n"
+      "set datafile separator ','\nset key outside right\nset xlabel 'drift (× Table I per "
+      "repetition)'\nset ylabel 'drift delimiters per run (20 repetitions)'\n"
+      "set title 'Drift rule sensitivity, nine behaviours'\nplot ";
+  for (std::size_t v = 0; v < variants.size(); ++v) {
+    plot += absl::StrFormat(
+        "%s'sensitivity.csv' every ::1 using ($1==%d && strcol(2) eq 'nine' ? $3 : 1/0):5 "
+        "with linespoints title '%s'",
+        v ? ", " : "", v, variants[v].name);
+  }
+  Plot(dir, "sensitivity", plot + "\n");
+  return absl::StrFormat(
+             "## Sensitivity of the drift rule (robot data)\n\n"
+             "OLDEX on the simulator's data with the accumulating step scaled (×0: no drift, only "
+             "the "
+             "per-instance error, so every delimiter is false; ×1: Table I), %d seeds. Each cell: "
+             "drift delimiters per run / median repetition of the first one. The slow drift has no "
+             "true change point; the paper's reference is one delimiter, between repetitions 12 "
+             "and "
+             "13, for three behaviours at ×1.\n\n",
+             seeds) +
+         table + "\n![sensitivity](sensitivity.svg)\n\nData: `sensitivity.csv`.\n\n";
+}
+
+std::string StreamsSection(const fs::path& dir, std::uint64_t seed, int seeds, Evidence& evidence) {
+  struct Named {
+    std::string name, setup;
+    std::function<streams::Stream(std::uint64_t)> make;
+  };
+  const std::vector<Named> named = {
+      {"STAGGER", "A→B→C→A→B→C, 40 examples per concept, iterations of 10 examples",
+       [](std::uint64_t s) {
+         return streams::Stagger({.seed = s, .concepts = "ABCABC", .per_concept = 40, .chunk = 10});
+       }},
+      {"SEA", "θ = 8, 9, 7, 9.5, 1,000 examples per concept, 10 % label noise, iterations of 100",
+       [](std::uint64_t s) {
+         return streams::Sea({.seed = s, .per_concept = 1000, .chunk = 100});
+       }},
+  };
+  std::string csv =
+      "stream,variant,runs,changes,detected,missed,false_alarms,median_delay,false_per_1000,"
+      "recurring_blocks,reused\n";
+  std::string out = absl::StrFormat(
+      "## Generality: STAGGER and SEA (known change points)\n\n%d seeds each. Detected/changes "
+      "summed over runs; delay in iterations (first alarm at or after a change, before the "
+      "next); false alarms per 1,000 examples; re-use = recurring concept blocks that ended on "
+      "a context that had served that concept before.\n\n",
+      seeds);
+  for (const Named& n : named) {
+    out += absl::StrFormat(
+        "**%s** (%s)\n\n| comparison | detected | median delay | false per run | "
+        "false / 1000 | re-used |\n|---|---|---|---|---|---|\n",
+        n.name, n.setup);
+    const std::vector<Variant> variants = ComparisonVariants();
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+      Progress("  " + n.name + ": " + variants[v].name);
+      const StreamResult r = StudyStream(n.make, variants[v], seed, seeds);
+      for (int slot : Slots(variants, v))
+        (n.name == "SEA" ? evidence.sea : evidence.stagger)[slot] = r;
+      csv += absl::StrFormat("%s,%d,%d,%d,%d,%d,%d,%g,%.3f,%d,%d\n", n.name, v, r.runs, r.changes,
+                             r.detected, r.missed, r.false_alarms, r.median_delay, r.false_per_1000,
+                             r.recurring_blocks, r.reused);
+      out += absl::StrFormat(
+          "| %s | %d / %d | %s | %.1f | %.2f | %s |\n", VariantName(variants[v]), r.detected,
+          r.changes, r.median_delay < 0 ? "–" : absl::StrFormat("%g", r.median_delay),
+          static_cast<double>(r.false_alarms) / r.runs, r.false_per_1000,
+          r.recurring_blocks ? absl::StrFormat("%d / %d", r.reused, r.recurring_blocks) : "–");
+    }
+    out += "\n";
+  }
+  WriteFile(dir / "streams.csv", csv);
+  return out + "Data: `streams.csv`.\n\n";
+}
+
+std::string ConfigurationSection(std::uint64_t seed, int seeds, Evidence& evidence) {
+  std::string out = absl::StrFormat(
+      "## Configuration changes and missing patience\n\nAll nine behaviours, the elbow lost "
+      "at repetition 10, %d seeds. *Matched*: repetitions learnt by a model of their own "
+      "configuration (the joints their data have). With one robot broken the configuration "
+      "alternates every repetition (robots take turns), so each change is a recurrence of the "
+      "other robot's stored model.\n\n| robots breaking | missing patience | first change at "
+      "| configuration events / run | recurrences / run | matched |\n|---|---|---|---|---|---|\n",
+      seeds);
+  for (behavior::Broken b : {behavior::Broken::kOne, behavior::Broken::kBoth}) {
+    for (int patience : {1, 2}) {
+      const ConfigurationResult r = ConfigurationStudy(b, 10, patience, seed, seeds);
+      if (b == behavior::Broken::kOne) evidence.one_broken[patience - 1] = r;
+      out += absl::StrFormat(
+          "| %s | %d%s | %s | %.1f | %.1f | %.1f %% |\n",
+          b == behavior::Broken::kOne ? "one" : "both", patience,
+          patience == context::DelimiterOptions{}.missing_patience ? " **[default]**" : "",
+          r.median_first < 0 ? "–" : absl::StrFormat("%g", r.median_first), r.configuration_events,
+          r.recurrences, 100 * r.matched);
+    }
+  }
+  return out + "\n";
+}
+
+std::string DefaultsSection(const Evidence& e) {
+  const context::DelimiterOptions d;
+  return absl::StrFormat(
+      "## The defaults, and why\n\nOLDEX's defaults: compare the **set of attributes tested by "
+      "all decision nodes** (the paper's rule), a **warm-up of %d iterations** before a new "
+      "context's tree is compared, **missing patience %d**. The paper is silent on warm-up: "
+      "comparing from a context's second iteration (warm-up 1) compares trees grown from one "
+      "or two iterations of data, which change for want of data, not because the behaviour "
+      "changed. From this run:\n\n"
+      "- Nine behaviours, no drift (×0): %.1f false delimiters per run with warm-up 1, %.1f "
+      "with warm-up %d.\n"
+      "- Nine behaviours, Table I's drift (×1): %.1f delimiters per 20 repetitions with warm-up "
+      "1 — a new context almost every repetition, each too small to classify well — and %.1f "
+      "with warm-up %d.\n"
+      "- STAGGER: warm-up 1 detects %d/%d changes with %.1f false alarms per run; warm-up %d "
+      "detects %d/%d with %.1f. It misses a change that arrives while the context "
+      "opened by the previous delimiter is still in its warm-up of %d iterations (STAGGER's "
+      "concepts last 4).\n"
+      "- Three behaviours (the paper's drift subset) are the same either way (table above).\n"
+      "- Depth limits and comparison by position do not help: on STAGGER and the nine "
+      "behaviours they cut false alarms less than warm-up does, and on SEA the variants that "
+      "\"detect\" do so by firing on most iterations (false alarms per run in the SEA "
+      "table).\n"
+      "- Missing patience %d: with one robot broken, configurations alternate every repetition; "
+      "patience 1 matches %.1f %% of repetitions to a model of their configuration, patience 2 "
+      "only %.1f %% (it never sees two absent repetitions in a row, so the broken robot's "
+      "data train the original model). Raise it only for sources that drop out briefly (a "
+      "camera that loses a marker).\n\n"
+      "**Where OLDEX cannot see a change.** SEA's concepts keep the attributes and move a "
+      "threshold: the tree's tested attributes stay {f1, f2} (f3 under noise), so the paper's "
+      "rule detects %d/%d of SEA's changes (and the default %d/%d). A threshold move changes "
+      "cuts, not attributes; seeing it needs the cuts or the error rate, which OLDEX does not "
+      "compare. Recurring drift contexts are not re-used either: stored models are keyed by "
+      "configuration, so STAGGER's returning concepts get fresh contexts (re-use column).\n\n",
+      d.warmup_iterations, d.missing_patience, e.still[0].mean_delimiters,
+      e.still[1].mean_delimiters, d.warmup_iterations, e.drifting[0].mean_delimiters,
+      e.drifting[1].mean_delimiters, d.warmup_iterations, e.stagger[0].detected,
+      e.stagger[0].changes, static_cast<double>(e.stagger[0].false_alarms) / e.stagger[0].runs,
+      d.warmup_iterations, e.stagger[1].detected, e.stagger[1].changes,
+      static_cast<double>(e.stagger[1].false_alarms) / e.stagger[1].runs, d.warmup_iterations,
+      d.missing_patience, 100 * e.one_broken[0].matched, 100 * e.one_broken[1].matched,
+      e.sea[0].detected, e.sea[0].changes, e.sea[1].detected, e.sea[1].changes);
+}
 
 void Run(const ExperimentArgs& a) {
   if (a.which != "paper") throw CommandError{"unknown experiment '" + a.which + "'", 2};
@@ -124,10 +473,10 @@ void Run(const ExperimentArgs& a) {
        "plot 'delimiters_histogram.csv' every ::1 using 1:2 with boxes notitle\n");
   report += absl::StrFormat(
       "## Where OLDEX places the drift delimiter (§5.5.1)\n\nPaper: one run, the attribute "
-      "choice changes between repetitions 12 and 13. Ours, with OLDEX's provisional defaults "
-      "(tested-attribute sets over all decision nodes, warm-up 1), %d seeds: first delimiter at "
-      "%s.\n\n![delimiters](delimiters.svg)\n\n",
-      a.seeds, list);
+      "choice changes between repetitions 12 and 13. Ours, with OLDEX's defaults "
+      "(tested-attribute sets over all decision nodes, warm-up %d; see the last section), %d "
+      "seeds: first delimiter at %s.\n\n![delimiters](delimiters.svg)\n\n",
+      context::DelimiterOptions{}.warmup_iterations, a.seeds, list);
 
   // SLICE-1: time as an attribute of a batch tree.
   Progress("SLICE-1 baseline");
@@ -154,10 +503,18 @@ void Run(const ExperimentArgs& a) {
       "Per seed: `slice1.csv`.\n\n",
       tested, a.seeds, cuts_seen.empty() ? "No seed's tree tests the repetition." : cuts_seen);
 
-  report +=
-      "## Not reproduced yet\n\nTable II (10-fold CV of original and "
-      "damaged models), the trees of the two drift contexts (Figs. 11, 12) and the sensitivity "
-      "and generality study (STAGGER, SEA) are still to come (issue 3).\n";
+  Progress("Table II: 10-fold cross-validation, robots breaking down");
+  report += TableTwoSection(dir, a.base_seed);
+  Progress("trees of the two drift contexts (Figs. 11, 12)");
+  report += DriftTreesSection(dir, a.base_seed);
+  Progress("sensitivity of the drift rule (robot data)");
+  Evidence evidence;
+  report += SensitivitySection(dir, a.base_seed, a.seeds, evidence);
+  Progress("generality: STAGGER and SEA");
+  report += StreamsSection(dir, a.base_seed, a.seeds, evidence);
+  Progress("configuration changes and missing patience");
+  report += ConfigurationSection(a.base_seed, a.seeds, evidence);
+  report += DefaultsSection(evidence);
   WriteFile(dir / "report.md", report);
   std::printf("wrote %s/report.md\n", a.out.c_str());
 }

@@ -6,6 +6,7 @@
 #include "clients/oldexctl/iti_command.h"
 #include "clients/oldexctl/replay_command.h"
 #include "clients/oldexctl/simulate_command.h"
+#include "clients/oldexctl/stream_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   oldex::oldexctl::AddItiCommand(app);
   oldex::oldexctl::AddReplayCommand(app);
   oldex::oldexctl::AddSimulateCommand(app);
+  oldex::oldexctl::AddStreamCommand(app);
   oldex::oldexctl::AddExperimentCommand(app);
   try {
     app.parse(argc, argv);

@@ -3,11 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <iostream>
 #include <memory>
 
 #include "clients/oldexctl/command_error.h"
+#include "clients/oldexctl/output_file.h"
 #include "common/behavior/simulator.h"
 
 namespace oldex::oldexctl {
@@ -31,12 +30,8 @@ void Run(SimulateArgs a) {
     for (const auto& t : behavior::PaperBehaviors()) known = known || t.name == b;
     if (!known) throw CommandError{"unknown behaviour '" + b + "'", 2};
   }
-  std::ofstream file;
-  if (a.out != "-") {
-    file.open(a.out, std::ios::trunc);
-    if (!file) throw CommandError{"cannot write " + a.out};
-  }
-  std::ostream& out = a.out == "-" ? std::cout : file;
+  OutputFile output(a.out);
+  std::ostream& out = output.stream();
   out << "repetition,robot,simulated,behavior";
   for (const char* j : {"theta2", "theta3"}) {
     for (int f = 1; f <= behavior::kDefaultFrames; ++f) out << "," << behavior::AttributeName(j, f);
@@ -60,7 +55,7 @@ void Run(SimulateArgs a) {
     }
     out << "\n";
   }
-  if (!out.flush()) throw CommandError{"cannot write " + a.out};
+  output.Finish();
 }
 
 }  // namespace

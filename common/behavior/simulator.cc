@@ -87,7 +87,8 @@ std::vector<SimulatedSequence> Simulate(const SimulatorOptions& o) {
               row[static_cast<std::size_t>(f)] = last_elbow[{robot, b}] + unit(rng) * delta;
             } else {
               row[static_cast<std::size_t>(f)] =
-                  base + sign[{b, j}][static_cast<std::size_t>(f)] * r * delta + unit(rng) * delta;
+                  base + sign[{b, j}][static_cast<std::size_t>(f)] * r * o.drift_scale * delta +
+                  unit(rng) * delta;
             }
           }
           if (j == 1 && !hold) last_elbow[{teacher, b}] = row.back();

@@ -11,6 +11,8 @@
 //    Table I for that joint at that angle (linear interpolation between Table I's angles,
 //    repeated angles averaged, held constant beyond them).  Over r repetitions the drift is r·Δ.
 //  - Each instance gets a random error uniform in ±(0–100 %) of Δ (§5.4).
+//  - `drift_scale` scales the accumulating step (not the per-instance error): 0 gives a
+//    stationary stream, 2 twice Table I's drift (the sensitivity study).
 //  - Double-sided error (Fig. 8): the step's sign is drawn once per behaviour, joint and frame.
 //  - Two robots take turns: robot "A" performs even repetitions, "B" odd ones.  From
 //    repetition `break_at` on, a broken robot has lost its elbow: its sequences have no
@@ -36,6 +38,7 @@ struct SimulatorOptions {
   int measured = 5;                // repetitions 1..measured count as measured
   int instances_per_behavior = 5;  // per repetition
   bool double_sided = false;
+  double drift_scale = 1;              // multiplies the accumulating step (0: noise, no drift)
   int break_at = -1;                   // repetition the elbow is lost; -1 never
   Broken broken = Broken::kNone;       // which robots lose it ("A" for kOne)
   std::vector<std::string> behaviors;  // names from PaperBehaviors(); empty = all nine

@@ -51,7 +51,7 @@ struct DelimiterOptions {
   iti::Metric metric = iti::Metric::kKs;
   CompareMode compare = CompareMode::kAttributeSet;
   int compare_depth = -1;     // decision nodes down to this depth (root = 0); -1 = all
-  int warmup_iterations = 1;  // iterations a context absorbs before its tree is compared
+  int warmup_iterations = 3;  // iterations a context absorbs before its tree is compared
   int missing_patience = 1;   // iterations a source may be absent before it counts as lost
 };
 

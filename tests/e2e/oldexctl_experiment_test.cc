@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
@@ -20,9 +23,12 @@ TEST_F(OldexctlExperiment, PaperWritesReportDataAndPlots) {
       std::string(OLDEXCTL) + " experiment paper --seeds 3 --out " + out.string() + " 2>&1");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const std::string report = ReadFile(out / "report.md");
-  for (const char* section : {"## ITI trained on all repetitions", "## Out-of-context accuracy",
-                              "## Where OLDEX places the drift delimiter", "## SLICE-1 baseline",
-                              "## Not reproduced yet"}) {
+  for (const char* section :
+       {"## ITI trained on all repetitions", "## Out-of-context accuracy",
+        "## Where OLDEX places the drift delimiter", "## SLICE-1 baseline", "## Table II",
+        "## The trees of the two drift contexts", "## Sensitivity of the drift rule",
+        "## Generality: STAGGER and SEA", "## Configuration changes and missing patience",
+        "## The defaults, and why"}) {
     EXPECT_NE(report.find(section), std::string::npos) << section;
   }
   // 20 repetitions, 9 points of Fig. 10, 3 seeds.
@@ -34,7 +40,31 @@ TEST_F(OldexctlExperiment, PaperWritesReportDataAndPlots) {
   EXPECT_EQ(rows("fig10.csv"), 9);
   EXPECT_EQ(rows("delimiters.csv"), 3);
   EXPECT_EQ(rows("slice1.csv"), 3);
-  for (const char* svg : {"fig10.svg", "delimiters.svg"}) {
+  EXPECT_EQ(rows("table2.csv"), 3 * 2 * 3);         // scenarios × test sets × models
+  EXPECT_EQ(rows("sensitivity.csv") % (2 * 4), 0);  // variants × behaviour sets × drift scales
+  EXPECT_GE(rows("sensitivity.csv"), 2 * 2 * 4);
+  EXPECT_EQ(rows("streams.csv") % 2, 0);  // STAGGER and SEA for each variant
+  // The paper's Table II claim: on each test set, the model of the matching configuration is
+  // the more accurate (one robot breaking: columns original/model 1 vs model 2 and
+  // damaged/model 2 vs model 1).
+  std::map<std::string, double> cell;
+  {
+    std::istringstream t(ReadFile(out / "table2.csv"));
+    std::string line;
+    std::getline(t, line);
+    while (std::getline(t, line)) {
+      std::vector<std::string> f;
+      std::istringstream l(line);
+      for (std::string x; std::getline(l, x, ',');) f.push_back(x);
+      ASSERT_EQ(f.size(), 6u) << line;
+      if (f[3] == "1") cell[f[0] + "/" + f[1] + "/" + f[2]] = std::stod(f[4]);
+    }
+  }
+  EXPECT_GT(cell["1/original/1"], cell["1/original/2"]);
+  EXPECT_GT(cell["1/damaged/2"], cell["1/damaged/1"]);
+  EXPECT_FALSE(cell.count("0/original/2"));  // no damaged model when no robot breaks
+  for (const char* svg : {"fig10.svg", "delimiters.svg", "sensitivity.svg", "fig11.svg",
+                          "fig11_trigger.svg", "fig12.svg"}) {
     const std::string s = ReadFile(out / svg);
     EXPECT_NE(s.find("<svg"), std::string::npos) << svg;
     EXPECT_GT(s.size(), 2000u) << svg;  // axes, curves and labels, not an empty page

@@ -3,7 +3,6 @@
 
 #include <cstdio>
 #include <fstream>
-#include <random>
 #include <sstream>
 
 #include "nlohmann/json.hpp"
@@ -39,31 +38,18 @@ class OldexctlReplay : public oldex::testing::ScratchDir {
   }
 };
 
-// STAGGER (shared/reference/streams.md): concepts A A A B B B C C per iteration of 40.
-std::string Stagger() {
-  std::mt19937_64 rng(3);
-  const char* sizes[] = {"small", "medium", "large"};
-  const char* colours[] = {"red", "green", "blue"};
-  const char* shapes[] = {"square", "circle", "triangle"};
-  std::string csv = "t,size,colour,shape,class\n";
-  const std::string concepts = "AAABBBCC";
-  for (std::size_t t = 0; t < concepts.size(); ++t) {
-    for (int i = 0; i < 40; ++i) {
-      const std::string s = sizes[rng() % 3], c = colours[rng() % 3], h = shapes[rng() % 3];
-      const bool pos = concepts[t] == 'A'   ? s == "small" && c == "red"
-                       : concepts[t] == 'B' ? c == "green" || h == "circle"
-                                            : s != "small";
-      csv +=
-          std::to_string(t + 1) + "," + s + "," + c + "," + h + "," + (pos ? "yes" : "no") + "\n";
-    }
-  }
-  return csv;
-}
-
+// `oldexctl stream` writes the benchmark streams of shared/reference/streams.md.
 TEST_F(OldexctlReplay, StaggerGivesOneDriftEventPerConceptChangeAndASummary) {
-  const auto file = Write("stagger.csv", Stagger());
-  const CliRun r = Replay(file.string() + " --iteration t --label class --trees-out " +
-                          (dir_ / "trees").string());
+  // Concepts A, B, C in blocks of three iterations of 40 examples: changes at iterations 4, 7.
+  const std::string csv = (dir_ / "stagger.csv").string();
+  const CliRun gen =
+      Oldexctl("stream stagger --concepts ABC --per-concept 120 --chunk 40 --out " + csv,
+               (dir_ / "gen.txt").string());
+  ASSERT_EQ(gen.exit_code, 0) << gen.err;
+  EXPECT_NE(gen.err.find("concepts change at iterations 4, 7"), std::string::npos) << gen.err;
+  const CliRun r =
+      Replay(csv + " --iteration iteration --label class --ignore concept --trees-out " +
+             (dir_ / "trees").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto lines = Lines(r.out);
   ASSERT_EQ(lines.size(), 4u) << r.out;  // start, two drifts, summary
@@ -71,12 +57,33 @@ TEST_F(OldexctlReplay, StaggerGivesOneDriftEventPerConceptChangeAndASummary) {
   EXPECT_EQ(lines[1]["kind"], "drift");
   EXPECT_EQ(lines[1]["iteration"], 4);
   EXPECT_EQ(lines[2]["iteration"], 7);
-  EXPECT_EQ(lines[1]["old_tests"], nlohmann::json({"colour", "size"}));
+  EXPECT_EQ(lines[1]["old_tests"], nlohmann::json({"color", "size"}));  // concept A
   const auto& contexts = lines[3]["summary"]["contexts"];
   ASSERT_EQ(contexts.size(), 3u);
   EXPECT_EQ(contexts[0]["spans"], nlohmann::json::parse("[[1,3]]"));
   EXPECT_EQ(contexts[2]["open"], true);
   EXPECT_TRUE(std::filesystem::exists(dir_ / "trees" / "context_1.dot"));
+}
+
+// SEA moves a threshold and keeps the attributes: the paper's rule (tested attributes of all
+// decision nodes) sees no change at all — one context for the whole stream.
+TEST_F(OldexctlReplay, SeaThresholdMovesAreInvisibleToTheAttributeRule) {
+  const std::string csv = (dir_ / "sea.csv").string();
+  const CliRun gen = Oldexctl("stream sea --per-concept 500 --chunk 100 --out " + csv,
+                              (dir_ / "gen.txt").string());
+  ASSERT_EQ(gen.exit_code, 0) << gen.err;
+  EXPECT_NE(gen.err.find("change at iterations 6, 11, 16"), std::string::npos) << gen.err;
+  const CliRun r = Replay(csv + " --iteration iteration --label class --ignore concept");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 2u) << r.out;  // start, summary
+  EXPECT_EQ(lines[1]["summary"]["contexts"][0]["spans"], nlohmann::json::parse("[[1,20]]"));
+}
+
+TEST_F(OldexctlReplay, StreamRejectsUnknownConcepts) {
+  const CliRun r = Oldexctl("stream stagger --concepts ABD", (dir_ / "gen.txt").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("'D' is not a STAGGER concept"), std::string::npos) << r.err;
 }
 
 TEST_F(OldexctlReplay, ALostJointIsAConfigurationEventWithItsAttributes) {

@@ -84,9 +84,14 @@ TEST(Simulator, TwentyRepetitionsFiveMeasuredAndReproducible) {
   EXPECT_NE(Simulate({.seed = 4})[0].sequence.angles, a[0].sequence.angles);
 }
 
-// The mean one-sided error of repetition r is r·Δ: linear accumulation (paper Fig. 7/8).
-TEST(Simulator, OneSidedErrorAccumulatesLinearly) {
-  const auto data = Simulate({.seed = 5, .instances_per_behavior = 40, .behaviors = {"hail_cab"}});
+// The mean one-sided error of repetition r is r·s·Δ for drift scale s: linear accumulation
+// (paper Fig. 7/8); s = 0 leaves only the per-instance error.
+class OneSidedError : public ::testing::TestWithParam<double> {};
+
+TEST_P(OneSidedError, AccumulatesLinearlyTimesTheDriftScale) {
+  const double scale = GetParam();
+  const auto data = Simulate(
+      {.seed = 5, .instances_per_behavior = 40, .drift_scale = scale, .behaviors = {"hail_cab"}});
   const BehaviorTemplate& t = PaperBehaviors()[1];
   std::map<int, double> mean;
   std::map<int, int> n;
@@ -96,9 +101,11 @@ TEST(Simulator, OneSidedErrorAccumulatesLinearly) {
   }
   const double delta = TableOneDelta("theta2", t.theta2[10]);
   for (int r : {0, 5, 12, 19}) {
-    EXPECT_NEAR(mean[r] / n[r], r * delta, 0.25 * delta) << "repetition " << r;
+    EXPECT_NEAR(mean[r] / n[r], r * scale * delta, 0.25 * delta) << "repetition " << r;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(DriftScales, OneSidedError, ::testing::Values(0.0, 1.0, 2.0));
 
 TEST(Simulator, DoubleSidedErrorDriftsBothWays) {
   const auto data = Simulate({.seed = 6, .instances_per_behavior = 1, .double_sided = true});

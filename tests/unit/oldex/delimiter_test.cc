@@ -11,6 +11,7 @@
 #include <random>
 
 #include "absl/strings/str_format.h"
+#include "common/streams/streams.h"
 
 namespace oldex::context {
 namespace {
@@ -183,6 +184,23 @@ TEST(Delimiter, AnUnchangingStreamOpensNoContextAfterWarmUp) {
   }
 }
 
+// Warm-up: a context's first `warmup_iterations` iterations are never compared, so a concept
+// change in them is not delimited; the paper's rule (warm-up 1) compares from the second.
+TEST(Delimiter, NoDriftIsDelimitedDuringWarmUp) {
+  // STAGGER A for one iteration of 40, then B: the tested attributes change at iteration 2.
+  const streams::Stream s =
+      streams::Stagger({.seed = 3, .concepts = "AB", .per_concept = 40, .chunk = 40});
+  Delimiter paper({.warmup_iterations = 1});
+  const auto early = streams::Delimit(s, paper);
+  ASSERT_EQ(early.size(), 2u);
+  EXPECT_EQ(early[1].kind, EventKind::kDrift);
+  EXPECT_EQ(early[1].iteration, 2);
+  Delimiter patient({.warmup_iterations = 3});
+  const auto events = streams::Delimit(s, patient);
+  ASSERT_EQ(events.size(), 1u);  // only the start
+  EXPECT_EQ(patient.contexts().size(), 1u);
+}
+
 TEST(Delimiter, SameEventsAndTreesWhicheverOrderExamplesArriveIn) {
   std::mt19937_64 rng(7), shuffle(99);
   std::vector<std::vector<Example>> stream;
@@ -251,37 +269,16 @@ TEST(Delimiter, BadExamplesAreRejectedAndKeepNothing) {
   EXPECT_EQ(p->label, "a");
 }
 
-// STAGGER (reference/streams.md): size, colour, shape; concept A = small and red,
-// B = green or circle, C = size medium or large.
-std::vector<ContextEvent> Stagger(Delimiter& d, const std::vector<char>& concepts) {
-  std::mt19937_64 rng(8);
-  const char* sizes[] = {"small", "medium", "large"};
-  const char* colours[] = {"red", "green", "blue"};
-  const char* shapes[] = {"square", "circle", "triangle"};
-  std::vector<ContextEvent> all;
-  for (char target : concepts) {
-    for (int i = 0; i < 40; ++i) {
-      const std::string size = sizes[rng() % 3], colour = colours[rng() % 3],
-                        shape = shapes[rng() % 3];
-      const bool positive = target == 'A'   ? size == "small" && colour == "red"
-                            : target == 'B' ? colour == "green" || shape == "circle"
-                                            : size != "small";
-      EXPECT_TRUE(d.Observe({positive ? "yes" : "no",
-                             {{"size", size}, {"colour", colour}, {"shape", shape}}})
-                      .ok());
-    }
-    for (const auto& e : d.EndIteration()) all.push_back(e);
-  }
-  return all;
-}
-
 TEST(Delimiter, SymbolicStreamDriftIsSeenWhenTheTestedAttributesChange) {
+  // STAGGER (reference/streams.md): concept A (small and red) for three iterations of 40,
+  // then B (green or circle).
   Delimiter d;
-  const auto all = Stagger(d, {'A', 'A', 'A', 'B', 'B', 'B'});
+  const auto all = streams::Delimit(
+      streams::Stagger({.seed = 8, .concepts = "AB", .per_concept = 120, .chunk = 40}), d);
   ASSERT_GE(all.size(), 2u);
   EXPECT_EQ(all[1].kind, EventKind::kDrift);
   EXPECT_EQ(all[1].iteration, 4);
-  EXPECT_EQ(all[1].old_tests, (std::vector<std::string>{"colour", "size"}));
+  EXPECT_EQ(all[1].old_tests, (std::vector<std::string>{"color", "size"}));
 }
 
 }  // namespace

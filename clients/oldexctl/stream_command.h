@@ -1,0 +1,11 @@
+// stream_command.h — `oldexctl stream stagger|sea`: benchmark streams with known change points
+// (common/streams/streams.h) as CSV, ready for `oldexctl replay`.
+#pragma once
+
+#include "CLI/CLI.hpp"
+
+namespace oldex::oldexctl {
+
+void AddStreamCommand(CLI::App& app);
+
+}  // namespace oldex::oldexctl
