@@ -17,7 +17,10 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(OldexTargets)
 
 find_package(absl CONFIG REQUIRED)
-find_package(Protobuf REQUIRED)
+find_package(Protobuf REQUIRED)  # module mode: Debian ships no protobuf-config.cmake
+find_package(gRPC CONFIG REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(spdlog REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(GTest REQUIRED)
@@ -26,5 +29,6 @@ enable_testing()
 
 add_subdirectory(proto)
 add_subdirectory(common)
+add_subdirectory(server)
 add_subdirectory(clients)
 add_subdirectory(tests)

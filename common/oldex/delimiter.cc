@@ -31,10 +31,17 @@ bool IsPresent(const Value& v) {
   return d == nullptr || !std::isnan(*d);
 }
 
-// ValuesUnder lays an example's values out along `schema`'s attributes: a missing attribute,
-// or a symbol the schema does not know, is missing (it fails every test either way).
-std::vector<double> ValuesUnder(const iti::Schema& schema, const Example& e) {
-  std::vector<double> out;
+std::vector<std::string> Minus(const Configuration& a, const Configuration& b) {
+  std::vector<std::string> out;
+  std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+  return out;
+}
+
+}  // namespace
+
+iti::Instance InstanceUnder(const iti::Schema& schema, const Example& e) {
+  iti::Instance x;
+  x.values.reserve(schema.num_attributes());
   for (const iti::Attribute& a : schema.attributes()) {
     auto it = e.values.find(a.name);
     double v = iti::kMissing;
@@ -45,18 +52,11 @@ std::vector<double> ValuesUnder(const iti::Schema& schema, const Example& e) {
         v = *s;
       }
     }
-    out.push_back(v);
+    x.values.push_back(v);
   }
-  return out;
+  x.label = schema.ClassIndex(e.label).value_or(0);
+  return x;
 }
-
-std::vector<std::string> Minus(const Configuration& a, const Configuration& b) {
-  std::vector<std::string> out;
-  std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
-  return out;
-}
-
-}  // namespace
 
 absl::Status Delimiter::Observe(Example example) {
   if (example.label.empty()) return absl::InvalidArgumentError("example without a label");
@@ -124,7 +124,7 @@ std::vector<iti::Instance> Delimiter::ToInstances(iti::Inducer& model,
   }
   std::vector<iti::Instance> out;
   const iti::Schema& schema = model.schema();
-  for (const Example& e : xs) out.push_back({ValuesUnder(schema, e), *schema.ClassIndex(e.label)});
+  for (const Example& e : xs) out.push_back(InstanceUnder(schema, e));
   return out;
 }
 
@@ -306,7 +306,7 @@ std::optional<ContextEvent> Delimiter::AddAndCompare(std::vector<Example> exampl
 absl::StatusOr<ContextPrediction> Delimiter::Classify(const Example& example) const {
   if (current_ < 0) return absl::FailedPreconditionError("no iteration has ended yet");
   ContextPrediction p;
-  p.prediction = old_tree_.Classify({ValuesUnder(old_tree_.schema(), example), 0});
+  p.prediction = old_tree_.Classify(InstanceUnder(old_tree_.schema(), example));
   p.label = old_tree_.schema().classes()[p.prediction.label];
   p.context = current_;
   return p;

@@ -86,6 +86,11 @@ struct ContextPrediction {
   iti::Prediction prediction;
 };
 
+// InstanceUnder lays an example's values out along `schema`'s attributes: an attribute the
+// example lacks, or a symbol the schema does not know, is missing (it fails every test).  The
+// label is the schema's class of that name, or 0 when it has none.
+iti::Instance InstanceUnder(const iti::Schema& schema, const Example& example);
+
 class Delimiter {
  public:
   explicit Delimiter(DelimiterOptions options = {});

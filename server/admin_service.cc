@@ -1,0 +1,176 @@
+#include "server/admin_service.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "absl/strings/str_cat.h"
+#include "common/iti/render.h"
+#include "common/iti/tree_proto.h"
+#include "server/grpc_status.h"
+
+namespace oldex::server {
+namespace {
+
+// ContextAt: the context `id` of a snapshot, or NOT_FOUND.
+absl::StatusOr<const ContextModel*> ContextAt(const Session& s, const Snapshot& snap, int id) {
+  if (id < 0 || static_cast<std::size_t>(id) >= snap.contexts.size()) {
+    return absl::NotFoundError(absl::StrCat("session '", s.name(), "' has no context ", id,
+                                            " (it has ", snap.contexts.size(), ")"));
+  }
+  return &snap.contexts[static_cast<std::size_t>(id)];
+}
+
+std::vector<std::string> Tested(const iti::Tree& t) {
+  std::vector<std::string> a = t.TestedAttributes();
+  std::sort(a.begin(), a.end());
+  a.erase(std::unique(a.begin(), a.end()), a.end());
+  return a;
+}
+
+}  // namespace
+
+grpc::Status AdminService::ListSessions(grpc::ServerContext*, const v1::ListSessionsRequest*,
+                                        v1::ListSessionsResponse* response) {
+  if (!state_.ready) return NotReady();
+  for (const auto& s : sessions_.List()) *response->add_sessions() = SessionMessage(*s);
+  return grpc::Status::OK;
+}
+
+grpc::Status AdminService::GetSession(grpc::ServerContext*, const v1::GetSessionRequest* request,
+                                      v1::Session* response) {
+  if (!state_.ready) return NotReady();
+  auto s = sessions_.Get(request->session());
+  if (!s.ok()) return ToGrpc(s.status());
+  *response = SessionMessage(**s);
+  return grpc::Status::OK;
+}
+
+grpc::Status AdminService::ListContexts(grpc::ServerContext*,
+                                        const v1::ListContextsRequest* request,
+                                        v1::ListContextsResponse* response) {
+  if (!state_.ready) return NotReady();
+  auto s = sessions_.Get(request->session());
+  if (!s.ok()) return ToGrpc(s.status());
+  const auto snap = (*s)->snapshot();
+  for (const ContextModel& c : snap->contexts) {
+    v1::ContextInfo* m = response->add_contexts();
+    m->set_id(c.info.id);
+    for (const auto& j : c.info.configuration) m->add_configuration(j);
+    for (const auto& span : c.info.spans) {
+      v1::Span* p = m->add_spans();
+      p->set_first_iteration(span.first);
+      p->set_last_iteration(span.last);
+    }
+    m->set_reason(ToProto(c.info.reason));
+    m->set_derived_from(c.info.derived_from);
+    m->set_instances(c.info.instances);
+    m->set_current(c.info.id == snap->current_context);
+    m->set_tests(static_cast<std::uint32_t>(c.tree->num_tests()));
+    for (const auto& a : Tested(*c.tree)) m->add_tested_attributes(a);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status AdminService::GetTree(grpc::ServerContext*, const v1::GetTreeRequest* request,
+                                   v1::GetTreeResponse* response) {
+  if (!state_.ready) return NotReady();
+  auto s = sessions_.Get(request->session());
+  if (!s.ok()) return ToGrpc(s.status());
+  const auto snap = (*s)->snapshot();
+  if (!request->has_context() && snap->current_context < 0) {
+    return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                        "session '" + (*s)->name() + "' has no context yet");
+  }
+  const int id = request->has_context() ? request->context() : snap->current_context;
+  auto c = ContextAt(**s, *snap, id);
+  if (!c.ok()) return ToGrpc(c.status());
+  response->set_context(id);
+  const iti::Tree& tree = *(*c)->tree;
+  switch (request->format()) {
+    case v1::TREE_FORMAT_UNSPECIFIED:
+    case v1::TREE_FORMAT_PROTO:
+      *response->mutable_tree() = iti::ToProto(tree);
+      break;
+    case v1::TREE_FORMAT_TEXT:
+      response->set_text(iti::ToText(tree));
+      break;
+    case v1::TREE_FORMAT_DOT:
+      response->set_text(iti::ToDot(
+          tree, {.title = absl::StrCat((*s)->name(), ": context ", id), .highlight = {}}));
+      break;
+    default:
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "format is unknown");
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status AdminService::DiffContexts(grpc::ServerContext*,
+                                        const v1::DiffContextsRequest* request,
+                                        v1::DiffContextsResponse* response) {
+  if (!state_.ready) return NotReady();
+  auto s = sessions_.Get(request->session());
+  if (!s.ok()) return ToGrpc(s.status());
+  const auto snap = (*s)->snapshot();
+  auto a = ContextAt(**s, *snap, request->a());
+  if (!a.ok()) return ToGrpc(a.status());
+  auto b = ContextAt(**s, *snap, request->b());
+  if (!b.ok()) return ToGrpc(b.status());
+  const std::vector<std::string> ta = Tested(*(*a)->tree), tb = Tested(*(*b)->tree);
+  for (const auto& x : ta) {
+    (std::binary_search(tb.begin(), tb.end(), x) ? response->add_in_both()
+                                                 : response->add_only_in_a())
+        ->assign(x);
+  }
+  for (const auto& x : tb) {
+    if (!std::binary_search(ta.begin(), ta.end(), x)) response->add_only_in_b(x);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status AdminService::WatchEvents(grpc::ServerContext* context,
+                                       const v1::WatchEventsRequest* request,
+                                       grpc::ServerWriter<v1::ContextEvent>* writer) {
+  if (!state_.ready) return NotReady();
+  auto s = sessions_.Get(request->session());
+  if (!s.ok()) return ToGrpc(s.status());
+  std::size_t next = 0;
+  while (!context->IsCancelled() && !state_.stopping) {
+    const auto events = (*s)->EventsFrom(next, std::chrono::milliseconds(200));
+    for (const v1::ContextEvent& e : events) {
+      ++next;
+      if (e.iteration() < request->from_iteration()) continue;
+      if (!writer->Write(e)) return grpc::Status::OK;
+    }
+    if (events.empty() && (*s)->closed()) break;
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status AdminService::ExportSession(grpc::ServerContext*,
+                                         const v1::ExportSessionRequest* request,
+                                         v1::SessionExport* response) {
+  if (!state_.ready) return NotReady();
+  auto e = sessions_.Export(request->session());
+  if (!e.ok()) return ToGrpc(e.status());
+  *response = *std::move(e);
+  return grpc::Status::OK;
+}
+
+grpc::Status AdminService::ImportSession(grpc::ServerContext*,
+                                         const v1::ImportSessionRequest* request,
+                                         v1::Session* response) {
+  if (!state_.ready) return NotReady();
+  auto s = sessions_.Import(request->export_(), request->rename_to());
+  if (!s.ok()) return ToGrpc(s.status());
+  *response = SessionMessage(**s);
+  return grpc::Status::OK;
+}
+
+grpc::Status AdminService::DeleteSession(grpc::ServerContext*,
+                                         const v1::DeleteSessionRequest* request,
+                                         v1::DeleteSessionResponse*) {
+  if (!state_.ready) return NotReady();
+  return ToGrpc(sessions_.Delete(request->session()));
+}
+
+}  // namespace oldex::server

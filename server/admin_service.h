@@ -1,0 +1,40 @@
+// admin_service.h — oldex.v1.Admin over Sessions (proto/oldex/v1/admin.proto).
+#pragma once
+
+#include "oldex/v1/admin.grpc.pb.h"
+#include "server/learner_service.h"
+
+namespace oldex::server {
+
+class AdminService final : public v1::Admin::Service {
+ public:
+  AdminService(Sessions& sessions, const ServingState& state)
+      : sessions_(sessions), state_(state) {}
+
+  grpc::Status ListSessions(grpc::ServerContext*, const v1::ListSessionsRequest*,
+                            v1::ListSessionsResponse* response) override;
+  grpc::Status GetSession(grpc::ServerContext*, const v1::GetSessionRequest* request,
+                          v1::Session* response) override;
+  grpc::Status ListContexts(grpc::ServerContext*, const v1::ListContextsRequest* request,
+                            v1::ListContextsResponse* response) override;
+  grpc::Status GetTree(grpc::ServerContext*, const v1::GetTreeRequest* request,
+                       v1::GetTreeResponse* response) override;
+  grpc::Status DiffContexts(grpc::ServerContext*, const v1::DiffContextsRequest* request,
+                            v1::DiffContextsResponse* response) override;
+  // Streams the past events, then live ones, until the client cancels, the session is
+  // deleted or the server stops.
+  grpc::Status WatchEvents(grpc::ServerContext* context, const v1::WatchEventsRequest* request,
+                           grpc::ServerWriter<v1::ContextEvent>* writer) override;
+  grpc::Status ExportSession(grpc::ServerContext*, const v1::ExportSessionRequest* request,
+                             v1::SessionExport* response) override;
+  grpc::Status ImportSession(grpc::ServerContext*, const v1::ImportSessionRequest* request,
+                             v1::Session* response) override;
+  grpc::Status DeleteSession(grpc::ServerContext*, const v1::DeleteSessionRequest* request,
+                             v1::DeleteSessionResponse*) override;
+
+ private:
+  Sessions& sessions_;
+  const ServingState& state_;
+};
+
+}  // namespace oldex::server

@@ -1,0 +1,224 @@
+#include "server/convert.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "absl/strings/str_cat.h"
+
+namespace oldex::server {
+namespace {
+
+absl::Status Invalid(std::string_view where, const std::string& what) {
+  return absl::InvalidArgumentError(absl::StrCat(std::string(where), ": ", what));
+}
+
+bool IsNameChar(char c) {
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+         c == '.' || c == '-';
+}
+
+}  // namespace
+
+absl::Status ValidateSessionName(std::string_view name) {
+  if (name.empty()) return absl::InvalidArgumentError("session name is empty");
+  if (name.size() > 64) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("session name is ", name.size(), " bytes; at most 64"));
+  }
+  for (char c : name) {
+    if (!IsNameChar(c)) {
+      return absl::InvalidArgumentError(absl::StrCat("session name '", std::string(name),
+                                                     "' has a character outside [A-Za-z0-9_.-]"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::SessionConfig> NormalizeConfig(const v1::SessionConfig& in,
+                                                  const Limits& limits) {
+  v1::SessionConfig c = in;
+  if (c.frames_per_sequence() == 0) c.set_frames_per_sequence(behavior::kDefaultFrames);
+  if (c.frames_per_sequence() > 1000) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("config.frames_per_sequence is ", c.frames_per_sequence(), "; at most 1000"));
+  }
+  if (static_cast<std::size_t>(c.joint_names_size()) > limits.max_joints) {
+    return absl::InvalidArgumentError(absl::StrCat("config.joint_names has ", c.joint_names_size(),
+                                                   " joints; at most ", limits.max_joints));
+  }
+  for (int i = 0; i < c.joint_names_size(); ++i) {
+    const std::string& j = c.joint_names(i);
+    const std::string where = absl::StrCat("config.joint_names[", i, "]");
+    if (j.empty() || j.size() > limits.max_name_bytes) {
+      return Invalid(where, absl::StrCat("a joint name is 1 to ", limits.max_name_bytes, " bytes"));
+    }
+    if (context::PlaceOf(j).frame != 0) {
+      return Invalid(where, absl::StrCat("'", j, "' ends in _<digits>, which names frames"));
+    }
+    if (std::count(c.joint_names().begin(), c.joint_names().end(), j) > 1) {
+      return Invalid(where, absl::StrCat("joint '", j, "' appears twice"));
+    }
+  }
+  v1::OldexOptions& o = *c.mutable_oldex();
+  const context::DelimiterOptions d;
+  if (o.metric() == v1::METRIC_UNSPECIFIED) o.set_metric(v1::METRIC_KS);
+  if (o.compare() == v1::COMPARE_MODE_UNSPECIFIED) o.set_compare(v1::COMPARE_MODE_ATTRIBUTE_SET);
+  if (!v1::Metric_IsValid(o.metric()))
+    return absl::InvalidArgumentError("config.oldex.metric is unknown");
+  if (!v1::CompareMode_IsValid(o.compare())) {
+    return absl::InvalidArgumentError("config.oldex.compare is unknown");
+  }
+  if (!o.has_compare_depth()) o.set_compare_depth(d.compare_depth);
+  if (!o.has_warmup_iterations()) o.set_warmup_iterations(d.warmup_iterations);
+  if (!o.has_missing_patience()) o.set_missing_patience(d.missing_patience);
+  if (o.compare_depth() < -1 || o.compare_depth() > 1000) {
+    return absl::InvalidArgumentError("config.oldex.compare_depth must be -1 (all) or 0..1000");
+  }
+  if (o.warmup_iterations() < 1 || o.warmup_iterations() > 1000) {
+    return absl::InvalidArgumentError("config.oldex.warmup_iterations must be 1..1000");
+  }
+  if (o.missing_patience() < 1 || o.missing_patience() > 1000) {
+    return absl::InvalidArgumentError("config.oldex.missing_patience must be 1..1000");
+  }
+  return c;
+}
+
+context::DelimiterOptions DelimiterOptionsOf(const v1::SessionConfig& c) {
+  const v1::OldexOptions& o = c.oldex();
+  context::DelimiterOptions d;
+  d.metric = o.metric() == v1::METRIC_GAIN         ? iti::Metric::kGain
+             : o.metric() == v1::METRIC_GAIN_RATIO ? iti::Metric::kGainRatio
+                                                   : iti::Metric::kKs;
+  d.compare = o.compare() == v1::COMPARE_MODE_BY_POSITION ? context::CompareMode::kByPosition
+                                                          : context::CompareMode::kAttributeSet;
+  d.compare_depth = o.compare_depth();
+  d.warmup_iterations = o.warmup_iterations();
+  d.missing_patience = o.missing_patience();
+  return d;
+}
+
+absl::StatusOr<behavior::JointSequence> ToSequence(const v1::JointSequence& s,
+                                                   const v1::SessionConfig& config,
+                                                   const Limits& limits, std::string_view where,
+                                                   bool need_label) {
+  if (need_label && s.label().empty()) return Invalid(where, "label is empty");
+  if (s.label().size() > limits.max_label_bytes) {
+    return Invalid(where, absl::StrCat("label is ", s.label().size(), " bytes; at most ",
+                                       limits.max_label_bytes));
+  }
+  if (s.robot_id().size() > limits.max_name_bytes) {
+    return Invalid(where,
+                   absl::StrCat("robot_id is longer than ", limits.max_name_bytes, " bytes"));
+  }
+  if (s.joint_names().empty()) return Invalid(where, "joint_names is empty");
+  if (static_cast<std::size_t>(s.joint_names_size()) > limits.max_joints) {
+    return Invalid(where,
+                   absl::StrCat(s.joint_names_size(), " joints; at most ", limits.max_joints));
+  }
+  for (int j = 0; j < s.joint_names_size(); ++j) {
+    const std::string& name = s.joint_names(j);
+    if (name.size() > limits.max_name_bytes) {
+      return Invalid(where, absl::StrCat("joint_names[", j, "] is longer than ",
+                                         limits.max_name_bytes, " bytes"));
+    }
+    if (!config.joint_names().empty() &&
+        std::find(config.joint_names().begin(), config.joint_names().end(), name) ==
+            config.joint_names().end()) {
+      return Invalid(where, absl::StrCat("joint_names[", j, "] '", name,
+                                         "' is not one of the session's joints"));
+    }
+  }
+  const auto frames = static_cast<int>(config.frames_per_sequence());
+  if (s.frames_size() != frames) {
+    return Invalid(where, absl::StrCat(s.frames_size(), " frames; the session expects ", frames));
+  }
+  behavior::JointSequence out;
+  out.robot_id = s.robot_id();
+  out.sequence_id = s.sequence_id();
+  out.iteration = s.iteration();
+  out.label = s.label();
+  out.joints.assign(s.joint_names().begin(), s.joint_names().end());
+  out.angles.assign(out.joints.size(), std::vector<double>(static_cast<std::size_t>(frames)));
+  for (int f = 0; f < frames; ++f) {
+    const v1::Frame& frame = s.frames(f);
+    if (frame.positions_deg_size() != s.joint_names_size()) {
+      return Invalid(where, absl::StrCat("frames[", f, "] has ", frame.positions_deg_size(),
+                                         " positions for ", s.joint_names_size(), " joints"));
+    }
+    std::vector<bool> missing(out.joints.size(), false);
+    for (std::uint32_t m : frame.missing_joints()) {
+      if (m >= out.joints.size()) {
+        return Invalid(where, absl::StrCat("frames[", f, "].missing_joints has ", m, "; only ",
+                                           out.joints.size(), " joints"));
+      }
+      missing[m] = true;
+    }
+    for (std::size_t j = 0; j < out.joints.size(); ++j) {
+      const double v = frame.positions_deg(static_cast<int>(j));
+      if (missing[j]) {
+        out.angles[j][static_cast<std::size_t>(f)] = std::numeric_limits<double>::quiet_NaN();
+        continue;
+      }
+      if (!std::isfinite(v)) {
+        return Invalid(
+            where, absl::StrCat("frames[", f, "].positions_deg[", j, "] (joint '", out.joints[j],
+                                "') is ", std::isnan(v) ? "NaN" : "infinite",
+                                "; list a missing value in missing_joints"));
+      }
+      out.angles[j][static_cast<std::size_t>(f)] = v;
+    }
+  }
+  if (auto st = behavior::Validate(out, frames); !st.ok()) {
+    return Invalid(where, std::string(st.message()));
+  }
+  return out;
+}
+
+v1::JointSequence ToProto(const behavior::JointSequence& s) {
+  v1::JointSequence m;
+  m.set_robot_id(s.robot_id);
+  m.set_sequence_id(s.sequence_id);
+  m.set_label(s.label);
+  m.set_iteration(s.iteration);
+  for (const std::string& j : s.joints) m.add_joint_names(j);
+  const std::size_t frames = s.angles.empty() ? 0 : s.angles.front().size();
+  for (std::size_t f = 0; f < frames; ++f) {
+    v1::Frame* frame = m.add_frames();
+    for (std::size_t j = 0; j < s.joints.size(); ++j) {
+      const double v = s.angles[j][f];
+      frame->add_positions_deg(std::isnan(v) ? 0 : v);
+      if (std::isnan(v)) frame->add_missing_joints(static_cast<std::uint32_t>(j));
+    }
+  }
+  return m;
+}
+
+v1::EventKind ToProto(context::EventKind kind) {
+  switch (kind) {
+    case context::EventKind::kStart:
+      return v1::EVENT_KIND_START;
+    case context::EventKind::kDrift:
+      return v1::EVENT_KIND_DRIFT;
+    case context::EventKind::kConfiguration:
+      return v1::EVENT_KIND_CONFIGURATION;
+    case context::EventKind::kRecurrence:
+      return v1::EVENT_KIND_RECURRENCE;
+  }
+  return v1::EVENT_KIND_UNSPECIFIED;
+}
+
+v1::ContextEvent ToProto(const context::ContextEvent& e) {
+  v1::ContextEvent m;
+  m.set_iteration(e.iteration);
+  m.set_kind(ToProto(e.kind));
+  m.set_from_context(e.from_context);
+  m.set_to_context(e.to_context);
+  for (const auto& a : e.removed) m.add_removed_attributes(a);
+  for (const auto& a : e.added) m.add_added_attributes(a);
+  for (const auto& a : e.old_tests) m.add_old_tests(a);
+  for (const auto& a : e.new_tests) m.add_new_tests(a);
+  return m;
+}
+
+}  // namespace oldex::server

@@ -1,0 +1,52 @@
+// convert.h — the one boundary between the API's messages (proto/oldex/v1) and the libraries'
+// types: validation of what clients send, and conversions both ways.
+//
+// Every Validate* returns INVALID_ARGUMENT with a message that says what is wrong and where
+// ("sequences[3].frames[7].positions_deg[1] is NaN"), and nothing else.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "absl/status/statusor.h"
+#include "common/behavior/joint_sequence.h"
+#include "common/oldex/delimiter.h"
+#include "oldex/v1/context.pb.h"
+#include "oldex/v1/learner.pb.h"
+#include "oldex/v1/sequence.pb.h"
+
+namespace oldex::server {
+
+// Limits on what one request may carry.
+struct Limits {
+  std::size_t max_sequences_per_request = 10000;
+  std::size_t max_label_bytes = 128;
+  std::size_t max_joints = 64;
+  std::size_t max_name_bytes = 64;  // joint, robot and session names
+};
+
+// ValidateSessionName: [A-Za-z0-9_.-]{1,64}.
+absl::Status ValidateSessionName(std::string_view name);
+
+// NormalizeConfig validates a session's configuration and fills in the defaults (15 frames,
+// OLDEX's documented options), so that what is stored states every choice explicitly.
+absl::StatusOr<v1::SessionConfig> NormalizeConfig(const v1::SessionConfig& config,
+                                                  const Limits& limits);
+
+// DelimiterOptionsOf maps a normalised configuration's OLDEX options to the library's.
+context::DelimiterOptions DelimiterOptionsOf(const v1::SessionConfig& config);
+
+// ToSequence validates `s` against the session's configuration and converts it; `where` names
+// it in errors ("sequences[3]").  With `need_label`, an empty label is an error (training).
+absl::StatusOr<behavior::JointSequence> ToSequence(const v1::JointSequence& s,
+                                                   const v1::SessionConfig& config,
+                                                   const Limits& limits, std::string_view where,
+                                                   bool need_label);
+
+// ToProto writes a library sequence as the API's (NaN angles listed as missing).
+v1::JointSequence ToProto(const behavior::JointSequence& s);
+
+v1::ContextEvent ToProto(const context::ContextEvent& e);
+v1::EventKind ToProto(context::EventKind kind);
+
+}  // namespace oldex::server

@@ -1,0 +1,21 @@
+// grpc_status.h — absl::Status (below the RPC boundary) to grpc::Status (at it).  The codes
+// are the same numbers; the message goes to the client unchanged.
+#pragma once
+
+#include <grpcpp/support/status.h>
+
+#include "absl/status/status.h"
+
+namespace oldex::server {
+
+inline grpc::Status ToGrpc(const absl::Status& s) {
+  if (s.ok()) return grpc::Status::OK;
+  return grpc::Status(static_cast<grpc::StatusCode>(s.code()), std::string(s.message()));
+}
+
+// NotReady answers calls that arrive while the server is still loading its sessions.
+inline grpc::Status NotReady() {
+  return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is starting; retry shortly");
+}
+
+}  // namespace oldex::server

@@ -1,0 +1,132 @@
+#include "server/learner_service.h"
+
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+#include "server/grpc_status.h"
+#include "spdlog/spdlog.h"
+
+namespace oldex::server {
+v1::Session SessionMessage(const Session& s) {
+  const auto snap = s.snapshot();
+  v1::Session m;
+  m.set_name(s.name());
+  *m.mutable_config() = s.config();
+  m.set_iterations_ended(snap->iterations_ended);
+  m.set_sequences(snap->sequences);
+  m.set_contexts(static_cast<std::uint32_t>(snap->contexts.size()));
+  m.set_current_context(snap->current_context);
+  m.set_created_unix_ms(s.created_unix_ms());
+  return m;
+}
+
+grpc::Status LearnerService::CreateSession(grpc::ServerContext*,
+                                           const v1::CreateSessionRequest* request,
+                                           v1::Session* response) {
+  if (!state_.ready) return NotReady();
+  auto s = sessions_.Create(request->name(), request->config());
+  if (!s.ok()) return ToGrpc(s.status());
+  *response = SessionMessage(**s);
+  return grpc::Status::OK;
+}
+
+grpc::Status LearnerService::Train(grpc::ServerContext*, const v1::TrainRequest* request,
+                                   v1::TrainResponse* response) {
+  if (!state_.ready) return NotReady();
+  auto s = sessions_.Get(request->session());
+  if (!s.ok()) return ToGrpc(s.status());
+  auto r = (*s)->Train(*request, store_);
+  if (!r.ok()) return ToGrpc(r.status());
+  *response = *std::move(r);
+  return grpc::Status::OK;
+}
+
+grpc::Status LearnerService::StreamTrain(
+    grpc::ServerContext* context,
+    grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) {
+  if (!state_.ready) return NotReady();
+  // A reader thread keeps taking requests while earlier ones commit, so a client that
+  // pipelines gets many requests into one transaction (and one sync).
+  std::mutex mu;
+  std::condition_variable cv;
+  std::deque<v1::TrainRequest> queue;
+  bool reading = true;
+  std::thread reader([&] {
+    v1::TrainRequest r;
+    while (stream->Read(&r)) {
+      std::lock_guard lock(mu);
+      queue.push_back(std::move(r));
+      r.Clear();
+      cv.notify_one();
+    }
+    std::lock_guard lock(mu);
+    reading = false;
+    cv.notify_one();
+  });
+  grpc::Status result = grpc::Status::OK;
+  bool open = true;
+  while (open) {
+    std::vector<v1::TrainRequest> batch;
+    {
+      std::unique_lock lock(mu);
+      cv.wait(lock, [&] { return !queue.empty() || !reading; });
+      if (queue.empty()) break;
+      while (!queue.empty() && batch.size() < kMaxPipelined) {
+        batch.push_back(std::move(queue.front()));
+        queue.pop_front();
+      }
+    }
+    // Consecutive requests for one session train together, in order.
+    for (std::size_t i = 0; i < batch.size() && open;) {
+      std::size_t j = i;
+      std::vector<const v1::TrainRequest*> group;
+      while (j < batch.size() && batch[j].session() == batch[i].session())
+        group.push_back(&batch[j++]);
+      auto session = sessions_.Get(batch[i].session());
+      if (!session.ok()) {
+        result = ToGrpc(session.status());
+        break;
+      }
+      for (auto& r : (*session)->TrainMany(group, store_)) {
+        if (!r.ok()) {
+          spdlog::warn("StreamTrain from {}: request rejected: {}", context->peer(),
+                       r.status().ToString());
+          result = ToGrpc(r.status());
+          open = false;
+          break;
+        }
+        if (!stream->Write(*r)) {  // the client went away; what was acknowledged stays
+          open = false;
+          break;
+        }
+      }
+      i = j;
+    }
+    if (!result.ok()) break;
+  }
+  bool still_reading;
+  {
+    std::lock_guard lock(mu);
+    still_reading = reading;
+  }
+  if (still_reading) context->TryCancel();  // we stopped first: unblock the reader
+  reader.join();
+  return result;
+}
+
+grpc::Status LearnerService::Classify(grpc::ServerContext*, const v1::ClassifyRequest* request,
+                                      v1::ClassifyResponse* response) {
+  if (!state_.ready) return NotReady();
+  auto s = sessions_.Get(request->session());
+  if (!s.ok()) return ToGrpc(s.status());
+  auto r = (*s)->Classify(request->sequence(), request->has_context()
+                                                   ? std::optional<int>(request->context())
+                                                   : std::nullopt);
+  if (!r.ok()) return ToGrpc(r.status());
+  *response = *std::move(r);
+  return grpc::Status::OK;
+}
+
+}  // namespace oldex::server

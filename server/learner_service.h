@@ -1,0 +1,42 @@
+// learner_service.h — oldex.v1.Learner over Sessions (proto/oldex/v1/learner.proto).
+#pragma once
+
+#include <atomic>
+
+#include "oldex/v1/learner.grpc.pb.h"
+#include "server/sessions.h"
+
+namespace oldex::server {
+
+// ServingState: whether the server has finished loading (RPCs before that are UNAVAILABLE).
+struct ServingState {
+  std::atomic<bool> ready{false};
+  std::atomic<bool> stopping{false};
+};
+
+class LearnerService final : public v1::Learner::Service {
+ public:
+  LearnerService(Sessions& sessions, Store& store, const ServingState& state)
+      : sessions_(sessions), store_(store), state_(state) {}
+
+  grpc::Status CreateSession(grpc::ServerContext*, const v1::CreateSessionRequest* request,
+                             v1::Session* response) override;
+  grpc::Status Train(grpc::ServerContext*, const v1::TrainRequest* request,
+                     v1::TrainResponse* response) override;
+  grpc::Status StreamTrain(
+      grpc::ServerContext* context,
+      grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) override;
+  grpc::Status Classify(grpc::ServerContext*, const v1::ClassifyRequest* request,
+                        v1::ClassifyResponse* response) override;
+
+ private:
+  static constexpr std::size_t kMaxPipelined = 256;  // requests taken from a stream at once
+  Sessions& sessions_;
+  Store& store_;
+  const ServingState& state_;
+};
+
+// SessionMessage describes a session for the API.
+v1::Session SessionMessage(const Session& s);
+
+}  // namespace oldex::server

@@ -1,0 +1,151 @@
+// oldex-server — the classification server: sessions of OLDEX + ITI behind gRPC, durable in
+// an embedded SQLite store.  `oldex-server --help` lists the flags.
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+
+#include "CLI/CLI.hpp"
+#include "server/admin_service.h"
+#include "server/learner_service.h"
+#include "server/robot_link_service.h"
+#include "server/store/sqlite_store.h"
+#include "spdlog/sinks/stdout_color_sinks.h"
+#include "spdlog/spdlog.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using oldex::server::Limits;
+
+struct Flags {
+  std::string listen = "127.0.0.1:50051";
+  std::string data_dir = "./var/oldex";
+  std::string log_level = "info";
+  int max_message_bytes = 16 << 20;
+  Limits limits;
+  double drain_seconds = 10;
+};
+
+const char* const kServices[] = {"", "oldex.v1.Learner", "oldex.v1.Admin", "oldex.v1.RobotLink"};
+
+void SetServing(grpc::Server& server, bool serving) {
+  for (const char* name : kServices)
+    server.GetHealthCheckService()->SetServingStatus(name, serving);
+}
+
+int Serve(const Flags& f) {
+  std::error_code ec;
+  fs::create_directories(f.data_dir, ec);
+  if (ec) {
+    spdlog::critical("cannot create data dir {}: {}", f.data_dir, ec.message());
+    return 1;
+  }
+  const std::string db = (fs::path(f.data_dir) / "oldex.db").string();
+  auto store = oldex::server::SqliteStore::Open(db);
+  if (!store.ok()) {
+    spdlog::critical("{}", store.status().ToString());
+    return 1;
+  }
+  oldex::server::Sessions sessions(**store, f.limits);
+  oldex::server::ServingState state;
+  oldex::server::LearnerService learner(sessions, **store, state);
+  oldex::server::AdminService admin(sessions, state);
+  oldex::server::RobotLinkService link;
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(f.listen, grpc::InsecureServerCredentials(), &port);
+  builder.SetMaxReceiveMessageSize(f.max_message_bytes);
+  builder.SetMaxSendMessageSize(f.max_message_bytes);
+  builder.RegisterService(&learner);
+  builder.RegisterService(&admin);
+  builder.RegisterService(&link);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || port == 0) {
+    spdlog::critical("cannot listen on {}", f.listen);
+    return 1;
+  }
+  SetServing(*server, false);  // health answers NOT_SERVING while the sessions load
+  const auto start = std::chrono::steady_clock::now();
+  if (auto s = sessions.Load(); !s.ok()) {
+    spdlog::critical("cannot load {}: {}", db, s.ToString());
+    server->Shutdown();
+    return 1;
+  }
+  state.ready = true;
+  SetServing(*server, true);
+  const std::string host = f.listen.substr(0, f.listen.rfind(':'));
+  spdlog::info("{} sessions loaded from {} in {} ms", sessions.List().size(), db,
+               std::chrono::duration_cast<std::chrono::milliseconds>(
+                   std::chrono::steady_clock::now() - start)
+                   .count());
+  std::printf("listening on %s:%d\n", host.c_str(), port);
+  std::fflush(stdout);
+
+  // SIGTERM / SIGINT: stop accepting, finish in-flight calls, flush, exit 0.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  int sig = 0;
+  sigwait(&signals, &sig);
+  spdlog::info("{}: draining", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+  SetServing(*server, false);
+  state.stopping = true;
+  sessions.CloseAll();
+  server->Shutdown(std::chrono::system_clock::now() +
+                   std::chrono::milliseconds(static_cast<int>(f.drain_seconds * 1000)));
+  spdlog::info("stopped");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Signals are taken by sigwait in Serve; block them before any thread starts.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  Flags f;
+  CLI::App app{
+      "oldex-server: learns behaviours from robots' joint sequences (ITI), delimits contexts "
+      "on-line (OLDEX) and classifies, over gRPC (services oldex.v1.Learner, oldex.v1.Admin, "
+      "oldex.v1.RobotLink, grpc.health.v1.Health, reflection).  Prints 'listening on HOST:PORT' "
+      "on stdout once it serves; logs go to stderr."};
+  app.add_option("--listen", f.listen, "address to serve on; port 0 picks a free port")
+      ->capture_default_str();
+  app.add_option("--data-dir", f.data_dir, "directory of the store (oldex.db, SQLite WAL)")
+      ->capture_default_str();
+  app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error, critical, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+      ->capture_default_str();
+  app.add_option("--max-message-bytes", f.max_message_bytes, "largest request or reply")
+      ->check(CLI::Range(1024, 1 << 30))
+      ->capture_default_str();
+  app.add_option("--max-sequences-per-request", f.limits.max_sequences_per_request,
+                 "sequences one Train request may carry")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_option("--drain-seconds", f.drain_seconds,
+                 "on SIGTERM, how long in-flight calls may take to finish")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  app.set_version_flag("--version", "oldex-server 0.1.0");
+  CLI11_PARSE(app, argc, argv);
+
+  auto logger = spdlog::stderr_color_mt("oldex-server");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(spdlog::level::from_str(f.log_level));
+  return Serve(f);
+}

@@ -1,0 +1,293 @@
+#include "server/session.h"
+
+#include <algorithm>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+
+namespace oldex::server {
+namespace {
+
+// Info copies a context without its final tree (snapshots share trees by pointer).
+context::Context Info(const context::Context& c) {
+  context::Context out;
+  out.id = c.id;
+  out.configuration = c.configuration;
+  out.spans = c.spans;
+  out.reason = c.reason;
+  out.derived_from = c.derived_from;
+  out.instances = c.instances;
+  return out;
+}
+
+// FramesOf lists, per source, an example's attributes ordered by frame (for Compensate).
+std::map<std::string, std::vector<std::string>> FramesOf(const context::Example& e) {
+  std::map<std::string, std::vector<std::string>> frames;
+  for (const auto& [name, value] : e.values) frames[context::PlaceOf(name).source].push_back(name);
+  for (auto& [source, names] : frames) {
+    std::sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
+      return context::PlaceOf(a).frame < context::PlaceOf(b).frame;
+    });
+  }
+  return frames;
+}
+
+std::string Describe(const context::Configuration& c) { return "{" + absl::StrJoin(c, ", ") + "}"; }
+
+}  // namespace
+
+Session::Session(StoredSession stored, v1::SessionConfig config, Limits limits)
+    : stored_(std::move(stored)),
+      config_(std::move(config)),
+      limits_(limits),
+      oldex_(DelimiterOptionsOf(config_)),
+      snapshot_(std::make_shared<Snapshot>()) {}
+
+absl::StatusOr<v1::TrainResponse> Session::Train(const v1::TrainRequest& request, Store& store) {
+  return std::move(TrainMany({&request}, store).front());
+}
+
+std::vector<absl::StatusOr<v1::TrainResponse>> Session::TrainMany(
+    const std::vector<const v1::TrainRequest*>& requests, Store& store) {
+  // Validate first, outside the lock; stop at the first bad request.
+  std::vector<std::vector<behavior::JointSequence>> sequences;
+  std::vector<AppendItem> items;
+  absl::Status failure;
+  for (const v1::TrainRequest* request : requests) {
+    if (static_cast<std::size_t>(request->sequences_size()) > limits_.max_sequences_per_request) {
+      failure = absl::InvalidArgumentError(absl::StrCat(request->sequences_size(),
+                                                        " sequences in one request; at most ",
+                                                        limits_.max_sequences_per_request));
+      break;
+    }
+    if (request->end_iteration() < 0) {
+      failure = absl::InvalidArgumentError("end_iteration is negative");
+      break;
+    }
+    std::vector<behavior::JointSequence>& seqs = sequences.emplace_back();
+    AppendItem& item = items.emplace_back();
+    for (int i = 0; i < request->sequences_size() && failure.ok(); ++i) {
+      const v1::JointSequence& s = request->sequences(i);
+      auto seq = ToSequence(s, config_, limits_, absl::StrCat("sequences[", i, "]"), true);
+      if (!seq.ok()) {
+        failure = seq.status();
+        break;
+      }
+      seqs.push_back(*std::move(seq));
+      item.sequences.push_back({s.robot_id(), s.sequence_id(), s.SerializeAsString()});
+    }
+    if (!failure.ok()) {
+      sequences.pop_back();
+      items.pop_back();
+      break;
+    }
+    item.end_iteration = request->end_iteration();
+  }
+  std::lock_guard lock(train_mu_);
+  // Iteration ends must come in order: the next one, or a repeat of one already ended (a retry,
+  // acknowledged again and not stored again).
+  int last = oldex_.iteration();
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const int end = items[i].end_iteration;
+    if (end > last + 1) {
+      failure = absl::FailedPreconditionError(
+          absl::StrCat("end_iteration ", end, " skips ahead: iteration ", last,
+                       " is the last ended, so the next is ", last + 1));
+      items.resize(i);
+      sequences.resize(i);
+      break;
+    }
+    if (end <= last) {
+      items[i].end_iteration = 0;
+    } else {
+      last = end;
+    }
+  }
+  std::vector<absl::StatusOr<v1::TrainResponse>> out;
+  if (!items.empty()) {
+    auto fresh = store.Append(stored_.id, items);
+    if (!fresh.ok()) {
+      out.push_back(fresh.status());  // nothing stored, nothing applied
+      return out;
+    }
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      std::vector<behavior::JointSequence> apply;
+      for (std::size_t k = 0; k < sequences[i].size(); ++k) {
+        if ((*fresh)[i][k]) apply.push_back(std::move(sequences[i][k]));
+      }
+      v1::TrainResponse response;
+      response.set_request_id(requests[i]->request_id());
+      response.set_accepted(static_cast<std::uint32_t>(apply.size()));
+      response.set_duplicates(static_cast<std::uint32_t>(sequences[i].size() - apply.size()));
+      for (const context::ContextEvent& e : Apply(apply, items[i].end_iteration)) {
+        *response.add_events() = ToProto(e);
+      }
+      response.set_iterations_ended(oldex_.iteration());
+      out.push_back(std::move(response));
+    }
+    Publish();
+  }
+  if (!failure.ok()) out.push_back(failure);
+  return out;
+}
+
+absl::Status Session::Replay(const LogRecord& record) {
+  std::lock_guard lock(train_mu_);
+  if (record.sequence) {
+    v1::JointSequence s;
+    if (!s.ParseFromString(record.sequence->payload)) {
+      return absl::DataLossError(absl::StrCat("session '", stored_.name, "': a stored sequence of ",
+                                              record.sequence->robot_id, " does not parse"));
+    }
+    auto seq = ToSequence(s, config_, limits_, "stored sequence", true);
+    if (!seq.ok()) {
+      return absl::DataLossError(
+          absl::StrCat("session '", stored_.name, "': ", seq.status().message()));
+    }
+    Apply({*std::move(seq)}, 0);
+    return absl::OkStatus();
+  }
+  if (record.end_iteration != oldex_.iteration() + 1) {
+    return absl::DataLossError(absl::StrCat("session '", stored_.name, "': the log ends iteration ",
+                                            record.end_iteration, " after iteration ",
+                                            oldex_.iteration()));
+  }
+  Apply({}, record.end_iteration);
+  return absl::OkStatus();
+}
+
+std::vector<context::ContextEvent> Session::Apply(
+    const std::vector<behavior::JointSequence>& sequences, int end_iteration) {
+  for (const behavior::JointSequence& s : sequences) {
+    // Validated sequences are numeric and labelled, which Observe always accepts.
+    (void)oldex_.Observe(behavior::ToExample(s));
+  }
+  sequences_ += sequences.size();
+  std::vector<context::ContextEvent> events;
+  if (end_iteration > 0) events = oldex_.EndIteration();
+  if (!events.empty()) {
+    std::lock_guard lock(events_mu_);
+    for (const context::ContextEvent& e : events) events_.push_back(ToProto(e));
+    events_cv_.notify_all();
+  }
+  return events;
+}
+
+void Session::Publish() {
+  auto next = std::make_shared<Snapshot>();
+  next->iterations_ended = oldex_.iteration();
+  next->sequences = sequences_;
+  next->current_context = oldex_.current_context();
+  const std::shared_ptr<const Snapshot> previous = snapshot();
+  for (const context::Context& c : oldex_.contexts()) {
+    ContextModel m{Info(c), nullptr};
+    if (c.final_tree) {
+      auto& [spans, tree] = closed_trees_[c.id];
+      if (!tree || spans != c.spans.size()) {
+        tree = std::make_shared<const iti::Tree>(*c.final_tree);
+        spans = c.spans.size();
+      }
+      m.tree = tree;
+    } else {
+      closed_trees_.erase(c.id);
+      // The current context: its tree changes only when an iteration ends.
+      const bool same = previous->iterations_ended == next->iterations_ended &&
+                        static_cast<std::size_t>(c.id) < previous->contexts.size() &&
+                        previous->current_context == c.id;
+      m.tree = same ? previous->contexts[static_cast<std::size_t>(c.id)].tree
+                    : std::make_shared<const iti::Tree>(oldex_.CurrentTree());
+    }
+    next->by_configuration[c.configuration] = c.id;  // later contexts of a configuration win
+    next->contexts.push_back(std::move(m));
+  }
+  // A configuration's serving context is the one its last change went to (a recurrence
+  // re-uses an older id), which is the current context for the current configuration.
+  if (next->current_context >= 0) {
+    const auto& cur = next->contexts[static_cast<std::size_t>(next->current_context)].info;
+    next->by_configuration[cur.configuration] = cur.id;
+  }
+  std::lock_guard lock(snapshot_mu_);
+  snapshot_ = std::move(next);
+}
+
+void Session::FinishReplay() {
+  std::lock_guard lock(train_mu_);
+  Publish();
+}
+
+std::shared_ptr<const Snapshot> Session::snapshot() const {
+  std::lock_guard lock(snapshot_mu_);
+  return snapshot_;
+}
+
+absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& sequence,
+                                                       std::optional<int> context) const {
+  auto seq = ToSequence(sequence, config_, limits_, "sequence", false);
+  if (!seq.ok()) return seq.status();
+  const std::shared_ptr<const Snapshot> snap = snapshot();
+  if (snap->contexts.empty()) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("session '", stored_.name, "' has no model yet: no iteration has ended"));
+  }
+  context::Example example = behavior::ToExample(*seq);
+  context::Compensate(example, FramesOf(example));
+  std::set<std::string> present;
+  for (const auto& [name, value] : example.values) present.insert(context::PlaceOf(name).source);
+  const context::Configuration configuration(present.begin(), present.end());
+  int chosen;
+  if (context) {
+    if (*context < 0 || static_cast<std::size_t>(*context) >= snap->contexts.size()) {
+      return absl::NotFoundError(absl::StrCat("session '", stored_.name, "' has no context ",
+                                              *context, " (it has ", snap->contexts.size(), ")"));
+    }
+    chosen = *context;
+  } else {
+    auto it = snap->by_configuration.find(configuration);
+    if (it == snap->by_configuration.end()) {
+      std::vector<std::string> known;
+      for (const auto& [c, id] : snap->by_configuration) known.push_back(Describe(c));
+      return absl::FailedPreconditionError(absl::StrCat(
+          "no context of session '", stored_.name, "' has the sequence's configuration ",
+          Describe(configuration), "; stored configurations: ", absl::StrJoin(known, ", ")));
+    }
+    chosen = it->second;
+  }
+  const iti::Tree& tree = *snap->contexts[static_cast<std::size_t>(chosen)].tree;
+  const iti::Prediction p = tree.Classify(context::InstanceUnder(tree.schema(), example));
+  v1::ClassifyResponse r;
+  r.set_label(tree.schema().classes()[p.label]);
+  r.set_context(chosen);
+  for (std::size_t c = 0; c < tree.schema().classes().size(); ++c) {
+    v1::ClassScore* s = r.add_scores();
+    s->set_label(tree.schema().classes()[c]);
+    s->set_count(c < p.class_counts.size() ? p.class_counts[c] : 0);
+    s->set_probability(c < p.probabilities.size() ? p.probabilities[c] : 0);
+  }
+  for (const iti::PathStep& step : p.path) {
+    v1::PathStep* s = r.add_path();
+    s->set_test(tree.DescribeTest(tree.nodes()[step.node].test));
+    s->set_passed(step.went_left);
+  }
+  return r;
+}
+
+std::vector<v1::ContextEvent> Session::EventsFrom(std::size_t from,
+                                                  std::chrono::milliseconds wait) const {
+  std::unique_lock lock(events_mu_);
+  events_cv_.wait_for(lock, wait, [&] { return closed_ || events_.size() > from; });
+  if (from >= events_.size()) return {};
+  return {events_.begin() + static_cast<std::ptrdiff_t>(from), events_.end()};
+}
+
+void Session::Close() {
+  std::lock_guard lock(events_mu_);
+  closed_ = true;
+  events_cv_.notify_all();
+}
+
+bool Session::closed() const {
+  std::lock_guard lock(events_mu_);
+  return closed_;
+}
+
+}  // namespace oldex::server

@@ -1,0 +1,110 @@
+// session.h — one learning lineage (shared/DESIGN.md §2): its configuration, its OLDEX state
+// and library of context models, and an immutable snapshot of those models for classification.
+//
+// Training is serialised per session, in arrival order: validate everything, make it durable
+// (Store::Append), then apply it to OLDEX and publish a new snapshot.  The log order is the
+// order applied, so replaying the log (Replay) rebuilds the same state.  Classify reads the
+// published snapshot and never waits for training.
+//
+// Thread safety: all methods may be called from any thread.
+#pragma once
+
+#include <condition_variable>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "common/oldex/delimiter.h"
+#include "oldex/v1/learner.pb.h"
+#include "server/convert.h"
+#include "server/store/store.h"
+
+namespace oldex::server {
+
+// ContextModel: one context as classification sees it.
+struct ContextModel {
+  context::Context info;                  // final_tree cleared; the tree is below
+  std::shared_ptr<const iti::Tree> tree;  // its final tree, or the current one
+};
+
+// Snapshot: the session's models after some iteration end.  Immutable once published.
+struct Snapshot {
+  int iterations_ended = 0;
+  std::uint64_t sequences = 0;  // trained (duplicates not counted)
+  int current_context = -1;
+  std::vector<ContextModel> contexts;
+  std::map<context::Configuration, int> by_configuration;  // the context serving each
+};
+
+class Session {
+ public:
+  Session(StoredSession stored, v1::SessionConfig config, Limits limits);
+
+  std::int64_t id() const { return stored_.id; }
+  const std::string& name() const { return stored_.name; }
+  const v1::SessionConfig& config() const { return config_; }
+  std::int64_t created_unix_ms() const { return stored_.created_unix_ms; }
+
+  // Train: the whole request is validated first (INVALID_ARGUMENT, FAILED_PRECONDITION for an
+  // iteration end out of order) and nothing is kept if it fails; then it is stored, then
+  // applied.  A store failure leaves OLDEX untouched.
+  absl::StatusOr<v1::TrainResponse> Train(const v1::TrainRequest& request, Store& store);
+
+  // TrainMany trains `requests` in order and makes them durable in one transaction.  It returns
+  // one result per request, up to and including the first that fails (whose error it is);
+  // the requests before that one are stored and applied, those after it are not looked at.
+  std::vector<absl::StatusOr<v1::TrainResponse>> TrainMany(
+      const std::vector<const v1::TrainRequest*>& requests, Store& store);
+
+  // Replay applies one record of the stored log (start-up); FinishReplay publishes the
+  // result for classification once the whole log is in.
+  absl::Status Replay(const LogRecord& record);
+  void FinishReplay();
+
+  std::shared_ptr<const Snapshot> snapshot() const;
+
+  // Classify picks the context for the sequence's configuration, or `context` if given.
+  // NOT_FOUND for an unknown context, FAILED_PRECONDITION when no context serves the
+  // configuration (or before the first iteration ends).
+  absl::StatusOr<v1::ClassifyResponse> Classify(const v1::JointSequence& sequence,
+                                                std::optional<int> context) const;
+
+  // EventsFrom returns the events from index `from` on (events are numbered from 0 in the
+  // order they happened), waiting up to `wait` for one if there is none yet.
+  std::vector<v1::ContextEvent> EventsFrom(std::size_t from, std::chrono::milliseconds wait) const;
+
+  // Close wakes every EventsFrom waiter for good (session deleted or server stopping).
+  void Close();
+  bool closed() const;
+
+ private:
+  // Apply feeds validated sequences (and an iteration end) to OLDEX; caller holds train_mu_
+  // and publishes when done.
+  std::vector<context::ContextEvent> Apply(const std::vector<behavior::JointSequence>& sequences,
+                                           int end_iteration);
+  void Publish();
+
+  const StoredSession stored_;
+  const v1::SessionConfig config_;
+  const Limits limits_;
+
+  std::mutex train_mu_;  // one trainer at a time, in arrival order
+  context::Delimiter oldex_;
+  std::uint64_t sequences_ = 0;
+  // Closed contexts' trees, shared between snapshots: context id -> (spans, tree).
+  std::map<int, std::pair<std::size_t, std::shared_ptr<const iti::Tree>>> closed_trees_;
+
+  mutable std::mutex snapshot_mu_;  // guards the pointer only
+  std::shared_ptr<const Snapshot> snapshot_;
+
+  mutable std::mutex events_mu_;
+  mutable std::condition_variable events_cv_;
+  std::vector<v1::ContextEvent> events_;
+  bool closed_ = false;
+};
+
+}  // namespace oldex::server

@@ -1,0 +1,166 @@
+#include "server/sessions.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "absl/strings/str_cat.h"
+#include "spdlog/spdlog.h"
+
+namespace oldex::server {
+namespace {
+
+std::int64_t NowUnixMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+absl::Status Sessions::Load() {
+  auto stored = store_.ListSessions();
+  if (!stored.ok()) return stored.status();
+  std::lock_guard lock(mu_);
+  for (StoredSession& s : *stored) {
+    v1::SessionConfig config;
+    if (!config.ParseFromString(s.config)) {
+      return absl::DataLossError(
+          absl::StrCat("session '", s.name, "': stored config does not parse"));
+    }
+    auto normalized = NormalizeConfig(config, limits_);
+    if (!normalized.ok()) {
+      return absl::DataLossError(
+          absl::StrCat("session '", s.name, "': stored config: ", normalized.status().message()));
+    }
+    const auto start = std::chrono::steady_clock::now();
+    auto session = std::make_shared<Session>(s, *normalized, limits_);
+    if (auto st = store_.ReadLog(s.id, [&](const LogRecord& r) { return session->Replay(r); });
+        !st.ok()) {
+      return st;
+    }
+    session->FinishReplay();
+    const auto snap = session->snapshot();
+    spdlog::info("session '{}': {} sequences, {} iterations, {} contexts rebuilt in {} ms", s.name,
+                 snap->sequences, snap->iterations_ended, snap->contexts.size(),
+                 std::chrono::duration_cast<std::chrono::milliseconds>(
+                     std::chrono::steady_clock::now() - start)
+                     .count());
+    by_name_[s.name] = std::move(session);
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::shared_ptr<Session>> Sessions::Create(const std::string& name,
+                                                          const v1::SessionConfig& config) {
+  if (auto s = ValidateSessionName(name); !s.ok()) return s;
+  auto normalized = NormalizeConfig(config, limits_);
+  if (!normalized.ok()) return normalized.status();
+  std::lock_guard lock(mu_);
+  if (by_name_.count(name)) {
+    return absl::AlreadyExistsError(absl::StrCat("session '", name, "' already exists"));
+  }
+  auto stored = store_.CreateSession(name, normalized->SerializeAsString(), NowUnixMs());
+  if (!stored.ok()) return stored.status();
+  auto session = std::make_shared<Session>(*std::move(stored), *normalized, limits_);
+  by_name_[name] = session;
+  spdlog::info("session '{}' created", name);
+  return session;
+}
+
+absl::StatusOr<std::shared_ptr<Session>> Sessions::Get(const std::string& name) const {
+  std::lock_guard lock(mu_);
+  auto it = by_name_.find(name);
+  if (it == by_name_.end()) {
+    return absl::NotFoundError(absl::StrCat("no session named '", name, "'"));
+  }
+  return it->second;
+}
+
+std::vector<std::shared_ptr<Session>> Sessions::List() const {
+  std::lock_guard lock(mu_);
+  std::vector<std::shared_ptr<Session>> out;
+  for (const auto& [name, s] : by_name_) out.push_back(s);
+  return out;
+}
+
+absl::Status Sessions::Delete(const std::string& name) {
+  std::lock_guard lock(mu_);
+  auto it = by_name_.find(name);
+  if (it == by_name_.end())
+    return absl::NotFoundError(absl::StrCat("no session named '", name, "'"));
+  if (auto s = store_.DeleteSession(it->second->id()); !s.ok()) return s;
+  it->second->Close();
+  by_name_.erase(it);
+  spdlog::info("session '{}' deleted", name);
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::SessionExport> Sessions::Export(const std::string& name) const {
+  auto session = Get(name);
+  if (!session.ok()) return session.status();
+  v1::SessionExport out;
+  out.set_format_version(1);
+  out.set_name(name);
+  *out.mutable_config() = (*session)->config();
+  v1::JointSequenceBatch* batch = nullptr;
+  auto st = store_.ReadLog((*session)->id(), [&](const LogRecord& r) {
+    if (!r.sequence) {
+      out.add_log()->set_end_iteration(r.end_iteration);
+      batch = nullptr;
+      return absl::OkStatus();
+    }
+    if (!batch) batch = out.add_log()->mutable_sequences();
+    if (!batch->add_sequences()->ParseFromString(r.sequence->payload)) {
+      return absl::DataLossError(
+          absl::StrCat("session '", name, "': a stored sequence does not parse"));
+    }
+    return absl::OkStatus();
+  });
+  if (!st.ok()) return st;
+  return out;
+}
+
+absl::StatusOr<std::shared_ptr<Session>> Sessions::Import(const v1::SessionExport& data,
+                                                          const std::string& rename_to) {
+  if (data.format_version() != 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("export format_version ", data.format_version(), " is not 1"));
+  }
+  const std::string name = rename_to.empty() ? data.name() : rename_to;
+  auto session = Create(name, data.config());
+  if (!session.ok()) return session.status();
+  auto train = [&](const v1::TrainRequest& request, int i) -> absl::Status {
+    auto r = (*session)->Train(request, store_);
+    if (r.ok()) return absl::OkStatus();
+    (void)Delete(name);  // nothing half-imported stays behind
+    return absl::Status(r.status().code(),
+                        absl::StrCat("export log[", i, "]: ", r.status().message()));
+  };
+  for (int i = 0; i < data.log_size(); ++i) {
+    const v1::LogEntry& e = data.log(i);
+    v1::TrainRequest request;
+    if (!e.has_sequences()) {
+      request.set_end_iteration(e.end_iteration());
+      if (auto st = train(request, i); !st.ok()) return st;
+      continue;
+    }
+    // A batch may be larger than one request may carry.
+    const auto& all = e.sequences().sequences();
+    for (int from = 0; from < all.size();) {
+      request.clear_sequences();
+      const int to =
+          std::min<int>(all.size(), from + static_cast<int>(limits_.max_sequences_per_request));
+      for (int k = from; k < to; ++k) *request.add_sequences() = all[k];
+      if (auto st = train(request, i); !st.ok()) return st;
+      from = to;
+    }
+  }
+  return session;
+}
+
+void Sessions::CloseAll() {
+  std::lock_guard lock(mu_);
+  for (auto& [name, s] : by_name_) s->Close();
+}
+
+}  // namespace oldex::server

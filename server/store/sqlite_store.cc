@@ -1,0 +1,311 @@
+#include "server/store/sqlite_store.h"
+
+#include <sqlite3.h>
+
+#include <cstring>
+
+#include "absl/strings/str_cat.h"
+
+namespace oldex::server {
+namespace {
+
+// Migrations[v] brings a version-v schema to version v + 1.  Never edit a released step; add
+// one.
+const char* const kMigrations[] = {
+    // 0 -> 1: sessions and the observation log.
+    "CREATE TABLE sessions ("
+    "  id INTEGER PRIMARY KEY AUTOINCREMENT,"
+    "  name TEXT NOT NULL UNIQUE,"
+    "  config BLOB NOT NULL,"
+    "  created_unix_ms INTEGER NOT NULL);"
+    "CREATE TABLE observations ("
+    "  seq INTEGER PRIMARY KEY AUTOINCREMENT,"
+    "  session_id INTEGER NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,"
+    "  robot_id TEXT,"
+    "  sequence_id INTEGER,"
+    "  end_iteration INTEGER,"
+    "  payload BLOB,"
+    "  UNIQUE (session_id, robot_id, sequence_id));"
+    "CREATE INDEX observations_by_session ON observations (session_id, seq);",
+};
+static_assert(std::size(kMigrations) == SqliteStore::kSchemaVersion);
+
+// Statement is a prepared statement, finalised on scope exit.
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql) {
+    rc_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr);
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+  bool ok() const { return rc_ == SQLITE_OK; }
+  sqlite3_stmt* get() { return stmt_; }
+  void BindText(int i, const std::string& s) {
+    sqlite3_bind_text(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT);
+  }
+  void BindBlob(int i, const std::string& s) {
+    sqlite3_bind_blob(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT);
+  }
+  void BindInt(int i, std::int64_t v) { sqlite3_bind_int64(stmt_, i, v); }
+  void BindNull(int i) { sqlite3_bind_null(stmt_, i); }
+  int Step() { return sqlite3_step(stmt_); }
+  void Reset() {
+    sqlite3_reset(stmt_);
+    sqlite3_clear_bindings(stmt_);
+  }
+  std::string Text(int col) {
+    const auto* p = static_cast<const char*>(sqlite3_column_blob(stmt_, col));
+    return p ? std::string(p, static_cast<std::size_t>(sqlite3_column_bytes(stmt_, col)))
+             : std::string();
+  }
+  std::int64_t Int(int col) { return sqlite3_column_int64(stmt_, col); }
+  bool IsNull(int col) { return sqlite3_column_type(stmt_, col) == SQLITE_NULL; }
+
+ private:
+  sqlite3_stmt* stmt_ = nullptr;
+  int rc_ = SQLITE_ERROR;
+};
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path) {
+  sqlite3* db = nullptr;
+  const int rc = sqlite3_open_v2(
+      path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
+  if (rc != SQLITE_OK) {
+    const std::string msg = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+    sqlite3_close(db);
+    return absl::UnavailableError(absl::StrCat("cannot open store ", path, ": ", msg));
+  }
+  std::unique_ptr<SqliteStore> store(new SqliteStore(db, path));
+  sqlite3_busy_timeout(db, 5000);
+  // Reading the schema first tells a database from any other file before anything is written.
+  if (sqlite3_exec(db, "SELECT count(*) FROM sqlite_master", nullptr, nullptr, nullptr) !=
+      SQLITE_OK) {
+    return absl::FailedPreconditionError(
+        absl::StrCat(path, " is not an oldex store: ", sqlite3_errmsg(db)));
+  }
+  for (const char* pragma :
+       {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=FULL", "PRAGMA foreign_keys=ON"}) {
+    if (auto s = store->Exec(pragma); !s.ok()) return s;
+  }
+  if (auto s = store->Migrate(); !s.ok()) return s;
+  return store;
+}
+
+SqliteStore::~SqliteStore() { sqlite3_close(db_); }
+
+absl::Status SqliteStore::Error(const std::string& what) const {
+  const int code = sqlite3_errcode(db_);
+  const std::string msg = absl::StrCat(path_, ": ", what, ": ", sqlite3_errmsg(db_));
+  if (code == SQLITE_CORRUPT || code == SQLITE_NOTADB) return absl::DataLossError(msg);
+  if (code == SQLITE_CONSTRAINT) return absl::AlreadyExistsError(msg);
+  return absl::UnavailableError(msg);
+}
+
+absl::Status SqliteStore::Exec(const char* sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) == SQLITE_OK) return absl::OkStatus();
+  const std::string msg = err ? err : "unknown error";
+  sqlite3_free(err);
+  return Error(absl::StrCat("'", std::string(sql).substr(0, 60), "' failed (", msg, ")"));
+}
+
+absl::Status SqliteStore::Migrate() {
+  Statement v(db_, "PRAGMA user_version");
+  if (!v.ok() || v.Step() != SQLITE_ROW) return Error("cannot read the schema version");
+  const int version = static_cast<int>(v.Int(0));
+  if (version > kSchemaVersion) {
+    return absl::FailedPreconditionError(absl::StrCat(path_, " has schema version ", version,
+                                                      "; this oldex knows up to ", kSchemaVersion,
+                                                      " (written by a newer oldex?)"));
+  }
+  if (version == 0) {
+    // A fresh file has no tables; a file with tables but no version is someone else's.
+    Statement t(db_, "SELECT count(*) FROM sqlite_master");
+    if (!t.ok() || t.Step() != SQLITE_ROW) return Error("cannot read the schema");
+    if (t.Int(0) > 0) {
+      return absl::FailedPreconditionError(
+          absl::StrCat(path_, " is a SQLite database but not an oldex store"));
+    }
+  }
+  for (int step = version; step < kSchemaVersion; ++step) {
+    if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
+    absl::Status s = Exec(kMigrations[step]);
+    if (s.ok()) s = Exec(absl::StrCat("PRAGMA user_version=", step + 1).c_str());
+    if (!s.ok()) {
+      (void)Exec("ROLLBACK");
+      return s;
+    }
+    if (auto c = Exec("COMMIT"); !c.ok()) return c;
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<StoredSession> SqliteStore::CreateSession(const std::string& name,
+                                                         const std::string& config,
+                                                         std::int64_t created_unix_ms) {
+  std::lock_guard lock(mu_);
+  Statement st(db_, "INSERT INTO sessions (name, config, created_unix_ms) VALUES (?, ?, ?)");
+  if (!st.ok()) return Error("cannot prepare");
+  st.BindText(1, name);
+  st.BindBlob(2, config);
+  st.BindInt(3, created_unix_ms);
+  if (st.Step() != SQLITE_DONE) {
+    if (sqlite3_errcode(db_) == SQLITE_CONSTRAINT) {
+      return absl::AlreadyExistsError(absl::StrCat("session '", name, "' already exists"));
+    }
+    return Error("cannot create session");
+  }
+  return StoredSession{sqlite3_last_insert_rowid(db_), name, config, created_unix_ms};
+}
+
+absl::StatusOr<std::vector<StoredSession>> SqliteStore::ListSessions() {
+  std::lock_guard lock(mu_);
+  Statement st(db_, "SELECT id, name, config, created_unix_ms FROM sessions ORDER BY id");
+  if (!st.ok()) return Error("cannot prepare");
+  std::vector<StoredSession> out;
+  int rc;
+  while ((rc = st.Step()) == SQLITE_ROW) {
+    out.push_back({st.Int(0), st.Text(1), st.Text(2), st.Int(3)});
+  }
+  if (rc != SQLITE_DONE) return Error("cannot list sessions");
+  return out;
+}
+
+absl::Status SqliteStore::DeleteSession(std::int64_t session) {
+  std::lock_guard lock(mu_);
+  Statement st(db_, "DELETE FROM sessions WHERE id = ?");
+  if (!st.ok()) return Error("cannot prepare");
+  st.BindInt(1, session);
+  if (st.Step() != SQLITE_DONE) return Error("cannot delete session");
+  if (sqlite3_changes(db_) == 0) {
+    return absl::NotFoundError(absl::StrCat("no session with id ", session));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::vector<std::vector<bool>>> SqliteStore::Append(
+    std::int64_t session, const std::vector<AppendItem>& items) {
+  AppendJob job{session, &items, std::vector<std::vector<bool>>{}};
+  std::unique_lock lock(queue_mu_);
+  queue_.push_back(&job);
+  while (!job.done) {
+    if (leader_active_) {
+      queue_cv_.wait(lock);
+      continue;
+    }
+    // Lead: commit everything queued so far (this job included) in one transaction.
+    leader_active_ = true;
+    std::vector<AppendJob*> batch;
+    while (!queue_.empty() && batch.size() < kMaxBatch) {
+      batch.push_back(queue_.front());
+      queue_.pop_front();
+    }
+    lock.unlock();
+    {
+      std::lock_guard db(mu_);
+      CommitBatch(batch);
+    }
+    lock.lock();
+    for (AppendJob* j : batch) j->done = true;
+    leader_active_ = false;
+    queue_cv_.notify_all();
+  }
+  return std::move(job.result);
+}
+
+void SqliteStore::CommitBatch(const std::vector<AppendJob*>& jobs) {
+  if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) {
+    for (AppendJob* j : jobs) j->result = s;
+    return;
+  }
+  bool any = false;
+  for (AppendJob* j : jobs) {
+    if (auto s = Exec("SAVEPOINT job"); !s.ok()) {
+      j->result = s;
+      continue;
+    }
+    j->result = AppendOne(*j);
+    if (j->result.ok()) {
+      any = true;
+      (void)Exec("RELEASE job");
+    } else {
+      (void)Exec("ROLLBACK TO job");
+      (void)Exec("RELEASE job");
+    }
+  }
+  const absl::Status commit = any ? Exec("COMMIT") : Exec("ROLLBACK");
+  if (commit.ok()) return;
+  (void)Exec("ROLLBACK");
+  for (AppendJob* j : jobs) {
+    if (j->result.ok()) j->result = commit;
+  }
+}
+
+absl::StatusOr<std::vector<std::vector<bool>>> SqliteStore::AppendOne(const AppendJob& job) {
+  {
+    Statement known(db_, "SELECT 1 FROM sessions WHERE id = ?");
+    if (!known.ok()) return Error("cannot prepare");
+    known.BindInt(1, job.session);
+    if (known.Step() != SQLITE_ROW) {
+      return absl::NotFoundError(absl::StrCat("no session with id ", job.session));
+    }
+  }
+  Statement ins(db_,
+                "INSERT OR IGNORE INTO observations (session_id, robot_id, sequence_id, payload) "
+                "VALUES (?, ?, ?, ?)");
+  Statement end(db_, "INSERT INTO observations (session_id, end_iteration) VALUES (?, ?)");
+  if (!ins.ok() || !end.ok()) return Error("cannot prepare");
+  std::vector<std::vector<bool>> out;
+  for (const AppendItem& item : *job.items) {
+    std::vector<bool>& fresh = out.emplace_back();
+    fresh.reserve(item.sequences.size());
+    for (const SequenceRecord& r : item.sequences) {
+      ins.BindInt(1, job.session);
+      ins.BindText(2, r.robot_id);
+      std::int64_t id;
+      std::memcpy(&id, &r.sequence_id, sizeof id);  // uint64 kept bit for bit
+      ins.BindInt(3, id);
+      ins.BindBlob(4, r.payload);
+      if (ins.Step() != SQLITE_DONE) return Error("cannot store a sequence");
+      fresh.push_back(sqlite3_changes(db_) > 0);
+      ins.Reset();
+    }
+    if (item.end_iteration > 0) {
+      end.BindInt(1, job.session);
+      end.BindInt(2, item.end_iteration);
+      if (end.Step() != SQLITE_DONE) return Error("cannot store an iteration end");
+      end.Reset();
+    }
+  }
+  return out;
+}
+
+absl::Status SqliteStore::ReadLog(std::int64_t session,
+                                  const std::function<absl::Status(const LogRecord&)>& visit) {
+  std::lock_guard lock(mu_);
+  Statement st(db_,
+               "SELECT robot_id, sequence_id, end_iteration, payload FROM observations "
+               "WHERE session_id = ? ORDER BY seq");
+  if (!st.ok()) return Error("cannot prepare");
+  st.BindInt(1, session);
+  int rc;
+  while ((rc = st.Step()) == SQLITE_ROW) {
+    LogRecord r;
+    if (st.IsNull(2)) {
+      const std::int64_t id = st.Int(1);
+      SequenceRecord s{st.Text(0), 0, st.Text(3)};
+      std::memcpy(&s.sequence_id, &id, sizeof id);
+      r.sequence = std::move(s);
+    } else {
+      r.end_iteration = static_cast<int>(st.Int(2));
+    }
+    if (auto s = visit(r); !s.ok()) return s;
+  }
+  if (rc != SQLITE_DONE) return Error("cannot read the log");
+  return absl::OkStatus();
+}
+
+}  // namespace oldex::server

@@ -1,0 +1,71 @@
+// sqlite_store.h — the embedded Store: one SQLite file (WAL, synchronous=FULL) in the data
+// directory, with a schema version and forward-only migrations.
+//
+//   auto store = SqliteStore::Open("var/oldex/oldex.db");
+//
+// Group commit: concurrent Append calls (any sessions) are committed together, in one
+// transaction and one sync, by whichever caller arrives first (the leader); each call returns
+// once the transaction holding its records has committed.  One call's failure (an unknown
+// session) does not fail the others (each runs in its own savepoint).
+//
+// Open creates the file if it is absent and migrates an older schema.  A file that is not an
+// oldex store (or not a database) is FAILED_PRECONDITION and is left untouched; a file written
+// by a newer oldex (higher schema version) is FAILED_PRECONDITION too.
+#pragma once
+
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "server/store/store.h"
+
+struct sqlite3;
+
+namespace oldex::server {
+
+class SqliteStore final : public Store {
+ public:
+  static constexpr int kSchemaVersion = 1;
+
+  static absl::StatusOr<std::unique_ptr<SqliteStore>> Open(const std::string& path);
+  ~SqliteStore() override;
+
+  absl::StatusOr<StoredSession> CreateSession(const std::string& name, const std::string& config,
+                                              std::int64_t created_unix_ms) override;
+  absl::StatusOr<std::vector<StoredSession>> ListSessions() override;
+  absl::Status DeleteSession(std::int64_t session) override;
+  absl::StatusOr<std::vector<std::vector<bool>>> Append(
+      std::int64_t session, const std::vector<AppendItem>& items) override;
+  absl::Status ReadLog(std::int64_t session,
+                       const std::function<absl::Status(const LogRecord&)>& visit) override;
+
+ private:
+  SqliteStore(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
+  absl::Status Migrate();
+  absl::Status Exec(const char* sql);
+  absl::Status Error(const std::string& what) const;
+
+  struct AppendJob {
+    std::int64_t session;
+    const std::vector<AppendItem>* items;
+    absl::StatusOr<std::vector<std::vector<bool>>> result;
+    bool done = false;
+  };
+  // CommitBatch runs the jobs in one transaction; caller holds mu_.
+  void CommitBatch(const std::vector<AppendJob*>& jobs);
+  absl::StatusOr<std::vector<std::vector<bool>>> AppendOne(const AppendJob& job);
+
+  static constexpr std::size_t kMaxBatch = 1024;  // jobs per transaction
+  std::mutex queue_mu_;
+  std::condition_variable queue_cv_;
+  std::deque<AppendJob*> queue_;
+  bool leader_active_ = false;
+
+  std::mutex mu_;  // the connection: one user at a time
+  sqlite3* db_;
+  std::string path_;
+};
+
+}  // namespace oldex::server

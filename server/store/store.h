@@ -1,0 +1,74 @@
+// store.h — what the server keeps durably (shared/DESIGN.md §8).  The observation log is the
+// source of truth: per session, an ordered log of sequence batches and iteration ends.
+// Contexts and trees are derived from it by replaying it through OLDEX, which is
+// deterministic, so a restart rebuilds identical trees.
+//
+// Contract for every implementation:
+//  - A call that returns OK has made its effect durable (committed and synced).
+//  - Append is atomic: all of its records are stored or none are.
+//  - A sequence whose (robot_id, sequence_id) is already in the session's log is not stored
+//    again; Append reports it as a duplicate.
+//  - Errors: NOT_FOUND for an unknown session, ALREADY_EXISTS for a duplicate name,
+//    DATA_LOSS / FAILED_PRECONDITION for a store that cannot be read, UNAVAILABLE for I/O.
+//  - Thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+
+namespace oldex::server {
+
+struct StoredSession {
+  std::int64_t id = 0;
+  std::string name;
+  std::string config;  // serialised oldex.v1.SessionConfig
+  std::int64_t created_unix_ms = 0;
+};
+
+// One stored sequence: its identity and its serialised oldex.v1.JointSequence.
+struct SequenceRecord {
+  std::string robot_id;
+  std::uint64_t sequence_id = 0;
+  std::string payload;
+};
+
+// AppendItem: sequences and then, if end_iteration > 0, that iteration's end.
+struct AppendItem {
+  std::vector<SequenceRecord> sequences;
+  int end_iteration = 0;
+};
+
+// One entry of the log, in append order: a sequence, or the end of an iteration.
+struct LogRecord {
+  std::optional<SequenceRecord> sequence;
+  int end_iteration = 0;  // > 0 for an iteration end
+};
+
+class Store {
+ public:
+  virtual ~Store() = default;
+
+  virtual absl::StatusOr<StoredSession> CreateSession(const std::string& name,
+                                                      const std::string& config,
+                                                      std::int64_t created_unix_ms) = 0;
+  virtual absl::StatusOr<std::vector<StoredSession>> ListSessions() = 0;
+  virtual absl::Status DeleteSession(std::int64_t session) = 0;
+
+  // Append stores the items in order (sequences skipping duplicates, then the iteration end)
+  // in one transaction: all or nothing.  Returns, per item and sequence, whether it was new.
+  virtual absl::StatusOr<std::vector<std::vector<bool>>> Append(
+      std::int64_t session, const std::vector<AppendItem>& items) = 0;
+
+  // ReadLog calls `visit` on the session's log in append order; a non-OK status from `visit`
+  // stops the read and is returned.
+  virtual absl::Status ReadLog(std::int64_t session,
+                               const std::function<absl::Status(const LogRecord&)>& visit) = 0;
+};
+
+}  // namespace oldex::server

@@ -1,0 +1,28 @@
+# Integration tests: the real oldex-server binary on 127.0.0.1, real gRPC, a real SQLite file.
+
+# The standard health and reflection protos, for clients (explicit protoc: they live outside
+# the tree, see shared/reference/build-notes.md).
+set(GRPC_PROTO_ROOT /usr/share/grpc-proto)
+set(STD_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/std_protos)
+set(STD_PROTO_SRCS)
+foreach(p grpc/health/v1/health grpc/reflection/v1alpha/reflection)
+  list(APPEND STD_PROTO_SRCS ${STD_PROTO_OUT}/${p}.pb.cc ${STD_PROTO_OUT}/${p}.grpc.pb.cc)
+  add_custom_command(
+    OUTPUT ${STD_PROTO_OUT}/${p}.pb.cc ${STD_PROTO_OUT}/${p}.pb.h ${STD_PROTO_OUT}/${p}.grpc.pb.cc
+           ${STD_PROTO_OUT}/${p}.grpc.pb.h
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${STD_PROTO_OUT}
+    COMMAND protobuf::protoc -I${GRPC_PROTO_ROOT} --cpp_out=${STD_PROTO_OUT}
+            --grpc_out=${STD_PROTO_OUT}
+            --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin> ${GRPC_PROTO_ROOT}/${p}.proto
+    DEPENDS ${GRPC_PROTO_ROOT}/${p}.proto
+    COMMENT "Generating ${p} stubs")
+endforeach()
+add_library(oldex_std_protos STATIC ${STD_PROTO_SRCS})
+target_include_directories(oldex_std_protos PUBLIC ${STD_PROTO_OUT})
+target_link_libraries(oldex_std_protos PUBLIC gRPC::grpc++ protobuf::libprotobuf)
+
+oldex_test(oldex_server_integration_test SOURCES server_test.cc
+           DEPS oldex_server_core oldex_std_protos LABELS integration)
+target_compile_definitions(oldex_server_integration_test
+                           PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
+add_dependencies(oldex_server_integration_test oldex-server)

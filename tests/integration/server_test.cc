@@ -1,0 +1,523 @@
+// oldex-server as users run it: the real binary on 127.0.0.1 (port 0), real gRPC, a real
+// SQLite file in a scratch data dir; processes started, stopped and killed.
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <fstream>
+#include <thread>
+
+#include "common/behavior/simulator.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
+#include "oldex/v1/admin.grpc.pb.h"
+#include "oldex/v1/learner.grpc.pb.h"
+#include "server/convert.h"
+#include "tests/testing/scratch_dir.h"
+#include "tests/testing/server_process.h"
+
+namespace oldex {
+namespace {
+
+using testing::ServerProcess;
+
+const std::vector<std::string> kThree = {"waving", "hail_cab", "cheer"};
+
+// Repetitions of the paper's data as Train requests: one per repetition, ending it.
+std::vector<v1::TrainRequest> PaperIterations(const std::string& session,
+                                              behavior::SimulatorOptions o) {
+  std::vector<v1::TrainRequest> out;
+  for (const behavior::SimulatedSequence& s : behavior::Simulate(o)) {
+    const int r = s.sequence.iteration;
+    if (out.size() <= static_cast<std::size_t>(r)) {
+      out.emplace_back();
+      out.back().set_session(session);
+      out.back().set_end_iteration(r + 1);
+      out.back().set_request_id(static_cast<std::uint64_t>(r));
+    }
+    *out.back().add_sequences() = server::ToProto(s.sequence);
+  }
+  return out;
+}
+
+class Server : public testing::ScratchDir {
+ protected:
+  void Start() {
+    server_ = std::make_unique<ServerProcess>(OLDEX_SERVER,
+                                              std::vector<std::string>{"--data-dir", data()});
+    ASSERT_TRUE(server_->started()) << server_->log();
+    channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+    learner_ = v1::Learner::NewStub(channel_);
+    admin_ = v1::Admin::NewStub(channel_);
+  }
+  // Stop closes our connection (an open idle client holds a graceful shutdown for seconds
+  // while gRPC waits on it) and sends SIGTERM; returns the exit code.
+  int Stop() {
+    learner_.reset();
+    admin_.reset();
+    channel_.reset();
+    return server_->Stop();
+  }
+  std::string data() const { return (dir_ / "data").string(); }
+
+  v1::Session Create(const std::string& name, v1::SessionConfig config = {}) {
+    grpc::ClientContext ctx;
+    v1::CreateSessionRequest req;
+    req.set_name(name);
+    *req.mutable_config() = config;
+    v1::Session s;
+    const grpc::Status st = learner_->CreateSession(&ctx, req, &s);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return s;
+  }
+  grpc::Status Train(const v1::TrainRequest& req, v1::TrainResponse* resp = nullptr) {
+    grpc::ClientContext ctx;
+    v1::TrainResponse r;
+    return learner_->Train(&ctx, req, resp ? resp : &r);
+  }
+  v1::Session Get(const std::string& name) {
+    grpc::ClientContext ctx;
+    v1::GetSessionRequest req;
+    req.set_session(name);
+    v1::Session s;
+    EXPECT_TRUE(admin_->GetSession(&ctx, req, &s).ok());
+    return s;
+  }
+  // Trees returns every context's tree, serialised (equal trees encode identically).
+  std::vector<std::string> Trees(const std::string& name) {
+    std::vector<std::string> out;
+    const v1::Session s = Get(name);
+    for (std::uint32_t c = 0; c < s.contexts(); ++c) {
+      grpc::ClientContext ctx;
+      v1::GetTreeRequest req;
+      req.set_session(name);
+      req.set_context(static_cast<int>(c));
+      v1::GetTreeResponse resp;
+      EXPECT_TRUE(admin_->GetTree(&ctx, req, &resp).ok());
+      out.push_back(resp.tree().SerializeAsString());
+    }
+    return out;
+  }
+
+  std::unique_ptr<ServerProcess> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::Learner::Stub> learner_;
+  std::unique_ptr<v1::Admin::Stub> admin_;
+};
+
+TEST_F(Server, ServesHealthAndReflectionListsItsServices) {
+  Start();
+  auto health = grpc::health::v1::Health::NewStub(channel_);
+  for (const char* service : {"", "oldex.v1.Learner", "oldex.v1.Admin", "oldex.v1.RobotLink"}) {
+    grpc::ClientContext ctx;
+    grpc::health::v1::HealthCheckRequest req;
+    req.set_service(service);
+    grpc::health::v1::HealthCheckResponse resp;
+    ASSERT_TRUE(health->Check(&ctx, req, &resp).ok()) << service;
+    EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING) << service;
+  }
+  auto reflection = grpc::reflection::v1alpha::ServerReflection::NewStub(channel_);
+  grpc::ClientContext ctx;
+  auto stream = reflection->ServerReflectionInfo(&ctx);
+  grpc::reflection::v1alpha::ServerReflectionRequest req;
+  req.set_list_services("");
+  ASSERT_TRUE(stream->Write(req));
+  grpc::reflection::v1alpha::ServerReflectionResponse resp;
+  ASSERT_TRUE(stream->Read(&resp));
+  std::set<std::string> names;
+  for (const auto& s : resp.list_services_response().service()) names.insert(s.name());
+  for (const char* s :
+       {"oldex.v1.Learner", "oldex.v1.Admin", "oldex.v1.RobotLink", "grpc.health.v1.Health"}) {
+    EXPECT_TRUE(names.count(s)) << s;
+  }
+  stream->WritesDone();
+}
+
+TEST_F(Server, LearnsThePapersBehavioursAndClassifiesWithScoresAndPath) {
+  Start();
+  Create("arm");
+  std::vector<v1::ContextEvent> events;
+  for (const v1::TrainRequest& r : PaperIterations("arm", {.seed = 3, .behaviors = kThree})) {
+    v1::TrainResponse resp;
+    ASSERT_TRUE(Train(r, &resp).ok());
+    EXPECT_EQ(resp.request_id(), r.request_id());
+    EXPECT_EQ(resp.accepted(), static_cast<std::uint32_t>(r.sequences_size()));
+    EXPECT_EQ(resp.iterations_ended(), r.end_iteration());
+    events.insert(events.end(), resp.events().begin(), resp.events().end());
+  }
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events[0].kind(), v1::EVENT_KIND_START);
+  EXPECT_EQ(events[0].iteration(), 1);
+  const v1::Session s = Get("arm");
+  EXPECT_EQ(s.iterations_ended(), 20);
+  EXPECT_EQ(s.sequences(), 20u * 3 * 5);
+  // Test data from the last repetitions of an independent run, classified by the current
+  // context: the right behaviour, leaf counts as scores, a path of tests.
+  int right = 0, n = 0;
+  for (const auto& t : behavior::Simulate({.seed = 99, .behaviors = kThree})) {
+    if (t.sequence.iteration < 18) continue;
+    grpc::ClientContext ctx;
+    v1::ClassifyRequest req;
+    req.set_session("arm");
+    *req.mutable_sequence() = server::ToProto(t.sequence);
+    req.mutable_sequence()->clear_label();
+    v1::ClassifyResponse resp;
+    ASSERT_TRUE(learner_->Classify(&ctx, req, &resp).ok());
+    EXPECT_EQ(resp.context(), s.current_context());
+    EXPECT_EQ(resp.scores_size(), 3);
+    double total = 0;
+    for (const auto& sc : resp.scores()) total += sc.probability();
+    EXPECT_NEAR(total, 1.0, 1e-9);
+    EXPECT_FALSE(resp.path().empty());
+    right += resp.label() == t.sequence.label;
+    ++n;
+  }
+  EXPECT_GE(right, n * 9 / 10) << right << " of " << n;
+}
+
+TEST_F(Server, StreamTrainAcknowledgesEachRequestInOrderWithItsEvents) {
+  Start();
+  Create("s");
+  grpc::ClientContext ctx;
+  auto stream = learner_->StreamTrain(&ctx);
+  const auto reqs = PaperIterations("s", {.seed = 4, .repetitions = 6, .behaviors = kThree});
+  for (const auto& r : reqs) ASSERT_TRUE(stream->Write(r));
+  stream->WritesDone();
+  v1::TrainResponse resp;
+  std::uint64_t expect = 0;
+  while (stream->Read(&resp)) {
+    EXPECT_EQ(resp.request_id(), expect++);
+    if (resp.request_id() == 0) {
+      ASSERT_EQ(resp.events_size(), 1);
+      EXPECT_EQ(resp.events(0).kind(), v1::EVENT_KIND_START);
+    }
+  }
+  EXPECT_TRUE(stream->Finish().ok());
+  EXPECT_EQ(expect, reqs.size());
+}
+
+TEST_F(Server, ABadRequestEndsTheStreamWithItsCodeAndEarlierOnesStay) {
+  Start();
+  Create("b");
+  grpc::ClientContext ctx;
+  auto stream = learner_->StreamTrain(&ctx);
+  auto reqs = PaperIterations("b", {.seed = 4, .repetitions = 4, .behaviors = kThree});
+  reqs[2].mutable_sequences(0)->mutable_frames(0)->set_positions_deg(0, std::nan(""));
+  for (const auto& r : reqs) stream->Write(r);
+  stream->WritesDone();
+  v1::TrainResponse resp;
+  int acks = 0;
+  while (stream->Read(&resp)) ++acks;
+  const grpc::Status st = stream->Finish();
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << st.error_message();
+  EXPECT_NE(st.error_message().find("sequences[0]: frames[0].positions_deg[0]"), std::string::npos)
+      << st.error_message();
+  EXPECT_EQ(acks, 2);
+  EXPECT_EQ(Get("b").iterations_ended(), 2);
+  EXPECT_EQ(Get("b").sequences(), 2u * 3 * 5);
+}
+
+TEST_F(Server, WatchersSeePastAndLiveEvents) {
+  Start();
+  Create("w");
+  const auto reqs = PaperIterations(
+      "w", {.seed = 12, .break_at = 3, .broken = behavior::Broken::kBoth, .behaviors = kThree});
+  ASSERT_TRUE(Train(reqs[0]).ok());  // START, before anyone watches
+  grpc::ClientContext ctx;
+  v1::WatchEventsRequest req;
+  req.set_session("w");
+  auto watch = admin_->WatchEvents(&ctx, req);
+  for (std::size_t i = 1; i < 5; ++i) ASSERT_TRUE(Train(reqs[i]).ok());  // elbow lost at 3
+  v1::ContextEvent e;
+  ASSERT_TRUE(watch->Read(&e));
+  EXPECT_EQ(e.kind(), v1::EVENT_KIND_START);
+  ASSERT_TRUE(watch->Read(&e));
+  EXPECT_EQ(e.kind(), v1::EVENT_KIND_CONFIGURATION);
+  EXPECT_EQ(e.iteration(), 4);  // repetition 3 is iteration 4
+  EXPECT_EQ(e.removed_attributes_size(), 15);
+  ctx.TryCancel();
+}
+
+TEST_F(Server, RestartRebuildsIdenticalTrees) {
+  Start();
+  Create("arm");
+  for (const auto& r :
+       PaperIterations("arm", {.seed = 5, .break_at = 10, .broken = behavior::Broken::kOne})) {
+    ASSERT_TRUE(Train(r).ok());
+  }
+  const std::vector<std::string> before = Trees("arm");
+  const v1::Session s = Get("arm");
+  ASSERT_GE(before.size(), 2u);  // the breakdown opened a configuration context
+  EXPECT_EQ(Stop(), 0) << server_->log();
+  Start();
+  EXPECT_EQ(Trees("arm"), before);
+  const v1::Session again = Get("arm");
+  EXPECT_EQ(again.sequences(), s.sequences());
+  EXPECT_EQ(again.iterations_ended(), s.iterations_ended());
+  EXPECT_EQ(again.current_context(), s.current_context());
+}
+
+TEST_F(Server, EveryAcknowledgedSequenceSurvivesKillNine) {
+  Start();
+  Create("k");
+  const auto data = behavior::Simulate({.seed = 6, .repetitions = 4});
+  std::atomic<std::size_t> acked{0};
+  {
+    grpc::ClientContext ctx;
+    auto stream = learner_->StreamTrain(&ctx);
+    std::thread reader([&] {
+      v1::TrainResponse resp;
+      while (stream->Read(&resp)) acked = resp.request_id() + 1;
+    });
+    for (std::size_t i = 0; i < data.size(); ++i) {
+      v1::TrainRequest r;
+      r.set_session("k");
+      r.set_request_id(i);
+      *r.add_sequences() = server::ToProto(data[i].sequence);
+      if (!stream->Write(r)) break;
+      if (i == data.size() / 2) {
+        while (acked < 10) std::this_thread::yield();
+        server_->Kill(SIGKILL);
+      }
+    }
+    ctx.TryCancel();
+    reader.join();
+  }
+  ASSERT_GE(acked.load(), 10u);
+  Start();
+  const std::uint64_t stored = Get("k").sequences();
+  EXPECT_GE(stored, acked.load());  // every acknowledged one
+  EXPECT_LE(stored, data.size() / 2 + 1);
+  // Sending everything again: the stored ones are duplicates, the rest train; nothing twice.
+  v1::TrainRequest all;
+  all.set_session("k");
+  for (const auto& s : data) *all.add_sequences() = server::ToProto(s.sequence);
+  v1::TrainResponse resp;
+  ASSERT_TRUE(Train(all, &resp).ok());
+  EXPECT_EQ(resp.duplicates(), stored);
+  EXPECT_EQ(resp.accepted(), data.size() - stored);
+  EXPECT_EQ(Get("k").sequences(), data.size());
+}
+
+TEST_F(Server, ResentSequencesAndIterationEndsAreAcknowledgedAndAppliedOnce) {
+  Start();
+  Create("d");
+  const auto reqs = PaperIterations("d", {.seed = 7, .repetitions = 3, .behaviors = kThree});
+  for (const auto& r : reqs) ASSERT_TRUE(Train(r).ok());
+  const auto trees = Trees("d");
+  v1::TrainResponse resp;
+  ASSERT_TRUE(Train(reqs[1], &resp).ok());  // a retry of iteration 2
+  EXPECT_EQ(resp.accepted(), 0u);
+  EXPECT_EQ(resp.duplicates(), static_cast<std::uint32_t>(reqs[1].sequences_size()));
+  EXPECT_EQ(resp.iterations_ended(), 3);
+  EXPECT_EQ(Trees("d"), trees);
+  EXPECT_EQ(Get("d").sequences(), 3u * 3 * 5);
+}
+
+// A table of malformed requests, each with the code and a word of the message it must get;
+// afterwards the session is exactly as it was.
+TEST_F(Server, MalformedRequestsGetTheirCodeAndChangeNothing) {
+  Start();
+  v1::SessionConfig fixed;
+  fixed.add_joint_names("theta2");
+  fixed.add_joint_names("theta3");
+  Create("m", fixed);
+  const auto reqs = PaperIterations("m", {.seed = 8, .repetitions = 2, .behaviors = kThree});
+  for (const auto& r : reqs) ASSERT_TRUE(Train(r).ok());
+  const auto trees = Trees("m");
+  const v1::JointSequence good = reqs[0].sequences(0);
+  struct Case {
+    const char* what;
+    std::function<void(v1::TrainRequest&)> spoil;
+    grpc::StatusCode code;
+    const char* says;
+  };
+  auto with_seq = [&](std::function<void(v1::JointSequence&)> f) {
+    return [good, f](v1::TrainRequest& r) {
+      v1::JointSequence s = good;
+      s.set_sequence_id(1000000 + s.sequence_id());
+      f(s);
+      *r.add_sequences() = good;  // a valid one first: it must not be kept either
+      r.mutable_sequences(0)->set_sequence_id(2000000);
+      *r.add_sequences() = s;
+    };
+  };
+  const std::vector<Case> cases = {
+      {"wrong frame count",
+       with_seq([](v1::JointSequence& s) { s.mutable_frames()->RemoveLast(); }),
+       grpc::StatusCode::INVALID_ARGUMENT, "sequences[1]: 14 frames"},
+      {"NaN angle", with_seq([](v1::JointSequence& s) {
+         s.mutable_frames(3)->set_positions_deg(1, std::nan(""));
+       }),
+       grpc::StatusCode::INVALID_ARGUMENT, "frames[3].positions_deg[1]"},
+      {"infinite angle",
+       with_seq([](v1::JointSequence& s) { s.mutable_frames(0)->set_positions_deg(0, INFINITY); }),
+       grpc::StatusCode::INVALID_ARGUMENT, "infinite"},
+      {"unknown joint", with_seq([](v1::JointSequence& s) { s.set_joint_names(1, "theta9"); }),
+       grpc::StatusCode::INVALID_ARGUMENT, "'theta9' is not one of the session's joints"},
+      {"empty label", with_seq([](v1::JointSequence& s) { s.clear_label(); }),
+       grpc::StatusCode::INVALID_ARGUMENT, "label is empty"},
+      {"oversized label",
+       with_seq([](v1::JointSequence& s) { s.set_label(std::string(500, 'x')); }),
+       grpc::StatusCode::INVALID_ARGUMENT, "label is 500 bytes"},
+      {"positions and joints disagree",
+       with_seq([](v1::JointSequence& s) { s.mutable_frames(2)->add_positions_deg(1); }),
+       grpc::StatusCode::INVALID_ARGUMENT, "frames[2] has 3 positions for 2 joints"},
+      {"missing index out of range",
+       with_seq([](v1::JointSequence& s) { s.mutable_frames(2)->add_missing_joints(7); }),
+       grpc::StatusCode::INVALID_ARGUMENT, "missing_joints"},
+      {"oversized batch",
+       [&](v1::TrainRequest& r) {
+         for (int i = 0; i < 10001; ++i) {
+           *r.add_sequences() = good;
+           r.mutable_sequences(i)->set_sequence_id(3000000 + i);
+         }
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "at most 10000"},
+      {"iteration end skips ahead", [](v1::TrainRequest& r) { r.set_end_iteration(9); },
+       grpc::StatusCode::FAILED_PRECONDITION, "skips ahead"},
+      {"unknown session", [](v1::TrainRequest& r) { r.set_session("nope"); },
+       grpc::StatusCode::NOT_FOUND, "no session named 'nope'"},
+  };
+  for (const Case& c : cases) {
+    v1::TrainRequest r;
+    r.set_session("m");
+    c.spoil(r);
+    const grpc::Status st = Train(r);
+    EXPECT_EQ(st.error_code(), c.code) << c.what << ": " << st.error_message();
+    EXPECT_NE(st.error_message().find(c.says), std::string::npos)
+        << c.what << ": " << st.error_message();
+  }
+  EXPECT_EQ(Trees("m"), trees);
+  EXPECT_EQ(Get("m").sequences(), 2u * 3 * 5);
+  EXPECT_EQ(Get("m").iterations_ended(), 2);
+  // Sessions: a duplicate name, a bad name, bad options.
+  for (auto [name, warmup, code] : {std::tuple{"m", 3, grpc::StatusCode::ALREADY_EXISTS},
+                                    std::tuple{"bad name!", 3, grpc::StatusCode::INVALID_ARGUMENT},
+                                    std::tuple{"ok", 0, grpc::StatusCode::INVALID_ARGUMENT}}) {
+    grpc::ClientContext ctx;
+    v1::CreateSessionRequest req;
+    req.set_name(name);
+    req.mutable_config()->mutable_oldex()->set_warmup_iterations(warmup);
+    v1::Session s;
+    EXPECT_EQ(learner_->CreateSession(&ctx, req, &s).error_code(), code) << name;
+  }
+  // The server is still there.
+  EXPECT_EQ(Get("m").sequences(), 2u * 3 * 5);
+}
+
+TEST_F(Server, ClassifyNeedsAContextOfTheSequencesConfiguration) {
+  Start();
+  Create("c");
+  for (const auto& r : PaperIterations("c", {.seed = 9, .repetitions = 2, .behaviors = kThree})) {
+    ASSERT_TRUE(Train(r).ok());
+  }
+  behavior::JointSequence elbowless =
+      behavior::Simulate({.seed = 1, .repetitions = 1}).front().sequence;
+  elbowless.joints.pop_back();
+  elbowless.angles.pop_back();
+  grpc::ClientContext ctx;
+  v1::ClassifyRequest req;
+  req.set_session("c");
+  *req.mutable_sequence() = server::ToProto(elbowless);
+  v1::ClassifyResponse resp;
+  const grpc::Status st = learner_->Classify(&ctx, req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_NE(st.error_message().find("{theta2}"), std::string::npos) << st.error_message();
+  grpc::ClientContext ctx2;
+  req.set_context(5);
+  EXPECT_EQ(learner_->Classify(&ctx2, req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(Server, ManyConcurrentStreamsTrainWithoutErrors) {
+  Start();
+  constexpr int kStreams = 50, kPerStream = 200, kSessions = 5;
+  for (int s = 0; s < kSessions; ++s) Create("fleet" + std::to_string(s));
+  const auto data = behavior::Simulate({.seed = 10, .repetitions = 5});
+  std::atomic<int> errors{0}, acked{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kStreams; ++t) {
+    threads.emplace_back([&, t] {
+      grpc::ClientContext ctx;
+      auto stream = learner_->StreamTrain(&ctx);
+      std::thread reader([&] {
+        v1::TrainResponse resp;
+        while (stream->Read(&resp)) acked += static_cast<int>(resp.accepted());
+      });
+      for (int i = 0; i < kPerStream; ++i) {
+        v1::TrainRequest r;
+        r.set_session("fleet" + std::to_string(t % kSessions));
+        v1::JointSequence s =
+            server::ToProto(data[static_cast<std::size_t>(i) % data.size()].sequence);
+        s.set_robot_id("robot" + std::to_string(t));
+        s.set_sequence_id(static_cast<std::uint64_t>(i));
+        *r.add_sequences() = s;
+        if (!stream->Write(r)) break;
+      }
+      stream->WritesDone();
+      reader.join();
+      if (!stream->Finish().ok()) ++errors;
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(errors.load(), 0);
+  EXPECT_EQ(acked.load(), kStreams * kPerStream);
+  std::uint64_t stored = 0;
+  for (int s = 0; s < kSessions; ++s) stored += Get("fleet" + std::to_string(s)).sequences();
+  EXPECT_EQ(stored, static_cast<std::uint64_t>(kStreams * kPerStream));
+}
+
+TEST_F(Server, ExportImportGivesTheSameTreesAndDeleteForgets) {
+  Start();
+  Create("src");
+  for (const auto& r :
+       PaperIterations("src", {.seed = 11, .break_at = 8, .broken = behavior::Broken::kBoth})) {
+    ASSERT_TRUE(Train(r).ok());
+  }
+  const auto trees = Trees("src");
+  v1::SessionExport exported;
+  {
+    grpc::ClientContext ctx;
+    v1::ExportSessionRequest req;
+    req.set_session("src");
+    ASSERT_TRUE(admin_->ExportSession(&ctx, req, &exported).ok());
+  }
+  {
+    grpc::ClientContext ctx;
+    v1::ImportSessionRequest req;
+    *req.mutable_export_() = exported;
+    req.set_rename_to("copy");
+    v1::Session s;
+    ASSERT_TRUE(admin_->ImportSession(&ctx, req, &s).ok());
+  }
+  EXPECT_EQ(Trees("copy"), trees);
+  {
+    grpc::ClientContext ctx;
+    v1::DeleteSessionRequest req;
+    req.set_session("src");
+    v1::DeleteSessionResponse resp;
+    ASSERT_TRUE(admin_->DeleteSession(&ctx, req, &resp).ok());
+  }
+  EXPECT_EQ(Stop(), 0) << server_->log();
+  Start();
+  grpc::ClientContext ctx;
+  v1::ListSessionsResponse list;
+  ASSERT_TRUE(admin_->ListSessions(&ctx, {}, &list).ok());
+  ASSERT_EQ(list.sessions_size(), 1);
+  EXPECT_EQ(list.sessions(0).name(), "copy");
+  EXPECT_EQ(Trees("copy"), trees);
+}
+
+TEST_F(Server, ACorruptStoreIsRefusedAndLeftUntouched) {
+  std::filesystem::create_directories(data());
+  const std::string garbage(8192, '\x5a');
+  std::ofstream(std::filesystem::path(data()) / "oldex.db", std::ios::binary) << garbage;
+  ServerProcess server(OLDEX_SERVER, {"--data-dir", data()}, std::chrono::seconds(10));
+  EXPECT_FALSE(server.started());
+  EXPECT_NE(server.log().find("not an oldex store"), std::string::npos) << server.log();
+  EXPECT_EQ(testing::ReadFile(std::filesystem::path(data()) / "oldex.db"), garbage);
+}
+
+}  // namespace
+}  // namespace oldex

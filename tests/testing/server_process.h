@@ -1,0 +1,114 @@
+// server_process.h — the real oldex-server binary as a child process: started on 127.0.0.1
+// with port 0, its chosen port read back from its "listening on HOST:PORT" line.
+//
+//   ServerProcess server(OLDEX_SERVER, {"--data-dir", dir});
+//   ASSERT_TRUE(server.started()) << server.log();
+//   auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
+//   server.Kill(SIGKILL);  or  EXPECT_EQ(server.Stop(), 0);   // SIGTERM, exit status
+#pragma once
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "tests/testing/scratch_dir.h"
+
+extern char** environ;
+
+namespace oldex::testing {
+
+class ServerProcess {
+ public:
+  // Starts `binary --listen 127.0.0.1:0 --log-level debug args...`, stderr to a log file.
+  ServerProcess(const std::string& binary, std::vector<std::string> args,
+                std::chrono::seconds timeout = std::chrono::seconds(30)) {
+    log_path_ =
+        std::filesystem::temp_directory_path() /
+        ("oldex_server_" + std::to_string(::getpid()) + "_" + std::to_string(counter()++) + ".log");
+    std::vector<std::string> argv_s = {binary, "--listen", "127.0.0.1:0", "--log-level", "debug"};
+    argv_s.insert(argv_s.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : argv_s) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    int out[2];
+    if (pipe(out) != 0) return;
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_adddup2(&fa, out[1], 1);
+    posix_spawn_file_actions_addclose(&fa, out[0]);
+    posix_spawn_file_actions_addopen(&fa, 2, log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (posix_spawn(&pid_, binary.c_str(), &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&fa);
+    close(out[1]);
+    stdout_ = out[0];
+    if (pid_ > 0) ReadAddress(timeout);
+  }
+  ~ServerProcess() {
+    if (pid_ > 0) Kill(SIGKILL);
+    if (stdout_ >= 0) close(stdout_);
+    std::filesystem::remove(log_path_);
+  }
+  ServerProcess(const ServerProcess&) = delete;
+  ServerProcess& operator=(const ServerProcess&) = delete;
+
+  bool started() const { return !address_.empty(); }
+  const std::string& address() const { return address_; }
+  std::string log() const { return ReadFile(log_path_); }
+
+  // Kill sends `sig` and waits; returns the wait status.
+  int Kill(int sig) {
+    if (pid_ <= 0) return -1;
+    ::kill(pid_, sig);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return status;
+  }
+  // Stop sends SIGTERM and returns the exit code (-1 if it did not exit normally).
+  int Stop() {
+    const int status = Kill(SIGTERM);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+ private:
+  static int& counter() {
+    static int n = 0;
+    return n;
+  }
+  void ReadAddress(std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    std::string line;
+    while (std::chrono::steady_clock::now() < deadline) {
+      pollfd p{stdout_, POLLIN, 0};
+      if (poll(&p, 1, 100) <= 0) continue;
+      char c;
+      if (read(stdout_, &c, 1) != 1) return;  // the server exited
+      if (c != '\n') {
+        line += c;
+        continue;
+      }
+      const std::string prefix = "listening on ";
+      if (line.rfind(prefix, 0) == 0) {
+        address_ = line.substr(prefix.size());
+        return;
+      }
+      line.clear();
+    }
+  }
+
+  pid_t pid_ = -1;
+  int stdout_ = -1;
+  std::filesystem::path log_path_;
+  std::string address_;
+};
+
+}  // namespace oldex::testing
