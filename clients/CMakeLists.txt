@@ -1,1 +1,3 @@
 add_subdirectory(oldexctl)
+add_subdirectory(python)
+add_subdirectory(loadgen)

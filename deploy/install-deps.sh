@@ -8,7 +8,8 @@ packages=(
   libcli11-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libeigen3-dev libopencv-dev
-  graphviz gnuplot-nox python3
+  prometheus-cpp-dev python3 python3-grpcio python3-protobuf
+  graphviz gnuplot-nox
 )
 missing=()
 for p in "${packages[@]}"; do

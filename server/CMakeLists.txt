@@ -2,7 +2,8 @@
 oldex_library(oldex_server_store SOURCES store/sqlite_store.cc DEPS SQLite::SQLite3 oldex_util)
 oldex_library(
   oldex_server_core
-  SOURCES convert.cc session.cc sessions.cc learner_service.cc admin_service.cc
-  DEPS oldex_server_store oldex_oldex oldex_behavior oldex_iti_proto oldex_api_proto spdlog::spdlog)
+  SOURCES convert.cc session.cc sessions.cc metrics.cc learner_service.cc admin_service.cc
+  DEPS oldex_server_store oldex_oldex oldex_behavior oldex_iti_proto oldex_api_proto spdlog::spdlog
+       prometheus-cpp::pull)
 oldex_executable(oldex-server SOURCES main.cc DEPS oldex_server_core gRPC::grpc++_reflection
                  CLI11::CLI11)

@@ -1,5 +1,6 @@
 #include "server/learner_service.h"
 
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
@@ -27,7 +28,9 @@ grpc::Status LearnerService::CreateSession(grpc::ServerContext*,
                                            v1::Session* response) {
   if (!state_.ready) return NotReady();
   auto s = sessions_.Create(request->name(), request->config());
+  metrics_.CountCall("CreateSession", static_cast<int>(s.status().code()));
   if (!s.ok()) return ToGrpc(s.status());
+  metrics_.SetSessions(sessions_.List().size());
   *response = SessionMessage(**s);
   return grpc::Status::OK;
 }
@@ -38,7 +41,9 @@ grpc::Status LearnerService::Train(grpc::ServerContext*, const v1::TrainRequest*
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
   auto r = (*s)->Train(*request, store_);
+  metrics_.CountCall("Train", static_cast<int>(r.status().code()));
   if (!r.ok()) return ToGrpc(r.status());
+  metrics_.AddSequences(r->accepted(), r->duplicates());
   *response = *std::move(r);
   return grpc::Status::OK;
 }
@@ -47,6 +52,14 @@ grpc::Status LearnerService::StreamTrain(
     grpc::ServerContext* context,
     grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) {
   if (!state_.ready) return NotReady();
+  grpc::Status st = StreamTrainImpl(context, stream);
+  metrics_.CountCall("StreamTrain", st.error_code());
+  return st;
+}
+
+grpc::Status LearnerService::StreamTrainImpl(
+    grpc::ServerContext* context,
+    grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) {
   // A reader thread keeps taking requests while earlier ones commit, so a client that
   // pipelines gets many requests into one transaction (and one sync).
   std::mutex mu;
@@ -97,6 +110,7 @@ grpc::Status LearnerService::StreamTrain(
           open = false;
           break;
         }
+        metrics_.AddSequences(r->accepted(), r->duplicates());
         if (!stream->Write(*r)) {  // the client went away; what was acknowledged stays
           open = false;
           break;
@@ -119,11 +133,15 @@ grpc::Status LearnerService::StreamTrain(
 grpc::Status LearnerService::Classify(grpc::ServerContext*, const v1::ClassifyRequest* request,
                                       v1::ClassifyResponse* response) {
   if (!state_.ready) return NotReady();
+  const auto start = std::chrono::steady_clock::now();
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
   auto r = (*s)->Classify(request->sequence(), request->has_context()
                                                    ? std::optional<int>(request->context())
                                                    : std::nullopt);
+  metrics_.CountCall("Classify", static_cast<int>(r.status().code()));
+  metrics_.ObserveClassifySeconds(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   if (!r.ok()) return ToGrpc(r.status());
   *response = *std::move(r);
   return grpc::Status::OK;

@@ -4,6 +4,7 @@
 #include <atomic>
 
 #include "oldex/v1/learner.grpc.pb.h"
+#include "server/metrics.h"
 #include "server/sessions.h"
 
 namespace oldex::server {
@@ -16,8 +17,8 @@ struct ServingState {
 
 class LearnerService final : public v1::Learner::Service {
  public:
-  LearnerService(Sessions& sessions, Store& store, const ServingState& state)
-      : sessions_(sessions), store_(store), state_(state) {}
+  LearnerService(Sessions& sessions, Store& store, const ServingState& state, Metrics& metrics)
+      : sessions_(sessions), store_(store), state_(state), metrics_(metrics) {}
 
   grpc::Status CreateSession(grpc::ServerContext*, const v1::CreateSessionRequest* request,
                              v1::Session* response) override;
@@ -31,9 +32,13 @@ class LearnerService final : public v1::Learner::Service {
 
  private:
   static constexpr std::size_t kMaxPipelined = 256;  // requests taken from a stream at once
+  grpc::Status StreamTrainImpl(
+      grpc::ServerContext* context,
+      grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream);
   Sessions& sessions_;
   Store& store_;
   const ServingState& state_;
+  Metrics& metrics_;
 };
 
 // SessionMessage describes a session for the API.

@@ -8,9 +8,17 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <set>
 #include <thread>
 
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include <fstream>
+#include <sstream>
+
 #include "CLI/CLI.hpp"
+#include "oldex/v1/server_config.pb.h"
 #include "server/admin_service.h"
 #include "server/learner_service.h"
 #include "server/robot_link_service.h"
@@ -27,10 +35,53 @@ struct Flags {
   std::string listen = "127.0.0.1:50051";
   std::string data_dir = "./var/oldex";
   std::string log_level = "info";
+  std::string metrics_listen;  // empty: off
   int max_message_bytes = 16 << 20;
   Limits limits;
   double drain_seconds = 10;
 };
+
+// LineErrors collects text-format parse errors as "FILE:LINE:COLUMN: message".
+class LineErrors : public google::protobuf::io::ErrorCollector {
+ public:
+  explicit LineErrors(std::string file) : file_(std::move(file)) {}
+  void AddError(int line, int column, const std::string& message) override {
+    errors_ += file_ + ":" + std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " +
+               message + "\n";
+  }
+  const std::string& errors() const { return errors_; }
+
+ private:
+  std::string file_;
+  std::string errors_;
+};
+
+// ApplyConfigFile reads `path` (oldex.v1.ServerConfig, text format) into `f`, except the
+// settings given on the command line (`given`).  Returns an error text, empty when fine.
+std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags& f) {
+  std::ifstream in(path);
+  if (!in) return "cannot read config file " + path;
+  std::stringstream text;
+  text << in.rdbuf();
+  oldex::v1::ServerConfig c;
+  google::protobuf::TextFormat::Parser parser;
+  LineErrors errors(path);
+  parser.RecordErrorsTo(&errors);
+  if (!parser.ParseFromString(text.str(), &c)) return errors.errors();
+  auto given = [&](const char* flag) { return app.count(flag) > 0; };
+  if (c.has_listen() && !given("--listen")) f.listen = c.listen();
+  if (c.has_data_dir() && !given("--data-dir")) f.data_dir = c.data_dir();
+  if (c.has_metrics_listen() && !given("--metrics-listen")) f.metrics_listen = c.metrics_listen();
+  if (c.has_log_level() && !given("--log-level")) f.log_level = c.log_level();
+  if (c.has_drain_seconds() && !given("--drain-seconds")) f.drain_seconds = c.drain_seconds();
+  if (c.limits().has_max_message_bytes() && !given("--max-message-bytes")) {
+    f.max_message_bytes = static_cast<int>(c.limits().max_message_bytes());
+  }
+  if (c.limits().has_max_sequences_per_request() && !given("--max-sequences-per-request")) {
+    f.limits.max_sequences_per_request = c.limits().max_sequences_per_request();
+  }
+  return "";
+}
 
 const char* const kServices[] = {"", "oldex.v1.Learner", "oldex.v1.Admin", "oldex.v1.RobotLink"};
 
@@ -54,7 +105,15 @@ int Serve(const Flags& f) {
   }
   oldex::server::Sessions sessions(**store, f.limits);
   oldex::server::ServingState state;
-  oldex::server::LearnerService learner(sessions, **store, state);
+  oldex::server::Metrics metrics;
+  if (!f.metrics_listen.empty()) {
+    if (auto s = metrics.Serve(f.metrics_listen); !s.ok()) {
+      spdlog::critical("{}", s.ToString());
+      return 1;
+    }
+    spdlog::info("metrics on http://{}/metrics", f.metrics_listen);
+  }
+  oldex::server::LearnerService learner(sessions, **store, state, metrics);
   oldex::server::AdminService admin(sessions, state);
   oldex::server::RobotLinkService link;
 
@@ -80,6 +139,7 @@ int Serve(const Flags& f) {
     server->Shutdown();
     return 1;
   }
+  metrics.SetSessions(sessions.List().size());
   state.ready = true;
   SetServing(*server, true);
   const std::string host = f.listen.substr(0, f.listen.rfind(':'));
@@ -127,6 +187,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--data-dir", f.data_dir, "directory of the store (oldex.db, SQLite WAL)")
       ->capture_default_str();
+  app.add_option("--metrics-listen", f.metrics_listen,
+                 "HOST:PORT to serve Prometheus metrics on (/metrics); off by default");
   app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error, critical, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
@@ -141,8 +203,29 @@ int main(int argc, char** argv) {
                  "on SIGTERM, how long in-flight calls may take to finish")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
+  std::string config;
+  app.add_option("--config", config,
+                 "settings file, oldex.v1.ServerConfig in protobuf text format "
+                 "(proto/oldex/v1/server_config.proto); command-line flags win")
+      ->check(CLI::ExistingFile);
   app.set_version_flag("--version", "oldex-server 0.1.0");
   CLI11_PARSE(app, argc, argv);
+  if (!config.empty()) {
+    if (const std::string err = ApplyConfigFile(config, app, f); !err.empty()) {
+      std::fprintf(stderr, "oldex-server: %s", err.c_str());
+      if (err.back() != '\n') std::fputc('\n', stderr);
+      return 2;
+    }
+  }
+  static const std::set<std::string> kLevels = {"trace", "debug",    "info", "warn",
+                                                "error", "critical", "off"};
+  if (!kLevels.count(f.log_level)) {
+    std::fprintf(stderr,
+                 "oldex-server: log level '%s' is not one of trace, debug, info, warn, "
+                 "error, critical, off\n",
+                 f.log_level.c_str());
+    return 2;
+  }
 
   auto logger = spdlog::stderr_color_mt("oldex-server");
   spdlog::set_default_logger(logger);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "spdlog/spdlog.h"
@@ -20,32 +21,62 @@ std::int64_t NowUnixMs() {
 absl::Status Sessions::Load() {
   auto stored = store_.ListSessions();
   if (!stored.ok()) return stored.status();
+  // Sessions are independent: read each log (the store has one connection) and replay them on
+  // all cores, a wave of `workers` sessions at a time.
+  const std::size_t workers = std::max(1u, std::thread::hardware_concurrency());
   std::lock_guard lock(mu_);
-  for (StoredSession& s : *stored) {
-    v1::SessionConfig config;
-    if (!config.ParseFromString(s.config)) {
-      return absl::DataLossError(
-          absl::StrCat("session '", s.name, "': stored config does not parse"));
+  for (std::size_t wave = 0; wave < stored->size(); wave += workers) {
+    const std::size_t end = std::min(stored->size(), wave + workers);
+    std::vector<std::shared_ptr<Session>> sessions;
+    std::vector<std::vector<LogRecord>> logs;
+    for (std::size_t i = wave; i < end; ++i) {
+      const StoredSession& s = (*stored)[i];
+      v1::SessionConfig config;
+      if (!config.ParseFromString(s.config)) {
+        return absl::DataLossError(
+            absl::StrCat("session '", s.name, "': stored config does not parse"));
+      }
+      auto normalized = NormalizeConfig(config, limits_);
+      if (!normalized.ok()) {
+        return absl::DataLossError(
+            absl::StrCat("session '", s.name, "': stored config: ", normalized.status().message()));
+      }
+      sessions.push_back(std::make_shared<Session>(s, *normalized, limits_));
+      std::vector<LogRecord>& log = logs.emplace_back();
+      if (auto st = store_.ReadLog(s.id,
+                                   [&](const LogRecord& r) {
+                                     log.push_back(r);
+                                     return absl::OkStatus();
+                                   });
+          !st.ok()) {
+        return st;
+      }
     }
-    auto normalized = NormalizeConfig(config, limits_);
-    if (!normalized.ok()) {
-      return absl::DataLossError(
-          absl::StrCat("session '", s.name, "': stored config: ", normalized.status().message()));
+    std::vector<absl::Status> results(sessions.size());
+    std::vector<std::thread> threads;
+    for (std::size_t k = 0; k < sessions.size(); ++k) {
+      threads.emplace_back([&, k] {
+        const auto start = std::chrono::steady_clock::now();
+        for (const LogRecord& r : logs[k]) {
+          results[k] = sessions[k]->Replay(r);
+          if (!results[k].ok()) return;
+        }
+        std::vector<LogRecord>().swap(logs[k]);
+        sessions[k]->FinishReplay();
+        const auto snap = sessions[k]->snapshot();
+        spdlog::info("session '{}': {} sequences, {} iterations, {} contexts rebuilt in {} ms",
+                     sessions[k]->name(), snap->sequences, snap->iterations_ended,
+                     snap->contexts.size(),
+                     std::chrono::duration_cast<std::chrono::milliseconds>(
+                         std::chrono::steady_clock::now() - start)
+                         .count());
+      });
     }
-    const auto start = std::chrono::steady_clock::now();
-    auto session = std::make_shared<Session>(s, *normalized, limits_);
-    if (auto st = store_.ReadLog(s.id, [&](const LogRecord& r) { return session->Replay(r); });
-        !st.ok()) {
-      return st;
+    for (std::thread& t : threads) t.join();
+    for (std::size_t k = 0; k < sessions.size(); ++k) {
+      if (!results[k].ok()) return results[k];
+      by_name_[sessions[k]->name()] = sessions[k];
     }
-    session->FinishReplay();
-    const auto snap = session->snapshot();
-    spdlog::info("session '{}': {} sequences, {} iterations, {} contexts rebuilt in {} ms", s.name,
-                 snap->sequences, snap->iterations_ended, snap->contexts.size(),
-                 std::chrono::duration_cast<std::chrono::milliseconds>(
-                     std::chrono::steady_clock::now() - start)
-                     .count());
-    by_name_[s.name] = std::move(session);
   }
   return absl::OkStatus();
 }

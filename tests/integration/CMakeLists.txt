@@ -26,3 +26,11 @@ oldex_test(oldex_server_integration_test SOURCES server_test.cc
 target_compile_definitions(oldex_server_integration_test
                            PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
 add_dependencies(oldex_server_integration_test oldex-server)
+
+oldex_test(oldex_python_client_test SOURCES python_client_test.cc LABELS integration)
+target_compile_definitions(
+  oldex_python_client_test
+  PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
+          PY_STUBS="${PROJECT_BINARY_DIR}/clients/python/gen"
+          PY_EXAMPLE="${PROJECT_SOURCE_DIR}/clients/python/oldex_example.py")
+add_dependencies(oldex_python_client_test oldex-server oldex_python_stubs)

@@ -1,7 +1,11 @@
 // oldex-server as users run it: the real binary on 127.0.0.1 (port 0), real gRPC, a real
 // SQLite file in a scratch data dir; processes started, stopped and killed.
+#include <arpa/inet.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cmath>
@@ -14,6 +18,7 @@
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 #include "server/convert.h"
+#include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
 #include "tests/testing/server_process.h"
 
@@ -507,6 +512,87 @@ TEST_F(Server, ExportImportGivesTheSameTreesAndDeleteForgets) {
   ASSERT_EQ(list.sessions_size(), 1);
   EXPECT_EQ(list.sessions(0).name(), "copy");
   EXPECT_EQ(Trees("copy"), trees);
+}
+
+// A free TCP port on 127.0.0.1 (bound, read back, released).
+int FreePort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t len = sizeof a;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  close(fd);
+  return ntohs(a.sin_port);
+}
+
+// HttpGet fetches http://127.0.0.1:port/path and returns the whole response.
+std::string HttpGet(int port, const std::string& path) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    close(fd);
+    return "";
+  }
+  const std::string req = "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
+  if (write(fd, req.data(), req.size()) < 0) return "";
+  std::string out;
+  char buf[4096];
+  ssize_t n;
+  while ((n = read(fd, buf, sizeof buf)) > 0) out.append(buf, static_cast<std::size_t>(n));
+  close(fd);
+  return out;
+}
+
+TEST_F(Server, ServesPrometheusMetricsWhenAsked) {
+  const int port = FreePort();
+  server_ = std::make_unique<ServerProcess>(
+      OLDEX_SERVER, std::vector<std::string>{"--data-dir", data(), "--metrics-listen",
+                                             "127.0.0.1:" + std::to_string(port)});
+  ASSERT_TRUE(server_->started()) << server_->log();
+  channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  learner_ = v1::Learner::NewStub(channel_);
+  admin_ = v1::Admin::NewStub(channel_);
+  Create("p");
+  for (const auto& r : PaperIterations("p", {.seed = 2, .repetitions = 2, .behaviors = kThree})) {
+    ASSERT_TRUE(Train(r).ok());
+  }
+  ASSERT_TRUE(
+      Train(PaperIterations("p", {.seed = 2, .repetitions = 1, .behaviors = kThree})[0]).ok());
+  const std::string page = HttpGet(port, "/metrics");
+  EXPECT_NE(page.find("oldex_sequences_trained_total 30"), std::string::npos) << page;
+  EXPECT_NE(page.find("oldex_sequences_duplicate_total 15"), std::string::npos) << page;
+  EXPECT_NE(page.find("oldex_rpc_calls_total{code=\"0\",method=\"Train\"} 3"), std::string::npos)
+      << page;
+  EXPECT_NE(page.find("oldex_sessions 1"), std::string::npos) << page;
+}
+
+TEST_F(Server, ReadsAConfigFileAndFlagsWinOverIt) {
+  const auto config = Write("server.txtpb",
+                            "# settings\n"
+                            "listen: \"127.0.0.1:1\"   # the test's --listen wins\n"
+                            "limits { max_sequences_per_request: 7 }\n");
+  server_ = std::make_unique<ServerProcess>(
+      OLDEX_SERVER, std::vector<std::string>{"--data-dir", data(), "--config", config.string()});
+  ASSERT_TRUE(server_->started()) << server_->log();
+  channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  learner_ = v1::Learner::NewStub(channel_);
+  admin_ = v1::Admin::NewStub(channel_);
+  Create("c");
+  const auto reqs = PaperIterations("c", {.seed = 2, .repetitions = 1, .behaviors = kThree});
+  const grpc::Status st = Train(reqs[0]);  // 15 sequences
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("at most 7"), std::string::npos) << st.error_message();
+
+  const auto bad = Write("bad.txtpb", "limits {\n  max_sequences_per_request: \"many\"\n}\n");
+  const auto r =
+      oldex::testing::RunCommand(std::string(OLDEX_SERVER) + " --config " + bad.string() + " 2>&1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find(bad.string() + ":2:30:"), std::string::npos) << r.out;
 }
 
 TEST_F(Server, ACorruptStoreIsRefusedAndLeftUntouched) {

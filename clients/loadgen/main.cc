@@ -1,0 +1,281 @@
+// oldex-loadgen — load for oldex-server: N robot streams (StreamTrain, pipelined) at a target
+// rate, plus Classify at a target rate; prints throughput, latency percentiles, errors and the
+// server's RSS.  `oldex-loadgen --help` lists the flags.
+//
+// Each stream is one robot in its own session; it sends the paper's nine behaviours
+// (simulated, 15 frames × theta2/theta3) and ends an iteration every --iteration-size
+// sequences, so OLDEX and ITI do their real work.
+#include <grpcpp/grpcpp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#include "CLI/CLI.hpp"
+#include "common/behavior/simulator.h"
+#include "oldex/v1/learner.grpc.pb.h"
+#include "server/convert.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Flags {
+  std::string server = "127.0.0.1:50051";
+  int streams = 10;
+  double rate = 0;  // sequences/s over all streams; 0 = as fast as acknowledgements allow
+  double duration = 10;
+  int batch = 1;    // sequences per request
+  int window = 64;  // requests in flight per stream
+  int iteration_size = 45;
+  double classify_rate = 0;
+  int classify_threads = 4;
+  int server_pid = 0;
+  std::string prefix = "load";
+};
+
+// Latencies collects samples (µs) from many threads.
+class Latencies {
+ public:
+  void Add(double us) {
+    std::lock_guard lock(mu_);
+    v_.push_back(us);
+  }
+  std::string Summary() {
+    std::lock_guard lock(mu_);
+    if (v_.empty()) return "no samples";
+    std::sort(v_.begin(), v_.end());
+    auto q = [&](double p) {
+      return v_[std::min(v_.size() - 1, static_cast<std::size_t>(p * v_.size()))];
+    };
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "p50 %.0f µs, p95 %.0f µs, p99 %.0f µs, max %.0f µs (%zu samples)", q(0.5),
+                  q(0.95), q(0.99), v_.back(), v_.size());
+    return buf;
+  }
+
+ private:
+  std::mutex mu_;
+  std::vector<double> v_;
+};
+
+std::string Rss(int pid) {
+  if (pid <= 0) return "unknown (pass --server-pid)";
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("VmRSS:", 0) == 0) return line.substr(line.find_first_not_of(" \t", 6));
+  }
+  return "unknown (no such process)";
+}
+
+struct Totals {
+  std::atomic<std::uint64_t> acked{0}, errors{0}, classified{0}, classify_errors{0};
+  std::atomic<bool> first_iteration_done{false};
+};
+
+void RunStream(const Flags& f, int index, const std::vector<oldex::v1::JointSequence>& data,
+               Clock::time_point end, Totals& totals, Latencies& ack) {
+  auto channel = grpc::CreateChannel(f.server, grpc::InsecureChannelCredentials());
+  auto stub = oldex::v1::Learner::NewStub(channel);
+  const std::string session = f.prefix + "-" + std::to_string(index);
+  {
+    grpc::ClientContext ctx;
+    oldex::v1::CreateSessionRequest req;
+    req.set_name(session);
+    oldex::v1::Session s;
+    const grpc::Status st = stub->CreateSession(&ctx, req, &s);
+    if (!st.ok() && st.error_code() != grpc::StatusCode::ALREADY_EXISTS) {
+      std::fprintf(stderr, "oldex-loadgen: CreateSession %s: %s\n", session.c_str(),
+                   st.error_message().c_str());
+      ++totals.errors;
+      return;
+    }
+  }
+  grpc::ClientContext ctx;
+  auto stream = stub->StreamTrain(&ctx);
+  std::mutex mu;
+  std::condition_variable cv;
+  std::map<std::uint64_t, Clock::time_point> sent;
+  bool reader_done = false;
+  std::thread reader([&] {
+    oldex::v1::TrainResponse r;
+    while (stream->Read(&r)) {
+      const auto now = Clock::now();
+      std::lock_guard lock(mu);
+      auto it = sent.find(r.request_id());
+      if (it != sent.end()) {
+        ack.Add(std::chrono::duration<double, std::micro>(now - it->second).count());
+        sent.erase(it);
+      }
+      totals.acked += r.accepted() + r.duplicates();
+      if (r.iterations_ended() > 0) totals.first_iteration_done = true;
+      cv.notify_one();
+    }
+    std::lock_guard lock(mu);
+    reader_done = true;  // the stream ended (or failed): stop writing
+    cv.notify_one();
+  });
+  const double per_stream = f.rate > 0 ? f.rate / f.streams : 0;
+  const auto start = Clock::now();
+  std::uint64_t next_id = 1, sequences = 0;
+  int iteration = 0;
+  while (Clock::now() < end) {
+    oldex::v1::TrainRequest req;
+    req.set_session(session);
+    req.set_request_id(next_id);
+    for (int b = 0; b < f.batch; ++b, ++sequences) {
+      oldex::v1::JointSequence* s = req.add_sequences();
+      *s = data[sequences % data.size()];
+      s->set_robot_id("robot-" + std::to_string(index));
+      s->set_sequence_id(sequences + 1);
+    }
+    // --batch <= --iteration-size, so a request crosses at most one iteration boundary.
+    if (static_cast<int>(sequences / static_cast<std::uint64_t>(f.iteration_size)) > iteration) {
+      req.set_end_iteration(++iteration);
+    }
+    {
+      std::unique_lock lock(mu);
+      cv.wait(lock,
+              [&] { return reader_done || sent.size() < static_cast<std::size_t>(f.window); });
+      if (reader_done) break;
+      sent[next_id] = Clock::now();
+    }
+    if (!stream->Write(req)) break;
+    ++next_id;
+    if (per_stream > 0) {  // pace: sequence k is due at k / rate
+      std::this_thread::sleep_until(
+          start + std::chrono::duration_cast<Clock::duration>(
+                      std::chrono::duration<double>(static_cast<double>(sequences) / per_stream)));
+    }
+  }
+  stream->WritesDone();
+  reader.join();
+  const grpc::Status st = stream->Finish();
+  if (!st.ok()) {
+    std::fprintf(stderr, "oldex-loadgen: stream %d: %s\n", index, st.error_message().c_str());
+    ++totals.errors;
+  }
+}
+
+void RunClassify(const Flags& f, int thread, const std::vector<oldex::v1::JointSequence>& data,
+                 Clock::time_point end, Totals& totals, Latencies& lat) {
+  auto channel = grpc::CreateChannel(f.server, grpc::InsecureChannelCredentials());
+  auto stub = oldex::v1::Learner::NewStub(channel);
+  std::mt19937 rng(static_cast<unsigned>(thread));
+  while (!totals.first_iteration_done && Clock::now() < end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const double per_thread = f.classify_rate / f.classify_threads;
+  const auto start = Clock::now();
+  for (std::uint64_t k = 0; Clock::now() < end; ++k) {
+    oldex::v1::ClassifyRequest req;
+    req.set_session(f.prefix + "-" + std::to_string(rng() % static_cast<unsigned>(f.streams)));
+    *req.mutable_sequence() = data[rng() % data.size()];
+    req.mutable_sequence()->clear_label();
+    grpc::ClientContext ctx;
+    oldex::v1::ClassifyResponse resp;
+    const auto t0 = Clock::now();
+    const grpc::Status st = stub->Classify(&ctx, req, &resp);
+    lat.Add(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    // A session that has not ended an iteration yet has no model: not an error of the server.
+    if (st.ok()) {
+      ++totals.classified;
+    } else if (st.error_code() != grpc::StatusCode::FAILED_PRECONDITION) {
+      ++totals.classify_errors;
+    }
+    std::this_thread::sleep_until(
+        start + std::chrono::duration_cast<Clock::duration>(
+                    std::chrono::duration<double>(static_cast<double>(k + 1) / per_thread)));
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Flags f;
+  CLI::App app{"oldex-loadgen: robot streams and Classify calls against oldex-server."};
+  app.add_option("--server", f.server, "HOST:PORT")->capture_default_str();
+  app.add_option("--streams", f.streams, "concurrent robot streams (one session each)")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  app.add_option("--rate", f.rate, "target sequences/s over all streams (0: as fast as acked)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--duration", f.duration, "seconds")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--batch", f.batch, "sequences per request")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  app.add_option("--window", f.window, "requests in flight per stream")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--iteration-size", f.iteration_size, "sequences per iteration and session")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_option("--classify-rate", f.classify_rate, "Classify calls/s (0: none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--classify-threads", f.classify_threads, "threads issuing Classify")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  app.add_option("--server-pid", f.server_pid, "report this process's RSS (same host)");
+  app.add_option("--prefix", f.prefix, "session name prefix")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  if (f.batch > f.iteration_size) {
+    std::fprintf(stderr, "oldex-loadgen: --batch (%d) must not exceed --iteration-size (%d)\n",
+                 f.batch, f.iteration_size);
+    return 2;
+  }
+
+  std::vector<oldex::v1::JointSequence> data;
+  for (const auto& s : oldex::behavior::Simulate({.seed = 1})) {
+    data.push_back(oldex::server::ToProto(s.sequence));
+  }
+  Totals totals;
+  Latencies ack, classify;
+  const auto start = Clock::now();
+  const auto end = start + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(f.duration));
+  std::vector<std::thread> threads;
+  for (int i = 0; i < f.streams; ++i) {
+    threads.emplace_back([&, i] { RunStream(f, i, data, end, totals, ack); });
+  }
+  if (f.classify_rate > 0) {
+    for (int i = 0; i < f.classify_threads; ++i) {
+      threads.emplace_back([&, i] { RunClassify(f, i, data, end, totals, classify); });
+    }
+  }
+  std::thread progress([&] {
+    while (Clock::now() < end) {
+      std::this_thread::sleep_for(std::chrono::seconds(2));
+      std::fprintf(stderr, "oldex-loadgen: %.0f s, %llu sequences acknowledged\n",
+                   std::chrono::duration<double>(Clock::now() - start).count(),
+                   static_cast<unsigned long long>(totals.acked.load()));
+    }
+  });
+  for (auto& t : threads) t.join();
+  progress.join();
+  const double secs = std::chrono::duration<double>(Clock::now() - start).count();
+  std::printf("streams %d, batch %d, window %d, %.1f s\n", f.streams, f.batch, f.window, secs);
+  std::printf("ingest: %llu sequences acknowledged, %.0f sequences/s, stream errors %llu\n",
+              static_cast<unsigned long long>(totals.acked.load()), totals.acked / secs,
+              static_cast<unsigned long long>(totals.errors.load()));
+  std::printf("ack latency per request: %s\n", ack.Summary().c_str());
+  if (f.classify_rate > 0) {
+    std::printf("classify: %llu ok, %.0f/s, errors %llu; latency %s\n",
+                static_cast<unsigned long long>(totals.classified.load()), totals.classified / secs,
+                static_cast<unsigned long long>(totals.classify_errors.load()),
+                classify.Summary().c_str());
+  }
+  std::printf("server RSS: %s\n", Rss(f.server_pid).c_str());
+  return totals.errors || totals.classify_errors ? 1 : 0;
+}

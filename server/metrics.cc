@@ -1,0 +1,60 @@
+#include "server/metrics.h"
+
+#include "absl/strings/str_cat.h"
+
+namespace oldex::server {
+
+Metrics::Metrics()
+    : registry_(std::make_shared<prometheus::Registry>()),
+      calls_(prometheus::BuildCounter()
+                 .Name("oldex_rpc_calls_total")
+                 .Help("RPCs handled, by method and gRPC status code")
+                 .Register(*registry_)),
+      accepted_(prometheus::BuildCounter()
+                    .Name("oldex_sequences_trained_total")
+                    .Help("Sequences stored and trained")
+                    .Register(*registry_)
+                    .Add({})),
+      duplicates_(prometheus::BuildCounter()
+                      .Name("oldex_sequences_duplicate_total")
+                      .Help("Re-sent sequences acknowledged again and not trained")
+                      .Register(*registry_)
+                      .Add({})),
+      classify_seconds_(
+          prometheus::BuildHistogram()
+              .Name("oldex_classify_seconds")
+              .Help("Classify handling time")
+              .Register(*registry_)
+              .Add({}, prometheus::Histogram::BucketBoundaries{0.0001, 0.00025, 0.0005, 0.001,
+                                                               0.0025, 0.005, 0.01, 0.025, 0.1})),
+      sessions_(prometheus::BuildGauge()
+                    .Name("oldex_sessions")
+                    .Help("Sessions hosted")
+                    .Register(*registry_)
+                    .Add({})) {}
+
+absl::Status Metrics::Serve(const std::string& address) {
+  try {
+    exposer_ = std::make_unique<prometheus::Exposer>(address);
+  } catch (const std::exception& e) {
+    return absl::UnavailableError(
+        absl::StrCat("cannot serve metrics on ", address, ": ", e.what()));
+  }
+  exposer_->RegisterCollectable(registry_);
+  return absl::OkStatus();
+}
+
+void Metrics::CountCall(const std::string& method, int code) {
+  calls_.Add({{"method", method}, {"code", std::to_string(code)}}).Increment();
+}
+
+void Metrics::AddSequences(std::uint64_t accepted, std::uint64_t duplicates) {
+  accepted_.Increment(static_cast<double>(accepted));
+  duplicates_.Increment(static_cast<double>(duplicates));
+}
+
+void Metrics::ObserveClassifySeconds(double seconds) { classify_seconds_.Observe(seconds); }
+
+void Metrics::SetSessions(std::size_t n) { sessions_.Set(static_cast<double>(n)); }
+
+}  // namespace oldex::server
