@@ -5,6 +5,7 @@
 #include "clients/oldexctl/experiment_command.h"
 #include "clients/oldexctl/iti_command.h"
 #include "clients/oldexctl/replay_command.h"
+#include "clients/oldexctl/server_commands.h"
 #include "clients/oldexctl/simulate_command.h"
 #include "clients/oldexctl/stream_command.h"
 
@@ -19,10 +20,12 @@ int main(int argc, char** argv) {
   oldex::oldexctl::AddSimulateCommand(app);
   oldex::oldexctl::AddStreamCommand(app);
   oldex::oldexctl::AddExperimentCommand(app);
+  oldex::oldexctl::AddServerCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every usage error exits 2, as the commands' own do.
+    return app.exit(e) == 0 ? 0 : 2;
   }
   return 0;
 }

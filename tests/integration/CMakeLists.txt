@@ -34,3 +34,9 @@ target_compile_definitions(
           PY_STUBS="${PROJECT_BINARY_DIR}/clients/python/gen"
           PY_EXAMPLE="${PROJECT_SOURCE_DIR}/clients/python/oldex_example.py")
 add_dependencies(oldex_python_client_test oldex-server oldex_python_stubs)
+
+oldex_test(oldexctl_server_test SOURCES oldexctl_server_test.cc
+           DEPS oldex_server_core nlohmann_json::nlohmann_json LABELS integration)
+target_compile_definitions(oldexctl_server_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
+                                                        OLDEXCTL="$<TARGET_FILE:oldexctl>")
+add_dependencies(oldexctl_server_test oldex-server oldexctl)

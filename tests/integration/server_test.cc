@@ -18,6 +18,7 @@
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 #include "server/convert.h"
+#include "tests/testing/paper_requests.h"
 #include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
 #include "tests/testing/server_process.h"
@@ -29,22 +30,7 @@ using testing::ServerProcess;
 
 const std::vector<std::string> kThree = {"waving", "hail_cab", "cheer"};
 
-// Repetitions of the paper's data as Train requests: one per repetition, ending it.
-std::vector<v1::TrainRequest> PaperIterations(const std::string& session,
-                                              behavior::SimulatorOptions o) {
-  std::vector<v1::TrainRequest> out;
-  for (const behavior::SimulatedSequence& s : behavior::Simulate(o)) {
-    const int r = s.sequence.iteration;
-    if (out.size() <= static_cast<std::size_t>(r)) {
-      out.emplace_back();
-      out.back().set_session(session);
-      out.back().set_end_iteration(r + 1);
-      out.back().set_request_id(static_cast<std::uint64_t>(r));
-    }
-    *out.back().add_sequences() = server::ToProto(s.sequence);
-  }
-  return out;
-}
+using testing::PaperIterations;
 
 class Server : public testing::ScratchDir {
  protected:
@@ -593,6 +579,26 @@ TEST_F(Server, ReadsAConfigFileAndFlagsWinOverIt) {
       oldex::testing::RunCommand(std::string(OLDEX_SERVER) + " --config " + bad.string() + " 2>&1");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find(bad.string() + ":2:30:"), std::string::npos) << r.out;
+}
+
+TEST_F(Server, AnOversizedMessageIsRefusedAndTheServerCarriesOn) {
+  server_ = std::make_unique<ServerProcess>(
+      OLDEX_SERVER, std::vector<std::string>{"--data-dir", data(), "--max-message-bytes", "65536"});
+  ASSERT_TRUE(server_->started()) << server_->log();
+  channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  learner_ = v1::Learner::NewStub(channel_);
+  admin_ = v1::Admin::NewStub(channel_);
+  Create("big");
+  v1::TrainRequest r = PaperIterations("big", {.seed = 2, .repetitions = 1})[0];  // 45 sequences
+  while (r.ByteSizeLong() < 70000) {
+    const v1::JointSequence s = r.sequences(0);
+    *r.add_sequences() = s;
+    r.mutable_sequences(r.sequences_size() - 1)->set_sequence_id(1000 + r.sequences_size());
+  }
+  EXPECT_EQ(Train(r).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_EQ(Get("big").sequences(), 0u);
+  EXPECT_TRUE(Train(PaperIterations("big", {.seed = 2, .repetitions = 1})[0]).ok());
+  EXPECT_EQ(Get("big").sequences(), 45u);
 }
 
 TEST_F(Server, ACorruptStoreIsRefusedAndLeftUntouched) {
