@@ -1,0 +1,4 @@
+# robotd — the robot daemon.  So far: the KHR-1's RCB-1 serial protocol, driver and a board
+# emulator on a pseudo-terminal (serial/).
+oldex_library(oldex_rcb1 SOURCES serial/rcb1_protocol.cc serial/serial_port.cc
+              serial/rcb1_driver.cc serial/rcb1_emulator.cc DEPS oldex_util absl::str_format)
