@@ -2,3 +2,4 @@
 # emulator on a pseudo-terminal (serial/).
 oldex_library(oldex_rcb1 SOURCES serial/rcb1_protocol.cc serial/serial_port.cc
               serial/rcb1_driver.cc serial/rcb1_emulator.cc DEPS oldex_util absl::str_format)
+oldex_library(oldex_vision SOURCES vision/landmarks.cc DEPS oldex_sim opencv_core opencv_imgproc)

@@ -20,3 +20,5 @@ oldex_executable(iti_bench SOURCES iti_bench.cc
   DEPS oldex_iti oldex_dataset benchmark::benchmark)
 target_compile_definitions(iti_bench PRIVATE OLDEX_BENCH_DATA="${OLDEX_BENCH_DATA}")
 add_dependencies(iti_bench bench_data)
+
+oldex_executable(vision_bench SOURCES vision_bench.cc DEPS oldex_vision benchmark::benchmark)

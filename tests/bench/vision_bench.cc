@@ -1,0 +1,49 @@
+// Landmark detection speed at 640×480 with the twelve stickers (issue: ≥ 2,000 frames/s per
+// core).  BM_Detect is robotd's detector (lookup table, one pass, trim); BM_Baseline is the
+// straightforward way — cvtColor to HSV, then inRange + moments per landmark, no trim — for
+// comparison.  Frames come from the virtual robot with noise, so pixel values vary.
+//
+//   build/tests/bench/vision_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only
+#include <benchmark/benchmark.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "common/sim/virtual_robot.h"
+#include "robotd/vision/landmarks.h"
+
+namespace {
+
+cv::Mat Frame() {
+  oldex::sim::VirtualRobot robot({.noise_sigma = 6, .blur = 3});
+  return robot.Render({{40, 140}, {90, 160}}).image;
+}
+
+void BM_Detect(benchmark::State& state) {
+  const cv::Mat frame = Frame();
+  const oldex::robotd::LandmarkDetector detector(oldex::robotd::PaperLandmarks(640, 480));
+  for (auto _ : state) benchmark::DoNotOptimize(detector.Detect(frame));
+  state.SetItemsProcessed(state.iterations());
+  state.counters["frames/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Detect)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+void BM_Baseline(benchmark::State& state) {
+  const cv::Mat frame = Frame();
+  const auto specs = oldex::robotd::PaperLandmarks(640, 480);
+  cv::Mat hsv, mask;
+  for (auto _ : state) {
+    cv::cvtColor(frame, hsv, cv::COLOR_BGR2HSV);
+    for (const auto& s : specs) {
+      cv::inRange(hsv(s.region), s.hsv_low, s.hsv_high, mask);
+      benchmark::DoNotOptimize(cv::moments(mask, true));
+    }
+  }
+  state.counters["frames/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Baseline)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

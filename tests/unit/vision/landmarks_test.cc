@@ -1,0 +1,119 @@
+// Landmark detection on rendered images with known sticker centres (common/sim), and the joint
+// angles recovered from them (common/kinematics).
+#include "robotd/vision/landmarks.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "common/kinematics/arm.h"
+#include "common/sim/virtual_robot.h"
+
+namespace oldex::robotd {
+namespace {
+
+double WorstError(const sim::RenderedFrame& f, const std::vector<std::optional<cv::Point2d>>& got,
+                  const std::vector<LandmarkSpec>& specs) {
+  double worst = 0;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    auto truth = f.centres.find(specs[i].name);
+    if (truth == f.centres.end()) continue;
+    EXPECT_TRUE(got[i].has_value()) << specs[i].name;
+    if (!got[i]) continue;
+    worst = std::max(worst, cv::norm(*got[i] - truth->second));
+  }
+  return worst;
+}
+
+const std::vector<sim::Pose> kPoses = {
+    {{0, 180}, {0, 180}},   {{40, 140}, {90, 160}}, {{130, 90}, {40, 140}},
+    {{90, 160}, {130, 90}}, {{65, 120}, {20, 170}},
+};
+
+TEST(LandmarkDetector, FindsEveryStickerWithinOnePixelOnCleanFrames) {
+  const sim::VirtualRobot robot;
+  const LandmarkDetector detector(PaperLandmarks(640, 480));
+  for (const sim::Pose& p : kPoses) {
+    const sim::RenderedFrame f = robot.Render(p);
+    const auto got = detector.Detect(f.image);
+    EXPECT_LT(WorstError(f, got, detector.specs()), 1.0);
+  }
+}
+
+TEST(LandmarkDetector, ACoarseFirstPassGivesTheSameCentresOnCleanFrames) {
+  const sim::VirtualRobot robot;
+  const LandmarkDetector exact(PaperLandmarks(640, 480));
+  const LandmarkDetector coarse(PaperLandmarks(640, 480), {.coarse_step = 2});
+  for (const sim::Pose& p : kPoses) {
+    const sim::RenderedFrame f = robot.Render(p);
+    const auto a = exact.Detect(f.image), b = coarse.Detect(f.image);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ASSERT_TRUE(a[i] && b[i]) << exact.specs()[i].name;
+      EXPECT_LT(cv::norm(*a[i] - *b[i]), 0.01) << exact.specs()[i].name;
+    }
+  }
+}
+
+TEST(LandmarkDetector, StaysCloseUnderNoiseAndBlur) {
+  const sim::VirtualRobot robot({.noise_sigma = 10, .blur = 5, .seed = 3});
+  const LandmarkDetector detector(PaperLandmarks(640, 480));
+  for (const sim::Pose& p : kPoses) {
+    const sim::RenderedFrame f = robot.Render(p);
+    EXPECT_LT(WorstError(f, detector.Detect(f.image), detector.specs()), 2.0);
+  }
+}
+
+TEST(LandmarkDetector, AHiddenStickerIsMissingNotGuessed) {
+  const sim::VirtualRobot robot({.hidden = {"right_hand", "left_elbow"}});
+  const LandmarkDetector detector(PaperLandmarks(640, 480));
+  const auto got = detector.Detect(robot.Render(kPoses[1]).image);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    const std::string& name = detector.specs()[i].name;
+    EXPECT_EQ(got[i].has_value(), name != "right_hand" && name != "left_elbow") << name;
+  }
+}
+
+// The ±20 px trim (paper §3.2.1): a stray speck of a sticker's colour near it is trimmed away
+// entirely; a far one still pulls the first mean, and the trim removes most of that pull.
+TEST(LandmarkDetector, TheTrimRemovesStraySpecksOfTheSameColour) {
+  const sim::VirtualRobot robot;
+  const LandmarkDetector trimmed(PaperLandmarks(640, 480));
+  const LandmarkDetector raw(PaperLandmarks(640, 480), {.trim = 1e9});
+  const sim::RenderedFrame clean = robot.Render(kPoses[2]);
+  const cv::Point2d truth = clean.centres.at("left_shoulder");
+  const cv::Scalar red = sim::StickerColours()[0].bgr;
+
+  sim::RenderedFrame near = clean;
+  near.image = clean.image.clone();
+  cv::circle(near.image, cv::Point(static_cast<int>(truth.x) + 30, static_cast<int>(truth.y) - 25),
+             2, red, cv::FILLED);
+  EXPECT_GT(cv::norm(*raw.Detect(near.image)[0] - truth), 1.0);
+  EXPECT_LT(cv::norm(*trimmed.Detect(near.image)[0] - truth), 0.5);
+
+  sim::RenderedFrame far = clean;
+  far.image = clean.image.clone();
+  cv::circle(far.image, cv::Point(40, 30), 2, red, cv::FILLED);
+  const double pulled = cv::norm(*raw.Detect(far.image)[0] - truth);
+  EXPECT_GT(pulled, 10.0);
+  EXPECT_LT(cv::norm(*trimmed.Detect(far.image)[0] - truth), pulled / 3);
+}
+
+// Vision end to end: angles from the detected centres match the pose (the paper's Table I
+// shows ~3° for its real camera; rendering is cleaner).
+TEST(LandmarkDetector, RecoversTheArmAnglesOfThePose) {
+  const sim::VirtualRobot robot({.noise_sigma = 6, .blur = 3});
+  const LandmarkDetector detector(PaperLandmarks(640, 480));
+  for (const sim::Pose& p : kPoses) {
+    const auto got = detector.Detect(robot.Render(p).image);
+    const auto right = kinematics::ArmFromLandmarks({got[3]->x, got[3]->y}, {got[4]->x, got[4]->y},
+                                                    {got[5]->x, got[5]->y});
+    ASSERT_TRUE(right.has_value());
+    EXPECT_NEAR(right->theta2_deg, p.right.theta2_deg, 1.5);
+    EXPECT_NEAR(right->theta3_deg, p.right.theta3_deg, 2.5);
+    EXPECT_NEAR(right->a2, sim::VirtualRobot::kUpperArm, 1.5);
+  }
+}
+
+}  // namespace
+}  // namespace oldex::robotd
