@@ -9,3 +9,7 @@ oldex_test(oldexctl_experiment_e2e_test SOURCES oldexctl_experiment_test.cc DEPS
            LABELS e2e)
 target_compile_definitions(oldexctl_experiment_e2e_test PRIVATE OLDEXCTL="$<TARGET_FILE:oldexctl>")
 add_dependencies(oldexctl_experiment_e2e_test oldexctl)
+oldex_test(robotd_e2e_test SOURCES robotd_test.cc LABELS e2e)
+target_compile_definitions(robotd_e2e_test PRIVATE ROBOTD="$<TARGET_FILE:oldex-robotd>")
+target_link_libraries(robotd_e2e_test PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(robotd_e2e_test oldex-robotd)

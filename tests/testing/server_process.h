@@ -1,5 +1,6 @@
-// server_process.h — the real oldex-server binary as a child process: started on 127.0.0.1
-// with port 0, its chosen port read back from its "listening on HOST:PORT" line.
+// server_process.h — real programs as child processes.  ChildProcess runs one and waits for
+// its ready line on stdout; ServerProcess is oldex-server on 127.0.0.1 with port 0, its chosen
+// port read back from its "listening on HOST:PORT" line.
 //
 //   ServerProcess server(OLDEX_SERVER, {"--data-dir", dir});
 //   ASSERT_TRUE(server.started()) << server.log();
@@ -26,16 +27,16 @@ extern char** environ;
 
 namespace oldex::testing {
 
-class ServerProcess {
+// ChildProcess runs `argv` (argv[0] is the program's path) with stderr to a log file, and waits
+// until it prints a stdout line starting with `ready`; the rest of that line is ready_line().
+class ChildProcess {
  public:
-  // Starts `binary --listen 127.0.0.1:0 --log-level debug args...`, stderr to a log file.
-  ServerProcess(const std::string& binary, std::vector<std::string> args,
-                std::chrono::seconds timeout = std::chrono::seconds(30)) {
+  ChildProcess(std::vector<std::string> argv_s, std::string ready,
+               std::chrono::seconds timeout = std::chrono::seconds(30))
+      : ready_(std::move(ready)) {
     log_path_ =
         std::filesystem::temp_directory_path() /
-        ("oldex_server_" + std::to_string(::getpid()) + "_" + std::to_string(counter()++) + ".log");
-    std::vector<std::string> argv_s = {binary, "--listen", "127.0.0.1:0", "--log-level", "debug"};
-    argv_s.insert(argv_s.end(), args.begin(), args.end());
+        ("oldex_child_" + std::to_string(::getpid()) + "_" + std::to_string(counter()++) + ".log");
     std::vector<char*> argv;
     for (auto& a : argv_s) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -46,22 +47,24 @@ class ServerProcess {
     posix_spawn_file_actions_adddup2(&fa, out[1], 1);
     posix_spawn_file_actions_addclose(&fa, out[0]);
     posix_spawn_file_actions_addopen(&fa, 2, log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (posix_spawn(&pid_, binary.c_str(), &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
+    if (posix_spawn(&pid_, argv_s.front().c_str(), &fa, nullptr, argv.data(), environ) != 0) {
+      pid_ = -1;
+    }
     posix_spawn_file_actions_destroy(&fa);
     close(out[1]);
     stdout_ = out[0];
-    if (pid_ > 0) ReadAddress(timeout);
+    if (pid_ > 0) ReadReadyLine(timeout);
   }
-  ~ServerProcess() {
+  ~ChildProcess() {
     if (pid_ > 0) Kill(SIGKILL);
     if (stdout_ >= 0) close(stdout_);
     std::filesystem::remove(log_path_);
   }
-  ServerProcess(const ServerProcess&) = delete;
-  ServerProcess& operator=(const ServerProcess&) = delete;
+  ChildProcess(const ChildProcess&) = delete;
+  ChildProcess& operator=(const ChildProcess&) = delete;
 
-  bool started() const { return !address_.empty(); }
-  const std::string& address() const { return address_; }
+  bool started() const { return started_; }
+  const std::string& ready_line() const { return line_; }
   std::string log() const { return ReadFile(log_path_); }
 
   // Kill sends `sig` and waits; returns the wait status.
@@ -84,31 +87,49 @@ class ServerProcess {
     static int n = 0;
     return n;
   }
-  void ReadAddress(std::chrono::seconds timeout) {
+  void ReadReadyLine(std::chrono::seconds timeout) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     std::string line;
     while (std::chrono::steady_clock::now() < deadline) {
       pollfd p{stdout_, POLLIN, 0};
       if (poll(&p, 1, 100) <= 0) continue;
       char c;
-      if (read(stdout_, &c, 1) != 1) return;  // the server exited
+      if (read(stdout_, &c, 1) != 1) return;  // the program exited
       if (c != '\n') {
         line += c;
         continue;
       }
-      const std::string prefix = "listening on ";
-      if (line.rfind(prefix, 0) == 0) {
-        address_ = line.substr(prefix.size());
+      if (line.rfind(ready_, 0) == 0) {
+        line_ = line.substr(ready_.size());
+        started_ = true;
         return;
       }
       line.clear();
     }
   }
 
+  std::string ready_;
   pid_t pid_ = -1;
   int stdout_ = -1;
   std::filesystem::path log_path_;
-  std::string address_;
+  std::string line_;
+  bool started_ = false;
+};
+
+class ServerProcess : public ChildProcess {
+ public:
+  // Starts `binary --listen 127.0.0.1:0 --log-level debug args...`.
+  ServerProcess(const std::string& binary, std::vector<std::string> args,
+                std::chrono::seconds timeout = std::chrono::seconds(30))
+      : ChildProcess(Argv(binary, std::move(args)), "listening on ", timeout) {}
+  const std::string& address() const { return ready_line(); }
+
+ private:
+  static std::vector<std::string> Argv(const std::string& binary, std::vector<std::string> args) {
+    std::vector<std::string> v = {binary, "--listen", "127.0.0.1:0", "--log-level", "debug"};
+    v.insert(v.end(), args.begin(), args.end());
+    return v;
+  }
 };
 
 }  // namespace oldex::testing

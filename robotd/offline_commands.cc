@@ -1,0 +1,242 @@
+#include "robotd/offline_commands.h"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "common/kinematics/arm.h"
+#include "common/sim/virtual_robot.h"
+#include "nlohmann/json.hpp"
+#include "robotd/serial/rcb1_driver.h"
+#include "robotd/serial/rcb1_emulator.h"
+#include "robotd/vision/landmarks.h"
+
+namespace oldex::robotd {
+namespace {
+
+[[noreturn]] void Fail(const std::string& message, int code = 1) {
+  std::fflush(stdout);
+  std::fprintf(stderr, "oldex-robotd: error: %s\n", message.c_str());
+  std::exit(code);
+}
+
+// DetectFrame prints one JSON line: the frame's landmarks and the left/right arm angles.
+void DetectFrame(const LandmarkDetector& d, const cv::Mat& frame, const std::string& source,
+                 int index) {
+  const auto got = d.Detect(frame);
+  nlohmann::json marks = nlohmann::json::object(), arms = nlohmann::json::object();
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    marks[d.specs()[i].name] =
+        got[i] ? nlohmann::json::array({got[i]->x, got[i]->y}) : nlohmann::json(nullptr);
+  }
+  // Arms: shoulder, elbow, hand are landmarks 0-2 (left) and 3-5 (right).
+  for (auto [name, base] : {std::pair{"left", 0}, std::pair{"right", 3}}) {
+    arms[name] = nullptr;
+    if (!got[base] || !got[base + 1] || !got[base + 2]) continue;
+    if (auto o = kinematics::ArmFromLandmarks({got[base]->x, got[base]->y},
+                                              {got[base + 1]->x, got[base + 1]->y},
+                                              {got[base + 2]->x, got[base + 2]->y})) {
+      arms[name] = {
+          {"theta2", o->theta2_deg}, {"theta3", o->theta3_deg}, {"a2", o->a2}, {"a3", o->a3}};
+    }
+  }
+  const nlohmann::json line = {
+      {"source", source}, {"frame", index}, {"landmarks", marks}, {"arms", arms}};
+  std::printf("%s\n", line.dump().c_str());
+}
+
+void AddDetect(CLI::App& app) {
+  auto inputs = std::make_shared<std::vector<std::string>>();
+  CLI::App* cmd = app.add_subcommand(
+      "detect",
+      "Find the twelve sticker landmarks in images or videos; one JSON line per frame "
+      "with the centres (null = missing) and the arm angles they imply.");
+  cmd->add_option("INPUT", *inputs, "image files, or videos (any format OpenCV reads)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->footer(
+      "Example:\n  oldex-robotd render --right 40,140 --out f.png && oldex-robotd detect f.png");
+  cmd->callback([inputs] {
+    for (const std::string& in : *inputs) {
+      cv::Mat image = cv::imread(in, cv::IMREAD_COLOR);
+      if (!image.empty()) {
+        DetectFrame(LandmarkDetector(PaperLandmarks(image.cols, image.rows)), image, in, 0);
+        continue;
+      }
+      cv::VideoCapture video(in);
+      if (!video.isOpened()) Fail(in + " is neither an image nor a video OpenCV can read");
+      std::unique_ptr<LandmarkDetector> d;
+      cv::Mat frame;
+      int skipped = 0;
+      for (int i = 0; video.read(frame); ++i) {
+        if (frame.empty() || frame.type() != CV_8UC3) {
+          ++skipped;
+          continue;
+        }
+        if (!d) d = std::make_unique<LandmarkDetector>(PaperLandmarks(frame.cols, frame.rows));
+        DetectFrame(*d, frame, in, i);
+      }
+      if (skipped)
+        std::fprintf(stderr, "oldex-robotd: %s: %d unreadable frames skipped\n", in.c_str(),
+                     skipped);
+    }
+  });
+}
+
+sim::ArmPose ParseArm(const std::string& text) {
+  const std::vector<std::string> parts = absl::StrSplit(text, ',');
+  sim::ArmPose a;
+  if (parts.size() != 2 || !absl::SimpleAtod(parts[0], &a.theta2_deg) ||
+      !absl::SimpleAtod(parts[1], &a.theta3_deg)) {
+    Fail("an arm is THETA2,THETA3 in degrees, e.g. 40,140; got '" + text + "'", 2);
+  }
+  return a;
+}
+
+void AddRender(CLI::App& app) {
+  struct Args {
+    std::string left = "0,180", right = "0,180", out;
+    double noise = 0;
+    int blur = 0;
+    std::vector<std::string> hide;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "render",
+      "Draw the virtual robot at a pose (theta2 from hanging, theta3 interior elbow "
+      "angle) as a 640x480 image, with the sticker centres on stdout.");
+  cmd->add_option("--left", a->left, "left arm THETA2,THETA3")->capture_default_str();
+  cmd->add_option("--right", a->right, "right arm THETA2,THETA3")->capture_default_str();
+  cmd->add_option("--noise", a->noise, "pixel noise sigma")->capture_default_str();
+  cmd->add_option("--blur", a->blur, "Gaussian blur kernel (odd)")->capture_default_str();
+  cmd->add_option("--hide", a->hide, "landmarks not drawn, e.g. right_hand")->delimiter(',');
+  cmd->add_option("--out", a->out, "image file (.png, .jpg, ...)")->required();
+  cmd->callback([a] {
+    sim::RenderOptions o{.noise_sigma = a->noise, .blur = a->blur};
+    for (const std::string& h : a->hide) {
+      const auto& names = sim::LandmarkNames();
+      if (std::find(names.begin(), names.end(), h) == names.end())
+        Fail("no landmark '" + h + "'", 2);
+      o.hidden.insert(h);
+    }
+    const sim::RenderedFrame f =
+        sim::VirtualRobot(o).Render({ParseArm(a->left), ParseArm(a->right)});
+    if (!cv::imwrite(a->out, f.image)) Fail("cannot write " + a->out);
+    for (const auto& [name, c] : f.centres) std::printf("%s %.2f %.2f\n", name.c_str(), c.x, c.y);
+  });
+}
+
+void AddEmulator(CLI::App& app) {
+  auto boards = std::make_shared<std::vector<int>>(std::vector<int>{0, 1});
+  CLI::App* cmd = app.add_subcommand(
+      "emulate-rcb1",
+      "Run RCB-1 boards on a pseudo-terminal; prints its path, then serves until "
+      "interrupted (SIGINT/SIGTERM).");
+  cmd->add_option("--boards", *boards, "board ids on the line")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->callback([boards] {
+    sigset_t signals;
+    sigemptyset(&signals);
+    sigaddset(&signals, SIGINT);
+    sigaddset(&signals, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+    rcb1::PtyRcb1 pty(*boards);
+    if (!pty.ok()) Fail("cannot open a pseudo-terminal");
+    std::printf("%s\n", pty.path().c_str());
+    std::fflush(stdout);
+    int sig = 0;
+    sigwait(&signals, &sig);
+    std::fprintf(stderr, "oldex-robotd: emulator stopped after %llu requests\n",
+                 static_cast<unsigned long long>(pty.requests()));
+  });
+}
+
+rcb1::Positions ParsePositions(const std::vector<std::string>& items) {
+  rcb1::Positions p;
+  p.fill(90);
+  for (const std::string& item : items) {
+    const std::vector<std::string> kv = absl::StrSplit(item, '=');
+    int ch = 0, deg = 0;
+    if (kv.size() != 2 || !absl::SimpleAtoi(kv[0], &ch) || !absl::SimpleAtoi(kv[1], &deg) ||
+        ch < 1 || ch > rcb1::kChannels || deg < 0 || deg > 180) {
+      Fail(
+          "a position is CHANNEL=DEGREES with channel 1..12 and 0..180 degrees; got '" + item + "'",
+          2);
+    }
+    p[static_cast<std::size_t>(ch - 1)] = static_cast<std::uint8_t>(deg);
+  }
+  return p;
+}
+
+void AddServo(CLI::App& app) {
+  struct Args {
+    std::string serial;
+    int board = 0, speed = 4, motion = 0;
+    std::vector<std::string> positions;
+    bool dtr_low = true;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "servo", "Talk to RCB-1 boards directly, for calibration and checks: read, home, set, play.");
+  cmd->require_subcommand(1);
+  cmd->add_option("--serial", a->serial, "serial device, e.g. /dev/ttyUSB0 (or an emulator's pty)")
+      ->required();
+  cmd->add_option("--board", a->board, "board id (0: arms, 1: legs on a KHR-1)")
+      ->capture_default_str();
+  cmd->add_flag("!--no-dtr-low", a->dtr_low, "do not hold DTR low (only for non-Kondo cables)");
+  auto driver = [a] {
+    auto port = SerialPort::Open(a->serial, {.dtr_low = a->dtr_low});
+    if (!port.ok()) Fail(std::string(port.status().message()), 3);
+    return rcb1::Rcb1Driver(*std::move(port));
+  };
+  auto print = [](const rcb1::Positions& p) {
+    for (std::size_t c = 0; c < p.size(); ++c) std::printf("%s%d", c ? " " : "", p[c]);
+    std::printf("\n");
+  };
+  cmd->add_subcommand("read", "print the board's 12 positions (degrees)")->callback([=] {
+    auto d = driver();
+    auto p = d.GetPositions(a->board);
+    if (!p.ok()) Fail(std::string(p.status().message()));
+    print(*p);
+  });
+  cmd->add_subcommand("home", "store the current pose as the board's home")->callback([=] {
+    auto d = driver();
+    if (auto s = d.SetHome(a->board); !s.ok()) Fail(std::string(s.message()));
+  });
+  CLI::App* set = cmd->add_subcommand("set", "move channels: CHANNEL=DEGREES..., others to 90");
+  set->add_option("POSITION", a->positions, "e.g. 3=120 9=60")->required();
+  set->add_option("--speed", a->speed, "0 (fastest) .. 7")
+      ->check(CLI::Range(0, 7))
+      ->capture_default_str();
+  set->callback([=] {
+    auto d = driver();
+    if (auto s = d.SetPositions(a->board, a->speed, ParsePositions(a->positions)); !s.ok()) {
+      Fail(std::string(s.message()));
+    }
+  });
+  CLI::App* play = cmd->add_subcommand("play", "play stored motion N on boards 0 and 1");
+  play->add_option("N", a->motion, "motion 0..39")->required()->check(CLI::Range(0, 39));
+  play->callback([=] {
+    auto d = driver();
+    if (auto s = d.PlayMotion({0, 1}, a->motion); !s.ok()) Fail(std::string(s.message()));
+  });
+}
+
+}  // namespace
+
+void AddOfflineCommands(CLI::App& app) {
+  AddDetect(app);
+  AddRender(app);
+  AddEmulator(app);
+  AddServo(app);
+}
+
+}  // namespace oldex::robotd
