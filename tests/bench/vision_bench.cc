@@ -18,15 +18,17 @@ cv::Mat Frame() {
   return robot.Render({{40, 140}, {90, 160}}).image;
 }
 
+// Arg: the detector's coarse_step (1 = the paper's rule, the default).
 void BM_Detect(benchmark::State& state) {
   const cv::Mat frame = Frame();
-  const oldex::robotd::LandmarkDetector detector(oldex::robotd::PaperLandmarks(640, 480));
+  const oldex::robotd::LandmarkDetector detector(oldex::robotd::PaperLandmarks(640, 480),
+                                                 {.coarse_step = static_cast<int>(state.range(0))});
   for (auto _ : state) benchmark::DoNotOptimize(detector.Detect(frame));
   state.SetItemsProcessed(state.iterations());
   state.counters["frames/s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_Detect)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_Detect)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 void BM_Baseline(benchmark::State& state) {
   const cv::Mat frame = Frame();
