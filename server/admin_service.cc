@@ -135,13 +135,14 @@ grpc::Status AdminService::WatchEvents(grpc::ServerContext* context,
   if (!s.ok()) return ToGrpc(s.status());
   std::size_t next = 0;
   while (!context->IsCancelled() && !state_.stopping) {
-    const auto events = (*s)->EventsFrom(next, std::chrono::milliseconds(200));
+    const auto events = (*s)->EventsFrom(
+        next, request->follow() ? std::chrono::milliseconds(200) : std::chrono::milliseconds(0));
     for (const v1::ContextEvent& e : events) {
       ++next;
       if (e.iteration() < request->from_iteration()) continue;
       if (!writer->Write(e)) return grpc::Status::OK;
     }
-    if (events.empty() && (*s)->closed()) break;
+    if (!request->follow() || (events.empty() && (*s)->closed())) break;
   }
   return grpc::Status::OK;
 }

@@ -21,8 +21,8 @@ class AdminService final : public v1::Admin::Service {
                        v1::GetTreeResponse* response) override;
   grpc::Status DiffContexts(grpc::ServerContext*, const v1::DiffContextsRequest* request,
                             v1::DiffContextsResponse* response) override;
-  // Streams the past events, then live ones, until the client cancels, the session is
-  // deleted or the server stops.
+  // Streams the past events; with `follow`, then live ones until the client cancels, the
+  // session is deleted or the server stops.
   grpc::Status WatchEvents(grpc::ServerContext* context, const v1::WatchEventsRequest* request,
                            grpc::ServerWriter<v1::ContextEvent>* writer) override;
   grpc::Status ExportSession(grpc::ServerContext*, const v1::ExportSessionRequest* request,

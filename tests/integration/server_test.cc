@@ -218,6 +218,7 @@ TEST_F(Server, WatchersSeePastAndLiveEvents) {
   grpc::ClientContext ctx;
   v1::WatchEventsRequest req;
   req.set_session("w");
+  req.set_follow(true);
   auto watch = admin_->WatchEvents(&ctx, req);
   for (std::size_t i = 1; i < 5; ++i) ASSERT_TRUE(Train(reqs[i]).ok());  // elbow lost at 3
   v1::ContextEvent e;
@@ -228,6 +229,14 @@ TEST_F(Server, WatchersSeePastAndLiveEvents) {
   EXPECT_EQ(e.iteration(), 4);  // repetition 3 is iteration 4
   EXPECT_EQ(e.removed_attributes_size(), 15);
   ctx.TryCancel();
+  // Without follow, the past events and then the end of the stream.
+  grpc::ClientContext past;
+  req.set_follow(false);
+  auto once = admin_->WatchEvents(&past, req);
+  int n = 0;
+  while (once->Read(&e)) ++n;
+  EXPECT_TRUE(once->Finish().ok());
+  EXPECT_EQ(n, 2);
 }
 
 TEST_F(Server, RestartRebuildsIdenticalTrees) {
