@@ -26,10 +26,19 @@ function(oldex_executable name)
   target_link_libraries(${name} PRIVATE ${ARG_DEPS})
 endfunction()
 
-# oldex_test(NAME SOURCES ... DEPS ...): a GoogleTest program registered with ctest.
+# Every test labelled "unit" is also a dependency of the target `unit_tests`, so CI can build
+# just those for its sanitizer pass.
+if(NOT TARGET unit_tests)
+  add_custom_target(unit_tests)
+endif()
+
+# oldex_test(NAME SOURCES ... DEPS ... LABELS ...): a GoogleTest program registered with ctest.
 function(oldex_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   oldex_executable(${name} SOURCES ${ARG_SOURCES} DEPS ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  if("unit" IN_LIST ARG_LABELS)
+    add_dependencies(unit_tests ${name})
+  endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                        PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
 endfunction()
