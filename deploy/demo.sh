@@ -1,35 +1,108 @@
 #!/usr/bin/env bash
-# The main job, for now: build oldexctl and run ITI on the reference data — batch and
-# incremental trees, identical to ITI 3.10's — writing the trees (text, DOT, SVG) to out/demo/.
-# (The classification server and the telephone-game demo replace this as they land.)
+# The main job: the telephone game of the paper (Fig. 1) run for real on this machine.
+#
+# It installs what is missing (Debian 12 packages), builds, starts oldex-server on the embedded
+# store (one SQLite file under $out/var), starts two virtual robots (oldex-robotd --virtual:
+# each drives an RCB-1 board emulator on a pseudo-terminal and sees its teacher through its own
+# virtual camera), and runs the chain for 20 repetitions of the nine behaviours with robot r2
+# losing its elbow at repetition 10.  Context events print as they happen; then the contexts,
+# their trees (DOT, and SVG when Graphviz is present), classification per configuration and a
+# summary are written to out/demo/.  Everything it started is stopped on exit, also on Ctrl-C.
+#
+# Environment: OLDEX_DEMO_OUT (default out/demo), OLDEX_DEMO_REPETITIONS (20),
+# OLDEX_DEMO_TIME_SCALE (8: the virtual robots run 8x faster than real time).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-[ -x build/clients/oldexctl/oldexctl ] || {
+if [ ! -f build/CMakeCache.txt ]; then
   deploy/install-deps.sh
   cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-}
-ninja -C build -j2 oldexctl >/dev/null
-ctl=build/clients/oldexctl/oldexctl
-ref=${OLDEX_REFERENCE_DIR:-../shared/reference}/iti-golden
-out=out/demo
-mkdir -p "$out"
+fi
+echo "== building oldex-server, oldex-robotd, oldexctl"
+cmake --build build -j2 --target oldex-server oldex-robotd oldexctl >/dev/null
 
-echo "== ITI, batch, on synth300 (9 classes, 30 attributes), tested on its test set"
-"$ctl" iti "$ref/synth300/train.data" --test "$ref/synth300/test.data" --tree-out "$out/synth300.txt"
+out=${OLDEX_DEMO_OUT:-out/demo}
+reps=${OLDEX_DEMO_REPETITIONS:-20}
+scale=${OLDEX_DEMO_TIME_SCALE:-8}
+damage_at=$(( reps / 2 ))
+rm -rf "$out"
+mkdir -p "$out"
+ctl=build/clients/oldexctl/oldexctl
+pids=()
+cleanup() {
+  trap - EXIT INT TERM
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+}
+trap cleanup EXIT
+trap 'echo; echo "interrupted; stopping"; exit 130' INT TERM
+
+build/server/oldex-server --listen 127.0.0.1:0 --data-dir "$out/var" >"$out/server.out" 2>"$out/server.log" &
+pids+=($!)
+for _ in $(seq 100); do
+  grep -q '^listening on ' "$out/server.out" 2>/dev/null && break
+  kill -0 "${pids[0]}" 2>/dev/null || { cat "$out/server.log" >&2; exit 1; }
+  sleep 0.1
+done
+address=$(sed -n 's/^listening on //p' "$out/server.out")
+[ -n "$address" ] || { echo "oldex-server did not start; see $out/server.log" >&2; exit 1; }
+export OLDEX_SERVER=$address
+echo "== oldex-server on $address (store $out/var/oldex.db)"
+
+"$ctl" create demo
+for r in r1 r2; do
+  build/robotd/oldex-robotd run --virtual --robot-id "$r" --session demo --time-scale "$scale" \
+    2>"$out/$r.log" &
+  pids+=($!)
+done
+for _ in $(seq 100); do
+  [ "$("$ctl" robots -o json | grep -c '"robot_id"')" -ge 2 ] && break
+  sleep 0.1
+done
+"$ctl" robots
 echo
-echo "== the same data, one instance at a time in a shuffled order"
-"$ctl" iti "$ref/synth300/train.data" --incremental --shuffle 42 --tree-out "$out/synth300-incremental.txt"
-if cmp -s "$out/synth300.txt" "$out/synth300-incremental.txt"; then
-  echo "incremental tree == batch tree (byte-identical)"
-else
-  echo "incremental tree differs from the batch tree" >&2; exit 1
+echo "== the chain: $reps repetitions of the nine behaviours, r1 and r2 in turn; r2 loses its elbow (theta3) at repetition $damage_at"
+"$ctl" chain start demo --robots r1,r2 --repetitions "$reps" --damage "r2:theta3@$damage_at" >/dev/null
+"$ctl" events demo --follow --until-chain-ends | tee "$out/events.txt"
+echo
+"$ctl" chain status demo | tee "$out/chain.txt"
+echo
+echo "== contexts"
+"$ctl" contexts demo | tee "$out/contexts.txt"
+"$ctl" contexts demo -o json >"$out/contexts.json"
+for id in $(sed -n 's/^ *"id": *\([0-9]*\).*/\1/p' "$out/contexts.json"); do
+  "$ctl" tree demo "$id" --format dot --out "$out/context-$id.dot"
+  "$ctl" tree demo "$id" --format text --out "$out/context-$id.txt"
+  if command -v dot >/dev/null; then dot -Tsvg "$out/context-$id.dot" -o "$out/context-$id.svg"; fi
+done
+first_elbowless=$(awk '$2 == "configuration" {print $1; exit}' "$out/contexts.txt")
+if [ -n "$first_elbowless" ]; then
+  echo
+  echo "== what the elbow's loss changed: context $((first_elbowless - 1)) vs $first_elbowless"
+  "$ctl" diff demo "$((first_elbowless - 1))" "$first_elbowless" | tee "$out/diff.txt"
 fi
-if cmp -s "$out/synth300.txt" "$ref/synth300/expected_tree.txt"; then
-  echo "batch tree == ITI 3.10's tree (reference/iti-golden/synth300/expected_tree.txt)"
-fi
+
 echo
-echo "== Pima diabetes, chunks of 50 (as OLDEX iterations arrive); tree drawn with Graphviz"
-"$ctl" iti "$ref/pima/pima.data" --incremental --chunk 50 --tree-out "$out/pima.dot"
-dot -Tsvg "$out/pima.dot" -o "$out/pima.svg"
+echo "== classification: fresh performances of the nine behaviours, with and without an elbow"
+build/clients/oldexctl/oldexctl simulate --seed 99 --repetitions 1 --instances 3 --out "$out/fresh.csv"
+cut -d, -f1-19 "$out/fresh.csv" >"$out/fresh-no-elbow.csv"
+"$ctl" classify demo "$out/fresh.csv" >"$out/classify.txt"
+"$ctl" classify demo "$out/fresh-no-elbow.csv" >"$out/classify-no-elbow.txt"
+"$ctl" classify demo "$out/fresh.csv" --context 0 >"$out/classify-context0.txt"
+ctx() { awk 'NR > 1 && NF == 5 {print $5}' "$1" | sort -u | tr '\n' ' '; }
+summary() { tail -n 1 "$1"; }
+{
+  echo "oldex demo — $(date -u +%Y-%m-%dT%H:%M:%SZ), $reps repetitions, r2 loses theta3 at $damage_at"
+  echo
+  cat "$out/chain.txt"
+  echo
+  cat "$out/contexts.txt"
+  echo
+  echo "classification of fresh performances (template + Table I noise, repetition 0):"
+  echo "  with elbow, context of {theta2,theta3} ($(ctx "$out/classify.txt")): $(summary "$out/classify.txt")"
+  echo "  without elbow, context of {theta2} ($(ctx "$out/classify-no-elbow.txt")): $(summary "$out/classify-no-elbow.txt")"
+  echo "  with elbow, context 0 (before any drift): $(summary "$out/classify-context0.txt")"
+} >"$out/summary.txt"
 echo
-echo "written: $(ls "$out" | tr '\n' ' ')"
+cat "$out/summary.txt" | tail -n 4
+echo
+echo "written to $out/: summary.txt, events.txt, chain.txt, contexts, context-N.{dot,txt$(command -v dot >/dev/null && echo ,svg)}, logs"

@@ -7,7 +7,7 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto libabsl-dev
   libcli11-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libeigen3-dev libopencv-dev
+  libeigen3-dev libopencv-dev libyaml-cpp-dev
   prometheus-cpp-dev python3 python3-grpcio python3-protobuf
   graphviz gnuplot-nox
 )

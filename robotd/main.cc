@@ -1,22 +1,103 @@
-// oldex-robotd — the robot daemon's tools.  `oldex-robotd --help` lists the subcommands.
-// The daemon itself (`run`: camera → sequences → server, commands → servos) is not here yet;
-// the offline subcommands check each stage: detect, render, emulate-rcb1, servo.
+// oldex-robotd — the robot daemon (`run`) and the offline tools that check each stage on
+// recorded data or a robot on the bench (detect, render, emulate-rcb1, servo).
+// `oldex-robotd --help` lists the subcommands.
+#include <signal.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
 #include <cstdio>
 
 #include "CLI/CLI.hpp"
+#include "robotd/daemon.h"
 #include "robotd/offline_commands.h"
 
+namespace {
+
+void AddRun(CLI::App& app, int& exit_code) {
+  struct Args {
+    std::string config, server, robot_id, session, camera, serial, log_level = "info";
+    bool virtual_body = false;
+    double time_scale = 0;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "run",
+      "Run the daemon: connect to oldex-server (RobotLink), perform the motions it sends "
+      "through the RCB-1 boards, observe teachers through the camera and send the joint "
+      "sequences up; reconnects by itself.  Stops on SIGINT/SIGTERM.  Settings come from "
+      "--config (deploy/robotd/robot.yaml documents them); flags win.");
+  cmd->add_option("--config", a->config, "robot.yaml")->check(CLI::ExistingFile);
+  cmd->add_option("--server", a->server, "oldex-server address (default 127.0.0.1:50051)");
+  cmd->add_option("--robot-id", a->robot_id, "this robot's id, [A-Za-z0-9_.-]{1,64}");
+  cmd->add_option("--session", a->session, "the session its observations train");
+  cmd->add_option("--camera", a->camera,
+                  "frame source: V4L2 index (0) or device (/dev/video0), firewire:N, a video "
+                  "file, or an image pattern (frames/%04d.png)");
+  cmd->add_option("--serial", a->serial, "RCB-1 serial device, e.g. /dev/ttyUSB0");
+  cmd->add_flag("--virtual", a->virtual_body,
+                "a virtual body: RCB-1 emulator on a pty (unless --serial), virtual camera");
+  cmd->add_option("--time-scale", a->time_scale,
+                  "virtual bodies: run this many times faster than real time")
+      ->check(CLI::Range(0.001, 1000.0));
+  cmd->add_option("--log-level", a->log_level, "trace, debug, info, warn, error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+      ->capture_default_str();
+  cmd->callback([a, &exit_code] {
+    spdlog::set_default_logger(spdlog::stderr_color_mt("oldex-robotd"));
+    spdlog::set_level(spdlog::level::from_str(a->log_level));
+    oldex::robotd::DaemonConfig c;
+    if (!a->config.empty()) {
+      auto loaded = oldex::robotd::LoadDaemonConfig(a->config);
+      if (!loaded.ok()) {
+        std::fprintf(stderr, "oldex-robotd: %s\n", std::string(loaded.status().message()).c_str());
+        exit_code = 2;
+        return;
+      }
+      c = *std::move(loaded);
+    }
+    if (!a->server.empty()) c.server = a->server;
+    if (!a->robot_id.empty()) c.robot_id = a->robot_id;
+    if (!a->session.empty()) c.session = a->session;
+    if (!a->camera.empty()) c.camera = a->camera;
+    if (!a->serial.empty()) c.serial = a->serial;
+    if (a->virtual_body) c.virtual_body = true;
+    if (a->time_scale > 0) c.time_scale = a->time_scale;
+    if (auto s = oldex::robotd::CheckDaemonConfig(c); !s.ok()) {
+      std::fprintf(stderr, "oldex-robotd run: %s\n", std::string(s.message()).c_str());
+      exit_code = 2;
+      return;
+    }
+    if (auto s = oldex::robotd::RunDaemon(c); !s.ok()) {
+      spdlog::critical("{}", s.ToString());
+      exit_code = 1;
+    }
+  });
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  // `run` takes SIGINT/SIGTERM with sigwait; block them before any thread starts.  The
+  // offline subcommands that serve until interrupted do the same.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
   CLI::App app{
       "oldex-robotd: the robot side of oldex — sticker landmarks from camera frames, joint "
-      "angles, KHR-1 servos over RCB-1, and the virtual robot."};
+      "angles, KHR-1 servos over RCB-1, the virtual robot, and the daemon that links a robot "
+      "to oldex-server."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "oldex-robotd 0.1.0");
+  int exit_code = 0;
+  AddRun(app, exit_code);
   oldex::robotd::AddOfflineCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
-  return 0;
+  return exit_code;
 }

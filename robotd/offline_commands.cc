@@ -143,11 +143,10 @@ void AddEmulator(CLI::App& app) {
       ->delimiter(',')
       ->capture_default_str();
   cmd->callback([boards] {
-    sigset_t signals;
+    sigset_t signals;  // blocked by main
     sigemptyset(&signals);
     sigaddset(&signals, SIGINT);
     sigaddset(&signals, SIGTERM);
-    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
     rcb1::PtyRcb1 pty(*boards);
     if (!pty.ok()) Fail("cannot open a pseudo-terminal");
     std::printf("%s\n", pty.path().c_str());

@@ -129,17 +129,20 @@ grpc::Status AdminService::DiffContexts(grpc::ServerContext*,
 
 grpc::Status AdminService::WatchEvents(grpc::ServerContext* context,
                                        const v1::WatchEventsRequest* request,
-                                       grpc::ServerWriter<v1::ContextEvent>* writer) {
+                                       grpc::ServerWriter<v1::SessionEvent>* writer) {
   if (!state_.ready) return NotReady();
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
+  // Chain progress is live news: a watcher sees what happens after it joins.
+  const std::size_t live_from = (*s)->event_count();
   std::size_t next = 0;
   while (!context->IsCancelled() && !state_.stopping) {
     const auto events = (*s)->EventsFrom(
         next, request->follow() ? std::chrono::milliseconds(200) : std::chrono::milliseconds(0));
-    for (const v1::ContextEvent& e : events) {
-      ++next;
-      if (e.iteration() < request->from_iteration()) continue;
+    for (const v1::SessionEvent& e : events) {
+      const std::size_t index = next++;
+      if (e.has_context() && e.context().iteration() < request->from_iteration()) continue;
+      if (e.has_chain() && (!request->follow() || index < live_from)) continue;
       if (!writer->Write(e)) return grpc::Status::OK;
     }
     if (!request->follow() || (events.empty() && (*s)->closed())) break;
@@ -172,6 +175,42 @@ grpc::Status AdminService::DeleteSession(grpc::ServerContext*,
                                          v1::DeleteSessionResponse*) {
   if (!state_.ready) return NotReady();
   return ToGrpc(sessions_.Delete(request->session()));
+}
+
+grpc::Status AdminService::ListRobots(grpc::ServerContext*, const v1::ListRobotsRequest*,
+                                      v1::ListRobotsResponse* response) {
+  if (!state_.ready) return NotReady();
+  for (v1::Robot& r : robots_.List()) *response->add_robots() = std::move(r);
+  return grpc::Status::OK;
+}
+
+namespace {
+
+// ChainAnswer turns a chain result into the RPC's answer.
+grpc::Status ChainAnswer(absl::StatusOr<v1::Chain> chain, v1::Chain* response) {
+  if (!chain.ok()) return ToGrpc(chain.status());
+  *response = *std::move(chain);
+  return grpc::Status::OK;
+}
+
+}  // namespace
+
+grpc::Status AdminService::StartChain(grpc::ServerContext*, const v1::StartChainRequest* request,
+                                      v1::Chain* response) {
+  if (!state_.ready) return NotReady();
+  return ChainAnswer(chains_.Start(*request), response);
+}
+
+grpc::Status AdminService::StopChain(grpc::ServerContext*, const v1::StopChainRequest* request,
+                                     v1::Chain* response) {
+  if (!state_.ready) return NotReady();
+  return ChainAnswer(chains_.Stop(request->session()), response);
+}
+
+grpc::Status AdminService::GetChain(grpc::ServerContext*, const v1::GetChainRequest* request,
+                                    v1::Chain* response) {
+  if (!state_.ready) return NotReady();
+  return ChainAnswer(chains_.Get(request->session()), response);
 }
 
 }  // namespace oldex::server

@@ -2,14 +2,17 @@
 #pragma once
 
 #include "oldex/v1/admin.grpc.pb.h"
+#include "server/chain.h"
 #include "server/learner_service.h"
+#include "server/robots.h"
 
 namespace oldex::server {
 
 class AdminService final : public v1::Admin::Service {
  public:
-  AdminService(Sessions& sessions, const ServingState& state)
-      : sessions_(sessions), state_(state) {}
+  AdminService(Sessions& sessions, RobotRegistry& robots, Chains& chains,
+               const ServingState& state)
+      : sessions_(sessions), robots_(robots), chains_(chains), state_(state) {}
 
   grpc::Status ListSessions(grpc::ServerContext*, const v1::ListSessionsRequest*,
                             v1::ListSessionsResponse* response) override;
@@ -24,16 +27,26 @@ class AdminService final : public v1::Admin::Service {
   // Streams the past events; with `follow`, then live ones until the client cancels, the
   // session is deleted or the server stops.
   grpc::Status WatchEvents(grpc::ServerContext* context, const v1::WatchEventsRequest* request,
-                           grpc::ServerWriter<v1::ContextEvent>* writer) override;
+                           grpc::ServerWriter<v1::SessionEvent>* writer) override;
   grpc::Status ExportSession(grpc::ServerContext*, const v1::ExportSessionRequest* request,
                              v1::SessionExport* response) override;
   grpc::Status ImportSession(grpc::ServerContext*, const v1::ImportSessionRequest* request,
                              v1::Session* response) override;
   grpc::Status DeleteSession(grpc::ServerContext*, const v1::DeleteSessionRequest* request,
                              v1::DeleteSessionResponse*) override;
+  grpc::Status ListRobots(grpc::ServerContext*, const v1::ListRobotsRequest*,
+                          v1::ListRobotsResponse* response) override;
+  grpc::Status StartChain(grpc::ServerContext*, const v1::StartChainRequest* request,
+                          v1::Chain* response) override;
+  grpc::Status StopChain(grpc::ServerContext*, const v1::StopChainRequest* request,
+                         v1::Chain* response) override;
+  grpc::Status GetChain(grpc::ServerContext*, const v1::GetChainRequest* request,
+                        v1::Chain* response) override;
 
  private:
   Sessions& sessions_;
+  RobotRegistry& robots_;
+  Chains& chains_;
   const ServingState& state_;
 };
 

@@ -25,8 +25,9 @@ struct Limits {
   std::size_t max_name_bytes = 64;  // joint, robot and session names
 };
 
-// ValidateSessionName: [A-Za-z0-9_.-]{1,64}.
-absl::Status ValidateSessionName(std::string_view name);
+// ValidateName: session names and robot ids are [A-Za-z0-9_.-]{1,64}; `what` names the
+// thing in the error ("session name", "robot id").
+absl::Status ValidateName(std::string_view what, std::string_view name);
 
 // NormalizeConfig validates a session's configuration and fills in the defaults (15 frames,
 // OLDEX's documented options), so that what is stored states every choice explicitly.
@@ -42,9 +43,6 @@ absl::StatusOr<behavior::JointSequence> ToSequence(const v1::JointSequence& s,
                                                    const v1::SessionConfig& config,
                                                    const Limits& limits, std::string_view where,
                                                    bool need_label);
-
-// ToProto writes a library sequence as the API's (NaN angles listed as missing).
-v1::JointSequence ToProto(const behavior::JointSequence& s);
 
 v1::ContextEvent ToProto(const context::ContextEvent& e);
 v1::EventKind ToProto(context::EventKind kind);

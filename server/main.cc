@@ -114,8 +114,10 @@ int Serve(const Flags& f) {
     spdlog::info("metrics on http://{}/metrics", f.metrics_listen);
   }
   oldex::server::LearnerService learner(sessions, **store, state, metrics);
-  oldex::server::AdminService admin(sessions, state);
-  oldex::server::RobotLinkService link;
+  oldex::server::RobotRegistry robots;
+  oldex::server::Chains chains(sessions, **store, robots);
+  oldex::server::AdminService admin(sessions, robots, chains, state);
+  oldex::server::RobotLinkService link(sessions, **store, robots, state, metrics);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -160,6 +162,8 @@ int Serve(const Flags& f) {
   spdlog::info("{}: draining", sig == SIGTERM ? "SIGTERM" : "SIGINT");
   SetServing(*server, false);
   state.stopping = true;
+  chains.StopAll();  // after the command in flight
+  robots.CloseAll();
   sessions.CloseAll();
   server->Shutdown(std::chrono::system_clock::now() +
                    std::chrono::milliseconds(static_cast<int>(f.drain_seconds * 1000)));

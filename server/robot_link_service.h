@@ -1,22 +1,37 @@
-// robot_link_service.h — oldex.v1.RobotLink, the stream robotd opens to the server.
+// robot_link_service.h — oldex.v1.RobotLink: the stream each robot daemon keeps open.
 //
-// Not served yet: the robot daemon and the imitation game arrive with issue 5/6.  Connect
-// answers UNIMPLEMENTED with that reason, so the service is visible (reflection, health) and a
-// robot that dials in gets a clear answer rather than a hang.
+// Connect: the first message must be a RobotHello (INVALID_ARGUMENT otherwise, NOT_FOUND for
+// an unknown session); the server answers with a Welcome and registers the robot.  Then each
+// observation is trained into the hello's session in arrival order and acknowledged once it is
+// durable (Ack.sequence_id); one the session refuses (malformed, wrong joints) is acknowledged
+// with Ack.rejected and nothing is stored.  A store failure ends the stream with its status, so
+// the robot keeps the observation and re-sends it after reconnecting.  CommandDone and
+// RobotStatus messages go to the robot's RobotConnection.
 #pragma once
 
 #include "oldex/v1/robot_link.grpc.pb.h"
+#include "server/learner_service.h"
+#include "server/robots.h"
 
 namespace oldex::server {
 
 class RobotLinkService final : public v1::RobotLink::Service {
  public:
-  grpc::Status Connect(grpc::ServerContext*,
-                       grpc::ServerReaderWriter<v1::ServerCommand, v1::RobotMessage>*) override {
-    return grpc::Status(grpc::StatusCode::UNIMPLEMENTED,
-                        "RobotLink.Connect is not served by this server version yet (robotd and "
-                        "the imitation game come with a later release)");
-  }
+  RobotLinkService(Sessions& sessions, Store& store, RobotRegistry& robots,
+                   const ServingState& state, Metrics& metrics)
+      : sessions_(sessions), store_(store), robots_(robots), state_(state), metrics_(metrics) {}
+
+  grpc::Status Connect(grpc::ServerContext* context, RobotStream* stream) override;
+
+ private:
+  // Observe trains one observation and answers it; a non-OK status ends the stream.
+  absl::Status Observe(Session& session, RobotConnection& robot, v1::JointSequence sequence);
+
+  Sessions& sessions_;
+  Store& store_;
+  RobotRegistry& robots_;
+  const ServingState& state_;
+  Metrics& metrics_;
 };
 
 }  // namespace oldex::server

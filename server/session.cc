@@ -111,6 +111,7 @@ std::vector<absl::StatusOr<v1::TrainResponse>> Session::TrainMany(
       return out;
     }
     for (std::size_t i = 0; i < items.size(); ++i) {
+      for (const SequenceRecord& r : items[i].sequences) NoteId(r.robot_id, r.sequence_id);
       std::vector<behavior::JointSequence> apply;
       for (std::size_t k = 0; k < sequences[i].size(); ++k) {
         if ((*fresh)[i][k]) apply.push_back(std::move(sequences[i][k]));
@@ -144,6 +145,7 @@ absl::Status Session::Replay(const LogRecord& record) {
       return absl::DataLossError(
           absl::StrCat("session '", stored_.name, "': ", seq.status().message()));
     }
+    NoteId(record.sequence->robot_id, record.sequence->sequence_id);
     Apply({*std::move(seq)}, 0);
     return absl::OkStatus();
   }
@@ -167,7 +169,7 @@ std::vector<context::ContextEvent> Session::Apply(
   if (end_iteration > 0) events = oldex_.EndIteration();
   if (!events.empty()) {
     std::lock_guard lock(events_mu_);
-    for (const context::ContextEvent& e : events) events_.push_back(ToProto(e));
+    for (const context::ContextEvent& e : events) *events_.emplace_back().mutable_context() = ToProto(e);
     events_cv_.notify_all();
   }
   return events;
@@ -271,12 +273,35 @@ absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& 
   return r;
 }
 
-std::vector<v1::ContextEvent> Session::EventsFrom(std::size_t from,
+std::vector<v1::SessionEvent> Session::EventsFrom(std::size_t from,
                                                   std::chrono::milliseconds wait) const {
   std::unique_lock lock(events_mu_);
   events_cv_.wait_for(lock, wait, [&] { return closed_ || events_.size() > from; });
   if (from >= events_.size()) return {};
   return {events_.begin() + static_cast<std::ptrdiff_t>(from), events_.end()};
+}
+
+std::size_t Session::event_count() const {
+  std::lock_guard lock(events_mu_);
+  return events_.size();
+}
+
+void Session::PublishChain(const v1::Chain& chain) {
+  std::lock_guard lock(events_mu_);
+  *events_.emplace_back().mutable_chain() = chain;
+  events_cv_.notify_all();
+}
+
+std::uint64_t Session::LastSequenceId(const std::string& robot_id) const {
+  std::lock_guard lock(ids_mu_);
+  auto it = last_ids_.find(robot_id);
+  return it == last_ids_.end() ? 0 : it->second;
+}
+
+void Session::NoteId(const std::string& robot_id, std::uint64_t sequence_id) {
+  std::lock_guard lock(ids_mu_);
+  std::uint64_t& last = last_ids_[robot_id];
+  last = std::max(last, sequence_id);
 }
 
 void Session::Close() {

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "common/oldex/delimiter.h"
+#include "oldex/v1/admin.pb.h"
 #include "oldex/v1/learner.pb.h"
 #include "server/convert.h"
 #include "server/store/store.h"
@@ -74,8 +75,17 @@ class Session {
                                                 std::optional<int> context) const;
 
   // EventsFrom returns the events from index `from` on (events are numbered from 0 in the
-  // order they happened), waiting up to `wait` for one if there is none yet.
-  std::vector<v1::ContextEvent> EventsFrom(std::size_t from, std::chrono::milliseconds wait) const;
+  // order they happened), waiting up to `wait` for one if there is none yet.  Context events
+  // are rebuilt by Replay; chain progress (PublishChain) lives only in this process.
+  std::vector<v1::SessionEvent> EventsFrom(std::size_t from,
+                                           std::chrono::milliseconds wait) const;
+  std::size_t event_count() const;
+
+  // PublishChain appends a chain's progress to the session's events (WatchEvents followers).
+  void PublishChain(const v1::Chain& chain);
+
+  // LastSequenceId: the highest sequence id stored for `robot_id` in this session (0 = none).
+  std::uint64_t LastSequenceId(const std::string& robot_id) const;
 
   // Close wakes every EventsFrom waiter for good (session deleted or server stopping).
   void Close();
@@ -95,6 +105,9 @@ class Session {
   std::mutex train_mu_;  // one trainer at a time, in arrival order
   context::Delimiter oldex_;
   std::uint64_t sequences_ = 0;
+  mutable std::mutex ids_mu_;
+  std::map<std::string, std::uint64_t> last_ids_;  // robot -> highest stored sequence id
+  void NoteId(const std::string& robot_id, std::uint64_t sequence_id);
   // Closed contexts' trees, shared between snapshots: context id -> (spans, tree).
   std::map<int, std::pair<std::size_t, std::shared_ptr<const iti::Tree>>> closed_trees_;
 
@@ -103,7 +116,7 @@ class Session {
 
   mutable std::mutex events_mu_;
   mutable std::condition_variable events_cv_;
-  std::vector<v1::ContextEvent> events_;
+  std::vector<v1::SessionEvent> events_;
   bool closed_ = false;
 };
 

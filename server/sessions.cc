@@ -83,7 +83,7 @@ absl::Status Sessions::Load() {
 
 absl::StatusOr<std::shared_ptr<Session>> Sessions::Create(const std::string& name,
                                                           const v1::SessionConfig& config) {
-  if (auto s = ValidateSessionName(name); !s.ok()) return s;
+  if (auto s = ValidateName("session name", name); !s.ok()) return s;
   auto normalized = NormalizeConfig(config, limits_);
   if (!normalized.ok()) return normalized.status();
   std::lock_guard lock(mu_);

@@ -21,7 +21,7 @@
 #include "CLI/CLI.hpp"
 #include "common/behavior/simulator.h"
 #include "oldex/v1/learner.grpc.pb.h"
-#include "server/convert.h"
+#include "common/api/sequence_proto.h"
 
 namespace {
 
@@ -238,7 +238,7 @@ int main(int argc, char** argv) {
 
   std::vector<oldex::v1::JointSequence> data;
   for (const auto& s : oldex::behavior::Simulate({.seed = 1})) {
-    data.push_back(oldex::server::ToProto(s.sequence));
+    data.push_back(oldex::api::ToProto(s.sequence));
   }
   Totals totals;
   Latencies ack, classify;

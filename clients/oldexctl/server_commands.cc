@@ -10,10 +10,15 @@
 #include <memory>
 #include <sstream>
 
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/strip.h"
 #include "absl/strings/str_join.h"
 #include "clients/oldexctl/command_error.h"
 #include "clients/oldexctl/output_file.h"
+#include "common/dataset/dataset.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 
@@ -57,7 +62,8 @@ struct Stubs {
   explicit Stubs(const Connection& c)
       : channel(grpc::CreateCustomChannel(ServerAddress(c), grpc::InsecureChannelCredentials(),
                                           Arguments())),
-        admin(v1::Admin::NewStub(channel)) {}
+        admin(v1::Admin::NewStub(channel)),
+        learner(v1::Learner::NewStub(channel)) {}
   // Exports and trees can be large; the server's --max-message-bytes is the limit that holds.
   static grpc::ChannelArguments Arguments() {
     grpc::ChannelArguments a;
@@ -66,6 +72,7 @@ struct Stubs {
   }
   std::shared_ptr<grpc::Channel> channel;
   std::unique_ptr<v1::Admin::Stub> admin;
+  std::unique_ptr<v1::Learner::Stub> learner;
 };
 
 std::string Json(const google::protobuf::Message& m) {
@@ -77,19 +84,18 @@ std::string Json(const google::protobuf::Message& m) {
   return out;
 }
 
+// EnumName: a proto enum value's name without its type prefix, in lower case
+// (EVENT_KIND_DRIFT -> drift).
+std::string EnumName(const std::string& full, absl::string_view prefix) {
+  return absl::AsciiStrToLower(absl::StripPrefix(full, prefix));
+}
+
 std::string KindName(v1::EventKind k) {
-  switch (k) {
-    case v1::EVENT_KIND_START:
-      return "start";
-    case v1::EVENT_KIND_DRIFT:
-      return "drift";
-    case v1::EVENT_KIND_CONFIGURATION:
-      return "configuration";
-    case v1::EVENT_KIND_RECURRENCE:
-      return "recurrence";
-    default:
-      return "?";
-  }
+  return EnumName(v1::EventKind_Name(k), "EVENT_KIND_");
+}
+
+std::string StateName(v1::ChainState s) {
+  return EnumName(v1::ChainState_Name(s), "CHAIN_STATE_");
 }
 
 std::string Spans(const v1::ContextInfo& c) {
@@ -112,6 +118,138 @@ void PrintEvent(const v1::ContextEvent& e) {
   }
   std::printf("iteration %d  %-13s context %d -> %d%s\n", e.iteration(), KindName(e.kind()).c_str(),
               e.from_context(), e.to_context(), what.c_str());
+}
+
+// A sequence to classify and the label it is expected to get (empty = not known).
+struct Query {
+  std::string where;
+  v1::JointSequence sequence;
+  std::string expected;
+};
+
+// ReadQueries reads FILE: JSON (one oldex.v1.JointSequence, or one per line) or CSV with
+// <joint>_<NN> columns (as `oldexctl simulate` writes; an empty cell or '?' is missing) and an
+// optional behavior or label column for the expected label.
+std::vector<Query> ReadQueries(const std::string& path) {
+  std::vector<Query> out;
+  if (absl::EndsWith(path, ".json") || absl::EndsWith(path, ".jsonl")) {
+    std::ifstream in(path);
+    if (!in) throw CommandError{"cannot read " + path, 2};
+    std::stringstream all;
+    all << in.rdbuf();
+    Query whole{path, {}, ""};
+    if (google::protobuf::util::JsonStringToMessage(all.str(), &whole.sequence).ok()) {
+      whole.expected = whole.sequence.label();
+      return {whole};
+    }
+    std::istringstream lines(all.str());
+    std::string line;
+    for (int n = 1; std::getline(lines, line); ++n) {
+      if (absl::StripAsciiWhitespace(line).empty()) continue;
+      Query q{absl::StrFormat("%s:%d", path, n), {}, ""};
+      const auto st = google::protobuf::util::JsonStringToMessage(line, &q.sequence);
+      if (!st.ok()) {
+        throw CommandError{absl::StrFormat("%s: not an oldex.v1.JointSequence in JSON: %s",
+                                           q.where, std::string(st.message())),
+                           2};
+      }
+      q.expected = q.sequence.label();
+      q.sequence.clear_label();
+      out.push_back(std::move(q));
+    }
+    return out;
+  }
+  auto table = dataset::ReadCsvTable(path);
+  if (!table.ok()) throw CommandError{std::string(table.status().message()), 2};
+  // Columns <joint>_<NN>: joint j, frame NN (1-based).
+  std::vector<std::string> joints;
+  std::vector<std::pair<std::size_t, std::pair<std::size_t, int>>> cells;  // column -> (j, f)
+  int frames = 0;
+  for (std::size_t i = 0; i < table->header.size(); ++i) {
+    const std::string& h = table->header[i].text;
+    const std::size_t us = h.rfind('_');
+    int frame = 0;
+    if (us == std::string::npos || us + 3 != h.size() ||
+        !absl::SimpleAtoi(h.substr(us + 1), &frame) || frame < 1) {
+      continue;
+    }
+    const std::string joint = h.substr(0, us);
+    auto it = std::find(joints.begin(), joints.end(), joint);
+    if (it == joints.end()) it = joints.insert(joints.end(), joint);
+    cells.push_back({i, {static_cast<std::size_t>(it - joints.begin()), frame}});
+    frames = std::max(frames, frame);
+  }
+  if (joints.empty()) {
+    throw CommandError{path + ": no <joint>_<NN> columns (e.g. theta2_01)", 2};
+  }
+  auto label = table->Column("behavior");
+  if (!label) label = table->Column("label");
+  for (std::size_t r = 0; r < table->rows.size(); ++r) {
+    Query q{absl::StrFormat("%s:%d", path, table->lines[r]), {}, ""};
+    for (const std::string& j : joints) q.sequence.add_joint_names(j);
+    for (int f = 0; f < frames; ++f) {
+      v1::Frame* fr = q.sequence.add_frames();
+      for (std::size_t j = 0; j < joints.size(); ++j) fr->add_positions_deg(0);
+    }
+    std::vector<std::vector<bool>> present(static_cast<std::size_t>(frames),
+                                           std::vector<bool>(joints.size(), false));
+    for (const auto& [col, jf] : cells) {
+      const dataset::CsvCell& cell = table->rows[r][col];
+      if (dataset::IsMissingText(cell.text)) continue;
+      const auto v = dataset::ParseNumber(cell.text);
+      if (!v) {
+        throw CommandError{std::string(table->Error(r, cell, "not a number").message()), 2};
+      }
+      v1::Frame* fr = q.sequence.mutable_frames(jf.second - 1);
+      fr->set_positions_deg(static_cast<int>(jf.first), *v);
+      present[static_cast<std::size_t>(jf.second - 1)][jf.first] = true;
+    }
+    for (int f = 0; f < frames; ++f) {
+      v1::Frame* fr = q.sequence.mutable_frames(f);
+      for (std::size_t j = 0; j < joints.size(); ++j) {
+        if (!present[static_cast<std::size_t>(f)][j]) {
+          fr->add_missing_joints(static_cast<std::uint32_t>(j));
+        }
+      }
+    }
+    if (label) q.expected = table->rows[r][*label].text;
+    out.push_back(std::move(q));
+  }
+  return out;
+}
+
+bool ChainEnded(v1::ChainState s) {
+  return s == v1::CHAIN_STATE_DONE || s == v1::CHAIN_STATE_STOPPED || s == v1::CHAIN_STATE_FAILED;
+}
+
+// PrintChainProgress prints one line per chain update worth a line: state changes and
+// finished repetitions (the per-behaviour updates are for -o json and GetChain).
+void PrintChainProgress(const v1::Chain& c) {
+  if (c.state() == v1::CHAIN_STATE_RUNNING && !absl::EndsWith(c.message(), " done")) return;
+  std::string extra;
+  if (!c.done().empty() && absl::EndsWith(c.message(), " done")) {
+    const v1::RepetitionSummary& d = c.done(c.done_size() - 1);
+    extra = absl::StrFormat("  (%s -> %s, joints %s, error vs catalog mean %.2f max %.2f deg)",
+                            d.teacher(), d.student(), absl::StrJoin(d.joint_names(), ","),
+                            d.mean_abs_error_deg(), d.max_abs_error_deg());
+  }
+  std::printf("chain %-8s %s%s\n", StateName(c.state()).c_str(), c.message().c_str(),
+              extra.c_str());
+}
+
+void PrintChain(const v1::Chain& c) {
+  std::printf("chain on %s: %s — %s\n  robots %s, behaviours %d, repetition %d of %d\n",
+              c.session().c_str(), StateName(c.state()).c_str(), c.message().c_str(),
+              absl::StrJoin(c.spec().robots(), ",").c_str(), c.spec().behaviors_size(),
+              c.repetition(), c.spec().repetitions());
+  if (c.done().empty()) return;
+  std::printf("  %-10s %-10s %-10s %-14s %10s %10s\n", "REPETITION", "TEACHER", "STUDENT",
+              "JOINTS", "MEAN ERR", "MAX ERR");
+  for (const v1::RepetitionSummary& d : c.done()) {
+    std::printf("  %-10d %-10s %-10s %-14s %10.2f %10.2f\n", d.repetition(), d.teacher().c_str(),
+                d.student().c_str(), absl::StrJoin(d.joint_names(), ",").c_str(),
+                d.mean_abs_error_deg(), d.max_abs_error_deg());
+  }
 }
 
 void AddConnectionFlags(CLI::App* cmd, Connection& c, bool output = true) {
@@ -180,6 +318,35 @@ void AddServerCommands(CLI::App& app) {
                     static_cast<unsigned long long>(x.sequences()), x.contexts(),
                     x.current_context());
       }
+    });
+  }
+  {
+    Command k = NewCommand(
+        app, "create",
+        "Create a session: frames per sequence, the joints it accepts, OLDEX's defaults "
+        "(docs/oldex.md).",
+        true);
+    auto c = k.c;
+    auto name = k.session;
+    auto frames = std::make_shared<unsigned>(15);
+    auto joints = std::make_shared<std::vector<std::string>>();
+    k.app->add_option("--frames", *frames, "frames per sequence")
+        ->check(CLI::Range(2, 1000))
+        ->capture_default_str();
+    k.app->add_option("--joints", *joints, "the joints sequences may carry (default: any)")
+        ->delimiter(',');
+    OnRun(k.app, c, [c, name, frames, joints](Stubs& s) {
+      v1::CreateSessionRequest req;
+      req.set_name(*name);
+      req.mutable_config()->set_frames_per_sequence(*frames);
+      for (const auto& j : *joints) req.mutable_config()->add_joint_names(j);
+      const auto r = Call(*c, *s.learner, &v1::Learner::Stub::CreateSession, req);
+      if (PrintedJson(*c, r)) return;
+      std::printf("created %s: %u frames per sequence, joints %s\n", r.name().c_str(),
+                  r.config().frames_per_sequence(),
+                  r.config().joint_names().empty()
+                      ? "any"
+                      : absl::StrJoin(r.config().joint_names(), ",").c_str());
     });
   }
   {
@@ -283,22 +450,26 @@ void AddServerCommands(CLI::App& app) {
     });
   }
   {
-    Command k = NewCommand(app, "events", "Print a session's context events.", true);
+    Command k = NewCommand(
+        app, "events",
+        "Print a session's context events; with --follow, then live ones and the progress of a "
+        "chain running on it, until interrupted.",
+        true);
     auto c = k.c;
     auto name = k.session;
     CLI::App* cmd = k.app;
     auto follow = std::make_shared<bool>(false);
+    auto until_chain_ends = std::make_shared<bool>(false);
     cmd->add_flag("-f,--follow", *follow, "keep printing new events until interrupted");
-    OnRun(cmd, c, [c, name, follow](Stubs& s) {
+    cmd->add_flag("--until-chain-ends", *until_chain_ends,
+                  "with --follow: stop when the session's chain is done, stopped or failed");
+    OnRun(cmd, c, [c, name, follow, until_chain_ends](Stubs& s) {
       grpc::ClientContext ctx;
-      if (!*follow) {
-        // Past events only: stop once the stream has been quiet briefly.
-        ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
-      }
       v1::WatchEventsRequest req;
       req.set_session(*name);
+      req.set_follow(*follow);
       auto reader = s.admin->WatchEvents(&ctx, req);
-      v1::ContextEvent e;
+      v1::SessionEvent e;
       while (reader->Read(&e)) {
         if (c->output == "json") {
           google::protobuf::util::JsonPrintOptions o;
@@ -306,13 +477,19 @@ void AddServerCommands(CLI::App& app) {
           std::string line;
           (void)google::protobuf::util::MessageToJsonString(e, &line, o);
           std::printf("%s\n", line.c_str());
+        } else if (e.has_context()) {
+          PrintEvent(e.context());
         } else {
-          PrintEvent(e);
+          PrintChainProgress(e.chain());
         }
         std::fflush(stdout);
+        if (*until_chain_ends && e.has_chain() && ChainEnded(e.chain().state())) {
+          ctx.TryCancel();
+          break;
+        }
       }
       const grpc::Status st = reader->Finish();
-      if (st.ok() || (!*follow && st.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED)) return;
+      if (st.ok() || st.error_code() == grpc::StatusCode::CANCELLED) return;
       if (st.error_code() == grpc::StatusCode::UNAVAILABLE) {
         throw CommandError{
             "cannot reach oldex-server at " + ServerAddress(*c) + " (" + st.error_message() + ")",
@@ -381,6 +558,175 @@ void AddServerCommands(CLI::App& app) {
       Call(*c, *s.admin, &v1::Admin::Stub::DeleteSession, req);
       std::printf("deleted %s\n", name->c_str());
     });
+  }
+  {
+    Command k = NewCommand(app, "robots", "List the robots connected to the server now.", false);
+    auto c = k.c;
+    OnRun(k.app, c, [c](Stubs& s) {
+      const auto r = Call(*c, *s.admin, &v1::Admin::Stub::ListRobots, v1::ListRobotsRequest{});
+      if (PrintedJson(*c, r)) return;
+      std::printf("%-16s %-16s %-8s %-16s %12s  %s\n", "ROBOT", "SESSION", "BODY", "JOINTS",
+                  "OBSERVATIONS", "STATE");
+      for (const auto& x : r.robots()) {
+        std::printf("%-16s %-16s %-8s %-16s %12llu  %s\n", x.robot_id().c_str(),
+                    x.session().c_str(), x.virtual_body() ? "virtual" : "real",
+                    absl::StrJoin(x.joint_names(), ",").c_str(),
+                    static_cast<unsigned long long>(x.observations()), x.state().c_str());
+      }
+    });
+  }
+  {
+    Command k = NewCommand(
+        app, "classify",
+        "Classify the sequences of FILE with the session's models: the label, its share of the "
+        "leaf, and the context used (the one serving each sequence's configuration, or "
+        "--context).",
+        true);
+    auto c = k.c;
+    auto name = k.session;
+    auto file = std::make_shared<std::string>();
+    auto context = std::make_shared<int>(-1);
+    k.app->add_option("FILE", *file,
+                      "CSV with <joint>_<NN> columns (as `oldexctl simulate` writes; a behavior "
+                      "column is the expected label) or JSON oldex.v1.JointSequence (one, or one "
+                      "per line)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    k.app->add_option("--context", *context, "use this context for every sequence");
+    OnRun(k.app, c, [c, name, file, context](Stubs& s) {
+      const std::vector<Query> queries = ReadQueries(*file);
+      int known = 0, right = 0;
+      if (c->output != "json") {
+        std::printf("%-28s %-14s %-14s %6s %7s\n", "SEQUENCE", "EXPECTED", "LABEL", "P",
+                    "CONTEXT");
+      }
+      for (const Query& q : queries) {
+        v1::ClassifyRequest req;
+        req.set_session(*name);
+        *req.mutable_sequence() = q.sequence;
+        if (*context >= 0) req.set_context(*context);
+        v1::ClassifyResponse r;
+        try {
+          r = Call(*c, *s.learner, &v1::Learner::Stub::Classify, req);
+        } catch (CommandError& e) {
+          e.message = q.where + ": " + e.message;
+          throw;
+        }
+        double p = 0;
+        for (const auto& sc : r.scores()) {
+          if (sc.label() == r.label()) p = sc.probability();
+        }
+        if (!q.expected.empty()) {
+          ++known;
+          right += q.expected == r.label();
+        }
+        if (c->output == "json") {
+          google::protobuf::util::JsonPrintOptions o;
+          o.preserve_proto_field_names = true;
+          std::string line;
+          (void)google::protobuf::util::MessageToJsonString(r, &line, o);
+          std::printf("{\"sequence\": \"%s\", \"expected\": \"%s\", \"result\": %s}\n",
+                      q.where.c_str(), q.expected.c_str(), line.c_str());
+        } else {
+          std::printf("%-28s %-14s %-14s %6.2f %7d\n", q.where.c_str(),
+                      q.expected.empty() ? "-" : q.expected.c_str(), r.label().c_str(), p,
+                      r.context());
+        }
+      }
+      if (c->output != "json" && known > 0) {
+        std::printf("%d of %d as expected (%.1f %%)\n", right, known, 100.0 * right / known);
+      }
+    });
+  }
+  {
+    CLI::App* chain = app.add_subcommand(
+        "chain", "Run the imitation game on a session between connected robots: start, stop, "
+                 "status.");
+    chain->require_subcommand(1);
+    {
+      Command k = NewCommand(*chain, "start",
+                             "Start a chain: ROBOT... in turn (one robot imitates itself), the "
+                             "behaviours, repetitions and an optional damage schedule.",
+                             true);
+      auto c = k.c;
+      auto name = k.session;
+      auto req = std::make_shared<v1::StartChainRequest>();
+      auto robots = std::make_shared<std::vector<std::string>>();
+      auto behaviors = std::make_shared<std::vector<std::string>>();
+      auto damage = std::make_shared<std::vector<std::string>>();
+      auto repetitions = std::make_shared<int>(20);
+      auto fps = std::make_shared<double>(5);
+      k.app->add_option("--robots", *robots, "robot ids in turn, e.g. r1,r2")
+          ->required()
+          ->delimiter(',');
+      k.app->add_option("--behaviors", *behaviors, "catalog behaviours (default: all nine)")
+          ->delimiter(',');
+      k.app->add_option("--repetitions", *repetitions, "repetitions of the game")
+          ->check(CLI::Range(1, 10000))
+          ->capture_default_str();
+      k.app->add_option("--fps", *fps, "the performances' pace, frames per second")
+          ->check(CLI::Range(0.1, 1000.0))
+          ->capture_default_str();
+      k.app->add_option("--damage", *damage,
+                        "ROBOT:JOINT@REPETITION, e.g. r2:theta3@10 (r2 loses its elbow at "
+                        "repetition 10)")
+          ->delimiter(',');
+      k.app->footer(std::string(kExits) +
+                    "\nExample:\n  oldexctl chain start demo --robots r1,r2 --repetitions 20 "
+                    "--damage r2:theta3@10");
+      OnRun(k.app, c, [c, name, req, robots, behaviors, damage, repetitions, fps](Stubs& s) {
+        req->set_session(*name);
+        for (const auto& r : *robots) req->add_robots(r);
+        for (const auto& b : *behaviors) req->add_behaviors(b);
+        req->set_repetitions(*repetitions);
+        req->set_frames_per_second(*fps);
+        for (const std::string& d : *damage) {
+          const std::size_t colon = d.find(':'), at = d.find('@');
+          int rep = 0;
+          if (colon == std::string::npos || at == std::string::npos || at < colon ||
+              !absl::SimpleAtoi(d.substr(at + 1), &rep)) {
+            throw CommandError{"--damage is ROBOT:JOINT@REPETITION, e.g. r2:theta3@10; got '" +
+                                   d + "'",
+                               2};
+          }
+          v1::DamageSpec* x = req->add_damage();
+          x->set_robot_id(d.substr(0, colon));
+          x->set_joint(d.substr(colon + 1, at - colon - 1));
+          x->set_repetition(rep);
+        }
+        const auto r = Call(*c, *s.admin, &v1::Admin::Stub::StartChain, *req);
+        if (PrintedJson(*c, r)) return;
+        PrintChain(r);
+      });
+    }
+    {
+      Command k = NewCommand(*chain, "stop",
+                             "Stop the session's chain after the command in flight.", true);
+      auto c = k.c;
+      auto name = k.session;
+      OnRun(k.app, c, [c, name](Stubs& s) {
+        v1::StopChainRequest req;
+        req.set_session(*name);
+        const auto r = Call(*c, *s.admin, &v1::Admin::Stub::StopChain, req);
+        if (PrintedJson(*c, r)) return;
+        PrintChain(r);
+      });
+    }
+    {
+      Command k = NewCommand(*chain, "status",
+                             "Show the session's chain: state, progress, and the error of the "
+                             "observations against the catalog per repetition.",
+                             true);
+      auto c = k.c;
+      auto name = k.session;
+      OnRun(k.app, c, [c, name](Stubs& s) {
+        v1::GetChainRequest req;
+        req.set_session(*name);
+        const auto r = Call(*c, *s.admin, &v1::Admin::Stub::GetChain, req);
+        if (PrintedJson(*c, r)) return;
+        PrintChain(r);
+      });
+    }
   }
 }
 

@@ -70,6 +70,15 @@ double ElbowInterior(double theta3_relative_deg) {
   return 180 - std::abs(Normalise(theta3_relative_deg));
 }
 
+std::optional<double> ShoulderFromLandmarks(const Eigen::Vector2d& shoulder,
+                                            const Eigen::Vector2d& elbow) {
+  const Eigen::Vector2d upper = elbow - shoulder;
+  const double a2 = upper.norm();
+  if (a2 < 1e-9) return std::nullopt;
+  // Image y grows downwards, so "down" is (0, 1).
+  return std::acos(std::clamp(upper.y() / a2, -1.0, 1.0)) / kDeg;
+}
+
 std::optional<ArmObservation> ArmFromLandmarks(const Eigen::Vector2d& shoulder,
                                                const Eigen::Vector2d& elbow,
                                                const Eigen::Vector2d& hand) {
@@ -79,9 +88,7 @@ std::optional<ArmObservation> ArmFromLandmarks(const Eigen::Vector2d& shoulder,
   ArmObservation o;
   o.a2 = a2;
   o.a3 = a3;
-  // Image y grows downwards, so "down" is (0, 1).
-  const Eigen::Vector2d down(0, 1);
-  o.theta2_deg = std::acos(std::clamp(upper.dot(down) / a2, -1.0, 1.0)) / kDeg;
+  o.theta2_deg = *ShoulderFromLandmarks(shoulder, elbow);
   o.theta3_deg = std::acos(std::clamp((-upper).dot(fore) / (a2 * a3), -1.0, 1.0)) / kDeg;
   return o;
 }

@@ -64,6 +64,11 @@ struct ArmObservation {
   double theta3_deg = 0;  // interior elbow angle
 };
 
+// ShoulderFromLandmarks: θ2 alone, from the shoulder and elbow centres (an arm whose forearm is
+// lost still has one); nullopt when they coincide.
+std::optional<double> ShoulderFromLandmarks(const Eigen::Vector2d& shoulder,
+                                            const Eigen::Vector2d& elbow);
+
 // ArmFromLandmarks: nullopt when two of the centres coincide (an angle is then undefined).
 std::optional<ArmObservation> ArmFromLandmarks(const Eigen::Vector2d& shoulder,
                                                const Eigen::Vector2d& elbow,

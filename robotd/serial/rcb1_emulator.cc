@@ -18,10 +18,6 @@ double SteadySeconds() {
 
 }  // namespace
 
-double Rcb1Emulator::SecondsPerDegree(int speed) {
-  static const double kTable[] = {0.0028, 0.0030, 0.0032, 0.0034, 0.0036, 0.0038, 0.0086, 0.0178};
-  return kTable[std::clamp(speed, 0, kMaxSpeed)];
-}
 
 double Rcb1Emulator::Servo::At(double t) const {
   const double span = std::abs(to - from) * seconds_per_degree;
@@ -29,8 +25,8 @@ double Rcb1Emulator::Servo::At(double t) const {
   return from + (to - from) * (t - start) / span;
 }
 
-Rcb1Emulator::Rcb1Emulator(std::vector<int> boards, Clock clock)
-    : clock_(clock ? std::move(clock) : Clock(SteadySeconds)) {
+Rcb1Emulator::Rcb1Emulator(std::vector<int> boards, Clock clock, ServoError error)
+    : clock_(clock ? std::move(clock) : Clock(SteadySeconds)), error_(std::move(error)) {
   for (int b : boards) {
     Board& board = boards_[b];
     board.home.fill(90);
@@ -51,13 +47,15 @@ std::optional<Packet> Rcb1Emulator::Feed(std::uint8_t byte) {
   return Handle(request);
 }
 
-void Rcb1Emulator::MoveTo(Board& b, int speed, const std::uint8_t* positions) {
+void Rcb1Emulator::MoveTo(int board, int speed, const std::uint8_t* positions) {
+  Board& b = boards_.at(board);
   const double now = clock_();
   for (int c = 0; c < kChannels; ++c) {
     Servo& s = b.servos[static_cast<std::size_t>(c)];
     if (positions[c] > 180) continue;  // special values (free, 255 "not driven") hold
     s.from = s.At(now);
     s.to = positions[c];
+    if (error_) s.to = std::clamp(s.to + error_(board, c, s.to), 0.0, 180.0);
     s.start = now;
     s.seconds_per_degree = SecondsPerDegree(speed);
   }
@@ -81,7 +79,7 @@ Packet Rcb1Emulator::Handle(const Packet& r) {
   };
   switch (cmd) {
     case kSetPositions:
-      MoveTo(b, r[2], &r[3]);
+      MoveTo(id, r[2], &r[3]);
       return ack;
     case kGetPositions: {
       Packet p{static_cast<std::uint8_t>(id)};
@@ -123,7 +121,7 @@ Packet Rcb1Emulator::Handle(const Packet& r) {
       const int n = b.counts[r[2]];
       if (n > 0) {
         const auto& last = b.motions[r[2]][static_cast<std::size_t>(n - 1)];
-        MoveTo(b, last[0], &last[1]);
+        MoveTo(id, last[0], &last[1]);
       }
       return ack;
     }
@@ -149,7 +147,9 @@ int Rcb1Emulator::motion_count(int board, int motion) const {
   return it == boards_.end() ? 0 : it->second.counts[static_cast<std::size_t>(motion)];
 }
 
-PtyRcb1::PtyRcb1(std::vector<int> boards) : emulator_(std::move(boards)) {
+PtyRcb1::PtyRcb1(std::vector<int> boards, Rcb1Emulator::Clock clock,
+                 Rcb1Emulator::ServoError error)
+    : emulator_(std::move(boards), std::move(clock), std::move(error)) {
   master_ = posix_openpt(O_RDWR | O_NOCTTY);
   if (master_ < 0 || grantpt(master_) != 0 || unlockpt(master_) != 0) {
     if (master_ >= 0) close(master_);

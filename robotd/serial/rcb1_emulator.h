@@ -31,7 +31,10 @@ namespace oldex::robotd::rcb1 {
 class Rcb1Emulator {
  public:
   using Clock = std::function<double()>;  // seconds, monotonic
-  explicit Rcb1Emulator(std::vector<int> boards, Clock clock = {});
+  // ServoError: how far from a commanded position (degrees) a servo settles, e.g. a virtual
+  // robot's Table I error; none = exactly there.  The result is clamped to 0..180.
+  using ServoError = std::function<double(int board, int channel, double target_deg)>;
+  explicit Rcb1Emulator(std::vector<int> boards, Clock clock = {}, ServoError error = {});
 
   // Feed takes one byte from the host; when it completes a request, the reply (possibly
   // empty: no reply) is returned.
@@ -41,8 +44,6 @@ class Rcb1Emulator {
   Positions Current(int board) const;
   int motion_count(int board, int motion) const;
 
-  // Seconds per degree for speeds 0..7 (the heuristic of the reference, §1.3).
-  static double SecondsPerDegree(int speed);
 
  private:
   struct Servo {
@@ -57,16 +58,18 @@ class Rcb1Emulator {
     std::array<int, kMotions> counts{};
   };
   Packet Handle(const Packet& request);
-  void MoveTo(Board& b, int speed, const std::uint8_t* positions);
+  void MoveTo(int board, int speed, const std::uint8_t* positions);
 
   Clock clock_;
+  ServoError error_;
   std::map<int, Board> boards_;
   Packet pending_;
 };
 
 class PtyRcb1 {
  public:
-  explicit PtyRcb1(std::vector<int> boards);
+  explicit PtyRcb1(std::vector<int> boards, Rcb1Emulator::Clock clock = {},
+                   Rcb1Emulator::ServoError error = {});
   ~PtyRcb1();
   PtyRcb1(const PtyRcb1&) = delete;
   PtyRcb1& operator=(const PtyRcb1&) = delete;

@@ -1,5 +1,8 @@
 #include "robotd/serial/rcb1_protocol.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "absl/strings/str_format.h"
 
 namespace oldex::robotd::rcb1 {
@@ -140,6 +143,18 @@ absl::StatusOr<Positions> ParsePositions(std::span<const std::uint8_t> reply, in
   for (int c = 0; c < kChannels; ++c)
     p[static_cast<std::size_t>(c)] = reply[1 + static_cast<std::size_t>(c)];
   return p;
+}
+
+double SecondsPerDegree(int speed) {
+  static const double kTable[] = {0.0028, 0.0030, 0.0032, 0.0034, 0.0036, 0.0038, 0.0086, 0.0178};
+  return kTable[std::clamp(speed, 0, kMaxSpeed)];
+}
+
+int SpeedFor(double degrees, double seconds) {
+  for (int speed = kMaxSpeed; speed > 0; --speed) {
+    if (SecondsPerDegree(speed) * std::abs(degrees) <= seconds) return speed;
+  }
+  return 0;
 }
 
 }  // namespace oldex::robotd::rcb1

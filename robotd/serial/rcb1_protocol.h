@@ -68,6 +68,12 @@ Packet GetHome(int board);
 Packet PlayMotion(int board, int motion);
 Packet GetBoardId();
 
+// Servo timing, the heuristic of the reference (§1.3; not measured on a robot): seconds per
+// degree at speed codes 0 (fastest) .. 7, and the slowest code that moves `degrees` within
+// `seconds` (0 when even the fastest cannot).
+double SecondsPerDegree(int speed);
+int SpeedFor(double degrees, double seconds);
+
 // Replies.  DATA_LOSS for a wrong length, board id or checksum, or a missing ACK.
 absl::Status CheckAck(std::span<const std::uint8_t> reply, int board);
 absl::StatusOr<Positions> ParsePositions(std::span<const std::uint8_t> reply, int board);

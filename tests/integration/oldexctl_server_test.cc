@@ -84,7 +84,9 @@ TEST_F(OldexctlServer, TreesDiffsAndEvents) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   std::istringstream lines(r.out);
   std::vector<nlohmann::json> events;
-  for (std::string line; std::getline(lines, line);) events.push_back(nlohmann::json::parse(line));
+  for (std::string line; std::getline(lines, line);) {
+    events.push_back(nlohmann::json::parse(line)["context"]);  // SessionEvent.context
+  }
   ASSERT_GE(events.size(), 2u);
   EXPECT_EQ(events[0]["kind"], "EVENT_KIND_START");
   int configuration_at = -1;

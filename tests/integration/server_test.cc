@@ -17,7 +17,7 @@
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
-#include "server/convert.h"
+#include "common/api/sequence_proto.h"
 #include "tests/testing/paper_requests.h"
 #include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
@@ -151,7 +151,7 @@ TEST_F(Server, LearnsThePapersBehavioursAndClassifiesWithScoresAndPath) {
     grpc::ClientContext ctx;
     v1::ClassifyRequest req;
     req.set_session("arm");
-    *req.mutable_sequence() = server::ToProto(t.sequence);
+    *req.mutable_sequence() = api::ToProto(t.sequence);
     req.mutable_sequence()->clear_label();
     v1::ClassifyResponse resp;
     ASSERT_TRUE(learner_->Classify(&ctx, req, &resp).ok());
@@ -221,13 +221,13 @@ TEST_F(Server, WatchersSeePastAndLiveEvents) {
   req.set_follow(true);
   auto watch = admin_->WatchEvents(&ctx, req);
   for (std::size_t i = 1; i < 5; ++i) ASSERT_TRUE(Train(reqs[i]).ok());  // elbow lost at 3
-  v1::ContextEvent e;
+  v1::SessionEvent e;
   ASSERT_TRUE(watch->Read(&e));
-  EXPECT_EQ(e.kind(), v1::EVENT_KIND_START);
+  EXPECT_EQ(e.context().kind(), v1::EVENT_KIND_START);
   ASSERT_TRUE(watch->Read(&e));
-  EXPECT_EQ(e.kind(), v1::EVENT_KIND_CONFIGURATION);
-  EXPECT_EQ(e.iteration(), 4);  // repetition 3 is iteration 4
-  EXPECT_EQ(e.removed_attributes_size(), 15);
+  EXPECT_EQ(e.context().kind(), v1::EVENT_KIND_CONFIGURATION);
+  EXPECT_EQ(e.context().iteration(), 4);  // repetition 3 is iteration 4
+  EXPECT_EQ(e.context().removed_attributes_size(), 15);
   ctx.TryCancel();
   // Without follow, the past events and then the end of the stream.
   grpc::ClientContext past;
@@ -274,7 +274,7 @@ TEST_F(Server, EveryAcknowledgedSequenceSurvivesKillNine) {
       v1::TrainRequest r;
       r.set_session("k");
       r.set_request_id(i);
-      *r.add_sequences() = server::ToProto(data[i].sequence);
+      *r.add_sequences() = api::ToProto(data[i].sequence);
       if (!stream->Write(r)) break;
       if (i == data.size() / 2) {
         while (acked < 10) std::this_thread::yield();
@@ -292,7 +292,7 @@ TEST_F(Server, EveryAcknowledgedSequenceSurvivesKillNine) {
   // Sending everything again: the stored ones are duplicates, the rest train; nothing twice.
   v1::TrainRequest all;
   all.set_session("k");
-  for (const auto& s : data) *all.add_sequences() = server::ToProto(s.sequence);
+  for (const auto& s : data) *all.add_sequences() = api::ToProto(s.sequence);
   v1::TrainResponse resp;
   ASSERT_TRUE(Train(all, &resp).ok());
   EXPECT_EQ(resp.duplicates(), stored);
@@ -420,7 +420,7 @@ TEST_F(Server, ClassifyNeedsAContextOfTheSequencesConfiguration) {
   grpc::ClientContext ctx;
   v1::ClassifyRequest req;
   req.set_session("c");
-  *req.mutable_sequence() = server::ToProto(elbowless);
+  *req.mutable_sequence() = api::ToProto(elbowless);
   v1::ClassifyResponse resp;
   const grpc::Status st = learner_->Classify(&ctx, req, &resp);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
@@ -449,7 +449,7 @@ TEST_F(Server, ManyConcurrentStreamsTrainWithoutErrors) {
         v1::TrainRequest r;
         r.set_session("fleet" + std::to_string(t % kSessions));
         v1::JointSequence s =
-            server::ToProto(data[static_cast<std::size_t>(i) % data.size()].sequence);
+            api::ToProto(data[static_cast<std::size_t>(i) % data.size()].sequence);
         s.set_robot_id("robot" + std::to_string(t));
         s.set_sequence_id(static_cast<std::uint64_t>(i));
         *r.add_sequences() = s;

@@ -7,7 +7,7 @@
 
 #include "common/behavior/simulator.h"
 #include "oldex/v1/learner.pb.h"
-#include "server/convert.h"
+#include "common/api/sequence_proto.h"
 
 namespace oldex::testing {
 
@@ -22,7 +22,7 @@ inline std::vector<v1::TrainRequest> PaperIterations(const std::string& session,
       out.back().set_end_iteration(r + 1);
       out.back().set_request_id(static_cast<std::uint64_t>(r));
     }
-    *out.back().add_sequences() = server::ToProto(s.sequence);
+    *out.back().add_sequences() = api::ToProto(s.sequence);
   }
   return out;
 }

@@ -82,7 +82,7 @@ TEST(Rcb1Emulator, AnswersTheTableAndResynchronises) {
   // Moves take time at a speed: 90 -> 0 at speed 7 takes 90 × 0.0178 s.
   Positions zero{};
   ASSERT_EQ(*feed(*SetPositions(0, 7, zero)), Bytes({0x00, 0x06}));
-  now += 0.5 * 90 * Rcb1Emulator::SecondsPerDegree(7);
+  now += 0.5 * 90 * SecondsPerDegree(7);
   EXPECT_NEAR(boards.Current(0)[0], 45, 1);
   now += 10;
   EXPECT_EQ(boards.Current(0)[0], 0);

@@ -1,0 +1,333 @@
+#include "robotd/daemon.h"
+
+#include <signal.h>
+#include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <mutex>
+#include <random>
+#include <set>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "common/api/sequence_proto.h"
+#include "common/behavior/simulator.h"
+#include "robotd/body/performer.h"
+#include "robotd/camera/frame_source.h"
+#include "robotd/link/link_client.h"
+#include "robotd/motion/sequencer.h"
+#include "robotd/serial/rcb1_emulator.h"
+
+namespace oldex::robotd {
+namespace {
+
+constexpr const char* kVersion = "oldex-robotd 0.1.0";
+
+double SteadySeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+class Daemon {
+ public:
+  explicit Daemon(DaemonConfig config)
+      : config_(std::move(config)),
+        detector_(PaperLandmarks(config_.render.width, config_.render.height)),
+        rng_(config_.servo_error.seed) {}
+
+  absl::Status Init();
+  v1::CommandDone Handle(const v1::ServerCommand& command);
+  LinkClient& link() { return *link_; }
+
+ private:
+  double ServoError(int board, int channel_index, double target);
+  absl::StatusOr<v1::JointSequence> Perform(const v1::PerformCommand& c);
+  absl::StatusOr<std::uint64_t> Observe(const v1::ObserveCommand& c);
+  v1::RobotStatus Status(const std::string& state) const;
+
+  const DaemonConfig config_;
+  LandmarkDetector detector_;
+  std::mutex rng_mu_;
+  std::mt19937_64 rng_;
+  std::unique_ptr<rcb1::PtyRcb1> emulator_;
+  std::unique_ptr<rcb1::Rcb1Driver> driver_;
+  std::unique_ptr<Performer> performer_;
+  std::unique_ptr<FrameSource> camera_;
+  std::unique_ptr<LinkClient> link_;
+  std::set<std::string> lost_;  // worker thread only
+};
+
+double Daemon::ServoError(int board, int channel_index, double target) {
+  for (const JointChannel& j : config_.joints.joints()) {
+    if (j.board != board || j.channel != channel_index + 1) continue;
+    const ServoErrorOptions& e = config_.servo_error;
+    const double delta = behavior::TableOneDelta(j.joint, j.FromServo(target));
+    auto it = e.sign.find(j.joint);
+    const double sign = it == e.sign.end() ? 1 : it->second;
+    std::uniform_real_distribution<double> u(-1, 1);
+    std::lock_guard lock(rng_mu_);
+    return j.sign * delta * (sign * e.scale + u(rng_) * e.noise);
+  }
+  return 0;
+}
+
+absl::Status Daemon::Init() {
+  std::string serial = config_.serial;
+  if (config_.virtual_body && serial.empty()) {
+    std::vector<int> boards = config_.joints.boards();
+    const double scale = config_.time_scale;
+    emulator_ = std::make_unique<rcb1::PtyRcb1>(
+        boards, [scale] { return SteadySeconds() * scale; },
+        [this](int board, int channel, double target) {
+          return ServoError(board, channel, target);
+        });
+    if (!emulator_->ok()) return absl::UnavailableError("cannot open a pseudo-terminal");
+    serial = emulator_->path();
+    spdlog::info("virtual body: RCB-1 boards {} emulated on {}",
+                 absl::StrJoin(boards, ","), serial);
+  }
+  auto port = SerialPort::Open(serial, {.dtr_low = config_.dtr_low});
+  if (!port.ok()) return port.status();
+  driver_ = std::make_unique<rcb1::Rcb1Driver>(*std::move(port));
+  for (int board : config_.joints.boards()) {
+    if (auto p = driver_->GetPositions(board); !p.ok()) {
+      return absl::UnavailableError(
+          absl::StrCat("RCB-1 board ", board, " on ", serial, " does not answer: ",
+                       p.status().message()));
+    }
+  }
+  performer_ = std::make_unique<Performer>(*driver_, config_.joints);
+  if (!config_.virtual_body) {
+    auto cam = OpenFrameSource(config_.camera);
+    if (!cam.ok()) return cam.status();
+    camera_ = *std::move(cam);
+  }
+  LinkOptions o;
+  o.server = config_.server;
+  o.buffer_limit = config_.buffer_limit;
+  o.hello.set_robot_id(config_.robot_id);
+  o.hello.set_session(config_.session);
+  o.hello.set_software_version(kVersion);
+  o.hello.set_virtual_body(config_.virtual_body);
+  for (const JointChannel& j : config_.joints.joints()) o.hello.add_joint_names(j.joint);
+  link_ = std::make_unique<LinkClient>(
+      o, [this](const v1::ServerCommand& c) { return Handle(c); });
+  link_->SetStatus(Status("ready"));
+  return absl::OkStatus();
+}
+
+v1::RobotStatus Daemon::Status(const std::string& state) const {
+  v1::RobotStatus s;
+  s.set_state(state);
+  for (const JointChannel& j : config_.joints.joints()) {
+    if (!lost_.count(j.joint)) s.add_joint_names(j.joint);
+  }
+  return s;
+}
+
+absl::StatusOr<v1::JointSequence> Daemon::Perform(const v1::PerformCommand& c) {
+  auto plan = api::FromProto(c.motion(), "motion");
+  if (!plan.ok()) return plan.status();
+  auto body = performer_->Perform(
+      *plan, {.frames_per_second = c.frames_per_second(), .time_scale = config_.time_scale},
+      lost_);
+  if (!body.ok()) return body.status();
+  body->robot_id = config_.robot_id;
+  return api::ToProto(*body);
+}
+
+absl::StatusOr<std::uint64_t> Daemon::Observe(const v1::ObserveCommand& c) {
+  if (c.frames() < 2) return absl::InvalidArgumentError("observe: frames must be at least 2");
+  Sequencer sequencer(detector_);
+  double start = 0, stop = 0;
+  if (config_.virtual_body) {
+    auto stage = api::FromProto(c.stage(), "stage");
+    if (!stage.ok()) return stage.status();
+    const std::size_t n = stage->angles.empty() ? 0 : stage->angles.front().size();
+    if (n < 2) return absl::InvalidArgumentError("observe: the stage has fewer than 2 frames");
+    // The stage's frames span the performance; its pace makes them `duration_s` long.
+    const double fps = c.duration_s() > 0 ? static_cast<double>(n) / c.duration_s() : 15;
+    sim::RenderOptions render = config_.render;
+    {
+      std::lock_guard lock(rng_mu_);
+      render.seed = rng_();
+    }
+    auto source = StageSource(*std::move(stage), fps, render);
+    while (auto f = source->Next()) sequencer.Add(f->t, f->image);
+    stop = static_cast<double>(n - 1) / fps;
+  } else {
+    auto first = camera_->Next();
+    if (!first) return absl::UnavailableError(absl::StrCat("camera ", camera_->describe(), " ended"));
+    start = first->t;
+    stop = start + c.duration_s();
+    sequencer.Add(first->t, first->image);
+    while (auto f = camera_->Next()) {
+      sequencer.Add(f->t, f->image);
+      if (f->t >= stop) break;
+    }
+  }
+  auto result = sequencer.Finish(start, stop, c.frames());
+  if (!result.ok()) return result.status();
+  behavior::JointSequence& s = result->sequence;
+  for (std::size_t j = s.joints.size(); j-- > 0;) {
+    if (lost_.count(s.joints[j])) {  // a damaged robot does not report the joint
+      s.joints.erase(s.joints.begin() + static_cast<std::ptrdiff_t>(j));
+      s.angles.erase(s.angles.begin() + static_cast<std::ptrdiff_t>(j));
+    }
+  }
+  if (s.joints.empty()) return absl::FailedPreconditionError("observe: no joint left to report");
+  s.label = c.behavior();
+  s.iteration = c.iteration();
+  auto ticket = link_->Send(api::ToProto(s));
+  if (!ticket.ok()) return ticket.status();
+  spdlog::info("observed {} (iteration {}): joints {}, {} frames seen", c.behavior(),
+               c.iteration(), absl::StrJoin(s.joints, ","), result->frames_seen);
+  return link_->WaitAcked(*ticket, std::chrono::seconds(60));
+}
+
+v1::CommandDone Daemon::Handle(const v1::ServerCommand& command) {
+  v1::CommandDone done;
+  auto fail = [&](const absl::Status& s) {
+    spdlog::error("command {} failed: {}", command.command_id(), s.ToString());
+    done.set_error(std::string(s.message()));
+  };
+  if (command.has_perform()) {
+    auto body = Perform(command.perform());
+    if (!body.ok()) {
+      fail(body.status());
+    } else if (config_.virtual_body) {
+      *done.mutable_body() = *std::move(body);
+    }
+  } else if (command.has_observe()) {
+    auto id = Observe(command.observe());
+    if (id.ok()) {
+      done.set_sequence_id(*id);
+    } else {
+      fail(id.status());
+    }
+  } else if (command.has_damage()) {
+    for (const std::string& j : command.damage().lose_joints()) lost_.insert(j);
+    spdlog::warn("damaged: lost {}", absl::StrJoin(command.damage().lose_joints(), ","));
+    link_->SetStatus(Status(absl::StrCat("damaged: lost ",
+                                         absl::StrJoin(command.damage().lose_joints(), ","))));
+  }
+  return done;
+}
+
+template <typename T>
+absl::Status Read(const YAML::Node& n, const std::string& key, T& out) {
+  if (!n[key]) return absl::OkStatus();
+  try {
+    out = n[key].as<T>();
+  } catch (const YAML::Exception& e) {
+    return absl::InvalidArgumentError(absl::StrCat(key, ": ", e.what()));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckKeys(const YAML::Node& n, const std::string& where,
+                       const std::set<std::string>& known) {
+  if (!n.IsMap()) return absl::InvalidArgumentError(absl::StrCat(where, ": a mapping"));
+  for (const auto& kv : n) {
+    const std::string key = kv.first.as<std::string>();
+    if (!known.count(key)) {
+      return absl::InvalidArgumentError(absl::StrCat(where, key, ": unknown key (known: ",
+                                                     absl::StrJoin(known, ", "), ")"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ParseConfig(const YAML::Node& root, DaemonConfig& c) {
+  if (auto s = CheckKeys(root, "",
+                         {"robot_id", "server", "session", "camera", "serial", "dtr_low",
+                          "virtual", "time_scale", "buffer_limit", "joints", "servo_error",
+                          "render"});
+      !s.ok()) {
+    return s;
+  }
+  for (auto s : {Read(root, "robot_id", c.robot_id), Read(root, "server", c.server),
+                 Read(root, "session", c.session), Read(root, "camera", c.camera),
+                 Read(root, "serial", c.serial), Read(root, "dtr_low", c.dtr_low),
+                 Read(root, "virtual", c.virtual_body), Read(root, "time_scale", c.time_scale),
+                 Read(root, "buffer_limit", c.buffer_limit)}) {
+    if (!s.ok()) return s;
+  }
+  if (root["joints"]) {
+    auto m = JointMap::FromYaml(root["joints"]);
+    if (!m.ok()) return m.status();
+    c.joints = *std::move(m);
+  }
+  if (const YAML::Node e = root["servo_error"]) {
+    if (auto s = CheckKeys(e, "servo_error.", {"scale", "noise", "seed", "sign"}); !s.ok()) return s;
+    for (auto s : {Read(e, "scale", c.servo_error.scale), Read(e, "noise", c.servo_error.noise),
+                   Read(e, "seed", c.servo_error.seed), Read(e, "sign", c.servo_error.sign)}) {
+      if (!s.ok()) return absl::InvalidArgumentError(absl::StrCat("servo_error.", s.message()));
+    }
+  }
+  if (const YAML::Node r = root["render"]) {
+    if (auto s = CheckKeys(r, "render.", {"noise", "blur"}); !s.ok()) return s;
+    for (auto s : {Read(r, "noise", c.render.noise_sigma), Read(r, "blur", c.render.blur)}) {
+      if (!s.ok()) return absl::InvalidArgumentError(absl::StrCat("render.", s.message()));
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<DaemonConfig> LoadDaemonConfig(const std::string& path) {
+  DaemonConfig c;
+  try {
+    if (auto s = ParseConfig(YAML::LoadFile(path), c); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(path, ": ", s.message()));
+    }
+  } catch (const YAML::Exception& e) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": ", e.what()));
+  }
+  return c;
+}
+
+absl::Status CheckDaemonConfig(const DaemonConfig& c) {
+  if (c.robot_id.empty()) return absl::InvalidArgumentError("no robot id (--robot-id)");
+  if (c.session.empty()) return absl::InvalidArgumentError("no session (--session)");
+  if (!c.virtual_body && c.serial.empty()) {
+    return absl::InvalidArgumentError("no serial device (--serial), and not --virtual");
+  }
+  if (!c.virtual_body && c.camera.empty()) {
+    return absl::InvalidArgumentError("no camera (--camera), and not --virtual");
+  }
+  if (!(c.time_scale > 0 && c.time_scale <= 1000)) {
+    return absl::InvalidArgumentError("time_scale must be in (0, 1000]");
+  }
+  if (!c.virtual_body && c.time_scale != 1) {
+    return absl::InvalidArgumentError("time_scale is for virtual bodies; a real robot runs at 1");
+  }
+  if (c.render.blur != 0 && c.render.blur % 2 == 0) {
+    return absl::InvalidArgumentError("render.blur must be odd (or 0)");
+  }
+  return absl::OkStatus();
+}
+
+absl::Status RunDaemon(const DaemonConfig& config) {
+  if (auto s = CheckDaemonConfig(config); !s.ok()) return s;
+  Daemon daemon(config);
+  if (auto s = daemon.Init(); !s.ok()) return s;
+  daemon.link().Start();
+  spdlog::info("robot {} ({} body) serving session {} via {}", config.robot_id,
+               config.virtual_body ? "virtual" : "real", config.session, config.server);
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  int sig = 0;
+  sigwait(&signals, &sig);
+  const LinkStats st = daemon.link().stats();
+  spdlog::info("stopping: {} observations acknowledged, {} refused, {} unacknowledged",
+               st.acked, st.rejected, st.unacked);
+  daemon.link().Stop();
+  return absl::OkStatus();
+}
+
+}  // namespace oldex::robotd

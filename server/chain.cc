@@ -1,0 +1,356 @@
+#include "server/chain.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <future>
+#include <set>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "common/behavior/catalog.h"
+
+namespace oldex::server {
+
+struct Chains::Run {
+  std::atomic<bool> stop{false};
+  std::thread thread;
+  mutable std::mutex mu;
+  v1::Chain chain;  // guarded by mu
+
+  v1::Chain Status() const {
+    std::lock_guard lock(mu);
+    return chain;
+  }
+};
+
+namespace {
+
+constexpr int kCatalogFrames = 15;
+// The default pace, 5 frames/s (a 15-frame behaviour takes 3 s).  KRS-784 servos turn about
+// 360°/s (the reference's speed table), and the catalog's curl frames bend the elbow ~110° for
+// one frame: at 15 frames/s the servos cover a quarter of that before they turn back, at 5 most
+// of it, so the behaviours stay distinguishable on a real robot's pace.
+constexpr double kDefaultFramesPerSecond = 5;
+
+const behavior::BehaviorTemplate* FindBehavior(const std::string& name) {
+  for (const behavior::BehaviorTemplate& b : behavior::PaperBehaviors()) {
+    if (b.name == name) return &b;
+  }
+  return nullptr;
+}
+
+v1::JointSequence TemplateMotion(const behavior::BehaviorTemplate& b) {
+  v1::JointSequence m;
+  m.set_label(b.name);
+  m.add_joint_names("theta2");
+  m.add_joint_names("theta3");
+  for (std::size_t f = 0; f < b.theta2.size(); ++f) {
+    v1::Frame* frame = m.add_frames();
+    frame->add_positions_deg(b.theta2[f]);
+    frame->add_positions_deg(b.theta3[f]);
+  }
+  return m;
+}
+
+// Deviation accumulates how far observations are from the catalog's templates.
+struct Deviation {
+  double sum = 0, max = 0;
+  std::size_t n = 0;
+  std::set<std::string> joints;
+
+  void Add(const v1::JointSequence& observed, const behavior::BehaviorTemplate& t) {
+    for (int j = 0; j < observed.joint_names_size(); ++j) {
+      const std::string& name = observed.joint_names(j);
+      const std::vector<double>* truth =
+          name == "theta2" ? &t.theta2 : name == "theta3" ? &t.theta3 : nullptr;
+      if (!truth) continue;
+      joints.insert(name);
+      for (int f = 0; f < observed.frames_size() && f < static_cast<int>(truth->size()); ++f) {
+        const v1::Frame& frame = observed.frames(f);
+        const auto& miss = frame.missing_joints();
+        if (std::find(miss.begin(), miss.end(), static_cast<std::uint32_t>(j)) != miss.end()) {
+          continue;
+        }
+        const double e = std::abs(frame.positions_deg(j) - (*truth)[static_cast<std::size_t>(f)]);
+        sum += e;
+        max = std::max(max, e);
+        ++n;
+      }
+    }
+  }
+};
+
+absl::Status CheckRequest(const v1::StartChainRequest& r) {
+  if (r.robots().empty()) return absl::InvalidArgumentError("robots: at least one robot");
+  for (int i = 0; i < r.robots_size(); ++i) {
+    if (auto s = ValidateName("robot id", r.robots(i)); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("robots[", i, "]: ", s.message()));
+    }
+  }
+  for (int i = 0; i < r.behaviors_size(); ++i) {
+    if (!FindBehavior(r.behaviors(i))) {
+      std::vector<std::string> known;
+      for (const auto& b : behavior::PaperBehaviors()) known.push_back(b.name);
+      return absl::InvalidArgumentError(absl::StrCat("behaviors[", i, "] '", r.behaviors(i),
+                                                     "' is not in the catalog (",
+                                                     absl::StrJoin(known, ", "), ")"));
+    }
+  }
+  if (r.repetitions() < 0 || r.repetitions() > 10000) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("repetitions is ", r.repetitions(), "; 1 to 10000 (0 = 20)"));
+  }
+  if (!std::isfinite(r.frames_per_second()) || r.frames_per_second() < 0 ||
+      r.frames_per_second() > 1000) {
+    return absl::InvalidArgumentError("frames_per_second: 0 (= 15) to 1000");
+  }
+  if (!std::isfinite(r.command_timeout_s()) || r.command_timeout_s() < 0 ||
+      r.command_timeout_s() > 3600) {
+    return absl::InvalidArgumentError("command_timeout_s: 0 (= 30) to 3600");
+  }
+  for (int i = 0; i < r.damage_size(); ++i) {
+    const v1::DamageSpec& d = r.damage(i);
+    if (std::find(r.robots().begin(), r.robots().end(), d.robot_id()) == r.robots().end()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("damage[", i, "]: robot '", d.robot_id(), "' is not in the chain"));
+    }
+    if (d.joint().empty()) return absl::InvalidArgumentError(absl::StrCat("damage[", i, "]: no joint"));
+    if (d.repetition() < 1) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("damage[", i, "]: repetition is ", d.repetition(), "; 1-based"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+Chains::~Chains() { StopAll(); }
+
+absl::StatusOr<v1::Chain> Chains::Start(const v1::StartChainRequest& request) {
+  if (auto s = CheckRequest(request); !s.ok()) return s;
+  auto session = sessions_.Get(request.session());
+  if (!session.ok()) return session.status();
+  if ((*session)->config().frames_per_sequence() != kCatalogFrames) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "session '", request.session(), "' has ", (*session)->config().frames_per_sequence(),
+        " frames per sequence; the catalog's behaviours are ", kCatalogFrames));
+  }
+  v1::StartChainRequest spec = request;
+  if (spec.behaviors().empty()) {
+    for (const auto& b : behavior::PaperBehaviors()) spec.add_behaviors(b.name);
+  }
+  if (spec.repetitions() == 0) spec.set_repetitions(20);
+  if (spec.frames_per_second() == 0) spec.set_frames_per_second(kDefaultFramesPerSecond);
+  if (spec.command_timeout_s() == 0) spec.set_command_timeout_s(30);
+
+  std::lock_guard lock(mu_);
+  auto& slot = runs_[spec.session()];
+  if (slot && slot->thread.joinable()) {
+    const v1::Chain c = slot->Status();
+    if (c.state() == v1::CHAIN_STATE_RUNNING || c.state() == v1::CHAIN_STATE_PAUSED) {
+      return absl::AlreadyExistsError(
+          absl::StrCat("a chain is already running on session '", spec.session(), "'"));
+    }
+    slot->thread.join();
+  }
+  slot = std::make_shared<Run>();
+  slot->chain.set_session(spec.session());
+  slot->chain.set_state(v1::CHAIN_STATE_RUNNING);
+  slot->chain.set_message("starting");
+  *slot->chain.mutable_spec() = spec;
+  std::shared_ptr<Run> run = slot;
+  std::shared_ptr<Session> s = *session;
+  run->thread = std::thread([this, run, s] { Execute(*run, s); });
+  spdlog::info("chain on session {}: {} repetitions of {} behaviours, robots {}", spec.session(),
+               spec.repetitions(), spec.behaviors_size(), absl::StrJoin(spec.robots(), ","));
+  return run->Status();
+}
+
+absl::StatusOr<v1::Chain> Chains::Stop(const std::string& session) {
+  std::shared_ptr<Run> run;
+  {
+    std::lock_guard lock(mu_);
+    auto it = runs_.find(session);
+    if (it == runs_.end()) {
+      return absl::NotFoundError(absl::StrCat("no chain has run on session '", session, "'"));
+    }
+    run = it->second;
+    run->stop = true;
+    if (run->thread.joinable()) run->thread.join();
+  }
+  return run->Status();
+}
+
+absl::StatusOr<v1::Chain> Chains::Get(const std::string& session) const {
+  std::lock_guard lock(mu_);
+  auto it = runs_.find(session);
+  if (it == runs_.end()) {
+    return absl::NotFoundError(absl::StrCat("no chain has run on session '", session, "'"));
+  }
+  return it->second->Status();
+}
+
+void Chains::StopAll() {
+  std::lock_guard lock(mu_);
+  for (auto& [name, run] : runs_) run->stop = true;
+  for (auto& [name, run] : runs_) {
+    if (run->thread.joinable()) run->thread.join();
+  }
+}
+
+void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
+  const v1::StartChainRequest spec = run.Status().spec();
+  const auto timeout = std::chrono::milliseconds(
+      static_cast<std::int64_t>(spec.command_timeout_s() * 1000));
+  // Update changes the chain's status and tells the session's watchers.
+  auto update = [&](auto&& change) {
+    v1::Chain now;
+    {
+      std::lock_guard lock(run.mu);
+      change(run.chain);
+      now = run.chain;
+    }
+    session->PublishChain(now);
+  };
+  auto finish = [&](v1::ChainState state, const std::string& message) {
+    update([&](v1::Chain& c) {
+      c.set_state(state);
+      c.set_message(message);
+    });
+    if (state == v1::CHAIN_STATE_FAILED) {
+      spdlog::error("chain on session {}: {}", spec.session(), message);
+    } else {
+      spdlog::info("chain on session {}: {}", spec.session(), message);
+    }
+  };
+  // Ask sends a command to a robot and waits for its answer; while the robot is offline the
+  // chain is PAUSED and the command is sent again once it is back.
+  auto ask = [&](const std::string& robot_id,
+                 const v1::ServerCommand& command) -> absl::StatusOr<v1::CommandDone> {
+    while (!run.stop) {
+      std::shared_ptr<RobotConnection> robot = robots_.Get(robot_id);
+      if (!robot) {
+        std::string was;
+        update([&](v1::Chain& c) {
+          was = c.message();
+          c.set_state(v1::CHAIN_STATE_PAUSED);
+          c.set_message(absl::StrCat("paused: robot ", robot_id, " is offline; waiting for it"));
+        });
+        spdlog::warn("chain on session {}: robot {} is offline; paused", spec.session(), robot_id);
+        while (!run.stop && !(robot = robots_.WaitFor(robot_id, std::chrono::milliseconds(200)))) {
+        }
+        if (!robot) break;
+        update([&](v1::Chain& c) {
+          c.set_state(v1::CHAIN_STATE_RUNNING);
+          c.set_message(was);
+        });
+        spdlog::info("chain on session {}: robot {} is back; resumed", spec.session(), robot_id);
+      }
+      auto done = robot->Command(command, timeout);
+      if (done.ok() || done.status().code() != absl::StatusCode::kUnavailable) return done;
+    }
+    return absl::CancelledError("stopped");
+  };
+
+  const int n = spec.robots_size();
+  const int base = session->snapshot()->iterations_ended;
+  std::map<std::string, std::map<std::string, v1::JointSequence>> plans;
+  for (int r = 1; r <= spec.repetitions(); ++r) {
+    if (run.stop) return finish(v1::CHAIN_STATE_STOPPED, absl::StrCat("stopped at repetition ", r));
+    const std::string& teacher = spec.robots((r - 1) % n);
+    const std::string& student = spec.robots(r % n);
+    for (const v1::DamageSpec& d : spec.damage()) {
+      if (d.repetition() != r) continue;
+      v1::ServerCommand c;
+      c.mutable_damage()->add_lose_joints(d.joint());
+      if (auto done = ask(d.robot_id(), c); !done.ok()) {
+        return finish(run.stop ? v1::CHAIN_STATE_STOPPED : v1::CHAIN_STATE_FAILED,
+                      absl::StrCat("damage of ", d.robot_id(), ": ", done.status().message()));
+      }
+      spdlog::info("chain on session {}: robot {} lost {} at repetition {}", spec.session(),
+                   d.robot_id(), d.joint(), r);
+    }
+    Deviation deviation;
+    for (const std::string& name : spec.behaviors()) {
+      update([&](v1::Chain& c) {
+        c.set_repetition(r);
+        c.set_behavior(name);
+        c.set_message(absl::StrCat("repetition ", r, ": ", teacher, " performs ", name, " for ",
+                                   student));
+      });
+      const behavior::BehaviorTemplate& truth = *FindBehavior(name);
+      v1::ServerCommand perform;
+      auto& plan = plans[teacher];
+      auto it = plan.find(name);
+      *perform.mutable_perform()->mutable_motion() =
+          it == plan.end() ? TemplateMotion(truth) : it->second;
+      perform.mutable_perform()->set_frames_per_second(spec.frames_per_second());
+      v1::ServerCommand observe;
+      v1::ObserveCommand* o = observe.mutable_observe();
+      o->set_behavior(name);
+      o->set_iteration(base + r);
+      o->set_frames(kCatalogFrames);
+      o->set_duration_s(perform.perform().motion().frames_size() / spec.frames_per_second());
+
+      std::shared_ptr<RobotConnection> s = robots_.Get(student);
+      absl::StatusOr<v1::CommandDone> seen = absl::UnavailableError("not asked");
+      if (s && !s->hello().virtual_body()) {
+        // A real camera sees the teacher while it performs.
+        auto watching = std::async(std::launch::async, [&] { return ask(student, observe); });
+        auto performed = ask(teacher, perform);
+        seen = watching.get();
+        if (!performed.ok()) seen = performed.status();
+      } else {
+        auto performed = ask(teacher, perform);
+        if (performed.ok()) {
+          *o->mutable_stage() = performed->body();
+          seen = ask(student, observe);
+        } else {
+          seen = performed.status();
+        }
+      }
+      if (!seen.ok()) {
+        return finish(run.stop ? v1::CHAIN_STATE_STOPPED : v1::CHAIN_STATE_FAILED,
+                      absl::StrCat("repetition ", r, ", ", name, ": ", seen.status().message()));
+      }
+      std::shared_ptr<RobotConnection> now = robots_.Get(student);
+      std::optional<v1::JointSequence> observed =
+          now ? now->Observation(seen->sequence_id()) : std::nullopt;
+      if (!observed) {
+        return finish(v1::CHAIN_STATE_FAILED,
+                      absl::StrCat("repetition ", r, ", ", name, ": ", student,
+                                   " reported observation ", seen->sequence_id(),
+                                   " but the server did not receive it"));
+      }
+      deviation.Add(*observed, truth);
+      plans[student][name] = *std::move(observed);
+    }
+    v1::TrainRequest end;
+    end.set_session(spec.session());
+    end.set_end_iteration(base + r);
+    auto ended = session->Train(end, store_);
+    if (!ended.ok()) {
+      return finish(v1::CHAIN_STATE_FAILED, absl::StrCat("ending iteration ", base + r, ": ",
+                                                         ended.status().message()));
+    }
+    update([&](v1::Chain& c) {
+      v1::RepetitionSummary* d = c.add_done();
+      d->set_repetition(r);
+      d->set_teacher(teacher);
+      d->set_student(student);
+      d->set_mean_abs_error_deg(deviation.n ? deviation.sum / static_cast<double>(deviation.n) : 0);
+      d->set_max_abs_error_deg(deviation.max);
+      for (const std::string& j : deviation.joints) d->add_joint_names(j);
+      c.set_message(absl::StrCat("repetition ", r, " done"));
+    });
+    spdlog::info("chain on session {}: repetition {} done ({} -> {}, mean error {:.2f} deg)",
+                 spec.session(), r, teacher, student,
+                 deviation.n ? deviation.sum / static_cast<double>(deviation.n) : 0.0);
+  }
+  finish(v1::CHAIN_STATE_DONE, absl::StrCat(spec.repetitions(), " repetitions done"));
+}
+
+}  // namespace oldex::server

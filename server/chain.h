@@ -1,0 +1,64 @@
+// chain.h — the imitation game (paper Fig. 1, §3.1) run by the server between connected robots.
+//
+// Repetition r (1-based) has teacher robots[(r-1) % n] and student robots[r % n]; with one
+// robot it imitates itself.  For each behaviour the teacher performs its motion plan (for the
+// first teacher, the catalog's template), the student observes it and sends the sequence up,
+// labelled with the behaviour; the session trains it (RobotLink), and the student's observed
+// angles become its own plan for that behaviour.  After every behaviour of a repetition the
+// session's iteration ends, so OLDEX decides once per repetition.
+//
+// Virtual bodies (shared/DESIGN.md §9): the teacher's CommandDone carries the poses its servos
+// held; they go to the student as the stage its own virtual camera renders, so the student's
+// angles come out of its own vision pipeline and error accumulates as in the paper.  A real
+// student observes while the teacher performs (both commands are sent together).
+//
+// A robot that goes offline pauses the chain (state PAUSED, with the robot named); when it is
+// back the command is sent again.  Progress goes to the session's events (WatchEvents) and to
+// Get.
+//
+// Thread safety: all methods may be called from any thread.
+#pragma once
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "oldex/v1/admin.pb.h"
+#include "server/robots.h"
+#include "server/sessions.h"
+
+namespace oldex::server {
+
+class Chains {
+ public:
+  Chains(Sessions& sessions, Store& store, RobotRegistry& robots)
+      : sessions_(sessions), store_(store), robots_(robots) {}
+  ~Chains();  // StopAll
+
+  // Start validates the request (INVALID_ARGUMENT: no robots, an unknown behaviour, a bad
+  // repetition count or damage entry; NOT_FOUND: unknown session; FAILED_PRECONDITION: the
+  // session's sequences are not 15 frames, the catalog's length) and starts the chain;
+  // ALREADY_EXISTS while one runs on the session.  Robots need not be online yet: the chain
+  // waits for them (PAUSED).
+  absl::StatusOr<v1::Chain> Start(const v1::StartChainRequest& request);
+  // Stop asks the chain to stop after the command in flight and waits for it.  NOT_FOUND if the
+  // session never had a chain.
+  absl::StatusOr<v1::Chain> Stop(const std::string& session);
+  absl::StatusOr<v1::Chain> Get(const std::string& session) const;
+  void StopAll();
+
+ private:
+  struct Run;
+  void Execute(Run& run, const std::shared_ptr<Session>& session);
+
+  Sessions& sessions_;
+  Store& store_;
+  RobotRegistry& robots_;
+  mutable std::mutex mu_;
+  std::map<std::string, std::shared_ptr<Run>> runs_;
+};
+
+}  // namespace oldex::server

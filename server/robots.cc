@@ -1,0 +1,167 @@
+#include "server/robots.h"
+
+#include "absl/strings/str_cat.h"
+
+namespace oldex::server {
+
+RobotConnection::RobotConnection(v1::RobotHello hello, std::string peer,
+                                 grpc::ServerContext* context, RobotStream* stream)
+    : hello_(std::move(hello)),
+      peer_(std::move(peer)),
+      connected_unix_ms_(std::chrono::duration_cast<std::chrono::milliseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())
+                             .count()),
+      context_(context),
+      stream_(stream) {
+  for (const std::string& j : hello_.joint_names()) status_.add_joint_names(j);
+}
+
+absl::Status RobotConnection::Send(const v1::ServerCommand& command) {
+  std::lock_guard write(write_mu_);
+  if (closed() || !stream_->Write(command)) {
+    return absl::UnavailableError(absl::StrCat("robot ", hello_.robot_id(), " is offline"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::CommandDone> RobotConnection::Command(v1::ServerCommand command,
+                                                         std::chrono::milliseconds timeout) {
+  std::uint64_t id = 0;
+  {
+    std::lock_guard lock(mu_);
+    id = next_command_++;
+    waiting_[id];
+  }
+  command.set_command_id(id);
+  if (absl::Status s = Send(command); !s.ok()) {
+    std::lock_guard lock(mu_);
+    waiting_.erase(id);
+    return s;
+  }
+  std::unique_lock lock(mu_);
+  const bool answered =
+      cv_.wait_for(lock, timeout, [&] { return closed_ || waiting_[id].has_value(); });
+  std::optional<v1::CommandDone> done = std::move(waiting_[id]);
+  waiting_.erase(id);
+  if (done) {
+    if (!done->error().empty()) {
+      return absl::AbortedError(absl::StrCat("robot ", hello_.robot_id(), ": ", done->error()));
+    }
+    return *std::move(done);
+  }
+  if (!answered) {
+    return absl::DeadlineExceededError(absl::StrCat("robot ", hello_.robot_id(),
+                                                    " did not answer command ", id, " within ",
+                                                    timeout.count(), " ms"));
+  }
+  return absl::UnavailableError(absl::StrCat("robot ", hello_.robot_id(), " went offline"));
+}
+
+void RobotConnection::Done(const v1::CommandDone& done) {
+  std::lock_guard lock(mu_);
+  auto it = waiting_.find(done.command_id());
+  if (it == waiting_.end()) return;  // answered too late, or not ours
+  it->second = done;
+  cv_.notify_all();
+}
+
+void RobotConnection::Observed(const v1::JointSequence& sequence) {
+  std::lock_guard lock(mu_);
+  ++observed_;
+  observations_[sequence.sequence_id()] = sequence;
+  while (observations_.size() > kKeptObservations) observations_.erase(observations_.begin());
+}
+
+void RobotConnection::SetStatus(const v1::RobotStatus& status) {
+  std::lock_guard lock(mu_);
+  status_ = status;
+}
+
+std::optional<v1::JointSequence> RobotConnection::Observation(std::uint64_t sequence_id) const {
+  std::lock_guard lock(mu_);
+  auto it = observations_.find(sequence_id);
+  if (it == observations_.end()) return std::nullopt;
+  return it->second;
+}
+
+void RobotConnection::Close() {
+  {
+    std::lock_guard lock(mu_);
+    if (closed_) return;
+    closed_ = true;
+    cv_.notify_all();
+  }
+  context_->TryCancel();
+}
+
+bool RobotConnection::closed() const {
+  std::lock_guard lock(mu_);
+  return closed_;
+}
+
+v1::Robot RobotConnection::Describe() const {
+  std::lock_guard lock(mu_);
+  v1::Robot r;
+  r.set_robot_id(hello_.robot_id());
+  r.set_session(hello_.session());
+  *r.mutable_joint_names() = status_.joint_names();
+  r.set_virtual_body(hello_.virtual_body());
+  r.set_state(status_.state());
+  r.set_connected_unix_ms(connected_unix_ms_);
+  r.set_observations(observed_);
+  r.set_peer(peer_);
+  r.set_software_version(hello_.software_version());
+  return r;
+}
+
+void RobotRegistry::Add(const std::shared_ptr<RobotConnection>& connection) {
+  std::shared_ptr<RobotConnection> old;
+  {
+    std::lock_guard lock(mu_);
+    auto& slot = by_id_[connection->hello().robot_id()];
+    old = std::move(slot);
+    slot = connection;
+    cv_.notify_all();
+  }
+  if (old) old->Close();
+}
+
+void RobotRegistry::Remove(const std::shared_ptr<RobotConnection>& connection) {
+  connection->Close();
+  std::lock_guard lock(mu_);
+  auto it = by_id_.find(connection->hello().robot_id());
+  if (it != by_id_.end() && it->second == connection) by_id_.erase(it);
+}
+
+std::shared_ptr<RobotConnection> RobotRegistry::Get(const std::string& robot_id) const {
+  std::lock_guard lock(mu_);
+  auto it = by_id_.find(robot_id);
+  return it == by_id_.end() ? nullptr : it->second;
+}
+
+std::shared_ptr<RobotConnection> RobotRegistry::WaitFor(const std::string& robot_id,
+                                                        std::chrono::milliseconds timeout) const {
+  std::unique_lock lock(mu_);
+  cv_.wait_for(lock, timeout, [&] { return by_id_.count(robot_id) > 0; });
+  auto it = by_id_.find(robot_id);
+  return it == by_id_.end() ? nullptr : it->second;
+}
+
+std::vector<v1::Robot> RobotRegistry::List() const {
+  std::lock_guard lock(mu_);
+  std::vector<v1::Robot> out;
+  for (const auto& [id, c] : by_id_) out.push_back(c->Describe());
+  return out;
+}
+
+void RobotRegistry::CloseAll() {
+  std::map<std::string, std::shared_ptr<RobotConnection>> all;
+  {
+    std::lock_guard lock(mu_);
+    all.swap(by_id_);
+    cv_.notify_all();
+  }
+  for (auto& [id, c] : all) c->Close();
+}
+
+}  // namespace oldex::server

@@ -1,0 +1,98 @@
+// robots.h — the robots connected now (RobotLink.Connect), and how the rest of the server talks
+// to them: send a command, wait for its CommandDone.
+//
+// A robot id has at most one live connection: a robot that dials again (its old link died
+// without the server noticing) replaces the old one, which is cancelled.  Commands waiting on
+// a replaced or closed connection fail with UNAVAILABLE, so the caller (the chain) can wait for
+// the robot to come back and send again.
+//
+// Thread safety: all methods may be called from any thread.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <grpcpp/grpcpp.h>
+
+#include "absl/status/statusor.h"
+#include "oldex/v1/admin.pb.h"
+#include "oldex/v1/robot_link.grpc.pb.h"
+
+namespace oldex::server {
+
+using RobotStream = grpc::ServerReaderWriter<v1::ServerCommand, v1::RobotMessage>;
+
+class RobotConnection {
+ public:
+  RobotConnection(v1::RobotHello hello, std::string peer, grpc::ServerContext* context,
+                  RobotStream* stream);
+
+  const v1::RobotHello& hello() const { return hello_; }
+
+  // Send writes one message (serialised with every other writer).  UNAVAILABLE once closed.
+  absl::Status Send(const v1::ServerCommand& command);
+
+  // Command sends `command` with a fresh command id and waits for its CommandDone: DEADLINE_
+  // EXCEEDED after `timeout`, UNAVAILABLE if the connection closes first, ABORTED with the
+  // robot's message if it reports an error.
+  absl::StatusOr<v1::CommandDone> Command(v1::ServerCommand command,
+                                          std::chrono::milliseconds timeout);
+
+  // The link's reader hands over what the robot sent.
+  void Done(const v1::CommandDone& done);
+  void Observed(const v1::JointSequence& sequence);  // trained and acknowledged
+  void SetStatus(const v1::RobotStatus& status);
+
+  // The observation acknowledged under `sequence_id` on this connection, if still held (the
+  // last few are kept for the chain, which turns them into the student's motion plan).
+  std::optional<v1::JointSequence> Observation(std::uint64_t sequence_id) const;
+
+  void Close();  // wakes every waiter; cancels the call
+  bool closed() const;
+  v1::Robot Describe() const;
+
+ private:
+  static constexpr std::size_t kKeptObservations = 64;
+  const v1::RobotHello hello_;
+  const std::string peer_;
+  const std::int64_t connected_unix_ms_;
+  grpc::ServerContext* const context_;
+  RobotStream* const stream_;
+
+  std::mutex write_mu_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  bool closed_ = false;
+  std::uint64_t next_command_ = 1;
+  std::map<std::uint64_t, std::optional<v1::CommandDone>> waiting_;
+  std::map<std::uint64_t, v1::JointSequence> observations_;
+  std::uint64_t observed_ = 0;
+  v1::RobotStatus status_;
+};
+
+class RobotRegistry {
+ public:
+  // Add registers a connection, replacing (and closing) an older one of the same robot id.
+  void Add(const std::shared_ptr<RobotConnection>& connection);
+  // Remove drops `connection` if it is still the robot's current one.
+  void Remove(const std::shared_ptr<RobotConnection>& connection);
+  std::shared_ptr<RobotConnection> Get(const std::string& robot_id) const;  // null if offline
+  // WaitFor returns the robot's connection once it is online, or null after `timeout`.
+  std::shared_ptr<RobotConnection> WaitFor(const std::string& robot_id,
+                                           std::chrono::milliseconds timeout) const;
+  std::vector<v1::Robot> List() const;
+  void CloseAll();
+
+ private:
+  mutable std::mutex mu_;
+  mutable std::condition_variable cv_;
+  std::map<std::string, std::shared_ptr<RobotConnection>> by_id_;
+};
+
+}  // namespace oldex::server
