@@ -50,12 +50,13 @@ echo "== oldex-server on $address (store $out/var/oldex.db)"
 
 "$ctl" create demo
 for r in r1 r2; do
-  build/robotd/oldex-robotd run --virtual --robot-id "$r" --session demo --time-scale "$scale" \
-    2>"$out/$r.log" &
+  build/robotd/oldex-robotd run --virtual --robot-id "$r" --session demo --server "$address" \
+    --time-scale "$scale" 2>"$out/$r.log" &
   pids+=($!)
 done
-for _ in $(seq 100); do
+for i in $(seq 101); do
   [ "$("$ctl" robots -o json | grep -c '"robot_id"')" -ge 2 ] && break
+  [ "$i" -le 100 ] || { echo "the robots did not connect; see $out/r1.log, $out/r2.log" >&2; exit 1; }
   sleep 0.1
 done
 "$ctl" robots
@@ -98,8 +99,8 @@ summary() { tail -n 1 "$1"; }
   cat "$out/contexts.txt"
   echo
   echo "classification of fresh performances (template + Table I noise, repetition 0):"
-  echo "  with elbow, context of {theta2,theta3} ($(ctx "$out/classify.txt")): $(summary "$out/classify.txt")"
-  echo "  without elbow, context of {theta2} ($(ctx "$out/classify-no-elbow.txt")): $(summary "$out/classify-no-elbow.txt")"
+  echo "  with elbow, by configuration {theta2,theta3} (context $(ctx "$out/classify.txt")): $(summary "$out/classify.txt")"
+  echo "  without elbow, by configuration {theta2} (context $(ctx "$out/classify-no-elbow.txt")): $(summary "$out/classify-no-elbow.txt")"
   echo "  with elbow, context 0 (before any drift): $(summary "$out/classify-context0.txt")"
 } >"$out/summary.txt"
 echo

@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 #include <random>
 #include <set>
@@ -25,8 +26,7 @@ namespace {
 constexpr const char* kVersion = "oldex-robotd 0.1.0";
 
 double SteadySeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 class Daemon {
@@ -84,17 +84,16 @@ absl::Status Daemon::Init() {
         });
     if (!emulator_->ok()) return absl::UnavailableError("cannot open a pseudo-terminal");
     serial = emulator_->path();
-    spdlog::info("virtual body: RCB-1 boards {} emulated on {}",
-                 absl::StrJoin(boards, ","), serial);
+    spdlog::info("virtual body: RCB-1 boards {} emulated on {}", absl::StrJoin(boards, ","),
+                 serial);
   }
   auto port = SerialPort::Open(serial, {.dtr_low = config_.dtr_low});
   if (!port.ok()) return port.status();
   driver_ = std::make_unique<rcb1::Rcb1Driver>(*std::move(port));
   for (int board : config_.joints.boards()) {
     if (auto p = driver_->GetPositions(board); !p.ok()) {
-      return absl::UnavailableError(
-          absl::StrCat("RCB-1 board ", board, " on ", serial, " does not answer: ",
-                       p.status().message()));
+      return absl::UnavailableError(absl::StrCat("RCB-1 board ", board, " on ", serial,
+                                                 " does not answer: ", p.status().message()));
     }
   }
   performer_ = std::make_unique<Performer>(*driver_, config_.joints);
@@ -111,8 +110,7 @@ absl::Status Daemon::Init() {
   o.hello.set_software_version(kVersion);
   o.hello.set_virtual_body(config_.virtual_body);
   for (const JointChannel& j : config_.joints.joints()) o.hello.add_joint_names(j.joint);
-  link_ = std::make_unique<LinkClient>(
-      o, [this](const v1::ServerCommand& c) { return Handle(c); });
+  link_ = std::make_unique<LinkClient>(o, [this](const v1::ServerCommand& c) { return Handle(c); });
   link_->SetStatus(Status("ready"));
   return absl::OkStatus();
 }
@@ -130,8 +128,7 @@ absl::StatusOr<v1::JointSequence> Daemon::Perform(const v1::PerformCommand& c) {
   auto plan = api::FromProto(c.motion(), "motion");
   if (!plan.ok()) return plan.status();
   auto body = performer_->Perform(
-      *plan, {.frames_per_second = c.frames_per_second(), .time_scale = config_.time_scale},
-      lost_);
+      *plan, {.frames_per_second = c.frames_per_second(), .time_scale = config_.time_scale}, lost_);
   if (!body.ok()) return body.status();
   body->robot_id = config_.robot_id;
   return api::ToProto(*body);
@@ -158,7 +155,8 @@ absl::StatusOr<std::uint64_t> Daemon::Observe(const v1::ObserveCommand& c) {
     stop = static_cast<double>(n - 1) / fps;
   } else {
     auto first = camera_->Next();
-    if (!first) return absl::UnavailableError(absl::StrCat("camera ", camera_->describe(), " ended"));
+    if (!first)
+      return absl::UnavailableError(absl::StrCat("camera ", camera_->describe(), " ended"));
     start = first->t;
     stop = start + c.duration_s();
     sequencer.Add(first->t, first->image);
@@ -181,8 +179,8 @@ absl::StatusOr<std::uint64_t> Daemon::Observe(const v1::ObserveCommand& c) {
   s.iteration = c.iteration();
   auto ticket = link_->Send(api::ToProto(s));
   if (!ticket.ok()) return ticket.status();
-  spdlog::info("observed {} (iteration {}): joints {}, {} frames seen", c.behavior(),
-               c.iteration(), absl::StrJoin(s.joints, ","), result->frames_seen);
+  spdlog::info("observed {} (iteration {}): joints {}, {} frames seen", c.behavior(), c.iteration(),
+               absl::StrJoin(s.joints, ","), result->frames_seen);
   return link_->WaitAcked(*ticket, std::chrono::seconds(60));
 }
 
@@ -209,8 +207,8 @@ v1::CommandDone Daemon::Handle(const v1::ServerCommand& command) {
   } else if (command.has_damage()) {
     for (const std::string& j : command.damage().lose_joints()) lost_.insert(j);
     spdlog::warn("damaged: lost {}", absl::StrJoin(command.damage().lose_joints(), ","));
-    link_->SetStatus(Status(absl::StrCat("damaged: lost ",
-                                         absl::StrJoin(command.damage().lose_joints(), ","))));
+    link_->SetStatus(
+        Status(absl::StrCat("damaged: lost ", absl::StrJoin(command.damage().lose_joints(), ","))));
   }
   return done;
 }
@@ -232,8 +230,8 @@ absl::Status CheckKeys(const YAML::Node& n, const std::string& where,
   for (const auto& kv : n) {
     const std::string key = kv.first.as<std::string>();
     if (!known.count(key)) {
-      return absl::InvalidArgumentError(absl::StrCat(where, key, ": unknown key (known: ",
-                                                     absl::StrJoin(known, ", "), ")"));
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, key, ": unknown key (known: ", absl::StrJoin(known, ", "), ")"));
     }
   }
   return absl::OkStatus();
@@ -241,9 +239,8 @@ absl::Status CheckKeys(const YAML::Node& n, const std::string& where,
 
 absl::Status ParseConfig(const YAML::Node& root, DaemonConfig& c) {
   if (auto s = CheckKeys(root, "",
-                         {"robot_id", "server", "session", "camera", "serial", "dtr_low",
-                          "virtual", "time_scale", "buffer_limit", "joints", "servo_error",
-                          "render"});
+                         {"robot_id", "server", "session", "camera", "serial", "dtr_low", "virtual",
+                          "time_scale", "buffer_limit", "joints", "servo_error", "render"});
       !s.ok()) {
     return s;
   }
@@ -260,7 +257,8 @@ absl::Status ParseConfig(const YAML::Node& root, DaemonConfig& c) {
     c.joints = *std::move(m);
   }
   if (const YAML::Node e = root["servo_error"]) {
-    if (auto s = CheckKeys(e, "servo_error.", {"scale", "noise", "seed", "sign"}); !s.ok()) return s;
+    if (auto s = CheckKeys(e, "servo_error.", {"scale", "noise", "seed", "sign"}); !s.ok())
+      return s;
     for (auto s : {Read(e, "scale", c.servo_error.scale), Read(e, "noise", c.servo_error.noise),
                    Read(e, "seed", c.servo_error.seed), Read(e, "sign", c.servo_error.sign)}) {
       if (!s.ok()) return absl::InvalidArgumentError(absl::StrCat("servo_error.", s.message()));
@@ -317,6 +315,8 @@ absl::Status RunDaemon(const DaemonConfig& config) {
   daemon.link().Start();
   spdlog::info("robot {} ({} body) serving session {} via {}", config.robot_id,
                config.virtual_body ? "virtual" : "real", config.session, config.server);
+  std::printf("running as %s\n", config.robot_id.c_str());  // the ready line, for scripts
+  std::fflush(stdout);
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
@@ -324,8 +324,8 @@ absl::Status RunDaemon(const DaemonConfig& config) {
   int sig = 0;
   sigwait(&signals, &sig);
   const LinkStats st = daemon.link().stats();
-  spdlog::info("stopping: {} observations acknowledged, {} refused, {} unacknowledged",
-               st.acked, st.rejected, st.unacked);
+  spdlog::info("stopping: {} observations acknowledged, {} refused, {} unacknowledged", st.acked,
+               st.rejected, st.unacked);
   daemon.link().Stop();
   return absl::OkStatus();
 }

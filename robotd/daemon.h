@@ -52,7 +52,8 @@ absl::StatusOr<DaemonConfig> LoadDaemonConfig(const std::string& path);
 absl::Status CheckDaemonConfig(const DaemonConfig& config);
 
 // RunDaemon runs until SIGINT or SIGTERM (which the caller has blocked in every thread);
-// returns non-OK if it cannot start (serial port, camera).
+// returns non-OK if it cannot start (serial port, camera).  Once started it prints
+// "running as ROBOT_ID" on stdout.
 absl::Status RunDaemon(const DaemonConfig& config);
 
 }  // namespace oldex::robotd

@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
+#include <cstdlib>
 
 #include "CLI/CLI.hpp"
 #include "robotd/daemon.h"
@@ -27,7 +28,8 @@ void AddRun(CLI::App& app, int& exit_code) {
       "sequences up; reconnects by itself.  Stops on SIGINT/SIGTERM.  Settings come from "
       "--config (deploy/robotd/robot.yaml documents them); flags win.");
   cmd->add_option("--config", a->config, "robot.yaml")->check(CLI::ExistingFile);
-  cmd->add_option("--server", a->server, "oldex-server address (default 127.0.0.1:50051)");
+  cmd->add_option("--server", a->server,
+                  "oldex-server address (default $OLDEX_SERVER, else 127.0.0.1:50051)");
   cmd->add_option("--robot-id", a->robot_id, "this robot's id, [A-Za-z0-9_.-]{1,64}");
   cmd->add_option("--session", a->session, "the session its observations train");
   cmd->add_option("--camera", a->camera,
@@ -54,6 +56,9 @@ void AddRun(CLI::App& app, int& exit_code) {
         return;
       }
       c = *std::move(loaded);
+    }
+    if (const char* env = std::getenv("OLDEX_SERVER"); env && *env && a->config.empty()) {
+      c.server = env;
     }
     if (!a->server.empty()) c.server = a->server;
     if (!a->robot_id.empty()) c.robot_id = a->robot_id;

@@ -84,14 +84,13 @@ std::optional<v1::JointSequence> RobotConnection::Observation(std::uint64_t sequ
   return it->second;
 }
 
-void RobotConnection::Close() {
+void RobotConnection::Close(bool cancel) {
   {
     std::lock_guard lock(mu_);
-    if (closed_) return;
     closed_ = true;
     cv_.notify_all();
   }
-  context_->TryCancel();
+  if (cancel) context_->TryCancel();
 }
 
 bool RobotConnection::closed() const {
@@ -123,11 +122,11 @@ void RobotRegistry::Add(const std::shared_ptr<RobotConnection>& connection) {
     slot = connection;
     cv_.notify_all();
   }
-  if (old) old->Close();
+  if (old) old->Close(true);
 }
 
 void RobotRegistry::Remove(const std::shared_ptr<RobotConnection>& connection) {
-  connection->Close();
+  connection->Close(false);
   std::lock_guard lock(mu_);
   auto it = by_id_.find(connection->hello().robot_id());
   if (it != by_id_.end() && it->second == connection) by_id_.erase(it);
@@ -161,7 +160,7 @@ void RobotRegistry::CloseAll() {
     all.swap(by_id_);
     cv_.notify_all();
   }
-  for (auto& [id, c] : all) c->Close();
+  for (auto& [id, c] : all) c->Close(true);
 }
 
 }  // namespace oldex::server

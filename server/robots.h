@@ -53,7 +53,9 @@ class RobotConnection {
   // last few are kept for the chain, which turns them into the student's motion plan).
   std::optional<v1::JointSequence> Observation(std::uint64_t sequence_id) const;
 
-  void Close();  // wakes every waiter; cancels the call
+  // Close wakes every waiter; with `cancel` it also cancels the call (a replaced connection,
+  // the server stopping).
+  void Close(bool cancel);
   bool closed() const;
   v1::Robot Describe() const;
 

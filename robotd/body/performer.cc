@@ -43,10 +43,9 @@ absl::StatusOr<behavior::JointSequence> Performer::Perform(const behavior::Joint
   for (const auto& [j, c] : joints) body.joints.push_back(c->joint);
   body.angles.assign(joints.size(), std::vector<double>(frames));
 
-  const double period_s = 1.0 / options.frames_per_second;
-  const auto wall_period = std::chrono::duration<double>(period_s / options.time_scale);
-  auto next = std::chrono::steady_clock::now();
-  for (std::size_t f = 0; f < frames; ++f) {
+  // Command sets frame f's positions, at the slowest speed that makes the largest step within
+  // `seconds`; it returns that step.
+  auto command = [&](std::size_t f, double seconds) -> absl::StatusOr<double> {
     std::map<int, double> largest_step;
     for (const auto& [j, c] : joints) {
       const double target = plan.angles[j][f];
@@ -56,13 +55,33 @@ absl::StatusOr<behavior::JointSequence> Performer::Perform(const behavior::Joint
       largest_step[c->board] = std::max(largest_step[c->board], std::abs(servo - slot));
       slot = static_cast<std::uint8_t>(std::lround(servo));
     }
+    double largest = 0;
     for (const auto& [board, step] : largest_step) {
-      if (auto s = driver_.SetPositions(board, rcb1::SpeedFor(step, period_s), pose[board]);
+      if (auto s = driver_.SetPositions(board, rcb1::SpeedFor(step, seconds), pose[board]);
           !s.ok()) {
         return s;
       }
+      largest = std::max(largest, step);
     }
-    next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(wall_period);
+    return largest;
+  };
+  auto wall = [&](double seconds) {
+    return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(seconds / options.time_scale));
+  };
+  // Get into the first pose at full speed before the performance starts (a teacher starts a
+  // gesture from its first pose; the approach is not part of it).
+  auto approach = command(0, 0);
+  if (!approach.ok()) return approach.status();
+  std::this_thread::sleep_for(wall(*approach * rcb1::SecondsPerDegree(0) + 0.02));
+
+  const double period_s = 1.0 / options.frames_per_second;
+  auto next = std::chrono::steady_clock::now();
+  for (std::size_t f = 0; f < frames; ++f) {
+    if (f > 0) {
+      if (auto s = command(f, period_s); !s.ok()) return s.status();
+    }
+    next += wall(period_s);
     std::this_thread::sleep_until(next);
     std::map<int, rcb1::Positions> held;
     for (int board : map_.boards()) {

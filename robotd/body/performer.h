@@ -5,7 +5,8 @@
 //   Performer p(driver, JointMap::Defaults());
 //   auto body = p.Perform(plan, {.frames_per_second = 15}, /*lost=*/{});
 //
-// Per frame: one FD packet per board used, carrying the mapped joints' servo positions; the
+// First the body gets into the plan's first pose at full speed (not part of the performance).
+// Then per frame: one FD packet per board used, carrying the mapped joints' servo positions; the
 // board's other channels keep what FC reported before the motion (read-modify-write, as the
 // reference advises for undocumented values); the speed code is the slowest whose heuristic
 // moves the frame's largest step within the frame period (rcb1::SpeedFor).  Then it waits out

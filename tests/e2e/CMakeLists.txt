@@ -13,3 +13,9 @@ oldex_test(robotd_e2e_test SOURCES robotd_test.cc LABELS e2e)
 target_compile_definitions(robotd_e2e_test PRIVATE ROBOTD="$<TARGET_FILE:oldex-robotd>")
 target_link_libraries(robotd_e2e_test PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(robotd_e2e_test oldex-robotd)
+oldex_test(chain_e2e_test SOURCES chain_test.cc LABELS e2e)
+target_compile_definitions(chain_e2e_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
+                                                  ROBOTD="$<TARGET_FILE:oldex-robotd>"
+                                                  OLDEXCTL="$<TARGET_FILE:oldexctl>")
+target_link_libraries(chain_e2e_test PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(chain_e2e_test oldex-server oldex-robotd oldexctl)

@@ -40,3 +40,8 @@ oldex_test(oldexctl_server_test SOURCES oldexctl_server_test.cc
 target_compile_definitions(oldexctl_server_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
                                                         OLDEXCTL="$<TARGET_FILE:oldexctl>")
 add_dependencies(oldexctl_server_test oldex-server oldexctl)
+
+oldex_test(oldex_robot_link_test SOURCES robot_link_test.cc
+           DEPS oldex_link oldex_api_convert oldex_behavior LABELS integration)
+target_compile_definitions(oldex_robot_link_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
+add_dependencies(oldex_robot_link_test oldex-server)

@@ -118,15 +118,18 @@ class ChildProcess {
 
 class ServerProcess : public ChildProcess {
  public:
-  // Starts `binary --listen 127.0.0.1:0 --log-level debug args...`.
+  // Starts `binary --listen LISTEN --log-level debug args...`; port 0 picks a free port (a
+  // restart passes the address it had, so that clients find it again).
   ServerProcess(const std::string& binary, std::vector<std::string> args,
-                std::chrono::seconds timeout = std::chrono::seconds(30))
-      : ChildProcess(Argv(binary, std::move(args)), "listening on ", timeout) {}
+                std::chrono::seconds timeout = std::chrono::seconds(30),
+                const std::string& listen = "127.0.0.1:0")
+      : ChildProcess(Argv(binary, listen, std::move(args)), "listening on ", timeout) {}
   const std::string& address() const { return ready_line(); }
 
  private:
-  static std::vector<std::string> Argv(const std::string& binary, std::vector<std::string> args) {
-    std::vector<std::string> v = {binary, "--listen", "127.0.0.1:0", "--log-level", "debug"};
+  static std::vector<std::string> Argv(const std::string& binary, const std::string& listen,
+                                       std::vector<std::string> args) {
+    std::vector<std::string> v = {binary, "--listen", listen, "--log-level", "debug"};
     v.insert(v.end(), args.begin(), args.end());
     return v;
   }

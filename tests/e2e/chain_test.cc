@@ -1,0 +1,151 @@
+// The telephone game end to end, as a user runs it: the real oldex-server, two real
+// oldex-robotd processes with virtual bodies (RCB-1 emulators on ptys, virtual cameras), and
+// oldexctl.  A short chain (8 repetitions, 3 behaviours, r2 loses its elbow at repetition 4):
+// the configuration event comes at iteration 4, each configuration has its contexts, the trees
+// come out of oldexctl, classification picks each configuration's context, and a robot killed
+// mid-chain pauses it until it is back.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "tests/testing/run_command.h"
+#include "tests/testing/server_process.h"
+
+namespace oldex {
+namespace {
+
+using nlohmann::json;
+
+class Chain : public testing::ScratchDir {
+ protected:
+  void SetUp() override {
+    ScratchDir::SetUp();
+    server_ = std::make_unique<testing::ServerProcess>(
+        OLDEX_SERVER, std::vector<std::string>{"--data-dir", (dir_ / "var").string()});
+    ASSERT_TRUE(server_->started()) << server_->log();
+    ASSERT_EQ(Ctl("create game").exit_code, 0);
+    for (const char* r : {"r1", "r2"}) robots_[r] = Robot(r);
+  }
+  std::unique_ptr<testing::ChildProcess> Robot(const std::string& id) {
+    auto p = std::make_unique<testing::ChildProcess>(
+        std::vector<std::string>{ROBOTD, "run", "--virtual", "--robot-id", id, "--session", "game",
+                                 "--server", server_->address(), "--time-scale", "25"},
+        "running as ");
+    EXPECT_TRUE(p->started()) << p->log();
+    return p;
+  }
+  testing::CommandResult Ctl(const std::string& args) {
+    return testing::RunCommand(std::string(OLDEXCTL) + " " + args + " --server " +
+                               server_->address() + " 2>&1");
+  }
+  json CtlJson(const std::string& args) {
+    const auto r = Ctl(args + " -o json");
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+    return json::parse(r.out, nullptr, false);
+  }
+  // WaitChain polls the chain's status until `done` says so (or 60 s pass).
+  template <typename Done>
+  json WaitChain(Done done) {
+    json c;
+    for (int i = 0; i < 600; ++i) {
+      c = CtlJson("chain status game");
+      if (done(c)) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return c;
+  }
+  void WaitRobots(std::size_t n) {
+    for (int i = 0; i < 100; ++i) {
+      if (CtlJson("robots")["robots"].size() == n) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    FAIL() << "robots did not connect";
+  }
+
+  std::unique_ptr<testing::ServerProcess> server_;
+  std::map<std::string, std::unique_ptr<testing::ChildProcess>> robots_;
+};
+
+TEST_F(Chain, TwoVirtualRobotsPlayTheGameAndOldexSeesTheElbowGo) {
+  WaitRobots(2);
+  auto started =
+      Ctl("chain start game --robots r1,r2 --repetitions 8 --behaviors waving,cheer,exercise "
+          "--damage r2:theta3@4");
+  ASSERT_EQ(started.exit_code, 0) << started.out;
+  // Kill r2 (-9) once two repetitions are done: the chain pauses, naming it.
+  WaitChain([](const json& c) { return c.value("done", json::array()).size() >= 2; });
+  robots_["r2"]->Kill(SIGKILL);
+  json paused = WaitChain([](const json& c) { return c["state"] == "CHAIN_STATE_PAUSED"; });
+  ASSERT_EQ(paused["state"], "CHAIN_STATE_PAUSED") << paused.dump();
+  EXPECT_NE(paused["message"].get<std::string>().find("robot r2 is offline"), std::string::npos);
+  robots_["r2"] = Robot("r2");  // back: the chain resumes
+  json done = WaitChain([](const json& c) {
+    return c["state"] != "CHAIN_STATE_RUNNING" && c["state"] != "CHAIN_STATE_PAUSED";
+  });
+  ASSERT_EQ(done["state"], "CHAIN_STATE_DONE") << done.dump();
+  ASSERT_EQ(done["done"].size(), 8u);
+  // The error of the game grows: the last repetition is further from the catalog than the
+  // first, and from repetition 4 on the observations have no elbow.
+  EXPECT_GT(done["done"][7]["mean_abs_error_deg"].get<double>(),
+            done["done"][0]["mean_abs_error_deg"].get<double>());
+  EXPECT_EQ(done["done"][3]["joint_names"], json::array({"theta2"}));
+  EXPECT_EQ(done["done"][2]["joint_names"], json::array({"theta2", "theta3"}));
+
+  // The configuration event at iteration 4 (the session started with this chain).
+  const auto events = Ctl("events game -o json");
+  ASSERT_EQ(events.exit_code, 0) << events.out;
+  int configuration_at = -1;
+  std::istringstream lines(events.out);
+  for (std::string line; std::getline(lines, line);) {
+    const json e = json::parse(line)["context"];
+    if (e["kind"] == "EVENT_KIND_CONFIGURATION") {
+      configuration_at = e["iteration"];
+      EXPECT_EQ(e["removed_attributes"].size(), 15u);
+    }
+  }
+  EXPECT_EQ(configuration_at, 4);
+
+  // At least one context per configuration, each with a tree oldexctl can draw.
+  const json contexts = CtlJson("contexts game")["contexts"];
+  std::map<std::string, int> last_of;  // configuration -> its latest context
+  for (const json& c : contexts) {
+    std::string conf;
+    for (const auto& j : c["configuration"]) conf += j.get<std::string>() + ",";
+    last_of[conf] = c.value("id", 0);
+    const auto dot = Ctl("tree game " + std::to_string(c.value("id", 0)) + " --format dot");
+    ASSERT_EQ(dot.exit_code, 0) << dot.out;
+    EXPECT_NE(dot.out.find("digraph"), std::string::npos);
+  }
+  ASSERT_EQ(last_of.size(), 2u) << contexts.dump();
+  ASSERT_TRUE(last_of.count("theta2,theta3,"));
+  ASSERT_TRUE(last_of.count("theta2,"));
+
+  // Classification on each configuration uses that configuration's context.
+  ASSERT_EQ(testing::RunCommand(std::string(OLDEXCTL) +
+                                " simulate --repetitions 1 --instances 1 "
+                                "--behaviors waving,cheer,exercise --out " +
+                                (dir_ / "fresh.csv").string())
+                .exit_code,
+            0);
+  ASSERT_EQ(testing::RunCommand("cut -d, -f1-19 " + (dir_ / "fresh.csv").string() + " > " +
+                                (dir_ / "no-elbow.csv").string())
+                .exit_code,
+            0);
+  for (auto [file, conf] :
+       {std::pair{"fresh.csv", "theta2,theta3,"}, std::pair{"no-elbow.csv", "theta2,"}}) {
+    const auto r = Ctl("classify game " + (dir_ / file).string() + " -o json");
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    std::istringstream rows(r.out);
+    int n = 0;
+    for (std::string line; std::getline(rows, line); ++n) {
+      EXPECT_EQ(json::parse(line)["result"].value("context", 0), last_of[conf]) << line;
+    }
+    EXPECT_EQ(n, 3);
+  }
+  EXPECT_EQ(Ctl("chain status nope").exit_code, 1);
+}
+
+}  // namespace
+}  // namespace oldex
