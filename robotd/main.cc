@@ -17,7 +17,7 @@ namespace {
 void AddRun(CLI::App& app, int& exit_code) {
   struct Args {
     std::string config, server, robot_id, session, camera, serial, log_level = "info";
-    bool virtual_body = false;
+    bool virtual_body = false, check_config = false;
     double time_scale = 0;
   };
   auto a = std::make_shared<Args>();
@@ -41,6 +41,8 @@ void AddRun(CLI::App& app, int& exit_code) {
   cmd->add_option("--time-scale", a->time_scale,
                   "virtual bodies: run this many times faster than real time")
       ->check(CLI::Range(0.001, 1000.0));
+  cmd->add_flag("--check-config", a->check_config,
+                "check the settings (file and flags) and exit: 0 if they are valid");
   cmd->add_option("--log-level", a->log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
@@ -70,6 +72,12 @@ void AddRun(CLI::App& app, int& exit_code) {
     if (auto s = oldex::robotd::CheckDaemonConfig(c); !s.ok()) {
       std::fprintf(stderr, "oldex-robotd run: %s\n", std::string(s.message()).c_str());
       exit_code = 2;
+      return;
+    }
+    if (a->check_config) {
+      std::printf("settings valid: robot %s, session %s, server %s, %s body, %zu joints\n",
+                  c.robot_id.c_str(), c.session.c_str(), c.server.c_str(),
+                  c.virtual_body ? "virtual" : "real", c.joints.joints().size());
       return;
     }
     if (auto s = oldex::robotd::RunDaemon(c); !s.ok()) {

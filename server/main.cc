@@ -212,6 +212,9 @@ int main(int argc, char** argv) {
                  "settings file, oldex.v1.ServerConfig in protobuf text format "
                  "(proto/oldex/v1/server_config.proto); command-line flags win")
       ->check(CLI::ExistingFile);
+  bool check_config = false;
+  app.add_flag("--check-config", check_config,
+               "check the settings (file and flags) and exit: 0 if they are valid");
   app.set_version_flag("--version", "oldex-server 0.1.0");
   CLI11_PARSE(app, argc, argv);
   if (!config.empty()) {
@@ -229,6 +232,12 @@ int main(int argc, char** argv) {
                  "error, critical, off\n",
                  f.log_level.c_str());
     return 2;
+  }
+  if (check_config) {
+    std::printf("settings valid: listen %s, data dir %s, metrics %s, log level %s\n",
+                f.listen.c_str(), f.data_dir.c_str(),
+                f.metrics_listen.empty() ? "off" : f.metrics_listen.c_str(), f.log_level.c_str());
+    return 0;
   }
 
   auto logger = spdlog::stderr_color_mt("oldex-server");

@@ -19,3 +19,6 @@ target_compile_definitions(chain_e2e_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:ol
                                                   OLDEXCTL="$<TARGET_FILE:oldexctl>")
 target_link_libraries(chain_e2e_test PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(chain_e2e_test oldex-server oldex-robotd oldexctl)
+# deploy/: example configs parse, systemd units and Kubernetes manifests have what they need.
+add_test(NAME deploy_check COMMAND ${PROJECT_SOURCE_DIR}/deploy/check.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(deploy_check PROPERTIES LABELS e2e)
