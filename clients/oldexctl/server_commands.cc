@@ -80,6 +80,7 @@ std::string Json(const google::protobuf::Message& m) {
   google::protobuf::util::JsonPrintOptions o;
   o.add_whitespace = true;
   o.preserve_proto_field_names = true;
+  o.always_print_primitive_fields = true;  // a stable shape for scripts
   (void)google::protobuf::util::MessageToJsonString(m, &out, o);
   return out;
 }
@@ -474,6 +475,7 @@ void AddServerCommands(CLI::App& app) {
         if (c->output == "json") {
           google::protobuf::util::JsonPrintOptions o;
           o.preserve_proto_field_names = true;
+          o.always_print_primitive_fields = true;  // a stable shape for scripts
           std::string line;
           (void)google::protobuf::util::MessageToJsonString(e, &line, o);
           std::printf("%s\n", line.c_str());
@@ -623,6 +625,7 @@ void AddServerCommands(CLI::App& app) {
         if (c->output == "json") {
           google::protobuf::util::JsonPrintOptions o;
           o.preserve_proto_field_names = true;
+          o.always_print_primitive_fields = true;  // a stable shape for scripts
           std::string line;
           (void)google::protobuf::util::MessageToJsonString(r, &line, o);
           std::printf("{\"sequence\": \"%s\", \"expected\": \"%s\", \"result\": %s}\n",

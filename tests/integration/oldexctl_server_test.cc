@@ -2,6 +2,8 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
+#include <thread>
+
 #include "nlohmann/json.hpp"
 #include "oldex/v1/learner.grpc.pb.h"
 #include "tests/testing/paper_requests.h"
@@ -126,6 +128,93 @@ TEST_F(OldexctlServer, ExportImportDeleteAndErrors) {
   EXPECT_NE(r.out.find("cannot reach oldex-server at 127.0.0.1:1"), std::string::npos) << r.out;
   r = Run("contexts");
   EXPECT_EQ(r.exit_code, 2) << r.out;  // SESSION is required
+}
+
+TEST_F(OldexctlServer, CreateAndClassifyFromCsvAndJson) {
+  auto r = Run("create fixed --joints theta2,theta3 --frames 15");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("created fixed: 15 frames per sequence, joints theta2,theta3"),
+            std::string::npos)
+      << r.out;
+  r = Run("create fixed");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("already"), std::string::npos) << r.out;
+
+  // `arm` learned waving and cheer; fresh performances of them, as simulate writes them.
+  const std::string csv = (dir_ / "fresh.csv").string();
+  ASSERT_EQ(testing::RunCommand(std::string(OLDEXCTL) +
+                                " simulate --repetitions 1 --instances 2 --behaviors waving,cheer "
+                                "--out " +
+                                csv)
+                .exit_code,
+            0);
+  r = Run("classify arm " + csv);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("SEQUENCE"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("of 4 as expected"), std::string::npos) << r.out;
+  r = Run("classify arm " + csv + " -o json --context 0");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  std::istringstream rows(r.out);
+  int n = 0;
+  for (std::string line; std::getline(rows, line); ++n) {
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_EQ(j["result"].value("context", -1), 0) << line;
+    EXPECT_TRUE(j["expected"] == "waving" || j["expected"] == "cheer") << line;
+    EXPECT_FALSE(j["result"]["path"].empty()) << line;
+  }
+  EXPECT_EQ(n, 4);
+  // One JointSequence as JSON.
+  const auto one = Write("one.json", R"({"joint_names": ["theta2"], "frames": [)" + [] {
+    std::string f;
+    for (int i = 0; i < 15; ++i) f += std::string(i ? "," : "") + R"({"positions_deg": [40]})";
+    return f;
+  }() + "]}");
+  r = Run("classify arm " + one.string());
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  // Errors: a file without joint columns (usage, 2); a sequence of the wrong length (refused, 1,
+  // naming the file's line).
+  r = Run("classify arm " + Write("bad.csv", "a,b\n1,2\n").string());
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("no <joint>_<NN> columns"), std::string::npos) << r.out;
+  r = Run("classify arm " + Write("short.csv", "theta2_01,theta2_02\n1,2\n").string());
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("short.csv:2: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("2 frames; the session expects 15"), std::string::npos) << r.out;
+}
+
+TEST_F(OldexctlServer, RobotsAndChainCommands) {
+  auto r = Run("robots");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("ROBOT"), std::string::npos) << r.out;
+  r = Run("robots -o json");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_TRUE(nlohmann::json::parse(r.out).is_object()) << r.out;
+  r = Run("chain status arm");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("no chain has run on session 'arm'"), std::string::npos) << r.out;
+  r = Run("chain start arm --robots r1 --behaviors dance");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("'dance' is not in the catalog"), std::string::npos) << r.out;
+  r = Run("chain start arm --robots r1 --damage r1-theta3");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("ROBOT:JOINT@REPETITION"), std::string::npos) << r.out;
+  r = Run("chain start arm --robots r1 --damage r9:theta3@2");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("robot 'r9' is not in the chain"), std::string::npos) << r.out;
+  // A chain with its robot offline waits for it, paused; stop ends it.
+  r = Run("chain start arm --robots r1 --repetitions 2 -o json");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["spec"]["behaviors"].size(), 9u);
+  for (int i = 0; i < 50 && Run("chain status arm").out.find("paused") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  r = Run("chain status arm");
+  EXPECT_NE(r.out.find("paused: robot r1 is offline"), std::string::npos) << r.out;
+  EXPECT_EQ(Run("chain start arm --robots r1").exit_code, 1);  // one at a time
+  r = Run("chain stop arm");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("stopped"), std::string::npos) << r.out;
+  EXPECT_EQ(Run("chain --help").exit_code, 0);
 }
 
 }  // namespace
