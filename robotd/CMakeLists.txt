@@ -10,11 +10,11 @@ oldex_library(oldex_motion SOURCES motion/track.cc motion/sequencer.cc
 oldex_library(oldex_camera SOURCES camera/frame_source.cc
               DEPS oldex_sim oldex_behavior opencv_imgcodecs opencv_videoio opencv_imgproc
                    spdlog::spdlog)
-oldex_library(oldex_body SOURCES body/joint_map.cc body/performer.cc
+oldex_library(oldex_body SOURCES body/joint_map.cc body/performer.cc body/hth_motion.cc
               DEPS oldex_rcb1 oldex_behavior yaml-cpp spdlog::spdlog)
 oldex_library(oldex_link SOURCES link/link_client.cc DEPS oldex_api_proto spdlog::spdlog)
 oldex_library(oldex_robotd SOURCES daemon.cc
               DEPS oldex_body oldex_camera oldex_motion oldex_link oldex_api_convert)
 oldex_executable(oldex-robotd SOURCES main.cc offline_commands.cc
-                 DEPS oldex_robotd oldex_vision oldex_rcb1 oldex_kinematics oldex_sim
+                 DEPS oldex_robotd oldex_motion oldex_body oldex_vision oldex_rcb1 oldex_kinematics oldex_sim
                       opencv_imgcodecs opencv_videoio CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -47,7 +47,6 @@ void AddRun(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
   cmd->callback([a, &exit_code] {
-    spdlog::set_default_logger(spdlog::stderr_color_mt("oldex-robotd"));
     spdlog::set_level(spdlog::level::from_str(a->log_level));
     oldex::robotd::DaemonConfig c;
     if (!a->config.empty()) {
@@ -97,6 +96,9 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  // Logs go to stderr: stdout carries the subcommands' results (JSON lines, ready lines).
+  spdlog::set_default_logger(spdlog::stderr_color_mt("oldex-robotd"));
 
   CLI::App app{
       "oldex-robotd: the robot side of oldex — sticker landmarks from camera frames, joint "

@@ -9,11 +9,19 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <google/protobuf/util/json_util.h>
+
+#include <fstream>
+#include <iostream>
+
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
+#include "common/api/sequence_proto.h"
 #include "common/kinematics/arm.h"
 #include "common/sim/virtual_robot.h"
 #include "nlohmann/json.hpp"
+#include "robotd/body/hth_motion.h"
+#include "robotd/motion/sequencer.h"
 #include "robotd/serial/rcb1_driver.h"
 #include "robotd/serial/rcb1_emulator.h"
 #include "robotd/vision/landmarks.h"
@@ -87,6 +95,75 @@ void AddDetect(CLI::App& app) {
         std::fprintf(stderr, "oldex-robotd: %s: %d unreadable frames skipped\n", in.c_str(),
                      skipped);
     }
+  });
+}
+
+void AddAngles(CLI::App& app) {
+  struct Args {
+    std::vector<std::string> inputs;
+    double fps = 30;
+    int frames = 15;
+    std::string label;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "angles",
+      "Landmarks to a joint sequence: reads `detect`'s JSON lines (files or stdin), takes the "
+      "right arm's angles per frame, repairs gaps and impossible jumps, resamples to --frames "
+      "and prints one oldex.v1.JointSequence as JSON (what `oldexctl classify` reads).");
+  cmd->add_option("INPUT", a->inputs, "JSON-lines files from detect (default: stdin)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--fps", a->fps, "the frames' rate (line k is at k / fps seconds)")
+      ->check(CLI::Range(0.1, 10000.0))
+      ->capture_default_str();
+  cmd->add_option("--frames", a->frames, "frames of the sequence")
+      ->check(CLI::Range(2, 1000))
+      ->capture_default_str();
+  cmd->add_option("--label", a->label, "the behaviour's name, if known");
+  cmd->footer(
+      "Example:\n  oldex-robotd detect frames/*.png | oldex-robotd angles --fps 15 --label "
+      "waving > seq.json");
+  cmd->callback([a] {
+    const LandmarkDetector detector(PaperLandmarks(640, 480));
+    Sequencer seq(detector);
+    int k = 0;
+    auto read = [&](std::istream& in, const std::string& name) {
+      std::string line;
+      for (int n = 1; std::getline(in, line); ++n) {
+        if (line.empty()) continue;
+        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+        if (j.is_discarded() || !j.contains("landmarks")) {
+          Fail(absl::StrFormat("%s:%d: not a line of `oldex-robotd detect`", name, n), 2);
+        }
+        std::vector<std::optional<cv::Point2d>> centres;
+        for (const LandmarkSpec& spec : detector.specs()) {
+          const auto& c = j["landmarks"].value(spec.name, nlohmann::json());
+          if (c.is_array() && c.size() == 2) {
+            centres.push_back(cv::Point2d(c[0].get<double>(), c[1].get<double>()));
+          } else {
+            centres.push_back(std::nullopt);
+          }
+        }
+        seq.AddCentres(k++ / a->fps, centres);
+      }
+    };
+    if (a->inputs.empty()) read(std::cin, "stdin");
+    for (const std::string& f : a->inputs) {
+      std::ifstream in(f);
+      read(in, f);
+    }
+    auto r = seq.Finish(0, (k - 1) / a->fps, a->frames);
+    if (!r.ok()) Fail(std::string(r.status().message()));
+    for (const auto& [joint, st] : r->repairs) {
+      std::fprintf(stderr, "%s: %d missing and %d too-fast samples repaired, %d unrepairable\n",
+                   joint.c_str(), st.indeterminable, st.too_fast, st.unrepairable);
+    }
+    r->sequence.label = a->label;
+    std::string out;
+    google::protobuf::util::JsonPrintOptions o;
+    o.preserve_proto_field_names = true;
+    (void)google::protobuf::util::MessageToJsonString(api::ToProto(r->sequence), &out, o);
+    std::printf("%s\n", out.c_str());
   });
 }
 
@@ -221,6 +298,33 @@ void AddServo(CLI::App& app) {
       Fail(std::string(s.message()));
     }
   });
+  auto csv = std::make_shared<std::string>();
+  auto store = std::make_shared<int>(-1);
+  CLI::App* play_csv = cmd->add_subcommand(
+      "play-csv",
+      "play a HeartToHeart CSV motion (positions relative to each board's home) on boards 0 "
+      "and 1, or --store it as motion N");
+  play_csv->add_option("FILE", *csv, "HeartToHeart CSV export")
+      ->required()
+      ->check(CLI::ExistingFile);
+  play_csv->add_option("--store", *store, "write it to the boards as motion N (0..39) instead")
+      ->check(CLI::Range(0, 39));
+  play_csv->callback([=] {
+    auto poses = ReadHthCsv(*csv);
+    if (!poses.ok()) Fail(std::string(poses.status().message()), 2);
+    auto d = driver();
+    KhrHome home;
+    for (int board : {0, 1}) {
+      auto h = d.GetHome(board);
+      if (!h.ok()) Fail(std::string(h.status().message()));
+      home[static_cast<std::size_t>(board)] = *h;
+    }
+    const absl::Status s =
+        *store >= 0 ? StoreHth(d, *poses, home, *store) : PlayHth(d, *poses, home);
+    if (!s.ok()) Fail(std::string(s.message()));
+    std::printf("%s %zu poses%s\n", *store >= 0 ? "stored" : "played", poses->size(),
+                *store >= 0 ? absl::StrFormat(" as motion %d", *store).c_str() : "");
+  });
   CLI::App* play = cmd->add_subcommand("play", "play stored motion N on boards 0 and 1");
   play->add_option("N", a->motion, "motion 0..39")->required()->check(CLI::Range(0, 39));
   play->callback([=] {
@@ -233,6 +337,7 @@ void AddServo(CLI::App& app) {
 
 void AddOfflineCommands(CLI::App& app) {
   AddDetect(app);
+  AddAngles(app);
   AddRender(app);
   AddEmulator(app);
   AddServo(app);

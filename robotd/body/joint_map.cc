@@ -34,14 +34,16 @@ absl::StatusOr<JointMap> JointMap::FromYaml(const YAML::Node& joints) {
     const YAML::Node& n = kv.second;
     auto where = [&](const char* field) { return absl::StrCat("joints.", j.joint, ".", field); };
     try {
-      if (!n.IsMap()) return absl::InvalidArgumentError(absl::StrCat("joints.", j.joint, ": a mapping"));
+      if (!n.IsMap())
+        return absl::InvalidArgumentError(absl::StrCat("joints.", j.joint, ": a mapping"));
       for (const auto& f : n) {
         const std::string key = f.first.as<std::string>();
         if (key != "board" && key != "channel" && key != "sign" && key != "offset" &&
             key != "min" && key != "max") {
           return absl::InvalidArgumentError(
-              absl::StrCat(where(key.c_str()), ": unknown field (board, channel, sign, offset, "
-                                               "min, max)"));
+              absl::StrCat(where(key.c_str()),
+                           ": unknown field (board, channel, sign, offset, "
+                           "min, max)"));
         }
       }
       if (!n["board"] || !n["channel"]) {
@@ -68,9 +70,9 @@ absl::StatusOr<JointMap> JointMap::FromYaml(const YAML::Node& joints) {
       return absl::InvalidArgumentError(absl::StrCat(where("sign"), " is ", j.sign, "; 1 or -1"));
     }
     if (!(0 <= j.min_deg && j.min_deg <= j.max_deg && j.max_deg <= 180)) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("joints.", j.joint, ": limits ", j.min_deg, "..", j.max_deg,
-                       " are not within 0..180 with min <= max"));
+      return absl::InvalidArgumentError(absl::StrCat("joints.", j.joint, ": limits ", j.min_deg,
+                                                     "..", j.max_deg,
+                                                     " are not within 0..180 with min <= max"));
     }
     if (!used.insert({j.board, j.channel}).second) {
       return absl::InvalidArgumentError(absl::StrCat("joints.", j.joint, ": board ", j.board,

@@ -7,8 +7,9 @@
 
 namespace oldex::robotd {
 
-void Sequencer::Add(double t, const cv::Mat& frame) {
-  const auto found = detector_.Detect(frame);
+void Sequencer::Add(double t, const cv::Mat& frame) { AddCentres(t, detector_.Detect(frame)); }
+
+void Sequencer::AddCentres(double t, const std::vector<std::optional<cv::Point2d>>& found) {
   auto at = [&](int i) -> std::optional<Eigen::Vector2d> {
     const auto& c = found[static_cast<std::size_t>(i)];
     if (!c) return std::nullopt;

@@ -42,7 +42,10 @@ class Sequencer {
                      RepairOptions repair = {})
       : detector_(detector), arm_(arm), repair_(repair) {}
 
+  // Add detects the frame's landmarks and adds them; AddCentres adds centres found elsewhere
+  // (one per detector spec, in its order; nullopt = missing), e.g. `oldex-robotd detect`'s.
   void Add(double t, const cv::Mat& frame);
+  void AddCentres(double t, const std::vector<std::optional<cv::Point2d>>& centres);
 
   // Finish: FAILED_PRECONDITION when no frame was added or no joint was seen; INVALID_ARGUMENT
   // for frames < 2 or stop <= start.
