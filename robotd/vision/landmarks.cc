@@ -1,6 +1,10 @@
 #include "robotd/vision/landmarks.h"
 
+#include <algorithm>
 #include <opencv2/imgproc.hpp>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "common/sim/virtual_robot.h"
 
@@ -61,14 +65,54 @@ LandmarkDetector::LandmarkDetector(std::vector<LandmarkSpec> specs, DetectorOpti
                                         static_cast<std::uint8_t>((((q >> 10) & 31) << 3) | 4));
   }
   cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
+  int spread = 255;
   for (int q = 0; q < (1 << 15); ++q) {
     const cv::Vec3b v = hsv.at<cv::Vec3b>(0, q);
     for (std::size_t c = 0; c < colours.size(); ++c) {
       if (InRange(v, colours[c].first, colours[c].second))
         lut_[q] |= static_cast<std::uint8_t>(1 << c);
     }
+    if (lut_[q]) {
+      // The least (max − min) channel spread of any BGR value in this cell.
+      const int b = q & 31, g = (q >> 5) & 31, r = (q >> 10) & 31;
+      const int hi = std::max({b, g, r}), lo = std::min({b, g, r});
+      spread = std::min(spread, std::max(0, 8 * (hi - lo) - 7));
+    }
   }
+  min_spread_ = spread;
 }
+
+namespace {
+
+// QuietBlock: true when none of the 16 pixels at p (48 bytes, BGR) can match any colour: no
+// two bytes one or two apart differ by min_spread or more.  Every pixel's max − min channel
+// spread is such a difference, so a pixel that matches (spread >= min_spread, the least
+// spread of any matching cell) always fails the test; pairs across pixel boundaries only make
+// it fail more often.  Exact: it only decides what may be skipped.
+inline bool QuietBlock(const std::uint8_t* p, int min_spread) {
+#ifdef __SSE2__
+  if (min_spread <= 0) return false;
+  const __m128i below = _mm_set1_epi8(static_cast<char>(min_spread - 1));
+  const __m128i zero = _mm_setzero_si128();
+  __m128i loud = zero;
+  for (int k = 0; k < 48; k += 16) {
+    const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + k));
+    for (int shift : {1, 2}) {
+      // p + k + shift + 15 <= p + 49: the caller leaves two bytes of slack after the block.
+      const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + k + shift));
+      const __m128i diff = _mm_or_si128(_mm_subs_epu8(a, b), _mm_subs_epu8(b, a));
+      loud = _mm_or_si128(loud, _mm_subs_epu8(diff, below));
+    }
+  }
+  return _mm_movemask_epi8(_mm_cmpeq_epi8(loud, zero)) == 0xFFFF;
+#else
+  (void)p;
+  (void)min_spread;
+  return false;
+#endif
+}
+
+}  // namespace
 
 std::vector<std::optional<cv::Point2d>> LandmarkDetector::Detect(const cv::Mat& frame) const {
   CV_Assert(frame.type() == CV_8UC3);
@@ -81,18 +125,29 @@ std::vector<std::optional<cv::Point2d>> LandmarkDetector::Detect(const cv::Mat& 
   std::vector<int> count(n, 0);
   const int step = std::max(1, options_.coarse_step);
   const std::uint8_t* lut = lut_.data();
+  auto visit = [&](int x, int y, const std::uint8_t* p) {
+    const std::uint8_t bits = lut[Quantise(p)];
+    if (!bits) return;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!(bits & (1 << colour_of_[i])) || !regions[i].contains({x, y})) continue;
+      sx[i] += x;
+      sy[i] += y;
+      ++count[i];
+    }
+  };
   for (int y = 0; y < frame.rows; y += step) {
-    const std::uint8_t* p = frame.ptr<std::uint8_t>(y);
-    for (int x = 0; x < frame.cols; x += step, p += 3 * step) {
-      const std::uint8_t bits = lut[Quantise(p)];
-      if (!bits) continue;
-      for (std::size_t i = 0; i < n; ++i) {
-        if (!(bits & (1 << colour_of_[i])) || !regions[i].contains({x, y})) continue;
-        sx[i] += x;
-        sy[i] += y;
-        ++count[i];
+    const std::uint8_t* row = frame.ptr<std::uint8_t>(y);
+    int x = 0;
+    if (step == 1) {
+      // Blocks of 16 pixels that cannot hold a sticker pixel are skipped whole.  The last
+      // block of a row stops 2 pixels short so the shifted loads stay within the row.
+      for (; x + 18 <= frame.cols; x += 16) {
+        const std::uint8_t* p = row + 3 * x;
+        if (QuietBlock(p, min_spread_)) continue;
+        for (int k = 0; k < 16; ++k) visit(x + k, y, p + 3 * k);
       }
     }
+    for (; x < frame.cols; x += step) visit(x, y, row + 3 * x);
   }
   // Pass 2: the trimmed mean, over each landmark's ±trim window only.
   std::vector<std::optional<cv::Point2d>> out(n);

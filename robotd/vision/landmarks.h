@@ -8,6 +8,9 @@
 // Speed: the colour test is a lookup table over 15-bit BGR (5 bits per channel, the HSV ranges
 // evaluated once per table cell), and one coarse pass over the image accumulates every
 // landmark's sums; the trim pass reads only each landmark's ±trim window, at full resolution.
+// Blocks of 16 pixels too unsaturated for any colour (a SIMD test of neighbouring bytes' spread
+// against the least spread of any matching table cell) are skipped without lookups; the result
+// is the same as looking every pixel up.
 //
 //   LandmarkDetector d(PaperLandmarks(640, 480));
 //   std::vector<std::optional<cv::Point2d>> centres = d.Detect(frame);
@@ -58,6 +61,9 @@ class LandmarkDetector {
   // lut_[q] is a bit set of the colours (distinct HSV ranges) a quantised BGR value matches.
   std::vector<std::uint8_t> lut_;
   std::vector<int> colour_of_;  // spec -> colour bit
+  // The least channel spread (max − min) of any BGR value that matches a colour: blocks of
+  // pixels whose neighbouring bytes all differ by less are skipped without a lookup.
+  int min_spread_ = 0;
 };
 
 }  // namespace oldex::robotd

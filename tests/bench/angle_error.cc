@@ -44,9 +44,8 @@ int main(int argc, char** argv) {
         ++missing;
         continue;
       }
-      const auto arm = kinematics::ArmFromLandmarks({found[3]->x, found[3]->y},
-                                                    {found[4]->x, found[4]->y},
-                                                    {found[5]->x, found[5]->y});
+      const auto arm = kinematics::ArmFromLandmarks(
+          {found[3]->x, found[3]->y}, {found[4]->x, found[4]->y}, {found[5]->x, found[5]->y});
       if (!arm) {
         ++missing;
         continue;

@@ -33,7 +33,8 @@ std::string Clip() {
     cv::VideoWriter w(p, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30, {640, 480});
     const auto& b = behavior::PaperBehaviors()[0];
     for (int i = 0; i < 60; ++i) {
-      const sim::VirtualRobot robot({.noise_sigma = 4, .blur = 3, .seed = static_cast<unsigned>(i)});
+      const sim::VirtualRobot robot(
+          {.noise_sigma = 4, .blur = 3, .seed = static_cast<unsigned>(i)});
       w.write(robot.Render({{}, {b.theta2[i % 15], b.theta3[i % 15]}}).image);
     }
     return p;

@@ -1,5 +1,6 @@
 // Landmark detection speed at 640×480 with the twelve stickers (issue: ≥ 2,000 frames/s per
-// core).  BM_Detect is robotd's detector (lookup table, one pass, trim); BM_Baseline is the
+// core).  BM_Detect is robotd's detector (lookup table, quiet blocks skipped, one pass, trim);
+// BM_DetectBusy the same on a frame of random colours (nothing to skip); BM_Baseline is the
 // straightforward way — cvtColor to HSV, then inRange + moments per landmark, no trim — for
 // comparison.  Frames come from the virtual robot with noise, so pixel values vary.
 //
@@ -29,6 +30,18 @@ void BM_Detect(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Detect)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// A pathological frame: every pixel a random colour, so no block is quiet and a large share of
+// the pixels match some sticker's colour (each match is accumulated for its landmarks).
+void BM_DetectBusy(benchmark::State& state) {
+  cv::Mat frame(480, 640, CV_8UC3);
+  cv::randu(frame, cv::Scalar::all(0), cv::Scalar::all(256));
+  const oldex::robotd::LandmarkDetector detector(oldex::robotd::PaperLandmarks(640, 480));
+  for (auto _ : state) benchmark::DoNotOptimize(detector.Detect(frame));
+  state.counters["frames/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_DetectBusy)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 void BM_Baseline(benchmark::State& state) {
   const cv::Mat frame = Frame();

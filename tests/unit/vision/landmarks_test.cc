@@ -115,5 +115,72 @@ TEST(LandmarkDetector, RecoversTheArmAnglesOfThePose) {
   }
 }
 
+// The detector's shortcuts (the lookup table, skipping unsaturated blocks) change nothing:
+// against a per-pixel reference — each pixel's table cell centre converted to HSV by OpenCV
+// and tested against the spec's range, then the mean and the ±trim mean — on frames full of
+// random saturated specks, stickers and edges, every centre agrees.
+TEST(LandmarkDetector, AgreesWithAPerPixelReference) {
+  const auto specs = PaperLandmarks(640, 480);
+  const LandmarkDetector detector(specs);
+  cv::RNG rng(11);
+  for (int trial = 0; trial < 6; ++trial) {
+    sim::RenderedFrame f = sim::VirtualRobot({.noise_sigma = 3.0 * trial, .seed = 5u + trial})
+                               .Render(kPoses[static_cast<std::size_t>(trial) % kPoses.size()]);
+    for (int k = 0; k < 40 * trial; ++k) {  // specks of random colours, some saturated
+      cv::circle(f.image, {rng.uniform(0, 640), rng.uniform(0, 480)}, rng.uniform(0, 3),
+                 cv::Scalar(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256)),
+                 cv::FILLED);
+    }
+    cv::Mat cell(f.image.size(), CV_8UC3), hsv;
+    for (int y = 0; y < f.image.rows; ++y) {
+      for (int x = 0; x < f.image.cols; ++x) {
+        const cv::Vec3b v = f.image.at<cv::Vec3b>(y, x);
+        cell.at<cv::Vec3b>(y, x) = {static_cast<std::uint8_t>((v[0] & 0xF8) | 4),
+                                    static_cast<std::uint8_t>((v[1] & 0xF8) | 4),
+                                    static_cast<std::uint8_t>((v[2] & 0xF8) | 4)};
+      }
+    }
+    cv::cvtColor(cell, hsv, cv::COLOR_BGR2HSV);
+    const auto got = detector.Detect(f.image);
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      const LandmarkSpec& s = specs[i];
+      cv::Mat mask(hsv.size(), CV_8U, cv::Scalar(0));
+      for (int y = s.region.y; y < s.region.y + s.region.height; ++y) {
+        for (int x = s.region.x; x < s.region.x + s.region.width; ++x) {
+          const cv::Vec3b h = hsv.at<cv::Vec3b>(y, x);
+          const bool hue = s.hsv_low[0] <= s.hsv_high[0]
+                               ? h[0] >= s.hsv_low[0] && h[0] <= s.hsv_high[0]
+                               : h[0] >= s.hsv_low[0] || h[0] <= s.hsv_high[0];
+          mask.at<std::uint8_t>(y, x) = hue && h[1] >= s.hsv_low[1] && h[1] <= s.hsv_high[1] &&
+                                        h[2] >= s.hsv_low[2] && h[2] <= s.hsv_high[2];
+        }
+      }
+      std::vector<cv::Point> on;
+      cv::findNonZero(mask, on);
+      if (on.size() < 12) {
+        EXPECT_FALSE(got[i].has_value()) << s.name << " trial " << trial;
+        continue;
+      }
+      double mx = 0, my = 0;
+      for (const cv::Point& p : on) mx += p.x, my += p.y;
+      mx /= static_cast<double>(on.size());
+      my /= static_cast<double>(on.size());
+      double tx = 0, ty = 0;
+      int tn = 0;
+      for (const cv::Point& p : on) {
+        if (std::abs(p.x - mx) > 20 || std::abs(p.y - my) > 20) continue;
+        tx += p.x, ty += p.y, ++tn;
+      }
+      if (tn < 12) {
+        EXPECT_FALSE(got[i].has_value()) << s.name << " trial " << trial;
+        continue;
+      }
+      ASSERT_TRUE(got[i].has_value()) << s.name << " trial " << trial;
+      EXPECT_NEAR(got[i]->x, tx / tn, 1e-9) << s.name << " trial " << trial;
+      EXPECT_NEAR(got[i]->y, ty / tn, 1e-9) << s.name << " trial " << trial;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace oldex::robotd
