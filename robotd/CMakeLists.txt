@@ -10,7 +10,7 @@ oldex_library(oldex_motion SOURCES motion/track.cc motion/sequencer.cc
 oldex_library(oldex_camera SOURCES camera/frame_source.cc
               DEPS oldex_sim oldex_behavior opencv_imgcodecs opencv_videoio opencv_imgproc
                    spdlog::spdlog)
-oldex_library(oldex_body SOURCES body/joint_map.cc body/performer.cc body/hth_motion.cc
+oldex_library(oldex_body SOURCES body/joint_map.cc body/performer.cc body/hth_motion.cc body/body.cc
               DEPS oldex_rcb1 oldex_behavior yaml-cpp spdlog::spdlog)
 oldex_library(oldex_link SOURCES link/link_client.cc DEPS oldex_api_proto spdlog::spdlog)
 oldex_library(oldex_robotd SOURCES daemon.cc

@@ -14,20 +14,15 @@
 #include "absl/strings/str_join.h"
 #include "common/api/sequence_proto.h"
 #include "common/behavior/simulator.h"
-#include "robotd/body/performer.h"
+#include "robotd/body/body.h"
 #include "robotd/camera/frame_source.h"
 #include "robotd/link/link_client.h"
 #include "robotd/motion/sequencer.h"
-#include "robotd/serial/rcb1_emulator.h"
 
 namespace oldex::robotd {
 namespace {
 
 constexpr const char* kVersion = "oldex-robotd 0.1.0";
-
-double SteadySeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 class Daemon {
  public:
@@ -39,6 +34,7 @@ class Daemon {
   absl::Status Init();
   v1::CommandDone Handle(const v1::ServerCommand& command);
   LinkClient& link() { return *link_; }
+  Body& body() { return *body_; }
 
  private:
   double ServoError(int board, int channel_index, double target);
@@ -50,9 +46,7 @@ class Daemon {
   LandmarkDetector detector_;
   std::mutex rng_mu_;
   std::mt19937_64 rng_;
-  std::unique_ptr<rcb1::PtyRcb1> emulator_;
-  std::unique_ptr<rcb1::Rcb1Driver> driver_;
-  std::unique_ptr<Performer> performer_;
+  std::unique_ptr<Body> body_;
   std::unique_ptr<FrameSource> camera_;
   std::unique_ptr<LinkClient> link_;
   std::set<std::string> lost_;  // worker thread only
@@ -73,30 +67,17 @@ double Daemon::ServoError(int board, int channel_index, double target) {
 }
 
 absl::Status Daemon::Init() {
-  std::string serial = config_.serial;
-  if (config_.virtual_body && serial.empty()) {
-    std::vector<int> boards = config_.joints.boards();
-    const double scale = config_.time_scale;
-    emulator_ = std::make_unique<rcb1::PtyRcb1>(
-        boards, [scale] { return SteadySeconds() * scale; },
-        [this](int board, int channel, double target) {
-          return ServoError(board, channel, target);
-        });
-    if (!emulator_->ok()) return absl::UnavailableError("cannot open a pseudo-terminal");
-    serial = emulator_->path();
-    spdlog::info("virtual body: RCB-1 boards {} emulated on {}", absl::StrJoin(boards, ","),
-                 serial);
+  BodyOptions body{.serial = config_.serial,
+                   .dtr_low = config_.dtr_low,
+                   .joints = config_.joints,
+                   .time_scale = config_.time_scale};
+  if (config_.virtual_body && config_.serial.empty()) {
+    body.servo_error = [this](int board, int channel, double target) {
+      return ServoError(board, channel, target);
+    };
   }
-  auto port = SerialPort::Open(serial, {.dtr_low = config_.dtr_low});
-  if (!port.ok()) return port.status();
-  driver_ = std::make_unique<rcb1::Rcb1Driver>(*std::move(port));
-  for (int board : config_.joints.boards()) {
-    if (auto p = driver_->GetPositions(board); !p.ok()) {
-      return absl::UnavailableError(absl::StrCat("RCB-1 board ", board, " on ", serial,
-                                                 " does not answer: ", p.status().message()));
-    }
-  }
-  performer_ = std::make_unique<Performer>(*driver_, config_.joints);
+  body_ = std::make_unique<Body>(std::move(body));
+  if (auto s = body_->Configure(); !s.ok()) return s;
   if (!config_.virtual_body) {
     auto cam = OpenFrameSource(config_.camera);
     if (!cam.ok()) return cam.status();
@@ -127,8 +108,7 @@ v1::RobotStatus Daemon::Status(const std::string& state) const {
 absl::StatusOr<v1::JointSequence> Daemon::Perform(const v1::PerformCommand& c) {
   auto plan = api::FromProto(c.motion(), "motion");
   if (!plan.ok()) return plan.status();
-  auto body = performer_->Perform(
-      *plan, {.frames_per_second = c.frames_per_second(), .time_scale = config_.time_scale}, lost_);
+  auto body = body_->Perform(*plan, c.frames_per_second(), lost_);
   if (!body.ok()) return body.status();
   body->robot_id = config_.robot_id;
   return api::ToProto(*body);
@@ -311,7 +291,8 @@ absl::Status CheckDaemonConfig(const DaemonConfig& c) {
 absl::Status RunDaemon(const DaemonConfig& config) {
   if (auto s = CheckDaemonConfig(config); !s.ok()) return s;
   Daemon daemon(config);
-  if (auto s = daemon.Init(); !s.ok()) return s;
+  if (auto s = daemon.Init(); !s.ok()) return s;  // the body is configured
+  if (auto s = daemon.body().Activate(); !s.ok()) return s;
   daemon.link().Start();
   spdlog::info("robot {} ({} body) serving session {} via {}", config.robot_id,
                config.virtual_body ? "virtual" : "real", config.session, config.server);
@@ -326,8 +307,9 @@ absl::Status RunDaemon(const DaemonConfig& config) {
   const LinkStats st = daemon.link().stats();
   spdlog::info("stopping: {} observations acknowledged, {} refused, {} unacknowledged", st.acked,
                st.rejected, st.unacked);
+  if (auto s = daemon.body().Deactivate(); !s.ok()) return s;  // after the command in flight
   daemon.link().Stop();
-  return absl::OkStatus();
+  return daemon.body().Cleanup();
 }
 
 }  // namespace oldex::robotd

@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "robotd/body/body.h"
 #include "robotd/body/joint_map.h"
 #include "robotd/body/performer.h"
 #include "robotd/serial/rcb1_emulator.h"
@@ -60,8 +61,9 @@ behavior::JointSequence Plan(std::vector<double> t2, std::vector<double> t3) {
   return p;
 }
 
-struct Body {
-  explicit Body(rcb1::Rcb1Emulator::ServoError error = {})
+// Rig: a performer over the driver over emulated boards on a pty.
+struct Rig {
+  explicit Rig(rcb1::Rcb1Emulator::ServoError error = {})
       : pty({0, 1}, {}, std::move(error)),
         driver(*SerialPort::Open(pty.path(), {})),
         performer(driver, JointMap::Defaults()) {}
@@ -71,7 +73,7 @@ struct Body {
 };
 
 TEST(Performer, ThePoseHeldIsThePlanAtAPaceTheServosMake) {
-  Body b;
+  Rig b;
   ASSERT_TRUE(b.pty.ok());
   const auto plan = Plan({10, 20, 30, 40.4, 50}, {170, 160, 150, 140, 130.6});
   auto body = b.performer.Perform(plan, {.frames_per_second = 20}, {});
@@ -90,7 +92,7 @@ TEST(Performer, ThePoseHeldIsThePlanAtAPaceTheServosMake) {
 }
 
 TEST(Performer, ServosTooSlowForTheStepShowIt) {
-  Body b;
+  Rig b;
   // 110° in one 50 ms frame: the fastest servo covers about 18° of it.
   auto body = b.performer.Perform(Plan({0, 0}, {150, 40}), {.frames_per_second = 20}, {});
   ASSERT_TRUE(body.ok()) << body.status();
@@ -99,7 +101,7 @@ TEST(Performer, ServosTooSlowForTheStepShowIt) {
 }
 
 TEST(Performer, AServoErrorIsWhatTheBodyShows) {
-  Body b([](int, int channel, double) { return channel == 6 ? 3.0 : 0.0; });
+  Rig b([](int, int channel, double) { return channel == 6 ? 3.0 : 0.0; });
   auto body = b.performer.Perform(Plan({40, 50}, {120, 120}), {.frames_per_second = 20}, {});
   ASSERT_TRUE(body.ok()) << body.status();
   EXPECT_NEAR(body->angles[0][0], 43, 0.5);
@@ -108,7 +110,7 @@ TEST(Performer, AServoErrorIsWhatTheBodyShows) {
 }
 
 TEST(Performer, LostJointsAreNeitherCommandedNorReported) {
-  Body b;
+  Rig b;
   auto body = b.performer.Perform(Plan({40, 60}, {40, 40}), {.frames_per_second = 20}, {"theta3"});
   ASSERT_TRUE(body.ok()) << body.status();
   EXPECT_EQ(body->joints, std::vector<std::string>{"theta2"});
@@ -116,7 +118,7 @@ TEST(Performer, LostJointsAreNeitherCommandedNorReported) {
 }
 
 TEST(Performer, MissingPlanValuesHoldAndErrorsAreClear) {
-  Body b;
+  Rig b;
   auto body =
       b.performer.Perform(Plan({40, std::nan("")}, {120, 120}), {.frames_per_second = 20}, {});
   ASSERT_TRUE(body.ok()) << body.status();
@@ -133,6 +135,49 @@ TEST(Performer, ADeadLineIsUnavailable) {
   Performer p(driver, JointMap::Defaults());
   pty->DropReplies(100);
   EXPECT_EQ(p.Perform(Plan({1}, {1}), {}, {}).status().code(), absl::StatusCode::kUnavailable);
+}
+
+TEST(Body, GoesThroughItsLifecycleAndRefusesOutOfTurn) {
+  Body body(BodyOptions{});  // emulated boards
+  EXPECT_EQ(body.state(), LifecycleState::kUnconfigured);
+  auto refused = body.Perform(Plan({1}, {1}), 20, {});
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(refused.status().message().find("perform needs a body that is active; it is "
+                                            "unconfigured"),
+            absl::string_view::npos)
+      << refused.status();
+  EXPECT_EQ(body.Activate().code(), absl::StatusCode::kFailedPrecondition);
+  ASSERT_TRUE(body.Configure().ok());
+  EXPECT_EQ(body.state(), LifecycleState::kInactive);
+  EXPECT_EQ(body.line().rfind("/dev/pts/", 0), 0u) << body.line();
+  EXPECT_EQ(body.Perform(Plan({1}, {1}), 20, {}).status().code(),
+            absl::StatusCode::kFailedPrecondition);
+  ASSERT_TRUE(body.Activate().ok());
+  auto held = body.Perform(Plan({30, 31}, {150, 150}), 20, {});
+  ASSERT_TRUE(held.ok()) << held.status();
+  EXPECT_NEAR(held->angles[0][1], 31, 0.5);
+  EXPECT_EQ(body.Cleanup().code(), absl::StatusCode::kFailedPrecondition);  // active
+  ASSERT_TRUE(body.Deactivate().ok());
+  EXPECT_EQ(body.Perform(Plan({1}, {1}), 20, {}).status().code(),
+            absl::StatusCode::kFailedPrecondition);
+  ASSERT_TRUE(body.Cleanup().ok());
+  EXPECT_EQ(body.line(), "");
+  ASSERT_TRUE(body.Configure().ok());  // and again
+}
+
+TEST(Body, ConfigureFailsClearlyWithoutBoards) {
+  Body missing({.serial = "/dev/oldex-no-such-line"});
+  const absl::Status s = missing.Configure();
+  EXPECT_EQ(s.code(), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(missing.state(), LifecycleState::kUnconfigured);
+  rcb1::PtyRcb1 board0({0});  // the map wants board 0 only; ask for a board that is not there
+  auto map = JointMap::FromYaml(YAML::Load("theta2: {board: 3, channel: 1}"));
+  Body silent({.serial = board0.path(), .joints = *map});
+  const absl::Status t = silent.Configure();
+  EXPECT_EQ(t.code(), absl::StatusCode::kUnavailable);
+  EXPECT_NE(t.message().find("RCB-1 board 3 on " + board0.path() + " does not answer"),
+            absl::string_view::npos)
+      << t;
 }
 
 }  // namespace
