@@ -20,13 +20,6 @@ absl::StatusOr<const ContextModel*> ContextAt(const Session& s, const Snapshot& 
   return &snap.contexts[static_cast<std::size_t>(id)];
 }
 
-std::vector<std::string> Tested(const iti::Tree& t) {
-  std::vector<std::string> a = t.TestedAttributes();
-  std::sort(a.begin(), a.end());
-  a.erase(std::unique(a.begin(), a.end()), a.end());
-  return a;
-}
-
 }  // namespace
 
 grpc::Status AdminService::ListSessions(grpc::ServerContext*, const v1::ListSessionsRequest*,
@@ -66,7 +59,7 @@ grpc::Status AdminService::ListContexts(grpc::ServerContext*,
     m->set_instances(c.info.instances);
     m->set_current(c.info.id == snap->current_context);
     m->set_tests(static_cast<std::uint32_t>(c.tree->num_tests()));
-    for (const auto& a : Tested(*c.tree)) m->add_tested_attributes(a);
+    for (const auto& a : c.tree->TestedAttributeSet()) m->add_tested_attributes(a);
   }
   return grpc::Status::OK;
 }
@@ -115,7 +108,8 @@ grpc::Status AdminService::DiffContexts(grpc::ServerContext*,
   if (!a.ok()) return ToGrpc(a.status());
   auto b = ContextAt(**s, *snap, request->b());
   if (!b.ok()) return ToGrpc(b.status());
-  const std::vector<std::string> ta = Tested(*(*a)->tree), tb = Tested(*(*b)->tree);
+  const std::vector<std::string> ta = (*a)->tree->TestedAttributeSet(),
+                                 tb = (*b)->tree->TestedAttributeSet();
   for (const auto& x : ta) {
     (std::binary_search(tb.begin(), tb.end(), x) ? response->add_in_both()
                                                  : response->add_only_in_a())

@@ -10,8 +10,7 @@ namespace oldex::server {
 
 class AdminService final : public v1::Admin::Service {
  public:
-  AdminService(Sessions& sessions, RobotRegistry& robots, Chains& chains,
-               const ServingState& state)
+  AdminService(Sessions& sessions, RobotRegistry& robots, Chains& chains, const ServingState& state)
       : sessions_(sessions), robots_(robots), chains_(chains), state_(state) {}
 
   grpc::Status ListSessions(grpc::ServerContext*, const v1::ListSessionsRequest*,

@@ -63,8 +63,9 @@ struct Deviation {
   void Add(const v1::JointSequence& observed, const behavior::BehaviorTemplate& t) {
     for (int j = 0; j < observed.joint_names_size(); ++j) {
       const std::string& name = observed.joint_names(j);
-      const std::vector<double>* truth =
-          name == "theta2" ? &t.theta2 : name == "theta3" ? &t.theta3 : nullptr;
+      const std::vector<double>* truth = name == "theta2"   ? &t.theta2
+                                         : name == "theta3" ? &t.theta3
+                                                            : nullptr;
       if (!truth) continue;
       joints.insert(name);
       for (int f = 0; f < observed.frames_size() && f < static_cast<int>(truth->size()); ++f) {
@@ -116,7 +117,8 @@ absl::Status CheckRequest(const v1::StartChainRequest& r) {
       return absl::InvalidArgumentError(
           absl::StrCat("damage[", i, "]: robot '", d.robot_id(), "' is not in the chain"));
     }
-    if (d.joint().empty()) return absl::InvalidArgumentError(absl::StrCat("damage[", i, "]: no joint"));
+    if (d.joint().empty())
+      return absl::InvalidArgumentError(absl::StrCat("damage[", i, "]: no joint"));
     if (d.repetition() < 1) {
       return absl::InvalidArgumentError(
           absl::StrCat("damage[", i, "]: repetition is ", d.repetition(), "; 1-based"));
@@ -203,8 +205,8 @@ void Chains::StopAll() {
 
 void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
   const v1::StartChainRequest spec = run.Status().spec();
-  const auto timeout = std::chrono::milliseconds(
-      static_cast<std::int64_t>(spec.command_timeout_s() * 1000));
+  const auto timeout =
+      std::chrono::milliseconds(static_cast<std::int64_t>(spec.command_timeout_s() * 1000));
   // Update changes the chain's status and tells the session's watchers.
   auto update = [&](auto&& change) {
     v1::Chain now;
@@ -278,8 +280,8 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
       update([&](v1::Chain& c) {
         c.set_repetition(r);
         c.set_behavior(name);
-        c.set_message(absl::StrCat("repetition ", r, ": ", teacher, " performs ", name, " for ",
-                                   student));
+        c.set_message(
+            absl::StrCat("repetition ", r, ": ", teacher, " performs ", name, " for ", student));
       });
       const behavior::BehaviorTemplate& truth = *FindBehavior(name);
       v1::ServerCommand perform;
@@ -320,10 +322,10 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
       std::optional<v1::JointSequence> observed =
           now ? now->Observation(seen->sequence_id()) : std::nullopt;
       if (!observed) {
-        return finish(v1::CHAIN_STATE_FAILED,
-                      absl::StrCat("repetition ", r, ", ", name, ": ", student,
-                                   " reported observation ", seen->sequence_id(),
-                                   " but the server did not receive it"));
+        return finish(
+            v1::CHAIN_STATE_FAILED,
+            absl::StrCat("repetition ", r, ", ", name, ": ", student, " reported observation ",
+                         seen->sequence_id(), " but the server did not receive it"));
       }
       deviation.Add(*observed, truth);
       plans[student][name] = *std::move(observed);
@@ -333,8 +335,8 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
     end.set_end_iteration(base + r);
     auto ended = session->Train(end, store_);
     if (!ended.ok()) {
-      return finish(v1::CHAIN_STATE_FAILED, absl::StrCat("ending iteration ", base + r, ": ",
-                                                         ended.status().message()));
+      return finish(v1::CHAIN_STATE_FAILED,
+                    absl::StrCat("ending iteration ", base + r, ": ", ended.status().message()));
     }
     update([&](v1::Chain& c) {
       v1::RepetitionSummary* d = c.add_done();

@@ -28,7 +28,6 @@ grpc::Status LearnerService::CreateSession(grpc::ServerContext*,
                                            v1::Session* response) {
   if (!state_.ready) return NotReady();
   auto s = sessions_.Create(request->name(), request->config());
-  metrics_.CountCall("CreateSession", static_cast<int>(s.status().code()));
   if (!s.ok()) return ToGrpc(s.status());
   metrics_.SetSessions(sessions_.List().size());
   *response = SessionMessage(**s);
@@ -41,7 +40,6 @@ grpc::Status LearnerService::Train(grpc::ServerContext*, const v1::TrainRequest*
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
   auto r = (*s)->Train(*request, store_);
-  metrics_.CountCall("Train", static_cast<int>(r.status().code()));
   if (!r.ok()) return ToGrpc(r.status());
   metrics_.AddSequences(r->accepted(), r->duplicates());
   *response = *std::move(r);
@@ -53,7 +51,6 @@ grpc::Status LearnerService::StreamTrain(
     grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) {
   if (!state_.ready) return NotReady();
   grpc::Status st = StreamTrainImpl(context, stream);
-  metrics_.CountCall("StreamTrain", st.error_code());
   return st;
 }
 
@@ -139,7 +136,6 @@ grpc::Status LearnerService::Classify(grpc::ServerContext*, const v1::ClassifyRe
   auto r = (*s)->Classify(request->sequence(), request->has_context()
                                                    ? std::optional<int>(request->context())
                                                    : std::nullopt);
-  metrics_.CountCall("Classify", static_cast<int>(r.status().code()));
   metrics_.ObserveClassifySeconds(
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   if (!r.ok()) return ToGrpc(r.status());

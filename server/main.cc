@@ -126,6 +126,9 @@ int Serve(const Flags& f) {
   builder.AddListeningPort(f.listen, grpc::InsecureServerCredentials(), &port);
   builder.SetMaxReceiveMessageSize(f.max_message_bytes);
   builder.SetMaxSendMessageSize(f.max_message_bytes);
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(oldex::server::CallCounting(metrics));
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
   builder.RegisterService(&learner);
   builder.RegisterService(&admin);
   builder.RegisterService(&link);

@@ -10,6 +10,10 @@ Metrics::Metrics()
                  .Name("oldex_rpc_calls_total")
                  .Help("RPCs handled, by method and gRPC status code")
                  .Register(*registry_)),
+      observations_(prometheus::BuildCounter()
+                        .Name("oldex_robot_observations_total")
+                        .Help("Observations received on RobotLink streams, by answer code")
+                        .Register(*registry_)),
       accepted_(prometheus::BuildCounter()
                     .Name("oldex_sequences_trained_total")
                     .Help("Sequences stored and trained")
@@ -48,6 +52,10 @@ void Metrics::CountCall(const std::string& method, int code) {
   calls_.Add({{"method", method}, {"code", std::to_string(code)}}).Increment();
 }
 
+void Metrics::CountObservation(int code) {
+  observations_.Add({{"code", std::to_string(code)}}).Increment();
+}
+
 void Metrics::AddSequences(std::uint64_t accepted, std::uint64_t duplicates) {
   accepted_.Increment(static_cast<double>(accepted));
   duplicates_.Increment(static_cast<double>(duplicates));
@@ -56,5 +64,43 @@ void Metrics::AddSequences(std::uint64_t accepted, std::uint64_t duplicates) {
 void Metrics::ObserveClassifySeconds(double seconds) { classify_seconds_.Observe(seconds); }
 
 void Metrics::SetSessions(std::size_t n) { sessions_.Set(static_cast<double>(n)); }
+
+namespace {
+
+class CallCounter final : public grpc::experimental::Interceptor {
+ public:
+  CallCounter(grpc::experimental::ServerRpcInfo* info, Metrics& metrics)
+      : method_(info->method()), metrics_(metrics) {}
+  void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
+    if (methods->QueryInterceptionHookPoint(
+            grpc::experimental::InterceptionHookPoints::PRE_SEND_STATUS)) {
+      metrics_.CountCall(method_, static_cast<int>(methods->GetSendStatus().error_code()));
+    }
+    methods->Proceed();
+  }
+
+ private:
+  const std::string method_;
+  Metrics& metrics_;
+};
+
+class CallCounterFactory final : public grpc::experimental::ServerInterceptorFactoryInterface {
+ public:
+  explicit CallCounterFactory(Metrics& metrics) : metrics_(metrics) {}
+  grpc::experimental::Interceptor* CreateServerInterceptor(
+      grpc::experimental::ServerRpcInfo* info) override {
+    return new CallCounter(info, metrics_);
+  }
+
+ private:
+  Metrics& metrics_;
+};
+
+}  // namespace
+
+std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> CallCounting(
+    Metrics& metrics) {
+  return std::make_unique<CallCounterFactory>(metrics);
+}
 
 }  // namespace oldex::server

@@ -4,6 +4,7 @@
 // Thread safety: all methods may be called from any thread (prometheus-cpp metrics are atomic).
 #pragma once
 
+#include <grpcpp/support/server_interceptor.h>
 #include <prometheus/counter.h>
 #include <prometheus/exposer.h>
 #include <prometheus/gauge.h>
@@ -24,8 +25,11 @@ class Metrics {
   // Serve exposes /metrics on `address` (HOST:PORT).  UNAVAILABLE if it cannot bind.
   absl::Status Serve(const std::string& address);
 
-  // Counts one RPC of `method` that ended with `code` (a grpc::StatusCode number).
+  // Counts one RPC of `method` ("/oldex.v1.Learner/Train") that ended with `code` (a
+  // grpc::StatusCode number).  CallCounting() does it for every call the server handles.
   void CountCall(const std::string& method, int code);
+  // Counts one observation received on a RobotLink stream, by the code it was answered with.
+  void CountObservation(int code);
   void AddSequences(std::uint64_t accepted, std::uint64_t duplicates);
   void ObserveClassifySeconds(double seconds);
   void SetSessions(std::size_t n);
@@ -34,10 +38,16 @@ class Metrics {
   std::shared_ptr<prometheus::Registry> registry_;
   std::unique_ptr<prometheus::Exposer> exposer_;
   prometheus::Family<prometheus::Counter>& calls_;
+  prometheus::Family<prometheus::Counter>& observations_;
   prometheus::Counter& accepted_;
   prometheus::Counter& duplicates_;
   prometheus::Histogram& classify_seconds_;
   prometheus::Gauge& sessions_;
 };
+
+// CallCounting: a server interceptor that counts every RPC, whatever service answered it and
+// however it ended (unknown sessions, refused requests and the loading phase included).
+std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> CallCounting(
+    Metrics& metrics);
 
 }  // namespace oldex::server

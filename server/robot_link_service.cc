@@ -89,7 +89,7 @@ absl::Status RobotLinkService::Observe(Session& session, RobotConnection& robot,
   request.set_session(session.name());
   *request.add_sequences() = sequence;
   auto trained = session.Train(request, store_);
-  metrics_.CountCall("RobotLink.Observe", static_cast<int>(trained.status().code()));
+  metrics_.CountObservation(static_cast<int>(trained.status().code()));
   if (trained.ok()) {
     metrics_.AddSequences(trained->accepted(), trained->duplicates());
     robot.Observed(sequence);

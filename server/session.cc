@@ -169,7 +169,8 @@ std::vector<context::ContextEvent> Session::Apply(
   if (end_iteration > 0) events = oldex_.EndIteration();
   if (!events.empty()) {
     std::lock_guard lock(events_mu_);
-    for (const context::ContextEvent& e : events) *events_.emplace_back().mutable_context() = ToProto(e);
+    for (const context::ContextEvent& e : events)
+      *events_.emplace_back().mutable_context() = ToProto(e);
     events_cv_.notify_all();
   }
   return events;

@@ -77,8 +77,7 @@ class Session {
   // EventsFrom returns the events from index `from` on (events are numbered from 0 in the
   // order they happened), waiting up to `wait` for one if there is none yet.  Context events
   // are rebuilt by Replay; chain progress (PublishChain) lives only in this process.
-  std::vector<v1::SessionEvent> EventsFrom(std::size_t from,
-                                           std::chrono::milliseconds wait) const;
+  std::vector<v1::SessionEvent> EventsFrom(std::size_t from, std::chrono::milliseconds wait) const;
   std::size_t event_count() const;
 
   // PublishChain appends a chain's progress to the session's events (WatchEvents followers).

@@ -14,8 +14,8 @@
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/strip.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/strip.h"
 #include "clients/oldexctl/command_error.h"
 #include "clients/oldexctl/output_file.h"
 #include "common/dataset/dataset.h"
@@ -47,11 +47,16 @@ Response Call(const Connection& c, Stub& stub,
                    std::chrono::milliseconds(static_cast<int>(c.timeout * 1000)));
   Response response;
   const grpc::Status st = (stub.*method)(&ctx, request, &response);
-  if (st.error_code() == grpc::StatusCode::UNAVAILABLE ||
-      st.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
+  if (st.error_code() == grpc::StatusCode::UNAVAILABLE) {
     throw CommandError{absl::StrFormat("cannot reach oldex-server at %s (%s); is it running? "
                                        "Set --server or OLDEX_SERVER",
                                        ServerAddress(c), st.error_message()),
+                       3};
+  }
+  if (st.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
+    throw CommandError{absl::StrFormat("oldex-server at %s did not answer within %g s; raise "
+                                       "--timeout for large sessions",
+                                       ServerAddress(c), c.timeout),
                        3};
   }
   if (!st.ok()) throw CommandError{st.error_message()};
@@ -91,13 +96,9 @@ std::string EnumName(const std::string& full, absl::string_view prefix) {
   return absl::AsciiStrToLower(absl::StripPrefix(full, prefix));
 }
 
-std::string KindName(v1::EventKind k) {
-  return EnumName(v1::EventKind_Name(k), "EVENT_KIND_");
-}
+std::string KindName(v1::EventKind k) { return EnumName(v1::EventKind_Name(k), "EVENT_KIND_"); }
 
-std::string StateName(v1::ChainState s) {
-  return EnumName(v1::ChainState_Name(s), "CHAIN_STATE_");
-}
+std::string StateName(v1::ChainState s) { return EnumName(v1::ChainState_Name(s), "CHAIN_STATE_"); }
 
 std::string Spans(const v1::ContextInfo& c) {
   std::vector<std::string> s;
@@ -150,8 +151,8 @@ std::vector<Query> ReadQueries(const std::string& path) {
       Query q{absl::StrFormat("%s:%d", path, n), {}, ""};
       const auto st = google::protobuf::util::JsonStringToMessage(line, &q.sequence);
       if (!st.ok()) {
-        throw CommandError{absl::StrFormat("%s: not an oldex.v1.JointSequence in JSON: %s",
-                                           q.where, std::string(st.message())),
+        throw CommandError{absl::StrFormat("%s: not an oldex.v1.JointSequence in JSON: %s", q.where,
+                                           std::string(st.message())),
                            2};
       }
       q.expected = q.sequence.label();
@@ -244,8 +245,8 @@ void PrintChain(const v1::Chain& c) {
               absl::StrJoin(c.spec().robots(), ",").c_str(), c.spec().behaviors_size(),
               c.repetition(), c.spec().repetitions());
   if (c.done().empty()) return;
-  std::printf("  %-10s %-10s %-10s %-14s %10s %10s\n", "REPETITION", "TEACHER", "STUDENT",
-              "JOINTS", "MEAN ERR", "MAX ERR");
+  std::printf("  %-10s %-10s %-10s %-14s %10s %10s\n", "REPETITION", "TEACHER", "STUDENT", "JOINTS",
+              "MEAN ERR", "MAX ERR");
   for (const v1::RepetitionSummary& d : c.done()) {
     std::printf("  %-10d %-10s %-10s %-14s %10.2f %10.2f\n", d.repetition(), d.teacher().c_str(),
                 d.student().c_str(), absl::StrJoin(d.joint_names(), ",").c_str(),
@@ -265,7 +266,7 @@ void AddConnectionFlags(CLI::App* cmd, Connection& c, bool output = true) {
 
 constexpr const char* kExits =
     "Exit codes: 0 done, 1 the server refused (message printed), 2 bad usage, 3 server not "
-    "reachable.";
+    "reachable or not answering in time.";
 
 // Command is a subcommand with the connection flags and, for most, a SESSION argument.
 struct Command {
@@ -322,11 +323,11 @@ void AddServerCommands(CLI::App& app) {
     });
   }
   {
-    Command k = NewCommand(
-        app, "create",
-        "Create a session: frames per sequence, the joints it accepts, OLDEX's defaults "
-        "(docs/oldex.md).",
-        true);
+    Command k =
+        NewCommand(app, "create",
+                   "Create a session: frames per sequence, the joints it accepts, OLDEX's defaults "
+                   "(docs/oldex.md).",
+                   true);
     auto c = k.c;
     auto name = k.session;
     auto frames = std::make_shared<unsigned>(15);
@@ -588,10 +589,11 @@ void AddServerCommands(CLI::App& app) {
     auto name = k.session;
     auto file = std::make_shared<std::string>();
     auto context = std::make_shared<int>(-1);
-    k.app->add_option("FILE", *file,
-                      "CSV with <joint>_<NN> columns (as `oldexctl simulate` writes; a behavior "
-                      "column is the expected label) or JSON oldex.v1.JointSequence (one, or one "
-                      "per line)")
+    k.app
+        ->add_option("FILE", *file,
+                     "CSV with <joint>_<NN> columns (as `oldexctl simulate` writes; a behavior "
+                     "column is the expected label) or JSON oldex.v1.JointSequence (one, or one "
+                     "per line)")
         ->required()
         ->check(CLI::ExistingFile);
     k.app->add_option("--context", *context, "use this context for every sequence");
@@ -599,8 +601,7 @@ void AddServerCommands(CLI::App& app) {
       const std::vector<Query> queries = ReadQueries(*file);
       int known = 0, right = 0;
       if (c->output != "json") {
-        std::printf("%-28s %-14s %-14s %6s %7s\n", "SEQUENCE", "EXPECTED", "LABEL", "P",
-                    "CONTEXT");
+        std::printf("%-28s %-14s %-14s %6s %7s\n", "SEQUENCE", "EXPECTED", "LABEL", "P", "CONTEXT");
       }
       for (const Query& q : queries) {
         v1::ClassifyRequest req;
@@ -643,8 +644,9 @@ void AddServerCommands(CLI::App& app) {
   }
   {
     CLI::App* chain = app.add_subcommand(
-        "chain", "Run the imitation game on a session between connected robots: start, stop, "
-                 "status.");
+        "chain",
+        "Run the imitation game on a session between connected robots: start, stop, "
+        "status.");
     chain->require_subcommand(1);
     {
       Command k = NewCommand(*chain, "start",
@@ -670,9 +672,10 @@ void AddServerCommands(CLI::App& app) {
       k.app->add_option("--fps", *fps, "the performances' pace, frames per second")
           ->check(CLI::Range(0.1, 1000.0))
           ->capture_default_str();
-      k.app->add_option("--damage", *damage,
-                        "ROBOT:JOINT@REPETITION, e.g. r2:theta3@10 (r2 loses its elbow at "
-                        "repetition 10)")
+      k.app
+          ->add_option("--damage", *damage,
+                       "ROBOT:JOINT@REPETITION, e.g. r2:theta3@10 (r2 loses its elbow at "
+                       "repetition 10)")
           ->delimiter(',');
       k.app->footer(std::string(kExits) +
                     "\nExample:\n  oldexctl chain start demo --robots r1,r2 --repetitions 20 "
@@ -688,9 +691,8 @@ void AddServerCommands(CLI::App& app) {
           int rep = 0;
           if (colon == std::string::npos || at == std::string::npos || at < colon ||
               !absl::SimpleAtoi(d.substr(at + 1), &rep)) {
-            throw CommandError{"--damage is ROBOT:JOINT@REPETITION, e.g. r2:theta3@10; got '" +
-                                   d + "'",
-                               2};
+            throw CommandError{
+                "--damage is ROBOT:JOINT@REPETITION, e.g. r2:theta3@10; got '" + d + "'", 2};
           }
           v1::DamageSpec* x = req->add_damage();
           x->set_robot_id(d.substr(0, colon));
@@ -703,8 +705,8 @@ void AddServerCommands(CLI::App& app) {
       });
     }
     {
-      Command k = NewCommand(*chain, "stop",
-                             "Stop the session's chain after the command in flight.", true);
+      Command k =
+          NewCommand(*chain, "stop", "Stop the session's chain after the command in flight.", true);
       auto c = k.c;
       auto name = k.session;
       OnRun(k.app, c, [c, name](Stubs& s) {

@@ -101,6 +101,13 @@ std::string Tree::DescribeTest(const Test& t) const {
   return absl::StrCat(a.name, " = ", a.symbols[t.symbol]);
 }
 
+std::vector<std::string> Tree::TestedAttributeSet(int max_depth) const {
+  std::vector<std::string> a = TestedAttributes(max_depth);
+  std::sort(a.begin(), a.end());
+  a.erase(std::unique(a.begin(), a.end()), a.end());
+  return a;
+}
+
 std::vector<std::string> Tree::TestedAttributes(int max_depth) const {
   std::vector<std::string> out;
   std::vector<int> d(nodes_.size(), 0);

@@ -96,6 +96,8 @@ class Tree {
   // TestedAttributes lists the attribute names tested by decision nodes down to `max_depth`
   // (root = depth 0; negative = all), in preorder, one entry per decision node.
   std::vector<std::string> TestedAttributes(int max_depth = -1) const;
+  // TestedAttributeSet: the same names sorted, each once (what OLDEX compares, what diffs show).
+  std::vector<std::string> TestedAttributeSet(int max_depth = -1) const;
 
   bool operator==(const Tree&) const = default;
 

@@ -130,10 +130,7 @@ std::vector<iti::Instance> Delimiter::ToInstances(iti::Inducer& model,
 
 std::vector<std::string> Delimiter::Compared(const iti::Tree& tree) const {
   if (options_.compare == CompareMode::kAttributeSet) {
-    std::vector<std::string> a = tree.TestedAttributes(options_.compare_depth);
-    std::sort(a.begin(), a.end());
-    a.erase(std::unique(a.begin(), a.end()), a.end());
-    return a;
+    return tree.TestedAttributeSet(options_.compare_depth);
   }
   // By position: "path:attribute" for each decision node, the path as L/R steps from the root.
   std::vector<std::string> out;

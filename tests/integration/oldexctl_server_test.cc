@@ -164,11 +164,12 @@ TEST_F(OldexctlServer, CreateAndClassifyFromCsvAndJson) {
   }
   EXPECT_EQ(n, 4);
   // One JointSequence as JSON.
-  const auto one = Write("one.json", R"({"joint_names": ["theta2"], "frames": [)" + [] {
-    std::string f;
-    for (int i = 0; i < 15; ++i) f += std::string(i ? "," : "") + R"({"positions_deg": [40]})";
-    return f;
-  }() + "]}");
+  const auto one = Write(
+      "one.json", R"({"joint_names": ["theta2"], "frames": [)" + [] {
+        std::string f;
+        for (int i = 0; i < 15; ++i) f += std::string(i ? "," : "") + R"({"positions_deg": [40]})";
+        return f;
+      }() + "]}");
   r = Run("classify arm " + one.string());
   EXPECT_EQ(r.exit_code, 0) << r.out;
   // Errors: a file without joint columns (usage, 2); a sequence of the wrong length (refused, 1,

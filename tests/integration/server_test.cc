@@ -12,12 +12,12 @@
 #include <fstream>
 #include <thread>
 
+#include "common/api/sequence_proto.h"
 #include "common/behavior/simulator.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
-#include "common/api/sequence_proto.h"
 #include "tests/testing/paper_requests.h"
 #include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
@@ -34,9 +34,10 @@ using testing::PaperIterations;
 
 class Server : public testing::ScratchDir {
  protected:
-  void Start() {
-    server_ = std::make_unique<ServerProcess>(OLDEX_SERVER,
-                                              std::vector<std::string>{"--data-dir", data()});
+  void Start(std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {"--data-dir", data()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    server_ = std::make_unique<ServerProcess>(OLDEX_SERVER, args);
     ASSERT_TRUE(server_->started()) << server_->log();
     channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
     learner_ = v1::Learner::NewStub(channel_);
@@ -96,6 +97,27 @@ class Server : public testing::ScratchDir {
   std::unique_ptr<v1::Learner::Stub> learner_;
   std::unique_ptr<v1::Admin::Stub> admin_;
 };
+
+// Draining: on SIGTERM health turns NOT_SERVING at once (load balancers stop sending), while
+// the calls in flight may still finish; then the server exits 0.
+TEST_F(Server, HealthTurnsNotServingWhenDraining) {
+  Start({"--drain-seconds", "2"});
+  auto health = grpc::health::v1::Health::NewStub(channel_);
+  grpc::ClientContext ctx;
+  grpc::health::v1::HealthCheckRequest req;
+  req.set_service("oldex.v1.Learner");
+  auto watch = health->Watch(&ctx, req);
+  grpc::health::v1::HealthCheckResponse resp;
+  ASSERT_TRUE(watch->Read(&resp));
+  EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+  server_->Signal(SIGTERM);
+  ASSERT_TRUE(watch->Read(&resp));
+  EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::NOT_SERVING);
+  ctx.TryCancel();
+  watch->Finish();
+  channel_.reset();
+  EXPECT_EQ(server_->Stop(), 0) << server_->log();
+}
 
 TEST_F(Server, ServesHealthAndReflectionListsItsServices) {
   Start();
@@ -558,10 +580,20 @@ TEST_F(Server, ServesPrometheusMetricsWhenAsked) {
   }
   ASSERT_TRUE(
       Train(PaperIterations("p", {.seed = 2, .repetitions = 1, .behaviors = kThree})[0]).ok());
+  grpc::ClientContext unknown;
+  v1::GetSessionRequest nope;
+  nope.set_session("nope");
+  v1::Session ignored;
+  EXPECT_EQ(admin_->GetSession(&unknown, nope, &ignored).error_code(), grpc::StatusCode::NOT_FOUND);
   const std::string page = HttpGet(port, "/metrics");
   EXPECT_NE(page.find("oldex_sequences_trained_total 30"), std::string::npos) << page;
   EXPECT_NE(page.find("oldex_sequences_duplicate_total 15"), std::string::npos) << page;
-  EXPECT_NE(page.find("oldex_rpc_calls_total{code=\"0\",method=\"Train\"} 3"), std::string::npos)
+  EXPECT_NE(page.find("oldex_rpc_calls_total{code=\"0\",method=\"/oldex.v1.Learner/Train\"} 3"),
+            std::string::npos)
+      << page;
+  // Every service's calls are counted, failures included (NOT_FOUND = 5).
+  EXPECT_NE(page.find("oldex_rpc_calls_total{code=\"5\",method=\"/oldex.v1.Admin/GetSession\"} 1"),
+            std::string::npos)
       << page;
   EXPECT_NE(page.find("oldex_sessions 1"), std::string::npos) << page;
 }

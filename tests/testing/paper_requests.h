@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
+#include "common/api/sequence_proto.h"
 #include "common/behavior/simulator.h"
 #include "oldex/v1/learner.pb.h"
-#include "common/api/sequence_proto.h"
 
 namespace oldex::testing {
 

@@ -67,6 +67,10 @@ class ChildProcess {
   const std::string& ready_line() const { return line_; }
   std::string log() const { return ReadFile(log_path_); }
 
+  // Signal sends `sig` and does not wait.
+  void Signal(int sig) {
+    if (pid_ > 0) ::kill(pid_, sig);
+  }
   // Kill sends `sig` and waits; returns the wait status.
   int Kill(int sig) {
     if (pid_ <= 0) return -1;
