@@ -303,6 +303,24 @@ bool PrintedJson(const Connection& c, const google::protobuf::Message& m) {
   return true;
 }
 
+// AddChainQuery adds `chain NAME SESSION`: one Admin call taking the session, answered with
+// the chain.
+template <typename Request>
+void AddChainQuery(CLI::App& chain, const char* name, const char* help,
+                   grpc::Status (v1::Admin::Stub::*method)(grpc::ClientContext*, const Request&,
+                                                           v1::Chain*)) {
+  Command k = NewCommand(chain, name, help, true);
+  auto c = k.c;
+  auto session = k.session;
+  OnRun(k.app, c, [c, session, method](Stubs& s) {
+    Request req;
+    req.set_session(*session);
+    const auto r = Call(*c, *s.admin, method, req);
+    if (PrintedJson(*c, r)) return;
+    PrintChain(r);
+  });
+}
+
 }  // namespace
 
 void AddServerCommands(CLI::App& app) {
@@ -704,34 +722,13 @@ void AddServerCommands(CLI::App& app) {
         PrintChain(r);
       });
     }
-    {
-      Command k =
-          NewCommand(*chain, "stop", "Stop the session's chain after the command in flight.", true);
-      auto c = k.c;
-      auto name = k.session;
-      OnRun(k.app, c, [c, name](Stubs& s) {
-        v1::StopChainRequest req;
-        req.set_session(*name);
-        const auto r = Call(*c, *s.admin, &v1::Admin::Stub::StopChain, req);
-        if (PrintedJson(*c, r)) return;
-        PrintChain(r);
-      });
-    }
-    {
-      Command k = NewCommand(*chain, "status",
-                             "Show the session's chain: state, progress, and the error of the "
-                             "observations against the catalog per repetition.",
-                             true);
-      auto c = k.c;
-      auto name = k.session;
-      OnRun(k.app, c, [c, name](Stubs& s) {
-        v1::GetChainRequest req;
-        req.set_session(*name);
-        const auto r = Call(*c, *s.admin, &v1::Admin::Stub::GetChain, req);
-        if (PrintedJson(*c, r)) return;
-        PrintChain(r);
-      });
-    }
+    AddChainQuery<v1::StopChainRequest>(*chain, "stop",
+                                        "Stop the session's chain after the command in flight.",
+                                        &v1::Admin::Stub::StopChain);
+    AddChainQuery<v1::GetChainRequest>(*chain, "status",
+                                       "Show the session's chain: state, progress, and the error "
+                                       "of the observations against the catalog per repetition.",
+                                       &v1::Admin::Stub::GetChain);
   }
 }
 
