@@ -1,8 +1,9 @@
-// sequencer.h — frames → one JointSequence (paper §3.2, §4.1, §5.1): each frame's landmarks
-// give the arm's joint angles (θ2 from shoulder and elbow, θ3 also needs the hand); the tracks
-// are repaired (track.h) and resampled to exactly F frames between the externally given start
-// and stop times; the high-level motion segments (arm up / down per frame, §3.2.3) come with
-// the result.
+// sequencer.h — frames → one JointSequence (paper §3.2, §4.1, §5.1): a frame whose arm
+// landmarks barely moved since the last recorded one is not recorded (§3.2.1); each recorded
+// frame's landmarks give the arm's joint angles (θ2 from shoulder and elbow, θ3 also needs the
+// hand); the tracks are repaired (track.h) and resampled to exactly F frames between the externally
+// given start and stop times; the high-level motion segments (arm up / down per frame, §3.2.3) come
+// with the result.
 //
 //   Sequencer seq(detector);
 //   for (auto& f : frames) seq.Add(f.t, f.image);
@@ -29,18 +30,29 @@ struct ArmLandmarks {
   int shoulder = 3, elbow = 4, hand = 5;  // the right arm of PaperLandmarks
 };
 
+struct SequencerOptions {
+  RepairOptions repair;
+  // Paper §3.2.1: "recording is skipped when ... motion between captures is insignificant".
+  // A frame is recorded when one of the arm's landmarks moved at least this far (pixels) since
+  // the last recorded frame, or appeared or vanished; 0 records every frame.  The last frame of
+  // a hold is recorded when motion resumes (or the sequence ends), so skipping loses nothing:
+  // resampling interpolates linearly between recorded frames.
+  double min_motion_px = 1.0;
+};
+
 struct SequenceResult {
   behavior::JointSequence sequence;
   std::map<std::string, RepairStats> repairs;        // per joint
   std::map<std::string, std::vector<int>> segments;  // per joint, per frame: +1 up, −1 down
-  int frames_seen = 0;
+  int frames_seen = 0;                               // frames added
+  int frames_recorded = 0;                           // of those, the ones with significant motion
 };
 
 class Sequencer {
  public:
   explicit Sequencer(const LandmarkDetector& detector, ArmLandmarks arm = {},
-                     RepairOptions repair = {})
-      : detector_(detector), arm_(arm), repair_(repair) {}
+                     SequencerOptions options = {})
+      : detector_(detector), arm_(arm), options_(options) {}
 
   // Add detects the frame's landmarks and adds them; AddCentres adds centres found elsewhere
   // (one per detector spec, in its order; nullopt = missing), e.g. `oldex-robotd detect`'s.
@@ -54,8 +66,17 @@ class Sequencer {
  private:
   const LandmarkDetector& detector_;
   ArmLandmarks arm_;
-  RepairOptions repair_;
-  Track theta2_, theta3_;
+  struct Sample {
+    double t;
+    std::optional<double> theta2, theta3;
+  };
+  void Record(const Sample& s);
+
+  SequencerOptions options_;
+  Track theta2_, theta3_;  // the recorded frames
+  int seen_ = 0;
+  std::vector<std::optional<cv::Point2d>> last_;  // the arm's landmarks when last recorded
+  std::optional<Sample> held_;                    // the last frame not recorded, if any
 };
 
 }  // namespace oldex::robotd

@@ -92,6 +92,27 @@ TEST(Sequencer, ResamplesToTheFramesAskedAndRepairsGaps) {
   EXPECT_EQ(r->segments["theta2"], (std::vector<int>{0, 1, 1, 1, 1}));
 }
 
+TEST(Sequencer, StillFramesAreNotRecordedAndNothingIsLost) {
+  const LandmarkDetector detector(PaperLandmarks(640, 480));
+  const sim::VirtualRobot robot;
+  Sequencer seq(detector), every(detector, {}, {.min_motion_px = 0});
+  // Held at 30° for 6 frames, then raised to 90° over 6 frames.
+  for (int i = 0; i < 12; ++i) {
+    const double a = i < 6 ? 30 : 30 + 10.0 * (i - 5);
+    const cv::Mat image = robot.Render({{}, {a, 170}}).image;
+    seq.Add(0.1 * i, image);
+    every.Add(0.1 * i, image);
+  }
+  auto r = seq.Finish(0, 1.1, 12), all = every.Finish(0, 1.1, 12);
+  ASSERT_TRUE(r.ok() && all.ok());
+  EXPECT_EQ(r->frames_seen, 12);
+  EXPECT_EQ(r->frames_recorded, 8);  // the first, the hold's last, the six that moved
+  EXPECT_EQ(all->frames_recorded, 12);
+  for (int f = 0; f < 12; ++f) {
+    EXPECT_NEAR(r->sequence.angles[0][f], all->sequence.angles[0][f], 1e-9) << f;
+  }
+}
+
 TEST(Sequencer, SaysWhyItHasNoSequence) {
   const LandmarkDetector detector(PaperLandmarks(640, 480));
   Sequencer empty(detector);
