@@ -159,8 +159,9 @@ absl::StatusOr<std::uint64_t> Daemon::Observe(const v1::ObserveCommand& c) {
   s.iteration = c.iteration();
   auto ticket = link_->Send(api::ToProto(s));
   if (!ticket.ok()) return ticket.status();
-  spdlog::info("observed {} (iteration {}): joints {}, {} frames seen", c.behavior(), c.iteration(),
-               absl::StrJoin(s.joints, ","), result->frames_seen);
+  spdlog::info("observed {} (iteration {}): joints {}, {} frames seen, {} recorded", c.behavior(),
+               c.iteration(), absl::StrJoin(s.joints, ","), result->frames_seen,
+               result->frames_recorded);
   return link_->WaitAcked(*ticket, std::chrono::seconds(60));
 }
 

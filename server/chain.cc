@@ -207,7 +207,9 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
   const v1::StartChainRequest spec = run.Status().spec();
   const auto timeout =
       std::chrono::milliseconds(static_cast<std::int64_t>(spec.command_timeout_s() * 1000));
-  // Update changes the chain's status and tells the session's watchers.
+  // Update changes the chain's status and tells the session's watchers.  Their copy carries
+  // only the latest repetition summary (GetChain has them all), so a long chain's events stay
+  // small.
   auto update = [&](auto&& change) {
     v1::Chain now;
     {
@@ -215,6 +217,7 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
       change(run.chain);
       now = run.chain;
     }
+    if (now.done_size() > 1) now.mutable_done()->DeleteSubrange(0, now.done_size() - 1);
     session->PublishChain(now);
   };
   auto finish = [&](v1::ChainState state, const std::string& message) {
@@ -251,8 +254,10 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
         });
         spdlog::info("chain on session {}: robot {} is back; resumed", spec.session(), robot_id);
       }
-      auto done = robot->Command(command, timeout);
+      auto done = robot->Command(command, timeout, &run.stop);
       if (done.ok() || done.status().code() != absl::StatusCode::kUnavailable) return done;
+      // Its stream failed before the server dropped it: give the link a moment to go.
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     return absl::CancelledError("stopped");
   };

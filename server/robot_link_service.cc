@@ -35,15 +35,18 @@ grpc::Status RobotLinkService::Connect(grpc::ServerContext* context, RobotStream
 
   const std::string robot_id = first.hello().robot_id();
   auto robot = std::make_shared<RobotConnection>(first.hello(), context->peer(), context, stream);
+  // The Welcome goes first; only then is the robot registered, so that no command (the chain
+  // is waiting for it) can overtake the Welcome on the stream.
+  v1::ServerCommand welcome;
+  welcome.mutable_welcome()->set_server_version(kServerVersion);
+  welcome.mutable_welcome()->set_last_sequence_id((*session)->LastSequenceId(robot_id));
+  absl::Status end = robot->Send(welcome);
+  if (!end.ok()) return grpc::Status::OK;  // gone already
   robots_.Add(robot);
   spdlog::info("robot {} connected from {} (session {}, joints {}, {} body)", robot_id,
                context->peer(), first.hello().session(),
                absl::StrJoin(first.hello().joint_names(), ","),
                first.hello().virtual_body() ? "virtual" : "real");
-  v1::ServerCommand welcome;
-  welcome.mutable_welcome()->set_server_version(kServerVersion);
-  welcome.mutable_welcome()->set_last_sequence_id((*session)->LastSequenceId(robot_id));
-  absl::Status end = robot->Send(welcome);
 
   v1::RobotMessage m;
   while (end.ok() && !state_.stopping && stream->Read(&m)) {

@@ -25,7 +25,8 @@ absl::Status RobotConnection::Send(const v1::ServerCommand& command) {
 }
 
 absl::StatusOr<v1::CommandDone> RobotConnection::Command(v1::ServerCommand command,
-                                                         std::chrono::milliseconds timeout) {
+                                                         std::chrono::milliseconds timeout,
+                                                         const std::atomic<bool>* cancel) {
   std::uint64_t id = 0;
   {
     std::lock_guard lock(mu_);
@@ -39,10 +40,18 @@ absl::StatusOr<v1::CommandDone> RobotConnection::Command(v1::ServerCommand comma
     return s;
   }
   std::unique_lock lock(mu_);
-  const bool answered =
-      cv_.wait_for(lock, timeout, [&] { return closed_ || waiting_[id].has_value(); });
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  auto over = [&] { return closed_ || waiting_[id].has_value(); };
+  bool answered = false, cancelled = false;
+  // In slices, so that a cancel (the chain stopping) is seen within one.
+  while (!(answered = over()) && !(cancelled = cancel && *cancel) &&
+         std::chrono::steady_clock::now() < deadline) {
+    cv_.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() +
+                                                std::chrono::milliseconds(100)));
+  }
   std::optional<v1::CommandDone> done = std::move(waiting_[id]);
   waiting_.erase(id);
+  if (!done && cancelled) return absl::CancelledError("stopped");
   if (done) {
     if (!done->error().empty()) {
       return absl::AbortedError(absl::StrCat("robot ", hello_.robot_id(), ": ", done->error()));

@@ -9,6 +9,7 @@
 // Thread safety: all methods may be called from any thread.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <map>
@@ -40,9 +41,10 @@ class RobotConnection {
 
   // Command sends `command` with a fresh command id and waits for its CommandDone: DEADLINE_
   // EXCEEDED after `timeout`, UNAVAILABLE if the connection closes first, ABORTED with the
-  // robot's message if it reports an error.
+  // robot's message if it reports an error, CANCELLED soon after `*cancel` turns true.
   absl::StatusOr<v1::CommandDone> Command(v1::ServerCommand command,
-                                          std::chrono::milliseconds timeout);
+                                          std::chrono::milliseconds timeout,
+                                          const std::atomic<bool>* cancel = nullptr);
 
   // The link's reader hands over what the robot sent.
   void Done(const v1::CommandDone& done);

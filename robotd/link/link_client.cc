@@ -38,8 +38,9 @@ absl::StatusOr<std::uint64_t> LinkClient::Send(v1::JointSequence observation) {
   std::lock_guard lock(mu_);
   if (buffer_.size() >= options_.buffer_limit) {
     return absl::ResourceExhaustedError(
-        absl::StrCat(buffer_.size(), " observations are waiting for the server's "
-                                     "acknowledgement (the buffer's limit); this one is refused"));
+        absl::StrCat(buffer_.size(),
+                     " observations are waiting for the server's "
+                     "acknowledgement (the buffer's limit); this one is refused"));
   }
   Entry& e = buffer_.emplace_back();
   e.ticket = next_ticket_++;
@@ -114,6 +115,7 @@ bool LinkClient::Connection(grpc::ClientContext& context) {
   *hello.mutable_hello() = options_.hello;
   v1::ServerCommand first;
   if (!stream->Write(hello) || !stream->Read(&first) || !first.has_welcome()) {
+    context.TryCancel();  // a server that spoke out of turn would otherwise keep the call open
     const grpc::Status s = stream->Finish();
     spdlog::warn("link to {}: not connected ({}: {}); retrying", options_.server,
                  static_cast<int>(s.error_code()), s.error_message());

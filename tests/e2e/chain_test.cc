@@ -6,6 +6,7 @@
 // mid-chain pauses it until it is back.
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
@@ -62,6 +63,14 @@ class Chain : public testing::ScratchDir {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     FAIL() << "robots did not connect";
+  }
+
+  void TearDown() override {
+    if (HasFailure()) {  // what the processes said, to see why
+      std::cerr << "--- oldex-server log\n" << server_->log();
+      for (const auto& [id, p] : robots_) std::cerr << "--- " << id << " log\n" << p->log();
+    }
+    ScratchDir::TearDown();
   }
 
   std::unique_ptr<testing::ServerProcess> server_;
