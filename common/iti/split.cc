@@ -356,7 +356,10 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& le
         Candidate c;
         c.test.attribute = a.slot;
         c.test.kind = AttributeKind::kNumeric;
+        // The midpoint — unless the values are adjacent doubles and it rounds down onto the
+        // lower one, which would send both sides right (and grow the tree without end).
         c.test.cut = prev.value + (v - prev.value) / 2;
+        if (!(prev.value < c.test.cut)) c.test.cut = v;
         c.test.merit = merit;
         c.rounded = rounded;
         c.name = a.name;

@@ -1,6 +1,7 @@
 // The Tree value: classification (paths, missing values), renderings, and the proto form.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "common/iti/render.h"
@@ -51,6 +52,29 @@ TEST(Tree, TrainingWithMissingValuesRoutesThemRight) {
   ASSERT_FALSE(t.root().is_leaf);
   EXPECT_EQ(t.DescribeTest(t.root().test), "x < 4.5");
   EXPECT_EQ(t.nodes()[t.root().right].class_counts, (std::vector<std::uint64_t>{0, 6}));
+}
+
+// Two values one ulp apart: their midpoint rounds onto the lower one, and a cut there would
+// send both right and never separate them (the tree grew until the stack overflowed on vision
+// data where θ2 came out as 90.0 and 90.00000000000001).  The cut is then the upper value.
+TEST(Tree, AdjacentDoublesAreStillSeparated) {
+  const double a = 90.0, b = std::nextafter(90.0, 100.0);
+  ASSERT_EQ(a + (b - a) / 2, a);  // the rounding the rule guards against
+  Schema schema({Attribute::Numeric("x")}, {"low", "high"});
+  for (bool incremental : {false, true}) {
+    Inducer iti(schema);
+    std::vector<Instance> xs = {{{a}, 0}, {{b}, 1}, {{a}, 0}, {{b}, 1}};
+    if (incremental) {
+      for (const Instance& x : xs) ASSERT_TRUE(iti.Add(x).ok());
+    } else {
+      ASSERT_TRUE(iti.AddBatch(xs).ok());
+    }
+    const Tree t = iti.Snapshot();
+    EXPECT_EQ(t.depth(), 1u);
+    EXPECT_EQ(t.root().test.cut, b);
+    EXPECT_EQ(t.Classify({{a}, 0}).label, 0u);
+    EXPECT_EQ(t.Classify({{b}, 0}).label, 1u);
+  }
 }
 
 TEST(Tree, ProtoRoundTripIsExactAndCanonical) {
