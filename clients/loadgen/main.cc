@@ -19,9 +19,9 @@
 #include <thread>
 
 #include "CLI/CLI.hpp"
+#include "common/api/sequence_proto.h"
 #include "common/behavior/simulator.h"
 #include "oldex/v1/learner.grpc.pb.h"
-#include "common/api/sequence_proto.h"
 
 namespace {
 

@@ -45,10 +45,10 @@ absl::StatusOr<behavior::JointSequence> FromProto(const v1::JointSequence& s,
         continue;
       }
       if (!std::isfinite(v)) {
-        return Invalid(where,
-                       absl::StrCat("frames[", f, "].positions_deg[", j, "] (joint '", out.joints[j],
-                                    "') is ", std::isnan(v) ? "NaN" : "infinite",
-                                    "; list a missing value in missing_joints"));
+        return Invalid(
+            where, absl::StrCat("frames[", f, "].positions_deg[", j, "] (joint '", out.joints[j],
+                                "') is ", std::isnan(v) ? "NaN" : "infinite",
+                                "; list a missing value in missing_joints"));
       }
       out.angles[j][f] = v;
     }

@@ -17,8 +17,7 @@ namespace oldex::robotd {
 namespace {
 
 double SteadySeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 // CaptureSource: an OpenCV VideoCapture (device or file).
@@ -160,10 +159,10 @@ absl::StatusOr<std::unique_ptr<FrameSource>> OpenFrameSource(const std::string& 
     capture.open(spec);
   }
   if (!capture.isOpened()) {
-    return absl::UnavailableError(absl::StrCat(
-        "camera '", spec, "' cannot be opened", live ? " (is it connected, and may this user "
-                                                       "read it? see the video group)"
-                                                     : " (not a video OpenCV can decode)"));
+    return absl::UnavailableError(absl::StrCat("camera '", spec, "' cannot be opened",
+                                               live ? " (is it connected, and may this user "
+                                                      "read it? see the video group)"
+                                                    : " (not a video OpenCV can decode)"));
   }
   return std::make_unique<CaptureSource>(std::move(capture), spec, live, options);
 }

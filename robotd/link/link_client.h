@@ -47,8 +47,8 @@ struct LinkOptions {
 
 struct LinkStats {
   bool connected = false;
-  std::uint64_t connects = 0;   // successful hellos
-  std::uint64_t sent = 0;       // observation transmissions (re-sends included)
+  std::uint64_t connects = 0;  // successful hellos
+  std::uint64_t sent = 0;      // observation transmissions (re-sends included)
   std::uint64_t acked = 0;
   std::uint64_t rejected = 0;
   std::size_t unacked = 0;
@@ -87,12 +87,12 @@ class LinkClient {
     std::uint64_t id = 0;
     std::string rejected;
   };
-  void Loop();                                   // the connection thread
+  void Loop();  // the connection thread
   // Connection runs one connection's life; true if the server welcomed it.
   bool Connection(grpc::ClientContext& context);
   void Writer(grpc::ClientReaderWriter<v1::RobotMessage, v1::ServerCommand>& stream,
               std::uint64_t generation);
-  void Worker();                                 // runs commands
+  void Worker();  // runs commands
 
   const LinkOptions options_;
   const CommandHandler handler_;
@@ -102,11 +102,11 @@ class LinkClient {
   std::condition_variable cv_;
   bool stop_ = false;
   bool connected_ = false;
-  std::uint64_t generation_ = 0;  // connection number
+  std::uint64_t generation_ = 0;            // connection number
   grpc::ClientContext* context_ = nullptr;  // the live call, for Stop
   std::uint64_t next_ticket_ = 1, next_id_ = 1;
-  std::deque<Entry> buffer_;                 // unacknowledged, in order
-  std::size_t sent_upto_ = 0;                // buffer_[0, sent_upto_) sent on this connection
+  std::deque<Entry> buffer_;                   // unacknowledged, in order
+  std::size_t sent_upto_ = 0;                  // buffer_[0, sent_upto_) sent on this connection
   std::map<std::uint64_t, Outcome> outcomes_;  // ticket -> result, until WaitAcked takes it
   std::map<std::uint64_t, std::uint64_t> ticket_of_id_;
   std::optional<v1::RobotStatus> status_;

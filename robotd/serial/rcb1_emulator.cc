@@ -18,7 +18,6 @@ double SteadySeconds() {
 
 }  // namespace
 
-
 double Rcb1Emulator::Servo::At(double t) const {
   const double span = std::abs(to - from) * seconds_per_degree;
   if (span <= 0 || t >= start + span) return to;
@@ -147,8 +146,7 @@ int Rcb1Emulator::motion_count(int board, int motion) const {
   return it == boards_.end() ? 0 : it->second.counts[static_cast<std::size_t>(motion)];
 }
 
-PtyRcb1::PtyRcb1(std::vector<int> boards, Rcb1Emulator::Clock clock,
-                 Rcb1Emulator::ServoError error)
+PtyRcb1::PtyRcb1(std::vector<int> boards, Rcb1Emulator::Clock clock, Rcb1Emulator::ServoError error)
     : emulator_(std::move(boards), std::move(clock), std::move(error)) {
   master_ = posix_openpt(O_RDWR | O_NOCTTY);
   if (master_ < 0 || grantpt(master_) != 0 || unlockpt(master_) != 0) {

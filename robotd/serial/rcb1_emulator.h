@@ -44,7 +44,6 @@ class Rcb1Emulator {
   Positions Current(int board) const;
   int motion_count(int board, int motion) const;
 
-
  private:
   struct Servo {
     double from = 90, to = 90, start = 0, seconds_per_degree = 0;
