@@ -54,7 +54,7 @@ grpc::Status AdminService::ListContexts(grpc::ServerContext*,
       p->set_first_iteration(span.first);
       p->set_last_iteration(span.last);
     }
-    m->set_reason(ToProto(c.info.reason));
+    m->set_reason(context::ToProto(c.info.reason));
     m->set_derived_from(c.info.derived_from);
     m->set_instances(c.info.instances);
     m->set_current(c.info.id == snap->current_context);

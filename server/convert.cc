@@ -142,31 +142,4 @@ absl::StatusOr<behavior::JointSequence> ToSequence(const v1::JointSequence& s,
   return out;
 }
 
-v1::EventKind ToProto(context::EventKind kind) {
-  switch (kind) {
-    case context::EventKind::kStart:
-      return v1::EVENT_KIND_START;
-    case context::EventKind::kDrift:
-      return v1::EVENT_KIND_DRIFT;
-    case context::EventKind::kConfiguration:
-      return v1::EVENT_KIND_CONFIGURATION;
-    case context::EventKind::kRecurrence:
-      return v1::EVENT_KIND_RECURRENCE;
-  }
-  return v1::EVENT_KIND_UNSPECIFIED;
-}
-
-v1::ContextEvent ToProto(const context::ContextEvent& e) {
-  v1::ContextEvent m;
-  m.set_iteration(e.iteration);
-  m.set_kind(ToProto(e.kind));
-  m.set_from_context(e.from_context);
-  m.set_to_context(e.to_context);
-  for (const auto& a : e.removed) m.add_removed_attributes(a);
-  for (const auto& a : e.added) m.add_added_attributes(a);
-  for (const auto& a : e.old_tests) m.add_old_tests(a);
-  for (const auto& a : e.new_tests) m.add_new_tests(a);
-  return m;
-}
-
 }  // namespace oldex::server

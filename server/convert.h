@@ -11,6 +11,7 @@
 #include "absl/status/statusor.h"
 #include "common/behavior/joint_sequence.h"
 #include "common/oldex/delimiter.h"
+#include "common/oldex/state.h"  // context::ToProto for events
 #include "oldex/v1/context.pb.h"
 #include "oldex/v1/learner.pb.h"
 #include "oldex/v1/sequence.pb.h"
@@ -43,8 +44,5 @@ absl::StatusOr<behavior::JointSequence> ToSequence(const v1::JointSequence& s,
                                                    const v1::SessionConfig& config,
                                                    const Limits& limits, std::string_view where,
                                                    bool need_label);
-
-v1::ContextEvent ToProto(const context::ContextEvent& e);
-v1::EventKind ToProto(context::EventKind kind);
 
 }  // namespace oldex::server

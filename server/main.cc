@@ -39,6 +39,7 @@ struct Flags {
   int max_message_bytes = 16 << 20;
   Limits limits;
   double drain_seconds = 10;
+  std::uint64_t checkpoint_every = 20000;
 };
 
 // LineErrors collects text-format parse errors as "FILE:LINE:COLUMN: message".
@@ -74,6 +75,9 @@ std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags&
   if (c.has_metrics_listen() && !given("--metrics-listen")) f.metrics_listen = c.metrics_listen();
   if (c.has_log_level() && !given("--log-level")) f.log_level = c.log_level();
   if (c.has_drain_seconds() && !given("--drain-seconds")) f.drain_seconds = c.drain_seconds();
+  if (c.has_checkpoint_every() && !given("--checkpoint-every")) {
+    f.checkpoint_every = c.checkpoint_every();
+  }
   if (c.limits().has_max_message_bytes() && !given("--max-message-bytes")) {
     f.max_message_bytes = static_cast<int>(c.limits().max_message_bytes());
   }
@@ -103,7 +107,7 @@ int Serve(const Flags& f) {
     spdlog::critical("{}", store.status().ToString());
     return 1;
   }
-  oldex::server::Sessions sessions(**store, f.limits);
+  oldex::server::Sessions sessions(**store, f.limits, f.checkpoint_every);
   oldex::server::ServingState state;
   oldex::server::Metrics metrics;
   if (!f.metrics_listen.empty()) {
@@ -170,6 +174,14 @@ int Serve(const Flags& f) {
   sessions.CloseAll();
   server->Shutdown(std::chrono::system_clock::now() +
                    std::chrono::milliseconds(static_cast<int>(f.drain_seconds * 1000)));
+  // Every call has finished: checkpoint so that the next start replays nothing.
+  const auto flush = std::chrono::steady_clock::now();
+  if (auto s = sessions.CheckpointAll(); s.ok()) {
+    spdlog::info("sessions checkpointed in {} ms",
+                 std::chrono::duration_cast<std::chrono::milliseconds>(
+                     std::chrono::steady_clock::now() - flush)
+                     .count());
+  }
   spdlog::info("stopped");
   return 0;
 }
@@ -209,6 +221,10 @@ int main(int argc, char** argv) {
   app.add_option("--drain-seconds", f.drain_seconds,
                  "on SIGTERM, how long in-flight calls may take to finish")
       ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  app.add_option("--checkpoint-every", f.checkpoint_every,
+                 "trained sequences between a session's checkpoints (a restart replays only the "
+                 "log after the last one); 0 = only at shutdown")
       ->capture_default_str();
   std::string config;
   app.add_option("--config", config,

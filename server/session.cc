@@ -4,6 +4,9 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "common/util/status_macros.h"
+#include "oldex/v1/oldex_state.pb.h"
+#include "spdlog/spdlog.h"
 
 namespace oldex::server {
 namespace {
@@ -36,11 +39,13 @@ std::string Describe(const context::Configuration& c) { return "{" + absl::StrJo
 
 }  // namespace
 
-Session::Session(StoredSession stored, v1::SessionConfig config, Limits limits)
+Session::Session(StoredSession stored, v1::SessionConfig config, Limits limits,
+                 std::uint64_t checkpoint_every)
     : stored_(std::move(stored)),
       config_(std::move(config)),
       limits_(limits),
       oldex_(DelimiterOptionsOf(config_)),
+      checkpoint_every_(checkpoint_every),
       snapshot_(std::make_shared<Snapshot>()) {}
 
 absl::StatusOr<v1::TrainResponse> Session::Train(const v1::TrainRequest& request, Store& store) {
@@ -105,11 +110,13 @@ std::vector<absl::StatusOr<v1::TrainResponse>> Session::TrainMany(
   }
   std::vector<absl::StatusOr<v1::TrainResponse>> out;
   if (!items.empty()) {
-    auto fresh = store.Append(stored_.id, items);
-    if (!fresh.ok()) {
-      out.push_back(fresh.status());  // nothing stored, nothing applied
+    auto appended = store.Append(stored_.id, items);
+    if (!appended.ok()) {
+      out.push_back(appended.status());  // nothing stored, nothing applied
       return out;
     }
+    applied_position_ = std::max(applied_position_, appended->last_position);
+    const std::vector<std::vector<bool>>* fresh = &appended->fresh;
     for (std::size_t i = 0; i < items.size(); ++i) {
       for (const SequenceRecord& r : items[i].sequences) NoteId(r.robot_id, r.sequence_id);
       std::vector<behavior::JointSequence> apply;
@@ -121,19 +128,76 @@ std::vector<absl::StatusOr<v1::TrainResponse>> Session::TrainMany(
       response.set_accepted(static_cast<std::uint32_t>(apply.size()));
       response.set_duplicates(static_cast<std::uint32_t>(sequences[i].size() - apply.size()));
       for (const context::ContextEvent& e : Apply(apply, items[i].end_iteration)) {
-        *response.add_events() = ToProto(e);
+        *response.add_events() = context::ToProto(e);
       }
       response.set_iterations_ended(oldex_.iteration());
       out.push_back(std::move(response));
     }
     Publish();
+    if (checkpoint_every_ > 0 && sequences_ - sequences_at_checkpoint_ >= checkpoint_every_) {
+      // The requests are durable and acknowledged whatever happens here: a checkpoint that
+      // cannot be stored only means a longer replay at the next start.
+      if (auto s = WriteCheckpointLocked(store); !s.ok()) {
+        spdlog::warn("session '{}': checkpoint not stored: {}", stored_.name, s.ToString());
+      }
+    }
   }
   if (!failure.ok()) out.push_back(failure);
   return out;
 }
 
+absl::Status Session::Restore(const Checkpoint& checkpoint) {
+  std::lock_guard lock(train_mu_);
+  v1::SessionCheckpoint saved;
+  if (!saved.ParseFromString(checkpoint.payload)) {
+    return absl::InvalidArgumentError("the checkpoint does not parse");
+  }
+  if (saved.format_version() != 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("checkpoint format_version ", saved.format_version(), " is not 1"));
+  }
+  auto restored = context::RestoreState(DelimiterOptionsOf(config_), saved.oldex());
+  if (!restored.ok()) return restored.status();
+  oldex_ = *std::move(restored);
+  sequences_ = sequences_at_checkpoint_ = saved.sequences();
+  applied_position_ = checkpoint_position_ = checkpoint.position;
+  {
+    std::lock_guard ids(ids_mu_);
+    last_ids_ = {saved.last_sequence_ids().begin(), saved.last_sequence_ids().end()};
+  }
+  std::lock_guard events(events_mu_);
+  events_.clear();
+  for (const context::ContextEvent& e : oldex_.events()) {
+    *events_.emplace_back().mutable_context() = context::ToProto(e);
+  }
+  return absl::OkStatus();
+}
+
+absl::Status Session::WriteCheckpoint(Store& store) {
+  std::lock_guard lock(train_mu_);
+  if (applied_position_ == checkpoint_position_) return absl::OkStatus();
+  return WriteCheckpointLocked(store);
+}
+
+absl::Status Session::WriteCheckpointLocked(Store& store) {
+  v1::SessionCheckpoint saved;
+  saved.set_format_version(1);
+  *saved.mutable_oldex() = context::SaveState(oldex_);
+  saved.set_sequences(sequences_);
+  {
+    std::lock_guard ids(ids_mu_);
+    saved.mutable_last_sequence_ids()->insert(last_ids_.begin(), last_ids_.end());
+  }
+  OLDEX_RETURN_IF_ERROR(
+      store.SaveCheckpoint(stored_.id, {applied_position_, saved.SerializeAsString()}));
+  checkpoint_position_ = applied_position_;
+  sequences_at_checkpoint_ = sequences_;
+  return absl::OkStatus();
+}
+
 absl::Status Session::Replay(const LogRecord& record) {
   std::lock_guard lock(train_mu_);
+  applied_position_ = record.position;
   if (record.sequence) {
     v1::JointSequence s;
     if (!s.ParseFromString(record.sequence->payload)) {
@@ -170,7 +234,7 @@ std::vector<context::ContextEvent> Session::Apply(
   if (!events.empty()) {
     std::lock_guard lock(events_mu_);
     for (const context::ContextEvent& e : events)
-      *events_.emplace_back().mutable_context() = ToProto(e);
+      *events_.emplace_back().mutable_context() = context::ToProto(e);
     events_cv_.notify_all();
   }
   return events;

@@ -6,6 +6,12 @@
 // order applied, so replaying the log (Replay) rebuilds the same state.  Classify reads the
 // published snapshot and never waits for training.
 //
+// Checkpoints: every `checkpoint_every` trained sequences (and on WriteCheckpoint()) the session
+// stores its whole derived state with the log position it is valid after; a restart restores
+// it (Restore) and replays only the log's tail.  ITI rebuilds each model in batch from its
+// instances, which gives the incrementally grown tree (common/oldex/state.h), so the trees are
+// identical either way.  A checkpoint is derived data: one that cannot be read is ignored.
+//
 // Thread safety: all methods may be called from any thread.
 #pragma once
 
@@ -43,7 +49,9 @@ struct Snapshot {
 
 class Session {
  public:
-  Session(StoredSession stored, v1::SessionConfig config, Limits limits);
+  // checkpoint_every: trained sequences between checkpoints; 0 = only on WriteCheckpoint().
+  Session(StoredSession stored, v1::SessionConfig config, Limits limits,
+          std::uint64_t checkpoint_every = 0);
 
   std::int64_t id() const { return stored_.id; }
   const std::string& name() const { return stored_.name; }
@@ -61,10 +69,16 @@ class Session {
   std::vector<absl::StatusOr<v1::TrainResponse>> TrainMany(
       const std::vector<const v1::TrainRequest*>& requests, Store& store);
 
-  // Replay applies one record of the stored log (start-up); FinishReplay publishes the
-  // result for classification once the whole log is in.
+  // Start-up: Restore takes the state of a checkpoint (before any Replay; all or nothing:
+  // INVALID_ARGUMENT for a checkpoint that does not parse or does not fit, and the session is
+  // left as it was); Replay applies one record of the stored log after it; FinishReplay
+  // publishes the result for classification once the whole log is in.
+  absl::Status Restore(const Checkpoint& checkpoint);
   absl::Status Replay(const LogRecord& record);
   void FinishReplay();
+
+  // WriteCheckpoint stores the session's state if anything was applied since the last one.
+  absl::Status WriteCheckpoint(Store& store);
 
   std::shared_ptr<const Snapshot> snapshot() const;
 
@@ -96,6 +110,8 @@ class Session {
   std::vector<context::ContextEvent> Apply(const std::vector<behavior::JointSequence>& sequences,
                                            int end_iteration);
   void Publish();
+  // WriteCheckpointLocked stores the state; caller holds train_mu_.
+  absl::Status WriteCheckpointLocked(Store& store);
 
   const StoredSession stored_;
   const v1::SessionConfig config_;
@@ -104,6 +120,10 @@ class Session {
   std::mutex train_mu_;  // one trainer at a time, in arrival order
   context::Delimiter oldex_;
   std::uint64_t sequences_ = 0;
+  const std::uint64_t checkpoint_every_;
+  std::int64_t applied_position_ = 0;     // the last log record applied
+  std::int64_t checkpoint_position_ = 0;  // where the stored checkpoint is valid
+  std::uint64_t sequences_at_checkpoint_ = 0;
   mutable std::mutex ids_mu_;
   std::map<std::string, std::uint64_t> last_ids_;  // robot -> highest stored sequence id
   void NoteId(const std::string& robot_id, std::uint64_t sequence_id);

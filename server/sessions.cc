@@ -18,6 +18,14 @@ std::int64_t NowUnixMs() {
 
 }  // namespace
 
+absl::Status Sessions::ReadLogInto(std::int64_t session, std::int64_t after,
+                                   std::vector<LogRecord>& log) {
+  return store_.ReadLog(session, after, [&](const LogRecord& r) {
+    log.push_back(r);
+    return absl::OkStatus();
+  });
+}
+
 absl::Status Sessions::Load() {
   auto stored = store_.ListSessions();
   if (!stored.ok()) return stored.status();
@@ -28,6 +36,8 @@ absl::Status Sessions::Load() {
   for (std::size_t wave = 0; wave < stored->size(); wave += workers) {
     const std::size_t end = std::min(stored->size(), wave + workers);
     std::vector<std::shared_ptr<Session>> sessions;
+    std::vector<v1::SessionConfig> configs;
+    std::vector<std::optional<Checkpoint>> checkpoints;
     std::vector<std::vector<LogRecord>> logs;
     for (std::size_t i = wave; i < end; ++i) {
       const StoredSession& s = (*stored)[i];
@@ -41,13 +51,13 @@ absl::Status Sessions::Load() {
         return absl::DataLossError(
             absl::StrCat("session '", s.name, "': stored config: ", normalized.status().message()));
       }
-      sessions.push_back(std::make_shared<Session>(s, *normalized, limits_));
-      std::vector<LogRecord>& log = logs.emplace_back();
-      if (auto st = store_.ReadLog(s.id,
-                                   [&](const LogRecord& r) {
-                                     log.push_back(r);
-                                     return absl::OkStatus();
-                                   });
+      sessions.push_back(std::make_shared<Session>(s, *normalized, limits_, checkpoint_every_));
+      configs.push_back(*std::move(normalized));
+      auto checkpoint = store_.LoadCheckpoint(s.id);
+      if (!checkpoint.ok()) return checkpoint.status();
+      checkpoints.push_back(*std::move(checkpoint));
+      if (auto st = ReadLogInto(s.id, checkpoints.back() ? checkpoints.back()->position : 0,
+                                logs.emplace_back());
           !st.ok()) {
         return st;
       }
@@ -57,19 +67,35 @@ absl::Status Sessions::Load() {
     for (std::size_t k = 0; k < sessions.size(); ++k) {
       threads.emplace_back([&, k] {
         const auto start = std::chrono::steady_clock::now();
+        const StoredSession& s = (*stored)[wave + k];
+        if (checkpoints[k]) {
+          if (auto st = sessions[k]->Restore(*checkpoints[k]); !st.ok()) {
+            spdlog::warn(
+                "session '{}': checkpoint at log position {} ignored ({}); replaying "
+                "the whole log",
+                s.name, checkpoints[k]->position, std::string(st.message()));
+            sessions[k] = std::make_shared<Session>(s, configs[k], limits_, checkpoint_every_);
+            checkpoints[k].reset();
+            logs[k].clear();
+            results[k] = ReadLogInto(s.id, 0, logs[k]);
+            if (!results[k].ok()) return;
+          }
+        }
         for (const LogRecord& r : logs[k]) {
           results[k] = sessions[k]->Replay(r);
           if (!results[k].ok()) return;
         }
-        std::vector<LogRecord>().swap(logs[k]);
         sessions[k]->FinishReplay();
         const auto snap = sessions[k]->snapshot();
-        spdlog::info("session '{}': {} sequences, {} iterations, {} contexts rebuilt in {} ms",
-                     sessions[k]->name(), snap->sequences, snap->iterations_ended,
-                     snap->contexts.size(),
-                     std::chrono::duration_cast<std::chrono::milliseconds>(
-                         std::chrono::steady_clock::now() - start)
-                         .count());
+        spdlog::info(
+            "session '{}': {} sequences, {} iterations, {} contexts rebuilt in {} ms ({}, {} "
+            "log records replayed)",
+            s.name, snap->sequences, snap->iterations_ended, snap->contexts.size(),
+            std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() -
+                                                                  start)
+                .count(),
+            checkpoints[k] ? "from its checkpoint" : "no checkpoint", logs[k].size());
+        std::vector<LogRecord>().swap(logs[k]);
       });
     }
     for (std::thread& t : threads) t.join();
@@ -92,7 +118,8 @@ absl::StatusOr<std::shared_ptr<Session>> Sessions::Create(const std::string& nam
   }
   auto stored = store_.CreateSession(name, normalized->SerializeAsString(), NowUnixMs());
   if (!stored.ok()) return stored.status();
-  auto session = std::make_shared<Session>(*std::move(stored), *normalized, limits_);
+  auto session =
+      std::make_shared<Session>(*std::move(stored), *normalized, limits_, checkpoint_every_);
   by_name_[name] = session;
   spdlog::info("session '{}' created", name);
   return session;
@@ -134,7 +161,7 @@ absl::StatusOr<v1::SessionExport> Sessions::Export(const std::string& name) cons
   out.set_name(name);
   *out.mutable_config() = (*session)->config();
   v1::JointSequenceBatch* batch = nullptr;
-  auto st = store_.ReadLog((*session)->id(), [&](const LogRecord& r) {
+  auto st = store_.ReadLog((*session)->id(), 0, [&](const LogRecord& r) {
     if (!r.sequence) {
       out.add_log()->set_end_iteration(r.end_iteration);
       batch = nullptr;
@@ -187,6 +214,17 @@ absl::StatusOr<std::shared_ptr<Session>> Sessions::Import(const v1::SessionExpor
     }
   }
   return session;
+}
+
+absl::Status Sessions::CheckpointAll() {
+  absl::Status first;
+  for (const std::shared_ptr<Session>& s : List()) {
+    if (auto st = s->WriteCheckpoint(store_); !st.ok()) {
+      spdlog::warn("session '{}': checkpoint not stored: {}", s->name(), st.ToString());
+      if (first.ok()) first = st;
+    }
+  }
+  return first;
 }
 
 void Sessions::CloseAll() {

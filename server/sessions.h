@@ -16,11 +16,18 @@ namespace oldex::server {
 
 class Sessions {
  public:
-  Sessions(Store& store, Limits limits) : store_(store), limits_(limits) {}
+  // checkpoint_every: see Session (trained sequences between a session's checkpoints).
+  Sessions(Store& store, Limits limits, std::uint64_t checkpoint_every = 0)
+      : store_(store), limits_(limits), checkpoint_every_(checkpoint_every) {}
 
-  // Load rebuilds every stored session by replaying its log; a session whose log cannot be
-  // replayed is an error naming it (the store is left as it is).
+  // Load rebuilds every stored session from its checkpoint and the log after it (the whole log
+  // when it has none, or one that cannot be restored: that is logged and costs only time); a
+  // session whose log cannot be replayed is an error naming it (the store is left as it is).
   absl::Status Load();
+
+  // CheckpointAll writes every session's checkpoint (server stopping, after the last call),
+  // so the next start replays nothing.  The first failure is returned; the rest are tried.
+  absl::Status CheckpointAll();
 
   // Create: INVALID_ARGUMENT for a bad name or configuration, ALREADY_EXISTS for a name in use.
   absl::StatusOr<std::shared_ptr<Session>> Create(const std::string& name,
@@ -39,8 +46,11 @@ class Sessions {
   void CloseAll();
 
  private:
+  absl::Status ReadLogInto(std::int64_t session, std::int64_t after, std::vector<LogRecord>& log);
+
   Store& store_;
   const Limits limits_;
+  const std::uint64_t checkpoint_every_;
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<Session>> by_name_;
 };

@@ -23,4 +23,10 @@ iti::Inducer& ContextLibrary::Model(int context) {
   return it->second;
 }
 
+const iti::Inducer& ContextLibrary::Model(int context) const {
+  auto it = models_.find(context);
+  assert(it != models_.end());
+  return it->second;
+}
+
 }  // namespace oldex::context

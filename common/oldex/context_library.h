@@ -29,6 +29,9 @@ class ContextLibrary {
   void Store(const Configuration& configuration, int context, iti::Inducer model);
   // Model returns the model of a stored context.  REQUIRES: Find() returned `context`.
   iti::Inducer& Model(int context);
+  const iti::Inducer& Model(int context) const;
+  // entries: configuration -> the context stored for it.
+  const std::map<Configuration, int>& entries() const { return by_configuration_; }
   std::size_t size() const { return models_.size(); }
 
  private:

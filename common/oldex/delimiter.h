@@ -36,6 +36,10 @@
 #include "common/oldex/context_library.h"
 #include "common/oldex/example.h"
 
+namespace oldex::v1 {
+class OldexState;
+}  // namespace oldex::v1
+
 namespace oldex::context {
 
 enum class EventKind { kStart, kDrift, kConfiguration, kRecurrence };
@@ -114,6 +118,11 @@ class Delimiter {
   absl::StatusOr<ContextPrediction> Classify(const Example& example) const;
 
  private:
+  // state.h: the whole state as a message, and back.
+  friend v1::OldexState SaveState(const Delimiter& delimiter);
+  friend absl::StatusOr<Delimiter> RestoreState(const DelimiterOptions& options,
+                                                const v1::OldexState& state);
+
   std::vector<iti::Instance> ToInstances(iti::Inducer& model, const std::vector<Example>& xs);
   void EnsureAttributes(iti::Inducer& model, const Configuration& configuration);
   std::vector<std::string> AttributesOf(const Configuration& configuration) const;

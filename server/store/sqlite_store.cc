@@ -27,6 +27,11 @@ const char* const kMigrations[] = {
     "  payload BLOB,"
     "  UNIQUE (session_id, robot_id, sequence_id));"
     "CREATE INDEX observations_by_session ON observations (session_id, seq);",
+    // 1 -> 2: checkpoints of each session's derived state (server/session.h).
+    "CREATE TABLE checkpoints ("
+    "  session_id INTEGER PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,"
+    "  position INTEGER NOT NULL,"
+    "  payload BLOB NOT NULL);",
 };
 static_assert(std::size(kMigrations) == SqliteStore::kSchemaVersion);
 
@@ -186,9 +191,9 @@ absl::Status SqliteStore::DeleteSession(std::int64_t session) {
   return absl::OkStatus();
 }
 
-absl::StatusOr<std::vector<std::vector<bool>>> SqliteStore::Append(
-    std::int64_t session, const std::vector<AppendItem>& items) {
-  AppendJob job{session, &items, std::vector<std::vector<bool>>{}};
+absl::StatusOr<AppendResult> SqliteStore::Append(std::int64_t session,
+                                                 const std::vector<AppendItem>& items) {
+  AppendJob job{session, &items, AppendResult{}};
   std::unique_lock lock(queue_mu_);
   queue_.push_back(&job);
   while (!job.done) {
@@ -244,7 +249,7 @@ void SqliteStore::CommitBatch(const std::vector<AppendJob*>& jobs) {
   }
 }
 
-absl::StatusOr<std::vector<std::vector<bool>>> SqliteStore::AppendOne(const AppendJob& job) {
+absl::StatusOr<AppendResult> SqliteStore::AppendOne(const AppendJob& job) {
   {
     Statement known(db_, "SELECT 1 FROM sessions WHERE id = ?");
     if (!known.ok()) return Error("cannot prepare");
@@ -258,9 +263,9 @@ absl::StatusOr<std::vector<std::vector<bool>>> SqliteStore::AppendOne(const Appe
                 "VALUES (?, ?, ?, ?)");
   Statement end(db_, "INSERT INTO observations (session_id, end_iteration) VALUES (?, ?)");
   if (!ins.ok() || !end.ok()) return Error("cannot prepare");
-  std::vector<std::vector<bool>> out;
+  AppendResult out;
   for (const AppendItem& item : *job.items) {
-    std::vector<bool>& fresh = out.emplace_back();
+    std::vector<bool>& fresh = out.fresh.emplace_back();
     fresh.reserve(item.sequences.size());
     for (const SequenceRecord& r : item.sequences) {
       ins.BindInt(1, job.session);
@@ -271,29 +276,33 @@ absl::StatusOr<std::vector<std::vector<bool>>> SqliteStore::AppendOne(const Appe
       ins.BindBlob(4, r.payload);
       if (ins.Step() != SQLITE_DONE) return Error("cannot store a sequence");
       fresh.push_back(sqlite3_changes(db_) > 0);
+      if (fresh.back()) out.last_position = sqlite3_last_insert_rowid(db_);
       ins.Reset();
     }
     if (item.end_iteration > 0) {
       end.BindInt(1, job.session);
       end.BindInt(2, item.end_iteration);
       if (end.Step() != SQLITE_DONE) return Error("cannot store an iteration end");
+      out.last_position = sqlite3_last_insert_rowid(db_);
       end.Reset();
     }
   }
   return out;
 }
 
-absl::Status SqliteStore::ReadLog(std::int64_t session,
+absl::Status SqliteStore::ReadLog(std::int64_t session, std::int64_t after,
                                   const std::function<absl::Status(const LogRecord&)>& visit) {
   std::lock_guard lock(mu_);
   Statement st(db_,
-               "SELECT robot_id, sequence_id, end_iteration, payload FROM observations "
-               "WHERE session_id = ? ORDER BY seq");
+               "SELECT robot_id, sequence_id, end_iteration, payload, seq FROM observations "
+               "WHERE session_id = ? AND seq > ? ORDER BY seq");
   if (!st.ok()) return Error("cannot prepare");
   st.BindInt(1, session);
+  st.BindInt(2, after);
   int rc;
   while ((rc = st.Step()) == SQLITE_ROW) {
     LogRecord r;
+    r.position = st.Int(4);
     if (st.IsNull(2)) {
       const std::int64_t id = st.Int(1);
       SequenceRecord s{st.Text(0), 0, st.Text(3)};
@@ -306,6 +315,35 @@ absl::Status SqliteStore::ReadLog(std::int64_t session,
   }
   if (rc != SQLITE_DONE) return Error("cannot read the log");
   return absl::OkStatus();
+}
+
+absl::Status SqliteStore::SaveCheckpoint(std::int64_t session, const Checkpoint& checkpoint) {
+  std::lock_guard lock(mu_);
+  Statement st(db_,
+               "INSERT OR REPLACE INTO checkpoints (session_id, position, payload) "
+               "VALUES (?, ?, ?)");
+  if (!st.ok()) return Error("cannot prepare");
+  st.BindInt(1, session);
+  st.BindInt(2, checkpoint.position);
+  st.BindBlob(3, checkpoint.payload);
+  if (st.Step() != SQLITE_DONE) {
+    if (sqlite3_extended_errcode(db_) == SQLITE_CONSTRAINT_FOREIGNKEY) {
+      return absl::NotFoundError(absl::StrCat("no session with id ", session));
+    }
+    return Error("cannot store a checkpoint");
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::optional<Checkpoint>> SqliteStore::LoadCheckpoint(std::int64_t session) {
+  std::lock_guard lock(mu_);
+  Statement st(db_, "SELECT position, payload FROM checkpoints WHERE session_id = ?");
+  if (!st.ok()) return Error("cannot prepare");
+  st.BindInt(1, session);
+  const int rc = st.Step();
+  if (rc == SQLITE_DONE) return std::optional<Checkpoint>();
+  if (rc != SQLITE_ROW) return Error("cannot read a checkpoint");
+  return std::optional<Checkpoint>(Checkpoint{st.Int(0), st.Text(1)});
 }
 
 }  // namespace oldex::server

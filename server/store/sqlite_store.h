@@ -27,7 +27,7 @@ namespace oldex::server {
 
 class SqliteStore final : public Store {
  public:
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
 
   static absl::StatusOr<std::unique_ptr<SqliteStore>> Open(const std::string& path);
   ~SqliteStore() override;
@@ -36,10 +36,12 @@ class SqliteStore final : public Store {
                                               std::int64_t created_unix_ms) override;
   absl::StatusOr<std::vector<StoredSession>> ListSessions() override;
   absl::Status DeleteSession(std::int64_t session) override;
-  absl::StatusOr<std::vector<std::vector<bool>>> Append(
-      std::int64_t session, const std::vector<AppendItem>& items) override;
-  absl::Status ReadLog(std::int64_t session,
+  absl::StatusOr<AppendResult> Append(std::int64_t session,
+                                      const std::vector<AppendItem>& items) override;
+  absl::Status ReadLog(std::int64_t session, std::int64_t after,
                        const std::function<absl::Status(const LogRecord&)>& visit) override;
+  absl::Status SaveCheckpoint(std::int64_t session, const Checkpoint& checkpoint) override;
+  absl::StatusOr<std::optional<Checkpoint>> LoadCheckpoint(std::int64_t session) override;
 
  private:
   SqliteStore(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
@@ -50,12 +52,12 @@ class SqliteStore final : public Store {
   struct AppendJob {
     std::int64_t session;
     const std::vector<AppendItem>* items;
-    absl::StatusOr<std::vector<std::vector<bool>>> result;
+    absl::StatusOr<AppendResult> result;
     bool done = false;
   };
   // CommitBatch runs the jobs in one transaction; caller holds mu_.
   void CommitBatch(const std::vector<AppendJob*>& jobs);
-  absl::StatusOr<std::vector<std::vector<bool>>> AppendOne(const AppendJob& job);
+  absl::StatusOr<AppendResult> AppendOne(const AppendJob& job);
 
   static constexpr std::size_t kMaxBatch = 1024;  // jobs per transaction
   std::mutex queue_mu_;

@@ -1,7 +1,9 @@
 // store.h — what the server keeps durably (shared/DESIGN.md §8).  The observation log is the
 // source of truth: per session, an ordered log of sequence batches and iteration ends.
 // Contexts and trees are derived from it by replaying it through OLDEX, which is
-// deterministic, so a restart rebuilds identical trees.
+// deterministic, so a restart rebuilds identical trees.  A checkpoint (a session's derived
+// state at some log position) lets a restart replay only the log after it; it is derived data
+// and may be ignored at any time without loss.
 //
 // Contract for every implementation:
 //  - A call that returns OK has made its effect durable (committed and synced).
@@ -46,8 +48,23 @@ struct AppendItem {
 
 // One entry of the log, in append order: a sequence, or the end of an iteration.
 struct LogRecord {
+  std::int64_t position = 0;  // increases along the log (across sessions too); > 0
   std::optional<SequenceRecord> sequence;
   int end_iteration = 0;  // > 0 for an iteration end
+};
+
+// AppendResult: per item and sequence, whether it was new (not a duplicate), and the log
+// position of the last record stored (0 when every sequence was a duplicate and no item
+// ended an iteration).
+struct AppendResult {
+  std::vector<std::vector<bool>> fresh;
+  std::int64_t last_position = 0;
+};
+
+// Checkpoint: a session's serialised derived state, valid after the log record at `position`.
+struct Checkpoint {
+  std::int64_t position = 0;
+  std::string payload;
 };
 
 class Store {
@@ -61,14 +78,19 @@ class Store {
   virtual absl::Status DeleteSession(std::int64_t session) = 0;
 
   // Append stores the items in order (sequences skipping duplicates, then the iteration end)
-  // in one transaction: all or nothing.  Returns, per item and sequence, whether it was new.
-  virtual absl::StatusOr<std::vector<std::vector<bool>>> Append(
-      std::int64_t session, const std::vector<AppendItem>& items) = 0;
+  // in one transaction: all or nothing.
+  virtual absl::StatusOr<AppendResult> Append(std::int64_t session,
+                                              const std::vector<AppendItem>& items) = 0;
 
-  // ReadLog calls `visit` on the session's log in append order; a non-OK status from `visit`
-  // stops the read and is returned.
-  virtual absl::Status ReadLog(std::int64_t session,
+  // ReadLog calls `visit` on the session's log records after position `after` (0 = all), in
+  // append order; a non-OK status from `visit` stops the read and is returned.
+  virtual absl::Status ReadLog(std::int64_t session, std::int64_t after,
                                const std::function<absl::Status(const LogRecord&)>& visit) = 0;
+
+  // SaveCheckpoint replaces the session's checkpoint.  NOT_FOUND for an unknown session.
+  virtual absl::Status SaveCheckpoint(std::int64_t session, const Checkpoint& checkpoint) = 0;
+  // LoadCheckpoint returns the session's checkpoint, if it has one.
+  virtual absl::StatusOr<std::optional<Checkpoint>> LoadCheckpoint(std::int64_t session) = 0;
 };
 
 }  // namespace oldex::server

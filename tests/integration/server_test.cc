@@ -4,6 +4,7 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <sqlite3.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -278,6 +279,61 @@ TEST_F(Server, RestartRebuildsIdenticalTrees) {
   EXPECT_EQ(again.sequences(), s.sequences());
   EXPECT_EQ(again.iterations_ended(), s.iterations_ended());
   EXPECT_EQ(again.current_context(), s.current_context());
+}
+
+// Checkpoints (docs/server.md): after kill -9 the server restores each session's last
+// checkpoint and replays only the log after it; training then goes on exactly as in a session
+// that was never interrupted.  A damaged checkpoint is ignored (logged), the whole log is
+// replayed, and nothing changes either.
+TEST_F(Server, CheckpointsGiveTheTreesOfAnUninterruptedSessionAfterKillNine) {
+  const auto arm =
+      PaperIterations("arm", {.seed = 8, .break_at = 10, .broken = behavior::Broken::kOne});
+  auto ref = PaperIterations("ref", {.seed = 8, .break_at = 10, .broken = behavior::Broken::kOne});
+  ASSERT_EQ(arm.size(), 20u);
+  Start({"--checkpoint-every", "100"});  // a repetition is 45 sequences: 3 iterations apart
+  Create("arm");
+  Create("ref");
+  for (std::size_t i = 0; i < 13; ++i) ASSERT_TRUE(Train(arm[i]).ok());
+  server_->Kill(SIGKILL);
+  Start();
+  const std::string restart = server_->log();
+  EXPECT_NE(restart.find("session 'arm': 585 sequences, 13 iterations"), std::string::npos)
+      << restart;
+  EXPECT_NE(restart.find("from its checkpoint"), std::string::npos) << restart;
+  // Checkpoints came after iterations 3, 6, 9 and 12: iteration 13's 45 sequences and its end
+  // come from the log.
+  EXPECT_NE(restart.find("(from its checkpoint, 46 log records replayed)"), std::string::npos)
+      << restart;
+  for (std::size_t i = 13; i < arm.size(); ++i) ASSERT_TRUE(Train(arm[i]).ok());
+  for (const auto& r : ref) ASSERT_TRUE(Train(r).ok());
+  const std::vector<std::string> trees = Trees("ref");
+  ASSERT_GE(trees.size(), 3u);
+  EXPECT_EQ(Trees("arm"), trees);
+
+  // A clean stop checkpoints every session; damage arm's, and the whole log is replayed.
+  ASSERT_EQ(Stop(), 0) << server_->log();
+  EXPECT_NE(server_->log().find("sessions checkpointed"), std::string::npos);
+  {
+    sqlite3* db;
+    ASSERT_EQ(sqlite3_open((dir_ / "data" / "oldex.db").c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db,
+                           "UPDATE checkpoints SET payload = x'0a05ffffffffff' WHERE session_id ="
+                           " (SELECT id FROM sessions WHERE name = 'arm')",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    EXPECT_EQ(sqlite3_changes(db), 1);
+    sqlite3_close(db);
+  }
+  Start();
+  const std::string damaged = server_->log();
+  EXPECT_NE(damaged.find("session 'arm': checkpoint at log position"), std::string::npos)
+      << damaged;
+  EXPECT_NE(damaged.find("session 'arm': 900 sequences, 20 iterations"), std::string::npos)
+      << damaged;
+  EXPECT_NE(damaged.find("(from its checkpoint, 0 log records replayed)"), std::string::npos)
+      << damaged;  // ref's
+  EXPECT_EQ(Trees("arm"), trees);
+  EXPECT_EQ(Trees("ref"), trees);
 }
 
 TEST_F(Server, EveryAcknowledgedSequenceSurvivesKillNine) {
