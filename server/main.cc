@@ -39,7 +39,7 @@ struct Flags {
   int max_message_bytes = 16 << 20;
   Limits limits;
   double drain_seconds = 10;
-  std::uint64_t checkpoint_every = 20000;
+  std::uint64_t checkpoint_every = 5000;
 };
 
 // LineErrors collects text-format parse errors as "FILE:LINE:COLUMN: message".
@@ -223,8 +223,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
   app.add_option("--checkpoint-every", f.checkpoint_every,
-                 "trained sequences between a session's checkpoints (a restart replays only the "
-                 "log after the last one); 0 = only at shutdown")
+                 "sequences stored between a session's checkpoints, at least (a restart replays "
+                 "only the log after the last one; a checkpoint waits until the log has grown "
+                 "by its size too); 0 = only at shutdown")
       ->capture_default_str();
   std::string config;
   app.add_option("--config", config,

@@ -118,7 +118,10 @@ std::vector<absl::StatusOr<v1::TrainResponse>> Session::TrainMany(
     applied_position_ = std::max(applied_position_, appended->last_position);
     const std::vector<std::vector<bool>>* fresh = &appended->fresh;
     for (std::size_t i = 0; i < items.size(); ++i) {
-      for (const SequenceRecord& r : items[i].sequences) NoteId(r.robot_id, r.sequence_id);
+      for (const SequenceRecord& r : items[i].sequences) {
+        NoteId(r.robot_id, r.sequence_id);
+        log_bytes_since_checkpoint_ += r.payload.size();
+      }
       std::vector<behavior::JointSequence> apply;
       for (std::size_t k = 0; k < sequences[i].size(); ++k) {
         if ((*fresh)[i][k]) apply.push_back(std::move(sequences[i][k]));
@@ -134,7 +137,8 @@ std::vector<absl::StatusOr<v1::TrainResponse>> Session::TrainMany(
       out.push_back(std::move(response));
     }
     Publish();
-    if (checkpoint_every_ > 0 && sequences_ - sequences_at_checkpoint_ >= checkpoint_every_) {
+    if (checkpoint_every_ > 0 && sequences_ - sequences_at_checkpoint_ >= checkpoint_every_ &&
+        log_bytes_since_checkpoint_ >= checkpoint_bytes_) {
       // The requests are durable and acknowledged whatever happens here: a checkpoint that
       // cannot be stored only means a longer replay at the next start.
       if (auto s = WriteCheckpointLocked(store); !s.ok()) {
@@ -161,6 +165,7 @@ absl::Status Session::Restore(const Checkpoint& checkpoint) {
   oldex_ = *std::move(restored);
   sequences_ = sequences_at_checkpoint_ = saved.sequences();
   applied_position_ = checkpoint_position_ = checkpoint.position;
+  checkpoint_bytes_ = checkpoint.payload.size();
   {
     std::lock_guard ids(ids_mu_);
     last_ids_ = {saved.last_sequence_ids().begin(), saved.last_sequence_ids().end()};
@@ -188,8 +193,11 @@ absl::Status Session::WriteCheckpointLocked(Store& store) {
     std::lock_guard ids(ids_mu_);
     saved.mutable_last_sequence_ids()->insert(last_ids_.begin(), last_ids_.end());
   }
-  OLDEX_RETURN_IF_ERROR(
-      store.SaveCheckpoint(stored_.id, {applied_position_, saved.SerializeAsString()}));
+  std::string payload = saved.SerializeAsString();
+  const std::size_t bytes = payload.size();
+  OLDEX_RETURN_IF_ERROR(store.SaveCheckpoint(stored_.id, {applied_position_, std::move(payload)}));
+  checkpoint_bytes_ = bytes;
+  log_bytes_since_checkpoint_ = 0;
   checkpoint_position_ = applied_position_;
   sequences_at_checkpoint_ = sequences_;
   return absl::OkStatus();
@@ -210,6 +218,7 @@ absl::Status Session::Replay(const LogRecord& record) {
           absl::StrCat("session '", stored_.name, "': ", seq.status().message()));
     }
     NoteId(record.sequence->robot_id, record.sequence->sequence_id);
+    log_bytes_since_checkpoint_ += record.sequence->payload.size();
     Apply({*std::move(seq)}, 0);
     return absl::OkStatus();
   }

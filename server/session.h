@@ -6,11 +6,13 @@
 // order applied, so replaying the log (Replay) rebuilds the same state.  Classify reads the
 // published snapshot and never waits for training.
 //
-// Checkpoints: every `checkpoint_every` trained sequences (and on WriteCheckpoint()) the session
-// stores its whole derived state with the log position it is valid after; a restart restores
-// it (Restore) and replays only the log's tail.  ITI rebuilds each model in batch from its
-// instances, which gives the incrementally grown tree (common/oldex/state.h), so the trees are
-// identical either way.  A checkpoint is derived data: one that cannot be read is ignored.
+// Checkpoints: once `checkpoint_every` sequences and at least as many log bytes as the last
+// checkpoint's size have been stored since it (so checkpoints never write more than the log
+// does), and on WriteCheckpoint(), the session stores its whole derived state with the log
+// position it is valid after; a restart restores it (Restore) and replays only the log's tail.  ITI
+// rebuilds each model in batch from its instances, which gives the incrementally grown tree
+// (common/oldex/state.h), so the trees are identical either way.  A checkpoint is derived data: one
+// that cannot be read is ignored.
 //
 // Thread safety: all methods may be called from any thread.
 #pragma once
@@ -124,6 +126,8 @@ class Session {
   std::int64_t applied_position_ = 0;     // the last log record applied
   std::int64_t checkpoint_position_ = 0;  // where the stored checkpoint is valid
   std::uint64_t sequences_at_checkpoint_ = 0;
+  std::uint64_t log_bytes_since_checkpoint_ = 0;
+  std::uint64_t checkpoint_bytes_ = 0;  // the last checkpoint's size
   mutable std::mutex ids_mu_;
   std::map<std::string, std::uint64_t> last_ids_;  // robot -> highest stored sequence id
   void NoteId(const std::string& robot_id, std::uint64_t sequence_id);

@@ -1,10 +1,12 @@
 #include "server/sessions.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "common/util/status_macros.h"
 #include "spdlog/spdlog.h"
 
 namespace oldex::server {
@@ -18,91 +20,69 @@ std::int64_t NowUnixMs() {
 
 }  // namespace
 
-absl::Status Sessions::ReadLogInto(std::int64_t session, std::int64_t after,
-                                   std::vector<LogRecord>& log) {
-  return store_.ReadLog(session, after, [&](const LogRecord& r) {
-    log.push_back(r);
-    return absl::OkStatus();
-  });
+absl::StatusOr<std::shared_ptr<Session>> Sessions::LoadOne(const StoredSession& s) {
+  const auto start = std::chrono::steady_clock::now();
+  v1::SessionConfig config;
+  if (!config.ParseFromString(s.config)) {
+    return absl::DataLossError(
+        absl::StrCat("session '", s.name, "': stored config does not parse"));
+  }
+  auto normalized = NormalizeConfig(config, limits_);
+  if (!normalized.ok()) {
+    return absl::DataLossError(
+        absl::StrCat("session '", s.name, "': stored config: ", normalized.status().message()));
+  }
+  auto session = std::make_shared<Session>(s, *normalized, limits_, checkpoint_every_);
+  OLDEX_ASSIGN_OR_RETURN(std::optional<Checkpoint> checkpoint, store_.LoadCheckpoint(s.id));
+  if (checkpoint) {
+    if (auto st = session->Restore(*checkpoint); !st.ok()) {
+      spdlog::warn(
+          "session '{}': checkpoint at log position {} ignored ({}); replaying the whole log",
+          s.name, checkpoint->position, std::string(st.message()));
+      session = std::make_shared<Session>(s, *normalized, limits_, checkpoint_every_);
+      checkpoint.reset();
+    }
+  }
+  std::vector<LogRecord> log;
+  OLDEX_RETURN_IF_ERROR(
+      store_.ReadLog(s.id, checkpoint ? checkpoint->position : 0, [&](const LogRecord& r) {
+        log.push_back(r);
+        return absl::OkStatus();
+      }));
+  for (const LogRecord& r : log) OLDEX_RETURN_IF_ERROR(session->Replay(r));
+  session->FinishReplay();
+  const auto snap = session->snapshot();
+  spdlog::info(
+      "session '{}': {} sequences, {} iterations, {} contexts rebuilt in {} ms ({}, {} log "
+      "records replayed)",
+      s.name, snap->sequences, snap->iterations_ended, snap->contexts.size(),
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() -
+                                                            start)
+          .count(),
+      checkpoint ? "from its checkpoint" : "no checkpoint", log.size());
+  return session;
 }
 
 absl::Status Sessions::Load() {
   auto stored = store_.ListSessions();
   if (!stored.ok()) return stored.status();
-  // Sessions are independent: read each log (the store has one connection) and replay them on
-  // all cores, a wave of `workers` sessions at a time.
-  const std::size_t workers = std::max(1u, std::thread::hardware_concurrency());
+  // Sessions are independent: every core takes the next session to load until none is left
+  // (the store serialises the reads; restoring and replaying run in parallel).
+  std::vector<absl::StatusOr<std::shared_ptr<Session>>> loaded(stored->size(), nullptr);
+  std::atomic<std::size_t> next{0};
+  std::vector<std::thread> workers;
+  const std::size_t n =
+      std::min<std::size_t>(stored->size(), std::max(1u, std::thread::hardware_concurrency()));
+  for (std::size_t w = 0; w < n; ++w) {
+    workers.emplace_back([&] {
+      for (std::size_t i; (i = next++) < stored->size();) loaded[i] = LoadOne((*stored)[i]);
+    });
+  }
+  for (std::thread& t : workers) t.join();
   std::lock_guard lock(mu_);
-  for (std::size_t wave = 0; wave < stored->size(); wave += workers) {
-    const std::size_t end = std::min(stored->size(), wave + workers);
-    std::vector<std::shared_ptr<Session>> sessions;
-    std::vector<v1::SessionConfig> configs;
-    std::vector<std::optional<Checkpoint>> checkpoints;
-    std::vector<std::vector<LogRecord>> logs;
-    for (std::size_t i = wave; i < end; ++i) {
-      const StoredSession& s = (*stored)[i];
-      v1::SessionConfig config;
-      if (!config.ParseFromString(s.config)) {
-        return absl::DataLossError(
-            absl::StrCat("session '", s.name, "': stored config does not parse"));
-      }
-      auto normalized = NormalizeConfig(config, limits_);
-      if (!normalized.ok()) {
-        return absl::DataLossError(
-            absl::StrCat("session '", s.name, "': stored config: ", normalized.status().message()));
-      }
-      sessions.push_back(std::make_shared<Session>(s, *normalized, limits_, checkpoint_every_));
-      configs.push_back(*std::move(normalized));
-      auto checkpoint = store_.LoadCheckpoint(s.id);
-      if (!checkpoint.ok()) return checkpoint.status();
-      checkpoints.push_back(*std::move(checkpoint));
-      if (auto st = ReadLogInto(s.id, checkpoints.back() ? checkpoints.back()->position : 0,
-                                logs.emplace_back());
-          !st.ok()) {
-        return st;
-      }
-    }
-    std::vector<absl::Status> results(sessions.size());
-    std::vector<std::thread> threads;
-    for (std::size_t k = 0; k < sessions.size(); ++k) {
-      threads.emplace_back([&, k] {
-        const auto start = std::chrono::steady_clock::now();
-        const StoredSession& s = (*stored)[wave + k];
-        if (checkpoints[k]) {
-          if (auto st = sessions[k]->Restore(*checkpoints[k]); !st.ok()) {
-            spdlog::warn(
-                "session '{}': checkpoint at log position {} ignored ({}); replaying "
-                "the whole log",
-                s.name, checkpoints[k]->position, std::string(st.message()));
-            sessions[k] = std::make_shared<Session>(s, configs[k], limits_, checkpoint_every_);
-            checkpoints[k].reset();
-            logs[k].clear();
-            results[k] = ReadLogInto(s.id, 0, logs[k]);
-            if (!results[k].ok()) return;
-          }
-        }
-        for (const LogRecord& r : logs[k]) {
-          results[k] = sessions[k]->Replay(r);
-          if (!results[k].ok()) return;
-        }
-        sessions[k]->FinishReplay();
-        const auto snap = sessions[k]->snapshot();
-        spdlog::info(
-            "session '{}': {} sequences, {} iterations, {} contexts rebuilt in {} ms ({}, {} "
-            "log records replayed)",
-            s.name, snap->sequences, snap->iterations_ended, snap->contexts.size(),
-            std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() -
-                                                                  start)
-                .count(),
-            checkpoints[k] ? "from its checkpoint" : "no checkpoint", logs[k].size());
-        std::vector<LogRecord>().swap(logs[k]);
-      });
-    }
-    for (std::thread& t : threads) t.join();
-    for (std::size_t k = 0; k < sessions.size(); ++k) {
-      if (!results[k].ok()) return results[k];
-      by_name_[sessions[k]->name()] = sessions[k];
-    }
+  for (auto& session : loaded) {
+    if (!session.ok()) return session.status();
+    by_name_[(*session)->name()] = *session;
   }
   return absl::OkStatus();
 }

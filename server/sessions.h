@@ -46,7 +46,8 @@ class Sessions {
   void CloseAll();
 
  private:
-  absl::Status ReadLogInto(std::int64_t session, std::int64_t after, std::vector<LogRecord>& log);
+  // LoadOne rebuilds one stored session (checkpoint, then the log after it).
+  absl::StatusOr<std::shared_ptr<Session>> LoadOne(const StoredSession& stored);
 
   Store& store_;
   const Limits limits_;
