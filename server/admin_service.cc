@@ -13,11 +13,11 @@ namespace {
 
 // ContextAt: the context `id` of a snapshot, or NOT_FOUND.
 absl::StatusOr<const ContextModel*> ContextAt(const Session& s, const Snapshot& snap, int id) {
-  if (id < 0 || static_cast<std::size_t>(id) >= snap.contexts.size()) {
+  if (id < 0 || static_cast<std::size_t>(id) >= snap.models->contexts.size()) {
     return absl::NotFoundError(absl::StrCat("session '", s.name(), "' has no context ", id,
-                                            " (it has ", snap.contexts.size(), ")"));
+                                            " (it has ", snap.models->contexts.size(), ")"));
   }
-  return &snap.contexts[static_cast<std::size_t>(id)];
+  return &snap.models->contexts[static_cast<std::size_t>(id)];
 }
 
 }  // namespace
@@ -45,7 +45,7 @@ grpc::Status AdminService::ListContexts(grpc::ServerContext*,
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
   const auto snap = (*s)->snapshot();
-  for (const ContextModel& c : snap->contexts) {
+  for (const ContextModel& c : snap->models->contexts) {
     v1::ContextInfo* m = response->add_contexts();
     m->set_id(c.info.id);
     for (const auto& j : c.info.configuration) m->add_configuration(j);

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "server/grpc_status.h"
+#include "server/thread_priority.h"
 #include "spdlog/spdlog.h"
 
 namespace oldex::server {
@@ -17,7 +18,7 @@ v1::Session SessionMessage(const Session& s) {
   *m.mutable_config() = s.config();
   m.set_iterations_ended(snap->iterations_ended);
   m.set_sequences(snap->sequences);
-  m.set_contexts(static_cast<std::uint32_t>(snap->contexts.size()));
+  m.set_contexts(static_cast<std::uint32_t>(snap->models->contexts.size()));
   m.set_current_context(snap->current_context);
   m.set_created_unix_ms(s.created_unix_ms());
   return m;
@@ -37,6 +38,7 @@ grpc::Status LearnerService::CreateSession(grpc::ServerContext*,
 grpc::Status LearnerService::Train(grpc::ServerContext*, const v1::TrainRequest* request,
                                    v1::TrainResponse* response) {
   if (!state_.ready) return NotReady();
+  LowerForIngest();
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
   auto r = (*s)->Train(*request, store_);
@@ -50,6 +52,7 @@ grpc::Status LearnerService::StreamTrain(
     grpc::ServerContext* context,
     grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) {
   if (!state_.ready) return NotReady();
+  LowerForIngest();
   grpc::Status st = StreamTrainImpl(context, stream);
   return st;
 }
@@ -64,6 +67,7 @@ grpc::Status LearnerService::StreamTrainImpl(
   std::deque<v1::TrainRequest> queue;
   bool reading = true;
   std::thread reader([&] {
+    LowerForIngest();
     v1::TrainRequest r;
     while (stream->Read(&r)) {
       std::lock_guard lock(mu);
@@ -127,15 +131,23 @@ grpc::Status LearnerService::StreamTrainImpl(
   return result;
 }
 
-grpc::Status LearnerService::Classify(grpc::ServerContext*, const v1::ClassifyRequest* request,
-                                      v1::ClassifyResponse* response) {
+grpc::ServerUnaryReactor* LearnerService::Classify(grpc::CallbackServerContext* context,
+                                                   const v1::ClassifyRequest* request,
+                                                   v1::ClassifyResponse* response) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  reactor->Finish(ClassifyImpl(*request, response));
+  return reactor;
+}
+
+grpc::Status LearnerService::ClassifyImpl(const v1::ClassifyRequest& request,
+                                          v1::ClassifyResponse* response) {
   if (!state_.ready) return NotReady();
   const auto start = std::chrono::steady_clock::now();
-  auto s = sessions_.Get(request->session());
+  auto s = sessions_.Get(request.session());
   if (!s.ok()) return ToGrpc(s.status());
-  auto r = (*s)->Classify(request->sequence(), request->has_context()
-                                                   ? std::optional<int>(request->context())
-                                                   : std::nullopt);
+  auto r =
+      (*s)->Classify(request.sequence(),
+                     request.has_context() ? std::optional<int>(request.context()) : std::nullopt);
   metrics_.ObserveClassifySeconds(
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   if (!r.ok()) return ToGrpc(r.status());

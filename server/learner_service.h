@@ -15,7 +15,9 @@ struct ServingState {
   std::atomic<bool> stopping{false};
 };
 
-class LearnerService final : public v1::Learner::Service {
+// Classify is a callback method (it runs on gRPC's callback threads, never on a thread that
+// trains: thread_priority.h); the other methods are synchronous.
+class LearnerService final : public v1::Learner::WithCallbackMethod_Classify<v1::Learner::Service> {
  public:
   LearnerService(Sessions& sessions, Store& store, const ServingState& state, Metrics& metrics)
       : sessions_(sessions), store_(store), state_(state), metrics_(metrics) {}
@@ -27,11 +29,13 @@ class LearnerService final : public v1::Learner::Service {
   grpc::Status StreamTrain(
       grpc::ServerContext* context,
       grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) override;
-  grpc::Status Classify(grpc::ServerContext*, const v1::ClassifyRequest* request,
-                        v1::ClassifyResponse* response) override;
+  grpc::ServerUnaryReactor* Classify(grpc::CallbackServerContext* context,
+                                     const v1::ClassifyRequest* request,
+                                     v1::ClassifyResponse* response) override;
 
  private:
   static constexpr std::size_t kMaxPipelined = 256;  // requests taken from a stream at once
+  grpc::Status ClassifyImpl(const v1::ClassifyRequest& request, v1::ClassifyResponse* response);
   grpc::Status StreamTrainImpl(
       grpc::ServerContext* context,
       grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream);

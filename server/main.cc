@@ -23,6 +23,7 @@
 #include "server/learner_service.h"
 #include "server/robot_link_service.h"
 #include "server/store/sqlite_store.h"
+#include "server/thread_priority.h"
 #include "spdlog/sinks/stdout_color_sinks.h"
 #include "spdlog/spdlog.h"
 
@@ -40,6 +41,7 @@ struct Flags {
   Limits limits;
   double drain_seconds = 10;
   std::uint64_t checkpoint_every = 5000;
+  int ingest_nice = 10;
 };
 
 // LineErrors collects text-format parse errors as "FILE:LINE:COLUMN: message".
@@ -75,6 +77,7 @@ std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags&
   if (c.has_metrics_listen() && !given("--metrics-listen")) f.metrics_listen = c.metrics_listen();
   if (c.has_log_level() && !given("--log-level")) f.log_level = c.log_level();
   if (c.has_drain_seconds() && !given("--drain-seconds")) f.drain_seconds = c.drain_seconds();
+  if (c.has_ingest_nice() && !given("--ingest-nice")) f.ingest_nice = c.ingest_nice();
   if (c.has_checkpoint_every() && !given("--checkpoint-every")) {
     f.checkpoint_every = c.checkpoint_every();
   }
@@ -108,6 +111,7 @@ int Serve(const Flags& f) {
     return 1;
   }
   oldex::server::Sessions sessions(**store, f.limits, f.checkpoint_every);
+  oldex::server::SetIngestNice(f.ingest_nice);
   oldex::server::ServingState state;
   oldex::server::Metrics metrics;
   if (!f.metrics_listen.empty()) {
@@ -227,6 +231,11 @@ int main(int argc, char** argv) {
                  "only the log after the last one; a checkpoint waits until the log has grown "
                  "by its size too); 0 = only at shutdown")
       ->capture_default_str();
+  app.add_option("--ingest-nice", f.ingest_nice,
+                 "nice value of the threads that train (Classify keeps the default priority, "
+                 "so it answers quickly while training loads the cores); 0 = off")
+      ->check(CLI::Range(0, 19))
+      ->capture_default_str();
   std::string config;
   app.add_option("--config", config,
                  "settings file, oldex.v1.ServerConfig in protobuf text format "
@@ -251,6 +260,10 @@ int main(int argc, char** argv) {
                  "oldex-server: log level '%s' is not one of trace, debug, info, warn, "
                  "error, critical, off\n",
                  f.log_level.c_str());
+    return 2;
+  }
+  if (f.ingest_nice < 0 || f.ingest_nice > 19) {
+    std::fprintf(stderr, "oldex-server: ingest_nice %d is not in 0..19\n", f.ingest_nice);
     return 2;
   }
   if (check_config) {

@@ -5,6 +5,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "server/grpc_status.h"
+#include "server/thread_priority.h"
 
 namespace oldex::server {
 namespace {
@@ -23,6 +24,7 @@ absl::Status CheckHello(const v1::RobotHello& hello) {
 
 grpc::Status RobotLinkService::Connect(grpc::ServerContext* context, RobotStream* stream) {
   if (!state_.ready) return NotReady();
+  LowerForIngest();
   v1::RobotMessage first;
   if (!stream->Read(&first)) return grpc::Status::OK;
   if (!first.has_hello()) {

@@ -255,6 +255,18 @@ void Session::Publish() {
   next->sequences = sequences_;
   next->current_context = oldex_.current_context();
   const std::shared_ptr<const Snapshot> previous = snapshot();
+  if (previous->iterations_ended == next->iterations_ended &&
+      previous->models->contexts.size() == oldex_.contexts().size()) {
+    next->models = previous->models;  // no iteration ended: the models are the same
+  } else {
+    next->models = BuildModels();
+  }
+  std::lock_guard lock(snapshot_mu_);
+  snapshot_ = std::move(next);
+}
+
+std::shared_ptr<const Models> Session::BuildModels() {
+  auto models = std::make_shared<Models>();
   for (const context::Context& c : oldex_.contexts()) {
     ContextModel m{Info(c), nullptr};
     if (c.final_tree) {
@@ -266,24 +278,18 @@ void Session::Publish() {
       m.tree = tree;
     } else {
       closed_trees_.erase(c.id);
-      // The current context: its tree changes only when an iteration ends.
-      const bool same = previous->iterations_ended == next->iterations_ended &&
-                        static_cast<std::size_t>(c.id) < previous->contexts.size() &&
-                        previous->current_context == c.id;
-      m.tree = same ? previous->contexts[static_cast<std::size_t>(c.id)].tree
-                    : std::make_shared<const iti::Tree>(oldex_.CurrentTree());
+      m.tree = std::make_shared<const iti::Tree>(oldex_.CurrentTree());
     }
-    next->by_configuration[c.configuration] = c.id;  // later contexts of a configuration win
-    next->contexts.push_back(std::move(m));
+    models->by_configuration[c.configuration] = c.id;  // later contexts of a configuration win
+    models->contexts.push_back(std::move(m));
   }
   // A configuration's serving context is the one its last change went to (a recurrence
   // re-uses an older id), which is the current context for the current configuration.
-  if (next->current_context >= 0) {
-    const auto& cur = next->contexts[static_cast<std::size_t>(next->current_context)].info;
-    next->by_configuration[cur.configuration] = cur.id;
+  if (oldex_.current_context() >= 0) {
+    const auto& cur = models->contexts[static_cast<std::size_t>(oldex_.current_context())].info;
+    models->by_configuration[cur.configuration] = cur.id;
   }
-  std::lock_guard lock(snapshot_mu_);
-  snapshot_ = std::move(next);
+  return models;
 }
 
 void Session::FinishReplay() {
@@ -301,7 +307,7 @@ absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& 
   auto seq = ToSequence(sequence, config_, limits_, "sequence", false);
   if (!seq.ok()) return seq.status();
   const std::shared_ptr<const Snapshot> snap = snapshot();
-  if (snap->contexts.empty()) {
+  if (snap->models->contexts.empty()) {
     return absl::FailedPreconditionError(
         absl::StrCat("session '", stored_.name, "' has no model yet: no iteration has ended"));
   }
@@ -312,23 +318,24 @@ absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& 
   const context::Configuration configuration(present.begin(), present.end());
   int chosen;
   if (context) {
-    if (*context < 0 || static_cast<std::size_t>(*context) >= snap->contexts.size()) {
+    if (*context < 0 || static_cast<std::size_t>(*context) >= snap->models->contexts.size()) {
       return absl::NotFoundError(absl::StrCat("session '", stored_.name, "' has no context ",
-                                              *context, " (it has ", snap->contexts.size(), ")"));
+                                              *context, " (it has ", snap->models->contexts.size(),
+                                              ")"));
     }
     chosen = *context;
   } else {
-    auto it = snap->by_configuration.find(configuration);
-    if (it == snap->by_configuration.end()) {
+    auto it = snap->models->by_configuration.find(configuration);
+    if (it == snap->models->by_configuration.end()) {
       std::vector<std::string> known;
-      for (const auto& [c, id] : snap->by_configuration) known.push_back(Describe(c));
+      for (const auto& [c, id] : snap->models->by_configuration) known.push_back(Describe(c));
       return absl::FailedPreconditionError(absl::StrCat(
           "no context of session '", stored_.name, "' has the sequence's configuration ",
           Describe(configuration), "; stored configurations: ", absl::StrJoin(known, ", ")));
     }
     chosen = it->second;
   }
-  const iti::Tree& tree = *snap->contexts[static_cast<std::size_t>(chosen)].tree;
+  const iti::Tree& tree = *snap->models->contexts[static_cast<std::size_t>(chosen)].tree;
   const iti::Prediction p = tree.Classify(context::InstanceUnder(tree.schema(), example));
   v1::ClassifyResponse r;
   r.set_label(tree.schema().classes()[p.label]);

@@ -40,13 +40,19 @@ struct ContextModel {
   std::shared_ptr<const iti::Tree> tree;  // its final tree, or the current one
 };
 
+// Models: every context and which one serves each configuration.  They change only when an
+// iteration ends, so snapshots between iteration ends share them.
+struct Models {
+  std::vector<ContextModel> contexts;
+  std::map<context::Configuration, int> by_configuration;  // the context serving each
+};
+
 // Snapshot: the session's models after some iteration end.  Immutable once published.
 struct Snapshot {
   int iterations_ended = 0;
   std::uint64_t sequences = 0;  // trained (duplicates not counted)
   int current_context = -1;
-  std::vector<ContextModel> contexts;
-  std::map<context::Configuration, int> by_configuration;  // the context serving each
+  std::shared_ptr<const Models> models = std::make_shared<const Models>();  // never null
 };
 
 class Session {
@@ -112,6 +118,8 @@ class Session {
   std::vector<context::ContextEvent> Apply(const std::vector<behavior::JointSequence>& sequences,
                                            int end_iteration);
   void Publish();
+  // BuildModels makes the models of the current state; caller holds train_mu_.
+  std::shared_ptr<const Models> BuildModels();
   // WriteCheckpointLocked stores the state; caller holds train_mu_.
   absl::Status WriteCheckpointLocked(Store& store);
 

@@ -55,7 +55,7 @@ absl::StatusOr<std::shared_ptr<Session>> Sessions::LoadOne(const StoredSession& 
   spdlog::info(
       "session '{}': {} sequences, {} iterations, {} contexts rebuilt in {} ms ({}, {} log "
       "records replayed)",
-      s.name, snap->sequences, snap->iterations_ended, snap->contexts.size(),
+      s.name, snap->sequences, snap->iterations_ended, snap->models->contexts.size(),
       std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() -
                                                             start)
           .count(),

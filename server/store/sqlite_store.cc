@@ -196,12 +196,14 @@ absl::StatusOr<AppendResult> SqliteStore::Append(std::int64_t session,
   AppendJob job{session, &items, AppendResult{}};
   std::unique_lock lock(queue_mu_);
   queue_.push_back(&job);
+  // Each waiter sleeps on its own condition variable and is woken only when its transaction
+  // has committed or when it is first in line to lead the next one (no thundering herd).
   while (!job.done) {
-    if (leader_active_) {
-      queue_cv_.wait(lock);
+    if (leader_active_ || queue_.front() != &job) {
+      job.cv.wait(lock);
       continue;
     }
-    // Lead: commit everything queued so far (this job included) in one transaction.
+    // Lead: commit everything queued so far (this job first) in one transaction.
     leader_active_ = true;
     std::vector<AppendJob*> batch;
     while (!queue_.empty() && batch.size() < kMaxBatch) {
@@ -214,9 +216,12 @@ absl::StatusOr<AppendResult> SqliteStore::Append(std::int64_t session,
       CommitBatch(batch);
     }
     lock.lock();
-    for (AppendJob* j : batch) j->done = true;
     leader_active_ = false;
-    queue_cv_.notify_all();
+    for (AppendJob* j : batch) {
+      j->done = true;
+      if (j != &job) j->cv.notify_one();
+    }
+    if (!queue_.empty()) queue_.front()->cv.notify_one();  // the next leader
   }
   return std::move(job.result);
 }

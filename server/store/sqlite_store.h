@@ -54,6 +54,7 @@ class SqliteStore final : public Store {
     const std::vector<AppendItem>* items;
     absl::StatusOr<AppendResult> result;
     bool done = false;
+    std::condition_variable cv;  // woken when done, or when first in line to lead
   };
   // CommitBatch runs the jobs in one transaction; caller holds mu_.
   void CommitBatch(const std::vector<AppendJob*>& jobs);
@@ -61,7 +62,6 @@ class SqliteStore final : public Store {
 
   static constexpr std::size_t kMaxBatch = 1024;  // jobs per transaction
   std::mutex queue_mu_;
-  std::condition_variable queue_cv_;
   std::deque<AppendJob*> queue_;
   bool leader_active_ = false;
 
