@@ -1,5 +1,6 @@
 # server — oldex-server: sessions of OLDEX + ITI behind gRPC, durable in SQLite.
-oldex_library(oldex_server_store SOURCES store/sqlite_store.cc DEPS SQLite::SQLite3 oldex_util)
+oldex_library(oldex_server_store SOURCES store/sqlite_store.cc store/postgres_store.cc
+              DEPS SQLite::SQLite3 PostgreSQL::PostgreSQL oldex_util)
 oldex_library(
   oldex_server_core
   SOURCES convert.cc session.cc sessions.cc metrics.cc learner_service.cc admin_service.cc

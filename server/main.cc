@@ -22,6 +22,7 @@
 #include "server/admin_service.h"
 #include "server/learner_service.h"
 #include "server/robot_link_service.h"
+#include "server/store/postgres_store.h"
 #include "server/store/sqlite_store.h"
 #include "server/thread_priority.h"
 #include "spdlog/sinks/stdout_color_sinks.h"
@@ -35,6 +36,7 @@ using oldex::server::Limits;
 struct Flags {
   std::string listen = "127.0.0.1:50051";
   std::string data_dir = "./var/oldex";
+  std::string store;  // empty: SQLite in data_dir; postgres://… or postgresql://…: PostgreSQL
   std::string log_level = "info";
   std::string metrics_listen;  // empty: off
   int max_message_bytes = 16 << 20;
@@ -74,6 +76,7 @@ std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags&
   auto given = [&](const char* flag) { return app.count(flag) > 0; };
   if (c.has_listen() && !given("--listen")) f.listen = c.listen();
   if (c.has_data_dir() && !given("--data-dir")) f.data_dir = c.data_dir();
+  if (c.has_store() && !given("--store")) f.store = c.store();
   if (c.has_metrics_listen() && !given("--metrics-listen")) f.metrics_listen = c.metrics_listen();
   if (c.has_log_level() && !given("--log-level")) f.log_level = c.log_level();
   if (c.has_drain_seconds() && !given("--drain-seconds")) f.drain_seconds = c.drain_seconds();
@@ -97,15 +100,33 @@ void SetServing(grpc::Server& server, bool serving) {
     server.GetHealthCheckService()->SetServingStatus(name, serving);
 }
 
-int Serve(const Flags& f) {
+bool IsPostgres(const std::string& store) {
+  return store.rfind("postgres://", 0) == 0 || store.rfind("postgresql://", 0) == 0;
+}
+
+// OpenStore opens the store the flags name; `db` is set to how logs name it (never with a
+// password).
+absl::StatusOr<std::unique_ptr<oldex::server::Store>> OpenStore(const Flags& f, std::string& db) {
+  if (IsPostgres(f.store)) {
+    auto pg = oldex::server::PostgresStore::Open(f.store);
+    if (!pg.ok()) return pg.status();
+    db = "PostgreSQL";
+    return std::unique_ptr<oldex::server::Store>(*std::move(pg));
+  }
   std::error_code ec;
   fs::create_directories(f.data_dir, ec);
   if (ec) {
-    spdlog::critical("cannot create data dir {}: {}", f.data_dir, ec.message());
-    return 1;
+    return absl::UnavailableError("cannot create data dir " + f.data_dir + ": " + ec.message());
   }
-  const std::string db = (fs::path(f.data_dir) / "oldex.db").string();
-  auto store = oldex::server::SqliteStore::Open(db);
+  db = (fs::path(f.data_dir) / "oldex.db").string();
+  auto sqlite = oldex::server::SqliteStore::Open(db);
+  if (!sqlite.ok()) return sqlite.status();
+  return std::unique_ptr<oldex::server::Store>(*std::move(sqlite));
+}
+
+int Serve(const Flags& f) {
+  std::string db;
+  auto store = OpenStore(f, db);
   if (!store.ok()) {
     spdlog::critical("{}", store.status().ToString());
     return 1;
@@ -210,6 +231,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--data-dir", f.data_dir, "directory of the store (oldex.db, SQLite WAL)")
       ->capture_default_str();
+  app.add_option("--store", f.store,
+                 "postgres://USER@HOST:PORT/DB (any libpq URI; a password is better kept in "
+                 "~/.pgpass or PGPASSWORD) to keep everything in PostgreSQL, shared by several "
+                 "servers; default: SQLite in --data-dir");
   app.add_option("--metrics-listen", f.metrics_listen,
                  "HOST:PORT to serve Prometheus metrics on (/metrics); off by default");
   app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error, critical, off")
@@ -266,9 +291,16 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "oldex-server: ingest_nice %d is not in 0..19\n", f.ingest_nice);
     return 2;
   }
+  if (!f.store.empty() && !IsPostgres(f.store)) {
+    std::fprintf(stderr,
+                 "oldex-server: store '%s' is not a postgres:// or postgresql:// URI (leave it "
+                 "unset for SQLite in the data dir)\n",
+                 f.store.substr(0, f.store.find(':')).c_str());
+    return 2;
+  }
   if (check_config) {
-    std::printf("settings valid: listen %s, data dir %s, metrics %s, log level %s\n",
-                f.listen.c_str(), f.data_dir.c_str(),
+    std::printf("settings valid: listen %s, store %s, metrics %s, log level %s\n", f.listen.c_str(),
+                f.store.empty() ? ("SQLite in " + f.data_dir).c_str() : "PostgreSQL",
                 f.metrics_listen.empty() ? "off" : f.metrics_listen.c_str(), f.log_level.c_str());
     return 0;
   }

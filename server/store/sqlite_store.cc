@@ -193,36 +193,11 @@ absl::Status SqliteStore::DeleteSession(std::int64_t session) {
 
 absl::StatusOr<AppendResult> SqliteStore::Append(std::int64_t session,
                                                  const std::vector<AppendItem>& items) {
-  AppendJob job{session, &items, AppendResult{}};
-  std::unique_lock lock(queue_mu_);
-  queue_.push_back(&job);
-  // Each waiter sleeps on its own condition variable and is woken only when its transaction
-  // has committed or when it is first in line to lead the next one (no thundering herd).
-  while (!job.done) {
-    if (leader_active_ || queue_.front() != &job) {
-      job.cv.wait(lock);
-      continue;
-    }
-    // Lead: commit everything queued so far (this job first) in one transaction.
-    leader_active_ = true;
-    std::vector<AppendJob*> batch;
-    while (!queue_.empty() && batch.size() < kMaxBatch) {
-      batch.push_back(queue_.front());
-      queue_.pop_front();
-    }
-    lock.unlock();
-    {
-      std::lock_guard db(mu_);
-      CommitBatch(batch);
-    }
-    lock.lock();
-    leader_active_ = false;
-    for (AppendJob* j : batch) {
-      j->done = true;
-      if (j != &job) j->cv.notify_one();
-    }
-    if (!queue_.empty()) queue_.front()->cv.notify_one();  // the next leader
-  }
+  AppendJob job{session, &items};
+  commits_.Run(job, [this](const std::vector<AppendJob*>& batch) {
+    std::lock_guard db(mu_);
+    CommitBatch(batch);
+  });
   return std::move(job.result);
 }
 

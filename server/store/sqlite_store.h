@@ -3,22 +3,21 @@
 //
 //   auto store = SqliteStore::Open("var/oldex/oldex.db");
 //
-// Group commit: concurrent Append calls (any sessions) are committed together, in one
-// transaction and one sync, by whichever caller arrives first (the leader); each call returns
-// once the transaction holding its records has committed.  One call's failure (an unknown
-// session) does not fail the others (each runs in its own savepoint).
+// Group commit (group_commit.h): concurrent Append calls (any sessions) are committed
+// together, in one transaction and one sync; each call returns once the transaction holding its
+// records has committed.  One call's failure (an unknown session) does not fail the others
+// (each runs in its own savepoint).
 //
 // Open creates the file if it is absent and migrates an older schema.  A file that is not an
 // oldex store (or not a database) is FAILED_PRECONDITION and is left untouched; a file written
 // by a newer oldex (higher schema version) is FAILED_PRECONDITION too.
 #pragma once
 
-#include <condition_variable>
-#include <deque>
 #include <memory>
 #include <mutex>
 #include <string>
 
+#include "server/store/group_commit.h"
 #include "server/store/store.h"
 
 struct sqlite3;
@@ -49,21 +48,11 @@ class SqliteStore final : public Store {
   absl::Status Exec(const char* sql);
   absl::Status Error(const std::string& what) const;
 
-  struct AppendJob {
-    std::int64_t session;
-    const std::vector<AppendItem>* items;
-    absl::StatusOr<AppendResult> result;
-    bool done = false;
-    std::condition_variable cv;  // woken when done, or when first in line to lead
-  };
   // CommitBatch runs the jobs in one transaction; caller holds mu_.
   void CommitBatch(const std::vector<AppendJob*>& jobs);
   absl::StatusOr<AppendResult> AppendOne(const AppendJob& job);
 
-  static constexpr std::size_t kMaxBatch = 1024;  // jobs per transaction
-  std::mutex queue_mu_;
-  std::deque<AppendJob*> queue_;
-  bool leader_active_ = false;
+  GroupCommit commits_{1024};  // jobs per transaction, at most
 
   std::mutex mu_;  // the connection: one user at a time
   sqlite3* db_;

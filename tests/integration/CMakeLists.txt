@@ -22,7 +22,8 @@ target_include_directories(oldex_std_protos PUBLIC ${STD_PROTO_OUT})
 target_link_libraries(oldex_std_protos PUBLIC gRPC::grpc++ protobuf::libprotobuf)
 
 oldex_test(oldex_server_integration_test SOURCES server_test.cc
-           DEPS oldex_api_convert oldex_std_protos SQLite::SQLite3 LABELS integration)
+           DEPS oldex_api_convert oldex_std_protos SQLite::SQLite3 PostgreSQL::PostgreSQL
+           LABELS integration)
 target_compile_definitions(oldex_server_integration_test
                            PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
 add_dependencies(oldex_server_integration_test oldex-server)

@@ -20,6 +20,7 @@
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 #include "tests/testing/paper_requests.h"
+#include "tests/testing/postgres_cluster.h"
 #include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
 #include "tests/testing/server_process.h"
@@ -335,6 +336,36 @@ TEST_F(Server, CheckpointsGiveTheTreesOfAnUninterruptedSessionAfterKillNine) {
       << damaged;  // ref's
   EXPECT_EQ(Trees("arm"), trees);
   EXPECT_EQ(Trees("ref"), trees);
+}
+
+// The same server on PostgreSQL (--store): training, kill -9, restart from the database alone
+// (the data dir is not used), and the trees of an uninterrupted session.
+TEST_F(Server, RunsOnPostgreSQLAndSurvivesKillNine) {
+  auto& pg = testing::PostgresCluster::Shared();
+  ASSERT_TRUE(pg.ok()) << pg.error();
+  pg.CreateDatabase("server_pg");
+  const std::vector<std::string> store = {"--store", pg.uri("server_pg"), "--checkpoint-every",
+                                          "100"};
+  const auto arm =
+      PaperIterations("arm", {.seed = 9, .break_at = 10, .broken = behavior::Broken::kOne});
+  const auto ref =
+      PaperIterations("ref", {.seed = 9, .break_at = 10, .broken = behavior::Broken::kOne});
+  Start(store);
+  EXPECT_NE(server_->log().find("sessions loaded from PostgreSQL"), std::string::npos)
+      << server_->log();
+  Create("arm");
+  Create("ref");
+  for (std::size_t i = 0; i < 11; ++i) ASSERT_TRUE(Train(arm[i]).ok());
+  server_->Kill(SIGKILL);
+  std::filesystem::remove_all(data());
+  Start(store);
+  EXPECT_EQ(Get("arm").sequences(), 11u * 45u);
+  for (std::size_t i = 11; i < arm.size(); ++i) ASSERT_TRUE(Train(arm[i]).ok());
+  for (const auto& r : ref) ASSERT_TRUE(Train(r).ok());
+  const std::vector<std::string> trees = Trees("ref");
+  ASSERT_GE(trees.size(), 3u);
+  EXPECT_EQ(Trees("arm"), trees);
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "data" / "oldex.db"));
 }
 
 TEST_F(Server, EveryAcknowledgedSequenceSurvivesKillNine) {

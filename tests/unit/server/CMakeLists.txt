@@ -1,3 +1,4 @@
-oldex_test(oldex_store_test SOURCES store_test.cc DEPS oldex_server_store LABELS unit)
+oldex_test(oldex_store_test SOURCES store_test.cc DEPS oldex_server_store PostgreSQL::PostgreSQL
+           LABELS unit)
 oldex_test(oldex_thread_priority_test SOURCES thread_priority_test.cc DEPS oldex_server_core
            LABELS unit)

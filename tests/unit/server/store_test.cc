@@ -1,20 +1,54 @@
-// SqliteStore on a real file: durability contract, duplicates, group commit, migrations and
-// refusing files that are not its own.
-#include "server/store/sqlite_store.h"
-
+// The Store contract (store.h) on both implementations, each for real: SqliteStore on a file,
+// PostgresStore on a PostgreSQL server started for the test program.  Durability, duplicates,
+// positions, checkpoints, group commit, deletion; then each one's own refusals and migrations.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <map>
 #include <thread>
 
+#include "server/store/postgres_store.h"
+#include "server/store/sqlite_store.h"
+#include "tests/testing/postgres_cluster.h"
 #include "tests/testing/scratch_dir.h"
 
 namespace oldex::server {
 namespace {
 
-using Store = oldex::testing::ScratchDir;
+// StoreContract runs each test on "sqlite" and on "postgres".
+class StoreContract : public oldex::testing::ScratchDir,
+                      public ::testing::WithParamInterface<std::string> {
+ protected:
+  void SetUp() override {
+    ScratchDir::SetUp();
+    if (GetParam() == "postgres") {
+      auto& pg = oldex::testing::PostgresCluster::Shared();
+      ASSERT_TRUE(pg.ok()) << pg.error();
+      std::string db = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+      for (char& c : db) c = std::isalnum(static_cast<unsigned char>(c)) ? std::tolower(c) : '_';
+      conninfo_ = pg.CreateDatabase("t_" + db.substr(0, 50));
+    }
+  }
+  // Open opens the test's store (the same one each time: reopening it is a restart).
+  std::unique_ptr<Store> Open() {
+    if (GetParam() == "postgres") {
+      auto s = PostgresStore::Open(conninfo_);
+      EXPECT_TRUE(s.ok()) << s.status();
+      return s.ok() ? *std::move(s) : nullptr;
+    }
+    auto s = SqliteStore::Open((dir_ / "oldex.db").string());
+    EXPECT_TRUE(s.ok()) << s.status();
+    return s.ok() ? *std::move(s) : nullptr;
+  }
+  std::string conninfo_;
+};
 
-std::vector<LogRecord> Log(SqliteStore& s, std::int64_t session, std::int64_t after = 0) {
+INSTANTIATE_TEST_SUITE_P(Both, StoreContract, ::testing::Values("sqlite", "postgres"),
+                         [](const auto& p) { return p.param; });
+
+using SqliteFile = oldex::testing::ScratchDir;  // SQLite's own tests
+
+std::vector<LogRecord> Log(Store& s, std::int64_t session, std::int64_t after = 0) {
   std::vector<LogRecord> out;
   EXPECT_TRUE(s.ReadLog(session, after, [&](const LogRecord& r) {
                  out.push_back(r);
@@ -23,28 +57,27 @@ std::vector<LogRecord> Log(SqliteStore& s, std::int64_t session, std::int64_t af
   return out;
 }
 
-TEST_F(Store, AppendsInOrderSkipsDuplicatesAndSurvivesReopening) {
-  const std::string path = (dir_ / "oldex.db").string();
+TEST_P(StoreContract, AppendsInOrderSkipsDuplicatesAndSurvivesReopening) {
   std::int64_t id;
   {
-    auto s = SqliteStore::Open(path);
-    ASSERT_TRUE(s.ok()) << s.status();
-    auto session = (*s)->CreateSession("a", "cfg", 7);
+    auto s = Open();
+    ASSERT_TRUE(s);
+    auto session = s->CreateSession("a", "cfg", 7);
     ASSERT_TRUE(session.ok());
     id = session->id;
-    EXPECT_EQ((*s)->CreateSession("a", "x", 8).status().code(), absl::StatusCode::kAlreadyExists);
-    auto fresh = (*s)->Append(id, {{{{"r1", 1, "p1"}, {"r1", 2, "p2"}, {"r1", 1, "again"}}, 1}});
+    EXPECT_EQ(s->CreateSession("a", "x", 8).status().code(), absl::StatusCode::kAlreadyExists);
+    auto fresh = s->Append(id, {{{{"r1", 1, "p1"}, {"r1", 2, "p2"}, {"r1", 1, "again"}}, 1}});
     ASSERT_TRUE(fresh.ok());
     EXPECT_EQ(fresh->fresh, (std::vector<std::vector<bool>>{{true, true, false}}));
     // The same id from another robot is another sequence; ids use all 64 bits.  Items keep
     // their order.
-    fresh = (*s)->Append(id, {{{{"r2", 1, "p3"}}, 0}, {{{"r2", ~0ull, "p4"}, {"r1", 2, "p"}}, 0}});
+    fresh = s->Append(id, {{{{"r2", 1, "p3"}}, 0}, {{{"r2", ~0ull, "p4"}, {"r1", 2, "p"}}, 0}});
     ASSERT_TRUE(fresh.ok());
     EXPECT_EQ(fresh->fresh, (std::vector<std::vector<bool>>{{true}, {true, false}}));
   }
-  auto s = SqliteStore::Open(path);
-  ASSERT_TRUE(s.ok());
-  const auto log = Log(**s, id);
+  auto s = Open();
+  ASSERT_TRUE(s);
+  const auto log = Log(*s, id);
   ASSERT_EQ(log.size(), 5u);
   EXPECT_EQ(log[0].sequence->payload, "p1");
   EXPECT_EQ(log[1].sequence->payload, "p2");
@@ -53,62 +86,61 @@ TEST_F(Store, AppendsInOrderSkipsDuplicatesAndSurvivesReopening) {
   EXPECT_EQ(log[4].sequence->sequence_id, ~0ull);
   for (std::size_t i = 1; i < log.size(); ++i) EXPECT_LT(log[i - 1].position, log[i].position);
   // Reading after a position gives the tail.
-  const auto tail = Log(**s, id, log[2].position);
+  const auto tail = Log(*s, id, log[2].position);
   ASSERT_EQ(tail.size(), 2u);
   EXPECT_EQ(tail[0].position, log[3].position);
-  auto sessions = (*s)->ListSessions();
+  auto sessions = s->ListSessions();
   ASSERT_TRUE(sessions.ok());
   ASSERT_EQ(sessions->size(), 1u);
   EXPECT_EQ((*sessions)[0].config, "cfg");
   EXPECT_EQ((*sessions)[0].created_unix_ms, 7);
 }
 
-TEST_F(Store, AppendReportsTheLastPositionItStored) {
-  auto s = SqliteStore::Open((dir_ / "oldex.db").string());
-  ASSERT_TRUE(s.ok());
-  const std::int64_t id = (*s)->CreateSession("a", "", 0)->id;
-  auto first = (*s)->Append(id, {{{{"r", 1, "p"}, {"r", 2, "p"}}, 0}});
+TEST_P(StoreContract, AppendReportsTheLastPositionItStored) {
+  auto s = Open();
+  ASSERT_TRUE(s);
+  const std::int64_t id = s->CreateSession("a", "", 0)->id;
+  auto first = s->Append(id, {{{{"r", 1, "p"}, {"r", 2, "p"}}, 0}});
   ASSERT_TRUE(first.ok());
-  const auto log = Log(**s, id);
+  const auto log = Log(*s, id);
   ASSERT_EQ(log.size(), 2u);
   EXPECT_EQ(first->last_position, log[1].position);
   // Only duplicates: nothing stored, no position.
-  auto again = (*s)->Append(id, {{{{"r", 2, "p"}}, 0}});
+  auto again = s->Append(id, {{{{"r", 2, "p"}}, 0}});
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(again->last_position, 0);
   // A duplicate followed by an iteration end: the end's position.
-  auto end = (*s)->Append(id, {{{{"r", 1, "p"}}, 1}});
+  auto end = s->Append(id, {{{{"r", 1, "p"}}, 1}});
   ASSERT_TRUE(end.ok());
-  EXPECT_EQ(end->last_position, Log(**s, id).back().position);
+  EXPECT_EQ(end->last_position, Log(*s, id).back().position);
 }
 
-TEST_F(Store, CheckpointsAreReplacedReadBackAndDeletedWithTheirSession) {
-  const std::string path = (dir_ / "oldex.db").string();
+TEST_P(StoreContract, CheckpointsAreReplacedReadBackAndDeletedWithTheirSession) {
   std::int64_t id;
   {
-    auto s = SqliteStore::Open(path);
-    ASSERT_TRUE(s.ok());
-    id = (*s)->CreateSession("a", "", 0)->id;
-    auto none = (*s)->LoadCheckpoint(id);
+    auto s = Open();
+    ASSERT_TRUE(s);
+    id = s->CreateSession("a", "", 0)->id;
+    auto none = s->LoadCheckpoint(id);
     ASSERT_TRUE(none.ok());
     EXPECT_FALSE(none->has_value());
-    ASSERT_TRUE((*s)->SaveCheckpoint(id, {5, "first"}).ok());
-    ASSERT_TRUE((*s)->SaveCheckpoint(id, {9, std::string("sec\0nd", 6)}).ok());
-    EXPECT_EQ((*s)->SaveCheckpoint(id + 1, {1, "x"}).code(), absl::StatusCode::kNotFound);
+    ASSERT_TRUE(s->SaveCheckpoint(id, {5, "first"}).ok());
+    ASSERT_TRUE(s->SaveCheckpoint(id, {9, std::string("sec\0nd", 6)}).ok());
+    EXPECT_EQ(s->SaveCheckpoint(id + 1, {1, "x"}).code(), absl::StatusCode::kNotFound);
   }
-  auto s = SqliteStore::Open(path);
-  ASSERT_TRUE(s.ok());
-  auto back = (*s)->LoadCheckpoint(id);
+  auto s = Open();
+  ASSERT_TRUE(s);
+  auto back = s->LoadCheckpoint(id);
   ASSERT_TRUE(back.ok() && back->has_value());
   EXPECT_EQ((*back)->position, 9);
   EXPECT_EQ((*back)->payload, std::string("sec\0nd", 6));
-  ASSERT_TRUE((*s)->DeleteSession(id).ok());
-  back = (*s)->LoadCheckpoint(id);
+  ASSERT_TRUE(s->DeleteSession(id).ok());
+  back = s->LoadCheckpoint(id);
   ASSERT_TRUE(back.ok());
   EXPECT_FALSE(back->has_value());
 }
 
-TEST_F(Store, MigratesAVersionOneStoreKeepingItsLog) {
+TEST_F(SqliteFile, MigratesAVersionOneStoreKeepingItsLog) {
   const std::string path = (dir_ / "v1.db").string();
   {
     // A store as oldex with schema version 1 wrote it.
@@ -137,10 +169,10 @@ TEST_F(Store, MigratesAVersionOneStoreKeepingItsLog) {
   EXPECT_TRUE((*s)->SaveCheckpoint(1, {log[0].position, "state"}).ok());
 }
 
-TEST_F(Store, ConcurrentAppendsAllCommitAndOneFailureFailsOnlyItself) {
-  auto s = SqliteStore::Open((dir_ / "oldex.db").string());
-  ASSERT_TRUE(s.ok());
-  const std::int64_t id = (*s)->CreateSession("a", "", 0)->id;
+TEST_P(StoreContract, ConcurrentAppendsAllCommitAndOneFailureFailsOnlyItself) {
+  auto s = Open();
+  ASSERT_TRUE(s);
+  const std::int64_t id = s->CreateSession("a", "", 0)->id;
   constexpr int kThreads = 16, kEach = 50;
   std::vector<std::thread> threads;
   std::atomic<int> failures{0};
@@ -149,32 +181,36 @@ TEST_F(Store, ConcurrentAppendsAllCommitAndOneFailureFailsOnlyItself) {
       for (int i = 0; i < kEach; ++i) {
         // Thread 0 also appends to a session that does not exist, in between.
         if (t == 0 && i % 10 == 0) {
-          auto bad = (*s)->Append(id + 100, {{{{"x", 1, "x"}}, 0}});
+          auto bad = s->Append(id + 100, {{{{"x", 1, "x"}}, 0}});
           EXPECT_EQ(bad.status().code(), absl::StatusCode::kNotFound);
         }
-        auto ok = (*s)->Append(
-            id, {{{{"r" + std::to_string(t), static_cast<std::uint64_t>(i), "p"}}, 0}});
+        auto ok =
+            s->Append(id, {{{{"r" + std::to_string(t), static_cast<std::uint64_t>(i), "p"}}, 0}});
         if (!ok.ok()) ++failures;
       }
     });
   }
   for (auto& th : threads) th.join();
   EXPECT_EQ(failures.load(), 0);
-  EXPECT_EQ(Log(**s, id).size(), static_cast<std::size_t>(kThreads * kEach));
+  const auto log = Log(*s, id);
+  ASSERT_EQ(log.size(), static_cast<std::size_t>(kThreads * kEach));
+  // Each thread's sequences are in its order along the log.
+  std::map<std::string, std::uint64_t> next;
+  for (const LogRecord& r : log) EXPECT_EQ(r.sequence->sequence_id, next[r.sequence->robot_id]++);
 }
 
-TEST_F(Store, DeletingASessionDeletesItsLog) {
-  auto s = SqliteStore::Open((dir_ / "oldex.db").string());
-  ASSERT_TRUE(s.ok());
-  const std::int64_t id = (*s)->CreateSession("a", "", 0)->id;
-  ASSERT_TRUE((*s)->Append(id, {{{{"r", 1, "p"}}, 1}}).ok());
-  ASSERT_TRUE((*s)->DeleteSession(id).ok());
-  EXPECT_TRUE(Log(**s, id).empty());
-  EXPECT_EQ((*s)->DeleteSession(id).code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ((*s)->Append(id, {{{{"r", 2, "p"}}, 0}}).status().code(), absl::StatusCode::kNotFound);
+TEST_P(StoreContract, DeletingASessionDeletesItsLog) {
+  auto s = Open();
+  ASSERT_TRUE(s);
+  const std::int64_t id = s->CreateSession("a", "", 0)->id;
+  ASSERT_TRUE(s->Append(id, {{{{"r", 1, "p"}}, 1}}).ok());
+  ASSERT_TRUE(s->DeleteSession(id).ok());
+  EXPECT_TRUE(Log(*s, id).empty());
+  EXPECT_EQ(s->DeleteSession(id).code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(s->Append(id, {{{{"r", 2, "p"}}, 0}}).status().code(), absl::StatusCode::kNotFound);
 }
 
-TEST_F(Store, RefusesFilesThatAreNotItsOwnAndNewerSchemas) {
+TEST_F(SqliteFile, RefusesFilesThatAreNotItsOwnAndNewerSchemas) {
   const std::string foreign = (dir_ / "foreign.db").string();
   {
     sqlite3* db;
@@ -202,6 +238,101 @@ TEST_F(Store, RefusesFilesThatAreNotItsOwnAndNewerSchemas) {
   s = SqliteStore::Open(text);
   EXPECT_EQ(s.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_EQ(oldex::testing::ReadFile(text), std::string(5000, 'n'));
+}
+
+TEST_P(StoreContract, ASequenceRepeatedInOneAppendIsStoredOnce) {
+  auto s = Open();
+  ASSERT_TRUE(s);
+  const std::int64_t id = s->CreateSession("a", "", 0)->id;
+  auto r = s->Append(id, {{{{"r", 1, "first"}, {"r", 1, "second"}}, 1}, {{{"r", 1, "third"}}, 2}});
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->fresh, (std::vector<std::vector<bool>>{{true, false}, {false}}));
+  const auto log = Log(*s, id);
+  ASSERT_EQ(log.size(), 3u);
+  EXPECT_EQ(log[0].sequence->payload, "first");
+  EXPECT_EQ(log[1].end_iteration, 1);
+  EXPECT_EQ(log[2].end_iteration, 2);
+  EXPECT_EQ(r->last_position, log[2].position);
+}
+
+TEST_P(StoreContract, PayloadsAndNamesKeepEveryByte) {
+  auto s = Open();
+  ASSERT_TRUE(s);
+  std::string bytes;
+  for (int c = 0; c < 256; ++c) bytes += static_cast<char>(c);
+  const std::int64_t id = s->CreateSession("quote\"back\\slash", bytes, 1)->id;
+  ASSERT_TRUE(s->Append(id, {{{{"r\"1\\", 5, bytes}, {"", 6, ""}}, 0}}).ok());
+  const auto log = Log(*s, id);
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_EQ(log[0].sequence->payload, bytes);
+  EXPECT_EQ(log[0].sequence->robot_id, "r\"1\\");
+  EXPECT_EQ(log[1].sequence->payload, "");
+  auto sessions = s->ListSessions();
+  ASSERT_TRUE(sessions.ok());
+  EXPECT_EQ((*sessions)[0].name, "quote\"back\\slash");
+  EXPECT_EQ((*sessions)[0].config, bytes);
+}
+
+// PostgreSQL's own: a database that is not an oldex store, a newer schema, several servers
+// migrating one database at once, an unreachable server.
+class Postgres : public ::testing::Test {
+ protected:
+  void SetUp() override { ASSERT_TRUE(pg_.ok()) << pg_.error(); }
+  oldex::testing::PostgresCluster& pg_ = oldex::testing::PostgresCluster::Shared();
+};
+
+TEST_F(Postgres, RefusesADatabaseThatIsNotItsOwnAndNewerSchemas) {
+  const std::string foreign = pg_.CreateDatabase("t_foreign");
+  {
+    PGconn* c = PQconnectdb(foreign.c_str());
+    PQclear(PQexec(c, "CREATE TABLE inventory (x int)"));
+    PQfinish(c);
+  }
+  auto s = PostgresStore::Open(foreign);
+  EXPECT_EQ(s.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(s.status().message().find("not an oldex store"), std::string::npos) << s.status();
+
+  const std::string newer = pg_.CreateDatabase("t_newer");
+  ASSERT_TRUE(PostgresStore::Open(newer).ok());
+  {
+    PGconn* c = PQconnectdb(newer.c_str());
+    PQclear(PQexec(c, "UPDATE oldex_schema SET version = 99"));
+    PQfinish(c);
+  }
+  s = PostgresStore::Open(newer);
+  EXPECT_EQ(s.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(s.status().message().find("schema version 99"), std::string::npos) << s.status();
+}
+
+TEST_F(Postgres, ServersStartingTogetherMigrateOnceAndShareTheLog) {
+  const std::string db = pg_.CreateDatabase("t_together");
+  std::vector<std::unique_ptr<PostgresStore>> stores(4);
+  std::vector<std::thread> threads;
+  for (auto& store : stores) {
+    threads.emplace_back([&] {
+      auto s = PostgresStore::Open(db);
+      EXPECT_TRUE(s.ok()) << s.status();
+      if (s.ok()) store = *std::move(s);
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (const auto& s : stores) ASSERT_TRUE(s);
+  const std::int64_t a = stores[0]->CreateSession("a", "", 0)->id;
+  const std::int64_t b = stores[1]->CreateSession("b", "", 0)->id;
+  ASSERT_TRUE(stores[2]->Append(a, {{{{"r", 1, "pa"}}, 1}}).ok());
+  ASSERT_TRUE(stores[3]->Append(b, {{{{"r", 1, "pb"}}, 0}}).ok());
+  EXPECT_EQ(stores[2]->Append(a, {{{{"r", 1, "again"}}, 0}})->fresh,
+            (std::vector<std::vector<bool>>{{false}}));
+  EXPECT_EQ(Log(*stores[1], a).size(), 2u);
+  EXPECT_EQ(Log(*stores[0], b).front().sequence->payload, "pb");
+  EXPECT_EQ(stores[3]->CreateSession("a", "", 0).status().code(), absl::StatusCode::kAlreadyExists);
+}
+
+TEST_F(Postgres, AnUnreachableServerIsUnavailable) {
+  auto s = PostgresStore::Open("host=127.0.0.1 port=1 user=postgres dbname=x connect_timeout=2");
+  EXPECT_EQ(s.status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_NE(s.status().message().find("cannot connect to PostgreSQL"), std::string::npos)
+      << s.status();
 }
 
 }  // namespace
