@@ -19,6 +19,7 @@
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
+#include "tests/testing/free_port.h"
 #include "tests/testing/paper_requests.h"
 #include "tests/testing/postgres_cluster.h"
 #include "tests/testing/run_command.h"
@@ -619,19 +620,6 @@ TEST_F(Server, ExportImportGivesTheSameTreesAndDeleteForgets) {
   EXPECT_EQ(Trees("copy"), trees);
 }
 
-// A free TCP port on 127.0.0.1 (bound, read back, released).
-int FreePort() {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  close(fd);
-  return ntohs(a.sin_port);
-}
-
 // HttpGet fetches http://127.0.0.1:port/path and returns the whole response.
 std::string HttpGet(int port, const std::string& path) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
@@ -654,7 +642,7 @@ std::string HttpGet(int port, const std::string& path) {
 }
 
 TEST_F(Server, ServesPrometheusMetricsWhenAsked) {
-  const int port = FreePort();
+  const int port = testing::FreePort();
   server_ = std::make_unique<ServerProcess>(
       OLDEX_SERVER, std::vector<std::string>{"--data-dir", data(), "--metrics-listen",
                                              "127.0.0.1:" + std::to_string(port)});

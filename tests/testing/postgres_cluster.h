@@ -13,10 +13,8 @@
 
 #include <fcntl.h>
 #include <libpq-fe.h>
-#include <netinet/in.h>
 #include <pwd.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -26,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "tests/testing/free_port.h"
 #include "tests/testing/scratch_dir.h"
 
 namespace oldex::testing {
@@ -125,18 +124,6 @@ class PostgresCluster {
       if (std::filesystem::exists(bin / "postgres") && bin.string() > best) best = bin.string();
     }
     return best;
-  }
-
-  static int FreePort() {
-    const int s = socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-    socklen_t len = sizeof a;
-    getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-    close(s);
-    return ntohs(a.sin_port);
   }
 
   // Run starts argv (as the postgres user when root) with output to `log`; with `wait`, returns
