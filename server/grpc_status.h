@@ -5,11 +5,18 @@
 #include <grpcpp/support/status.h>
 
 #include "absl/status/status.h"
+#include "server/redirect.h"
 
 namespace oldex::server {
 
+// A session served by another server keeps its owner's address in the details, for the
+// RedirectToOwner interceptor (redirect.h).
 inline grpc::Status ToGrpc(const absl::Status& s) {
   if (s.ok()) return grpc::Status::OK;
+  if (auto owner = OwnerOf(s)) {
+    return grpc::Status(static_cast<grpc::StatusCode>(s.code()), std::string(s.message()),
+                        OwnerDetails(*owner));
+  }
   return grpc::Status(static_cast<grpc::StatusCode>(s.code()), std::string(s.message()));
 }
 

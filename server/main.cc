@@ -1,13 +1,16 @@
 // oldex-server — the classification server: sessions of OLDEX + ITI behind gRPC, durable in
-// an embedded SQLite store.  `oldex-server --help` lists the flags.
+// an embedded SQLite store or in PostgreSQL shared by several servers.  `oldex-server --help` lists
+// the flags.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <random>
 #include <set>
 #include <thread>
 
@@ -21,6 +24,7 @@
 #include "oldex/v1/server_config.pb.h"
 #include "server/admin_service.h"
 #include "server/learner_service.h"
+#include "server/redirect.h"
 #include "server/robot_link_service.h"
 #include "server/store/postgres_store.h"
 #include "server/store/sqlite_store.h"
@@ -44,6 +48,8 @@ struct Flags {
   double drain_seconds = 10;
   std::uint64_t checkpoint_every = 5000;
   int ingest_nice = 10;
+  std::string advertise;  // empty: the listen address with its port
+  double lease_seconds = 10;
 };
 
 // LineErrors collects text-format parse errors as "FILE:LINE:COLUMN: message".
@@ -77,6 +83,8 @@ std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags&
   if (c.has_listen() && !given("--listen")) f.listen = c.listen();
   if (c.has_data_dir() && !given("--data-dir")) f.data_dir = c.data_dir();
   if (c.has_store() && !given("--store")) f.store = c.store();
+  if (c.has_advertise() && !given("--advertise")) f.advertise = c.advertise();
+  if (c.has_lease_seconds() && !given("--lease-seconds")) f.lease_seconds = c.lease_seconds();
   if (c.has_metrics_listen() && !given("--metrics-listen")) f.metrics_listen = c.metrics_listen();
   if (c.has_log_level() && !given("--log-level")) f.log_level = c.log_level();
   if (c.has_drain_seconds() && !given("--drain-seconds")) f.drain_seconds = c.drain_seconds();
@@ -106,9 +114,11 @@ bool IsPostgres(const std::string& store) {
 
 // OpenStore opens the store the flags name; `db` is set to how logs name it (never with a
 // password).
-absl::StatusOr<std::unique_ptr<oldex::server::Store>> OpenStore(const Flags& f, std::string& db) {
+absl::StatusOr<std::unique_ptr<oldex::server::Store>> OpenStore(const Flags& f,
+                                                                const std::string& owner,
+                                                                std::string& db) {
   if (IsPostgres(f.store)) {
-    auto pg = oldex::server::PostgresStore::Open(f.store);
+    auto pg = oldex::server::PostgresStore::Open(f.store, owner);
     if (!pg.ok()) return pg.status();
     db = "PostgreSQL";
     return std::unique_ptr<oldex::server::Store>(*std::move(pg));
@@ -124,14 +134,40 @@ absl::StatusOr<std::unique_ptr<oldex::server::Store>> OpenStore(const Flags& f, 
   return std::unique_ptr<oldex::server::Store>(*std::move(sqlite));
 }
 
+// ServerId names this process for leases: host, pid and a random part (a restarted server is
+// a new owner, and its old leases simply expire or are taken back at once).
+std::string ServerId() {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  std::random_device rd;
+  char id[300];
+  std::snprintf(id, sizeof id, "%s:%d:%08x", host, static_cast<int>(getpid()), rd());
+  return id;
+}
+
+// Advertised: where clients reach this server.
+std::string Advertised(const Flags& f, int port) {
+  if (!f.advertise.empty()) return f.advertise;
+  std::string host = f.listen.substr(0, f.listen.rfind(':'));
+  if (host == "0.0.0.0" || host == "[::]" || host.empty()) {
+    char name[256] = {};
+    gethostname(name, sizeof name - 1);
+    host = name;
+  }
+  return host + ":" + std::to_string(port);
+}
+
 int Serve(const Flags& f) {
   std::string db;
-  auto store = OpenStore(f, db);
+  const std::string owner = ServerId();
+  auto store = OpenStore(f, owner, db);
   if (!store.ok()) {
     spdlog::critical("{}", store.status().ToString());
     return 1;
   }
-  oldex::server::Sessions sessions(**store, f.limits, f.checkpoint_every);
+  oldex::server::Sessions sessions(
+      **store, f.limits, f.checkpoint_every,
+      {owner, "", std::chrono::milliseconds(static_cast<int>(f.lease_seconds * 1000))});
   oldex::server::SetIngestNice(f.ingest_nice);
   oldex::server::ServingState state;
   oldex::server::Metrics metrics;
@@ -157,6 +193,7 @@ int Serve(const Flags& f) {
   builder.SetMaxSendMessageSize(f.max_message_bytes);
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
   interceptors.push_back(oldex::server::CallCounting(metrics));
+  interceptors.push_back(oldex::server::RedirectToOwner());
   builder.experimental().SetInterceptorCreators(std::move(interceptors));
   builder.RegisterService(&learner);
   builder.RegisterService(&admin);
@@ -168,12 +205,18 @@ int Serve(const Flags& f) {
   }
   SetServing(*server, false);  // health answers NOT_SERVING while the sessions load
   const auto start = std::chrono::steady_clock::now();
+  sessions.SetAddress(Advertised(f, port));
   if (auto s = sessions.Load(); !s.ok()) {
     spdlog::critical("cannot load {}: {}", db, s.ToString());
     server->Shutdown();
     return 1;
   }
   metrics.SetSessions(sessions.List().size());
+  sessions.StartRenewing();
+  if ((*store)->shared()) {
+    spdlog::info("serving as {} at {}; leases of {} s", owner, Advertised(f, port),
+                 f.lease_seconds);
+  }
   state.ready = true;
   SetServing(*server, true);
   const std::string host = f.listen.substr(0, f.listen.rfind(':'));
@@ -207,6 +250,7 @@ int Serve(const Flags& f) {
                      std::chrono::steady_clock::now() - flush)
                      .count());
   }
+  sessions.StopAndRelease();
   spdlog::info("stopped");
   return 0;
 }
@@ -235,6 +279,15 @@ int main(int argc, char** argv) {
                  "postgres://USER@HOST:PORT/DB (any libpq URI; a password is better kept in "
                  "~/.pgpass or PGPASSWORD) to keep everything in PostgreSQL, shared by several "
                  "servers; default: SQLite in --data-dir");
+  app.add_option("--advertise", f.advertise,
+                 "HOST:PORT clients should use to reach this server, sent to them when another "
+                 "server on the same --store gets a call for one of this server's sessions; "
+                 "default: the --listen address (the host name for 0.0.0.0) and its port");
+  app.add_option("--lease-seconds", f.lease_seconds,
+                 "with a shared --store: how long a session's lease lasts without renewal, so "
+                 "how soon another server takes over the sessions of one that died")
+      ->check(CLI::Range(0.5, 3600.0))
+      ->capture_default_str();
   app.add_option("--metrics-listen", f.metrics_listen,
                  "HOST:PORT to serve Prometheus metrics on (/metrics); off by default");
   app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error, critical, off")

@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/util/status_macros.h"
+#include "server/redirect.h"
 #include "spdlog/spdlog.h"
 
 namespace oldex::server {
@@ -68,14 +69,26 @@ absl::Status Sessions::Load() {
   if (!stored.ok()) return stored.status();
   // Sessions are independent: every core takes the next session to load until none is left
   // (the store serialises the reads; restoring and replaying run in parallel).
-  std::vector<absl::StatusOr<std::shared_ptr<Session>>> loaded(stored->size(), nullptr);
+  // On a shared store, only the sessions whose lease this server takes are its own.
+  std::vector<StoredSession> mine;
+  for (const StoredSession& s : *stored) {
+    const absl::Status lease = TakeLease(s);
+    if (lease.ok()) {
+      mine.push_back(s);
+    } else if (OwnerOf(lease)) {
+      spdlog::info("session '{}' is served by {}", s.name, *OwnerOf(lease));
+    } else {
+      return lease;
+    }
+  }
+  std::vector<absl::StatusOr<std::shared_ptr<Session>>> loaded(mine.size(), nullptr);
   std::atomic<std::size_t> next{0};
   std::vector<std::thread> workers;
   const std::size_t n =
-      std::min<std::size_t>(stored->size(), std::max(1u, std::thread::hardware_concurrency()));
+      std::min<std::size_t>(mine.size(), std::max(1u, std::thread::hardware_concurrency()));
   for (std::size_t w = 0; w < n; ++w) {
     workers.emplace_back([&] {
-      for (std::size_t i; (i = next++) < stored->size();) loaded[i] = LoadOne((*stored)[i]);
+      for (std::size_t i; (i = next++) < mine.size();) loaded[i] = LoadOne(mine[i]);
     });
   }
   for (std::thread& t : workers) t.join();
@@ -85,6 +98,75 @@ absl::Status Sessions::Load() {
     by_name_[(*session)->name()] = *session;
   }
   return absl::OkStatus();
+}
+
+absl::Status Sessions::TakeLease(const StoredSession& stored) {
+  auto lease = store_.AcquireLease(stored.id, leases_.owner, leases_.address, leases_.ttl);
+  if (!lease.ok()) return lease.status();
+  if (!lease->held) return OwnedElsewhere(stored.name, lease->address);
+  return absl::OkStatus();
+}
+
+Sessions::~Sessions() {
+  std::unique_lock lock(renew_mu_);
+  renewing_ = false;
+  renew_cv_.notify_all();
+  lock.unlock();
+  if (renewer_.joinable()) renewer_.join();
+}
+
+void Sessions::SetAddress(const std::string& address) {
+  std::lock_guard lock(mu_);
+  leases_.address = address;
+}
+
+void Sessions::StartRenewing() {
+  if (!store_.shared()) return;
+  std::lock_guard lock(renew_mu_);
+  renewing_ = true;
+  renewer_ = std::thread([this] { RenewLoop(); });
+}
+
+void Sessions::RenewLoop() {
+  std::unique_lock lock(renew_mu_);
+  while (renewing_) {
+    renew_cv_.wait_for(lock, leases_.ttl / 3);
+    if (!renewing_) break;
+    lock.unlock();
+    for (const std::shared_ptr<Session>& s : List()) {
+      auto lease = store_.AcquireLease(s->id(), leases_.owner, leases_.address, leases_.ttl);
+      if (lease.ok() && lease->held) continue;
+      if (!lease.ok() && !absl::IsNotFound(lease.status())) {
+        // The store is unreachable: keep serving; appends are fenced if the lease runs out.
+        spdlog::warn("session '{}': lease not renewed: {}", s->name(), lease.status().ToString());
+        continue;
+      }
+      spdlog::warn("session '{}': lease lost{}; no longer served here", s->name(),
+                   lease.ok() ? " to " + lease->address : std::string(" (session deleted)"));
+      std::lock_guard sessions(mu_);
+      auto it = by_name_.find(s->name());
+      if (it != by_name_.end() && it->second == s) {
+        s->Close();
+        by_name_.erase(it);
+      }
+    }
+    lock.lock();
+  }
+}
+
+void Sessions::StopAndRelease() {
+  {
+    std::lock_guard lock(renew_mu_);
+    renewing_ = false;
+    renew_cv_.notify_all();
+  }
+  if (renewer_.joinable()) renewer_.join();
+  if (!store_.shared()) return;
+  for (const std::shared_ptr<Session>& s : List()) {
+    if (auto st = store_.ReleaseLease(s->id(), leases_.owner); !st.ok()) {
+      spdlog::warn("session '{}': lease not released: {}", s->name(), st.ToString());
+    }
+  }
 }
 
 absl::StatusOr<std::shared_ptr<Session>> Sessions::Create(const std::string& name,
@@ -98,6 +180,7 @@ absl::StatusOr<std::shared_ptr<Session>> Sessions::Create(const std::string& nam
   }
   auto stored = store_.CreateSession(name, normalized->SerializeAsString(), NowUnixMs());
   if (!stored.ok()) return stored.status();
+  if (auto lease = TakeLease(*stored); !lease.ok()) return lease;  // a new session: free
   auto session =
       std::make_shared<Session>(*std::move(stored), *normalized, limits_, checkpoint_every_);
   by_name_[name] = session;
@@ -105,13 +188,29 @@ absl::StatusOr<std::shared_ptr<Session>> Sessions::Create(const std::string& nam
   return session;
 }
 
-absl::StatusOr<std::shared_ptr<Session>> Sessions::Get(const std::string& name) const {
+absl::StatusOr<std::shared_ptr<Session>> Sessions::Get(const std::string& name) {
   std::lock_guard lock(mu_);
   auto it = by_name_.find(name);
-  if (it == by_name_.end()) {
+  if (it != by_name_.end()) return it->second;
+  const auto missing = [&] {
     return absl::NotFoundError(absl::StrCat("no session named '", name, "'"));
+  };
+  if (!store_.shared()) return missing();
+  // Another server's, or one whose server is gone (its lease expired): take it over.
+  auto stored = store_.ListSessions();
+  if (!stored.ok()) return stored.status();
+  auto found = std::find_if(stored->begin(), stored->end(),
+                            [&](const StoredSession& s) { return s.name == name; });
+  if (found == stored->end()) return missing();
+  if (auto lease = TakeLease(*found); !lease.ok()) return lease;
+  auto session = LoadOne(*found);
+  if (!session.ok()) {
+    (void)store_.ReleaseLease(found->id, leases_.owner);
+    return session.status();
   }
-  return it->second;
+  spdlog::info("session '{}' taken over", name);
+  by_name_[name] = *session;
+  return *session;
 }
 
 std::vector<std::shared_ptr<Session>> Sessions::List() const {
@@ -122,6 +221,9 @@ std::vector<std::shared_ptr<Session>> Sessions::List() const {
 }
 
 absl::Status Sessions::Delete(const std::string& name) {
+  // A session of another server is deleted there (Get redirects), one without a server is
+  // taken over first.
+  if (auto s = Get(name); !s.ok()) return s.status();
   std::lock_guard lock(mu_);
   auto it = by_name_.find(name);
   if (it == by_name_.end())
@@ -133,7 +235,7 @@ absl::Status Sessions::Delete(const std::string& name) {
   return absl::OkStatus();
 }
 
-absl::StatusOr<v1::SessionExport> Sessions::Export(const std::string& name) const {
+absl::StatusOr<v1::SessionExport> Sessions::Export(const std::string& name) {
   auto session = Get(name);
   if (!session.ok()) return session.status();
   v1::SessionExport out;

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "absl/strings/ascii.h"
@@ -37,16 +38,34 @@ std::string ServerAddress(const Connection& c) {
   return "127.0.0.1:50051";
 }
 
-// Call runs one RPC; a failure becomes a CommandError with the status and what to do.
+// OwnerIn: the address a server names in trailing metadata `oldex-owner` when the session is
+// served by another server on the same store (docs/server.md, "Several servers").
+std::optional<std::string> OwnerIn(const grpc::ClientContext& ctx) {
+  const auto& md = ctx.GetServerTrailingMetadata();
+  auto it = md.find("oldex-owner");
+  if (it == md.end()) return std::nullopt;
+  return std::string(it->second.data(), it->second.size());
+}
+
+// Call runs one RPC, following a redirect to the server that serves the session (once); a
+// failure becomes a CommandError with the status and what to do.
 template <typename Stub, typename Request, typename Response>
 Response Call(const Connection& c, Stub& stub,
               grpc::Status (Stub::*method)(grpc::ClientContext*, const Request&, Response*),
               const Request& request) {
-  grpc::ClientContext ctx;
-  ctx.set_deadline(std::chrono::system_clock::now() +
-                   std::chrono::milliseconds(static_cast<int>(c.timeout * 1000)));
+  const auto deadline = std::chrono::system_clock::now() +
+                        std::chrono::milliseconds(static_cast<int>(c.timeout * 1000));
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  ctx->set_deadline(deadline);
   Response response;
-  const grpc::Status st = (stub.*method)(&ctx, request, &response);
+  grpc::Status st = (stub.*method)(ctx.get(), request, &response);
+  if (auto owner = OwnerIn(*ctx);
+      owner && st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
+    Stub there(grpc::CreateChannel(*owner, grpc::InsecureChannelCredentials()));
+    ctx = std::make_unique<grpc::ClientContext>();
+    ctx->set_deadline(deadline);
+    st = (there.*method)(ctx.get(), request, &response);
+  }
   if (st.error_code() == grpc::StatusCode::UNAVAILABLE) {
     throw CommandError{absl::StrFormat("cannot reach oldex-server at %s (%s); is it running? "
                                        "Set --server or OLDEX_SERVER",

@@ -9,10 +9,14 @@
 namespace oldex::robotd {
 
 LinkClient::LinkClient(LinkOptions options, CommandHandler handler)
-    : options_(std::move(options)),
-      handler_(std::move(handler)),
-      stub_(v1::RobotLink::NewStub(
-          grpc::CreateChannel(options_.server, grpc::InsecureChannelCredentials()))) {}
+    : options_(std::move(options)), handler_(std::move(handler)) {
+  Dial(options_.server);
+}
+
+void LinkClient::Dial(const std::string& address) {
+  target_ = address;
+  stub_ = v1::RobotLink::NewStub(grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
+}
 
 LinkClient::~LinkClient() { Stop(); }
 
@@ -114,11 +118,26 @@ bool LinkClient::Connection(grpc::ClientContext& context) {
   v1::RobotMessage hello;
   *hello.mutable_hello() = options_.hello;
   v1::ServerCommand first;
-  if (!stream->Write(hello) || !stream->Read(&first) || !first.has_welcome()) {
-    context.TryCancel();  // a server that spoke out of turn would otherwise keep the call open
+  const bool answered = stream->Write(hello) && stream->Read(&first);
+  if (!answered || !first.has_welcome()) {
+    // A server that spoke out of turn would keep the call open; one that ended it has sent
+    // its status (and a redirect's metadata), which a cancel would lose.
+    if (answered) context.TryCancel();
     const grpc::Status s = stream->Finish();
-    spdlog::warn("link to {}: not connected ({}: {}); retrying", options_.server,
+    const auto& md = context.GetServerTrailingMetadata();
+    const auto owner = md.find("oldex-owner");
+    if (s.error_code() == grpc::StatusCode::FAILED_PRECONDITION && owner != md.end()) {
+      // Another server on the same store serves the session: go there.
+      const std::string address(owner->second.data(), owner->second.size());
+      spdlog::info("link to {}: the session is served by {}; connecting there", target_, address);
+      Dial(address);
+      return false;
+    }
+    spdlog::warn("link to {}: not connected ({}: {}); retrying", target_,
                  static_cast<int>(s.error_code()), s.error_message());
+    // A server we were sent to that fails: back to the configured one, which takes the session
+    // over once its server's lease expires, or names its new server.
+    if (target_ != options_.server) Dial(options_.server);
     return false;
   }
   std::uint64_t generation = 0;
@@ -132,7 +151,7 @@ bool LinkClient::Connection(grpc::ClientContext& context) {
     ++stats_.connects;
     cv_.notify_all();
   }
-  spdlog::info("link to {}: connected ({}), {} observations to (re-)send", options_.server,
+  spdlog::info("link to {}: connected ({}), {} observations to (re-)send", target_,
                first.welcome().server_version(), stats().unacked);
   std::thread writer([&] { Writer(*stream, generation); });
   v1::ServerCommand c;
@@ -163,8 +182,9 @@ bool LinkClient::Connection(grpc::ClientContext& context) {
   }
   writer.join();
   const grpc::Status s = stream->Finish();
-  spdlog::warn("link to {}: disconnected ({}: {})", options_.server,
-               static_cast<int>(s.error_code()), s.error_message());
+  spdlog::warn("link to {}: disconnected ({}: {})", target_, static_cast<int>(s.error_code()),
+               s.error_message());
+  if (target_ != options_.server) Dial(options_.server);
   return true;
 }
 

@@ -16,6 +16,11 @@
 // the handler; its CommandDone goes back on the connection the command came on (a connection
 // that died meanwhile drops it: the server sends the command again).
 //
+// Several servers on one store (docs/server.md, "Several servers"): a server that does not serve
+// the session answers the hello with FAILED_PRECONDITION and `oldex-owner: HOST:PORT` in its
+// trailing metadata; the link dials that server next, and falls back to the configured one when
+// that server fails (the configured one takes the session over once the lease expires).
+//
 // Thread safety: all public methods may be called from any thread.
 #pragma once
 
@@ -96,6 +101,10 @@ class LinkClient {
 
   const LinkOptions options_;
   const CommandHandler handler_;
+  // Dial points the link at `address` (the configured server, or the one a redirect names:
+  // `oldex-owner` metadata with FAILED_PRECONDITION); used by the loop thread only.
+  void Dial(const std::string& address);
+  std::string target_;
   std::unique_ptr<v1::RobotLink::Stub> stub_;
 
   mutable std::mutex mu_;

@@ -37,6 +37,12 @@ const char* const kMigrations[] = {
     "  session_id bigint PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,"
     "  position bigint NOT NULL,"
     "  payload bytea NOT NULL);",
+    // 1 -> 2: leases (who serves each session).
+    "CREATE TABLE leases ("
+    "  session_id bigint PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,"
+    "  owner text NOT NULL,"
+    "  address text NOT NULL,"
+    "  expires_at timestamptz NOT NULL);",
 };
 static_assert(std::size(kMigrations) == PostgresStore::kSchemaVersion);
 
@@ -173,7 +179,8 @@ std::int64_t Signed(std::uint64_t v) {
 
 }  // namespace
 
-absl::StatusOr<std::unique_ptr<PostgresStore>> PostgresStore::Open(const std::string& conninfo) {
+absl::StatusOr<std::unique_ptr<PostgresStore>> PostgresStore::Open(const std::string& conninfo,
+                                                                   std::string owner) {
   PGconn* conn = PQconnectdb(conninfo.c_str());
   if (PQstatus(conn) != CONNECTION_OK) {
     std::string msg = PQerrorMessage(conn);
@@ -182,7 +189,8 @@ absl::StatusOr<std::unique_ptr<PostgresStore>> PostgresStore::Open(const std::st
     return absl::UnavailableError(absl::StrCat("cannot connect to PostgreSQL: ", msg));
   }
   std::string where = absl::StrCat("postgresql ", PQhost(conn), ":", PQport(conn), "/", PQdb(conn));
-  std::unique_ptr<PostgresStore> store(new PostgresStore(conn, conninfo, std::move(where)));
+  std::unique_ptr<PostgresStore> store(
+      new PostgresStore(conn, conninfo, std::move(where), std::move(owner)));
   OLDEX_RETURN_IF_ERROR(Exec(conn, store->where_, "SET client_min_messages = warning").status());
   OLDEX_RETURN_IF_ERROR(store->Migrate());
   return store;
@@ -321,6 +329,17 @@ void PostgresStore::CommitBatch(const std::vector<AppendJob*>& jobs) {
   if (!known_rows.ok()) return rollback(known_rows.status());
   std::set<std::int64_t> known;
   for (int i = 0; i < known_rows->rows(); ++i) known.insert(known_rows->Int8(i, 0));
+  // Fencing: only sessions whose lease is ours and unexpired, share-locked until commit.
+  std::set<std::int64_t> leased = known;
+  if (!owner_.empty()) {
+    auto lease_rows = Exec(conn_, where_,
+                           "SELECT session_id FROM leases WHERE session_id = ANY($1::bigint[]) "
+                           "AND owner = $2 AND expires_at > now() FOR SHARE",
+                           {Param::Text(Braced(ids)), Param::Text(owner_)}, PGRES_TUPLES_OK);
+    if (!lease_rows.ok()) return rollback(lease_rows.status());
+    leased.clear();
+    for (int i = 0; i < lease_rows->rows(); ++i) leased.insert(lease_rows->Int8(i, 0));
+  }
 
   // Every record of every job, in order, as parallel arrays; `origin` maps a record back.
   struct Origin {
@@ -333,6 +352,12 @@ void PostgresStore::CommitBatch(const std::vector<AppendJob*>& jobs) {
     AppendJob& job = *jobs[j];
     if (!known.count(job.session)) {
       job.result = absl::NotFoundError(absl::StrCat("no session with id ", job.session));
+      continue;
+    }
+    if (!leased.count(job.session)) {
+      job.result = absl::FailedPreconditionError(
+          absl::StrCat("this server does not hold the lease of session ", job.session,
+                       " (it expired; another server may serve the session now)"));
       continue;
     }
     AppendResult& result = *job.result;
@@ -458,7 +483,7 @@ absl::Status PostgresStore::SaveCheckpoint(std::int64_t session, const Checkpoin
       conn_, where_,
       "INSERT INTO checkpoints (session_id, position, payload) VALUES ($1, $2, $3) "
       "ON CONFLICT (session_id) DO UPDATE SET position = EXCLUDED.position, "
-      "payload = EXCLUDED.payload",
+      "payload = EXCLUDED.payload WHERE checkpoints.position <= EXCLUDED.position",
       {Param::Int(session), Param::Int(checkpoint.position), Param::Bytes(checkpoint.payload)});
   if (absl::IsNotFound(r.status())) {
     return absl::NotFoundError(absl::StrCat("no session with id ", session));
@@ -475,6 +500,44 @@ absl::StatusOr<std::optional<Checkpoint>> PostgresStore::LoadCheckpoint(std::int
            {Param::Int(session)}, PGRES_TUPLES_OK));
   if (r.rows() == 0) return std::optional<Checkpoint>();
   return std::optional<Checkpoint>(Checkpoint{r.Int8(0, 0), r.Bytes(0, 1)});
+}
+
+absl::StatusOr<Lease> PostgresStore::AcquireLease(std::int64_t session, const std::string& owner,
+                                                  const std::string& address,
+                                                  std::chrono::milliseconds ttl) {
+  std::lock_guard lock(mu_);
+  OLDEX_RETURN_IF_ERROR(Connected());
+  auto taken =
+      Exec(conn_, where_,
+           "INSERT INTO leases (session_id, owner, address, expires_at) "
+           "VALUES ($1, $2, $3, now() + $4 * interval '1 millisecond') "
+           "ON CONFLICT (session_id) DO UPDATE SET owner = EXCLUDED.owner, "
+           "address = EXCLUDED.address, expires_at = EXCLUDED.expires_at "
+           "WHERE leases.owner = EXCLUDED.owner OR leases.address = EXCLUDED.address "
+           "OR leases.expires_at <= now() "
+           "RETURNING owner",
+           {Param::Int(session), Param::Text(owner), Param::Text(address), Param::Int(ttl.count())},
+           PGRES_TUPLES_OK);
+  if (!taken.ok()) {
+    if (absl::IsNotFound(taken.status())) {
+      return absl::NotFoundError(absl::StrCat("no session with id ", session));
+    }
+    return taken.status();
+  }
+  if (taken->rows() == 1) return Lease{true, owner, address};
+  OLDEX_ASSIGN_OR_RETURN(
+      Result holder, Exec(conn_, where_, "SELECT owner, address FROM leases WHERE session_id = $1",
+                          {Param::Int(session)}, PGRES_TUPLES_OK));
+  if (holder.rows() == 0) return absl::UnavailableError("the lease changed hands; try again");
+  return Lease{false, holder.Bytes(0, 0), holder.Bytes(0, 1)};
+}
+
+absl::Status PostgresStore::ReleaseLease(std::int64_t session, const std::string& owner) {
+  std::lock_guard lock(mu_);
+  OLDEX_RETURN_IF_ERROR(Connected());
+  return Exec(conn_, where_, "DELETE FROM leases WHERE session_id = $1 AND owner = $2",
+              {Param::Int(session), Param::Text(owner)})
+      .status();
 }
 
 }  // namespace oldex::server

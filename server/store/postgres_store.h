@@ -11,7 +11,13 @@
 //   round trip whatever its size.  Sessions are checked first; a job for an unknown session
 //   gets NOT_FOUND and the others are committed.
 // - Positions are a bigserial: they increase along each session's log because one writer at a
-//   time appends to a session (one server per session; replicas need a lease for that).
+//   time appends to a session: the one holding its lease.
+// - Leases (shared() is true): a table with an owner, its address and an expiry by the
+//   database's clock.  Opened with an `owner`, every append is fenced: in the same transaction
+//   the session's lease must be the owner's and unexpired, and it is share-locked, so a server
+//   taking the lease over waits for that commit and then reads it in the log.  A job whose
+//   lease is not (or no longer) the owner's gets FAILED_PRECONDITION and stores nothing.
+//   Without an owner (tools, the store's tests) appends are not fenced.
 // - Schema: table oldex_schema holds the version; migrations run under an advisory lock so
 //   servers starting together migrate once.  A database with other tables but no oldex_schema
 //   is not an oldex store (FAILED_PRECONDITION, nothing written); a newer version too.
@@ -34,10 +40,12 @@ namespace oldex::server {
 
 class PostgresStore final : public Store {
  public:
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
 
-  // Open connects (a libpq connection string or postgresql:// URI) and migrates.
-  static absl::StatusOr<std::unique_ptr<PostgresStore>> Open(const std::string& conninfo);
+  // Open connects (a libpq connection string or postgresql:// URI) and migrates; `owner` is
+  // this server's id for leases and fencing (empty: appends are not fenced).
+  static absl::StatusOr<std::unique_ptr<PostgresStore>> Open(const std::string& conninfo,
+                                                             std::string owner = "");
   ~PostgresStore() override;
 
   absl::StatusOr<StoredSession> CreateSession(const std::string& name, const std::string& config,
@@ -51,9 +59,18 @@ class PostgresStore final : public Store {
   absl::Status SaveCheckpoint(std::int64_t session, const Checkpoint& checkpoint) override;
   absl::StatusOr<std::optional<Checkpoint>> LoadCheckpoint(std::int64_t session) override;
 
+  bool shared() const override { return true; }
+  absl::StatusOr<Lease> AcquireLease(std::int64_t session, const std::string& owner,
+                                     const std::string& address,
+                                     std::chrono::milliseconds ttl) override;
+  absl::Status ReleaseLease(std::int64_t session, const std::string& owner) override;
+
  private:
-  PostgresStore(pg_conn* conn, std::string conninfo, std::string where)
-      : conn_(conn), conninfo_(std::move(conninfo)), where_(std::move(where)) {}
+  PostgresStore(pg_conn* conn, std::string conninfo, std::string where, std::string owner)
+      : conn_(conn),
+        conninfo_(std::move(conninfo)),
+        where_(std::move(where)),
+        owner_(std::move(owner)) {}
   absl::Status Migrate();
   // Connected re-establishes a broken connection; caller holds mu_.
   absl::Status Connected();
@@ -64,6 +81,7 @@ class PostgresStore final : public Store {
   pg_conn* conn_;
   const std::string conninfo_;
   const std::string where_;  // host:port/db, for messages (never the password)
+  const std::string owner_;  // fences appends when set
 };
 
 }  // namespace oldex::server

@@ -300,8 +300,9 @@ absl::Status SqliteStore::ReadLog(std::int64_t session, std::int64_t after,
 absl::Status SqliteStore::SaveCheckpoint(std::int64_t session, const Checkpoint& checkpoint) {
   std::lock_guard lock(mu_);
   Statement st(db_,
-               "INSERT OR REPLACE INTO checkpoints (session_id, position, payload) "
-               "VALUES (?, ?, ?)");
+               "INSERT INTO checkpoints (session_id, position, payload) VALUES (?, ?, ?) "
+               "ON CONFLICT (session_id) DO UPDATE SET position = excluded.position, "
+               "payload = excluded.payload WHERE checkpoints.position <= excluded.position");
   if (!st.ok()) return Error("cannot prepare");
   st.BindInt(1, session);
   st.BindInt(2, checkpoint.position);

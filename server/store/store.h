@@ -15,6 +15,7 @@
 //  - Thread-safe.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -67,9 +68,39 @@ struct Checkpoint {
   std::string payload;
 };
 
+// Lease: who serves a session (docs/server.md, "Several servers").
+struct Lease {
+  bool held = false;    // by the caller
+  std::string owner;    // the holder's server id
+  std::string address;  // where clients reach the holder
+};
+
 class Store {
  public:
   virtual ~Store() = default;
+
+  // shared: several servers may use this store at once, so each session must be leased by the
+  // one that serves it.  A store only one server can open (SQLite) is not shared and grants
+  // every lease.
+  virtual bool shared() const { return false; }
+  // AcquireLease takes the session's lease for `owner`, or renews it, for `ttl` by the store's
+  // clock, when it is free, expired, already `owner`'s, or held at `address` (the server at
+  // that address restarted: clients reach the new one there, and the old one, a different
+  // owner, is fenced out); otherwise it reports the holder.
+  // NOT_FOUND for an unknown session.
+  virtual absl::StatusOr<Lease> AcquireLease(std::int64_t session, const std::string& owner,
+                                             const std::string& address,
+                                             std::chrono::milliseconds ttl) {
+    (void)session;
+    (void)ttl;
+    return Lease{true, owner, address};
+  }
+  // ReleaseLease gives the lease up at once (a server stopping), if `owner` holds it.
+  virtual absl::Status ReleaseLease(std::int64_t session, const std::string& owner) {
+    (void)session;
+    (void)owner;
+    return absl::OkStatus();
+  }
 
   virtual absl::StatusOr<StoredSession> CreateSession(const std::string& name,
                                                       const std::string& config,
@@ -87,7 +118,9 @@ class Store {
   virtual absl::Status ReadLog(std::int64_t session, std::int64_t after,
                                const std::function<absl::Status(const LogRecord&)>& visit) = 0;
 
-  // SaveCheckpoint replaces the session's checkpoint.  NOT_FOUND for an unknown session.
+  // SaveCheckpoint replaces the session's checkpoint, unless the stored one is at a later
+  // position (a server that lost its lease cannot set restarts back).  NOT_FOUND for an
+  // unknown session.
   virtual absl::Status SaveCheckpoint(std::int64_t session, const Checkpoint& checkpoint) = 0;
   // LoadCheckpoint returns the session's checkpoint, if it has one.
   virtual absl::StatusOr<std::optional<Checkpoint>> LoadCheckpoint(std::int64_t session) = 0;

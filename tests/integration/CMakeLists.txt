@@ -46,3 +46,9 @@ oldex_test(oldex_robot_link_test SOURCES robot_link_test.cc
            DEPS oldex_link oldex_api_convert oldex_behavior LABELS integration)
 target_compile_definitions(oldex_robot_link_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
 add_dependencies(oldex_robot_link_test oldex-server)
+
+oldex_test(oldex_replicas_test SOURCES replicas_test.cc
+           DEPS oldex_link oldex_api_convert oldex_behavior PostgreSQL::PostgreSQL LABELS integration)
+target_compile_definitions(oldex_replicas_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
+                                                       OLDEXCTL="$<TARGET_FILE:oldexctl>")
+add_dependencies(oldex_replicas_test oldex-server oldexctl)

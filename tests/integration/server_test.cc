@@ -37,10 +37,10 @@ using testing::PaperIterations;
 
 class Server : public testing::ScratchDir {
  protected:
-  void Start(std::vector<std::string> extra = {}) {
+  void Start(std::vector<std::string> extra = {}, const std::string& listen = "127.0.0.1:0") {
     std::vector<std::string> args = {"--data-dir", data()};
     args.insert(args.end(), extra.begin(), extra.end());
-    server_ = std::make_unique<ServerProcess>(OLDEX_SERVER, args);
+    server_ = std::make_unique<ServerProcess>(OLDEX_SERVER, args, std::chrono::seconds(30), listen);
     ASSERT_TRUE(server_->started()) << server_->log();
     channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
     learner_ = v1::Learner::NewStub(channel_);
@@ -340,7 +340,8 @@ TEST_F(Server, CheckpointsGiveTheTreesOfAnUninterruptedSessionAfterKillNine) {
 }
 
 // The same server on PostgreSQL (--store): training, kill -9, restart from the database alone
-// (the data dir is not used), and the trees of an uninterrupted session.
+// (the data dir is not used), and the trees of an uninterrupted session.  Restarted at the same
+// address, the server takes its sessions' leases back at once.
 TEST_F(Server, RunsOnPostgreSQLAndSurvivesKillNine) {
   auto& pg = testing::PostgresCluster::Shared();
   ASSERT_TRUE(pg.ok()) << pg.error();
@@ -351,7 +352,8 @@ TEST_F(Server, RunsOnPostgreSQLAndSurvivesKillNine) {
       PaperIterations("arm", {.seed = 9, .break_at = 10, .broken = behavior::Broken::kOne});
   const auto ref =
       PaperIterations("ref", {.seed = 9, .break_at = 10, .broken = behavior::Broken::kOne});
-  Start(store);
+  const std::string listen = "127.0.0.1:" + std::to_string(testing::FreePort());
+  Start(store, listen);
   EXPECT_NE(server_->log().find("sessions loaded from PostgreSQL"), std::string::npos)
       << server_->log();
   Create("arm");
@@ -359,7 +361,7 @@ TEST_F(Server, RunsOnPostgreSQLAndSurvivesKillNine) {
   for (std::size_t i = 0; i < 11; ++i) ASSERT_TRUE(Train(arm[i]).ok());
   server_->Kill(SIGKILL);
   std::filesystem::remove_all(data());
-  Start(store);
+  Start(store, listen);
   EXPECT_EQ(Get("arm").sequences(), 11u * 45u);
   for (std::size_t i = 11; i < arm.size(); ++i) ASSERT_TRUE(Train(arm[i]).ok());
   for (const auto& r : ref) ASSERT_TRUE(Train(r).ok());

@@ -126,6 +126,8 @@ TEST_P(StoreContract, CheckpointsAreReplacedReadBackAndDeletedWithTheirSession) 
     EXPECT_FALSE(none->has_value());
     ASSERT_TRUE(s->SaveCheckpoint(id, {5, "first"}).ok());
     ASSERT_TRUE(s->SaveCheckpoint(id, {9, std::string("sec\0nd", 6)}).ok());
+    // An older one (from a server that lost the session) does not replace a newer one.
+    ASSERT_TRUE(s->SaveCheckpoint(id, {7, "stale"}).ok());
     EXPECT_EQ(s->SaveCheckpoint(id + 1, {1, "x"}).code(), absl::StatusCode::kNotFound);
   }
   auto s = Open();
@@ -138,6 +140,15 @@ TEST_P(StoreContract, CheckpointsAreReplacedReadBackAndDeletedWithTheirSession) 
   back = s->LoadCheckpoint(id);
   ASSERT_TRUE(back.ok());
   EXPECT_FALSE(back->has_value());
+}
+
+TEST_F(SqliteFile, OneServerHoldsEveryLease) {
+  auto s = SqliteStore::Open((dir_ / "oldex.db").string());
+  ASSERT_TRUE(s.ok());
+  EXPECT_FALSE((*s)->shared());
+  const auto lease = (*s)->AcquireLease(1, "me", "here", std::chrono::seconds(1));
+  ASSERT_TRUE(lease.ok());
+  EXPECT_TRUE(lease->held);
 }
 
 TEST_F(SqliteFile, MigratesAVersionOneStoreKeepingItsLog) {
@@ -326,6 +337,42 @@ TEST_F(Postgres, ServersStartingTogetherMigrateOnceAndShareTheLog) {
   EXPECT_EQ(Log(*stores[1], a).size(), 2u);
   EXPECT_EQ(Log(*stores[0], b).front().sequence->payload, "pb");
   EXPECT_EQ(stores[3]->CreateSession("a", "", 0).status().code(), absl::StatusCode::kAlreadyExists);
+}
+
+TEST_F(Postgres, LeasesHaveOneHolderExpireAndFenceAppends) {
+  const std::string db = pg_.CreateDatabase("t_leases");
+  auto a = PostgresStore::Open(db, "server-a");
+  auto b = PostgresStore::Open(db, "server-b");
+  ASSERT_TRUE(a.ok() && b.ok());
+  const std::int64_t id = (*a)->CreateSession("s", "", 0)->id;
+  const auto ttl = std::chrono::milliseconds(600);
+  auto la = (*a)->AcquireLease(id, "server-a", "a:1", ttl);
+  ASSERT_TRUE(la.ok()) << la.status();
+  EXPECT_TRUE(la->held);
+  auto lb = (*b)->AcquireLease(id, "server-b", "b:1", ttl);
+  ASSERT_TRUE(lb.ok());
+  EXPECT_FALSE(lb->held);
+  EXPECT_EQ(lb->owner, "server-a");
+  EXPECT_EQ(lb->address, "a:1");
+  EXPECT_TRUE((*a)->AcquireLease(id, "server-a", "a:1", ttl)->held);  // renewal
+  ASSERT_TRUE((*a)->Append(id, {{{{"r", 1, "p"}}, 0}}).ok());
+  // B may not append to a session it does not hold.
+  EXPECT_EQ((*b)->Append(id, {{{{"r", 2, "p"}}, 0}}).status().code(),
+            absl::StatusCode::kFailedPrecondition);
+  // A stops renewing: once it expires, B takes it, and A's appends are refused.
+  std::this_thread::sleep_for(ttl + std::chrono::milliseconds(200));
+  EXPECT_TRUE((*b)->AcquireLease(id, "server-b", "b:1", ttl)->held);
+  auto fenced = (*a)->Append(id, {{{{"r", 3, "p"}}, 0}});
+  EXPECT_EQ(fenced.status().code(), absl::StatusCode::kFailedPrecondition) << fenced.status();
+  ASSERT_TRUE((*b)->Append(id, {{{{"r", 4, "p"}}, 1}}).ok());
+  const auto log = Log(**b, id);
+  ASSERT_EQ(log.size(), 3u);  // r/1, r/4 and the end: nothing of the refused ones
+  EXPECT_EQ(log[1].sequence->sequence_id, 4u);
+  // Released, it is free at once.
+  ASSERT_TRUE((*b)->ReleaseLease(id, "server-b").ok());
+  EXPECT_TRUE((*a)->AcquireLease(id, "server-a", "a:1", ttl)->held);
+  EXPECT_EQ((*a)->AcquireLease(id + 99, "server-a", "a:1", ttl).status().code(),
+            absl::StatusCode::kNotFound);
 }
 
 TEST_F(Postgres, AnUnreachableServerIsUnavailable) {

@@ -1,0 +1,204 @@
+// Several oldex-server processes on one PostgreSQL (docs/server.md, "Several servers"): each
+// session has one owner; a call to another server is redirected with the owner's address, and
+// oldexctl and robotd's link follow it; kill -9 of an owner during a stream and the other server
+// takes the session over once the lease expires, with every acknowledged sequence there and
+// the trees of an uninterrupted session.
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+#include "common/api/sequence_proto.h"
+#include "common/behavior/simulator.h"
+#include "oldex/v1/admin.grpc.pb.h"
+#include "oldex/v1/learner.grpc.pb.h"
+#include "robotd/link/link_client.h"
+#include "tests/testing/paper_requests.h"
+#include "tests/testing/postgres_cluster.h"
+#include "tests/testing/run_command.h"
+#include "tests/testing/scratch_dir.h"
+#include "tests/testing/server_process.h"
+
+namespace oldex {
+namespace {
+
+using testing::ServerProcess;
+
+constexpr double kLeaseSeconds = 2;
+
+// Replica: one server process and its stubs.
+struct Replica {
+  std::unique_ptr<ServerProcess> process;
+  std::shared_ptr<grpc::Channel> channel;
+  std::unique_ptr<v1::Learner::Stub> learner;
+  std::unique_ptr<v1::Admin::Stub> admin;
+  std::string address() const { return process->address(); }
+};
+
+class Replicas : public testing::ScratchDir {
+ protected:
+  void SetUp() override {
+    ScratchDir::SetUp();
+    ASSERT_TRUE(pg_.ok()) << pg_.error();
+    const std::string db =
+        std::string("r_") + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    std::string lower;
+    for (char c : db) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    pg_.CreateDatabase(lower);
+    uri_ = pg_.uri(lower);
+  }
+  Replica Start(const std::string& name) {
+    Replica r;
+    r.process = std::make_unique<ServerProcess>(
+        OLDEX_SERVER,
+        std::vector<std::string>{"--data-dir", (dir_ / name).string(), "--store", uri_,
+                                 "--lease-seconds", std::to_string(kLeaseSeconds)});
+    EXPECT_TRUE(r.process->started()) << r.process->log();
+    r.channel = grpc::CreateChannel(r.address(), grpc::InsecureChannelCredentials());
+    r.learner = v1::Learner::NewStub(r.channel);
+    r.admin = v1::Admin::NewStub(r.channel);
+    return r;
+  }
+  static grpc::Status Create(Replica& r, const std::string& name) {
+    grpc::ClientContext ctx;
+    v1::CreateSessionRequest req;
+    req.set_name(name);
+    v1::Session s;
+    return r.learner->CreateSession(&ctx, req, &s);
+  }
+  // Train returns the status and the owner a redirect names.
+  static std::pair<grpc::Status, std::string> Train(Replica& r, const v1::TrainRequest& req) {
+    grpc::ClientContext ctx;
+    v1::TrainResponse resp;
+    const grpc::Status st = r.learner->Train(&ctx, req, &resp);
+    const auto& md = ctx.GetServerTrailingMetadata();
+    auto it = md.find("oldex-owner");
+    return {st, it == md.end() ? "" : std::string(it->second.data(), it->second.size())};
+  }
+  static absl::StatusOr<v1::Session> Get(Replica& r, const std::string& name) {
+    grpc::ClientContext ctx;
+    v1::GetSessionRequest req;
+    req.set_session(name);
+    v1::Session s;
+    const grpc::Status st = r.admin->GetSession(&ctx, req, &s);
+    if (!st.ok())
+      return absl::Status(static_cast<absl::StatusCode>(st.error_code()), st.error_message());
+    return s;
+  }
+  static std::vector<std::string> Trees(Replica& r, const std::string& name) {
+    std::vector<std::string> out;
+    auto s = Get(r, name);
+    EXPECT_TRUE(s.ok()) << s.status();
+    for (std::uint32_t c = 0; s.ok() && c < s->contexts(); ++c) {
+      grpc::ClientContext ctx;
+      v1::GetTreeRequest req;
+      req.set_session(name);
+      req.set_context(static_cast<int>(c));
+      v1::GetTreeResponse resp;
+      EXPECT_TRUE(r.admin->GetTree(&ctx, req, &resp).ok());
+      out.push_back(resp.tree().SerializeAsString());
+    }
+    return out;
+  }
+
+  testing::PostgresCluster& pg_ = testing::PostgresCluster::Shared();
+  std::string uri_;
+};
+
+TEST_F(Replicas, EachSessionHasOneServerAndTheOtherRedirects) {
+  Replica a = Start("a"), b = Start("b");
+  ASSERT_TRUE(Create(a, "on-a").ok());
+  ASSERT_TRUE(Create(b, "on-b").ok());
+  const auto ra = testing::PaperIterations("on-a", {.seed = 1, .repetitions = 3});
+  const auto rb = testing::PaperIterations("on-b", {.seed = 2, .repetitions = 3});
+  EXPECT_TRUE(Train(a, ra[0]).first.ok());
+  EXPECT_TRUE(Train(b, rb[0]).first.ok());
+  // The wrong server answers FAILED_PRECONDITION with the owner's address, and stores nothing.
+  const auto [st, owner] = Train(b, ra[1]);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << st.error_message();
+  EXPECT_EQ(owner, a.address());
+  EXPECT_NE(st.error_message().find(a.address()), std::string::npos) << st.error_message();
+  EXPECT_EQ(Get(a, "on-a")->iterations_ended(), 1);
+  EXPECT_EQ(Get(b, "on-a").status().code(), absl::StatusCode::kFailedPrecondition);
+  // Creating a name another server already has is ALREADY_EXISTS everywhere.
+  EXPECT_EQ(Create(a, "on-b").error_code(), grpc::StatusCode::ALREADY_EXISTS);
+
+  // oldexctl asked on the wrong server follows the redirect.
+  const auto shown = testing::RunCommand(std::string(OLDEXCTL) + " session on-a --server " +
+                                         b.address() + " -o json 2>&1");
+  EXPECT_EQ(shown.exit_code, 0) << shown.out;
+  EXPECT_NE(shown.out.find("\"name\": \"on-a\""), std::string::npos) << shown.out;
+
+  // robotd's link configured with the wrong server ends up on the owner.
+  robotd::LinkOptions o;
+  o.server = b.address();
+  o.hello.set_robot_id("r1");
+  o.hello.set_session("on-a");
+  o.initial_backoff = std::chrono::milliseconds(20);
+  robotd::LinkClient link(o, [](const v1::ServerCommand&) { return v1::CommandDone{}; });
+  link.Start();
+  ASSERT_TRUE(link.WaitConnected(std::chrono::seconds(10)));
+  v1::JointSequence seq = ra[1].sequences(0);
+  seq.set_robot_id("r1");
+  auto ticket = link.Send(seq);
+  ASSERT_TRUE(ticket.ok());
+  ASSERT_TRUE(link.WaitAcked(*ticket, std::chrono::seconds(10)).ok());
+  link.Stop();
+  EXPECT_EQ(Get(a, "on-a")->sequences(), ra[0].sequences_size() + 1u);
+}
+
+TEST_F(Replicas, TheOtherServerTakesOverAfterKillNineWithNothingAcknowledgedLost) {
+  Replica a = Start("a"), b = Start("b");
+  ASSERT_TRUE(Create(a, "k").ok());
+  ASSERT_TRUE(Create(b, "ref").ok());
+  const behavior::SimulatorOptions data{
+      .seed = 4, .break_at = 10, .broken = behavior::Broken::kOne};
+  const auto k = testing::PaperIterations("k", data);
+  std::atomic<std::size_t> acked{0};
+  {
+    grpc::ClientContext ctx;
+    auto stream = a.learner->StreamTrain(&ctx);
+    std::thread reader([&] {
+      v1::TrainResponse resp;
+      while (stream->Read(&resp)) acked = resp.request_id() + 1;
+    });
+    for (std::size_t i = 0; i < k.size(); ++i) {
+      if (!stream->Write(k[i])) break;
+      if (i == 8) {
+        while (acked < 5) std::this_thread::yield();
+        a.process->Kill(SIGKILL);
+        break;
+      }
+    }
+    ctx.TryCancel();
+    reader.join();
+  }
+  const auto killed = std::chrono::steady_clock::now();
+  ASSERT_GE(acked.load(), 5u);
+  // Until the lease expires, b names the dead owner; then it takes the session over.
+  absl::StatusOr<v1::Session> s = Get(b, "k");
+  EXPECT_EQ(s.status().code(), absl::StatusCode::kFailedPrecondition) << s.status();
+  while (!s.ok() && std::chrono::steady_clock::now() - killed < std::chrono::seconds(20)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    s = Get(b, "k");
+  }
+  ASSERT_TRUE(s.ok()) << s.status();
+  const double takeover =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  std::printf("takeover after kill -9: %.2f s (lease %.1f s)\n", takeover, kLeaseSeconds);
+  EXPECT_GE(takeover, kLeaseSeconds * 0.5);
+  EXPECT_LT(takeover, kLeaseSeconds + 5);
+  EXPECT_NE(b.process->log().find("session 'k' taken over"), std::string::npos);
+  // Every acknowledged iteration is there; re-sending all of it trains the rest once.
+  EXPECT_GE(static_cast<std::size_t>(s->iterations_ended()), acked.load());
+  for (const auto& r : k) ASSERT_TRUE(Train(b, r).first.ok());
+  EXPECT_EQ(Get(b, "k")->sequences(), 20u * 45u);
+  for (const auto& r : testing::PaperIterations("ref", data)) ASSERT_TRUE(Train(b, r).first.ok());
+  const auto trees = Trees(b, "ref");
+  ASSERT_GE(trees.size(), 3u);
+  EXPECT_EQ(Trees(b, "k"), trees);
+}
+
+}  // namespace
+}  // namespace oldex
