@@ -36,6 +36,36 @@ print("k8s manifests: valid,", ", ".join(kinds))
 PY
 "$build/server/oldex-server" --config "$k8s_config" --check-config
 
+python3 - "$k8s_config" <<'PY'
+import sys, yaml
+docs = list(yaml.safe_load_all(open("deploy/k8s/oldex-replicated.yaml")))
+kinds = {}
+for d in docs:
+    assert d.get("apiVersion") and d.get("metadata", {}).get("name"), f"k8s: {d.get('kind')} lacks apiVersion/name"
+    kinds.setdefault(d["kind"], []).append(d)
+sts = kinds["StatefulSet"][0]["spec"]
+assert sts["replicas"] >= 2, "k8s replicated: several servers"
+c = sts["template"]["spec"]["containers"][0]
+args = c["args"]
+assert "--advertise" in args and "$(POD_NAME)" in args[args.index("--advertise") + 1], "k8s replicated: each pod advertises its own name"
+headless = [s for s in kinds["Service"] if s["spec"].get("clusterIP") == "None"]
+assert headless and headless[0]["metadata"]["name"] == sts["serviceName"], "k8s replicated: a headless Service for the pods' names"
+for probe in ("readinessProbe", "livenessProbe", "startupProbe"):
+    assert "grpc" in c[probe], f"k8s replicated: {probe} must use gRPC health"
+assert any(e["name"] == "PGPASSWORD" and "secretKeyRef" in e["valueFrom"] for e in c["env"]), "k8s replicated: the password from a Secret"
+config = kinds["ConfigMap"][0]["data"]["server.txtpb"]
+assert "store:" in config and "postgresql://" in config, "k8s replicated: the store is PostgreSQL"
+open(sys.argv[1], "w").write(config)
+envoy = yaml.safe_load(open("deploy/envoy/envoy.yaml"))
+cluster = envoy["static_resources"]["clusters"][0]
+assert cluster["lb_policy"] == "RING_HASH", "envoy: ring hash"
+route = envoy["static_resources"]["listeners"][0]["filter_chains"][0]["filters"][0]["typed_config"]["route_config"]["virtual_hosts"][0]["routes"][0]["route"]
+assert route["hash_policy"][0]["header"]["header_name"] == "oldex-session", "envoy: hash on the session header"
+assert route["cluster"] == cluster["name"], "envoy: the route goes to the servers"
+print("k8s replicated manifests and envoy config: valid")
+PY
+"$build/server/oldex-server" --config "$k8s_config" --check-config
+
 for unit in deploy/systemd/*.service; do
   for key in ExecStart= Restart= DynamicUser=yes NoNewPrivileges=yes ProtectSystem=strict; do
     grep -q "^$key" "$unit" || fail "$unit: no $key"

@@ -55,15 +55,26 @@ Response Call(const Connection& c, Stub& stub,
               const Request& request) {
   const auto deadline = std::chrono::system_clock::now() +
                         std::chrono::milliseconds(static_cast<int>(c.timeout * 1000));
-  auto ctx = std::make_unique<grpc::ClientContext>();
-  ctx->set_deadline(deadline);
+  // A request naming a session says so in metadata too, for proxies that route by session
+  // (deploy/envoy).
+  const auto* field = request.GetDescriptor()->FindFieldByName("session");
+  const std::string session =
+      field && field->type() == google::protobuf::FieldDescriptor::TYPE_STRING
+          ? request.GetReflection()->GetString(request, field)
+          : std::string();
+  auto fresh_context = [&] {
+    auto ctx = std::make_unique<grpc::ClientContext>();
+    ctx->set_deadline(deadline);
+    if (!session.empty()) ctx->AddMetadata("oldex-session", session);
+    return ctx;
+  };
+  auto ctx = fresh_context();
   Response response;
   grpc::Status st = (stub.*method)(ctx.get(), request, &response);
   if (auto owner = OwnerIn(*ctx);
       owner && st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
     Stub there(grpc::CreateChannel(*owner, grpc::InsecureChannelCredentials()));
-    ctx = std::make_unique<grpc::ClientContext>();
-    ctx->set_deadline(deadline);
+    ctx = fresh_context();
     st = (there.*method)(ctx.get(), request, &response);
   }
   if (st.error_code() == grpc::StatusCode::UNAVAILABLE) {

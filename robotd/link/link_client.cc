@@ -114,6 +114,8 @@ void LinkClient::Loop() {
 }
 
 bool LinkClient::Connection(grpc::ClientContext& context) {
+  // For proxies that route by session (deploy/envoy).
+  context.AddMetadata("oldex-session", options_.hello.session());
   auto stream = stub_->Connect(&context);
   v1::RobotMessage hello;
   *hello.mutable_hello() = options_.hello;
