@@ -115,10 +115,7 @@ Sessions::~Sessions() {
   if (renewer_.joinable()) renewer_.join();
 }
 
-void Sessions::SetAddress(const std::string& address) {
-  std::lock_guard lock(mu_);
-  leases_.address = address;
-}
+void Sessions::SetAddress(const std::string& address) { leases_.address = address; }
 
 void Sessions::StartRenewing() {
   if (!store_.shared()) return;

@@ -41,7 +41,8 @@ class Sessions {
       : store_(store), limits_(limits), checkpoint_every_(checkpoint_every), leases_(leases) {}
   ~Sessions();
 
-  // SetAddress sets where clients reach this server (known once it listens).
+  // SetAddress sets where clients reach this server (known once it listens); call it before
+  // Load and StartRenewing.
   void SetAddress(const std::string& address);
   // StartRenewing renews this server's leases in the background until StopAndRelease.
   void StartRenewing();
