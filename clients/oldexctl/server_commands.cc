@@ -514,32 +514,44 @@ void AddServerCommands(CLI::App& app) {
     cmd->add_flag("--until-chain-ends", *until_chain_ends,
                   "with --follow: stop when the session's chain is done, stopped or failed");
     OnRun(cmd, c, [c, name, follow, until_chain_ends](Stubs& s) {
-      grpc::ClientContext ctx;
       v1::WatchEventsRequest req;
       req.set_session(*name);
       req.set_follow(*follow);
-      auto reader = s.admin->WatchEvents(&ctx, req);
-      v1::SessionEvent e;
-      while (reader->Read(&e)) {
-        if (c->output == "json") {
-          google::protobuf::util::JsonPrintOptions o;
-          o.preserve_proto_field_names = true;
-          o.always_print_primitive_fields = true;  // a stable shape for scripts
-          std::string line;
-          (void)google::protobuf::util::MessageToJsonString(e, &line, o);
-          std::printf("%s\n", line.c_str());
-        } else if (e.has_context()) {
-          PrintEvent(e.context());
-        } else {
-          PrintChainProgress(e.chain());
+      // Watch prints the events one server streams; it returns that call's status and context
+      // (for a redirect: the server that serves the session names itself in the metadata).
+      auto watch = [&](v1::Admin::Stub& admin, grpc::ClientContext& ctx) {
+        ctx.AddMetadata("oldex-session", *name);
+        auto reader = admin.WatchEvents(&ctx, req);
+        v1::SessionEvent e;
+        while (reader->Read(&e)) {
+          if (c->output == "json") {
+            google::protobuf::util::JsonPrintOptions o;
+            o.preserve_proto_field_names = true;
+            o.always_print_primitive_fields = true;  // a stable shape for scripts
+            std::string line;
+            (void)google::protobuf::util::MessageToJsonString(e, &line, o);
+            std::printf("%s\n", line.c_str());
+          } else if (e.has_context()) {
+            PrintEvent(e.context());
+          } else {
+            PrintChainProgress(e.chain());
+          }
+          std::fflush(stdout);
+          if (*until_chain_ends && e.has_chain() && ChainEnded(e.chain().state())) {
+            ctx.TryCancel();
+            break;
+          }
         }
-        std::fflush(stdout);
-        if (*until_chain_ends && e.has_chain() && ChainEnded(e.chain().state())) {
-          ctx.TryCancel();
-          break;
-        }
+        return reader->Finish();
+      };
+      auto ctx = std::make_unique<grpc::ClientContext>();
+      grpc::Status st = watch(*s.admin, *ctx);
+      if (auto owner = OwnerIn(*ctx);
+          owner && st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
+        v1::Admin::Stub there(grpc::CreateChannel(*owner, grpc::InsecureChannelCredentials()));
+        ctx = std::make_unique<grpc::ClientContext>();
+        st = watch(there, *ctx);
       }
-      const grpc::Status st = reader->Finish();
       if (st.ok() || st.error_code() == grpc::StatusCode::CANCELLED) return;
       if (st.error_code() == grpc::StatusCode::UNAVAILABLE) {
         throw CommandError{

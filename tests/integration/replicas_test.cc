@@ -129,6 +129,10 @@ TEST_F(Replicas, EachSessionHasOneServerAndTheOtherRedirects) {
                                          b.address() + " -o json 2>&1");
   EXPECT_EQ(shown.exit_code, 0) << shown.out;
   EXPECT_NE(shown.out.find("\"name\": \"on-a\""), std::string::npos) << shown.out;
+  const auto events = testing::RunCommand(std::string(OLDEXCTL) + " events on-a --server " +
+                                          b.address() + " -o json 2>&1");
+  EXPECT_EQ(events.exit_code, 0) << events.out;
+  EXPECT_NE(events.out.find("EVENT_KIND_START"), std::string::npos) << events.out;
 
   // robotd's link configured with the wrong server ends up on the owner.
   robotd::LinkOptions o;
