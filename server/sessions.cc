@@ -186,9 +186,11 @@ absl::StatusOr<std::shared_ptr<Session>> Sessions::Create(const std::string& nam
 }
 
 absl::StatusOr<std::shared_ptr<Session>> Sessions::Get(const std::string& name) {
-  std::lock_guard lock(mu_);
-  auto it = by_name_.find(name);
-  if (it != by_name_.end()) return it->second;
+  {
+    std::lock_guard lock(mu_);
+    auto it = by_name_.find(name);
+    if (it != by_name_.end()) return it->second;
+  }
   const auto missing = [&] {
     return absl::NotFoundError(absl::StrCat("no session named '", name, "'"));
   };
@@ -205,9 +207,12 @@ absl::StatusOr<std::shared_ptr<Session>> Sessions::Get(const std::string& name) 
     (void)store_.ReleaseLease(found->id, leases_.owner);
     return session.status();
   }
-  spdlog::info("session '{}' taken over", name);
-  by_name_[name] = *session;
-  return *session;
+  // Loaded without the lock (calls for other sessions go on); a concurrent Get that loaded it
+  // first wins, and this copy is dropped.
+  std::lock_guard lock(mu_);
+  auto [it, inserted] = by_name_.emplace(name, *session);
+  if (inserted) spdlog::info("session '{}' taken over", name);
+  return it->second;
 }
 
 std::vector<std::shared_ptr<Session>> Sessions::List() const {
