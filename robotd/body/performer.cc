@@ -10,6 +10,11 @@
 #include "absl/strings/str_cat.h"
 
 namespace oldex::robotd {
+namespace {
+
+constexpr double kStepShare = 0.75;  // of the frame period, for the servos' move
+
+}  // namespace
 
 absl::StatusOr<behavior::JointSequence> Performer::Perform(const behavior::JointSequence& plan,
                                                            const PerformOptions& options,
@@ -79,7 +84,9 @@ absl::StatusOr<behavior::JointSequence> Performer::Perform(const behavior::Joint
   auto next = std::chrono::steady_clock::now();
   for (std::size_t f = 0; f < frames; ++f) {
     if (f > 0) {
-      if (auto s = command(f, period_s); !s.ok()) return s.status();
+      // The step is planned to end a quarter period early: sending the packet, the servos'
+      // spread about the speed heuristic and a late wake-up take the rest.
+      if (auto s = command(f, kStepShare * period_s); !s.ok()) return s.status();
     }
     next += wall(period_s);
     std::this_thread::sleep_until(next);

@@ -9,7 +9,9 @@
 // Then per frame: one FD packet per board used, carrying the mapped joints' servo positions; the
 // board's other channels keep what FC reported before the motion (read-modify-write, as the
 // reference advises for undocumented values); the speed code is the slowest whose heuristic
-// moves the frame's largest step within the frame period (rcb1::SpeedFor).  Then it waits out
+// moves the frame's largest step within three quarters of the frame period (rcb1::SpeedFor; the
+// last quarter is for the line, the servos' spread and scheduling, so the pose read back at the
+// frame's end is the one planned even on a busy host).  Then it waits out
 // the frame and reads each board back.  A joint missing from a plan frame (NaN) holds its last
 // position.  Joints in `lost` are neither commanded nor reported.
 //
