@@ -12,6 +12,7 @@ endif()
 
 option(OLDEX_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(OLDEX_BENCHMARKS "Build the Google Benchmark programs under tests/bench" ON)
+option(OLDEX_FUZZ "Build the libFuzzer targets under tests/fuzz (clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(OldexTargets)

@@ -9,7 +9,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libeigen3-dev libopencv-dev libyaml-cpp-dev
   prometheus-cpp-dev python3 python3-grpcio python3-protobuf python3-yaml
-  graphviz gnuplot-nox
+  graphviz gnuplot-nox clang libclang-rt-14-dev
 )
 missing=()
 for p in "${packages[@]}"; do

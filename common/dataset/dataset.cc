@@ -364,8 +364,10 @@ absl::StatusOr<Dataset> ReadArff(const std::string& path, const ReadOptions& opt
       return where.Error(1, absl::StrCat("unsupported attribute type '", std::string(rest), "'"));
     }
   }
-  if (data_at == lines.size() && columns.empty()) {
-    return absl::InvalidArgumentError(path + ": no @attribute or @data section");
+  if (columns.empty()) {
+    return absl::InvalidArgumentError(path + (data_at == lines.size()
+                                                  ? ": no @attribute or @data section"
+                                                  : ": @data comes before any @attribute"));
   }
   std::size_t class_col = columns.size() - 1;
   if (!options.class_column.empty()) {

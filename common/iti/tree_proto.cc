@@ -1,5 +1,7 @@
 #include "common/iti/tree_proto.h"
 
+#include <cmath>
+
 #include "absl/strings/str_cat.h"
 #include "common/util/status_macros.h"
 
@@ -88,8 +90,15 @@ absl::StatusOr<Tree> FromProto(const oldex::v1::Tree& m) {
     }
     const Attribute& a = schema.attributes()[*attr];
     out.test.attribute = static_cast<std::uint32_t>(*attr);
+    if (std::isnan(t.merit())) {
+      return absl::InvalidArgumentError(absl::StrCat("node ", i, " has a merit that is NaN"));
+    }
     out.test.merit = t.merit();
     if (t.kind_case() == oldex::v1::Test::kCut && a.kind == AttributeKind::kNumeric) {
+      if (!std::isfinite(t.cut())) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("node ", i, " has a cut that is not a finite number"));
+      }
       out.test.kind = AttributeKind::kNumeric;
       out.test.cut = t.cut();
     } else if (t.kind_case() == oldex::v1::Test::kEquals && a.kind == AttributeKind::kSymbolic &&

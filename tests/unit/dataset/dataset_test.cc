@@ -58,6 +58,15 @@ TEST_F(Readers, MissingFileIsNotFound) {
             absl::StatusCode::kInvalidArgument);
 }
 
+// Found by the fuzz target fuzz_dataset (tests/fuzz): "@data" with no "@attribute" before it
+// indexed the class column of an empty list.
+TEST_F(Readers, ArffDataBeforeAnyAttributeIsAClearError) {
+  const auto r = ReadDataset(Write("empty.arff", "@data\n\n6"), {});
+  ASSERT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("@data comes before any @attribute"), absl::string_view::npos)
+      << r.status();
+}
+
 // Mutations of valid files — bytes changed, deleted, duplicated, lines cut — must give either
 // a data set or INVALID_ARGUMENT, whose message names the file.
 TEST_F(Readers, MutatedFilesNeverCrashAndSayWhere) {

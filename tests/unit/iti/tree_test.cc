@@ -130,6 +130,21 @@ TEST(Tree, FromProtoRejectsMalformedTrees) {
   m = good;
   m.mutable_nodes()->SwapElements(1, 2);
   expect_invalid(m, "not preorder");
+  // Found by the fuzz target fuzz_tree_proto (tests/fuzz): a NaN cut or merit was accepted,
+  // giving a tree no instance can pass and that is not equal to itself.
+  int numeric = -1;  // a node with a numeric test
+  for (int i = 0; i < good.nodes_size() && numeric < 0; ++i) {
+    if (good.nodes(i).test().kind_case() == oldex::v1::Test::kCut) numeric = i;
+  }
+  ASSERT_GE(numeric, 0);
+  for (double bad : {std::nan(""), HUGE_VAL, -HUGE_VAL}) {
+    m = good;
+    m.mutable_nodes(numeric)->mutable_test()->set_cut(bad);
+    expect_invalid(m, "cut not finite");
+  }
+  m = good;
+  m.mutable_nodes(numeric)->mutable_test()->set_merit(std::nan(""));
+  expect_invalid(m, "merit NaN");
 }
 
 TEST(Tree, CorruptedProtoBytesNeverCrashFromProto) {
