@@ -3,7 +3,7 @@
 # the run never edits it), and fails when any target finds a crash, a leak or a hang.
 #   cmake -S . -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DOLDEX_FUZZ=ON -DOLDEX_BENCHMARKS=OFF
 #   ninja -C build-fuzz fuzz_targets
-#   tests/fuzz/run.sh build-fuzz 8        # CI: about a minute in all
+#   tests/fuzz/run.sh build-fuzz 6        # CI: under a minute in all
 #   tests/fuzz/run.sh build-fuzz 3600     # a long local run; new crashes land in build-fuzz/fuzz-out
 # A crash input is kept as build-fuzz/fuzz-out/TARGET/crash-…: reproduce with
 # `build-fuzz/tests/fuzz/fuzz_TARGET FILE`, fix, and add FILE to tests/fuzz/corpus/TARGET with a
