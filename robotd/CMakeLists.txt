@@ -12,7 +12,7 @@ oldex_library(oldex_camera SOURCES camera/frame_source.cc
                    spdlog::spdlog)
 oldex_library(oldex_body SOURCES body/joint_map.cc body/performer.cc body/hth_motion.cc body/body.cc
               DEPS oldex_rcb1 oldex_behavior yaml-cpp spdlog::spdlog)
-oldex_library(oldex_link SOURCES link/link_client.cc DEPS oldex_api_proto spdlog::spdlog)
+oldex_library(oldex_link SOURCES link/link_client.cc DEPS oldex_api_proto oldex_net spdlog::spdlog)
 oldex_library(oldex_robotd SOURCES daemon.cc
               DEPS oldex_body oldex_camera oldex_motion oldex_link oldex_api_convert)
 oldex_executable(oldex-robotd SOURCES main.cc offline_commands.cc

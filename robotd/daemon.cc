@@ -85,6 +85,10 @@ absl::Status Daemon::Init() {
   }
   LinkOptions o;
   o.server = config_.server;
+  o.security = config_.security;
+  auto token = net::TokenFrom(config_.token_file, "OLDEX_TOKEN");
+  if (!token.ok()) return token.status();
+  o.security.token = *token;
   o.buffer_limit = config_.buffer_limit;
   o.hello.set_robot_id(config_.robot_id);
   o.hello.set_session(config_.session);
@@ -221,7 +225,8 @@ absl::Status CheckKeys(const YAML::Node& n, const std::string& where,
 absl::Status ParseConfig(const YAML::Node& root, DaemonConfig& c) {
   if (auto s = CheckKeys(root, "",
                          {"robot_id", "server", "session", "camera", "serial", "dtr_low", "virtual",
-                          "time_scale", "buffer_limit", "joints", "servo_error", "render"});
+                          "time_scale", "buffer_limit", "joints", "servo_error", "render", "tls",
+                          "token_file", "allow_insecure"});
       !s.ok()) {
     return s;
   }
@@ -229,8 +234,17 @@ absl::Status ParseConfig(const YAML::Node& root, DaemonConfig& c) {
                  Read(root, "session", c.session), Read(root, "camera", c.camera),
                  Read(root, "serial", c.serial), Read(root, "dtr_low", c.dtr_low),
                  Read(root, "virtual", c.virtual_body), Read(root, "time_scale", c.time_scale),
-                 Read(root, "buffer_limit", c.buffer_limit)}) {
+                 Read(root, "buffer_limit", c.buffer_limit), Read(root, "token_file", c.token_file),
+                 Read(root, "allow_insecure", c.security.allow_insecure)}) {
     if (!s.ok()) return s;
+  }
+  if (const YAML::Node t = root["tls"]) {
+    if (auto s = CheckKeys(t, "tls.", {"ca", "cert", "key", "server_name"}); !s.ok()) return s;
+    for (auto s :
+         {Read(t, "ca", c.security.ca_file), Read(t, "cert", c.security.cert_file),
+          Read(t, "key", c.security.key_file), Read(t, "server_name", c.security.server_name)}) {
+      if (!s.ok()) return absl::InvalidArgumentError(absl::StrCat("tls.", s.message()));
+    }
   }
   if (root["joints"]) {
     auto m = JointMap::FromYaml(root["joints"]);
@@ -286,6 +300,11 @@ absl::Status CheckDaemonConfig(const DaemonConfig& c) {
   if (c.render.blur != 0 && c.render.blur % 2 == 0) {
     return absl::InvalidArgumentError("render.blur must be odd (or 0)");
   }
+  net::ClientSecurity security = c.security;
+  auto token = net::TokenFrom(c.token_file, "OLDEX_TOKEN");
+  if (!token.ok()) return token.status();
+  security.token = *token;
+  if (auto channel = net::OpenChannel(c.server, security); !channel.ok()) return channel.status();
   return absl::OkStatus();
 }
 

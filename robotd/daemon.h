@@ -14,6 +14,7 @@
 #include <string>
 
 #include "absl/status/statusor.h"
+#include "common/net/channel.h"
 #include "common/sim/virtual_robot.h"
 #include "robotd/body/joint_map.h"
 
@@ -42,13 +43,16 @@ struct DaemonConfig {
   ServoErrorOptions servo_error;
   sim::RenderOptions render;  // the virtual camera's noise and blur
   std::size_t buffer_limit = 4096;
+  net::ClientSecurity security;  // tls.{ca,cert,key,server_name}, allow_insecure
+  std::string token_file;        // the robot's token (else $OLDEX_TOKEN)
 };
 
 // LoadDaemonConfig reads robot.yaml (deploy/robotd/robot.yaml documents every key); unknown
 // keys and bad values are INVALID_ARGUMENT naming the key.
 absl::StatusOr<DaemonConfig> LoadDaemonConfig(const std::string& path);
 
-// CheckDaemonConfig: what run needs (robot id, session, a body, a camera unless virtual).
+// CheckDaemonConfig: what run needs (robot id, session, a body, a camera unless virtual), and
+// TLS files and a token that can be used.
 absl::Status CheckDaemonConfig(const DaemonConfig& config);
 
 // RunDaemon runs until SIGINT or SIGTERM (which the caller has blocked in every thread);

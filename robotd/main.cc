@@ -17,6 +17,7 @@ namespace {
 void AddRun(CLI::App& app, int& exit_code) {
   struct Args {
     std::string config, server, robot_id, session, camera, serial, log_level = "info";
+    std::string tls_ca, tls_cert, tls_key, token_file;
     bool virtual_body = false, check_config = false;
     double time_scale = 0;
   };
@@ -41,6 +42,11 @@ void AddRun(CLI::App& app, int& exit_code) {
   cmd->add_option("--time-scale", a->time_scale,
                   "virtual bodies: run this many times faster than real time")
       ->check(CLI::Range(0.001, 1000.0));
+  cmd->add_option("--tls-ca", a->tls_ca, "PEM CA of the server's certificate: connect with TLS");
+  cmd->add_option("--tls-cert", a->tls_cert, "PEM client certificate (mutual TLS)");
+  cmd->add_option("--tls-key", a->tls_key, "PEM private key of --tls-cert");
+  cmd->add_option("--token-file", a->token_file,
+                  "file holding this robot's token (default $OLDEX_TOKEN; docs/security.md)");
   cmd->add_flag("--check-config", a->check_config,
                 "check the settings (file and flags) and exit: 0 if they are valid");
   cmd->add_option("--log-level", a->log_level, "trace, debug, info, warn, error")
@@ -68,6 +74,10 @@ void AddRun(CLI::App& app, int& exit_code) {
     if (!a->serial.empty()) c.serial = a->serial;
     if (a->virtual_body) c.virtual_body = true;
     if (a->time_scale > 0) c.time_scale = a->time_scale;
+    if (!a->tls_ca.empty()) c.security.ca_file = a->tls_ca;
+    if (!a->tls_cert.empty()) c.security.cert_file = a->tls_cert;
+    if (!a->tls_key.empty()) c.security.key_file = a->tls_key;
+    if (!a->token_file.empty()) c.token_file = a->token_file;
     if (auto s = oldex::robotd::CheckDaemonConfig(c); !s.ok()) {
       std::fprintf(stderr, "oldex-robotd run: %s\n", std::string(s.message()).c_str());
       exit_code = 2;

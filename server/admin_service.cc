@@ -22,26 +22,32 @@ absl::StatusOr<const ContextModel*> ContextAt(const Session& s, const Snapshot& 
 
 }  // namespace
 
-grpc::Status AdminService::ListSessions(grpc::ServerContext*, const v1::ListSessionsRequest*,
+grpc::Status AdminService::ListSessions(grpc::ServerContext* context,
+                                        const v1::ListSessionsRequest*,
                                         v1::ListSessionsResponse* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kRead, "", "ListSessions"); !a.ok()) return ToGrpc(a);
   for (const auto& s : sessions_.List()) *response->add_sessions() = SessionMessage(*s);
   return grpc::Status::OK;
 }
 
-grpc::Status AdminService::GetSession(grpc::ServerContext*, const v1::GetSessionRequest* request,
-                                      v1::Session* response) {
+grpc::Status AdminService::GetSession(grpc::ServerContext* context,
+                                      const v1::GetSessionRequest* request, v1::Session* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kRead, request->session(), "GetSession"); !a.ok())
+    return ToGrpc(a);
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
   *response = SessionMessage(**s);
   return grpc::Status::OK;
 }
 
-grpc::Status AdminService::ListContexts(grpc::ServerContext*,
+grpc::Status AdminService::ListContexts(grpc::ServerContext* context,
                                         const v1::ListContextsRequest* request,
                                         v1::ListContextsResponse* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kRead, request->session(), "ListContexts"); !a.ok())
+    return ToGrpc(a);
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
   const auto snap = (*s)->snapshot();
@@ -64,9 +70,11 @@ grpc::Status AdminService::ListContexts(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
-grpc::Status AdminService::GetTree(grpc::ServerContext*, const v1::GetTreeRequest* request,
+grpc::Status AdminService::GetTree(grpc::ServerContext* context, const v1::GetTreeRequest* request,
                                    v1::GetTreeResponse* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kRead, request->session(), "GetTree"); !a.ok())
+    return ToGrpc(a);
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
   const auto snap = (*s)->snapshot();
@@ -97,10 +105,12 @@ grpc::Status AdminService::GetTree(grpc::ServerContext*, const v1::GetTreeReques
   return grpc::Status::OK;
 }
 
-grpc::Status AdminService::DiffContexts(grpc::ServerContext*,
+grpc::Status AdminService::DiffContexts(grpc::ServerContext* context,
                                         const v1::DiffContextsRequest* request,
                                         v1::DiffContextsResponse* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kRead, request->session(), "DiffContexts"); !a.ok())
+    return ToGrpc(a);
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
   const auto snap = (*s)->snapshot();
@@ -125,6 +135,8 @@ grpc::Status AdminService::WatchEvents(grpc::ServerContext* context,
                                        const v1::WatchEventsRequest* request,
                                        grpc::ServerWriter<v1::SessionEvent>* writer) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kRead, request->session(), "WatchEvents"); !a.ok())
+    return ToGrpc(a);
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
   // Chain progress is live news: a watcher sees what happens after it joins.
@@ -144,36 +156,43 @@ grpc::Status AdminService::WatchEvents(grpc::ServerContext* context,
   return grpc::Status::OK;
 }
 
-grpc::Status AdminService::ExportSession(grpc::ServerContext*,
+grpc::Status AdminService::ExportSession(grpc::ServerContext* context,
                                          const v1::ExportSessionRequest* request,
                                          v1::SessionExport* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kAdmin, request->session(), "ExportSession"); !a.ok())
+    return ToGrpc(a);
   auto e = sessions_.Export(request->session());
   if (!e.ok()) return ToGrpc(e.status());
   *response = *std::move(e);
   return grpc::Status::OK;
 }
 
-grpc::Status AdminService::ImportSession(grpc::ServerContext*,
+grpc::Status AdminService::ImportSession(grpc::ServerContext* context,
                                          const v1::ImportSessionRequest* request,
                                          v1::Session* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kAdmin, "", "ImportSession"); !a.ok())
+    return ToGrpc(a);
   auto s = sessions_.Import(request->export_(), request->rename_to());
   if (!s.ok()) return ToGrpc(s.status());
   *response = SessionMessage(**s);
   return grpc::Status::OK;
 }
 
-grpc::Status AdminService::DeleteSession(grpc::ServerContext*,
+grpc::Status AdminService::DeleteSession(grpc::ServerContext* context,
                                          const v1::DeleteSessionRequest* request,
                                          v1::DeleteSessionResponse*) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kAdmin, request->session(), "DeleteSession"); !a.ok())
+    return ToGrpc(a);
   return ToGrpc(sessions_.Delete(request->session()));
 }
 
-grpc::Status AdminService::ListRobots(grpc::ServerContext*, const v1::ListRobotsRequest*,
+grpc::Status AdminService::ListRobots(grpc::ServerContext* context, const v1::ListRobotsRequest*,
                                       v1::ListRobotsResponse* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kRead, "", "ListRobots"); !a.ok()) return ToGrpc(a);
   for (v1::Robot& r : robots_.List()) *response->add_robots() = std::move(r);
   return grpc::Status::OK;
 }
@@ -189,22 +208,60 @@ grpc::Status ChainAnswer(absl::StatusOr<v1::Chain> chain, v1::Chain* response) {
 
 }  // namespace
 
-grpc::Status AdminService::StartChain(grpc::ServerContext*, const v1::StartChainRequest* request,
-                                      v1::Chain* response) {
+grpc::Status AdminService::StartChain(grpc::ServerContext* context,
+                                      const v1::StartChainRequest* request, v1::Chain* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kAdmin, request->session(), "StartChain"); !a.ok())
+    return ToGrpc(a);
   return ChainAnswer(chains_.Start(*request), response);
 }
 
-grpc::Status AdminService::StopChain(grpc::ServerContext*, const v1::StopChainRequest* request,
-                                     v1::Chain* response) {
+grpc::Status AdminService::StopChain(grpc::ServerContext* context,
+                                     const v1::StopChainRequest* request, v1::Chain* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kAdmin, request->session(), "StopChain"); !a.ok())
+    return ToGrpc(a);
   return ChainAnswer(chains_.Stop(request->session()), response);
 }
 
-grpc::Status AdminService::GetChain(grpc::ServerContext*, const v1::GetChainRequest* request,
-                                    v1::Chain* response) {
+grpc::Status AdminService::GetChain(grpc::ServerContext* context,
+                                    const v1::GetChainRequest* request, v1::Chain* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kRead, request->session(), "GetChain"); !a.ok())
+    return ToGrpc(a);
   return ChainAnswer(chains_.Get(request->session()), response);
+}
+
+grpc::Status AdminService::CreateToken(grpc::ServerContext* context,
+                                       const v1::CreateTokenRequest* request,
+                                       v1::CreateTokenResponse* response) {
+  if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kAdmin, "", "CreateToken"); !a.ok()) return ToGrpc(a);
+  auto made = auth_.Create(*request);
+  if (!made.ok()) return ToGrpc(made.status());
+  *response = *std::move(made);
+  return grpc::Status::OK;
+}
+
+grpc::Status AdminService::ListTokens(grpc::ServerContext* context, const v1::ListTokensRequest*,
+                                      v1::ListTokensResponse* response) {
+  if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kAdmin, "", "ListTokens"); !a.ok()) return ToGrpc(a);
+  auto all = auth_.List();
+  if (!all.ok()) return ToGrpc(all.status());
+  *response = *std::move(all);
+  return grpc::Status::OK;
+}
+
+grpc::Status AdminService::RevokeToken(grpc::ServerContext* context,
+                                       const v1::RevokeTokenRequest* request,
+                                       v1::TokenInfo* response) {
+  if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kAdmin, "", "RevokeToken"); !a.ok()) return ToGrpc(a);
+  auto revoked = auth_.Revoke(request->id());
+  if (!revoked.ok()) return ToGrpc(revoked.status());
+  *response = *std::move(revoked);
+  return grpc::Status::OK;
 }
 
 }  // namespace oldex::server

@@ -1,7 +1,9 @@
-// admin_service.h — oldex.v1.Admin over Sessions (proto/oldex/v1/admin.proto).
+// admin_service.h — oldex.v1.Admin over Sessions (proto/oldex/v1/admin.proto).  Every call is
+// authorised first (auth.h): reads need a reader token or better, the rest an admin token.
 #pragma once
 
 #include "oldex/v1/admin.grpc.pb.h"
+#include "server/auth.h"
 #include "server/chain.h"
 #include "server/learner_service.h"
 #include "server/robots.h"
@@ -10,8 +12,9 @@ namespace oldex::server {
 
 class AdminService final : public v1::Admin::Service {
  public:
-  AdminService(Sessions& sessions, RobotRegistry& robots, Chains& chains, const ServingState& state)
-      : sessions_(sessions), robots_(robots), chains_(chains), state_(state) {}
+  AdminService(Sessions& sessions, RobotRegistry& robots, Chains& chains, Auth& auth,
+               const ServingState& state)
+      : sessions_(sessions), robots_(robots), chains_(chains), auth_(auth), state_(state) {}
 
   grpc::Status ListSessions(grpc::ServerContext*, const v1::ListSessionsRequest*,
                             v1::ListSessionsResponse* response) override;
@@ -41,11 +44,18 @@ class AdminService final : public v1::Admin::Service {
                          v1::Chain* response) override;
   grpc::Status GetChain(grpc::ServerContext*, const v1::GetChainRequest* request,
                         v1::Chain* response) override;
+  grpc::Status CreateToken(grpc::ServerContext*, const v1::CreateTokenRequest* request,
+                           v1::CreateTokenResponse* response) override;
+  grpc::Status ListTokens(grpc::ServerContext*, const v1::ListTokensRequest*,
+                          v1::ListTokensResponse* response) override;
+  grpc::Status RevokeToken(grpc::ServerContext*, const v1::RevokeTokenRequest* request,
+                           v1::TokenInfo* response) override;
 
  private:
   Sessions& sessions_;
   RobotRegistry& robots_;
   Chains& chains_;
+  Auth& auth_;
   const ServingState& state_;
 };
 

@@ -11,6 +11,20 @@
 #include "spdlog/spdlog.h"
 
 namespace oldex::server {
+namespace {
+
+// MayTrain: `p` may train `r`: write to its session and, with a robot token, only sequences of
+// its own robot.
+absl::Status MayTrain(const Principal& p, const v1::TrainRequest& r, const char* method) {
+  if (auto a = Auth::Authorize(p, Access::kWrite, r.session(), method); !a.ok()) return a;
+  for (const auto& seq : r.sequences()) {
+    if (auto a = Auth::AuthorizeRobot(p, seq.robot_id(), method); !a.ok()) return a;
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 v1::Session SessionMessage(const Session& s) {
   const auto snap = s.snapshot();
   v1::Session m;
@@ -24,10 +38,13 @@ v1::Session SessionMessage(const Session& s) {
   return m;
 }
 
-grpc::Status LearnerService::CreateSession(grpc::ServerContext*,
+grpc::Status LearnerService::CreateSession(grpc::ServerContext* context,
                                            const v1::CreateSessionRequest* request,
                                            v1::Session* response) {
   if (!state_.ready) return NotReady();
+  if (auto a = auth_.Allow(*context, Access::kAdmin, request->name(), "CreateSession"); !a.ok()) {
+    return ToGrpc(a);
+  }
   auto s = sessions_.Create(request->name(), request->config());
   if (!s.ok()) return ToGrpc(s.status());
   metrics_.SetSessions(sessions_.List().size());
@@ -35,9 +52,15 @@ grpc::Status LearnerService::CreateSession(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
-grpc::Status LearnerService::Train(grpc::ServerContext*, const v1::TrainRequest* request,
+grpc::Status LearnerService::Train(grpc::ServerContext* context, const v1::TrainRequest* request,
                                    v1::TrainResponse* response) {
   if (!state_.ready) return NotReady();
+  auto caller = auth_.Identify(*context);
+  if (!caller.ok()) return ToGrpc(caller.status());
+  if (auto a = MayTrain(*caller, *request, "Train"); !a.ok()) {
+    spdlog::warn("call from {} refused: {}", context->peer(), std::string(a.message()));
+    return ToGrpc(a);
+  }
   LowerForIngest();
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
@@ -52,13 +75,14 @@ grpc::Status LearnerService::StreamTrain(
     grpc::ServerContext* context,
     grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) {
   if (!state_.ready) return NotReady();
+  auto caller = auth_.Identify(*context);
+  if (!caller.ok()) return ToGrpc(caller.status());
   LowerForIngest();
-  grpc::Status st = StreamTrainImpl(context, stream);
-  return st;
+  return StreamTrainImpl(*caller, context, stream);
 }
 
 grpc::Status LearnerService::StreamTrainImpl(
-    grpc::ServerContext* context,
+    const Principal& caller, grpc::ServerContext* context,
     grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) {
   // A reader thread keeps taking requests while earlier ones commit, so a client that
   // pipelines gets many requests into one transaction (and one sync).
@@ -98,6 +122,15 @@ grpc::Status LearnerService::StreamTrainImpl(
       std::vector<const v1::TrainRequest*> group;
       while (j < batch.size() && batch[j].session() == batch[i].session())
         group.push_back(&batch[j++]);
+      for (const v1::TrainRequest* r : group) {
+        if (auto a = MayTrain(caller, *r, "StreamTrain"); !a.ok()) {
+          spdlog::warn("StreamTrain from {} refused: {}", context->peer(),
+                       std::string(a.message()));
+          result = ToGrpc(a);
+          break;
+        }
+      }
+      if (!result.ok()) break;
       auto session = sessions_.Get(batch[i].session());
       if (!session.ok()) {
         result = ToGrpc(session.status());
@@ -123,7 +156,16 @@ grpc::Status LearnerService::StreamTrainImpl(
   }
   bool still_reading;
   {
-    std::lock_guard lock(mu);
+    // A refusal should reach the client as its own status, which a cancel would replace with
+    // CANCELLED: give a client that has sent everything time to half-close (what it sends
+    // meanwhile is discarded, unacknowledged); one that keeps streaming is cancelled after it.
+    std::unique_lock lock(mu);
+    if (!result.ok()) {
+      cv.wait_for(lock, kRefusalGrace, [&] {
+        queue.clear();
+        return !reading;
+      });
+    }
     still_reading = reading;
   }
   if (still_reading) context->TryCancel();  // we stopped first: unblock the reader
@@ -135,7 +177,11 @@ grpc::ServerUnaryReactor* LearnerService::Classify(grpc::CallbackServerContext* 
                                                    const v1::ClassifyRequest* request,
                                                    v1::ClassifyResponse* response) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  reactor->Finish(ClassifyImpl(*request, response));
+  if (auto a = auth_.Allow(*context, Access::kRead, request->session(), "Classify"); !a.ok()) {
+    reactor->Finish(ToGrpc(a));
+  } else {
+    reactor->Finish(ClassifyImpl(*request, response));
+  }
   return reactor;
 }
 

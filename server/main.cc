@@ -23,12 +23,14 @@
 #include "CLI/CLI.hpp"
 #include "oldex/v1/server_config.pb.h"
 #include "server/admin_service.h"
+#include "server/auth.h"
 #include "server/learner_service.h"
 #include "server/redirect.h"
 #include "server/robot_link_service.h"
 #include "server/store/postgres_store.h"
 #include "server/store/sqlite_store.h"
 #include "server/thread_priority.h"
+#include "server/transport_security.h"
 #include "spdlog/sinks/stdout_color_sinks.h"
 #include "spdlog/spdlog.h"
 
@@ -50,6 +52,9 @@ struct Flags {
   int ingest_nice = 10;
   std::string advertise;  // empty: the listen address with its port
   double lease_seconds = 10;
+  oldex::server::ServerTls tls;
+  bool auth = false;
+  std::string admin_token_file;  // empty: DATA_DIR/admin.token
 };
 
 // LineErrors collects text-format parse errors as "FILE:LINE:COLUMN: message".
@@ -89,6 +94,17 @@ std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags&
   if (c.has_log_level() && !given("--log-level")) f.log_level = c.log_level();
   if (c.has_drain_seconds() && !given("--drain-seconds")) f.drain_seconds = c.drain_seconds();
   if (c.has_ingest_nice() && !given("--ingest-nice")) f.ingest_nice = c.ingest_nice();
+  if (c.tls().has_cert_file() && !given("--tls-cert")) f.tls.cert_file = c.tls().cert_file();
+  if (c.tls().has_key_file() && !given("--tls-key")) f.tls.key_file = c.tls().key_file();
+  if (c.tls().has_client_ca_file() && !given("--tls-client-ca")) {
+    f.tls.client_ca_file = c.tls().client_ca_file();
+  }
+  if (c.has_allow_insecure() && !given("--allow-insecure"))
+    f.tls.allow_insecure = c.allow_insecure();
+  if (c.has_auth() && !given("--auth")) f.auth = c.auth();
+  if (c.has_admin_token_file() && !given("--admin-token-file")) {
+    f.admin_token_file = c.admin_token_file();
+  }
   if (c.has_checkpoint_every() && !given("--checkpoint-every")) {
     f.checkpoint_every = c.checkpoint_every();
   }
@@ -158,6 +174,12 @@ std::string Advertised(const Flags& f, int port) {
 }
 
 int Serve(const Flags& f) {
+  std::string transport;
+  auto credentials = oldex::server::ServerCredentials(f.listen, f.tls, transport);
+  if (!credentials.ok()) {
+    spdlog::critical("{}", std::string(credentials.status().message()));
+    return 2;
+  }
   std::string db;
   const std::string owner = ServerId();
   auto store = OpenStore(f, owner, db);
@@ -178,17 +200,38 @@ int Serve(const Flags& f) {
     }
     spdlog::info("metrics on http://{}/metrics", f.metrics_listen);
   }
-  oldex::server::LearnerService learner(sessions, **store, state, metrics);
+  oldex::server::Auth auth(**store, f.auth);
+  if (auto s = auth.Load(); !s.ok()) {
+    spdlog::critical("cannot read the tokens in {}: {}", db, s.ToString());
+    return 1;
+  }
+  if (f.auth) {
+    const std::string file = f.admin_token_file.empty()
+                                 ? (fs::path(f.data_dir) / "admin.token").string()
+                                 : f.admin_token_file;
+    auto first = auth.Bootstrap(file);
+    if (!first.ok()) {
+      spdlog::critical("{}", first.status().ToString());
+      return 1;
+    }
+    if (!first->empty()) {
+      spdlog::warn(
+          "no admin token existed: created token {} and wrote it to {} (mode 0600); "
+          "use it to create the others (oldexctl token create), then keep it safe",
+          *first, file);
+    }
+  }
+  oldex::server::LearnerService learner(sessions, **store, auth, state, metrics);
   oldex::server::RobotRegistry robots;
   oldex::server::Chains chains(sessions, **store, robots);
-  oldex::server::AdminService admin(sessions, robots, chains, state);
-  oldex::server::RobotLinkService link(sessions, **store, robots, state, metrics);
+  oldex::server::AdminService admin(sessions, robots, chains, auth, state);
+  oldex::server::RobotLinkService link(sessions, **store, robots, auth, state, metrics);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(f.listen, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(f.listen, *credentials, &port);
   builder.SetMaxReceiveMessageSize(f.max_message_bytes);
   builder.SetMaxSendMessageSize(f.max_message_bytes);
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
@@ -213,6 +256,8 @@ int Serve(const Flags& f) {
   }
   metrics.SetSessions(sessions.List().size());
   sessions.StartRenewing();
+  spdlog::info("serving {} on {}; {}", transport, f.listen,
+               f.auth ? "tokens required" : "no tokens required (--auth is off)");
   if ((*store)->shared()) {
     spdlog::info("serving as {} at {}; leases of {} s", owner, Advertised(f, port),
                  f.lease_seconds);
@@ -314,6 +359,23 @@ int main(int argc, char** argv) {
                  "so it answers quickly while training loads the cores); 0 = off")
       ->check(CLI::Range(0, 19))
       ->capture_default_str();
+  app.add_option("--tls-cert", f.tls.cert_file, "PEM certificate (chain) to serve TLS with")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tls-key", f.tls.key_file, "PEM private key of --tls-cert")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tls-client-ca", f.tls.client_ca_file,
+                 "PEM CA certificate(s): require every client to present a certificate signed "
+                 "by one (mutual TLS)")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--allow-insecure", f.tls.allow_insecure,
+               "serve plaintext on a non-loopback address (a trusted network, or a proxy that "
+               "terminates TLS); without TLS the server otherwise listens only on loopback");
+  app.add_flag("--auth", f.auth,
+               "require a token on every call (docs/security.md: admin, robot and reader "
+               "tokens); on a store without an admin token, the first is written to "
+               "--admin-token-file");
+  app.add_option("--admin-token-file", f.admin_token_file,
+                 "where --auth writes the first admin token (default DATA_DIR/admin.token)");
   std::string config;
   app.add_option("--config", config,
                  "settings file, oldex.v1.ServerConfig in protobuf text format "
@@ -352,9 +414,16 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (check_config) {
-    std::printf("settings valid: listen %s, store %s, metrics %s, log level %s\n", f.listen.c_str(),
+    std::string transport;
+    if (auto c = oldex::server::ServerCredentials(f.listen, f.tls, transport); !c.ok()) {
+      std::fprintf(stderr, "oldex-server: %s\n", std::string(c.status().message()).c_str());
+      return 2;
+    }
+    std::printf("settings valid: listen %s (%s), store %s, metrics %s, log level %s, %s\n",
+                f.listen.c_str(), transport.c_str(),
                 f.store.empty() ? ("SQLite in " + f.data_dir).c_str() : "PostgreSQL",
-                f.metrics_listen.empty() ? "off" : f.metrics_listen.c_str(), f.log_level.c_str());
+                f.metrics_listen.empty() ? "off" : f.metrics_listen.c_str(), f.log_level.c_str(),
+                f.auth ? "tokens required" : "no tokens");
     return 0;
   }
 

@@ -32,6 +32,17 @@ grpc::Status RobotLinkService::Connect(grpc::ServerContext* context, RobotStream
                         "the first message on RobotLink.Connect must be a RobotHello");
   }
   if (auto s = CheckHello(first.hello()); !s.ok()) return ToGrpc(s);
+  auto caller = auth_.Identify(*context);
+  if (!caller.ok()) return ToGrpc(caller.status());
+  for (absl::Status a :
+       {Auth::Authorize(*caller, Access::kWrite, first.hello().session(), "RobotLink.Connect"),
+        Auth::AuthorizeRobot(*caller, first.hello().robot_id(), "RobotLink.Connect")}) {
+    if (!a.ok()) {
+      spdlog::warn("robot connection from {} refused: {}", context->peer(),
+                   std::string(a.message()));
+      return ToGrpc(a);
+    }
+  }
   auto session = sessions_.Get(first.hello().session());
   if (!session.ok()) return ToGrpc(session.status());
 

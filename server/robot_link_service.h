@@ -6,10 +6,13 @@
 // durable (Ack.sequence_id); one the session refuses (malformed, wrong joints) is acknowledged
 // with Ack.rejected and nothing is stored.  A store failure ends the stream with its status, so
 // the robot keeps the observation and re-sends it after reconnecting.  CommandDone and
-// RobotStatus messages go to the robot's RobotConnection.
+// RobotStatus messages go to the robot's RobotConnection.  With auth required (auth.h) the
+// caller needs a token that may write to the hello's session, and a robot token connects only
+// as its own robot id.
 #pragma once
 
 #include "oldex/v1/robot_link.grpc.pb.h"
+#include "server/auth.h"
 #include "server/learner_service.h"
 #include "server/robots.h"
 
@@ -17,9 +20,14 @@ namespace oldex::server {
 
 class RobotLinkService final : public v1::RobotLink::Service {
  public:
-  RobotLinkService(Sessions& sessions, Store& store, RobotRegistry& robots,
+  RobotLinkService(Sessions& sessions, Store& store, RobotRegistry& robots, Auth& auth,
                    const ServingState& state, Metrics& metrics)
-      : sessions_(sessions), store_(store), robots_(robots), state_(state), metrics_(metrics) {}
+      : sessions_(sessions),
+        store_(store),
+        robots_(robots),
+        auth_(auth),
+        state_(state),
+        metrics_(metrics) {}
 
   grpc::Status Connect(grpc::ServerContext* context, RobotStream* stream) override;
 
@@ -30,6 +38,7 @@ class RobotLinkService final : public v1::RobotLink::Service {
   Sessions& sessions_;
   Store& store_;
   RobotRegistry& robots_;
+  Auth& auth_;
   const ServingState& state_;
   Metrics& metrics_;
 };

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -21,6 +22,8 @@
 #include "CLI/CLI.hpp"
 #include "common/api/sequence_proto.h"
 #include "common/behavior/simulator.h"
+#include "common/net/channel.h"
+#include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 
 namespace {
@@ -39,6 +42,11 @@ struct Flags {
   int classify_threads = 4;
   int server_pid = 0;
   std::string prefix = "load";
+  bool reconnect = false;
+  bool verify = false;
+  double progress_seconds = 2;
+  oldex::net::ClientSecurity security;
+  std::string token_file;
 };
 
 // Latencies collects samples (µs) from many threads.
@@ -78,44 +86,74 @@ std::string Rss(int pid) {
 
 struct Totals {
   std::atomic<std::uint64_t> acked{0}, errors{0}, classified{0}, classify_errors{0};
+  std::atomic<std::uint64_t> reconnects{0}, classify_unavailable{0};
   std::atomic<bool> first_iteration_done{false};
 };
 
-void RunStream(const Flags& f, int index, const std::vector<oldex::v1::JointSequence>& data,
-               Clock::time_point end, Totals& totals, Latencies& ack) {
-  auto channel = grpc::CreateChannel(f.server, grpc::InsecureChannelCredentials());
-  auto stub = oldex::v1::Learner::NewStub(channel);
-  const std::string session = f.prefix + "-" + std::to_string(index);
-  {
-    grpc::ClientContext ctx;
-    oldex::v1::CreateSessionRequest req;
-    req.set_name(session);
-    oldex::v1::Session s;
-    const grpc::Status st = stub->CreateSession(&ctx, req, &s);
-    if (!st.ok() && st.error_code() != grpc::StatusCode::ALREADY_EXISTS) {
-      std::fprintf(stderr, "oldex-loadgen: CreateSession %s: %s\n", session.c_str(),
-                   st.error_message().c_str());
-      ++totals.errors;
-      return;
-    }
+// Channel: a channel to the server with the flags' TLS and token (exits on a bad file).
+std::shared_ptr<grpc::Channel> Channel(const Flags& f) {
+  auto channel = oldex::net::OpenChannel(f.server, f.security);
+  if (!channel.ok()) {
+    std::fprintf(stderr, "oldex-loadgen: %s\n", std::string(channel.status().message()).c_str());
+    std::exit(2);
   }
+  return *channel;
+}
+
+// Stream is one robot's stream: its session, and the requests sent but not acknowledged yet
+// (re-sent after a reconnect with the same ids, so the server stores them once).
+struct Stream {
+  std::string session;
+  std::map<std::uint64_t, std::pair<oldex::v1::TrainRequest, Clock::time_point>> unacked;
+  std::uint64_t next_id = 1, sequences = 0, acked_sequences = 0;
+  int iteration = 0;
+};
+
+// Next: the stream's next request (the paper's behaviours in turn, an iteration end every
+// --iteration-size sequences).
+oldex::v1::TrainRequest Next(const Flags& f, int index,
+                             const std::vector<oldex::v1::JointSequence>& data, Stream& st) {
+  oldex::v1::TrainRequest req;
+  req.set_session(st.session);
+  req.set_request_id(st.next_id++);
+  for (int b = 0; b < f.batch; ++b, ++st.sequences) {
+    oldex::v1::JointSequence* s = req.add_sequences();
+    *s = data[st.sequences % data.size()];
+    s->set_robot_id("robot-" + std::to_string(index));
+    s->set_sequence_id(st.sequences + 1);
+  }
+  // --batch <= --iteration-size, so a request crosses at most one iteration boundary.
+  if (static_cast<int>(st.sequences / static_cast<std::uint64_t>(f.iteration_size)) >
+      st.iteration) {
+    req.set_end_iteration(++st.iteration);
+  }
+  return req;
+}
+
+// RunOnce runs one StreamTrain call until `end` (then until every request is acknowledged, up
+// to `drain`); false if the call broke first.
+bool RunOnce(const Flags& f, int index, const std::vector<oldex::v1::JointSequence>& data,
+             oldex::v1::Learner::Stub& stub, Stream& st, Clock::time_point end,
+             Clock::time_point drain, Totals& totals, Latencies& ack) {
   grpc::ClientContext ctx;
-  auto stream = stub->StreamTrain(&ctx);
+  ctx.AddMetadata("oldex-session", st.session);
+  auto stream = stub.StreamTrain(&ctx);
   std::mutex mu;
   std::condition_variable cv;
-  std::map<std::uint64_t, Clock::time_point> sent;
   bool reader_done = false;
   std::thread reader([&] {
     oldex::v1::TrainResponse r;
     while (stream->Read(&r)) {
       const auto now = Clock::now();
       std::lock_guard lock(mu);
-      auto it = sent.find(r.request_id());
-      if (it != sent.end()) {
-        ack.Add(std::chrono::duration<double, std::micro>(now - it->second).count());
-        sent.erase(it);
+      auto it = st.unacked.find(r.request_id());
+      if (it != st.unacked.end()) {  // the first acknowledgement of this request
+        ack.Add(std::chrono::duration<double, std::micro>(now - it->second.second).count());
+        const auto n = static_cast<std::uint64_t>(it->second.first.sequences_size());
+        st.acked_sequences += n;
+        totals.acked += n;
+        st.unacked.erase(it);
       }
-      totals.acked += r.accepted() + r.duplicates();
       if (r.iterations_ended() > 0) totals.first_iteration_done = true;
       cv.notify_one();
     }
@@ -123,52 +161,118 @@ void RunStream(const Flags& f, int index, const std::vector<oldex::v1::JointSequ
     reader_done = true;  // the stream ended (or failed): stop writing
     cv.notify_one();
   });
+  // Everything unacknowledged goes first, in order.
+  std::vector<oldex::v1::TrainRequest> resend;
+  {
+    std::lock_guard lock(mu);
+    for (auto& [id, entry] : st.unacked) resend.push_back(entry.first);
+  }
+  bool ok = true;
+  for (const auto& r : resend) {
+    if (!stream->Write(r)) {
+      ok = false;
+      break;
+    }
+  }
   const double per_stream = f.rate > 0 ? f.rate / f.streams : 0;
   const auto start = Clock::now();
-  std::uint64_t next_id = 1, sequences = 0;
-  int iteration = 0;
-  while (Clock::now() < end) {
+  const std::uint64_t first = st.sequences;
+  while (ok && Clock::now() < end) {
     oldex::v1::TrainRequest req;
-    req.set_session(session);
-    req.set_request_id(next_id);
-    for (int b = 0; b < f.batch; ++b, ++sequences) {
-      oldex::v1::JointSequence* s = req.add_sequences();
-      *s = data[sequences % data.size()];
-      s->set_robot_id("robot-" + std::to_string(index));
-      s->set_sequence_id(sequences + 1);
-    }
-    // --batch <= --iteration-size, so a request crosses at most one iteration boundary.
-    if (static_cast<int>(sequences / static_cast<std::uint64_t>(f.iteration_size)) > iteration) {
-      req.set_end_iteration(++iteration);
-    }
     {
       std::unique_lock lock(mu);
-      cv.wait(lock,
-              [&] { return reader_done || sent.size() < static_cast<std::size_t>(f.window); });
+      cv.wait(lock, [&] {
+        return reader_done || st.unacked.size() < static_cast<std::size_t>(f.window);
+      });
       if (reader_done) break;
-      sent[next_id] = Clock::now();
+      req = Next(f, index, data, st);
+      st.unacked[req.request_id()] = {req, Clock::now()};
     }
     if (!stream->Write(req)) break;
-    ++next_id;
     if (per_stream > 0) {  // pace: sequence k is due at k / rate
       std::this_thread::sleep_until(
-          start + std::chrono::duration_cast<Clock::duration>(
-                      std::chrono::duration<double>(static_cast<double>(sequences) / per_stream)));
+          start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                      static_cast<double>(st.sequences - first) / per_stream)));
     }
+  }
+  {
+    std::unique_lock lock(mu);
+    cv.wait_until(lock, drain, [&] { return reader_done || st.unacked.empty(); });
   }
   stream->WritesDone();
   reader.join();
-  const grpc::Status st = stream->Finish();
-  if (!st.ok()) {
-    std::fprintf(stderr, "oldex-loadgen: stream %d: %s\n", index, st.error_message().c_str());
-    ++totals.errors;
+  const grpc::Status status = stream->Finish();
+  if (!status.ok() && status.error_code() != grpc::StatusCode::CANCELLED) {
+    std::fprintf(stderr, "oldex-loadgen: stream %d: %s\n", index,
+                 oldex::net::ExplainFailure(f.server, f.security, status).c_str());
   }
+  return status.ok() && st.unacked.empty();
+}
+
+// CreateSession creates the stream's session (one that exists is fine).
+bool CreateSession(oldex::v1::Learner::Stub& stub, const std::string& session) {
+  grpc::ClientContext ctx;
+  oldex::v1::CreateSessionRequest req;
+  req.set_name(session);
+  oldex::v1::Session s;
+  const grpc::Status st = stub.CreateSession(&ctx, req, &s);
+  if (!st.ok() && st.error_code() != grpc::StatusCode::ALREADY_EXISTS) {
+    std::fprintf(stderr, "oldex-loadgen: CreateSession %s: %s\n", session.c_str(),
+                 st.error_message().c_str());
+    return false;
+  }
+  return true;
+}
+
+void RunStream(const Flags& f, int index, const std::vector<oldex::v1::JointSequence>& data,
+               Clock::time_point end, Totals& totals, Latencies& ack, Stream& st) {
+  auto stub = oldex::v1::Learner::NewStub(Channel(f));
+  st.session = f.prefix + "-" + std::to_string(index);
+  // With --reconnect a broken call (a server restarting) is retried until the end, and then
+  // for up to 30 s more to get every request acknowledged.
+  const auto drain = end + std::chrono::seconds(f.reconnect ? 30 : 10);
+  auto backoff = std::chrono::milliseconds(100);
+  bool created = false;
+  for (;;) {
+    created = created || CreateSession(*stub, st.session);
+    if (created && RunOnce(f, index, data, *stub, st, end, drain, totals, ack)) return;
+    if (!f.reconnect || Clock::now() >= drain) break;
+    ++totals.reconnects;
+    std::this_thread::sleep_for(backoff);
+    backoff = std::min(backoff * 2, std::chrono::milliseconds(2000));
+  }
+  ++totals.errors;
+}
+
+// Verify compares what each session stored with what was acknowledged: a session that holds
+// fewer sequences than were acknowledged to it lost some.  Returns the number lost.
+std::uint64_t Verify(const Flags& f, const std::vector<Stream>& streams) {
+  auto stub = oldex::v1::Admin::NewStub(Channel(f));
+  std::uint64_t acked = 0, stored = 0, lost = 0;
+  for (const Stream& st : streams) {
+    grpc::ClientContext ctx;
+    oldex::v1::GetSessionRequest req;
+    req.set_session(st.session);
+    oldex::v1::Session s;
+    if (const grpc::Status g = stub->GetSession(&ctx, req, &s); !g.ok()) {
+      std::fprintf(stderr, "oldex-loadgen: verify %s: %s\n", st.session.c_str(),
+                   g.error_message().c_str());
+      lost += st.acked_sequences;
+      continue;
+    }
+    acked += st.acked_sequences;
+    stored += s.sequences();
+    if (s.sequences() < st.acked_sequences) lost += st.acked_sequences - s.sequences();
+  }
+  std::printf("verify: %zu sessions, %llu sequences acknowledged, %llu stored, %llu lost\n",
+              streams.size(), static_cast<unsigned long long>(acked),
+              static_cast<unsigned long long>(stored), static_cast<unsigned long long>(lost));
+  return lost;
 }
 
 void RunClassify(const Flags& f, int thread, const std::vector<oldex::v1::JointSequence>& data,
                  Clock::time_point end, Totals& totals, Latencies& lat) {
-  auto channel = grpc::CreateChannel(f.server, grpc::InsecureChannelCredentials());
-  auto stub = oldex::v1::Learner::NewStub(channel);
+  auto stub = oldex::v1::Learner::NewStub(Channel(f));
   std::mt19937 rng(static_cast<unsigned>(thread));
   while (!totals.first_iteration_done && Clock::now() < end) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -188,6 +292,8 @@ void RunClassify(const Flags& f, int thread, const std::vector<oldex::v1::JointS
     // A session that has not ended an iteration yet has no model: not an error of the server.
     if (st.ok()) {
       ++totals.classified;
+    } else if (f.reconnect && st.error_code() == grpc::StatusCode::UNAVAILABLE) {
+      ++totals.classify_unavailable;  // the server restarting
     } else if (st.error_code() != grpc::StatusCode::FAILED_PRECONDITION) {
       ++totals.classify_errors;
     }
@@ -229,7 +335,26 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--server-pid", f.server_pid, "report this process's RSS (same host)");
   app.add_option("--prefix", f.prefix, "session name prefix")->capture_default_str();
+  app.add_flag("--reconnect", f.reconnect,
+               "survive server restarts: a broken stream reconnects and re-sends what was not "
+               "acknowledged (the server stores it once); Classify's UNAVAILABLE is counted apart");
+  app.add_flag("--verify", f.verify,
+               "at the end, check that every session stored at least what was acknowledged to "
+               "it (exit 1 if any was lost)");
+  app.add_option("--progress-seconds", f.progress_seconds, "seconds between progress lines")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--tls-ca", f.security.ca_file, "PEM CA of the server's certificate: TLS");
+  app.add_option("--tls-cert", f.security.cert_file, "PEM client certificate (mutual TLS)");
+  app.add_option("--tls-key", f.security.key_file, "PEM private key of --tls-cert");
+  app.add_option("--token-file", f.token_file, "file holding a token (default $OLDEX_TOKEN)");
   CLI11_PARSE(app, argc, argv);
+  if (auto token = oldex::net::TokenFrom(f.token_file, "OLDEX_TOKEN"); token.ok()) {
+    f.security.token = *token;
+  } else {
+    std::fprintf(stderr, "oldex-loadgen: %s\n", std::string(token.status().message()).c_str());
+    return 2;
+  }
   if (f.batch > f.iteration_size) {
     std::fprintf(stderr, "oldex-loadgen: --batch (%d) must not exceed --iteration-size (%d)\n",
                  f.batch, f.iteration_size);
@@ -246,8 +371,10 @@ int main(int argc, char** argv) {
   const auto end = start + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(f.duration));
   std::vector<std::thread> threads;
+  std::vector<Stream> streams(static_cast<std::size_t>(f.streams));
   for (int i = 0; i < f.streams; ++i) {
-    threads.emplace_back([&, i] { RunStream(f, i, data, end, totals, ack); });
+    threads.emplace_back(
+        [&, i] { RunStream(f, i, data, end, totals, ack, streams[static_cast<std::size_t>(i)]); });
   }
   if (f.classify_rate > 0) {
     for (int i = 0; i < f.classify_threads; ++i) {
@@ -255,27 +382,38 @@ int main(int argc, char** argv) {
     }
   }
   std::thread progress([&] {
-    while (Clock::now() < end) {
-      std::this_thread::sleep_for(std::chrono::seconds(2));
-      std::fprintf(stderr, "oldex-loadgen: %.0f s, %llu sequences acknowledged\n",
+    const auto step = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(f.progress_seconds));
+    for (auto next = start + step; next < end; next += step) {
+      std::this_thread::sleep_until(next);
+      std::fprintf(stderr,
+                   "oldex-loadgen: %.0f s, %llu sequences acknowledged, %llu reconnects, "
+                   "server RSS %s\n",
                    std::chrono::duration<double>(Clock::now() - start).count(),
-                   static_cast<unsigned long long>(totals.acked.load()));
+                   static_cast<unsigned long long>(totals.acked.load()),
+                   static_cast<unsigned long long>(totals.reconnects.load()),
+                   Rss(f.server_pid).c_str());
     }
   });
   for (auto& t : threads) t.join();
   progress.join();
   const double secs = std::chrono::duration<double>(Clock::now() - start).count();
   std::printf("streams %d, batch %d, window %d, %.1f s\n", f.streams, f.batch, f.window, secs);
-  std::printf("ingest: %llu sequences acknowledged, %.0f sequences/s, stream errors %llu\n",
-              static_cast<unsigned long long>(totals.acked.load()), totals.acked / secs,
-              static_cast<unsigned long long>(totals.errors.load()));
+  std::printf(
+      "ingest: %llu sequences acknowledged, %.0f sequences/s, stream errors %llu, reconnects "
+      "%llu\n",
+      static_cast<unsigned long long>(totals.acked.load()), totals.acked / secs,
+      static_cast<unsigned long long>(totals.errors.load()),
+      static_cast<unsigned long long>(totals.reconnects.load()));
   std::printf("ack latency per request: %s\n", ack.Summary().c_str());
   if (f.classify_rate > 0) {
-    std::printf("classify: %llu ok, %.0f/s, errors %llu; latency %s\n",
+    std::printf("classify: %llu ok, %.0f/s, errors %llu, unavailable %llu; latency %s\n",
                 static_cast<unsigned long long>(totals.classified.load()), totals.classified / secs,
                 static_cast<unsigned long long>(totals.classify_errors.load()),
+                static_cast<unsigned long long>(totals.classify_unavailable.load()),
                 classify.Summary().c_str());
   }
   std::printf("server RSS: %s\n", Rss(f.server_pid).c_str());
-  return totals.errors || totals.classify_errors ? 1 : 0;
+  const std::uint64_t lost = f.verify ? Verify(f, streams) : 0;
+  return totals.errors || totals.classify_errors || lost ? 1 : 0;
 }

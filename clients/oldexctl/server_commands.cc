@@ -20,6 +20,8 @@
 #include "clients/oldexctl/command_error.h"
 #include "clients/oldexctl/output_file.h"
 #include "common/dataset/dataset.h"
+#include "common/net/channel.h"
+#include "common/net/tls.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 
@@ -30,12 +32,53 @@ struct Connection {
   std::string server;
   std::string output = "table";
   double timeout = 10;  // seconds per call
+  net::ClientSecurity security;
+  std::string token_file;
 };
 
 std::string ServerAddress(const Connection& c) {
   if (!c.server.empty()) return c.server;
   if (const char* env = std::getenv("OLDEX_SERVER"); env && *env) return env;
   return "127.0.0.1:50051";
+}
+
+// EnvOr: `value` if set, else the environment variable `env`, else "".
+std::string EnvOr(const std::string& value, const char* env) {
+  if (!value.empty()) return value;
+  const char* v = std::getenv(env);
+  return v ? v : "";
+}
+
+// Security: the connection's TLS files and token, from flags or the environment
+// (OLDEX_TLS_CA, OLDEX_TLS_CERT, OLDEX_TLS_KEY, OLDEX_TOKEN).
+net::ClientSecurity Security(const Connection& c) {
+  net::ClientSecurity s = c.security;
+  s.ca_file = EnvOr(s.ca_file, "OLDEX_TLS_CA");
+  s.cert_file = EnvOr(s.cert_file, "OLDEX_TLS_CERT");
+  s.key_file = EnvOr(s.key_file, "OLDEX_TLS_KEY");
+  auto token = net::TokenFrom(c.token_file, "OLDEX_TOKEN");
+  if (!token.ok()) throw CommandError{std::string(token.status().message()), 2};
+  s.token = *token;
+  return s;
+}
+
+// Channel: a channel to `target` with the connection's security; bad files are usage errors.
+std::shared_ptr<grpc::Channel> Channel(const Connection& c, const std::string& target) {
+  grpc::ChannelArguments a;
+  a.SetMaxReceiveMessageSize(1 << 30);  // exports and trees can be large; the server's limit holds
+  auto channel = net::OpenChannel(target, Security(c), a);
+  if (!channel.ok()) throw CommandError{std::string(channel.status().message()), 2};
+  return *channel;
+}
+
+// Unreachable: the CommandError for a call that failed with UNAVAILABLE, saying why when it
+// is TLS.
+CommandError Unreachable(const Connection& c, const grpc::Status& st) {
+  return CommandError{
+      absl::StrFormat("cannot reach oldex-server at %s (%s); is it running? Set --server or "
+                      "OLDEX_SERVER",
+                      ServerAddress(c), net::ExplainFailure(ServerAddress(c), Security(c), st)),
+      3};
 }
 
 // OwnerIn: the address a server names in trailing metadata `oldex-owner` when the session is
@@ -73,16 +116,11 @@ Response Call(const Connection& c, Stub& stub,
   grpc::Status st = (stub.*method)(ctx.get(), request, &response);
   if (auto owner = OwnerIn(*ctx);
       owner && st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
-    Stub there(grpc::CreateChannel(*owner, grpc::InsecureChannelCredentials()));
+    Stub there(Channel(c, *owner));
     ctx = fresh_context();
     st = (there.*method)(ctx.get(), request, &response);
   }
-  if (st.error_code() == grpc::StatusCode::UNAVAILABLE) {
-    throw CommandError{absl::StrFormat("cannot reach oldex-server at %s (%s); is it running? "
-                                       "Set --server or OLDEX_SERVER",
-                                       ServerAddress(c), st.error_message()),
-                       3};
-  }
+  if (st.error_code() == grpc::StatusCode::UNAVAILABLE) throw Unreachable(c, st);
   if (st.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
     throw CommandError{absl::StrFormat("oldex-server at %s did not answer within %g s; raise "
                                        "--timeout for large sessions",
@@ -95,16 +133,9 @@ Response Call(const Connection& c, Stub& stub,
 
 struct Stubs {
   explicit Stubs(const Connection& c)
-      : channel(grpc::CreateCustomChannel(ServerAddress(c), grpc::InsecureChannelCredentials(),
-                                          Arguments())),
+      : channel(Channel(c, ServerAddress(c))),
         admin(v1::Admin::NewStub(channel)),
         learner(v1::Learner::NewStub(channel)) {}
-  // Exports and trees can be large; the server's --max-message-bytes is the limit that holds.
-  static grpc::ChannelArguments Arguments() {
-    grpc::ChannelArguments a;
-    a.SetMaxReceiveMessageSize(1 << 30);
-    return a;
-  }
   std::shared_ptr<grpc::Channel> channel;
   std::unique_ptr<v1::Admin::Stub> admin;
   std::unique_ptr<v1::Learner::Stub> learner;
@@ -287,6 +318,18 @@ void PrintChain(const v1::Chain& c) {
 void AddConnectionFlags(CLI::App* cmd, Connection& c, bool output = true) {
   cmd->add_option("--server", c.server, "HOST:PORT (default $OLDEX_SERVER or 127.0.0.1:50051)");
   cmd->add_option("--timeout", c.timeout, "seconds per call")->capture_default_str();
+  cmd->add_option("--tls-ca", c.security.ca_file,
+                  "PEM CA of the server's certificate: connect with TLS (default $OLDEX_TLS_CA)");
+  cmd->add_option("--tls-cert", c.security.cert_file,
+                  "PEM client certificate, for servers that require one (default $OLDEX_TLS_CERT)");
+  cmd->add_option("--tls-key", c.security.key_file,
+                  "PEM private key of --tls-cert (default $OLDEX_TLS_KEY)");
+  cmd->add_option("--tls-server-name", c.security.server_name,
+                  "the name the server's certificate carries, when --server uses another");
+  cmd->add_option("--token-file", c.token_file,
+                  "file holding the token to send (default $OLDEX_TOKEN; docs/security.md)");
+  cmd->add_flag("--allow-insecure", c.security.allow_insecure,
+                "send the token in plaintext to a non-loopback server");
   if (output) {
     cmd->add_option("-o,--output", c.output, "table or json")
         ->check(CLI::IsMember({"table", "json"}))
@@ -349,6 +392,114 @@ void AddChainQuery(CLI::App& chain, const char* name, const char* help,
     if (PrintedJson(*c, r)) return;
     PrintChain(r);
   });
+}
+
+}  // namespace
+
+namespace {
+
+std::string RoleName(v1::TokenRole r) { return EnumName(v1::TokenRole_Name(r), "TOKEN_ROLE_"); }
+
+std::string When(std::int64_t unix_ms) {
+  if (unix_ms == 0) return "-";
+  const std::time_t t = static_cast<std::time_t>(unix_ms / 1000);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%SZ", &tm);
+  return text;
+}
+
+void PrintToken(const v1::TokenInfo& t) {
+  std::printf("%-17s %-7s %-10s %-20s %-21s %-21s %s\n", t.id().c_str(), RoleName(t.role()).c_str(),
+              t.robot().empty() ? "-" : t.robot().c_str(),
+              t.sessions().empty() ? "-" : absl::StrJoin(t.sessions(), ",").c_str(),
+              When(t.created_unix_ms()).c_str(), When(t.revoked_unix_ms()).c_str(),
+              t.description().c_str());
+}
+
+// AddTokenCommands adds `token create|list|revoke` (docs/security.md).
+void AddTokenCommands(CLI::App& app) {
+  CLI::App* token = app.add_subcommand(
+      "token",
+      "Access tokens (admin token needed): create one for an admin, a robot or a dashboard "
+      "(reader), list them, revoke one.  The server keeps only a hash of each secret.");
+  token->require_subcommand(1);
+  {
+    Command k =
+        NewCommand(*token, "create",
+                   "Create a token and print it (once: the server cannot show it again).", false);
+    auto c = k.c;
+    auto role = std::make_shared<std::string>();
+    auto robot = std::make_shared<std::string>();
+    auto sessions = std::make_shared<std::vector<std::string>>();
+    auto description = std::make_shared<std::string>();
+    auto out = std::make_shared<std::string>();
+    k.app->add_option("--role", *role, "admin, robot or reader")
+        ->required()
+        ->check(CLI::IsMember({"admin", "robot", "reader"}));
+    k.app->add_option("--robot", *robot, "robot tokens: the robot id it authenticates");
+    k.app->add_option("--sessions", *sessions, "robot tokens: the sessions it may write to")
+        ->delimiter(',');
+    k.app->add_option("--description", *description, "who or what holds it");
+    k.app->add_option("--out", *out, "write the token to this file (mode 0600) instead of stdout");
+    k.app->footer(std::string(kExits) +
+                  "\nExample:\n  oldexctl token create --role robot --robot r1 --sessions demo "
+                  "--out r1.token");
+    OnRun(k.app, c, [c, role, robot, sessions, description, out](Stubs& s) {
+      v1::CreateTokenRequest req;
+      v1::TokenRole r = v1::TOKEN_ROLE_UNSPECIFIED;
+      v1::TokenRole_Parse("TOKEN_ROLE_" + absl::AsciiStrToUpper(*role), &r);
+      req.set_role(r);
+      req.set_robot(*robot);
+      for (const auto& x : *sessions) req.add_sessions(x);
+      req.set_description(*description);
+      const auto made = Call(*c, *s.admin, &v1::Admin::Stub::CreateToken, req);
+      if (!out->empty()) {
+        if (auto w = net::WriteSecretFile(*out, made.token() + "\n"); !w.ok()) {
+          throw CommandError{absl::StrCat(w.message(), "; the token ", made.info().id(),
+                                          " was created: revoke it")};
+        }
+        std::fprintf(stderr, "token %s (%s) written to %s\n", made.info().id().c_str(),
+                     role->c_str(), out->c_str());
+        if (c->output == "json") std::printf("%s", Json(made.info()).c_str());
+        return;
+      }
+      if (PrintedJson(*c, made)) return;
+      std::printf("%s\n", made.token().c_str());
+      std::fprintf(stderr,
+                   "token %s (%s): shown once; send it as \"authorization: Bearer "
+                   "TOKEN\" (oldexctl/robotd: --token-file or OLDEX_TOKEN)\n",
+                   made.info().id().c_str(), role->c_str());
+    });
+  }
+  {
+    Command k =
+        NewCommand(*token, "list", "List the tokens (ids, roles, robots, sessions).", false);
+    auto c = k.c;
+    OnRun(k.app, c, [c](Stubs& s) {
+      const auto r = Call(*c, *s.admin, &v1::Admin::Stub::ListTokens, v1::ListTokensRequest());
+      if (PrintedJson(*c, r)) return;
+      std::printf("%-17s %-7s %-10s %-20s %-21s %-21s %s\n", "ID", "ROLE", "ROBOT", "SESSIONS",
+                  "CREATED", "REVOKED", "DESCRIPTION");
+      for (const auto& t : r.tokens()) PrintToken(t);
+    });
+  }
+  {
+    Command k =
+        NewCommand(*token, "revoke", "Revoke a token: calls with it are refused at once.", false);
+    auto c = k.c;
+    auto id = std::make_shared<std::string>();
+    k.app->add_option("ID", *id, "the token's id (oldexctl token list)")->required();
+    OnRun(k.app, c, [c, id](Stubs& s) {
+      v1::RevokeTokenRequest req;
+      req.set_id(*id);
+      const auto r = Call(*c, *s.admin, &v1::Admin::Stub::RevokeToken, req);
+      if (PrintedJson(*c, r)) return;
+      std::printf("revoked %s (%s) at %s\n", r.id().c_str(), RoleName(r.role()).c_str(),
+                  When(r.revoked_unix_ms()).c_str());
+    });
+  }
 }
 
 }  // namespace
@@ -548,16 +699,12 @@ void AddServerCommands(CLI::App& app) {
       grpc::Status st = watch(*s.admin, *ctx);
       if (auto owner = OwnerIn(*ctx);
           owner && st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
-        v1::Admin::Stub there(grpc::CreateChannel(*owner, grpc::InsecureChannelCredentials()));
+        v1::Admin::Stub there(Channel(*c, *owner));
         ctx = std::make_unique<grpc::ClientContext>();
         st = watch(there, *ctx);
       }
       if (st.ok() || st.error_code() == grpc::StatusCode::CANCELLED) return;
-      if (st.error_code() == grpc::StatusCode::UNAVAILABLE) {
-        throw CommandError{
-            "cannot reach oldex-server at " + ServerAddress(*c) + " (" + st.error_message() + ")",
-            3};
-      }
+      if (st.error_code() == grpc::StatusCode::UNAVAILABLE) throw Unreachable(*c, st);
       throw CommandError{st.error_message()};
     });
   }
@@ -772,6 +919,7 @@ void AddServerCommands(CLI::App& app) {
                                        "of the observations against the catalog per repetition.",
                                        &v1::Admin::Stub::GetChain);
   }
+  AddTokenCommands(app);
 }
 
 }  // namespace oldex::oldexctl

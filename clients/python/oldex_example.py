@@ -7,10 +7,14 @@ protos, generated at build time (never committed):
 
     PYTHONPATH=build/clients/python/gen /usr/bin/python3 clients/python/oldex_example.py \
         --server 127.0.0.1:50051 --session demo
+
+With TLS (docs/security.md) add --tls-ca ca.pem (and --tls-cert/--tls-key for mutual TLS);
+with a server that requires tokens, --token-file FILE or OLDEX_TOKEN.
 """
 
 import argparse
 import math
+import os
 import sys
 
 import grpc
@@ -32,18 +36,59 @@ def behaviour(name, robot, sequence_id, phase):
     return s
 
 
+def read(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
+class BearerToken(grpc.UnaryUnaryClientInterceptor, grpc.StreamStreamClientInterceptor):
+    """Adds "authorization: Bearer TOKEN" to every call (also on loopback plaintext, where
+    gRPC's call credentials would not be sent)."""
+
+    def __init__(self, token):
+        self.metadata = ("authorization", "Bearer " + token)
+
+    def _with_token(self, details):
+        return details._replace(metadata=list(details.metadata or []) + [self.metadata])
+
+    def intercept_unary_unary(self, continuation, details, request):
+        return continuation(self._with_token(details), request)
+
+    def intercept_stream_stream(self, continuation, details, requests):
+        return continuation(self._with_token(details), requests)
+
+
+def open_channel(args):
+    """A channel as the flags say: plaintext, TLS or mutual TLS, with a token if given."""
+    if args.tls_ca:
+        credentials = grpc.ssl_channel_credentials(
+            root_certificates=read(args.tls_ca),
+            private_key=read(args.tls_key) if args.tls_key else None,
+            certificate_chain=read(args.tls_cert) if args.tls_cert else None)
+        channel = grpc.secure_channel(args.server, credentials)
+    else:
+        channel = grpc.insecure_channel(args.server)
+    token = read(args.token_file).decode().strip() if args.token_file else os.environ.get(
+        "OLDEX_TOKEN", "")
+    return grpc.intercept_channel(channel, BearerToken(token)) if token else channel
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--server", required=True, help="HOST:PORT of oldex-server")
     ap.add_argument("--session", default="python-example", help="session to create")
+    ap.add_argument("--tls-ca", help="PEM CA of the server's certificate: connect with TLS")
+    ap.add_argument("--tls-cert", help="PEM client certificate (mutual TLS)")
+    ap.add_argument("--tls-key", help="PEM private key of --tls-cert")
+    ap.add_argument("--token-file", help="file holding a token (default $OLDEX_TOKEN)")
     args = ap.parse_args()
 
-    channel = grpc.insecure_channel(args.server)
-    learner = learner_pb2_grpc.LearnerStub(channel)
+    learner = learner_pb2_grpc.LearnerStub(open_channel(args))
     try:
         learner.CreateSession(learner_pb2.CreateSessionRequest(name=args.session))
     except grpc.RpcError as e:
-        if e.code() != grpc.StatusCode.ALREADY_EXISTS:
+        # A robot token may not create sessions: it trains one an admin created for it.
+        if e.code() not in (grpc.StatusCode.ALREADY_EXISTS, grpc.StatusCode.PERMISSION_DENIED):
             raise
 
     def requests():

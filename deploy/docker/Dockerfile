@@ -29,7 +29,9 @@ COPY deploy/server/oldex-server.txtpb /etc/oldex/server.txtpb
 USER oldex
 VOLUME /var/lib/oldex
 EXPOSE 50051 9464
-# Serve on every interface inside the container; metrics on 9464.
+# Serve on every interface inside the container; metrics on 9464.  Plaintext (--allow-insecure)
+# for a container network behind a TLS proxy; for TLS mount certificates and pass --tls-cert and
+# --tls-key instead (docs/security.md).
 ENTRYPOINT ["/usr/local/bin/oldex-server", "--config", "/etc/oldex/server.txtpb", \
-            "--listen", "0.0.0.0:50051", "--metrics-listen", "0.0.0.0:9464", \
+            "--listen", "0.0.0.0:50051", "--allow-insecure", "--metrics-listen", "0.0.0.0:9464", \
             "--data-dir", "/var/lib/oldex"]

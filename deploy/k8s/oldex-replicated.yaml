@@ -65,7 +65,10 @@ spec:
               valueFrom: {fieldRef: {fieldPath: metadata.name}}
             - name: PGPASSWORD
               valueFrom: {secretKeyRef: {name: oldex-postgres, key: password}}
-          args: ["--config", "/etc/oldex/server.txtpb", "--listen", "0.0.0.0:50051",
+          # Plaintext inside the cluster (kubelet's gRPC probes cannot speak TLS): terminate TLS
+          # at the ingress or mesh, or mount certificates and set tls {} in the ConfigMap and
+          # drop --allow-insecure (docs/security.md).
+          args: ["--config", "/etc/oldex/server.txtpb", "--listen", "0.0.0.0:50051", "--allow-insecure",
                  "--advertise", "$(POD_NAME).oldex-peers:50051",
                  "--metrics-listen", "0.0.0.0:9464", "--data-dir", "/tmp/oldex"]
           ports:

@@ -48,7 +48,10 @@ spec:
       containers:
         - name: oldex-server
           image: registry.example/oldex:0.1.0
-          args: ["--config", "/etc/oldex/server.txtpb", "--listen", "0.0.0.0:50051",
+          # Plaintext inside the cluster (kubelet's gRPC probes cannot speak TLS): terminate TLS
+          # at the ingress or mesh, or mount certificates and set tls {} in the ConfigMap and
+          # drop --allow-insecure (docs/security.md).
+          args: ["--config", "/etc/oldex/server.txtpb", "--listen", "0.0.0.0:50051", "--allow-insecure",
                  "--metrics-listen", "0.0.0.0:9464", "--data-dir", "/var/lib/oldex"]
           ports:
             - {name: grpc, containerPort: 50051}

@@ -7,6 +7,10 @@ session: demo                 # the session its observations train (oldexctl cre
 virtual: true                 # virtual body: RCB-1 emulator on a pty, virtual camera
 time_scale: 1                 # virtual only: run this many times faster than real time
 buffer_limit: 4096            # unacknowledged observations kept for re-sending
+# Security (docs/security.md): TLS to a server on another host, and this robot's token
+# (oldexctl token create --role robot --robot r1 --sessions demo --out r1.token).
+# tls: {ca: /etc/oldex/ca.pem, cert: /etc/oldex/r1.pem, key: /etc/oldex/r1.key}
+# token_file: /etc/oldex/r1.token
 servo_error:                  # virtual only: servos settle at target + sign*scale*D + u*noise*D,
   scale: 1.0                  #   D = Table I's error at that angle, u uniform in [-1, 1]
   noise: 1.0

@@ -15,7 +15,13 @@ LinkClient::LinkClient(LinkOptions options, CommandHandler handler)
 
 void LinkClient::Dial(const std::string& address) {
   target_ = address;
-  stub_ = v1::RobotLink::NewStub(grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
+  auto channel = net::OpenChannel(address, options_.security);
+  if (!channel.ok()) {
+    spdlog::error("link to {}: {}", address, std::string(channel.status().message()));
+    stub_.reset();
+    return;
+  }
+  stub_ = v1::RobotLink::NewStub(*channel);
 }
 
 LinkClient::~LinkClient() { Stop(); }
@@ -116,6 +122,10 @@ void LinkClient::Loop() {
 bool LinkClient::Connection(grpc::ClientContext& context) {
   // For proxies that route by session (deploy/envoy).
   context.AddMetadata("oldex-session", options_.hello.session());
+  if (!stub_) {
+    Dial(options_.server);  // the files may be fixed by now
+    if (!stub_) return false;
+  }
   auto stream = stub_->Connect(&context);
   v1::RobotMessage hello;
   *hello.mutable_hello() = options_.hello;
@@ -136,7 +146,8 @@ bool LinkClient::Connection(grpc::ClientContext& context) {
       return false;
     }
     spdlog::warn("link to {}: not connected ({}: {}); retrying", target_,
-                 static_cast<int>(s.error_code()), s.error_message());
+                 static_cast<int>(s.error_code()),
+                 net::ExplainFailure(target_, options_.security, s));
     // A server we were sent to that fails: back to the configured one, which takes the session
     // over once its server's lease expires, or names its new server.
     if (target_ != options_.server) Dial(options_.server);

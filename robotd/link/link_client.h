@@ -21,6 +21,9 @@
 // trailing metadata; the link dials that server next, and falls back to the configured one when
 // that server fails (the configured one takes the session over once the lease expires).
 //
+// Security: the channel is opened as `security` says (TLS, mutual TLS, a token).  A TLS failure
+// is logged with its reason (net::ExplainFailure) and retried like any other.
+//
 // Thread safety: all public methods may be called from any thread.
 #pragma once
 
@@ -38,12 +41,14 @@
 #include <thread>
 
 #include "absl/status/statusor.h"
+#include "common/net/channel.h"
 #include "oldex/v1/robot_link.grpc.pb.h"
 
 namespace oldex::robotd {
 
 struct LinkOptions {
   std::string server = "127.0.0.1:50051";
+  net::ClientSecurity security;  // TLS and token (common/net/channel.h)
   v1::RobotHello hello;
   std::size_t buffer_limit = 4096;
   std::chrono::milliseconds initial_backoff{100};

@@ -9,13 +9,15 @@
 #include <set>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 #include "common/util/status_macros.h"
 
 namespace oldex::server {
 namespace {
 
 // Migrations[v] brings a version-v schema to version v + 1.  Never edit a released step; add
-// one.  (The same tables as the SQLite store's schema version 2.)
+// one.  (The same tables as the SQLite store's schema version 3.)
 const char* const kMigrations[] = {
     "CREATE TABLE oldex_schema (version integer NOT NULL);"
     "INSERT INTO oldex_schema VALUES (0);"
@@ -43,6 +45,16 @@ const char* const kMigrations[] = {
     "  owner text NOT NULL,"
     "  address text NOT NULL,"
     "  expires_at timestamptz NOT NULL);",
+    // 2 -> 3: access tokens (server/auth.h).
+    "CREATE TABLE tokens ("
+    "  id text PRIMARY KEY,"
+    "  hash text NOT NULL,"
+    "  role integer NOT NULL,"
+    "  robot text NOT NULL,"
+    "  sessions text NOT NULL,"
+    "  description text NOT NULL,"
+    "  created_unix_ms bigint NOT NULL,"
+    "  revoked_unix_ms bigint NOT NULL DEFAULT 0);",
 };
 static_assert(std::size(kMigrations) == PostgresStore::kSchemaVersion);
 
@@ -538,6 +550,56 @@ absl::Status PostgresStore::ReleaseLease(std::int64_t session, const std::string
   return Exec(conn_, where_, "DELETE FROM leases WHERE session_id = $1 AND owner = $2",
               {Param::Int(session), Param::Text(owner)})
       .status();
+}
+
+absl::Status PostgresStore::SaveToken(const StoredToken& t) {
+  std::lock_guard lock(mu_);
+  OLDEX_RETURN_IF_ERROR(Connected());
+  auto r = Exec(conn_, where_,
+                "INSERT INTO tokens (id, hash, role, robot, sessions, description, "
+                "created_unix_ms, revoked_unix_ms) VALUES ($1, $2, $3, $4, $5, $6, $7, $8)",
+                {Param::Text(t.id), Param::Text(t.hash), Param::Int(t.role), Param::Text(t.robot),
+                 Param::Text(absl::StrJoin(t.sessions, ",")), Param::Text(t.description),
+                 Param::Int(t.created_unix_ms), Param::Int(t.revoked_unix_ms)});
+  if (absl::IsAlreadyExists(r.status())) {
+    return absl::AlreadyExistsError(absl::StrCat("a token with id ", t.id, " exists"));
+  }
+  return r.status();
+}
+
+absl::StatusOr<std::vector<StoredToken>> PostgresStore::ListTokens() {
+  std::lock_guard lock(mu_);
+  OLDEX_RETURN_IF_ERROR(Connected());
+  OLDEX_ASSIGN_OR_RETURN(
+      Result r, Exec(conn_, where_,
+                     "SELECT id, hash, role, robot, sessions, description, created_unix_ms, "
+                     "revoked_unix_ms FROM tokens ORDER BY created_unix_ms, id",
+                     {}, PGRES_TUPLES_OK));
+  std::vector<StoredToken> out;
+  for (int i = 0; i < r.rows(); ++i) {
+    StoredToken& t = out.emplace_back();
+    t.id = r.Bytes(i, 0);
+    t.hash = r.Bytes(i, 1);
+    t.role = r.Int4(i, 2);
+    t.robot = r.Bytes(i, 3);
+    t.sessions = absl::StrSplit(r.Bytes(i, 4), ',', absl::SkipEmpty());
+    t.description = r.Bytes(i, 5);
+    t.created_unix_ms = r.Int8(i, 6);
+    t.revoked_unix_ms = r.Int8(i, 7);
+  }
+  return out;
+}
+
+absl::Status PostgresStore::RevokeToken(const std::string& id, std::int64_t when) {
+  std::lock_guard lock(mu_);
+  OLDEX_RETURN_IF_ERROR(Connected());
+  OLDEX_ASSIGN_OR_RETURN(
+      Result r, Exec(conn_, where_,
+                     "UPDATE tokens SET revoked_unix_ms = CASE WHEN revoked_unix_ms = 0 THEN $1 "
+                     "ELSE revoked_unix_ms END WHERE id = $2 RETURNING id",
+                     {Param::Int(when), Param::Text(id)}, PGRES_TUPLES_OK));
+  if (r.rows() == 0) return absl::NotFoundError(absl::StrCat("no token ", id));
+  return absl::OkStatus();
 }
 
 }  // namespace oldex::server

@@ -40,7 +40,7 @@ namespace oldex::server {
 
 class PostgresStore final : public Store {
  public:
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   // Open connects (a libpq connection string or postgresql:// URI) and migrates; `owner` is
   // this server's id for leases and fencing (empty: appends are not fenced).
@@ -58,6 +58,9 @@ class PostgresStore final : public Store {
                        const std::function<absl::Status(const LogRecord&)>& visit) override;
   absl::Status SaveCheckpoint(std::int64_t session, const Checkpoint& checkpoint) override;
   absl::StatusOr<std::optional<Checkpoint>> LoadCheckpoint(std::int64_t session) override;
+  absl::Status SaveToken(const StoredToken& token) override;
+  absl::StatusOr<std::vector<StoredToken>> ListTokens() override;
+  absl::Status RevokeToken(const std::string& id, std::int64_t when) override;
 
   bool shared() const override { return true; }
   absl::StatusOr<Lease> AcquireLease(std::int64_t session, const std::string& owner,

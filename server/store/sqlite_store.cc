@@ -5,6 +5,8 @@
 #include <cstring>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 
 namespace oldex::server {
 namespace {
@@ -32,6 +34,16 @@ const char* const kMigrations[] = {
     "  session_id INTEGER PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,"
     "  position INTEGER NOT NULL,"
     "  payload BLOB NOT NULL);",
+    // 2 -> 3: access tokens (server/auth.h); sessions joined by ','.
+    "CREATE TABLE tokens ("
+    "  id TEXT PRIMARY KEY,"
+    "  hash TEXT NOT NULL,"
+    "  role INTEGER NOT NULL,"
+    "  robot TEXT NOT NULL,"
+    "  sessions TEXT NOT NULL,"
+    "  description TEXT NOT NULL,"
+    "  created_unix_ms INTEGER NOT NULL,"
+    "  revoked_unix_ms INTEGER NOT NULL DEFAULT 0);",
 };
 static_assert(std::size(kMigrations) == SqliteStore::kSchemaVersion);
 
@@ -325,6 +337,65 @@ absl::StatusOr<std::optional<Checkpoint>> SqliteStore::LoadCheckpoint(std::int64
   if (rc == SQLITE_DONE) return std::optional<Checkpoint>();
   if (rc != SQLITE_ROW) return Error("cannot read a checkpoint");
   return std::optional<Checkpoint>(Checkpoint{st.Int(0), st.Text(1)});
+}
+
+absl::Status SqliteStore::SaveToken(const StoredToken& t) {
+  std::lock_guard lock(mu_);
+  Statement st(db_,
+               "INSERT INTO tokens (id, hash, role, robot, sessions, description, "
+               "created_unix_ms, revoked_unix_ms) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+  if (!st.ok()) return Error("cannot prepare");
+  st.BindText(1, t.id);
+  st.BindText(2, t.hash);
+  st.BindInt(3, t.role);
+  st.BindText(4, t.robot);
+  st.BindText(5, absl::StrJoin(t.sessions, ","));
+  st.BindText(6, t.description);
+  st.BindInt(7, t.created_unix_ms);
+  st.BindInt(8, t.revoked_unix_ms);
+  if (st.Step() != SQLITE_DONE) {
+    if (sqlite3_extended_errcode(db_) == SQLITE_CONSTRAINT_PRIMARYKEY) {
+      return absl::AlreadyExistsError(absl::StrCat("a token with id ", t.id, " exists"));
+    }
+    return Error("cannot store a token");
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::vector<StoredToken>> SqliteStore::ListTokens() {
+  std::lock_guard lock(mu_);
+  Statement st(db_,
+               "SELECT id, hash, role, robot, sessions, description, created_unix_ms, "
+               "revoked_unix_ms FROM tokens ORDER BY created_unix_ms, id");
+  if (!st.ok()) return Error("cannot prepare");
+  std::vector<StoredToken> out;
+  int rc;
+  while ((rc = st.Step()) == SQLITE_ROW) {
+    StoredToken& t = out.emplace_back();
+    t.id = st.Text(0);
+    t.hash = st.Text(1);
+    t.role = static_cast<int>(st.Int(2));
+    t.robot = st.Text(3);
+    t.sessions = absl::StrSplit(st.Text(4), ',', absl::SkipEmpty());
+    t.description = st.Text(5);
+    t.created_unix_ms = st.Int(6);
+    t.revoked_unix_ms = st.Int(7);
+  }
+  if (rc != SQLITE_DONE) return Error("cannot read the tokens");
+  return out;
+}
+
+absl::Status SqliteStore::RevokeToken(const std::string& id, std::int64_t when) {
+  std::lock_guard lock(mu_);
+  Statement st(db_,
+               "UPDATE tokens SET revoked_unix_ms = CASE WHEN revoked_unix_ms = 0 THEN ? ELSE "
+               "revoked_unix_ms END WHERE id = ?");
+  if (!st.ok()) return Error("cannot prepare");
+  st.BindInt(1, when);
+  st.BindText(2, id);
+  if (st.Step() != SQLITE_DONE) return Error("cannot revoke a token");
+  if (sqlite3_changes(db_) == 0) return absl::NotFoundError(absl::StrCat("no token ", id));
+  return absl::OkStatus();
 }
 
 }  // namespace oldex::server

@@ -26,7 +26,7 @@ namespace oldex::server {
 
 class SqliteStore final : public Store {
  public:
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   static absl::StatusOr<std::unique_ptr<SqliteStore>> Open(const std::string& path);
   ~SqliteStore() override;
@@ -41,6 +41,9 @@ class SqliteStore final : public Store {
                        const std::function<absl::Status(const LogRecord&)>& visit) override;
   absl::Status SaveCheckpoint(std::int64_t session, const Checkpoint& checkpoint) override;
   absl::StatusOr<std::optional<Checkpoint>> LoadCheckpoint(std::int64_t session) override;
+  absl::Status SaveToken(const StoredToken& token) override;
+  absl::StatusOr<std::vector<StoredToken>> ListTokens() override;
+  absl::Status RevokeToken(const std::string& id, std::int64_t when) override;
 
  private:
   SqliteStore(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}

@@ -68,6 +68,18 @@ struct Checkpoint {
   std::string payload;
 };
 
+// StoredToken: an access token (server/auth.h).  Only a hash of its secret is stored.
+struct StoredToken {
+  std::string id;                     // the public part: names the token in lists and revocations
+  std::string hash;                   // SHA-256 of the secret part, hex
+  int role = 0;                       // oldex.v1.TokenRole
+  std::string robot;                  // robot tokens: the robot it authenticates
+  std::vector<std::string> sessions;  // robot tokens: the sessions it may write to
+  std::string description;
+  std::int64_t created_unix_ms = 0;
+  std::int64_t revoked_unix_ms = 0;  // 0: not revoked
+};
+
 // Lease: who serves a session (docs/server.md, "Several servers").
 struct Lease {
   bool held = false;    // by the caller
@@ -124,6 +136,14 @@ class Store {
   virtual absl::Status SaveCheckpoint(std::int64_t session, const Checkpoint& checkpoint) = 0;
   // LoadCheckpoint returns the session's checkpoint, if it has one.
   virtual absl::StatusOr<std::optional<Checkpoint>> LoadCheckpoint(std::int64_t session) = 0;
+
+  // SaveToken stores a new token; ALREADY_EXISTS for an id in use.
+  virtual absl::Status SaveToken(const StoredToken& token) = 0;
+  // ListTokens: every token, revoked ones too, by creation.
+  virtual absl::StatusOr<std::vector<StoredToken>> ListTokens() = 0;
+  // RevokeToken marks the token revoked at `when` (a revoked token stays revoked: the first
+  // time is kept); NOT_FOUND for an unknown id.
+  virtual absl::Status RevokeToken(const std::string& id, std::int64_t when) = 0;
 };
 
 }  // namespace oldex::server

@@ -52,3 +52,13 @@ oldex_test(oldex_replicas_test SOURCES replicas_test.cc
 target_compile_definitions(oldex_replicas_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
                                                        OLDEXCTL="$<TARGET_FILE:oldexctl>")
 add_dependencies(oldex_replicas_test oldex-server oldexctl)
+
+oldex_test(oldex_security_test SOURCES security_test.cc
+           DEPS oldex_link oldex_net oldex_api_convert oldex_behavior LABELS integration)
+target_compile_definitions(
+  oldex_security_test
+  PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>" OLDEXCTL="$<TARGET_FILE:oldexctl>"
+          MAKE_CERTS="${PROJECT_SOURCE_DIR}/deploy/tls/make-certs.sh"
+          PY_STUBS="${PROJECT_BINARY_DIR}/clients/python/gen"
+          PY_EXAMPLE="${PROJECT_SOURCE_DIR}/clients/python/oldex_example.py")
+add_dependencies(oldex_security_test oldex-server oldexctl oldex_python_stubs)

@@ -2,3 +2,4 @@ oldex_test(oldex_store_test SOURCES store_test.cc DEPS oldex_server_store Postgr
            LABELS unit)
 oldex_test(oldex_thread_priority_test SOURCES thread_priority_test.cc DEPS oldex_server_core
            LABELS unit)
+oldex_test(oldex_auth_test SOURCES auth_test.cc DEPS oldex_server_core LABELS unit)

@@ -142,6 +142,37 @@ TEST_P(StoreContract, CheckpointsAreReplacedReadBackAndDeletedWithTheirSession) 
   EXPECT_FALSE(back->has_value());
 }
 
+TEST_P(StoreContract, TokensAreStoredListedAndRevokedOnce) {
+  {
+    auto s = Open();
+    ASSERT_TRUE(s);
+    StoredToken robot{"00000000000000aa", "hash-a", 2, "r1", {"s1", "s.2"}, "lab 'robot'", 10, 0};
+    StoredToken reader{"00000000000000bb", "hash-b", 3, "", {}, "", 20, 0};
+    ASSERT_TRUE(s->SaveToken(reader).ok());
+    ASSERT_TRUE(s->SaveToken(robot).ok());
+    EXPECT_EQ(s->SaveToken(robot).code(), absl::StatusCode::kAlreadyExists);
+    ASSERT_TRUE(s->RevokeToken("00000000000000bb", 30).ok());
+    ASSERT_TRUE(s->RevokeToken("00000000000000bb", 40).ok());  // the first time stays
+    EXPECT_EQ(s->RevokeToken("00000000000000cc", 30).code(), absl::StatusCode::kNotFound);
+  }
+  auto s = Open();
+  ASSERT_TRUE(s);
+  auto all = s->ListTokens();
+  ASSERT_TRUE(all.ok()) << all.status();
+  ASSERT_EQ(all->size(), 2u);
+  const StoredToken& a = (*all)[0];  // by creation
+  EXPECT_EQ(a.id, "00000000000000aa");
+  EXPECT_EQ(a.hash, "hash-a");
+  EXPECT_EQ(a.role, 2);
+  EXPECT_EQ(a.robot, "r1");
+  EXPECT_EQ(a.sessions, (std::vector<std::string>{"s1", "s.2"}));
+  EXPECT_EQ(a.description, "lab 'robot'");
+  EXPECT_EQ(a.created_unix_ms, 10);
+  EXPECT_EQ(a.revoked_unix_ms, 0);
+  EXPECT_EQ((*all)[1].revoked_unix_ms, 30);
+  EXPECT_TRUE((*all)[1].sessions.empty());
+}
+
 TEST_F(SqliteFile, OneServerHoldsEveryLease) {
   auto s = SqliteStore::Open((dir_ / "oldex.db").string());
   ASSERT_TRUE(s.ok());
@@ -178,6 +209,7 @@ TEST_F(SqliteFile, MigratesAVersionOneStoreKeepingItsLog) {
   ASSERT_EQ(log.size(), 1u);
   EXPECT_EQ(log[0].sequence->payload, "p");
   EXPECT_TRUE((*s)->SaveCheckpoint(1, {log[0].position, "state"}).ok());
+  EXPECT_TRUE((*s)->ListTokens().ok()) << "migrated through schema 3 (tokens)";
 }
 
 TEST_P(StoreContract, ConcurrentAppendsAllCommitAndOneFailureFailsOnlyItself) {
