@@ -24,6 +24,13 @@ struct Limits {
   std::size_t max_label_bytes = 128;
   std::size_t max_joints = 64;
   std::size_t max_name_bytes = 64;  // joint, robot and session names
+  // Sequences a session holds in arrival, waiting for its trainer, before it refuses more
+  // with RESOURCE_EXHAUSTED (a request alone is always admitted).
+  std::size_t max_session_backlog = 50000;
+  // Requests per second per connection and sequences per second per session (rate_limits.h);
+  // 0 = unlimited.
+  double connection_rps = 0;
+  double session_sps = 0;
 };
 
 // ValidateName: session names and robot ids are [A-Za-z0-9_.-]{1,64}; `what` names the

@@ -61,6 +61,11 @@ grpc::Status LearnerService::Train(grpc::ServerContext* context, const v1::Train
     spdlog::warn("call from {} refused: {}", context->peer(), std::string(a.message()));
     return ToGrpc(a);
   }
+  if (auto r = sessions_.rates().Admit(context->peer(), request->session(),
+                                       static_cast<std::size_t>(request->sequences_size()));
+      !r.ok()) {
+    return ToGrpc(r);
+  }
   LowerForIngest();
   auto s = sessions_.Get(request->session());
   if (!s.ok()) return ToGrpc(s.status());
@@ -89,19 +94,24 @@ grpc::Status LearnerService::StreamTrainImpl(
   std::mutex mu;
   std::condition_variable cv;
   std::deque<v1::TrainRequest> queue;
-  bool reading = true;
+  bool reading = true, accepting = true;  // the reader / the trainer is still at it
   std::thread reader([&] {
     LowerForIngest();
     v1::TrainRequest r;
+    const std::string peer = context->peer();
     while (stream->Read(&r)) {
-      std::lock_guard lock(mu);
+      // Back-pressure, not refusal: over its rates, or with kMaxQueued requests not yet trained,
+      // the stream is not read, and flow control slows the client down.
+      sessions_.rates().Pace(peer, r.session(), static_cast<std::size_t>(r.sequences_size()));
+      std::unique_lock lock(mu);
+      cv.wait(lock, [&] { return queue.size() < kMaxQueued || !accepting; });
       queue.push_back(std::move(r));
       r.Clear();
-      cv.notify_one();
+      cv.notify_all();
     }
     std::lock_guard lock(mu);
     reading = false;
-    cv.notify_one();
+    cv.notify_all();
   });
   grpc::Status result = grpc::Status::OK;
   bool open = true;
@@ -115,6 +125,7 @@ grpc::Status LearnerService::StreamTrainImpl(
         batch.push_back(std::move(queue.front()));
         queue.pop_front();
       }
+      cv.notify_all();  // room in the queue
     }
     // Consecutive requests for one session train together, in order.
     for (std::size_t i = 0; i < batch.size() && open;) {
@@ -160,6 +171,8 @@ grpc::Status LearnerService::StreamTrainImpl(
     // CANCELLED: give a client that has sent everything time to half-close (what it sends
     // meanwhile is discarded, unacknowledged); one that keeps streaming is cancelled after it.
     std::unique_lock lock(mu);
+    accepting = false;
+    cv.notify_all();
     if (!result.ok()) {
       cv.wait_for(lock, kRefusalGrace, [&] {
         queue.clear();
@@ -179,6 +192,8 @@ grpc::ServerUnaryReactor* LearnerService::Classify(grpc::CallbackServerContext* 
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   if (auto a = auth_.Allow(*context, Access::kRead, request->session(), "Classify"); !a.ok()) {
     reactor->Finish(ToGrpc(a));
+  } else if (auto r = sessions_.rates().Admit(context->peer(), "", 0); !r.ok()) {
+    reactor->Finish(ToGrpc(r));
   } else {
     reactor->Finish(ClassifyImpl(*request, response));
   }

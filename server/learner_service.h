@@ -40,6 +40,7 @@ class LearnerService final : public v1::Learner::WithCallbackMethod_Classify<v1:
 
  private:
   static constexpr std::size_t kMaxPipelined = 256;        // requests taken from a stream at once
+  static constexpr std::size_t kMaxQueued = 1024;          // read from a stream, not yet trained
   static constexpr std::chrono::seconds kRefusalGrace{2};  // StreamTrainImpl
   grpc::Status ClassifyImpl(const v1::ClassifyRequest& request, v1::ClassifyResponse* response);
   grpc::Status StreamTrainImpl(

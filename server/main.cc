@@ -114,6 +114,15 @@ std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags&
   if (c.limits().has_max_sequences_per_request() && !given("--max-sequences-per-request")) {
     f.limits.max_sequences_per_request = c.limits().max_sequences_per_request();
   }
+  if (c.limits().has_max_session_backlog() && !given("--max-session-backlog")) {
+    f.limits.max_session_backlog = c.limits().max_session_backlog();
+  }
+  if (c.limits().has_connection_rate() && !given("--connection-rate")) {
+    f.limits.connection_rps = c.limits().connection_rate();
+  }
+  if (c.limits().has_session_rate() && !given("--session-rate")) {
+    f.limits.session_sps = c.limits().session_rate();
+  }
   return "";
 }
 
@@ -344,6 +353,20 @@ int main(int argc, char** argv) {
   app.add_option("--max-sequences-per-request", f.limits.max_sequences_per_request,
                  "sequences one Train request may carry")
       ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_option("--max-session-backlog", f.limits.max_session_backlog,
+                 "sequences a session holds waiting for its trainer before it refuses more "
+                 "(RESOURCE_EXHAUSTED; a request alone always passes)")
+      ->check(CLI::Range(1, 100000000))
+      ->capture_default_str();
+  app.add_option("--connection-rate", f.limits.connection_rps,
+                 "requests per second one connection may make (unary calls over it are refused "
+                 "with RESOURCE_EXHAUSTED, streams slowed down); 0 = unlimited")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--session-rate", f.limits.session_sps,
+                 "sequences per second one session may take, the same way; 0 = unlimited")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--drain-seconds", f.drain_seconds,
                  "on SIGTERM, how long in-flight calls may take to finish")

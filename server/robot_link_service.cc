@@ -65,6 +65,7 @@ grpc::Status RobotLinkService::Connect(grpc::ServerContext* context, RobotStream
   while (end.ok() && !state_.stopping && stream->Read(&m)) {
     switch (m.message_case()) {
       case v1::RobotMessage::kObservation:
+        sessions_.rates().Pace(context->peer(), first.hello().session(), 1);
         end = Observe(**session, *robot, std::move(*m.mutable_observation()));
         break;
       case v1::RobotMessage::kDone:

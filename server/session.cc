@@ -88,6 +88,22 @@ std::vector<absl::StatusOr<v1::TrainResponse>> Session::TrainMany(
     }
     item.end_iteration = request->end_iteration();
   }
+  // The backlog bound: sequences waiting for this session's trainer (arrived, not yet trained).
+  std::size_t count = 0;
+  for (const AppendItem& item : items) count += item.sequences.size();
+  const std::size_t before = backlog_.fetch_add(count);
+  if (before > 0 && before + count > limits_.max_session_backlog) {  // alone, any size passes
+    backlog_ -= count;
+    return {absl::ResourceExhaustedError(
+        absl::StrCat("session '", stored_.name, "' has ", before,
+                     " sequences waiting to train (at most ", limits_.max_session_backlog,
+                     "); nothing of this request was stored: send it again shortly"))};
+  }
+  struct Release {
+    std::atomic<std::size_t>& backlog;
+    std::size_t count;
+    ~Release() { backlog -= count; }
+  } release{backlog_, count};
   std::lock_guard lock(train_mu_);
   // Iteration ends must come in order: the next one, or a repeat of one already ended (a retry,
   // acknowledged again and not stored again).

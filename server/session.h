@@ -74,6 +74,8 @@ class Session {
   // TrainMany trains `requests` in order and makes them durable in one transaction.  It returns
   // one result per request, up to and including the first that fails (whose error it is);
   // the requests before that one are stored and applied, those after it are not looked at.
+  // RESOURCE_EXHAUSTED, nothing stored, when other calls hold more than the session's backlog
+  // limit (Limits::max_session_backlog) of sequences waiting to train.
   std::vector<absl::StatusOr<v1::TrainResponse>> TrainMany(
       const std::vector<const v1::TrainRequest*>& requests, Store& store);
 
@@ -127,7 +129,8 @@ class Session {
   const v1::SessionConfig config_;
   const Limits limits_;
 
-  std::mutex train_mu_;  // one trainer at a time, in arrival order
+  std::mutex train_mu_;                  // one trainer at a time, in arrival order
+  std::atomic<std::size_t> backlog_{0};  // sequences in TrainMany calls, waiting or training
   context::Delimiter oldex_;
   std::uint64_t sequences_ = 0;
   const std::uint64_t checkpoint_every_;

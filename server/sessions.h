@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "oldex/v1/admin.pb.h"
+#include "server/rate_limits.h"
 #include "server/session.h"
 
 namespace oldex::server {
@@ -38,7 +39,14 @@ class Sessions {
   // checkpoint_every: see Session (trained sequences between a session's checkpoints).
   Sessions(Store& store, Limits limits, std::uint64_t checkpoint_every = 0,
            LeaseOptions leases = {})
-      : store_(store), limits_(limits), checkpoint_every_(checkpoint_every), leases_(leases) {}
+      : store_(store),
+        limits_(limits),
+        rates_(limits.connection_rps, limits.session_sps),
+        checkpoint_every_(checkpoint_every),
+        leases_(leases) {}
+
+  // rates: the per-connection and per-session rate limits every service applies.
+  RateLimits& rates() { return rates_; }
   ~Sessions();
 
   // SetAddress sets where clients reach this server (known once it listens); call it before
@@ -86,6 +94,7 @@ class Sessions {
 
   Store& store_;
   const Limits limits_;
+  RateLimits rates_;
   const std::uint64_t checkpoint_every_;
   LeaseOptions leases_;
   mutable std::mutex mu_;

@@ -62,3 +62,8 @@ target_compile_definitions(
           PY_STUBS="${PROJECT_BINARY_DIR}/clients/python/gen"
           PY_EXAMPLE="${PROJECT_SOURCE_DIR}/clients/python/oldex_example.py")
 add_dependencies(oldex_security_test oldex-server oldexctl oldex_python_stubs)
+
+oldex_test(oldex_limits_test SOURCES limits_test.cc
+           DEPS oldex_api_convert oldex_behavior oldex_api_proto LABELS integration)
+target_compile_definitions(oldex_limits_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
+add_dependencies(oldex_limits_test oldex-server)
