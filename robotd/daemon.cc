@@ -5,10 +5,13 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <functional>
 #include <mutex>
 #include <random>
 #include <set>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -35,6 +38,9 @@ class Daemon {
   v1::CommandDone Handle(const v1::ServerCommand& command);
   LinkClient& link() { return *link_; }
   Body& body() { return *body_; }
+  // WatchLine checks the serial line every second until `stop`; losing it and getting it back
+  // are logged and reported to the server as the robot's status.
+  void WatchLine(const std::function<bool(std::chrono::milliseconds)>& stopped);
 
  private:
   double ServoError(int board, int channel_index, double target);
@@ -50,7 +56,24 @@ class Daemon {
   std::unique_ptr<FrameSource> camera_;
   std::unique_ptr<LinkClient> link_;
   std::set<std::string> lost_;  // worker thread only
+  std::mutex state_mu_;
+  std::string state_ = "ready";  // what the robot reports while its line works
 };
+
+void Daemon::WatchLine(const std::function<bool(std::chrono::milliseconds)>& stopped) {
+  bool up = true;
+  while (!stopped(std::chrono::seconds(1))) {
+    const absl::Status line = body_->CheckLine();
+    if (line.ok() == up) continue;
+    up = line.ok();
+    std::string state;
+    {
+      std::lock_guard lock(state_mu_);
+      state = up ? state_ : std::string(line.message());
+    }
+    link_->SetStatus(Status(state));
+  }
+}
 
 double Daemon::ServoError(int board, int channel_index, double target) {
   for (const JointChannel& j : config_.joints.joints()) {
@@ -192,8 +215,12 @@ v1::CommandDone Daemon::Handle(const v1::ServerCommand& command) {
   } else if (command.has_damage()) {
     for (const std::string& j : command.damage().lose_joints()) lost_.insert(j);
     spdlog::warn("damaged: lost {}", absl::StrJoin(command.damage().lose_joints(), ","));
-    link_->SetStatus(
-        Status(absl::StrCat("damaged: lost ", absl::StrJoin(command.damage().lose_joints(), ","))));
+    std::string state = absl::StrCat("damaged: lost ", absl::StrJoin(lost_, ","));
+    {
+      std::lock_guard lock(state_mu_);
+      state_ = state;
+    }
+    link_->SetStatus(Status(state));
   }
   return done;
 }
@@ -322,8 +349,23 @@ absl::Status RunDaemon(const DaemonConfig& config) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
+  std::mutex mu;
+  std::condition_variable cv;
+  bool stopping = false;
+  std::thread watch([&] {
+    daemon.WatchLine([&](std::chrono::milliseconds wait) {
+      std::unique_lock lock(mu);
+      return cv.wait_for(lock, wait, [&] { return stopping; });
+    });
+  });
   int sig = 0;
   sigwait(&signals, &sig);
+  {
+    std::lock_guard lock(mu);
+    stopping = true;
+  }
+  cv.notify_all();
+  watch.join();
   const LinkStats st = daemon.link().stats();
   spdlog::info("stopping: {} observations acknowledged, {} refused, {} unacknowledged", st.acked,
                st.rejected, st.unacked);

@@ -219,17 +219,29 @@ void AddEmulator(CLI::App& app) {
   cmd->add_option("--boards", *boards, "board ids on the line")
       ->delimiter(',')
       ->capture_default_str();
-  cmd->callback([boards] {
+  auto link = std::make_shared<std::string>();
+  cmd->add_option("--link", *link,
+                  "also make PATH a symbolic link to the pseudo-terminal (replacing an old "
+                  "link), so a daemon finds the line at the same path after a restart, as with "
+                  "a USB adapter; removed on exit");
+  cmd->callback([boards, link] {
     sigset_t signals;  // blocked by main
     sigemptyset(&signals);
     sigaddset(&signals, SIGINT);
     sigaddset(&signals, SIGTERM);
     rcb1::PtyRcb1 pty(*boards);
     if (!pty.ok()) Fail("cannot open a pseudo-terminal");
+    if (!link->empty()) {
+      std::error_code ec;
+      std::filesystem::remove(*link, ec);
+      std::filesystem::create_symlink(pty.path(), *link, ec);
+      if (ec) Fail("cannot link " + *link + " to " + pty.path() + ": " + ec.message());
+    }
     std::printf("%s\n", pty.path().c_str());
     std::fflush(stdout);
     int sig = 0;
     sigwait(&signals, &sig);
+    if (!link->empty()) std::filesystem::remove(*link);
     std::fprintf(stderr, "oldex-robotd: emulator stopped after %llu requests\n",
                  static_cast<unsigned long long>(pty.requests()));
   });

@@ -47,6 +47,16 @@ absl::Status Body::Configure() {
     spdlog::info("virtual body: RCB-1 boards {} emulated on {}",
                  absl::StrJoin(options_.joints.boards(), ","), line);
   }
+  if (auto s = OpenLine(line); !s.ok()) return s;
+  emulator_ = std::move(emulator);
+  line_ = line;
+  line_down_ = absl::OkStatus();
+  state_ = LifecycleState::kInactive;
+  spdlog::info("body configured on {}", line_);
+  return absl::OkStatus();
+}
+
+absl::Status Body::OpenLine(const std::string& line) {
   auto port = SerialPort::Open(line, {.dtr_low = options_.dtr_low});
   if (!port.ok()) return port.status();
   auto driver = std::make_unique<rcb1::Rcb1Driver>(*std::move(port));
@@ -56,12 +66,38 @@ absl::Status Body::Configure() {
                                                  " does not answer: ", p.status().message()));
     }
   }
-  emulator_ = std::move(emulator);
+  performer_.reset();
   driver_ = std::move(driver);
   performer_ = std::make_unique<Performer>(*driver_, options_.joints);
-  line_ = line;
-  state_ = LifecycleState::kInactive;
-  spdlog::info("body configured on {}", line_);
+  return absl::OkStatus();
+}
+
+void Body::LineDown(const absl::Status& why) {
+  performer_.reset();
+  driver_.reset();  // closes the port
+  line_down_ = absl::UnavailableError(
+      absl::StrCat("serial line ", line_, " is down (", why.message(), "); reconnecting"));
+  spdlog::error("{}", std::string(line_down_.message()));
+}
+
+absl::Status Body::CheckLine() {
+  std::lock_guard lock(mu_);
+  if (state_ == LifecycleState::kUnconfigured) return absl::OkStatus();
+  if (line_down_.ok()) {
+    for (int board : options_.joints.boards()) {
+      if (auto p = driver_->GetPositions(board); !p.ok()) {
+        LineDown(p.status());
+        return line_down_;
+      }
+    }
+    return absl::OkStatus();
+  }
+  if (auto s = OpenLine(line_); !s.ok()) {
+    spdlog::debug("serial line {} still down: {}", line_, s.ToString());
+    return line_down_;
+  }
+  line_down_ = absl::OkStatus();
+  spdlog::info("serial line {} is back; every board answers", line_);
   return absl::OkStatus();
 }
 
@@ -105,9 +141,12 @@ absl::StatusOr<behavior::JointSequence> Body::Perform(const behavior::JointSeque
                                                       const std::set<std::string>& lost) {
   std::lock_guard lock(mu_);
   if (auto s = Expect(LifecycleState::kActive, "perform"); !s.ok()) return s;
+  if (!line_down_.ok()) return line_down_;
   const double scale = options_.serial.empty() ? options_.time_scale : 1;
-  return performer_->Perform(plan, {.frames_per_second = frames_per_second, .time_scale = scale},
-                             lost);
+  auto body = performer_->Perform(
+      plan, {.frames_per_second = frames_per_second, .time_scale = scale}, lost);
+  if (!body.ok() && absl::IsUnavailable(body.status())) LineDown(body.status());
+  return body;
 }
 
 }  // namespace oldex::robotd

@@ -10,8 +10,15 @@
 // flight finishes); Cleanup closes the line.  A transition from the wrong state is
 // FAILED_PRECONDITION naming the state, and so is Perform unless active.
 //
-// Thread safety: Perform and the transitions may be called from different threads; they are
-// serialised.
+// The serial line can go away under a configured body (a cable pulled, a USB adapter reset, an
+// emulator killed): CheckLine, called every second by the daemon between commands, asks every
+// board for its positions; when that or a Perform fails for the line, the line is closed and
+// marked down, Perform answers UNAVAILABLE "serial line … is down" without touching it, and each
+// CheckLine tries to open it again — at the same path, where the port returns — until the boards
+// answer, and the body is as it was (same lifecycle state).
+//
+// Thread safety: Perform, CheckLine and the transitions may be called from different threads;
+// they are serialised.
 #pragma once
 
 #include <memory>
@@ -49,6 +56,9 @@ class Body {
   absl::Status Deactivate();
   absl::Status Cleanup();
   LifecycleState state() const;
+  // CheckLine: OK while the line works or once it works again; UNAVAILABLE with why while it
+  // is down.  OK for an unconfigured body.
+  absl::Status CheckLine();
   // The serial line in use (the emulator's pty for emulated boards); empty unless configured.
   std::string line() const;
 
@@ -59,6 +69,9 @@ class Body {
 
  private:
   absl::Status Expect(LifecycleState s, const char* transition) const;  // caller holds mu_
+  // OpenLine opens `line` and checks every board; on success the driver and performer use it.
+  absl::Status OpenLine(const std::string& line);  // caller holds mu_
+  void LineDown(const absl::Status& why);          // caller holds mu_
 
   const BodyOptions options_;
   mutable std::mutex mu_;
@@ -67,6 +80,7 @@ class Body {
   std::unique_ptr<rcb1::Rcb1Driver> driver_;
   std::unique_ptr<Performer> performer_;
   std::string line_;
+  absl::Status line_down_;  // non-OK while the line is down: why
 };
 
 }  // namespace oldex::robotd

@@ -1,8 +1,11 @@
 #include "server/store/sqlite_store.h"
 
 #include <sqlite3.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cstring>
+#include <filesystem>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -87,6 +90,14 @@ class Statement {
 }  // namespace
 
 absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path) {
+  // The store writes beside the file (its WAL), so a read-only file system is refused first,
+  // saying so, rather than by whatever SQLite fails at.
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  if (access(dir.empty() ? "." : dir.c_str(), W_OK) != 0 && errno == EROFS) {
+    return absl::UnavailableError(absl::StrCat(
+        "cannot open store ", path, ": the data dir is on a read-only file system (",
+        std::strerror(errno), "); oldex-server writes every acknowledged sequence there"));
+  }
   sqlite3* db = nullptr;
   const int rc = sqlite3_open_v2(
       path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
@@ -97,12 +108,24 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
   }
   std::unique_ptr<SqliteStore> store(new SqliteStore(db, path));
   sqlite3_busy_timeout(db, 5000);
-  // Reading the schema first tells a database from any other file before anything is written.
+  // Reading the schema, then checking every page, tells a database from any other file and a
+  // sound store from a damaged one before anything is written: a damaged store is refused,
+  // never "repaired" (that could silently drop acknowledged sequences).
   if (sqlite3_exec(db, "SELECT count(*) FROM sqlite_master", nullptr, nullptr, nullptr) !=
       SQLITE_OK) {
-    return absl::FailedPreconditionError(
-        absl::StrCat(path, " is not an oldex store: ", sqlite3_errmsg(db)));
+    switch (sqlite3_errcode(db)) {
+      case SQLITE_NOTADB:
+        return absl::FailedPreconditionError(
+            absl::StrCat(path, " is not an oldex store (", sqlite3_errmsg(db),
+                         "); it was not changed.  Is --data-dir right?"));
+      case SQLITE_CORRUPT:
+        return Damaged(path, sqlite3_errmsg(db));
+      default:
+        return absl::UnavailableError(
+            absl::StrCat("cannot read store ", path, ": ", sqlite3_errmsg(db)));
+    }
   }
+  if (auto s = store->QuickCheck(); !s.ok()) return s;
   for (const char* pragma :
        {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=FULL", "PRAGMA foreign_keys=ON"}) {
     if (auto s = store->Exec(pragma); !s.ok()) return s;
@@ -113,11 +136,42 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
 
 SqliteStore::~SqliteStore() { sqlite3_close(db_); }
 
+absl::Status SqliteStore::Damaged(const std::string& path, const std::string& why) {
+  return absl::DataLossError(absl::StrCat(
+      path, " is damaged (", why,
+      "); oldex-server does not repair it, and did not change it.  Restore it from a backup, or "
+      "salvage what is readable with `sqlite3 ",
+      path, " .recover | sqlite3 NEW.db` and start on NEW.db after checking it"));
+}
+
+absl::Status SqliteStore::QuickCheck() {
+  // quick_check reads every page and b-tree (not the index contents): about 1 s per GB.
+  Statement st(db_, "PRAGMA quick_check(5)");
+  if (!st.ok()) return Damaged(path_, sqlite3_errmsg(db_));
+  std::string problems;
+  int rc;
+  while ((rc = st.Step()) == SQLITE_ROW) {
+    const std::string line = st.Text(0);
+    if (line == "ok") return absl::OkStatus();
+    absl::StrAppend(&problems, problems.empty() ? "" : "; ", line);
+  }
+  if (rc != SQLITE_DONE) return Damaged(path_, sqlite3_errmsg(db_));
+  return Damaged(path_, problems);
+}
+
 absl::Status SqliteStore::Error(const std::string& what) const {
   const int code = sqlite3_errcode(db_);
   const std::string msg = absl::StrCat(path_, ": ", what, ": ", sqlite3_errmsg(db_));
   if (code == SQLITE_CORRUPT || code == SQLITE_NOTADB) return absl::DataLossError(msg);
   if (code == SQLITE_CONSTRAINT) return absl::AlreadyExistsError(msg);
+  // A full disk or a read-only one: nothing of the call was stored; it may be sent again once
+  // there is space (the store goes on where it was).
+  if (code == SQLITE_FULL) {
+    return absl::ResourceExhaustedError(absl::StrCat(msg, " (the data dir's file system is full)"));
+  }
+  if (code == SQLITE_READONLY) {
+    return absl::UnavailableError(absl::StrCat(msg, " (the data dir is read-only)"));
+  }
   return absl::UnavailableError(msg);
 }
 

@@ -48,6 +48,9 @@ class SqliteStore final : public Store {
  private:
   SqliteStore(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
   absl::Status Migrate();
+  // QuickCheck: DATA_LOSS naming what SQLite's quick_check found wrong, if anything.
+  absl::Status QuickCheck();
+  static absl::Status Damaged(const std::string& path, const std::string& why);
   absl::Status Exec(const char* sql);
   absl::Status Error(const std::string& what) const;
 

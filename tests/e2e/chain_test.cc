@@ -156,5 +156,56 @@ TEST_F(Chain, TwoVirtualRobotsPlayTheGameAndOldexSeesTheElbowGo) {
   EXPECT_EQ(Ctl("chain status nope").exit_code, 1);
 }
 
+// A robot's serial line that goes away (its board emulator killed -9: the pty closes under the
+// driver) is reported as the robot's state; the daemon lives on, and when the line returns at
+// the same path it reconnects by itself and performs again.
+TEST_F(Chain, ARobotWhoseSerialLineDropsReportsItAndRecoversWhenItReturns) {
+  const std::string line = (dir_ / "khr1-line").string();
+  auto emulator = [&] {
+    auto e = std::make_unique<testing::ChildProcess>(
+        std::vector<std::string>{ROBOTD, "emulate-rcb1", "--link", line}, "/dev/");
+    EXPECT_TRUE(e->started()) << e->log();
+    return e;
+  };
+  auto boards = emulator();
+  robots_["r3"] = std::make_unique<testing::ChildProcess>(
+      std::vector<std::string>{ROBOTD, "run", "--virtual", "--serial", line, "--robot-id", "r3",
+                               "--session", "game", "--server", server_->address(), "--time-scale",
+                               "25"},
+      "running as ");
+  ASSERT_TRUE(robots_["r3"]->started()) << robots_["r3"]->log();
+  auto state_of_r3 = [&](const std::string& want) {
+    std::string state;
+    for (int i = 0; i < 100; ++i) {
+      const json all = CtlJson("robots");  // kept: the loop below refers into it
+      for (const json& r : all["robots"]) {
+        if (r["robot_id"] == "r3") state = r.value("state", "");
+      }
+      if (state.find(want) != std::string::npos) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return state;
+  };
+  EXPECT_EQ(state_of_r3("ready"), "ready");
+  boards->Kill(SIGKILL);
+  const std::string lost = state_of_r3("is down");
+  EXPECT_NE(lost.find("serial line " + line + " is down"), std::string::npos) << lost;
+  // A command meanwhile fails, saying why, and the daemon is still there.
+  ASSERT_EQ(Ctl("chain start game --robots r3 --behaviors waving --repetitions 1").exit_code, 0);
+  json failed = WaitChain([](const json& c) {
+    return c["state"] != "CHAIN_STATE_RUNNING" && c["state"] != "CHAIN_STATE_PAUSED";
+  });
+  EXPECT_EQ(failed["state"], "CHAIN_STATE_FAILED") << failed.dump();
+  EXPECT_NE(failed["message"].get<std::string>().find("is down"), std::string::npos)
+      << failed.dump();
+  boards = emulator();  // the port returns
+  EXPECT_EQ(state_of_r3("ready"), "ready");
+  ASSERT_EQ(Ctl("chain start game --robots r3 --behaviors waving --repetitions 1").exit_code, 0);
+  json done = WaitChain([](const json& c) {
+    return c["state"] != "CHAIN_STATE_RUNNING" && c["state"] != "CHAIN_STATE_PAUSED";
+  });
+  EXPECT_EQ(done["state"], "CHAIN_STATE_DONE") << done.dump();
+}
+
 }  // namespace
 }  // namespace oldex

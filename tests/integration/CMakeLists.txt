@@ -67,3 +67,8 @@ oldex_test(oldex_limits_test SOURCES limits_test.cc
            DEPS oldex_api_convert oldex_behavior oldex_api_proto LABELS integration)
 target_compile_definitions(oldex_limits_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
 add_dependencies(oldex_limits_test oldex-server)
+
+oldex_test(oldex_faults_test SOURCES faults_test.cc
+           DEPS oldex_api_convert oldex_behavior oldex_api_proto LABELS integration)
+target_compile_definitions(oldex_faults_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
+add_dependencies(oldex_faults_test oldex-server)

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <fstream>
 #include <map>
 #include <thread>
 
@@ -171,6 +172,55 @@ TEST_P(StoreContract, TokensAreStoredListedAndRevokedOnce) {
   EXPECT_EQ(a.revoked_unix_ms, 0);
   EXPECT_EQ((*all)[1].revoked_unix_ms, 30);
   EXPECT_TRUE((*all)[1].sessions.empty());
+}
+
+TEST_F(SqliteFile, ADamagedStoreIsRefusedByNameAndLeftAsItWas) {
+  const std::string path = (dir_ / "oldex.db").string();
+  {
+    auto s = SqliteStore::Open(path);
+    ASSERT_TRUE(s.ok());
+    const auto id = (*s)->CreateSession("a", "", 0)->id;
+    for (int k = 0; k < 50; ++k) {
+      AppendItem item;
+      for (int i = 0; i < 20; ++i) {
+        item.sequences.push_back({"r", static_cast<std::uint64_t>(k * 20 + i + 1),
+                                  std::string(300, static_cast<char>('a' + i))});
+      }
+      ASSERT_TRUE((*s)->Append(id, {item}).ok());
+    }
+  }
+  std::filesystem::remove(path + "-wal");
+  std::filesystem::remove(path + "-shm");
+  const std::string good = oldex::testing::ReadFile(path);
+  ASSERT_GT(good.size(), 40u * 4096);
+  struct Damage {
+    std::string name;
+    std::string bytes;
+    absl::StatusCode code;
+    std::string says;
+  };
+  std::string middle = good;
+  for (std::size_t i = 0; i < 3000; ++i) middle[10 * 4096 + 100 + i] = '\xff';
+  std::string header = good;
+  header.replace(0, 16, "not sqlite at all");
+  const Damage cases[] = {
+      {"truncated", good.substr(0, good.size() / 2), absl::StatusCode::kDataLoss, "is damaged ("},
+      {"pages overwritten", middle, absl::StatusCode::kDataLoss, "is damaged ("},
+      {"header overwritten", header, absl::StatusCode::kFailedPrecondition,
+       "is not an oldex store"},
+  };
+  for (const Damage& d : cases) {
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << d.bytes;
+    auto s = SqliteStore::Open(path);
+    ASSERT_FALSE(s.ok()) << d.name;
+    EXPECT_EQ(s.status().code(), d.code) << d.name << ": " << s.status();
+    EXPECT_NE(s.status().message().find(path + " " + d.says), absl::string_view::npos)
+        << d.name << ": " << s.status();
+    EXPECT_NE(s.status().message().find("not change"), absl::string_view::npos) << s.status();
+    EXPECT_EQ(oldex::testing::ReadFile(path), d.bytes) << d.name << ": the file was changed";
+  }
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << good;
+  EXPECT_TRUE(SqliteStore::Open(path).ok()) << "the sound file opens";
 }
 
 TEST_F(SqliteFile, OneServerHoldsEveryLease) {
