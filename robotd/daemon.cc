@@ -162,8 +162,21 @@ absl::StatusOr<std::uint64_t> Daemon::Observe(const v1::ObserveCommand& c) {
     stop = static_cast<double>(n - 1) / fps;
   } else {
     auto first = camera_->Next();
-    if (!first)
-      return absl::UnavailableError(absl::StrCat("camera ", camera_->describe(), " ended"));
+    if (!first && camera_->live()) {
+      // A device that stopped giving frames (unplugged, reset) may be back: open it again.
+      spdlog::warn("camera {} gives no frames; opening it again", camera_->describe());
+      auto reopened = OpenFrameSource(config_.camera);
+      if (reopened.ok()) {
+        camera_ = *std::move(reopened);
+        first = camera_->Next();
+      }
+    }
+    if (!first) {
+      return absl::UnavailableError(absl::StrCat(
+          "camera ", camera_->describe(), " gives no frames (", camera_->unreadable(),
+          " unreadable so far", camera_->live() ? "; opened again, still none" : "; it ended",
+          "): nothing observed"));
+    }
     start = first->t;
     stop = start + c.duration_s();
     sequencer.Add(first->t, first->image);

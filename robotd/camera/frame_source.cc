@@ -49,6 +49,7 @@ class CaptureSource final : public FrameSource {
   }
   std::uint64_t unreadable() const override { return unreadable_; }
   std::string describe() const override { return spec_; }
+  bool live() const override { return live_; }
 
  private:
   cv::VideoCapture capture_;

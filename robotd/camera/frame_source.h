@@ -36,6 +36,8 @@ class FrameSource {
   // Next: the next readable frame, or nullopt at the end.
   virtual std::optional<TimedFrame> Next() = 0;
   virtual std::uint64_t unreadable() const = 0;
+  // live: a device (V4L2, FireWire), which may come back when opened again; not a file.
+  virtual bool live() const { return false; }
   virtual std::string describe() const = 0;
 };
 

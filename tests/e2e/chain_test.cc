@@ -207,5 +207,35 @@ TEST_F(Chain, ARobotWhoseSerialLineDropsReportsItAndRecoversWhenItReturns) {
   EXPECT_EQ(done["state"], "CHAIN_STATE_DONE") << done.dump();
 }
 
+// A real (not virtual) robot whose camera gives only unreadable frames and then ends: each
+// observation fails saying so, the chain stops with that reason, and the daemon stays up for
+// the next command.
+TEST_F(Chain, ARobotWhoseCameraGivesNoFramesSaysSoAndStaysUp) {
+  const std::string line = (dir_ / "khr1-line").string();
+  testing::ChildProcess boards({ROBOTD, "emulate-rcb1", "--link", line}, "/dev/");
+  ASSERT_TRUE(boards.started()) << boards.log();
+  for (const char* f : {"cam00.png", "cam01.png"}) Write(f, "not a PNG at all");
+  robots_["r4"] = std::make_unique<testing::ChildProcess>(
+      std::vector<std::string>{ROBOTD, "run", "--serial", line, "--camera",
+                               (dir_ / "cam%02d.png").string(), "--robot-id", "r4", "--session",
+                               "game", "--server", server_->address()},
+      "running as ");
+  ASSERT_TRUE(robots_["r4"]->started()) << robots_["r4"]->log();
+  WaitRobots(3);
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    ASSERT_EQ(
+        Ctl("chain start game --robots r4 --behaviors waving --repetitions 1 --fps 30").exit_code,
+        0);
+    json failed = WaitChain([](const json& c) {
+      return c["state"] != "CHAIN_STATE_RUNNING" && c["state"] != "CHAIN_STATE_PAUSED";
+    });
+    EXPECT_EQ(failed["state"], "CHAIN_STATE_FAILED") << failed.dump();
+    EXPECT_NE(failed["message"].get<std::string>().find("gives no frames"), std::string::npos)
+        << failed.dump();
+  }
+  EXPECT_NE(robots_["r4"]->log().find("unreadable image, skipped"), std::string::npos);
+  WaitRobots(3);  // still connected
+}
+
 }  // namespace
 }  // namespace oldex
