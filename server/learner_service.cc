@@ -119,7 +119,17 @@ grpc::Status LearnerService::StreamTrainImpl(
     std::vector<v1::TrainRequest> batch;
     {
       std::unique_lock lock(mu);
-      cv.wait(lock, [&] { return !queue.empty() || !reading; });
+      while (!cv.wait_for(lock, std::chrono::milliseconds(100),
+                          [&] { return !queue.empty() || !reading || state_.stopping; })) {
+      }
+      if (state_.stopping) {
+        // A long-lived stream would hold the drain until its deadline: end it now; the client
+        // reconnects (to this server's successor) and re-sends what was not acknowledged.
+        result = grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                              "the server is stopping: reconnect and send again what was not "
+                              "acknowledged (what was is stored)");
+        break;
+      }
       if (queue.empty()) break;
       while (!queue.empty() && batch.size() < kMaxPipelined) {
         batch.push_back(std::move(queue.front()));
@@ -173,7 +183,7 @@ grpc::Status LearnerService::StreamTrainImpl(
     std::unique_lock lock(mu);
     accepting = false;
     cv.notify_all();
-    if (!result.ok()) {
+    if (!result.ok() && !state_.stopping) {
       cv.wait_for(lock, kRefusalGrace, [&] {
         queue.clear();
         return !reading;

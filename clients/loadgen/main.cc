@@ -292,7 +292,8 @@ void RunClassify(const Flags& f, int thread, const std::vector<oldex::v1::JointS
     // A session that has not ended an iteration yet has no model: not an error of the server.
     if (st.ok()) {
       ++totals.classified;
-    } else if (f.reconnect && st.error_code() == grpc::StatusCode::UNAVAILABLE) {
+    } else if (f.reconnect && (st.error_code() == grpc::StatusCode::UNAVAILABLE ||
+                               st.error_code() == grpc::StatusCode::CANCELLED)) {
       ++totals.classify_unavailable;  // the server restarting
     } else if (st.error_code() != grpc::StatusCode::FAILED_PRECONDITION) {
       ++totals.classify_errors;

@@ -22,3 +22,9 @@ add_dependencies(chain_e2e_test oldex-server oldex-robotd oldexctl)
 # deploy/: example configs parse, systemd units and Kubernetes manifests have what they need.
 add_test(NAME deploy_check COMMAND ${PROJECT_SOURCE_DIR}/deploy/check.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(deploy_check PROPERTIES LABELS e2e)
+
+# The soak for 60 s (tests/soak/run.sh; 600 s by hand): 100 robot streams and Classify, the
+# server killed -9 and restarted half way, nothing acknowledged lost.
+add_test(NAME soak_60s COMMAND ${PROJECT_SOURCE_DIR}/tests/soak/run.sh ${PROJECT_BINARY_DIR} 60 100
+                               ${CMAKE_CURRENT_BINARY_DIR}/soak)
+set_tests_properties(soak_60s PROPERTIES LABELS soak TIMEOUT 300 RUN_SERIAL TRUE)
