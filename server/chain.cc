@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <future>
+#include <map>
 #include <set>
 
 #include "absl/strings/str_cat.h"
@@ -28,6 +29,10 @@ struct Chains::Run {
 namespace {
 
 constexpr int kCatalogFrames = 15;
+
+bool Running(v1::ChainState s) {
+  return s == v1::CHAIN_STATE_RUNNING || s == v1::CHAIN_STATE_PAUSED;
+}
 // The default pace, 5 frames/s (a 15-frame behaviour takes 3 s).  KRS-784 servos turn about
 // 360°/s (the reference's speed table), and the catalog's curl frames bend the elbow ~110° for
 // one frame: at 15 frames/s the servos cover a quarter of that before they turn back, at 5 most
@@ -82,6 +87,19 @@ struct Deviation {
     }
   }
 };
+
+}  // namespace
+
+// Progress: where a chain is, rebuilt from its session's log (Chains::Rebuild).
+struct Chains::Progress {
+  int next_repetition = 1;
+  std::vector<v1::RepetitionSummary> done;
+  std::map<std::string, std::map<std::string, v1::JointSequence>> plans;  // robot, behaviour
+  std::set<std::string> observed;  // behaviours of next_repetition already observed
+  Deviation deviation;             // of next_repetition's observations so far
+};
+
+namespace {
 
 absl::Status CheckRequest(const v1::StartChainRequest& r) {
   if (r.robots().empty()) return absl::InvalidArgumentError("robots: at least one robot");
@@ -158,14 +176,18 @@ absl::StatusOr<v1::Chain> Chains::Start(const v1::StartChainRequest& request) {
     }
     slot->thread.join();
   }
-  slot = std::make_shared<Run>();
-  slot->chain.set_session(spec.session());
-  slot->chain.set_state(v1::CHAIN_STATE_RUNNING);
-  slot->chain.set_message("starting");
-  *slot->chain.mutable_spec() = spec;
-  std::shared_ptr<Run> run = slot;
-  std::shared_ptr<Session> s = *session;
-  run->thread = std::thread([this, run, s] { Execute(*run, s); });
+  auto run = std::make_shared<Run>();
+  run->chain.set_session(spec.session());
+  run->chain.set_state(v1::CHAIN_STATE_RUNNING);
+  run->chain.set_message("starting");
+  *run->chain.mutable_spec() = spec;
+  run->chain.set_first_iteration((*session)->snapshot()->iterations_ended);
+  // Recorded before it starts: a server that dies from here on resumes it.
+  if (auto st = store_.SaveChain((*session)->id(), run->chain.SerializeAsString()); !st.ok()) {
+    return st;
+  }
+  slot = run;
+  Launch(run, *session, false);
   spdlog::info("chain on session {}: {} repetitions of {} behaviours, robots {}", spec.session(),
                spec.repetitions(), spec.behaviors_size(), absl::StrJoin(spec.robots(), ","));
   return run->Status();
@@ -195,7 +217,78 @@ absl::StatusOr<v1::Chain> Chains::Get(const std::string& session) const {
   return it->second->Status();
 }
 
+void Chains::Launch(const std::shared_ptr<Run>& run, const std::shared_ptr<Session>& session,
+                    bool resume) {
+  run->thread = std::thread([this, run, session, resume] { Execute(*run, session, resume); });
+}
+
+int Chains::ResumeAll() {
+  int resumed = 0;
+  for (const std::shared_ptr<Session>& session : sessions_.List()) {
+    auto record = store_.LoadChain(session->id());
+    if (!record.ok()) {
+      spdlog::error("session '{}': chain record unreadable: {}", session->name(),
+                    record.status().ToString());
+      continue;
+    }
+    v1::Chain chain;
+    if (!record->has_value() || !chain.ParseFromString(**record) || !Running(chain.state())) {
+      continue;
+    }
+    auto run = std::make_shared<Run>();
+    chain.set_message("resuming after a restart");
+    run->chain = chain;
+    std::lock_guard lock(mu_);
+    runs_[session->name()] = run;
+    Launch(run, session, true);
+    ++resumed;
+  }
+  return resumed;
+}
+
+absl::StatusOr<Chains::Progress> Chains::Rebuild(const Session& session, const v1::Chain& chain) {
+  const v1::StartChainRequest& spec = chain.spec();
+  const int base = chain.first_iteration(), n = spec.robots_size();
+  std::map<int, Deviation> deviation;             // by repetition
+  std::map<int, std::set<std::string>> observed;  // by repetition: behaviours the student saw
+  int ended = 0;
+  Progress p;
+  auto read = store_.ReadLog(session.id(), 0, [&](const LogRecord& r) -> absl::Status {
+    if (r.end_iteration > base && r.end_iteration <= base + spec.repetitions()) {
+      ended = std::max(ended, r.end_iteration - base);
+    }
+    if (!r.sequence) return absl::OkStatus();
+    v1::JointSequence seq;
+    if (!seq.ParseFromString(r.sequence->payload)) return absl::OkStatus();
+    const int rep = static_cast<int>(seq.iteration()) - base;
+    const behavior::BehaviorTemplate* truth = FindBehavior(seq.label());
+    if (rep < 1 || rep > spec.repetitions() || !truth || seq.robot_id() != spec.robots(rep % n)) {
+      return absl::OkStatus();
+    }
+    deviation[rep].Add(seq, *truth);
+    observed[rep].insert(seq.label());
+    p.plans[seq.robot_id()][seq.label()] = seq;  // the log's order: the latest wins
+    return absl::OkStatus();
+  });
+  if (!read.ok()) return read;
+  for (int rep = 1; rep <= ended; ++rep) {
+    const Deviation& d = deviation[rep];
+    v1::RepetitionSummary& s = p.done.emplace_back();
+    s.set_repetition(rep);
+    s.set_teacher(spec.robots((rep - 1) % n));
+    s.set_student(spec.robots(rep % n));
+    s.set_mean_abs_error_deg(d.n ? d.sum / static_cast<double>(d.n) : 0);
+    s.set_max_abs_error_deg(d.max);
+    for (const std::string& j : d.joints) s.add_joint_names(j);
+  }
+  p.next_repetition = ended + 1;
+  p.observed = observed[ended + 1];
+  p.deviation = deviation[ended + 1];
+  return p;
+}
+
 void Chains::StopAll() {
+  shutting_down_ = true;
   std::lock_guard lock(mu_);
   for (auto& [name, run] : runs_) run->stop = true;
   for (auto& [name, run] : runs_) {
@@ -203,8 +296,9 @@ void Chains::StopAll() {
   }
 }
 
-void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
+void Chains::Execute(Run& run, const std::shared_ptr<Session>& session, bool resume) {
   const v1::StartChainRequest spec = run.Status().spec();
+  const int base = run.Status().first_iteration();
   const auto timeout =
       std::chrono::milliseconds(static_cast<std::int64_t>(spec.command_timeout_s() * 1000));
   // Update changes the chain's status and tells the session's watchers.  Their copy carries
@@ -229,6 +323,12 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
       spdlog::error("chain on session {}: {}", spec.session(), message);
     } else {
       spdlog::info("chain on session {}: {}", spec.session(), message);
+    }
+    // Stopped by a server that is stopping: the record stays "running", to be resumed.
+    if (state == v1::CHAIN_STATE_STOPPED && shutting_down_) return;
+    if (auto st = store_.SaveChain(session->id(), run.Status().SerializeAsString()); !st.ok()) {
+      spdlog::error("chain on session {}: its end not recorded (a restart resumes it): {}",
+                    spec.session(), st.ToString());
     }
   };
   // Ask sends a command to a robot and waits for its answer; while the robot is offline the
@@ -263,9 +363,42 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
   };
 
   const int n = spec.robots_size();
-  const int base = session->snapshot()->iterations_ended;
-  std::map<std::string, std::map<std::string, v1::JointSequence>> plans;
-  for (int r = 1; r <= spec.repetitions(); ++r) {
+  Progress progress;
+  if (resume) {
+    // The robots first: each reconnects and re-sends what it holds unacknowledged, and only
+    // then does the log say what the chain still needs.
+    for (const std::string& id :
+         std::set<std::string>(spec.robots().begin(), spec.robots().end())) {
+      std::shared_ptr<RobotConnection> robot;
+      while (!run.stop && !(robot = robots_.WaitFor(id, std::chrono::milliseconds(200)))) {
+        update([&](v1::Chain& c) {
+          c.set_state(v1::CHAIN_STATE_PAUSED);
+          c.set_message(absl::StrCat("resuming: waiting for robot ", id, " to reconnect"));
+        });
+      }
+      if (!robot) return finish(v1::CHAIN_STATE_STOPPED, "stopped while resuming");
+      if (!robot->WaitResent(std::chrono::seconds(10))) {
+        spdlog::warn("chain on session {}: robot {} did not re-send all it held within 10 s",
+                     spec.session(), id);
+      }
+    }
+    auto rebuilt = Rebuild(*session, run.Status());
+    if (!rebuilt.ok()) {
+      return finish(v1::CHAIN_STATE_FAILED,
+                    absl::StrCat("cannot resume: ", rebuilt.status().message()));
+    }
+    progress = *std::move(rebuilt);
+    update([&](v1::Chain& c) {
+      c.clear_done();
+      for (const auto& d : progress.done) *c.add_done() = d;
+      c.set_state(v1::CHAIN_STATE_RUNNING);
+      c.set_message(absl::StrCat("resumed at repetition ", progress.next_repetition));
+    });
+    spdlog::info("chain on session {}: resumed at repetition {} ({} of its behaviours observed)",
+                 spec.session(), progress.next_repetition, progress.observed.size());
+  }
+  auto& plans = progress.plans;
+  for (int r = progress.next_repetition; r <= spec.repetitions(); ++r) {
     if (run.stop) return finish(v1::CHAIN_STATE_STOPPED, absl::StrCat("stopped at repetition ", r));
     const std::string& teacher = spec.robots((r - 1) % n);
     const std::string& student = spec.robots(r % n);
@@ -280,8 +413,9 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session) {
       spdlog::info("chain on session {}: robot {} lost {} at repetition {}", spec.session(),
                    d.robot_id(), d.joint(), r);
     }
-    Deviation deviation;
+    Deviation deviation = r == progress.next_repetition ? progress.deviation : Deviation();
     for (const std::string& name : spec.behaviors()) {
+      if (r == progress.next_repetition && progress.observed.count(name)) continue;  // resumed
       update([&](v1::Chain& c) {
         c.set_repetition(r);
         c.set_behavior(name);

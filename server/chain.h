@@ -16,6 +16,14 @@
 // back the command is sent again.  Progress goes to the session's events (WatchEvents) and to
 // Get.
 //
+// Durable: the chain's record (spec, first iteration, state) is stored when it starts and when
+// it ends (done, failed, or stopped by StopChain).  A server that stops (SIGTERM) or dies
+// (kill -9) while a chain runs resumes it when it starts again (ResumeAll): its progress is
+// rebuilt from the session's log — repetitions whose iteration ended are done (their summaries
+// recomputed from their observations), each robot's plans are its latest observations, and in
+// the repetition under way the behaviours whose observation is stored are not asked again.  The
+// robots reconnect by themselves and re-send what was not acknowledged (stored once, by id).
+//
 // Thread safety: all methods may be called from any thread.
 #pragma once
 
@@ -48,17 +56,27 @@ class Chains {
   // session never had a chain.
   absl::StatusOr<v1::Chain> Stop(const std::string& session);
   absl::StatusOr<v1::Chain> Get(const std::string& session) const;
+  // StopAll stops every chain after its command in flight, for a server that stops: their
+  // records stay as they are, so the next start resumes them.
   void StopAll();
+  // ResumeAll resumes the chains the store records as running or paused; returns how many.
+  int ResumeAll();
 
  private:
   struct Run;
-  void Execute(Run& run, const std::shared_ptr<Session>& session);
+  struct Progress;
+  // Launch starts `run` on its thread (caller holds mu_).
+  void Launch(const std::shared_ptr<Run>& run, const std::shared_ptr<Session>& session,
+              bool resume);
+  absl::StatusOr<Progress> Rebuild(const Session& session, const v1::Chain& chain);
+  void Execute(Run& run, const std::shared_ptr<Session>& session, bool resume);
 
   Sessions& sessions_;
   Store& store_;
   RobotRegistry& robots_;
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<Run>> runs_;
+  std::atomic<bool> shutting_down_{false};
 };
 
 }  // namespace oldex::server

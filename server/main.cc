@@ -280,6 +280,9 @@ int Serve(const Flags& f) {
                    .count());
   std::printf("listening on %s:%d\n", host.c_str(), port);
   std::fflush(stdout);
+  if (const int resumed = chains.ResumeAll(); resumed > 0) {
+    spdlog::info("{} chains resumed (their robots reconnect by themselves)", resumed);
+  }
 
   // SIGTERM / SIGINT: stop accepting, finish in-flight calls, flush, exit 0.
   sigset_t signals;

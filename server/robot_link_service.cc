@@ -67,6 +67,7 @@ grpc::Status RobotLinkService::Connect(grpc::ServerContext* context, RobotStream
       case v1::RobotMessage::kObservation:
         sessions_.rates().Pace(context->peer(), first.hello().session(), 1);
         end = Observe(**session, *robot, std::move(*m.mutable_observation()));
+        robot->Answered();
         break;
       case v1::RobotMessage::kDone:
         robot->Done(m.done());

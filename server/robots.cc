@@ -81,6 +81,19 @@ void RobotConnection::Observed(const v1::JointSequence& sequence) {
   while (observations_.size() > kKeptObservations) observations_.erase(observations_.begin());
 }
 
+void RobotConnection::Answered() {
+  std::lock_guard lock(mu_);
+  ++answered_;
+  cv_.notify_all();
+}
+
+bool RobotConnection::WaitResent(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mu_);
+  return cv_.wait_for(lock, timeout, [&] {
+    return closed_ || answered_ >= hello_.unacknowledged();
+  }) && !closed_;
+}
+
 void RobotConnection::SetStatus(const v1::RobotStatus& status) {
   std::lock_guard lock(mu_);
   status_ = status;

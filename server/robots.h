@@ -49,6 +49,10 @@ class RobotConnection {
   // The link's reader hands over what the robot sent.
   void Done(const v1::CommandDone& done);
   void Observed(const v1::JointSequence& sequence);  // trained and acknowledged
+  void Answered();  // an observation was answered (acknowledged or refused)
+  // WaitResent: true once as many observations were answered as the hello said the robot
+  // held unacknowledged (its re-sends are in), false after `timeout` or when closed.
+  bool WaitResent(std::chrono::milliseconds timeout);
   void SetStatus(const v1::RobotStatus& status);
 
   // The observation acknowledged under `sequence_id` on this connection, if still held (the
@@ -76,7 +80,7 @@ class RobotConnection {
   std::uint64_t next_command_ = 1;
   std::map<std::uint64_t, std::optional<v1::CommandDone>> waiting_;
   std::map<std::uint64_t, v1::JointSequence> observations_;
-  std::uint64_t observed_ = 0;
+  std::uint64_t observed_ = 0, answered_ = 0;
   v1::RobotStatus status_;
 };
 

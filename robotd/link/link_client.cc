@@ -129,6 +129,10 @@ bool LinkClient::Connection(grpc::ClientContext& context) {
   auto stream = stub_->Connect(&context);
   v1::RobotMessage hello;
   *hello.mutable_hello() = options_.hello;
+  {
+    std::lock_guard lock(mu_);
+    hello.mutable_hello()->set_unacknowledged(static_cast<std::uint32_t>(buffer_.size()));
+  }
   v1::ServerCommand first;
   const bool answered = stream->Write(hello) && stream->Read(&first);
   if (!answered || !first.has_welcome()) {

@@ -45,7 +45,10 @@ const char* const kMigrations[] = {
     "  owner text NOT NULL,"
     "  address text NOT NULL,"
     "  expires_at timestamptz NOT NULL);",
-    // 2 -> 3: access tokens (server/auth.h).
+    // 2 -> 3: access tokens (server/auth.h), and chain records (server/chain.h).
+    "CREATE TABLE chains ("
+    "  session_id bigint PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,"
+    "  record bytea NOT NULL);"
     "CREATE TABLE tokens ("
     "  id text PRIMARY KEY,"
     "  hash text NOT NULL,"
@@ -550,6 +553,29 @@ absl::Status PostgresStore::ReleaseLease(std::int64_t session, const std::string
   return Exec(conn_, where_, "DELETE FROM leases WHERE session_id = $1 AND owner = $2",
               {Param::Int(session), Param::Text(owner)})
       .status();
+}
+
+absl::Status PostgresStore::SaveChain(std::int64_t session, const std::string& record) {
+  std::lock_guard lock(mu_);
+  OLDEX_RETURN_IF_ERROR(Connected());
+  auto r = Exec(conn_, where_,
+                "INSERT INTO chains (session_id, record) VALUES ($1, $2) "
+                "ON CONFLICT (session_id) DO UPDATE SET record = EXCLUDED.record",
+                {Param::Int(session), Param::Bytes(record)});
+  if (absl::IsNotFound(r.status())) {
+    return absl::NotFoundError(absl::StrCat("no session with id ", session));
+  }
+  return r.status();
+}
+
+absl::StatusOr<std::optional<std::string>> PostgresStore::LoadChain(std::int64_t session) {
+  std::lock_guard lock(mu_);
+  OLDEX_RETURN_IF_ERROR(Connected());
+  OLDEX_ASSIGN_OR_RETURN(Result r,
+                         Exec(conn_, where_, "SELECT record FROM chains WHERE session_id = $1",
+                              {Param::Int(session)}, PGRES_TUPLES_OK));
+  if (r.rows() == 0) return std::optional<std::string>();
+  return std::optional<std::string>(r.Bytes(0, 0));
 }
 
 absl::Status PostgresStore::SaveToken(const StoredToken& t) {

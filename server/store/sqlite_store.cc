@@ -37,7 +37,11 @@ const char* const kMigrations[] = {
     "  session_id INTEGER PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,"
     "  position INTEGER NOT NULL,"
     "  payload BLOB NOT NULL);",
-    // 2 -> 3: access tokens (server/auth.h); sessions joined by ','.
+    // 2 -> 3: access tokens (server/auth.h; sessions joined by ','), and chain records
+    // (server/chain.h).
+    "CREATE TABLE chains ("
+    "  session_id INTEGER PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,"
+    "  record BLOB NOT NULL);"
     "CREATE TABLE tokens ("
     "  id TEXT PRIMARY KEY,"
     "  hash TEXT NOT NULL,"
@@ -391,6 +395,34 @@ absl::StatusOr<std::optional<Checkpoint>> SqliteStore::LoadCheckpoint(std::int64
   if (rc == SQLITE_DONE) return std::optional<Checkpoint>();
   if (rc != SQLITE_ROW) return Error("cannot read a checkpoint");
   return std::optional<Checkpoint>(Checkpoint{st.Int(0), st.Text(1)});
+}
+
+absl::Status SqliteStore::SaveChain(std::int64_t session, const std::string& record) {
+  std::lock_guard lock(mu_);
+  Statement st(db_,
+               "INSERT INTO chains (session_id, record) VALUES (?, ?) "
+               "ON CONFLICT (session_id) DO UPDATE SET record = excluded.record");
+  if (!st.ok()) return Error("cannot prepare");
+  st.BindInt(1, session);
+  st.BindBlob(2, record);
+  if (st.Step() != SQLITE_DONE) {
+    if (sqlite3_extended_errcode(db_) == SQLITE_CONSTRAINT_FOREIGNKEY) {
+      return absl::NotFoundError(absl::StrCat("no session with id ", session));
+    }
+    return Error("cannot store a chain");
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::optional<std::string>> SqliteStore::LoadChain(std::int64_t session) {
+  std::lock_guard lock(mu_);
+  Statement st(db_, "SELECT record FROM chains WHERE session_id = ?");
+  if (!st.ok()) return Error("cannot prepare");
+  st.BindInt(1, session);
+  const int rc = st.Step();
+  if (rc == SQLITE_DONE) return std::optional<std::string>();
+  if (rc != SQLITE_ROW) return Error("cannot read a chain");
+  return std::optional<std::string>(st.Text(0));
 }
 
 absl::Status SqliteStore::SaveToken(const StoredToken& t) {

@@ -41,6 +41,8 @@ class SqliteStore final : public Store {
                        const std::function<absl::Status(const LogRecord&)>& visit) override;
   absl::Status SaveCheckpoint(std::int64_t session, const Checkpoint& checkpoint) override;
   absl::StatusOr<std::optional<Checkpoint>> LoadCheckpoint(std::int64_t session) override;
+  absl::Status SaveChain(std::int64_t session, const std::string& record) override;
+  absl::StatusOr<std::optional<std::string>> LoadChain(std::int64_t session) override;
   absl::Status SaveToken(const StoredToken& token) override;
   absl::StatusOr<std::vector<StoredToken>> ListTokens() override;
   absl::Status RevokeToken(const std::string& id, std::int64_t when) override;

@@ -137,6 +137,12 @@ class Store {
   // LoadCheckpoint returns the session's checkpoint, if it has one.
   virtual absl::StatusOr<std::optional<Checkpoint>> LoadCheckpoint(std::int64_t session) = 0;
 
+  // SaveChain replaces the session's chain record (a serialised oldex.v1.Chain: what a restarted
+  // server needs to resume it); NOT_FOUND for an unknown session.  LoadChain returns it, if any.
+  // Deleted with the session.
+  virtual absl::Status SaveChain(std::int64_t session, const std::string& record) = 0;
+  virtual absl::StatusOr<std::optional<std::string>> LoadChain(std::int64_t session) = 0;
+
   // SaveToken stores a new token; ALREADY_EXISTS for an id in use.
   virtual absl::Status SaveToken(const StoredToken& token) = 0;
   // ListTokens: every token, revoked ones too, by creation.

@@ -237,5 +237,34 @@ TEST_F(Chain, ARobotWhoseCameraGivesNoFramesSaysSoAndStaysUp) {
   WaitRobots(3);  // still connected
 }
 
+// The server killed -9 in the middle of a chain: started again at the same address, it resumes
+// the chain where the log says it was; the robots reconnect and re-send what was not
+// acknowledged; every behaviour of every repetition is observed and trained exactly once.
+TEST_F(Chain, ResumesAfterTheServerIsKilledMidChainWithNothingLostOrTrainedTwice) {
+  WaitRobots(2);
+  ASSERT_EQ(Ctl("chain start game --robots r1,r2 --repetitions 6 --behaviors waving,cheer,exercise")
+                .exit_code,
+            0);
+  WaitChain([](const json& c) {
+    return c.value("done", json::array()).size() >= 2 && c.value("behavior", "") == "cheer";
+  });
+  const std::string address = server_->address();
+  server_->Kill(SIGKILL);
+  server_ = std::make_unique<testing::ServerProcess>(
+      OLDEX_SERVER, std::vector<std::string>{"--data-dir", (dir_ / "var").string()},
+      std::chrono::seconds(30), address);
+  ASSERT_TRUE(server_->started()) << server_->log();
+  json done = WaitChain([](const json& c) {
+    return c["state"] != "CHAIN_STATE_RUNNING" && c["state"] != "CHAIN_STATE_PAUSED";
+  });
+  ASSERT_EQ(done["state"], "CHAIN_STATE_DONE") << done.dump();
+  ASSERT_EQ(done["done"].size(), 6u) << done.dump();
+  for (int r = 0; r < 6; ++r) EXPECT_EQ(done["done"][r]["repetition"], r + 1);
+  EXPECT_NE(server_->log().find("resumed at repetition"), std::string::npos) << server_->log();
+  const json session = CtlJson("session game");
+  EXPECT_EQ(session["iterations_ended"], 6) << session.dump();
+  EXPECT_EQ(session["sequences"], "18") << session.dump();  // 6 repetitions x 3 behaviours
+}
+
 }  // namespace
 }  // namespace oldex

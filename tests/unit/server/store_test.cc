@@ -200,7 +200,9 @@ TEST_F(SqliteFile, ADamagedStoreIsRefusedByNameAndLeftAsItWas) {
     std::string says;
   };
   std::string middle = good;
-  for (std::size_t i = 0; i < 3000; ++i) middle[10 * 4096 + 100 + i] = '\xff';
+  // Eight whole pages in the middle: whatever b-tree pages they are, they no longer parse.
+  const std::size_t page = 4096, from = good.size() / page / 2 * page;
+  for (std::size_t i = 0; i < 8 * page; ++i) middle[from + i] = '\xff';
   std::string header = good;
   header.replace(0, 16, "not sqlite at all");
   const Damage cases[] = {
