@@ -55,6 +55,7 @@ struct Flags {
   oldex::server::ServerTls tls;
   bool auth = false;
   std::string admin_token_file;  // empty: DATA_DIR/admin.token
+  bool skip_store_check = false;
 };
 
 // LineErrors collects text-format parse errors as "FILE:LINE:COLUMN: message".
@@ -102,6 +103,9 @@ std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags&
   if (c.has_allow_insecure() && !given("--allow-insecure"))
     f.tls.allow_insecure = c.allow_insecure();
   if (c.has_auth() && !given("--auth")) f.auth = c.auth();
+  if (c.has_skip_store_check() && !given("--skip-store-check")) {
+    f.skip_store_check = c.skip_store_check();
+  }
   if (c.has_admin_token_file() && !given("--admin-token-file")) {
     f.admin_token_file = c.admin_token_file();
   }
@@ -154,7 +158,7 @@ absl::StatusOr<std::unique_ptr<oldex::server::Store>> OpenStore(const Flags& f,
     return absl::UnavailableError("cannot create data dir " + f.data_dir + ": " + ec.message());
   }
   db = (fs::path(f.data_dir) / "oldex.db").string();
-  auto sqlite = oldex::server::SqliteStore::Open(db);
+  auto sqlite = oldex::server::SqliteStore::Open(db, !f.skip_store_check);
   if (!sqlite.ok()) return sqlite.status();
   return std::unique_ptr<oldex::server::Store>(*std::move(sqlite));
 }
@@ -336,6 +340,9 @@ int main(int argc, char** argv) {
                  "postgres://USER@HOST:PORT/DB (any libpq URI; a password is better kept in "
                  "~/.pgpass or PGPASSWORD) to keep everything in PostgreSQL, shared by several "
                  "servers; default: SQLite in --data-dir");
+  app.add_flag("--skip-store-check", f.skip_store_check,
+               "SQLite: do not read every page of the store at start (about 2 s per GB) to "
+               "refuse a damaged file; for a very large store on storage trusted otherwise");
   app.add_option("--advertise", f.advertise,
                  "HOST:PORT clients should use to reach this server, sent to them when another "
                  "server on the same --store gets a call for one of this server's sessions; "

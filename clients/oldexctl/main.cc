@@ -1,5 +1,8 @@
 // oldexctl — the oldex admin CLI and offline tools.  `oldexctl --help` lists the commands.
+#include <grpc/support/log.h>
+
 #include <cstdio>
+#include <cstdlib>
 
 #include "CLI/CLI.hpp"
 #include "clients/oldexctl/experiment_command.h"
@@ -9,7 +12,16 @@
 #include "clients/oldexctl/simulate_command.h"
 #include "clients/oldexctl/stream_command.h"
 
+namespace {
+
+// gRPC's own log lines (a failed TLS handshake, a refused connection) would repeat, less
+// clearly, what the commands report; GRPC_VERBOSITY=debug (or info, error) brings them back.
+void QuietGrpcLog(gpr_log_func_args*) {}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  if (!std::getenv("GRPC_VERBOSITY")) gpr_set_log_function(QuietGrpcLog);
   CLI::App app{
       "oldexctl: offline tools and administration for oldex (ITI decision trees and OLDEX "
       "context delimiting)."};

@@ -74,11 +74,15 @@ std::shared_ptr<grpc::Channel> Channel(const Connection& c, const std::string& t
 // Unreachable: the CommandError for a call that failed with UNAVAILABLE, saying why when it
 // is TLS.
 CommandError Unreachable(const Connection& c, const grpc::Status& st) {
-  return CommandError{
-      absl::StrFormat("cannot reach oldex-server at %s (%s); is it running? Set --server or "
-                      "OLDEX_SERVER",
-                      ServerAddress(c), net::ExplainFailure(ServerAddress(c), Security(c), st)),
-      3};
+  const std::string why = net::ExplainFailure(ServerAddress(c), Security(c), st);
+  if (why != st.error_message()) {  // a TLS problem, named
+    return CommandError{
+        absl::StrFormat("cannot reach oldex-server at %s: %s", ServerAddress(c), why), 3};
+  }
+  return CommandError{absl::StrFormat("cannot reach oldex-server at %s (%s); is it running? Set "
+                                      "--server or OLDEX_SERVER",
+                                      ServerAddress(c), why),
+                      3};
 }
 
 // OwnerIn: the address a server names in trailing metadata `oldex-owner` when the session is

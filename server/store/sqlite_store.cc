@@ -93,7 +93,8 @@ class Statement {
 
 }  // namespace
 
-absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path) {
+absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
+                                                               bool check) {
   // The store writes beside the file (its WAL), so a read-only file system is refused first,
   // saying so, rather than by whatever SQLite fails at.
   const std::string dir = std::filesystem::path(path).parent_path().string();
@@ -129,7 +130,9 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
             absl::StrCat("cannot read store ", path, ": ", sqlite3_errmsg(db)));
     }
   }
-  if (auto s = store->QuickCheck(); !s.ok()) return s;
+  if (check) {
+    if (auto s = store->QuickCheck(); !s.ok()) return s;
+  }
   for (const char* pragma :
        {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=FULL", "PRAGMA foreign_keys=ON"}) {
     if (auto s = store->Exec(pragma); !s.ok()) return s;

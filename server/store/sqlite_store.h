@@ -10,7 +10,9 @@
 //
 // Open creates the file if it is absent and migrates an older schema.  A file that is not an
 // oldex store (or not a database) is FAILED_PRECONDITION and is left untouched; a file written
-// by a newer oldex (higher schema version) is FAILED_PRECONDITION too.
+// by a newer oldex (higher schema version) is FAILED_PRECONDITION too.  With `check`, every page
+// is read first (SQLite's quick_check, about 2 s per GB): a damaged file (truncated, pages
+// overwritten) is DATA_LOSS naming what is wrong, and is neither changed nor repaired.
 #pragma once
 
 #include <memory>
@@ -28,7 +30,8 @@ class SqliteStore final : public Store {
  public:
   static constexpr int kSchemaVersion = 3;
 
-  static absl::StatusOr<std::unique_ptr<SqliteStore>> Open(const std::string& path);
+  static absl::StatusOr<std::unique_ptr<SqliteStore>> Open(const std::string& path,
+                                                           bool check = true);
   ~SqliteStore() override;
 
   absl::StatusOr<StoredSession> CreateSession(const std::string& name, const std::string& config,
