@@ -41,6 +41,13 @@ class Faults : public testing::ScratchDir {
     ASSERT_TRUE(server_->started()) << server_->log();
     channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
   }
+  void CreateSession() {
+    grpc::ClientContext ctx;
+    v1::CreateSessionRequest req;
+    req.set_name("s");
+    v1::Session s;
+    ASSERT_TRUE(v1::Learner::NewStub(channel_)->CreateSession(&ctx, req, &s).ok());
+  }
   grpc::Status Train(std::uint64_t first, int n, v1::TrainResponse* r) {
     static const auto data = behavior::Simulate({.seed = 1});
     grpc::ClientContext ctx;
@@ -72,13 +79,7 @@ class Faults : public testing::ScratchDir {
 TEST_F(Faults, AFullOrReadOnlyDataDirRefusesWritesLosesNothingAndRecovers) {
   if (!MountTmpfs("size=1m")) GTEST_SKIP() << "cannot mount a tmpfs here (needs CAP_SYS_ADMIN)";
   Start();
-  {
-    grpc::ClientContext ctx;
-    v1::CreateSessionRequest req;
-    req.set_name("s");
-    v1::Session s;
-    ASSERT_TRUE(v1::Learner::NewStub(channel_)->CreateSession(&ctx, req, &s).ok());
-  }
+  ASSERT_NO_FATAL_FAILURE(CreateSession());
   // Fill the file system: acknowledged requests until the store refuses one.
   std::uint64_t acked = 0, next = 1;
   grpc::Status full;
@@ -124,13 +125,7 @@ TEST_F(Faults, AFullOrReadOnlyDataDirRefusesWritesLosesNothingAndRecovers) {
 TEST_F(Faults, ADamagedStoreStopsTheServerAtStartNamingTheFile) {
   data_ = dir_ / "var";
   Start();
-  {
-    grpc::ClientContext ctx;
-    v1::CreateSessionRequest req;
-    req.set_name("s");
-    v1::Session s;
-    ASSERT_TRUE(v1::Learner::NewStub(channel_)->CreateSession(&ctx, req, &s).ok());
-  }
+  ASSERT_NO_FATAL_FAILURE(CreateSession());
   for (std::uint64_t k = 1; k < 2000; k += 100) {
     v1::TrainResponse r;
     ASSERT_TRUE(Train(k, 100, &r).ok());
