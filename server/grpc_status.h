@@ -21,8 +21,9 @@ inline grpc::Status ToGrpc(const absl::Status& s) {
 }
 
 // NotReady answers calls that arrive while the server is still loading its sessions.
-inline grpc::Status NotReady() {
-  return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is starting; retry shortly");
+inline absl::Status NotReadyStatus() {
+  return absl::UnavailableError("the server is starting; retry shortly");
 }
+inline grpc::Status NotReady() { return ToGrpc(NotReadyStatus()); }
 
 }  // namespace oldex::server

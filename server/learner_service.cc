@@ -1,29 +1,12 @@
 #include "server/learner_service.h"
 
 #include <chrono>
-#include <condition_variable>
-#include <deque>
-#include <mutex>
-#include <thread>
 
 #include "server/grpc_status.h"
 #include "server/thread_priority.h"
 #include "spdlog/spdlog.h"
 
 namespace oldex::server {
-namespace {
-
-// MayTrain: `p` may train `r`: write to its session and, with a robot token, only sequences of
-// its own robot.
-absl::Status MayTrain(const Principal& p, const v1::TrainRequest& r, const char* method) {
-  if (auto a = Auth::Authorize(p, Access::kWrite, r.session(), method); !a.ok()) return a;
-  for (const auto& seq : r.sequences()) {
-    if (auto a = Auth::AuthorizeRobot(p, seq.robot_id(), method); !a.ok()) return a;
-  }
-  return absl::OkStatus();
-}
-
-}  // namespace
 
 v1::Session SessionMessage(const Session& s) {
   const auto snap = s.snapshot();
@@ -76,124 +59,10 @@ grpc::Status LearnerService::Train(grpc::ServerContext* context, const v1::Train
   return grpc::Status::OK;
 }
 
-grpc::Status LearnerService::StreamTrain(
-    grpc::ServerContext* context,
-    grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) {
-  if (!state_.ready) return NotReady();
-  auto caller = auth_.Identify(*context);
-  if (!caller.ok()) return ToGrpc(caller.status());
-  LowerForIngest();
-  return StreamTrainImpl(*caller, context, stream);
-}
-
-grpc::Status LearnerService::StreamTrainImpl(
-    const Principal& caller, grpc::ServerContext* context,
-    grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) {
-  // A reader thread keeps taking requests while earlier ones commit, so a client that
-  // pipelines gets many requests into one transaction (and one sync).
-  std::mutex mu;
-  std::condition_variable cv;
-  std::deque<v1::TrainRequest> queue;
-  bool reading = true, accepting = true;  // the reader / the trainer is still at it
-  std::thread reader([&] {
-    LowerForIngest();
-    v1::TrainRequest r;
-    const std::string peer = context->peer();
-    while (stream->Read(&r)) {
-      // Back-pressure, not refusal: over its rates, or with kMaxQueued requests not yet trained,
-      // the stream is not read, and flow control slows the client down.
-      sessions_.rates().Pace(peer, r.session(), static_cast<std::size_t>(r.sequences_size()));
-      std::unique_lock lock(mu);
-      cv.wait(lock, [&] { return queue.size() < kMaxQueued || !accepting; });
-      queue.push_back(std::move(r));
-      r.Clear();
-      cv.notify_all();
-    }
-    std::lock_guard lock(mu);
-    reading = false;
-    cv.notify_all();
-  });
-  grpc::Status result = grpc::Status::OK;
-  bool open = true;
-  while (open) {
-    std::vector<v1::TrainRequest> batch;
-    {
-      std::unique_lock lock(mu);
-      while (!cv.wait_for(lock, std::chrono::milliseconds(100),
-                          [&] { return !queue.empty() || !reading || state_.stopping; })) {
-      }
-      if (state_.stopping) {
-        // A long-lived stream would hold the drain until its deadline: end it now; the client
-        // reconnects (to this server's successor) and re-sends what was not acknowledged.
-        result = grpc::Status(grpc::StatusCode::UNAVAILABLE,
-                              "the server is stopping: reconnect and send again what was not "
-                              "acknowledged (what was is stored)");
-        break;
-      }
-      if (queue.empty()) break;
-      while (!queue.empty() && batch.size() < kMaxPipelined) {
-        batch.push_back(std::move(queue.front()));
-        queue.pop_front();
-      }
-      cv.notify_all();  // room in the queue
-    }
-    // Consecutive requests for one session train together, in order.
-    for (std::size_t i = 0; i < batch.size() && open;) {
-      std::size_t j = i;
-      std::vector<const v1::TrainRequest*> group;
-      while (j < batch.size() && batch[j].session() == batch[i].session())
-        group.push_back(&batch[j++]);
-      for (const v1::TrainRequest* r : group) {
-        if (auto a = MayTrain(caller, *r, "StreamTrain"); !a.ok()) {
-          spdlog::warn("StreamTrain from {} refused: {}", context->peer(),
-                       std::string(a.message()));
-          result = ToGrpc(a);
-          break;
-        }
-      }
-      if (!result.ok()) break;
-      auto session = sessions_.Get(batch[i].session());
-      if (!session.ok()) {
-        result = ToGrpc(session.status());
-        break;
-      }
-      for (auto& r : (*session)->TrainMany(group, store_)) {
-        if (!r.ok()) {
-          spdlog::warn("StreamTrain from {}: request rejected: {}", context->peer(),
-                       r.status().ToString());
-          result = ToGrpc(r.status());
-          open = false;
-          break;
-        }
-        metrics_.AddSequences(r->accepted(), r->duplicates());
-        if (!stream->Write(*r)) {  // the client went away; what was acknowledged stays
-          open = false;
-          break;
-        }
-      }
-      i = j;
-    }
-    if (!result.ok()) break;
-  }
-  bool still_reading;
-  {
-    // A refusal should reach the client as its own status, which a cancel would replace with
-    // CANCELLED: give a client that has sent everything time to half-close (what it sends
-    // meanwhile is discarded, unacknowledged); one that keeps streaming is cancelled after it.
-    std::unique_lock lock(mu);
-    accepting = false;
-    cv.notify_all();
-    if (!result.ok() && !state_.stopping) {
-      cv.wait_for(lock, kRefusalGrace, [&] {
-        queue.clear();
-        return !reading;
-      });
-    }
-    still_reading = reading;
-  }
-  if (still_reading) context->TryCancel();  // we stopped first: unblock the reader
-  reader.join();
-  return result;
+grpc::ServerBidiReactor<v1::TrainRequest, v1::TrainResponse>* LearnerService::StreamTrain(
+    grpc::CallbackServerContext* context) {
+  if (!state_.ready) return streams_.Open(context, NotReadyStatus());
+  return streams_.Open(context, auth_.Identify(*context));
 }
 
 grpc::ServerUnaryReactor* LearnerService::Classify(grpc::CallbackServerContext* context,

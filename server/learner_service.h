@@ -2,12 +2,13 @@
 #pragma once
 
 #include <atomic>
-#include <chrono>
+#include <cstddef>
 
 #include "oldex/v1/learner.grpc.pb.h"
 #include "server/auth.h"
 #include "server/metrics.h"
 #include "server/sessions.h"
+#include "server/train_stream.h"
 
 namespace oldex::server {
 
@@ -17,40 +18,45 @@ struct ServingState {
   std::atomic<bool> stopping{false};
 };
 
-// Classify is a callback method (it runs on gRPC's callback threads, never on a thread that
-// trains: thread_priority.h); the other methods are synchronous.  Every call is authorised
-// (auth.h): CreateSession needs an admin token, training write access to the session (a robot
-// token trains only its own robot's sequences), Classify read access.
-class LearnerService final : public v1::Learner::WithCallbackMethod_Classify<v1::Learner::Service> {
+// Classify and StreamTrain are callback methods (Classify runs on gRPC's callback threads,
+// never on a thread that trains: thread_priority.h; StreamTrain's reactions only move messages
+// and train on a TrainingPool: train_stream.h); the other methods are synchronous.  Every call is
+// authorised (auth.h): CreateSession needs an admin token, training write access to the session (a
+// robot token trains only its own robot's sequences), Classify read access.
+class LearnerService final : public v1::Learner::WithCallbackMethod_StreamTrain<
+                                 v1::Learner::WithCallbackMethod_Classify<v1::Learner::Service>> {
  public:
+  // `training_threads`: the TrainingPool's threads (REQUIRES: >= 1).
   LearnerService(Sessions& sessions, Store& store, Auth& auth, const ServingState& state,
-                 Metrics& metrics)
-      : sessions_(sessions), store_(store), auth_(auth), state_(state), metrics_(metrics) {}
+                 Metrics& metrics, std::size_t training_threads)
+      : sessions_(sessions),
+        store_(store),
+        auth_(auth),
+        state_(state),
+        metrics_(metrics),
+        streams_(sessions, store, metrics, training_threads) {}
+
+  // StopStreams ends every training stream with UNAVAILABLE (the server is stopping).
+  void StopStreams() { streams_.StopAll(); }
 
   grpc::Status CreateSession(grpc::ServerContext*, const v1::CreateSessionRequest* request,
                              v1::Session* response) override;
   grpc::Status Train(grpc::ServerContext*, const v1::TrainRequest* request,
                      v1::TrainResponse* response) override;
-  grpc::Status StreamTrain(
-      grpc::ServerContext* context,
-      grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream) override;
+  grpc::ServerBidiReactor<v1::TrainRequest, v1::TrainResponse>* StreamTrain(
+      grpc::CallbackServerContext* context) override;
   grpc::ServerUnaryReactor* Classify(grpc::CallbackServerContext* context,
                                      const v1::ClassifyRequest* request,
                                      v1::ClassifyResponse* response) override;
 
  private:
-  static constexpr std::size_t kMaxPipelined = 256;        // requests taken from a stream at once
-  static constexpr std::size_t kMaxQueued = 1024;          // read from a stream, not yet trained
-  static constexpr std::chrono::seconds kRefusalGrace{2};  // StreamTrainImpl
   grpc::Status ClassifyImpl(const v1::ClassifyRequest& request, v1::ClassifyResponse* response);
-  grpc::Status StreamTrainImpl(
-      const Principal& caller, grpc::ServerContext* context,
-      grpc::ServerReaderWriter<v1::TrainResponse, v1::TrainRequest>* stream);
   Sessions& sessions_;
   Store& store_;
   Auth& auth_;
   const ServingState& state_;
   Metrics& metrics_;
+  TrainStreams streams_;
 };
 
 // SessionMessage describes a session for the API.

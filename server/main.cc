@@ -50,6 +50,7 @@ struct Flags {
   double drain_seconds = 10;
   std::uint64_t checkpoint_every = 5000;
   int ingest_nice = 10;
+  int training_threads = 8;
   std::string advertise;  // empty: the listen address with its port
   double lease_seconds = 10;
   oldex::server::ServerTls tls;
@@ -95,6 +96,9 @@ std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags&
   if (c.has_log_level() && !given("--log-level")) f.log_level = c.log_level();
   if (c.has_drain_seconds() && !given("--drain-seconds")) f.drain_seconds = c.drain_seconds();
   if (c.has_ingest_nice() && !given("--ingest-nice")) f.ingest_nice = c.ingest_nice();
+  if (c.has_training_threads() && !given("--training-threads")) {
+    f.training_threads = static_cast<int>(c.training_threads());
+  }
   if (c.tls().has_cert_file() && !given("--tls-cert")) f.tls.cert_file = c.tls().cert_file();
   if (c.tls().has_key_file() && !given("--tls-key")) f.tls.key_file = c.tls().key_file();
   if (c.tls().has_client_ca_file() && !given("--tls-client-ca")) {
@@ -234,7 +238,8 @@ int Serve(const Flags& f) {
           *first, file);
     }
   }
-  oldex::server::LearnerService learner(sessions, **store, auth, state, metrics);
+  oldex::server::LearnerService learner(sessions, **store, auth, state, metrics,
+                                        static_cast<std::size_t>(f.training_threads));
   oldex::server::RobotRegistry robots;
   oldex::server::Chains chains(sessions, **store, robots);
   oldex::server::AdminService admin(sessions, robots, chains, auth, state);
@@ -298,7 +303,8 @@ int Serve(const Flags& f) {
   spdlog::info("{}: draining", sig == SIGTERM ? "SIGTERM" : "SIGINT");
   SetServing(*server, false);
   state.stopping = true;
-  chains.StopAll();  // after the command in flight
+  learner.StopStreams();  // after the job in hand; the clients reconnect elsewhere
+  chains.StopAll();       // after the command in flight
   robots.CloseAll();
   sessions.CloseAll();
   server->Shutdown(std::chrono::system_clock::now() +
@@ -392,6 +398,11 @@ int main(int argc, char** argv) {
                  "so it answers quickly while training loads the cores); 0 = off")
       ->check(CLI::Range(0, 19))
       ->capture_default_str();
+  app.add_option("--training-threads", f.training_threads,
+                 "threads that train for streaming calls (each waits for its commit's sync, so "
+                 "more threads put more streams into one commit)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   app.add_option("--tls-cert", f.tls.cert_file, "PEM certificate (chain) to serve TLS with")
       ->check(CLI::ExistingFile);
   app.add_option("--tls-key", f.tls.key_file, "PEM private key of --tls-cert")
@@ -437,6 +448,11 @@ int main(int argc, char** argv) {
   }
   if (f.ingest_nice < 0 || f.ingest_nice > 19) {
     std::fprintf(stderr, "oldex-server: ingest_nice %d is not in 0..19\n", f.ingest_nice);
+    return 2;
+  }
+  if (f.training_threads < 1 || f.training_threads > 256) {
+    std::fprintf(stderr, "oldex-server: training_threads %d is not in 1..256\n",
+                 f.training_threads);
     return 2;
   }
   if (!f.store.empty() && !IsPostgres(f.store)) {

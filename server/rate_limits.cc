@@ -72,18 +72,23 @@ absl::Status RateLimits::Admit(const std::string& peer, const std::string& sessi
 }
 
 void RateLimits::Pace(const std::string& peer, const std::string& session, std::size_t sequences) {
-  if (connection_rps_ <= 0 && session_sps_ <= 0) return;
-  std::unique_lock lock(mu_);
   for (;;) {
-    const auto now = Clock::now();
-    Prune(now);
-    const auto wait = Wait(peer, session, now);
-    if (wait <= Clock::duration::zero()) break;
-    lock.unlock();
+    const auto wait = TryTake(peer, session, sequences);
+    if (wait <= Clock::duration::zero()) return;
     std::this_thread::sleep_for(wait);
-    lock.lock();
   }
+}
+
+RateLimits::Clock::duration RateLimits::TryTake(const std::string& peer, const std::string& session,
+                                                std::size_t sequences) {
+  if (connection_rps_ <= 0 && session_sps_ <= 0) return Clock::duration::zero();
+  std::lock_guard lock(mu_);
+  const auto now = Clock::now();
+  Prune(now);
+  const auto wait = Wait(peer, session, now);
+  if (wait > Clock::duration::zero()) return wait;
   Take(peer, session, sequences);
+  return Clock::duration::zero();
 }
 
 }  // namespace oldex::server

@@ -8,9 +8,10 @@
 //
 //  - Admit (unary calls): RESOURCE_EXHAUSTED, with the wait before a retry would be admitted,
 //    when either bucket is in debt; nothing is taken then.
-//  - Pace (streams, robot links): waits until both buckets are out of debt, then takes.  The
-//    stream's reader stops reading meanwhile, so HTTP/2 flow control slows the client down
-//    instead of failing its stream.
+//  - Pace (robot links): waits until both buckets are out of debt, then takes.  The link is
+//    not read meanwhile, so HTTP/2 flow control slows the client down instead of failing it.
+//  - TryTake (training streams, which must not block a reaction): takes when both buckets are
+//    out of debt, else says how long until they are; the stream reads nothing meanwhile.
 //
 // Buckets of connections idle for a minute are dropped.  Thread-safe.
 #pragma once
@@ -33,6 +34,9 @@ class RateLimits {
 
   absl::Status Admit(const std::string& peer, const std::string& session, std::size_t sequences);
   void Pace(const std::string& peer, const std::string& session, std::size_t sequences);
+  // TryTake: zero once taken; otherwise the wait before a retry can be admitted (nothing taken).
+  Clock::duration TryTake(const std::string& peer, const std::string& session,
+                          std::size_t sequences);
 
  private:
   struct Bucket {

@@ -13,8 +13,11 @@
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <fstream>
+#include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <random>
 #include <thread>
@@ -130,84 +133,201 @@ oldex::v1::TrainRequest Next(const Flags& f, int index,
   return req;
 }
 
-// RunOnce runs one StreamTrain call until `end` (then until every request is acknowledged, up
-// to `drain`); false if the call broke first.
-bool RunOnce(const Flags& f, int index, const std::vector<oldex::v1::JointSequence>& data,
-             oldex::v1::Learner::Stub& stub, Stream& st, Clock::time_point end,
-             Clock::time_point drain, Totals& totals, Latencies& ack) {
-  grpc::ClientContext ctx;
-  ctx.AddMetadata("oldex-session", st.session);
-  auto stream = stub.StreamTrain(&ctx);
-  std::mutex mu;
-  std::condition_variable cv;
-  bool reader_done = false;
-  std::thread reader([&] {
-    oldex::v1::TrainResponse r;
-    while (stream->Read(&r)) {
-      const auto now = Clock::now();
-      std::lock_guard lock(mu);
-      auto it = st.unacked.find(r.request_id());
-      if (it != st.unacked.end()) {  // the first acknowledgement of this request
-        ack.Add(std::chrono::duration<double, std::micro>(now - it->second.second).count());
-        const auto n = static_cast<std::uint64_t>(it->second.first.sequences_size());
-        st.acked_sequences += n;
-        totals.acked += n;
-        st.unacked.erase(it);
-      }
-      if (r.iterations_ended() > 0) totals.first_iteration_done = true;
-      cv.notify_one();
-    }
-    std::lock_guard lock(mu);
-    reader_done = true;  // the stream ended (or failed): stop writing
-    cv.notify_one();
-  });
-  // Everything unacknowledged goes first, in order.
-  std::vector<oldex::v1::TrainRequest> resend;
-  {
-    std::lock_guard lock(mu);
-    for (auto& [id, entry] : st.unacked) resend.push_back(entry.first);
-  }
-  bool ok = true;
-  for (const auto& r : resend) {
-    if (!stream->Write(r)) {
-      ok = false;
-      break;
-    }
-  }
-  const double per_stream = f.rate > 0 ? f.rate / f.streams : 0;
-  const auto start = Clock::now();
-  const std::uint64_t first = st.sequences;
-  while (ok && Clock::now() < end) {
-    oldex::v1::TrainRequest req;
+// Kicker runs functions at given times on one thread: the streams' pacing, their end and their
+// drain deadline (the streams themselves run on gRPC's callback threads).
+class Kicker {
+ public:
+  Kicker() : thread_([this] { Loop(); }) {}
+  ~Kicker() {
     {
-      std::unique_lock lock(mu);
-      cv.wait(lock, [&] {
-        return reader_done || st.unacked.size() < static_cast<std::size_t>(f.window);
-      });
-      if (reader_done) break;
-      req = Next(f, index, data, st);
-      st.unacked[req.request_id()] = {req, Clock::now()};
+      std::lock_guard lock(mu_);
+      stopping_ = true;
     }
-    if (!stream->Write(req)) break;
-    if (per_stream > 0) {  // pace: sequence k is due at k / rate
-      std::this_thread::sleep_until(
-          start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                      static_cast<double>(st.sequences - first) / per_stream)));
+    cv_.notify_all();
+    thread_.join();
+  }
+  void At(Clock::time_point when, std::function<void()> f) {
+    {
+      std::lock_guard lock(mu_);
+      due_.emplace(when, std::move(f));
+    }
+    cv_.notify_all();
+  }
+
+ private:
+  void Loop() {
+    std::unique_lock lock(mu_);
+    while (!stopping_) {
+      if (due_.empty()) {
+        cv_.wait(lock);
+        continue;
+      }
+      if (Clock::now() < due_.begin()->first) {
+        cv_.wait_until(lock, due_.begin()->first);
+        continue;
+      }
+      std::function<void()> f = std::move(due_.begin()->second);
+      due_.erase(due_.begin());
+      lock.unlock();
+      f();
+      f = nullptr;
+      lock.lock();
     }
   }
-  {
-    std::unique_lock lock(mu);
-    cv.wait_until(lock, drain, [&] { return reader_done || st.unacked.empty(); });
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::multimap<Clock::time_point, std::function<void()>> due_;
+  bool stopping_ = false;
+  std::thread thread_;  // last: starts once the rest is built
+};
+
+// TrainCall is one StreamTrain call as a callback reactor: one write and one read in flight,
+// the next request written as soon as the window has room (and, with --rate, when it is due).
+// It lives in a shared_ptr so that the Kicker's pending calls keep it alive.
+class TrainCall final
+    : public grpc::ClientBidiReactor<oldex::v1::TrainRequest, oldex::v1::TrainResponse>,
+      public std::enable_shared_from_this<TrainCall> {
+ public:
+  TrainCall(const Flags& f, int index, const std::vector<oldex::v1::JointSequence>& data,
+            Stream& st, Clock::time_point end, Clock::time_point drain, Totals& totals,
+            Latencies& ack, Kicker& kicker)
+      : f_(f),
+        index_(index),
+        data_(data),
+        st_(st),
+        end_(end),
+        drain_(drain),
+        totals_(totals),
+        ack_(ack),
+        kicker_(kicker) {}
+
+  // Run runs the call until `end` (then until every request is acknowledged, up to the drain
+  // deadline); false if the call broke first.
+  bool Run(oldex::v1::Learner::Stub& stub) {
+    ctx_.AddMetadata("oldex-session", st_.session);
+    // Everything unacknowledged goes first, in order.
+    for (auto& [id, entry] : st_.unacked) resend_.push_back(entry.first);
+    start_ = Clock::now();
+    first_ = st_.sequences;
+    stub.async()->StreamTrain(&ctx_, this);
+    AddHold();  // writes start outside reactions (the Kicker): released once writing is over
+    StartRead(&response_);
+    StartCall();
+    auto self = shared_from_this();
+    kicker_.At(end_, [self] { self->Kick(); });
+    kicker_.At(drain_, [self] { self->ctx_.TryCancel(); });  // a no-op once the call is over
+    Kick();
+    std::unique_lock lock(mu_);
+    done_cv_.wait(lock, [&] { return done_; });
+    if (!status_.ok() && status_.error_code() != grpc::StatusCode::CANCELLED) {
+      std::fprintf(stderr, "oldex-loadgen: stream %d: %s\n", index_,
+                   oldex::net::ExplainFailure(f_.server, f_.security, status_).c_str());
+    }
+    return status_.ok() && st_.unacked.empty();
   }
-  stream->WritesDone();
-  reader.join();
-  const grpc::Status status = stream->Finish();
-  if (!status.ok() && status.error_code() != grpc::StatusCode::CANCELLED) {
-    std::fprintf(stderr, "oldex-loadgen: stream %d: %s\n", index,
-                 oldex::net::ExplainFailure(f.server, f.security, status).c_str());
+
+  void OnReadDone(bool ok) override {
+    std::unique_lock lock(mu_);
+    if (!ok) {
+      reading_done_ = true;  // the stream ended (or failed): stop writing
+    } else {
+      const auto now = Clock::now();
+      auto it = st_.unacked.find(response_.request_id());
+      if (it != st_.unacked.end()) {  // the first acknowledgement of this request
+        ack_.Add(std::chrono::duration<double, std::micro>(now - it->second.second).count());
+        const auto n = static_cast<std::uint64_t>(it->second.first.sequences_size());
+        st_.acked_sequences += n;
+        totals_.acked += n;
+        st_.unacked.erase(it);
+      }
+      if (response_.iterations_ended() > 0) totals_.first_iteration_done = true;
+      StartRead(&response_);
+    }
+    PumpAndUnlock(lock);
   }
-  return status.ok() && st.unacked.empty();
-}
+  void OnWriteDone(bool ok) override {
+    std::unique_lock lock(mu_);
+    write_in_flight_ = false;
+    if (!ok) reading_done_ = true;  // the call is broken: its status says why
+    PumpAndUnlock(lock);
+  }
+  void OnDone(const grpc::Status& status) override {
+    std::lock_guard lock(mu_);
+    status_ = status;
+    done_ = true;
+    done_cv_.notify_all();
+  }
+
+ private:
+  void Kick() {
+    std::unique_lock lock(mu_);
+    kick_pending_ = false;
+    PumpAndUnlock(lock);
+  }
+
+  // PumpAndUnlock writes the next request if one may go, or closes the writing side once the
+  // stream is over; releases `lock` (and the hold, once writing is over).
+  void PumpAndUnlock(std::unique_lock<std::mutex>& lock) {
+    bool release = false;
+    if (!writes_closed_ && !write_in_flight_) {
+      const auto now = Clock::now();
+      if (!resend_.empty() && !reading_done_) {
+        out_ = std::move(resend_.front());
+        resend_.pop_front();
+        Write();
+      } else if (reading_done_ || now >= end_) {
+        if (reading_done_ || st_.unacked.empty() || now >= drain_) {
+          writes_closed_ = release = true;
+          if (!reading_done_) StartWritesDone();
+        }
+      } else if (st_.unacked.size() < static_cast<std::size_t>(f_.window)) {
+        const double per_stream = f_.rate > 0 ? f_.rate / f_.streams : 0;
+        const auto due =
+            per_stream > 0
+                ? start_ +
+                      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                          static_cast<double>(st_.sequences - first_) / per_stream))
+                : now;
+        if (due <= now) {
+          out_ = Next(f_, index_, data_, st_);
+          st_.unacked[out_.request_id()] = {out_, now};
+          Write();
+        } else if (!kick_pending_) {  // pace: sequence k is due at k / rate
+          kick_pending_ = true;
+          auto self = shared_from_this();
+          kicker_.At(due, [self] { self->Kick(); });
+        }
+      }
+    }
+    lock.unlock();
+    if (release) RemoveHold();
+  }
+  void Write() {
+    write_in_flight_ = true;
+    StartWrite(&out_);
+  }
+
+  const Flags& f_;
+  const int index_;
+  const std::vector<oldex::v1::JointSequence>& data_;
+  Stream& st_;  // guarded by mu_ while the call runs
+  const Clock::time_point end_, drain_;
+  Totals& totals_;
+  Latencies& ack_;
+  Kicker& kicker_;
+  grpc::ClientContext ctx_;
+
+  std::mutex mu_;
+  std::condition_variable done_cv_;
+  std::deque<oldex::v1::TrainRequest> resend_;
+  oldex::v1::TrainRequest out_;  // the write in flight
+  oldex::v1::TrainResponse response_;
+  Clock::time_point start_;
+  std::uint64_t first_ = 0;
+  bool write_in_flight_ = false, writes_closed_ = false, reading_done_ = false;
+  bool kick_pending_ = false, done_ = false;
+  grpc::Status status_;
+};
 
 // CreateSession creates the stream's session (one that exists is fine).
 bool CreateSession(oldex::v1::Learner::Stub& stub, const std::string& session) {
@@ -225,7 +345,7 @@ bool CreateSession(oldex::v1::Learner::Stub& stub, const std::string& session) {
 }
 
 void RunStream(const Flags& f, int index, const std::vector<oldex::v1::JointSequence>& data,
-               Clock::time_point end, Totals& totals, Latencies& ack, Stream& st) {
+               Clock::time_point end, Totals& totals, Latencies& ack, Kicker& kicker, Stream& st) {
   auto stub = oldex::v1::Learner::NewStub(Channel(f));
   st.session = f.prefix + "-" + std::to_string(index);
   // With --reconnect a broken call (a server restarting) is retried until the end, and then
@@ -235,7 +355,10 @@ void RunStream(const Flags& f, int index, const std::vector<oldex::v1::JointSequ
   bool created = false;
   for (;;) {
     created = created || CreateSession(*stub, st.session);
-    if (created && RunOnce(f, index, data, *stub, st, end, drain, totals, ack)) return;
+    if (created && std::make_shared<TrainCall>(f, index, data, st, end, drain, totals, ack, kicker)
+                       ->Run(*stub)) {
+      return;
+    }
     if (!f.reconnect || Clock::now() >= drain) break;
     ++totals.reconnects;
     std::this_thread::sleep_for(backoff);
@@ -371,11 +494,13 @@ int main(int argc, char** argv) {
   const auto start = Clock::now();
   const auto end = start + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(f.duration));
+  Kicker kicker;
   std::vector<std::thread> threads;
   std::vector<Stream> streams(static_cast<std::size_t>(f.streams));
   for (int i = 0; i < f.streams; ++i) {
-    threads.emplace_back(
-        [&, i] { RunStream(f, i, data, end, totals, ack, streams[static_cast<std::size_t>(i)]); });
+    threads.emplace_back([&, i] {
+      RunStream(f, i, data, end, totals, ack, kicker, streams[static_cast<std::size_t>(i)]);
+    });
   }
   if (f.classify_rate > 0) {
     for (int i = 0; i < f.classify_threads; ++i) {

@@ -1,7 +1,6 @@
 #include "common/behavior/joint_sequence.h"
 
 #include <cmath>
-#include <cstdio>
 #include <set>
 
 #include "absl/strings/str_cat.h"
@@ -9,9 +8,11 @@
 namespace oldex::behavior {
 
 std::string AttributeName(std::string_view joint, int frame) {
-  char num[16];
-  std::snprintf(num, sizeof num, "_%02d", frame);
-  return std::string(joint) + num;
+  // "_%02d" without printf: this runs 30 times per sequence trained.
+  std::string name(joint);
+  name += frame >= 0 && frame < 10 ? "_0" : "_";
+  name += std::to_string(frame);
+  return name;
 }
 
 absl::Status Validate(const JointSequence& s, int frames) {
@@ -51,7 +52,10 @@ context::Example ToExample(const JointSequence& s) {
   for (std::size_t j = 0; j < s.joints.size(); ++j) {
     for (std::size_t f = 0; f < s.angles[j].size(); ++f) {
       if (!std::isnan(s.angles[j][f])) {
-        e.values[AttributeName(s.joints[j], static_cast<int>(f) + 1)] = s.angles[j][f];
+        // A joint's frames come in name order: the hint makes each insertion O(1) then.
+        e.values.insert_or_assign(e.values.end(),
+                                  AttributeName(s.joints[j], static_cast<int>(f) + 1),
+                                  s.angles[j][f]);
       }
     }
   }

@@ -73,7 +73,8 @@ absl::Status Delimiter::Observe(Example example) {
     }
   }
   for (const auto& [name, value] : example.values) {
-    if (!symbolic_.emplace(name, std::holds_alternative<std::string>(value)).second) continue;
+    // try_emplace makes no node for a name already known (the common case).
+    if (!symbolic_.try_emplace(name, std::holds_alternative<std::string>(value)).second) continue;
     const AttributePlace place = PlaceOf(name);
     std::vector<std::string>& names = frames_[place.source];
     names.push_back(name);
@@ -84,6 +85,12 @@ absl::Status Delimiter::Observe(Example example) {
   }
   pending_.push_back(std::move(example));
   return absl::OkStatus();
+}
+
+const std::string& Delimiter::SourceOf(const std::string& attribute) {
+  auto it = source_of_.find(attribute);
+  if (it == source_of_.end()) it = source_of_.emplace(attribute, PlaceOf(attribute).source).first;
+  return it->second;
 }
 
 std::vector<std::string> Delimiter::AttributesOf(const Configuration& configuration) const {
@@ -114,8 +121,9 @@ std::vector<iti::Instance> Delimiter::ToInstances(iti::Inducer& model,
     if (!model.schema().ClassIndex(e.label)) labels.insert(e.label);
     for (const auto& [name, value] : e.values) {
       const std::string* s = std::get_if<std::string>(&value);
+      if (!s) continue;
       const auto a = model.schema().AttributeIndex(name);
-      if (s && a && !model.schema().attributes()[*a].SymbolIndex(*s)) symbols[name].insert(*s);
+      if (a && !model.schema().attributes()[*a].SymbolIndex(*s)) symbols[name].insert(*s);
     }
   }
   for (const std::string& l : labels) (void)model.AddClass(l);
@@ -176,7 +184,7 @@ std::vector<ContextEvent> Delimiter::EndIteration() {
   for (Example& e : examples) {
     Compensate(e, frames_);
     for (const auto& [name, value] : e.values) {
-      if (IsPresent(value)) present.insert(PlaceOf(name).source);
+      if (IsPresent(value)) present.insert(SourceOf(name));
     }
   }
   const Configuration seen(present.begin(), present.end());

@@ -25,3 +25,5 @@ oldex_executable(vision_bench SOURCES vision_bench.cc DEPS oldex_vision benchmar
 oldex_executable(robotd_bench SOURCES robotd_bench.cc
   DEPS oldex_motion oldex_camera oldex_api_convert benchmark::benchmark)
 oldex_executable(angle_error SOURCES angle_error.cc DEPS oldex_vision oldex_kinematics CLI11::CLI11)
+oldex_executable(oldex_bench SOURCES oldex_bench.cc
+  DEPS oldex_oldex oldex_behavior benchmark::benchmark)

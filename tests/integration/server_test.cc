@@ -234,6 +234,36 @@ TEST_F(Server, ABadRequestEndsTheStreamWithItsCodeAndEarlierOnesStay) {
   EXPECT_EQ(Get("b").sequences(), 2u * 3 * 5);
 }
 
+// A stopping server ends an open training stream at once with UNAVAILABLE (it would hold the
+// drain to its deadline otherwise): what was acknowledged is stored, and the client sends the
+// rest again to the next server.
+TEST_F(Server, SigtermEndsAnOpenStreamWithUnavailableKeepingWhatWasAcknowledged) {
+  Start({"--drain-seconds", "20"});
+  Create("t");
+  const auto reqs = PaperIterations("t", {.seed = 4, .repetitions = 4, .behaviors = kThree});
+  grpc::ClientContext ctx;
+  auto stream = learner_->StreamTrain(&ctx);
+  v1::TrainResponse resp;
+  for (std::size_t i = 0; i < 2; ++i) {
+    ASSERT_TRUE(stream->Write(reqs[i]));
+    ASSERT_TRUE(stream->Read(&resp));
+    EXPECT_EQ(resp.request_id(), reqs[i].request_id());
+  }
+  const auto signalled = std::chrono::steady_clock::now();
+  server_->Signal(SIGTERM);
+  while (stream->Read(&resp)) {
+  }
+  const grpc::Status st = stream->Finish();
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE) << st.error_message();
+  EXPECT_NE(st.error_message().find("stopping"), std::string::npos) << st.error_message();
+  EXPECT_LT(std::chrono::steady_clock::now() - signalled, std::chrono::seconds(10));
+  EXPECT_EQ(Stop(), 0) << server_->log();
+  Start();
+  EXPECT_EQ(Get("t").sequences(),
+            static_cast<std::uint64_t>(reqs[0].sequences_size() + reqs[1].sequences_size()));
+  EXPECT_EQ(Get("t").iterations_ended(), 2);
+}
+
 TEST_F(Server, WatchersSeePastAndLiveEvents) {
   Start();
   Create("w");

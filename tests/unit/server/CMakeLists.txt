@@ -3,3 +3,5 @@ oldex_test(oldex_store_test SOURCES store_test.cc DEPS oldex_server_store Postgr
 oldex_test(oldex_thread_priority_test SOURCES thread_priority_test.cc DEPS oldex_server_core
            LABELS unit)
 oldex_test(oldex_auth_test SOURCES auth_test.cc DEPS oldex_server_core LABELS unit)
+oldex_test(oldex_training_pool_test SOURCES training_pool_test.cc DEPS oldex_server_core
+           LABELS unit)
