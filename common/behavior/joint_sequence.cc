@@ -53,9 +53,8 @@ context::Example ToExample(const JointSequence& s) {
     for (std::size_t f = 0; f < s.angles[j].size(); ++f) {
       if (!std::isnan(s.angles[j][f])) {
         // A joint's frames come in name order: the hint makes each insertion O(1) then.
-        e.values.insert_or_assign(e.values.end(),
-                                  AttributeName(s.joints[j], static_cast<int>(f) + 1),
-                                  s.angles[j][f]);
+        e.values.insert_or_assign(
+            e.values.end(), AttributeName(s.joints[j], static_cast<int>(f) + 1), s.angles[j][f]);
       }
     }
   }
