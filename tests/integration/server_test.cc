@@ -101,6 +101,71 @@ class Server : public testing::ScratchDir {
   std::unique_ptr<v1::Admin::Stub> admin_;
 };
 
+// Starting: the server listens while it loads its sessions; meanwhile health answers
+// NOT_SERVING and calls are UNAVAILABLE ("starting"), and once every session is back health
+// turns SERVING.  The load is a whole log to replay (no checkpoint: killed -9).
+TEST_F(Server, HealthIsNotServingWhileTheSessionsLoadThenServing) {
+  Start({"--checkpoint-every", "0"});
+  constexpr int kSessions = 30;
+  for (int s = 0; s < kSessions; ++s) {
+    const std::string name = "load-" + std::to_string(s);
+    Create(name);
+    for (const auto& r : PaperIterations(name, {.seed = 3})) ASSERT_TRUE(Train(r).ok());
+  }
+  server_->Kill(SIGKILL);
+  learner_.reset();
+  admin_.reset();
+  channel_.reset();
+
+  const std::string address = "127.0.0.1:" + std::to_string(testing::FreePort());
+  // Reconnect quickly: the port opens while we poll (gRPC's default backoff is a second).
+  grpc::ChannelArguments args;
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 10);
+  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 10);
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 20);
+  auto channel = grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  auto health = grpc::health::v1::Health::NewStub(channel);
+  auto learner = v1::Learner::NewStub(channel);
+  std::atomic<bool> started{false};
+  std::thread start([&] {
+    Start({"--checkpoint-every", "0"}, address);
+    started = true;
+  });
+  int not_serving = 0;
+  grpc::Status refused;
+  while (!started) {
+    grpc::ClientContext ctx;
+    ctx.set_wait_for_ready(true);  // until the port is open
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
+    grpc::health::v1::HealthCheckRequest req;
+    req.set_service("oldex.v1.Learner");
+    grpc::health::v1::HealthCheckResponse resp;
+    if (health->Check(&ctx, req, &resp).ok() &&
+        resp.status() == grpc::health::v1::HealthCheckResponse::NOT_SERVING && !started) {
+      if (++not_serving == 1) {
+        grpc::ClientContext tctx;
+        v1::TrainResponse tresp;
+        refused = learner->Train(&tctx, PaperIterations("load-0", {.seed = 3}).front(), &tresp);
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  start.join();
+  ASSERT_TRUE(server_ && server_->started());
+  EXPECT_GT(not_serving, 0) << "health never answered NOT_SERVING while loading: "
+                            << server_->log();
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::UNAVAILABLE) << refused.error_message();
+  EXPECT_NE(refused.error_message().find("starting"), std::string::npos) << refused.error_message();
+  grpc::ClientContext ctx;
+  ctx.set_wait_for_ready(true);
+  grpc::health::v1::HealthCheckRequest req;
+  grpc::health::v1::HealthCheckResponse resp;
+  ASSERT_TRUE(health->Check(&ctx, req, &resp).ok());
+  EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+  EXPECT_EQ(Get("load-0").sequences(), 900u);  // the refused request stored nothing
+  EXPECT_EQ(Get("load-" + std::to_string(kSessions - 1)).sequences(), 900u);
+}
+
 // Draining: on SIGTERM health turns NOT_SERVING at once (load balancers stop sending), while
 // the calls in flight may still finish; then the server exits 0.
 TEST_F(Server, HealthTurnsNotServingWhenDraining) {
