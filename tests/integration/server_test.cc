@@ -466,6 +466,59 @@ TEST_F(Server, RunsOnPostgreSQLAndSurvivesKillNine) {
   EXPECT_FALSE(std::filesystem::exists(dir_ / "data" / "oldex.db"));
 }
 
+// A client that cancels its stream with requests still training and acknowledgements unread
+// leaves its session whole (what was acknowledged is stored, nothing half; the training job in
+// hand finishes, unacknowledged) and the server serving; sending everything again stores each
+// sequence once.
+TEST_F(Server, ACancelledStreamLeavesItsSessionWholeAndTheServerServing) {
+  Start();
+  Create("c");
+  const auto data = behavior::Simulate({.seed = 6, .repetitions = 4});
+  std::vector<v1::TrainRequest> reqs;
+  for (std::size_t i = 0; i < data.size(); ++i) {
+    v1::TrainRequest& r = reqs.emplace_back();
+    r.set_session("c");
+    r.set_request_id(i);
+    *r.add_sequences() = api::ToProto(data[i].sequence);
+    if ((i + 1) % 45 == 0) r.set_end_iteration(static_cast<int>((i + 1) / 45));
+  }
+  std::size_t acked = 0;
+  {
+    grpc::ClientContext ctx;
+    auto stream = learner_->StreamTrain(&ctx);
+    for (const auto& r : reqs) ASSERT_TRUE(stream->Write(r));
+    v1::TrainResponse resp;
+    while (acked < 20 && stream->Read(&resp)) ++acked;
+    ctx.TryCancel();
+    while (stream->Read(&resp)) ++acked;
+    EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  }
+  ASSERT_GE(acked, 20u);
+  const std::uint64_t stored = Get("c").sequences();
+  EXPECT_GE(stored, acked);
+  EXPECT_LE(stored, reqs.size());
+  // Everything again, on a new stream: the stored ones are duplicates, the rest train.
+  grpc::ClientContext ctx;
+  auto stream = learner_->StreamTrain(&ctx);
+  for (const auto& r : reqs) ASSERT_TRUE(stream->Write(r));
+  stream->WritesDone();
+  v1::TrainResponse resp;
+  std::uint64_t accepted = 0, duplicates = 0;
+  std::size_t answers = 0;
+  while (stream->Read(&resp)) {
+    accepted += resp.accepted();
+    duplicates += resp.duplicates();
+    ++answers;
+  }
+  ASSERT_TRUE(stream->Finish().ok());
+  EXPECT_EQ(answers, reqs.size());
+  // The job in hand when the cancel came may still have stored a few after `stored` was read.
+  EXPECT_GE(duplicates, stored);
+  EXPECT_EQ(accepted + duplicates, reqs.size());
+  EXPECT_EQ(Get("c").sequences(), reqs.size());
+  EXPECT_EQ(Get("c").iterations_ended(), static_cast<int>(reqs.size() / 45));
+}
+
 TEST_F(Server, EveryAcknowledgedSequenceSurvivesKillNine) {
   Start();
   Create("k");
