@@ -60,7 +60,18 @@ class Statement {
   Statement(sqlite3* db, const char* sql) {
     rc_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr);
   }
-  ~Statement() { sqlite3_finalize(stmt_); }
+  // Borrowed: a statement the store keeps prepared (SqliteStore::Prepared); it is reset, with its
+  // bindings cleared, instead of finalized.
+  explicit Statement(sqlite3_stmt* kept) : stmt_(kept), rc_(kept ? SQLITE_OK : SQLITE_ERROR) {
+    borrowed_ = true;
+  }
+  ~Statement() {
+    if (!borrowed_) {
+      sqlite3_finalize(stmt_);
+    } else if (stmt_) {
+      Reset();
+    }
+  }
   Statement(const Statement&) = delete;
   Statement& operator=(const Statement&) = delete;
   bool ok() const { return rc_ == SQLITE_OK; }
@@ -89,6 +100,7 @@ class Statement {
  private:
   sqlite3_stmt* stmt_ = nullptr;
   int rc_ = SQLITE_ERROR;
+  bool borrowed_ = false;
 };
 
 }  // namespace
@@ -141,7 +153,28 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
   return store;
 }
 
-SqliteStore::~SqliteStore() { sqlite3_close(db_); }
+SqliteStore::~SqliteStore() {
+  for (auto& [sql, stmt] : prepared_) sqlite3_finalize(stmt);
+  sqlite3_close(db_);
+}
+
+sqlite3_stmt* SqliteStore::Prepared(const char* sql) {
+  auto it = prepared_.find(sql);
+  if (it != prepared_.end()) return it->second;
+  sqlite3_stmt* stmt = nullptr;
+  if (sqlite3_prepare_v3(db_, sql, -1, SQLITE_PREPARE_PERSISTENT, &stmt, nullptr) != SQLITE_OK) {
+    sqlite3_finalize(stmt);
+    return nullptr;
+  }
+  prepared_.emplace(sql, stmt);
+  return stmt;
+}
+
+absl::Status SqliteStore::ExecPrepared(const char* sql) {
+  Statement st(Prepared(sql));
+  if (st.ok() && st.Step() == SQLITE_DONE) return absl::OkStatus();
+  return Error(absl::StrCat("'", sql, "' failed (", sqlite3_errmsg(db_), ")"));
+}
 
 absl::Status SqliteStore::Damaged(const std::string& path, const std::string& why) {
   return absl::DataLossError(absl::StrCat(
@@ -275,28 +308,28 @@ absl::StatusOr<AppendResult> SqliteStore::Append(std::int64_t session,
 }
 
 void SqliteStore::CommitBatch(const std::vector<AppendJob*>& jobs) {
-  if (auto s = Exec("BEGIN IMMEDIATE"); !s.ok()) {
+  if (auto s = ExecPrepared("BEGIN IMMEDIATE"); !s.ok()) {
     for (AppendJob* j : jobs) j->result = s;
     return;
   }
   bool any = false;
   for (AppendJob* j : jobs) {
-    if (auto s = Exec("SAVEPOINT job"); !s.ok()) {
+    if (auto s = ExecPrepared("SAVEPOINT job"); !s.ok()) {
       j->result = s;
       continue;
     }
     j->result = AppendOne(*j);
     if (j->result.ok()) {
       any = true;
-      (void)Exec("RELEASE job");
+      (void)ExecPrepared("RELEASE job");
     } else {
-      (void)Exec("ROLLBACK TO job");
-      (void)Exec("RELEASE job");
+      (void)ExecPrepared("ROLLBACK TO job");
+      (void)ExecPrepared("RELEASE job");
     }
   }
-  const absl::Status commit = any ? Exec("COMMIT") : Exec("ROLLBACK");
+  const absl::Status commit = any ? ExecPrepared("COMMIT") : ExecPrepared("ROLLBACK");
   if (commit.ok()) return;
-  (void)Exec("ROLLBACK");
+  (void)ExecPrepared("ROLLBACK");
   for (AppendJob* j : jobs) {
     if (j->result.ok()) j->result = commit;
   }
@@ -304,17 +337,17 @@ void SqliteStore::CommitBatch(const std::vector<AppendJob*>& jobs) {
 
 absl::StatusOr<AppendResult> SqliteStore::AppendOne(const AppendJob& job) {
   {
-    Statement known(db_, "SELECT 1 FROM sessions WHERE id = ?");
+    Statement known(Prepared("SELECT 1 FROM sessions WHERE id = ?"));
     if (!known.ok()) return Error("cannot prepare");
     known.BindInt(1, job.session);
     if (known.Step() != SQLITE_ROW) {
       return absl::NotFoundError(absl::StrCat("no session with id ", job.session));
     }
   }
-  Statement ins(db_,
-                "INSERT OR IGNORE INTO observations (session_id, robot_id, sequence_id, payload) "
-                "VALUES (?, ?, ?, ?)");
-  Statement end(db_, "INSERT INTO observations (session_id, end_iteration) VALUES (?, ?)");
+  Statement ins(
+      Prepared("INSERT OR IGNORE INTO observations (session_id, robot_id, sequence_id, payload) "
+               "VALUES (?, ?, ?, ?)"));
+  Statement end(Prepared("INSERT INTO observations (session_id, end_iteration) VALUES (?, ?)"));
   if (!ins.ok() || !end.ok()) return Error("cannot prepare");
   AppendResult out;
   for (const AppendItem& item : *job.items) {

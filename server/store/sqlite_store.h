@@ -15,6 +15,7 @@
 // overwritten) is DATA_LOSS naming what is wrong, and is neither changed nor repaired.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -23,6 +24,7 @@
 #include "server/store/store.h"
 
 struct sqlite3;
+struct sqlite3_stmt;
 
 namespace oldex::server {
 
@@ -58,6 +60,11 @@ class SqliteStore final : public Store {
   static absl::Status Damaged(const std::string& path, const std::string& why);
   absl::Status Exec(const char* sql);
   absl::Status Error(const std::string& what) const;
+  // Prepared: `sql` compiled once and kept for the connection's life (the append path runs the
+  // same few statements for every job); nullptr if it does not compile.  Caller holds mu_.
+  sqlite3_stmt* Prepared(const char* sql);
+  // ExecPrepared runs a statement without results through Prepared.  Caller holds mu_.
+  absl::Status ExecPrepared(const char* sql);
 
   // CommitBatch runs the jobs in one transaction; caller holds mu_.
   void CommitBatch(const std::vector<AppendJob*>& jobs);
@@ -68,6 +75,7 @@ class SqliteStore final : public Store {
   std::mutex mu_;  // the connection: one user at a time
   sqlite3* db_;
   std::string path_;
+  std::map<std::string, sqlite3_stmt*> prepared_;  // guarded by mu_
 };
 
 }  // namespace oldex::server

@@ -1,0 +1,65 @@
+// The server's training path without gRPC: Session::TrainMany on a real SQLite store in a
+// scratch directory (validation, the durable append with its sync, OLDEX and ITI, the snapshot
+// Classify reads), fed the paper's 900 simulated sequences one repetition per request, as
+// oldex-loadgen --batch 45 sends them.  Compare with oldex_bench's BM_DelimitPaperStream (the
+// OLDEX part alone) to see what the rest of the path costs.  Counter: sequences per second.
+//   BM_TrainPaperSession   a new session per iteration of the benchmark
+// Run: build/tests/bench/session_bench  (figures: docs/benchmarks.md, "The training path").
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "server/convert.h"
+#include "server/session.h"
+#include "server/store/sqlite_store.h"
+#include "tests/testing/paper_requests.h"
+
+namespace {
+
+using namespace oldex;
+
+void BM_TrainPaperSession(benchmark::State& state) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("oldex_session_bench_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  auto store = server::SqliteStore::Open((dir / "oldex.db").string());
+  if (!store.ok()) {
+    state.SkipWithError(std::string(store.status().message()).c_str());
+    return;
+  }
+  const server::Limits limits;
+  const auto config = server::NormalizeConfig({}, limits);
+  std::size_t sequences = 0;
+  int n = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const std::string name = "bench-" + std::to_string(n++);
+    auto stored = (*store)->CreateSession(name, config->SerializeAsString(), 0);
+    if (!stored.ok()) {
+      state.SkipWithError(std::string(stored.status().message()).c_str());
+      return;
+    }
+    server::Session session(*stored, *config, limits);
+    const auto requests = testing::PaperIterations(name, {.seed = 1});
+    state.ResumeTiming();
+    for (const auto& r : requests) {
+      auto response = session.Train(r, **store);
+      if (!response.ok()) {
+        state.SkipWithError(std::string(response.status().message()).c_str());
+        return;
+      }
+      sequences += static_cast<std::size_t>(r.sequences_size());
+    }
+  }
+  state.counters["sequences/s"] =
+      benchmark::Counter(static_cast<double>(sequences), benchmark::Counter::kIsRate);
+  store->reset();
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_TrainPaperSession)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
