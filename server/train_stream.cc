@@ -107,21 +107,15 @@ class TrainStream final : public grpc::ServerBidiReactor<v1::TrainRequest, v1::T
     const auto wait = owner_.sessions_.rates().TryTake(
         peer_, incoming_.session(), static_cast<std::size_t>(incoming_.sequences_size()));
     if (wait > TrainingPool::Clock::duration::zero()) {
-      paced_ = true;
-      timer_pending_ = true;
+      paced_ = true;  // until the retry queued here has run
       owner_.pool_.RunAfter(std::min<TrainingPool::Clock::duration>(wait, kLongestPause), [this] {
         std::unique_lock lock(mu_);
-        timer_pending_ = false;
-        if (ended_) {
-          paced_ = false;
-        } else {
-          AdmitLocked();
-        }
+        paced_ = false;
+        if (!ended_) AdmitLocked();
         FinishIfDone(lock);
       });
       return;
     }
-    paced_ = false;
     queue_.push_back(std::move(incoming_));
     incoming_.Clear();
     if (!training_) {
@@ -148,12 +142,12 @@ class TrainStream final : public grpc::ServerBidiReactor<v1::TrainRequest, v1::T
     queue_.clear();  // read after the end: not trained, not acknowledged
   }
 
-  // FinishIfDone finishes the call once nothing is in hand: no training job, no write, no timer,
+  // FinishIfDone finishes the call once nothing is in hand: no training job, no write, no retry,
   // and either the call has ended and its due acknowledgements are written, or the client has
   // sent everything and all of it is acknowledged.  Releases `lock` when it finishes.
   void FinishIfDone(std::unique_lock<std::mutex>& lock) {
-    if (finished_ || training_ || write_in_flight_ || timer_pending_ || !writes_.empty()) return;
-    if (!ended_ && (reading_ || !queue_.empty() || paced_)) return;
+    if (finished_ || training_ || write_in_flight_ || paced_ || !writes_.empty()) return;
+    if (!ended_ && (reading_ || !queue_.empty())) return;
     finished_ = true;
     const grpc::Status status = ended_ ? result_ : grpc::Status::OK;
     lock.unlock();
@@ -232,9 +226,8 @@ class TrainStream final : public grpc::ServerBidiReactor<v1::TrainRequest, v1::T
   std::deque<v1::TrainResponse> writes_;  // acknowledgements due; the front may be in flight
   bool reading_ = true;                   // the client may send more
   bool read_in_flight_ = false;
-  bool paced_ = false;          // incoming_ waits for its rate
-  bool timer_pending_ = false;  // a pacing retry is queued on the pool
-  bool training_ = false;       // a job runs (or is queued) on the pool
+  bool paced_ = false;     // incoming_ waits for its rate (a retry is queued on the pool)
+  bool training_ = false;  // a job runs (or is queued) on the pool
   bool write_in_flight_ = false;
   bool ended_ = false;     // refused, stopped or cancelled: train nothing more
   bool finished_ = false;  // Finish is called (or about to be)
