@@ -60,6 +60,7 @@ iti::Instance InstanceUnder(const iti::Schema& schema, const Example& e) {
 
 absl::Status Delimiter::Observe(Example example) {
   if (example.label.empty()) return absl::InvalidArgumentError("example without a label");
+  std::vector<std::pair<const std::string*, bool>> fresh;  // names not seen before, is symbol
   for (const auto& [name, value] : example.values) {
     if (name.empty()) return absl::InvalidArgumentError("attribute with an empty name");
     const bool symbol = std::holds_alternative<std::string>(value);
@@ -67,14 +68,17 @@ absl::Status Delimiter::Observe(Example example) {
       return absl::InvalidArgumentError(absl::StrCat("attribute '", name, "' is infinite"));
     }
     auto it = symbolic_.find(name);
-    if (it != symbolic_.end() && it->second != symbol) {
+    if (it == symbolic_.end()) {
+      fresh.emplace_back(&name, symbol);
+    } else if (it->second != symbol) {
       return absl::InvalidArgumentError(absl::StrCat(
           "attribute '", name, "' was ", it->second ? "a symbol" : "a number", " before"));
     }
   }
-  for (const auto& [name, value] : example.values) {
-    // try_emplace makes no node for a name already known (the common case).
-    if (!symbolic_.try_emplace(name, std::holds_alternative<std::string>(value)).second) continue;
+  // The example is accepted: its attributes never seen before get their type and frame place.
+  for (const auto& [name_of, symbol] : fresh) {
+    const std::string& name = *name_of;
+    symbolic_.emplace(name, symbol);
     const AttributePlace place = PlaceOf(name);
     std::vector<std::string>& names = frames_[place.source];
     names.push_back(name);
@@ -85,12 +89,6 @@ absl::Status Delimiter::Observe(Example example) {
   }
   pending_.push_back(std::move(example));
   return absl::OkStatus();
-}
-
-const std::string& Delimiter::SourceOf(const std::string& attribute) {
-  auto it = source_of_.find(attribute);
-  if (it == source_of_.end()) it = source_of_.emplace(attribute, PlaceOf(attribute).source).first;
-  return it->second;
 }
 
 std::vector<std::string> Delimiter::AttributesOf(const Configuration& configuration) const {
@@ -180,12 +178,18 @@ std::vector<ContextEvent> Delimiter::EndIteration() {
   std::vector<Example> examples = std::move(pending_);
   pending_.clear();
   if (examples.empty()) return {};
+  for (Example& e : examples) Compensate(e, frames_);
+  // A source is present if any example has a present value of any of its attributes (every
+  // attribute observed is in frames_); the first example usually settles it.
   std::set<std::string> present;
-  for (Example& e : examples) {
-    Compensate(e, frames_);
-    for (const auto& [name, value] : e.values) {
-      if (IsPresent(value)) present.insert(SourceOf(name));
-    }
+  for (const auto& [source, names] : frames_) {
+    const bool any = std::any_of(examples.begin(), examples.end(), [&](const Example& e) {
+      return std::any_of(names.begin(), names.end(), [&](const std::string& name) {
+        auto it = e.values.find(name);
+        return it != e.values.end() && IsPresent(it->second);
+      });
+    });
+    if (any) present.insert(source);
   }
   const Configuration seen(present.begin(), present.end());
 

@@ -125,8 +125,6 @@ class Delimiter {
 
   std::vector<iti::Instance> ToInstances(iti::Inducer& model, const std::vector<Example>& xs);
   void EnsureAttributes(iti::Inducer& model, const Configuration& configuration);
-  // SourceOf: PlaceOf(attribute).source, computed once per name.
-  const std::string& SourceOf(const std::string& attribute);
   std::vector<std::string> AttributesOf(const Configuration& configuration) const;
   std::vector<std::string> Compared(const iti::Tree& tree) const;
   int Open(EventKind reason, int derived_from, const Configuration& configuration);
@@ -139,7 +137,6 @@ class Delimiter {
   std::vector<Example> pending_;
   std::map<std::string, bool> symbolic_;  // attribute -> is symbolic (fixed at first sight)
   std::map<std::string, std::vector<std::string>> frames_;  // source -> attributes by frame
-  std::map<std::string, std::string> source_of_;  // attribute -> PlaceOf(attribute).source, cached
   std::vector<Context> contexts_;
   std::vector<ContextEvent> events_;
   ContextLibrary library_;

@@ -15,21 +15,6 @@ AttributePlace PlaceOf(const std::string& attribute) {
   return {attribute.substr(0, us), std::stoi(attribute.substr(us + 1))};
 }
 
-namespace {
-
-bool Present(const Example& e, const std::string& attribute, double* number) {
-  auto it = e.values.find(attribute);
-  if (it == e.values.end()) return false;
-  if (const double* d = std::get_if<double>(&it->second)) {
-    if (std::isnan(*d)) return false;
-    if (number) *number = *d;
-    return true;
-  }
-  return true;  // a symbol
-}
-
-}  // namespace
-
 void Compensate(Example& e, const std::map<std::string, std::vector<std::string>>& frames) {
   for (const auto& [source, names] : frames) {
     if (names.size() < 3) continue;
@@ -37,10 +22,12 @@ void Compensate(Example& e, const std::map<std::string, std::vector<std::string>
     int last = -1;
     double last_value = 0;
     for (int i = 0; i < static_cast<int>(names.size()); ++i) {
-      double v = 0;
-      if (!Present(e, names[i], &v)) continue;
       auto it = e.values.find(names[i]);
-      if (!std::holds_alternative<double>(it->second)) break;  // symbols are not interpolated
+      if (it == e.values.end()) continue;
+      const double* d = std::get_if<double>(&it->second);
+      if (d == nullptr) break;  // symbols are not interpolated
+      if (std::isnan(*d)) continue;
+      const double v = *d;
       if (last >= 0 && i - last > 1) {
         const int f0 = PlaceOf(names[last]).frame, f1 = PlaceOf(names[i]).frame;
         for (int j = last + 1; j < i; ++j) {
