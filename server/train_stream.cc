@@ -18,7 +18,7 @@ absl::Status MayTrain(const Principal& p, const v1::TrainRequest& r, const char*
   return absl::OkStatus();
 }
 
-// TrainStream: one StreamTrain call.  Every member after `caller_` is guarded by mu_.  Whoever
+// TrainStream: one StreamTrain call.  Every member after `peer_` is guarded by mu_.  Whoever
 // decides to finish sets finished_ under the lock and calls Finish after releasing it, as its
 // last touch of the object: OnDone (which deletes it) may run as soon as Finish is called, and
 // it cannot run before, since nothing else finishes the call.

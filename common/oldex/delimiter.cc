@@ -182,14 +182,16 @@ std::vector<ContextEvent> Delimiter::EndIteration() {
   // A source is present if any example has a present value of any of its attributes (every
   // attribute observed is in frames_); the first example usually settles it.
   std::set<std::string> present;
-  for (const auto& [source, names] : frames_) {
+  // (No structured binding here: clang 14 cannot capture one in a lambda.)
+  for (const auto& source_frames : frames_) {
+    const std::vector<std::string>& names = source_frames.second;
     const bool any = std::any_of(examples.begin(), examples.end(), [&](const Example& e) {
       return std::any_of(names.begin(), names.end(), [&](const std::string& name) {
         auto it = e.values.find(name);
         return it != e.values.end() && IsPresent(it->second);
       });
     });
-    if (any) present.insert(source);
+    if (any) present.insert(source_frames.first);
   }
   const Configuration seen(present.begin(), present.end());
 
