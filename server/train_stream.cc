@@ -261,11 +261,6 @@ void TrainStreams::StopAll() {
   for (TrainStream* s : live_) s->Stop();
 }
 
-std::size_t TrainStreams::live() const {
-  std::lock_guard lock(mu_);
-  return live_.size();
-}
-
 void TrainStreams::Forget(TrainStream* stream) {
   std::lock_guard lock(mu_);
   live_.erase(stream);

@@ -62,8 +62,6 @@ class TrainStreams {
       grpc::CallbackServerContext* context, absl::StatusOr<Principal> caller);
   // StopAll ends every live stream with UNAVAILABLE and refuses new ones.
   void StopAll();
-  // live: the streams not done yet.
-  std::size_t live() const;
 
  private:
   friend class TrainStream;
@@ -72,7 +70,7 @@ class TrainStreams {
   Sessions& sessions_;
   Store& store_;
   Metrics& metrics_;
-  mutable std::mutex mu_;
+  std::mutex mu_;
   std::set<TrainStream*> live_;
   bool stopping_ = false;
   TrainingPool pool_;  // last: its threads stop before the rest goes
