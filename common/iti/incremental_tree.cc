@@ -245,21 +245,44 @@ std::optional<Test> IncrementalTree::Best(const Node& n) const {
 
 namespace {
 
-// Counts of (value, class) pairs from ids sorted by (value, class).
-NumericCounts CompressSorted(std::size_t num_classes, const InstanceStore& store,
-                             std::uint32_t slot, std::span<const InstanceId> sorted) {
-  std::vector<ValueClassCount> entries;
-  entries.reserve(sorted.size());
-  for (InstanceId id : sorted) {
-    const double v = store.Value(slot, id);
-    const ClassId c = store.Label(id);
-    if (!entries.empty() && entries.back().value == v && entries.back().cls == c) {
-      ++entries.back().count;
-    } else {
-      entries.push_back({v, c, 1});
-    }
+// SortedIdsCursor walks a leaf's instances sorted by (value, class) for one slot as entries of
+// count 1, the source MergeSorted() reads beside a decision node's NumericCounts::Cursor.
+class SortedIdsCursor {
+ public:
+  SortedIdsCursor(const InstanceStore& store, std::uint32_t slot, std::span<const InstanceId> ids)
+      : store_(&store), slot_(slot), ids_(ids) {}
+  bool done() const { return i_ == ids_.size(); }
+  ValueClassCount get() const {
+    return {store_->Value(slot_, ids_[i_]), store_->Label(ids_[i_]), 1};
   }
-  return NumericCounts::FromSorted(num_classes, std::move(entries));
+  void next() { ++i_; }
+
+ private:
+  const InstanceStore* store_;
+  std::uint32_t slot_;
+  std::span<const InstanceId> ids_;
+  std::size_t i_ = 0;
+};
+
+// WithEntries calls f with a cursor over node n's (value, class, count) entries of a numeric
+// slot: its value counts if it is a decision node, its sorted lists if it is a leaf (which
+// must be up to date: EnsureSorted()).
+template <typename F>
+void WithEntries(const InstanceStore& store, const Node& n, std::uint32_t slot, const F& f) {
+  if (n.leaf) {
+    f(SortedIdsCursor(store, slot, n.sorted[slot]));
+  } else {
+    f(NumericCounts::Cursor(n.numeric[slot]));
+  }
+}
+
+// AddSymbols adds the symbols of `ids` for a symbolic slot to `out`.
+void AddSymbols(const InstanceStore& store, std::span<const InstanceId> ids, std::uint32_t slot,
+                SymbolicCounts& out) {
+  for (InstanceId id : ids) {
+    const double v = store.Value(slot, id);
+    if (!IsMissing(v)) out.Add(static_cast<std::uint32_t>(v), store.Label(id));
+  }
 }
 
 }  // namespace
@@ -296,15 +319,16 @@ void IncrementalTree::StatsFromSorted(std::span<const InstanceId> ids,
                                       Node& out) const {
   out.numeric.assign(slots_.size(), NumericCounts(num_classes_));
   out.symbolic.assign(slots_.size(), SymbolicCounts(num_classes_));
+  NumericCounts::Builder numeric(num_classes_);
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active) continue;
     if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
-      out.numeric[s] = CompressSorted(num_classes_, store_, s, sorted[s]);
-      continue;
-    }
-    for (InstanceId id : ids) {
-      const double v = store_.Value(s, id);
-      if (!IsMissing(v)) out.symbolic[s].Add(static_cast<std::uint32_t>(v), store_.Label(id));
+      for (SortedIdsCursor c(store_, s, sorted[s]); !c.done(); c.next()) {
+        numeric.Add(c.get().value, c.get().cls, 1);
+      }
+      out.numeric[s] = numeric.Finish();
+    } else {
+      AddSymbols(store_, ids, s, out.symbolic[s]);
     }
   }
 }
@@ -357,11 +381,6 @@ void IncrementalTree::ForgetSorted(Node& leaf, InstanceId id) const {
     assert(it != v.end());
     v.erase(it);
   }
-}
-
-void IncrementalTree::LeafStats(Node& n, Node& out) const {
-  EnsureSorted(n);
-  StatsFromSorted(n.instances, n.sorted, out);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -580,32 +599,30 @@ void IncrementalTree::Transpose(Node& n) {
 
 void IncrementalTree::SetLevelOne(Node& n, std::unique_ptr<Node> left,
                                   std::unique_ptr<Node> right) {
-  // The level-one counts are rebuilt from the two children (ITI's transpose_tree).
+  // The level-one counts are rebuilt from the two children (ITI's transpose_tree): each slot's
+  // in one merge of the children's entries, read from a decision child's value counts or a
+  // leaf child's sorted lists, so a leaf's own counts are never built.
   for (std::size_t c = 0; c < num_classes_; ++c) n.counts[c] = left->counts[c] + right->counts[c];
-  Node tmp_l, tmp_r;
-  const Node* sl = left.get();
-  const Node* sr = right.get();
-  if (left->leaf) {
-    LeafStats(*left, tmp_l);
-    sl = &tmp_l;
-  }
-  if (right->leaf) {
-    LeafStats(*right, tmp_r);
-    sr = &tmp_r;
-  }
-  n.numeric.resize(slots_.size());
-  n.symbolic.resize(slots_.size());
+  if (left->leaf) EnsureSorted(*left);
+  if (right->leaf) EnsureSorted(*right);
+  n.numeric.assign(slots_.size(), NumericCounts(num_classes_));
+  n.symbolic.assign(slots_.size(), SymbolicCounts(num_classes_));
+  NumericCounts::Builder merged(num_classes_);
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
-    if (!slots_[s].active) {
-      n.numeric[s] = NumericCounts(num_classes_);
-      n.symbolic[s] = SymbolicCounts(num_classes_);
+    if (!slots_[s].active) continue;
+    if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
+      WithEntries(store_, *left, s, [&](auto a) {
+        WithEntries(store_, *right, s, [&](auto b) { MergeSorted(a, b, merged); });
+      });
+      n.numeric[s] = merged.Finish();
       continue;
     }
-    if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
-      n.numeric[s] = NumericCounts::Merge(sl->numeric[s], sr->numeric[s]);
-    } else {
-      n.symbolic[s] = sl->symbolic[s];
-      n.symbolic[s].MergeFrom(sr->symbolic[s]);
+    for (const Node* child : {left.get(), right.get()}) {
+      if (child->leaf) {
+        AddSymbols(store_, child->instances, s, n.symbolic[s]);
+      } else {
+        n.symbolic[s].MergeFrom(child->symbolic[s]);
+      }
     }
   }
   n.leaf = false;

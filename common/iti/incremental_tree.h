@@ -112,8 +112,6 @@ class IncrementalTree {
   // EnsureSorted brings leaf `n`'s sorted lists up to date.
   void EnsureSorted(Node& n) const;
   void ForgetSorted(Node& leaf, InstanceId id) const;
-  // LeafStats fills `out` with the statistics of leaf `n`.
-  void LeafStats(Node& n, Node& out) const;
   void StatsFromSorted(std::span<const InstanceId> ids,
                        const std::vector<std::vector<InstanceId>>& sorted, Node& out) const;
   void BuildSubtree(Node& n, std::vector<InstanceId> ids);

@@ -167,6 +167,13 @@ struct Candidate {
   std::size_t rank = 0;  // position within the attribute: cut order, or symbol name order
 };
 
+// CannotReach: a merit bound that rounds strictly below the best rounded merit found cannot
+// give the best test, not even a tie (which the name and cut order settle).  The margin covers
+// the bound's own rounding error, which is far below 1e-11.
+bool CannotReach(double bound, std::int64_t best_rounded) {
+  return bound * kMeritScale + 1e-6 < static_cast<double>(best_rounded) - 0.5;
+}
+
 bool Better(const Candidate& a, const Candidate& b) {
   if (a.rounded != b.rounded) return a.rounded > b.rounded;
   if (*a.name != *b.name) return *a.name < *b.name;
@@ -327,8 +334,10 @@ PrevValue LastValueOf(const NumericCounts::Chunk& c) {
 }
 
 // ScanChunk scores every candidate boundary whose upper value is in `chunk`, updating `best`.
+// With `prune` (KS only), a boundary whose bound Spread() + ks(G) cannot reach the best found
+// is not scored: Value() costs O(classes), the bound O(1).
 void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& left, PrevValue prev,
-               const AttributeView& a, std::size_t rank_base, Scorer& s,
+               const AttributeView& a, std::size_t rank_base, Scorer& s, bool prune,
                std::optional<Candidate>& best) {
   thread_local std::vector<std::uint32_t> at;
   thread_local std::vector<ClassId> at_classes;
@@ -349,8 +358,15 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& le
     }
     const bool single = j - i == 1;
     if (prev.exists && !(single && prev.single && prev.cls == e[i].cls)) {
-      const double merit =
-          ks ? ks_left->Value() + s.KsAtValue(at.data(), at_classes) : s.NumericMerit(left.data());
+      double merit;
+      if (ks) {
+        const double g = s.KsAtValue(at.data(), at_classes);
+        merit = prune && best && CannotReach(ks_left->Spread() + g, best->rounded)
+                    ? 0
+                    : ks_left->Value() + g;
+      } else {
+        merit = s.NumericMerit(left.data());
+      }
       const std::int64_t rounded = RoundMerit(merit);
       if (rounded > 0) {
         Candidate c;
@@ -460,13 +476,10 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
     if (p.chunk > 0) prev = LastValueOf(chunks[p.chunk - 1]);
     left.assign(below.begin() + static_cast<std::ptrdiff_t>(p.below),
                 below.begin() + static_cast<std::ptrdiff_t>(p.below + k));
-    ScanChunk(chunks[p.chunk], left, prev, *p.attribute, p.rank_base, scorer, best);
+    ScanChunk(chunks[p.chunk], left, prev, *p.attribute, p.rank_base, scorer, prune, best);
   };
-  // A chunk is skipped only when its bound rounds strictly below the best rounded merit found,
-  // so ties (which the name and cut order settle) are always scanned.  The margin covers the
-  // bound's own rounding error, which is far below 1e-11.
   auto hopeless = [&](const PendingChunk& p) {
-    return prune && best && p.bound * kMeritScale + 1e-6 < static_cast<double>(best->rounded) - 0.5;
+    return prune && best && CannotReach(p.bound, best->rounded);
   };
   if (!prune) {
     for (const PendingChunk& p : pending) scan(p);

@@ -37,6 +37,9 @@ class KsGrowing {
   // Add adds n to x[c].  REQUIRES: t[c] > 0.
   void Add(ClassId c, std::uint32_t n);
   double Value() const;
+  // Spread is the largest minus the smallest fraction x[c]/t[c]: an O(1) upper bound of
+  // Value(), since each superclass's fraction is a weighted mean of its classes' fractions.
+  double Spread() const { return order_.size() < 2 ? 0 : p_[order_.front()] - p_[order_.back()]; }
 
  private:
   const std::uint32_t* t_;

@@ -6,36 +6,27 @@
 namespace oldex::iti::internal {
 namespace {
 
-// A chunk holds between kChunkTarget/2 and 2*kChunkTarget entries, give or take one value's
-// entries (a value is never split across chunks).
-constexpr std::size_t kChunkTarget = 128;
-
 bool Less(const ValueClassCount& a, double value, ClassId cls) {
   return a.value < value || (a.value == value && a.cls < cls);
 }
 
 }  // namespace
 
-NumericCounts NumericCounts::FromSorted(std::size_t num_classes,
-                                        std::vector<ValueClassCount> sorted) {
-  NumericCounts out(num_classes);
-  AppendChunks(out, sorted);
-  return out;
+void NumericCounts::Builder::Flush() {
+  if (run_.empty()) return;
+  Chunk c;
+  c.entries.assign(run_.begin(), run_.end());
+  out_.Summarise(c);
+  out_.chunks_.push_back(std::move(c));
+  run_.clear();
 }
 
-void NumericCounts::AppendChunks(NumericCounts& out, std::vector<ValueClassCount>& run) {
-  std::size_t i = 0;
-  while (i < run.size()) {
-    std::size_t end = std::min(run.size(), i + kChunkTarget);
-    while (end < run.size() && run[end].value == run[end - 1].value) ++end;
-    Chunk c;
-    c.entries.assign(run.begin() + static_cast<std::ptrdiff_t>(i),
-                     run.begin() + static_cast<std::ptrdiff_t>(end));
-    out.Summarise(c);
-    out.chunks_.push_back(std::move(c));
-    i = end;
-  }
-  out.SyncLast();
+NumericCounts NumericCounts::Builder::Finish() {
+  Flush();
+  out_.SyncLast();
+  NumericCounts done = std::move(out_);
+  out_ = NumericCounts(num_classes_);
+  return done;
 }
 
 void NumericCounts::SyncLast() {
@@ -44,22 +35,9 @@ void NumericCounts::SyncLast() {
 }
 
 NumericCounts NumericCounts::Merge(const NumericCounts& a, const NumericCounts& b) {
-  if (a.chunks_.empty()) return b;
-  if (b.chunks_.empty()) return a;
-  std::vector<ValueClassCount> ea = a.Entries(), eb = b.Entries(), out;
-  out.reserve(ea.size() + eb.size());
-  std::size_t i = 0, j = 0;
-  while (i < ea.size() || j < eb.size()) {
-    if (j == eb.size() || (i < ea.size() && Less(ea[i], eb[j].value, eb[j].cls))) {
-      out.push_back(ea[i++]);
-    } else if (i == ea.size() || Less(eb[j], ea[i].value, ea[i].cls)) {
-      out.push_back(eb[j++]);
-    } else {
-      out.push_back({ea[i].value, ea[i].cls, ea[i].count + eb[j].count});
-      ++i, ++j;
-    }
-  }
-  return FromSorted(a.num_classes_, std::move(out));
+  Builder out(std::max(a.num_classes_, b.num_classes_));
+  MergeSorted(Cursor(a), Cursor(b), out);
+  return out.Finish();
 }
 
 std::size_t NumericCounts::ChunkFor(double value) const {
