@@ -13,6 +13,14 @@ endif()
 option(OLDEX_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(OLDEX_BENCHMARKS "Build the Google Benchmark programs under tests/bench" ON)
 option(OLDEX_FUZZ "Build the libFuzzer targets under tests/fuzz (clang)" OFF)
+# The server's allocator.  Its training threads allocate and free ITI's small vectors at a high
+# rate; glibc's malloc spent ~30 % of the server's CPU on them (docs/benchmarks.md), jemalloc
+# cuts that and raises ingest ~20 %.  The sanitizer builds keep their own allocator.
+set(OLDEX_MALLOC "jemalloc" CACHE STRING "oldex-server's allocator: jemalloc or system")
+set_property(CACHE OLDEX_MALLOC PROPERTY STRINGS jemalloc system)
+if(OLDEX_SANITIZE OR OLDEX_FUZZ)
+  set(OLDEX_MALLOC system)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(OldexTargets)
@@ -29,6 +37,12 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(GTest REQUIRED)
+if(OLDEX_MALLOC STREQUAL "jemalloc")
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(JEMALLOC REQUIRED IMPORTED_TARGET jemalloc)
+elseif(NOT OLDEX_MALLOC STREQUAL "system")
+  message(FATAL_ERROR "OLDEX_MALLOC must be jemalloc or system, not ${OLDEX_MALLOC}")
+endif()
 
 enable_testing()
 

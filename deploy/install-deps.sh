@@ -5,7 +5,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto libabsl-dev
-  libcli11-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev libpq-dev postgresql
+  libcli11-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev libpq-dev postgresql libjemalloc-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libeigen3-dev libopencv-dev libyaml-cpp-dev
   prometheus-cpp-dev python3 python3-grpcio python3-protobuf python3-yaml

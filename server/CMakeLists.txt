@@ -11,3 +11,6 @@ oldex_library(
        prometheus-cpp::pull)
 oldex_executable(oldex-server SOURCES main.cc DEPS oldex_server_core gRPC::grpc++_reflection
                  CLI11::CLI11)
+if(OLDEX_MALLOC STREQUAL "jemalloc")
+  target_link_libraries(oldex-server PRIVATE PkgConfig::JEMALLOC)
+endif()
