@@ -103,34 +103,58 @@ std::shared_ptr<grpc::Channel> Channel(const Flags& f) {
   return *channel;
 }
 
-// Stream is one robot's stream: its session, and the requests sent but not acknowledged yet
-// (re-sent after a reconnect with the same ids, so the server stores them once).
+// Pending is a request sent but not acknowledged yet: what it holds, so that it can be built
+// again for a re-send (re-sent after a reconnect with the same id, so the server stores it
+// once), and when it was first sent.
+struct Pending {
+  std::uint64_t first_sequence = 0;  // index of its first sequence in the stream
+  int sequences = 0;
+  int end_iteration = 0;  // 0: the request ends no iteration
+  Clock::time_point sent;
+};
+
+// Stream is one robot's stream: its session, and the requests sent but not acknowledged yet.
 struct Stream {
   std::string session;
-  std::map<std::uint64_t, std::pair<oldex::v1::TrainRequest, Clock::time_point>> unacked;
+  std::map<std::uint64_t, Pending> unacked;
   std::uint64_t next_id = 1, sequences = 0, acked_sequences = 0;
   int iteration = 0;
 };
 
-// Next: the stream's next request (the paper's behaviours in turn, an iteration end every
-// --iteration-size sequences).
-oldex::v1::TrainRequest Next(const Flags& f, int index,
-                             const std::vector<oldex::v1::JointSequence>& data, Stream& st) {
-  oldex::v1::TrainRequest req;
-  req.set_session(st.session);
-  req.set_request_id(st.next_id++);
-  for (int b = 0; b < f.batch; ++b, ++st.sequences) {
-    oldex::v1::JointSequence* s = req.add_sequences();
-    *s = data[st.sequences % data.size()];
-    s->set_robot_id("robot-" + std::to_string(index));
-    s->set_sequence_id(st.sequences + 1);
-  }
+// Next takes the stream's next request (the paper's behaviours in turn, an iteration end every
+// --iteration-size sequences) and returns its id.
+std::uint64_t Next(const Flags& f, Stream& st, Clock::time_point now) {
+  const std::uint64_t id = st.next_id++;
+  Pending& p = st.unacked[id];
+  p.first_sequence = st.sequences;
+  p.sequences = f.batch;
+  p.sent = now;
+  st.sequences += static_cast<std::uint64_t>(f.batch);
   // --batch <= --iteration-size, so a request crosses at most one iteration boundary.
   if (static_cast<int>(st.sequences / static_cast<std::uint64_t>(f.iteration_size)) >
       st.iteration) {
-    req.set_end_iteration(++st.iteration);
+    p.end_iteration = ++st.iteration;
   }
-  return req;
+  return id;
+}
+
+// Build writes request `id` into `req`, reusing the memory its last contents left there (a
+// cleared protobuf message keeps its repeated fields' elements): the load generator should
+// spend the cores on the server, not on allocating requests.
+void Build(int index, const std::vector<oldex::v1::JointSequence>& data, const std::string& session,
+           std::uint64_t id, const Pending& p, oldex::v1::TrainRequest& req) {
+  req.Clear();
+  req.set_session(session);
+  req.set_request_id(id);
+  const std::string robot = "robot-" + std::to_string(index);
+  for (int b = 0; b < p.sequences; ++b) {
+    const std::uint64_t k = p.first_sequence + static_cast<std::uint64_t>(b);
+    oldex::v1::JointSequence* s = req.add_sequences();
+    *s = data[k % data.size()];
+    s->set_robot_id(robot);
+    s->set_sequence_id(k + 1);
+  }
+  if (p.end_iteration > 0) req.set_end_iteration(p.end_iteration);
 }
 
 // Kicker runs functions at given times on one thread: the streams' pacing, their end and their
@@ -206,7 +230,7 @@ class TrainCall final
   bool Run(oldex::v1::Learner::Stub& stub) {
     ctx_.AddMetadata("oldex-session", st_.session);
     // Everything unacknowledged goes first, in order.
-    for (auto& [id, entry] : st_.unacked) resend_.push_back(entry.first);
+    for (const auto& entry : st_.unacked) resend_.push_back(entry.first);
     start_ = Clock::now();
     first_ = st_.sequences;
     stub.async()->StreamTrain(&ctx_, this);
@@ -234,8 +258,8 @@ class TrainCall final
       const auto now = Clock::now();
       auto it = st_.unacked.find(response_.request_id());
       if (it != st_.unacked.end()) {  // the first acknowledgement of this request
-        ack_.Add(std::chrono::duration<double, std::micro>(now - it->second.second).count());
-        const auto n = static_cast<std::uint64_t>(it->second.first.sequences_size());
+        ack_.Add(std::chrono::duration<double, std::micro>(now - it->second.sent).count());
+        const auto n = static_cast<std::uint64_t>(it->second.sequences);
         st_.acked_sequences += n;
         totals_.acked += n;
         st_.unacked.erase(it);
@@ -272,8 +296,9 @@ class TrainCall final
     if (!writes_closed_ && !write_in_flight_) {
       const auto now = Clock::now();
       if (!resend_.empty() && !reading_done_) {
-        out_ = std::move(resend_.front());
+        const std::uint64_t id = resend_.front();
         resend_.pop_front();
+        Build(index_, data_, st_.session, id, st_.unacked.at(id), out_);
         Write();
       } else if (reading_done_ || now >= end_) {
         if (reading_done_ || st_.unacked.empty() || now >= drain_) {
@@ -289,8 +314,8 @@ class TrainCall final
                           static_cast<double>(st_.sequences - first_) / per_stream))
                 : now;
         if (due <= now) {
-          out_ = Next(f_, index_, data_, st_);
-          st_.unacked[out_.request_id()] = {out_, now};
+          const std::uint64_t id = Next(f_, st_, now);
+          Build(index_, data_, st_.session, id, st_.unacked.at(id), out_);
           Write();
         } else if (!kick_pending_) {  // pace: sequence k is due at k / rate
           kick_pending_ = true;
@@ -319,8 +344,8 @@ class TrainCall final
 
   std::mutex mu_;
   std::condition_variable done_cv_;
-  std::deque<oldex::v1::TrainRequest> resend_;
-  oldex::v1::TrainRequest out_;  // the write in flight
+  std::deque<std::uint64_t> resend_;  // ids of requests to send again, in order
+  oldex::v1::TrainRequest out_;       // the write in flight
   oldex::v1::TrainResponse response_;
   Clock::time_point start_;
   std::uint64_t first_ = 0;
