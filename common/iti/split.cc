@@ -98,41 +98,57 @@ double KsComplement(const std::uint32_t* n, const std::uint32_t* t,
   return KsOfOrder(order, x.data(), t);
 }
 
-KsGrowing::KsGrowing(const std::uint32_t* x, const std::uint32_t* t,
-                     std::span<const ClassId> present)
-    : t_(t), order_(present.begin(), present.end()) {
+void KsGrowing::Reset(const std::uint32_t* x, const std::uint32_t* t,
+                      std::span<const ClassId> present) {
+  t_ = t;
+  order_.assign(present.begin(), present.end());
   std::size_t k = 0;
   for (ClassId c : present) k = std::max<std::size_t>(k, c + 1);
   x_.assign(k, 0);
   p_.assign(k, 0);
-  pos_.assign(k, 0);
+  max_p_ = 0;
   for (ClassId c : present) {
     x_[c] = x[c];
     p_[c] = static_cast<double>(x[c]) / static_cast<double>(t[c]);
+    max_p_ = std::max(max_p_, p_[c]);
   }
-  std::stable_sort(order_.begin(), order_.end(),
-                   [&](ClassId a, ClassId b) { return p_[a] > p_[b]; });
-  for (std::uint32_t i = 0; i < order_.size(); ++i) pos_[order_[i]] = i;
+  sorted_ = false;
+  FindMin();
+}
+
+void KsGrowing::FindMin() {
+  if (order_.empty()) return;
+  min_class_ = order_[0];
+  for (ClassId c : order_) {
+    if (p_[c] < p_[min_class_]) min_class_ = c;
+  }
+  min_p_ = p_[min_class_];
 }
 
 void KsGrowing::Add(ClassId c, std::uint32_t n) {
   x_[c] += n;
   p_[c] = static_cast<double>(x_[c]) / static_cast<double>(t_[c]);
-  // p rose: move c forward past every class it now precedes in (p desc, class asc) order.
-  std::uint32_t i = pos_[c];
-  while (i > 0) {
-    const ClassId prev = order_[i - 1];
-    if (p_[prev] > p_[c] || (p_[prev] == p_[c] && prev < c)) break;
-    order_[i] = prev;
-    pos_[prev] = i;
-    --i;
-  }
-  order_[i] = c;
-  pos_[c] = i;
+  max_p_ = std::max(max_p_, p_[c]);
+  if (c == min_class_) FindMin();  // p only rises: the minimum moves only when its class does
+  sorted_ = false;
 }
 
-double KsGrowing::Value() const {
+double KsGrowing::Value() {
   if (order_.size() < 2) return 0;
+  if (!sorted_) {
+    // Insertion sort: since the last sort only a few classes moved, and only forward.
+    for (std::size_t i = 1; i < order_.size(); ++i) {
+      const ClassId c = order_[i];
+      std::size_t j = i;
+      while (j > 0 &&
+             (p_[order_[j - 1]] < p_[c] || (p_[order_[j - 1]] == p_[c] && order_[j - 1] > c))) {
+        order_[j] = order_[j - 1];
+        --j;
+      }
+      order_[j] = c;
+    }
+    sorted_ = true;
+  }
   return SuperclassDistance(
       order_.size(), [&](std::size_t k) { return p_[order_[k]]; },
       [&](std::size_t k) { return order_[k]; }, x_.data(), t_);
@@ -343,8 +359,8 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& le
   thread_local std::vector<ClassId> at_classes;
   at.assign(left.size(), 0);
   const bool ks = s.metric() == Metric::kKs;
-  std::optional<KsGrowing> ks_left;
-  if (ks) ks_left.emplace(left.data(), s.totals(), s.present());
+  thread_local KsGrowing ks_left;
+  if (ks) ks_left.Reset(left.data(), s.totals(), s.present());
   const auto& e = chunk.entries;
   std::size_t i = 0;
   while (i < e.size()) {
@@ -361,9 +377,9 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& le
       double merit;
       if (ks) {
         const double g = s.KsAtValue(at.data(), at_classes);
-        merit = prune && best && CannotReach(ks_left->Spread() + g, best->rounded)
+        merit = prune && best && CannotReach(ks_left.Spread() + g, best->rounded)
                     ? 0
-                    : ks_left->Value() + g;
+                    : ks_left.Value() + g;
       } else {
         merit = s.NumericMerit(left.data());
       }
@@ -385,7 +401,7 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& le
     }
     for (std::size_t k = i; k < j; ++k) {
       left[e[k].cls] += e[k].count;
-      if (ks) ks_left->Add(e[k].cls, e[k].count);
+      if (ks) ks_left.Add(e[k].cls, e[k].count);
       at[e[k].cls] = 0;
     }
     prev = {true, v, single, e[i].cls};

@@ -28,25 +28,36 @@ double KsDistance(const std::uint32_t* x, const std::uint32_t* t, std::span<cons
 double KsComplement(const std::uint32_t* n, const std::uint32_t* t,
                     std::span<const ClassId> present, std::span<const ClassId> n_classes);
 
-// KsGrowing is KsDistance(x, t, present) for an x that only grows, kept up to date as it does:
-// the classes stay ordered by (p descending, class ascending), the very order the stable sort
-// gives, so Value() is bit-identical to KsDistance() at every step.
+// KsGrowing is KsDistance(x, t, present) for an x that only grows, kept up to date as it does.
+// Value() orders the classes by (p descending, class ascending), the very order KsDistance()'s
+// stable sort gives, so it is bit-identical to KsDistance() at every step.  The order is only
+// brought up to date when Value() is asked (an insertion sort from the last order, which is
+// nearly right), because a search asks Spread() at every boundary and Value() at few.
+// Reset() starts again for other counts and keeps the buffers.
 class KsGrowing {
  public:
-  KsGrowing(const std::uint32_t* x, const std::uint32_t* t, std::span<const ClassId> present);
+  KsGrowing() = default;
+  KsGrowing(const std::uint32_t* x, const std::uint32_t* t, std::span<const ClassId> present) {
+    Reset(x, t, present);
+  }
+  void Reset(const std::uint32_t* x, const std::uint32_t* t, std::span<const ClassId> present);
   // Add adds n to x[c].  REQUIRES: t[c] > 0.
   void Add(ClassId c, std::uint32_t n);
-  double Value() const;
+  double Value();
   // Spread is the largest minus the smallest fraction x[c]/t[c]: an O(1) upper bound of
   // Value(), since each superclass's fraction is a weighted mean of its classes' fractions.
-  double Spread() const { return order_.size() < 2 ? 0 : p_[order_.front()] - p_[order_.back()]; }
+  double Spread() const { return order_.size() < 2 ? 0 : max_p_ - min_p_; }
 
  private:
-  const std::uint32_t* t_;
-  std::vector<std::uint32_t> x_;    // by class
-  std::vector<double> p_;           // by class
-  std::vector<ClassId> order_;      // present classes, by (p desc, class asc)
-  std::vector<std::uint32_t> pos_;  // position of each class in order_
+  void FindMin();
+
+  const std::uint32_t* t_ = nullptr;
+  std::vector<std::uint32_t> x_;  // by class
+  std::vector<double> p_;         // by class
+  std::vector<ClassId> order_;    // present classes; by (p desc, class asc) when sorted_
+  bool sorted_ = false;
+  double max_p_ = 0, min_p_ = 0;
+  ClassId min_class_ = 0;  // a present class with the smallest p
 };
 
 // Entropy of a count vector, in bits.

@@ -53,7 +53,17 @@ TEST(KsGrowing, IsBitIdenticalToKsDistanceAtEveryStep) {
       if (x[c] == t[c]) continue;
       ++x[c];
       ks.Add(c, 1);
-      ASSERT_EQ(ks.Value(), KsDistance(x.data(), t.data(), present)) << trial << "/" << step;
+      double lo = 1, hi = 0;
+      for (ClassId p : present) {
+        const double f = static_cast<double>(x[p]) / static_cast<double>(t[p]);
+        lo = std::min(lo, f), hi = std::max(hi, f);
+      }
+      ASSERT_EQ(ks.Spread(), hi - lo) << trial << "/" << step;
+      // Value() is asked after one add or several (the order catches up lazily).
+      if (rng() % 3 == 0) continue;
+      const double ks_now = KsDistance(x.data(), t.data(), present);
+      ASSERT_EQ(ks.Value(), ks_now) << trial << "/" << step;
+      ASSERT_LE(ks_now, ks.Spread() + 1e-12) << trial << "/" << step;
     }
   }
 }
