@@ -432,16 +432,20 @@ void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids,
   n.instances.clear();
   n.instances.shrink_to_fit();
 
-  auto split = [&](std::vector<InstanceId>& v, std::vector<InstanceId>& l,
-                   std::vector<InstanceId>& r) {
-    for (InstanceId id : v) (Holds(*best, id) ? l : r).push_back(id);
-    std::vector<InstanceId>().swap(v);
-  };
+  // Each side gets at most as many of a slot's sorted ids as it gets instances: reserving that
+  // once saves the vectors' regrowth (a good part of this build's allocations).
   std::vector<InstanceId> left_ids, right_ids;
-  split(ids, left_ids, right_ids);
+  for (InstanceId id : ids) (Holds(*best, id) ? left_ids : right_ids).push_back(id);
+  std::vector<InstanceId>().swap(ids);
   std::vector<std::vector<InstanceId>> left_sorted(slots_.size()), right_sorted(slots_.size());
-  for (std::uint32_t s = 0; s < slots_.size(); ++s)
-    split(sorted[s], left_sorted[s], right_sorted[s]);
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (sorted[s].empty()) continue;
+    left_sorted[s].reserve(std::min(left_ids.size(), sorted[s].size()));
+    right_sorted[s].reserve(std::min(right_ids.size(), sorted[s].size()));
+    for (InstanceId id : sorted[s])
+      (Holds(*best, id) ? left_sorted[s] : right_sorted[s]).push_back(id);
+    std::vector<InstanceId>().swap(sorted[s]);
+  }
   std::vector<std::vector<InstanceId>>().swap(sorted);
 
   n.left = std::make_unique<Node>();
@@ -568,6 +572,9 @@ void IncrementalTree::SplitLeaf(Node& n, const Test& t) {
   left->sorted.resize(slots_.size());
   right->sorted.resize(slots_.size());
   for (std::size_t s = 0; s < slots_.size(); ++s) {
+    if (n.sorted[s].empty()) continue;
+    left->sorted[s].reserve(std::min(left->instances.size(), n.sorted[s].size()));
+    right->sorted[s].reserve(std::min(right->instances.size(), n.sorted[s].size()));
     for (InstanceId id : n.sorted[s]) (Holds(t, id) ? left : right)->sorted[s].push_back(id);
   }
   left->stale = right->stale = true;
