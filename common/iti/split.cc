@@ -289,8 +289,8 @@ class KsChunkBound {
     for (ClassId k : present_) {
       const double b = below[k] * inv_t_[k];
       lo = std::min(lo, b);
-      hi = std::max(hi, b + c.class_totals[k] * inv_t_[k]);
-      g = std::max(g, c.max_at_value[k] * inv_t_[k]);
+      hi = std::max(hi, b + c.class_totals()[k] * inv_t_[k]);
+      g = std::max(g, c.max_at_value()[k] * inv_t_[k]);
     }
     return (hi - lo) + g;
   }
@@ -301,9 +301,9 @@ class KsChunkBound {
     double width = 0, g = 0, mass = 0;
     for (ClassId k : present_) {
       const double l = below[k] * inv_t_[k];
-      const double h = (below[k] + c.class_totals[k]) * inv_t_[k];
+      const double h = (below[k] + c.class_totals()[k]) * inv_t_[k];
       width = std::max(width, h - l);
-      g = std::max(g, c.max_at_value[k] * inv_t_[k]);
+      g = std::max(g, c.max_at_value()[k] * inv_t_[k]);
       hi_.emplace_back(h, static_cast<double>(t_[k]));
       mass += h * t_[k];
     }
@@ -476,7 +476,7 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
     for (std::size_t ci = 0; ci < chunks.size(); ++ci, at += k) {
       if (ci > 0) {
         for (std::size_t c = 0; c < k; ++c) {
-          below[at + c] = below[at - k + c] + chunks[ci - 1].class_totals[c];
+          below[at + c] = below[at - k + c] + chunks[ci - 1].class_totals()[c];
         }
       }
       const double bound =

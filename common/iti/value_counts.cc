@@ -48,11 +48,12 @@ std::size_t NumericCounts::ChunkFor(double value) const {
 }
 
 void NumericCounts::Summarise(Chunk& c) const {
-  c.class_totals.assign(num_classes_, 0);
-  c.max_at_value.assign(num_classes_, 0);
+  c.summary.assign(2 * num_classes_, 0);
+  std::uint32_t* totals = c.class_totals();
+  std::uint32_t* max_at = c.max_at_value();
   for (const ValueClassCount& e : c.entries) {
-    c.class_totals[e.cls] += e.count;
-    c.max_at_value[e.cls] = std::max(c.max_at_value[e.cls], e.count);
+    totals[e.cls] += e.count;
+    max_at[e.cls] = std::max(max_at[e.cls], e.count);
   }
 }
 
@@ -75,8 +76,8 @@ void NumericCounts::Add(double value, ClassId cls) {
   } else {
     c.entries.insert(it, {value, cls, 1});
   }
-  c.class_totals[cls] += 1;
-  c.max_at_value[cls] = std::max(c.max_at_value[cls], now);
+  c.class_totals()[cls] += 1;
+  c.max_at_value()[cls] = std::max(c.max_at_value()[cls], now);
   last_[ci] = c.entries.back().value;
   SplitIfLarge(ci);
 }
@@ -88,9 +89,9 @@ void NumericCounts::Remove(double value, ClassId cls) {
   auto it = std::lower_bound(c.entries.begin(), c.entries.end(), 0,
                              [&](const ValueClassCount& e, int) { return Less(e, value, cls); });
   assert(it != c.entries.end() && it->value == value && it->cls == cls);
-  const bool was_max = it->count == c.max_at_value[cls];
+  const bool was_max = it->count == c.max_at_value()[cls];
   if (--it->count == 0) c.entries.erase(it);
-  c.class_totals[cls] -= 1;
+  c.class_totals()[cls] -= 1;
   if (c.entries.empty()) {
     chunks_.erase(chunks_.begin() + static_cast<std::ptrdiff_t>(ci));
     last_.erase(last_.begin() + static_cast<std::ptrdiff_t>(ci));
@@ -156,7 +157,7 @@ std::size_t NumericCounts::bytes() const {
   std::size_t b = chunks_.capacity() * sizeof(Chunk) + last_.capacity() * sizeof(double);
   for (const Chunk& c : chunks_) {
     b += c.entries.capacity() * sizeof(ValueClassCount) +
-         (c.class_totals.capacity() + c.max_at_value.capacity()) * sizeof(std::uint32_t);
+         c.summary.capacity() * sizeof(std::uint32_t);
   }
   return b;
 }
@@ -164,8 +165,9 @@ std::size_t NumericCounts::bytes() const {
 void NumericCounts::AddClass() {
   ++num_classes_;
   for (Chunk& c : chunks_) {
-    c.class_totals.push_back(0);
-    c.max_at_value.push_back(0);
+    // [totals..., max...] -> [totals..., 0, max..., 0]
+    c.summary.insert(c.summary.begin() + static_cast<std::ptrdiff_t>(num_classes_ - 1), 0);
+    c.summary.push_back(0);
   }
 }
 

@@ -30,8 +30,13 @@ class NumericCounts {
 
   struct Chunk {
     std::vector<ValueClassCount> entries;  // sorted by (value, cls)
-    std::vector<std::uint32_t> class_totals;
-    std::vector<std::uint32_t> max_at_value;  // per class: max over values of count
+    // Per class, the chunk's total and then (from index k) the largest count at any one of its
+    // values: one allocation for both.
+    std::vector<std::uint32_t> summary;
+    const std::uint32_t* class_totals() const { return summary.data(); }
+    const std::uint32_t* max_at_value() const { return summary.data() + summary.size() / 2; }
+    std::uint32_t* class_totals() { return summary.data(); }
+    std::uint32_t* max_at_value() { return summary.data() + summary.size() / 2; }
   };
 
   NumericCounts() = default;

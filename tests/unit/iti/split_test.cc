@@ -205,9 +205,42 @@ TEST(NumericCounts, AddRemoveAndMergeKeepSortedDistinctEntries) {
       totals[x.cls] += x.count;
       max_at[x.cls] = std::max(max_at[x.cls], x.count);
     }
-    EXPECT_EQ(c.class_totals, totals);
-    for (int k = 0; k < 3; ++k) EXPECT_GE(c.max_at_value[k], max_at[k]);
+    EXPECT_EQ(std::vector<std::uint32_t>(c.class_totals(), c.class_totals() + 3), totals);
+    for (int k = 0; k < 3; ++k) EXPECT_GE(c.max_at_value()[k], max_at[k]);
   }
+}
+
+TEST(NumericCounts, AddClassKeepsEverySummaryAndCountsTheNewClass) {
+  NumericCounts n(2);
+  for (int i = 0; i < 1200; ++i) n.Add(static_cast<double>(i % 400), static_cast<ClassId>(i / 700));
+  ASSERT_GT(n.chunks().size(), 1u);
+  std::vector<std::vector<std::uint32_t>> totals, max_at;
+  for (const auto& c : n.chunks()) {
+    totals.emplace_back(c.class_totals(), c.class_totals() + 2);
+    max_at.emplace_back(c.max_at_value(), c.max_at_value() + 2);
+  }
+  n.AddClass();
+  for (std::size_t i = 0; i < n.chunks().size(); ++i) {
+    const auto& c = n.chunks()[i];
+    EXPECT_EQ(std::vector<std::uint32_t>(c.class_totals(), c.class_totals() + 3),
+              (std::vector<std::uint32_t>{totals[i][0], totals[i][1], 0}));
+    EXPECT_EQ(std::vector<std::uint32_t>(c.max_at_value(), c.max_at_value() + 3),
+              (std::vector<std::uint32_t>{max_at[i][0], max_at[i][1], 0}));
+  }
+  // The new class is counted like the others.
+  n.Add(3.0, 2);
+  n.Add(3.0, 2);
+  std::uint32_t new_class = 0;
+  for (const auto& c : n.chunks()) {
+    std::vector<std::uint32_t> t(3, 0);
+    for (const auto& e : c.entries) t[e.cls] += e.count;
+    EXPECT_EQ(std::vector<std::uint32_t>(c.class_totals(), c.class_totals() + 3), t);
+    new_class += c.class_totals()[2];
+    if (t[2] > 0) {
+      EXPECT_EQ(c.max_at_value()[2], 2u);
+    }
+  }
+  EXPECT_EQ(new_class, 2u);
 }
 
 }  // namespace
