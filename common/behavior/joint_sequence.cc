@@ -49,6 +49,9 @@ absl::Status Validate(const JointSequence& s, int frames) {
 context::Example ToExample(const JointSequence& s) {
   context::Example e;
   e.label = s.label;
+  std::size_t n = 0;
+  for (const auto& frames : s.angles) n += frames.size();
+  e.values.reserve(n);
   for (std::size_t j = 0; j < s.joints.size(); ++j) {
     for (std::size_t f = 0; f < s.angles[j].size(); ++f) {
       if (!std::isnan(s.angles[j][f])) {

@@ -13,6 +13,8 @@
 #include <variant>
 #include <vector>
 
+#include "common/util/flat_map.h"
+
 namespace oldex::context {
 
 // A value is a number (angles, measurements) or a symbol (STAGGER's "red").
@@ -20,7 +22,9 @@ using Value = std::variant<double, std::string>;
 
 struct Example {
   std::string label;
-  std::map<std::string, Value> values;  // absent or NaN = missing
+  // Absent or NaN = missing.  A flat map: an example is made for every sequence and has a few
+  // dozen attributes; a std::map spent an allocation and a tree node on each.
+  util::FlatMap<std::string, Value> values;
 };
 
 // AttributePlace says which source an attribute belongs to and at which frame.
