@@ -1,0 +1,73 @@
+#include "common/util/flat_map.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <random>
+#include <string>
+
+namespace oldex::util {
+namespace {
+
+// Whatever is done to it, a FlatMap holds what a std::map given the same operations holds.
+TEST(FlatMap, BehavesAsStdMapUnderRandomOperations) {
+  std::mt19937_64 rng(5);
+  FlatMap<std::string, int> flat;
+  std::map<std::string, int> ref;
+  for (int step = 0; step < 20000; ++step) {
+    const std::string key = "k" + std::to_string(rng() % 60);
+    const int value = static_cast<int>(rng() % 1000);
+    switch (rng() % 6) {
+      case 0: {
+        const auto [it, inserted] = flat.emplace(key, value);
+        const auto [rit, rinserted] = ref.emplace(key, value);
+        ASSERT_EQ(inserted, rinserted);
+        ASSERT_EQ(it->second, rit->second);
+        break;
+      }
+      case 1:
+        flat[key] = value;
+        ref[key] = value;
+        break;
+      case 2: {  // a hint that is right as often as not
+        auto hint = rng() % 2 ? flat.end() : flat.find(key);
+        if (hint == flat.end() && rng() % 2) hint = flat.begin();
+        flat.insert_or_assign(hint, key, value);
+        ref.insert_or_assign(key, value);
+        break;
+      }
+      case 3:
+        ASSERT_EQ(flat.erase(key), ref.erase(key));
+        break;
+      case 4:
+        ASSERT_EQ(flat.count(key), ref.count(key));
+        if (ref.count(key)) {
+          ASSERT_EQ(flat.at(key), ref.at(key));
+        } else {
+          ASSERT_THROW((void)flat.at(key), std::out_of_range);
+        }
+        break;
+      default:
+        ASSERT_EQ(flat.find(key) == flat.end(), ref.find(key) == ref.end());
+    }
+    ASSERT_EQ(flat.size(), ref.size());
+  }
+  auto it = ref.begin();
+  for (const auto& [k, v] : flat) {  // in key order, the same entries
+    ASSERT_EQ(k, it->first);
+    ASSERT_EQ(v, it->second);
+    ++it;
+  }
+}
+
+TEST(FlatMap, InitializerListKeepsTheFirstOfEqualKeysAndSorts) {
+  const FlatMap<std::string, double> m{{"b", 2}, {"a", 1}, {"b", 3}};
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_EQ(m.begin()->first, "a");
+  EXPECT_EQ(m.at("b"), 2);
+  EXPECT_EQ(m, (FlatMap<std::string, double>{{"a", 1}, {"b", 2}}));
+  EXPECT_FALSE(m == (FlatMap<std::string, double>{{"a", 1}, {"b", 3}}));
+}
+
+}  // namespace
+}  // namespace oldex::util
