@@ -180,20 +180,67 @@ void IncrementalTree::AddSymbol(std::uint32_t slot, std::string symbol) {
 // Adding and removing instances
 
 InstanceId IncrementalTree::Insert(std::span<const double> slot_values, ClassId label) {
-  const InstanceId id = store_.Add(slot_values, label);
-  Route(root_.get(), id, +1);
+  InstanceId id = store_.Add(slot_values, label);
+  RouteAdd(*root_, std::span(&id, 1));
   return id;
 }
 
+std::vector<InstanceId> IncrementalTree::InsertBatch(
+    std::span<const std::vector<double>> slot_values, std::span<const ClassId> labels) {
+  assert(slot_values.size() == labels.size());
+  std::vector<InstanceId> ids;
+  ids.reserve(labels.size());
+  for (std::size_t i = 0; i < labels.size(); ++i)
+    ids.push_back(store_.Add(slot_values[i], labels[i]));
+  std::vector<InstanceId> routed = ids;  // RouteAdd reorders its ids
+  RouteAdd(*root_, routed);
+  return ids;
+}
+
 void IncrementalTree::Erase(InstanceId id) {
-  Route(root_.get(), id, -1);
+  RouteRemove(*root_, id);
   store_.Remove(id);
 }
 
-void IncrementalTree::Route(Node* n, InstanceId id, int delta) {
+void IncrementalTree::RouteAdd(Node& n, std::span<InstanceId> ids) {
+  if (ids.empty()) return;
+  for (InstanceId id : ids) ++n.counts[store_.Label(id)];
+  n.stale = true;
+  if (n.leaf) {
+    n.instances.insert(n.instances.end(), ids.begin(), ids.end());
+    if (!n.sorted.empty()) n.pending.insert(n.pending.end(), ids.begin(), ids.end());
+    return;
+  }
+  thread_local std::vector<std::pair<double, ClassId>> keys;  // done with before recursing
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (!slots_[s].active) continue;
+    const bool numeric = slots_[s].attribute.kind == AttributeKind::kNumeric;
+    keys.clear();
+    for (InstanceId id : ids) {
+      const double v = store_.Value(s, id);
+      if (IsMissing(v)) continue;
+      if (numeric) {
+        keys.emplace_back(v, store_.Label(id));
+      } else {
+        n.symbolic[s].Add(static_cast<std::uint32_t>(v), store_.Label(id));
+      }
+    }
+    if (!numeric) continue;
+    std::sort(keys.begin(), keys.end());
+    n.numeric[s].AddSorted(keys);
+  }
+  const auto split = std::stable_partition(ids.begin(), ids.end(),
+                                           [&](InstanceId id) { return Holds(n.test, id); });
+  const auto left = static_cast<std::size_t>(split - ids.begin());
+  RouteAdd(*n.left, ids.subspan(0, left));
+  RouteAdd(*n.right, ids.subspan(left));
+}
+
+void IncrementalTree::RouteRemove(Node& root, InstanceId id) {
   const ClassId cls = store_.Label(id);
+  Node* n = &root;
   while (true) {
-    n->counts[cls] = static_cast<std::uint32_t>(n->counts[cls] + delta);
+    n->counts[cls] -= 1;
     n->stale = true;
     if (n->leaf) break;
     for (std::uint32_t s = 0; s < slots_.size(); ++s) {
@@ -201,27 +248,18 @@ void IncrementalTree::Route(Node* n, InstanceId id, int delta) {
       const double v = store_.Value(s, id);
       if (IsMissing(v)) continue;
       if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
-        if (delta > 0) {
-          n->numeric[s].Add(v, cls);
-        } else {
-          n->numeric[s].Remove(v, cls);
-        }
+        n->numeric[s].Remove(v, cls);
       } else {
-        n->symbolic[s].Add(static_cast<std::uint32_t>(v), cls, delta);
+        n->symbolic[s].Add(static_cast<std::uint32_t>(v), cls, -1);
       }
     }
     n = Holds(n->test, id) ? n->left.get() : n->right.get();
   }
-  if (delta > 0) {
-    n->instances.push_back(id);
-    if (!n->sorted.empty()) n->pending.push_back(id);
-  } else {
-    auto it = std::find(n->instances.begin(), n->instances.end(), id);
-    assert(it != n->instances.end());
-    *it = n->instances.back();
-    n->instances.pop_back();
-    ForgetSorted(*n, id);
-  }
+  auto it = std::find(n->instances.begin(), n->instances.end(), id);
+  assert(it != n->instances.end());
+  *it = n->instances.back();
+  n->instances.pop_back();
+  ForgetSorted(*n, id);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -526,8 +564,8 @@ bool IncrementalTree::ShiftCut(Node& n, const Test& t) {
   ++counts_.cut_shifts;
   std::vector<InstanceId> moving;
   CollectInRange(from, t.attribute, lo, hi, moving);
-  for (InstanceId id : moving) Route(&from, id, -1);
-  for (InstanceId id : moving) Route(&to, id, +1);
+  for (InstanceId id : moving) RouteRemove(from, id);
+  RouteAdd(to, moving);
   return true;
 }
 

@@ -88,6 +88,10 @@ class IncrementalTree {
 
   // Insert stores an instance (values per slot) and updates its path; tree left stale.
   InstanceId Insert(std::span<const double> slot_values, ClassId label);
+  // InsertBatch is Insert() for many instances (values per slot, and labels), which go down the
+  // tree together: each node's value counts take their share of the batch in one merge.
+  std::vector<InstanceId> InsertBatch(std::span<const std::vector<double>> slot_values,
+                                      std::span<const ClassId> labels);
   // Erase removes a stored instance and updates its path; tree left stale.
   // REQUIRES: store().Contains(id).
   void Erase(InstanceId id);
@@ -106,7 +110,11 @@ class IncrementalTree {
  private:
   std::vector<AttributeView> Views(const Node& n) const;
   std::optional<Test> Best(const Node& n) const;
-  void Route(Node* n, InstanceId id, int delta);
+  // RouteAdd adds stored instances to subtree n: the counts along their paths, their leaves.
+  // Reorders `ids` (each node's share is partitioned in place, order kept within each side).
+  void RouteAdd(Node& n, std::span<InstanceId> ids);
+  // RouteRemove takes a stored instance out of subtree n, the reverse of RouteAdd.
+  void RouteRemove(Node& n, InstanceId id);
   // SortedBySlot sorts `ids` by (value, class) for every active numeric slot.
   std::vector<std::vector<InstanceId>> SortedBySlot(std::span<const InstanceId> ids) const;
   // EnsureSorted brings leaf `n`'s sorted lists up to date.

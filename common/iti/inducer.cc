@@ -72,9 +72,15 @@ absl::StatusOr<std::vector<InstanceId>> Inducer::AddBatch(std::span<const Instan
       return absl::Status(s.code(), absl::StrCat("instance ", i, " of the batch: ", s.message()));
     }
   }
-  std::vector<InstanceId> ids;
-  ids.reserve(xs.size());
-  for (const Instance& x : xs) ids.push_back(tree_->Insert(SlotValues(*tree_, x.values), x.label));
+  std::vector<std::vector<double>> values;
+  std::vector<ClassId> labels;
+  values.reserve(xs.size());
+  labels.reserve(xs.size());
+  for (const Instance& x : xs) {
+    values.push_back(SlotValues(*tree_, x.values));
+    labels.push_back(x.label);
+  }
+  std::vector<InstanceId> ids = tree_->InsertBatch(values, labels);
   if (!options_.lazy) tree_->EnsureBest();
   return ids;
 }

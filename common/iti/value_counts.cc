@@ -111,8 +111,59 @@ void NumericCounts::Remove(double value, ClassId cls) {
   }
 }
 
-void NumericCounts::SplitIfLarge(std::size_t i) {
-  if (chunks_[i].entries.size() <= 2 * kChunkTarget) return;
+void NumericCounts::AddSorted(std::span<const std::pair<double, ClassId>> xs) {
+  if (xs.size() == 1) return Add(xs[0].first, xs[0].second);
+  if (xs.empty()) return;
+  if (chunks_.empty()) {
+    Builder b(num_classes_);
+    for (const auto& [value, cls] : xs) b.Add(value, cls, 1);
+    *this = b.Finish();
+    return;
+  }
+  thread_local std::vector<ValueClassCount> merged;
+  std::size_t i = 0;
+  while (i < xs.size()) {
+    // The run of xs that belongs to chunk ci, as Add() would place each of them.
+    std::size_t ci = ChunkFor(xs[i].first);
+    std::size_t j = i;
+    while (j < xs.size() && (ci + 1 == chunks_.size() || xs[j].first <= last_[ci])) ++j;
+    Chunk& c = chunks_[ci];
+    std::uint32_t* totals = c.class_totals();
+    std::uint32_t* max_at = c.max_at_value();
+    merged.clear();
+    merged.reserve(c.entries.size() + (j - i));
+    auto e = c.entries.begin();
+    for (std::size_t k = i; k < j; ++k) {
+      const auto [value, cls] = xs[k];
+      while (e != c.entries.end() && Less(*e, value, cls)) merged.push_back(*e++);
+      if (!merged.empty() && merged.back().value == value && merged.back().cls == cls) {
+        ++merged.back().count;  // a repeat within the batch
+      } else if (e != c.entries.end() && e->value == value && e->cls == cls) {
+        merged.push_back(*e++);
+        ++merged.back().count;
+      } else {
+        merged.push_back({value, cls, 1});
+      }
+      totals[cls] += 1;
+      max_at[cls] = std::max(max_at[cls], merged.back().count);
+    }
+    merged.insert(merged.end(), e, c.entries.end());
+    c.entries.assign(merged.begin(), merged.end());
+    last_[ci] = c.entries.back().value;
+    // Halve while too large; each half is checked again, then the next run starts afresh.
+    for (std::size_t end = ci + 1; ci < end;) {
+      if (SplitIfLarge(ci)) {
+        ++end;
+      } else {
+        ++ci;
+      }
+    }
+    i = j;
+  }
+}
+
+bool NumericCounts::SplitIfLarge(std::size_t i) {
+  if (chunks_[i].entries.size() <= 2 * kChunkTarget) return false;
   std::vector<ValueClassCount> entries = std::move(chunks_[i].entries);
   std::size_t mid = entries.size() / 2;
   while (mid < entries.size() && entries[mid].value == entries[mid - 1].value) ++mid;
@@ -121,7 +172,7 @@ void NumericCounts::SplitIfLarge(std::size_t i) {
     while (mid > 0 && entries[mid].value == entries[mid - 1].value) --mid;
     if (mid == 0) {
       chunks_[i].entries = std::move(entries);
-      return;
+      return false;
     }
   }
   Chunk hi;
@@ -133,6 +184,7 @@ void NumericCounts::SplitIfLarge(std::size_t i) {
   last_.insert(last_.begin() + static_cast<std::ptrdiff_t>(i) + 1, hi.entries.back().value);
   last_[i] = chunks_[i].entries.back().value;
   chunks_.insert(chunks_.begin() + static_cast<std::ptrdiff_t>(i) + 1, std::move(hi));
+  return true;
 }
 
 std::uint64_t NumericCounts::CountInRange(double lo, double hi) const {

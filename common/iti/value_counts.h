@@ -10,6 +10,8 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
+#include <utility>
 #include <vector>
 
 #include "common/iti/schema.h"
@@ -49,6 +51,10 @@ class NumericCounts {
   static NumericCounts Merge(const NumericCounts& a, const NumericCounts& b);
 
   void Add(double value, ClassId cls);
+  // AddSorted adds one instance for each (value, class) of `xs`, which is sorted by (value,
+  // class): each chunk the batch reaches is merged with its part of it once, where Add() would
+  // move the chunk's tail once per instance.
+  void AddSorted(std::span<const std::pair<double, ClassId>> xs);
   // Remove takes one instance away.  REQUIRES: (value, cls) is counted.
   void Remove(double value, ClassId cls);
 
@@ -70,7 +76,9 @@ class NumericCounts {
   // ChunkFor returns the index of the chunk where `value` belongs.
   std::size_t ChunkFor(double value) const;
   void Summarise(Chunk& c) const;
-  void SplitIfLarge(std::size_t i);
+  // SplitIfLarge halves chunk i if it is over 2 * kChunkTarget entries (and not one value);
+  // true if it did.
+  bool SplitIfLarge(std::size_t i);
 
   // SyncLast refreshes last_ after chunks_ changed shape (or a chunk's last value changed).
   void SyncLast();

@@ -243,5 +243,52 @@ TEST(NumericCounts, AddClassKeepsEverySummaryAndCountsTheNewClass) {
   EXPECT_EQ(new_class, 2u);
 }
 
+// AddSorted gives the very entries and summaries that adding one at a time gives: batches of
+// every size (one, a few, more than a chunk holds), repeats inside a batch, an empty start.
+TEST(NumericCounts, AddSortedEqualsAddingOneByOne) {
+  std::mt19937_64 rng(41);
+  for (int trial = 0; trial < 40; ++trial) {
+    NumericCounts one(4), batch(4);
+    for (int round = 0; round < 12; ++round) {
+      const std::size_t n = trial % 4 == 0 ? 1 : 1 + rng() % (trial % 2 ? 40 : 700);
+      std::vector<std::pair<double, ClassId>> xs;
+      for (std::size_t i = 0; i < n; ++i) {
+        xs.emplace_back(static_cast<double>(rng() % 500) / 4, static_cast<ClassId>(rng() % 4));
+      }
+      for (const auto& [v, c] : xs) one.Add(v, c);
+      std::sort(xs.begin(), xs.end());
+      batch.AddSorted(xs);
+      ASSERT_EQ(batch.chunks().size() > 0, one.chunks().size() > 0);
+      const std::vector<ValueClassCount> a = one.Entries(), b = batch.Entries();
+      ASSERT_EQ(a.size(), b.size()) << trial << "/" << round;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        ASSERT_EQ(a[i].value, b[i].value);
+        ASSERT_EQ(a[i].cls, b[i].cls);
+        ASSERT_EQ(a[i].count, b[i].count);
+      }
+      // Every chunk of the batched counts: within its size bounds, no value split, exact
+      // totals and maxima.
+      const auto& chunks = batch.chunks();
+      for (std::size_t ci = 0; ci < chunks.size(); ++ci) {
+        const auto& c = chunks[ci];
+        ASSERT_FALSE(c.entries.empty());
+        if (ci + 1 < chunks.size()) {
+          ASSERT_LT(c.entries.back().value, chunks[ci + 1].entries.front().value);
+        }
+        std::vector<std::uint32_t> totals(4, 0), max_at(4, 0);
+        for (const auto& e : c.entries) {
+          totals[e.cls] += e.count;
+          max_at[e.cls] = std::max(max_at[e.cls], e.count);
+        }
+        ASSERT_EQ(std::vector<std::uint32_t>(c.class_totals(), c.class_totals() + 4), totals);
+        ASSERT_EQ(std::vector<std::uint32_t>(c.max_at_value(), c.max_at_value() + 4), max_at);
+        // Values here repeat at most 4 times (one entry per class), so a chunk can always be
+        // cut near its middle.
+        ASSERT_LE(c.entries.size(), 2 * NumericCounts::kChunkTarget + 4);
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace oldex::iti::internal
