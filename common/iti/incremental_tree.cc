@@ -283,34 +283,20 @@ std::optional<Test> IncrementalTree::Best(const Node& n) const {
 
 namespace {
 
-// SortedIdsCursor walks a leaf's instances sorted by (value, class) for one slot as entries of
-// count 1, the source MergeSorted() reads beside a decision node's NumericCounts::Cursor.
-class SortedIdsCursor {
- public:
-  SortedIdsCursor(const InstanceStore& store, std::uint32_t slot, std::span<const InstanceId> ids)
-      : store_(&store), slot_(slot), ids_(ids) {}
-  bool done() const { return i_ == ids_.size(); }
-  ValueClassCount get() const {
-    return {store_->Value(slot_, ids_[i_]), store_->Label(ids_[i_]), 1};
-  }
-  void next() { ++i_; }
-
- private:
-  const InstanceStore* store_;
-  std::uint32_t slot_;
-  std::span<const InstanceId> ids_;
-  std::size_t i_ = 0;
-};
-
-// WithEntries calls f with a cursor over node n's (value, class, count) entries of a numeric
-// slot: its value counts if it is a decision node, its sorted lists if it is a leaf (which
-// must be up to date: EnsureSorted()).
-template <typename F>
-void WithEntries(const InstanceStore& store, const Node& n, std::uint32_t slot, const F& f) {
-  if (n.leaf) {
-    f(SortedIdsCursor(store, slot, n.sorted[slot]));
-  } else {
-    f(NumericCounts::Cursor(n.numeric[slot]));
+// CompressSorted sets `out` to the (value, class, count) entries of `sorted`, ids sorted by
+// (value, class) for one slot.
+void CompressSorted(const InstanceStore& store, std::uint32_t slot,
+                    std::span<const InstanceId> sorted, std::vector<ValueClassCount>& out) {
+  out.clear();
+  out.reserve(sorted.size());
+  for (InstanceId id : sorted) {
+    const double v = store.Value(slot, id);
+    const ClassId c = store.Label(id);
+    if (!out.empty() && out.back().value == v && out.back().cls == c) {
+      ++out.back().count;
+    } else {
+      out.push_back({v, c, 1});
+    }
   }
 }
 
@@ -357,14 +343,12 @@ void IncrementalTree::StatsFromSorted(std::span<const InstanceId> ids,
                                       Node& out) const {
   out.numeric.assign(slots_.size(), NumericCounts(num_classes_));
   out.symbolic.assign(slots_.size(), SymbolicCounts(num_classes_));
-  NumericCounts::Builder numeric(num_classes_);
+  std::vector<ValueClassCount> entries;
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active) continue;
     if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
-      for (SortedIdsCursor c(store_, s, sorted[s]); !c.done(); c.next()) {
-        numeric.Add(c.get().value, c.get().cls, 1);
-      }
-      out.numeric[s] = numeric.Finish();
+      CompressSorted(store_, s, sorted[s], entries);
+      out.numeric[s] = NumericCounts::FromSorted(num_classes_, entries);
     } else {
       AddSymbols(store_, ids, s, out.symbolic[s]);
     }
@@ -645,21 +629,27 @@ void IncrementalTree::Transpose(Node& n) {
 void IncrementalTree::SetLevelOne(Node& n, std::unique_ptr<Node> left,
                                   std::unique_ptr<Node> right) {
   // The level-one counts are rebuilt from the two children (ITI's transpose_tree): each slot's
-  // in one merge of the children's entries, read from a decision child's value counts or a
-  // leaf child's sorted lists, so a leaf's own counts are never built.
+  // by one merge of the children's entries, a decision child's value counts or a leaf child's
+  // sorted lists compressed, so a leaf's own counts are never built.
   for (std::size_t c = 0; c < num_classes_; ++c) n.counts[c] = left->counts[c] + right->counts[c];
   if (left->leaf) EnsureSorted(*left);
   if (right->leaf) EnsureSorted(*right);
   n.numeric.assign(slots_.size(), NumericCounts(num_classes_));
   n.symbolic.assign(slots_.size(), SymbolicCounts(num_classes_));
-  NumericCounts::Builder merged(num_classes_);
+  // A child's entries for a slot: its value counts, or from its sorted lists if it is a leaf.
+  std::vector<ValueClassCount> from_left, from_right, merged;
+  auto entries_of = [&](const Node& child, std::uint32_t s, std::vector<ValueClassCount>& out) {
+    if (child.leaf) return CompressSorted(store_, s, child.sorted[s], out);
+    out.clear();
+    child.numeric[s].AppendEntries(out);
+  };
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active) continue;
     if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
-      WithEntries(store_, *left, s, [&](auto a) {
-        WithEntries(store_, *right, s, [&](auto b) { MergeSorted(a, b, merged); });
-      });
-      n.numeric[s] = merged.Finish();
+      entries_of(*left, s, from_left);
+      entries_of(*right, s, from_right);
+      NumericCounts::MergeEntries(from_left, from_right, merged);
+      n.numeric[s] = NumericCounts::FromSorted(num_classes_, merged);
       continue;
     }
     for (const Node* child : {left.get(), right.get()}) {

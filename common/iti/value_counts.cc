@@ -12,21 +12,22 @@ bool Less(const ValueClassCount& a, double value, ClassId cls) {
 
 }  // namespace
 
-void NumericCounts::Builder::Flush() {
-  if (run_.empty()) return;
-  Chunk c;
-  c.entries.assign(run_.begin(), run_.end());
-  out_.Summarise(c);
-  out_.chunks_.push_back(std::move(c));
-  run_.clear();
-}
-
-NumericCounts NumericCounts::Builder::Finish() {
-  Flush();
-  out_.SyncLast();
-  NumericCounts done = std::move(out_);
-  out_ = NumericCounts(num_classes_);
-  return done;
+NumericCounts NumericCounts::FromSorted(std::size_t num_classes,
+                                        std::span<const ValueClassCount> sorted) {
+  NumericCounts out(num_classes);
+  std::size_t i = 0;
+  while (i < sorted.size()) {
+    std::size_t end = std::min(sorted.size(), i + kChunkTarget);
+    while (end < sorted.size() && sorted[end].value == sorted[end - 1].value) ++end;
+    Chunk c;
+    c.entries.assign(sorted.begin() + static_cast<std::ptrdiff_t>(i),
+                     sorted.begin() + static_cast<std::ptrdiff_t>(end));
+    out.Summarise(c);
+    out.chunks_.push_back(std::move(c));
+    i = end;
+  }
+  out.SyncLast();
+  return out;
 }
 
 void NumericCounts::SyncLast() {
@@ -34,10 +35,32 @@ void NumericCounts::SyncLast() {
   for (std::size_t i = 0; i < chunks_.size(); ++i) last_[i] = chunks_[i].entries.back().value;
 }
 
+void NumericCounts::MergeEntries(std::span<const ValueClassCount> a,
+                                 std::span<const ValueClassCount> b,
+                                 std::vector<ValueClassCount>& out) {
+  out.clear();
+  out.reserve(a.size() + b.size());
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (Less(a[i], b[j].value, b[j].cls)) {
+      out.push_back(a[i++]);
+    } else if (Less(b[j], a[i].value, a[i].cls)) {
+      out.push_back(b[j++]);
+    } else {
+      out.push_back({a[i].value, a[i].cls, a[i].count + b[j].count});
+      ++i, ++j;
+    }
+  }
+  out.insert(out.end(), a.begin() + static_cast<std::ptrdiff_t>(i), a.end());
+  out.insert(out.end(), b.begin() + static_cast<std::ptrdiff_t>(j), b.end());
+}
+
 NumericCounts NumericCounts::Merge(const NumericCounts& a, const NumericCounts& b) {
-  Builder out(std::max(a.num_classes_, b.num_classes_));
-  MergeSorted(Cursor(a), Cursor(b), out);
-  return out.Finish();
+  std::vector<ValueClassCount> ea, eb, out;
+  a.AppendEntries(ea);
+  b.AppendEntries(eb);
+  MergeEntries(ea, eb, out);
+  return FromSorted(std::max(a.num_classes_, b.num_classes_), out);
 }
 
 std::size_t NumericCounts::ChunkFor(double value) const {
@@ -112,44 +135,67 @@ void NumericCounts::Remove(double value, ClassId cls) {
 }
 
 void NumericCounts::AddSorted(std::span<const std::pair<double, ClassId>> xs) {
-  if (xs.size() == 1) return Add(xs[0].first, xs[0].second);
   if (xs.empty()) return;
   if (chunks_.empty()) {
-    Builder b(num_classes_);
-    for (const auto& [value, cls] : xs) b.Add(value, cls, 1);
-    *this = b.Finish();
+    std::vector<ValueClassCount> entries;
+    for (const auto& [value, cls] : xs) {
+      if (!entries.empty() && entries.back().value == value && entries.back().cls == cls) {
+        ++entries.back().count;
+      } else {
+        entries.push_back({value, cls, 1});
+      }
+    }
+    *this = FromSorted(num_classes_, entries);
     return;
   }
-  thread_local std::vector<ValueClassCount> merged;
   std::size_t i = 0;
   while (i < xs.size()) {
-    // The run of xs that belongs to chunk ci, as Add() would place each of them.
+    // The run xs[i, j) belongs to chunk ci, as Add() would place each of its elements.
     std::size_t ci = ChunkFor(xs[i].first);
     std::size_t j = i;
     while (j < xs.size() && (ci + 1 == chunks_.size() || xs[j].first <= last_[ci])) ++j;
     Chunk& c = chunks_[ci];
-    std::uint32_t* totals = c.class_totals();
-    std::uint32_t* max_at = c.max_at_value();
-    merged.clear();
-    merged.reserve(c.entries.size() + (j - i));
-    auto e = c.entries.begin();
+    std::vector<ValueClassCount>& e = c.entries;
+    // How many of the run's keys are new to the chunk.
+    std::size_t fresh = 0;
+    auto pos = e.begin();
     for (std::size_t k = i; k < j; ++k) {
       const auto [value, cls] = xs[k];
-      while (e != c.entries.end() && Less(*e, value, cls)) merged.push_back(*e++);
-      if (!merged.empty() && merged.back().value == value && merged.back().cls == cls) {
-        ++merged.back().count;  // a repeat within the batch
-      } else if (e != c.entries.end() && e->value == value && e->cls == cls) {
-        merged.push_back(*e++);
-        ++merged.back().count;
-      } else {
-        merged.push_back({value, cls, 1});
-      }
-      totals[cls] += 1;
-      max_at[cls] = std::max(max_at[cls], merged.back().count);
+      if (k > i && xs[k] == xs[k - 1]) continue;
+      pos = std::lower_bound(pos, e.end(), 0,
+                             [&](const ValueClassCount& x, int) { return Less(x, value, cls); });
+      if (pos == e.end() || pos->value != value || pos->cls != cls) ++fresh;
     }
-    merged.insert(merged.end(), e, c.entries.end());
-    c.entries.assign(merged.begin(), merged.end());
-    last_[ci] = c.entries.back().value;
+    // Merge from the back, in place: the old entries after each new key move once, as blocks.
+    std::size_t r = e.size();  // old entries [0, r) not yet placed
+    e.resize(e.size() + fresh);
+    std::size_t w = e.size();  // entries [w, size) are final
+    std::uint32_t* totals = c.class_totals();
+    std::uint32_t* max_at = c.max_at_value();
+    for (std::size_t k = j; k-- > i;) {
+      const auto [value, cls] = xs[k];
+      totals[cls] += 1;
+      if (w < e.size() && e[w].value == value && e[w].cls == cls) {  // a repeat in the run
+        max_at[cls] = std::max(max_at[cls], ++e[w].count);
+        continue;
+      }
+      const auto at =
+          std::lower_bound(e.begin(), e.begin() + static_cast<std::ptrdiff_t>(r), 0,
+                           [&](const ValueClassCount& x, int) { return Less(x, value, cls); });
+      const auto p = static_cast<std::size_t>(at - e.begin());
+      const bool counted = p < r && e[p].value == value && e[p].cls == cls;
+      const std::size_t above = counted ? p + 1 : p;  // old entries [above, r) sort after it
+      std::move_backward(e.begin() + static_cast<std::ptrdiff_t>(above),
+                         e.begin() + static_cast<std::ptrdiff_t>(r),
+                         e.begin() + static_cast<std::ptrdiff_t>(w));
+      w -= r - above;
+      r = p;
+      ValueClassCount placed = counted ? e[p] : ValueClassCount{value, cls, 0};
+      ++placed.count;
+      e[--w] = placed;
+      max_at[cls] = std::max(max_at[cls], placed.count);
+    }
+    last_[ci] = e.back().value;
     // Halve while too large; each half is checked again, then the next run starts afresh.
     for (std::size_t end = ci + 1; ci < end;) {
       if (SplitIfLarge(ci)) {
@@ -225,9 +271,13 @@ void NumericCounts::AddClass() {
 
 std::vector<ValueClassCount> NumericCounts::Entries() const {
   std::vector<ValueClassCount> out;
-  out.reserve(num_entries());
-  for (const Chunk& c : chunks_) out.insert(out.end(), c.entries.begin(), c.entries.end());
+  AppendEntries(out);
   return out;
+}
+
+void NumericCounts::AppendEntries(std::vector<ValueClassCount>& out) const {
+  out.reserve(out.size() + num_entries());
+  for (const Chunk& c : chunks_) out.insert(out.end(), c.entries.begin(), c.entries.end());
 }
 
 void SymbolicCounts::Add(std::uint32_t symbol, ClassId cls, std::int64_t n) {

@@ -44,9 +44,12 @@ class NumericCounts {
   NumericCounts() = default;
   explicit NumericCounts(std::size_t num_classes) : num_classes_(num_classes) {}
 
-  class Builder;
-  class Cursor;
-
+  // FromSorted builds the counts from entries sorted by (value, cls) with distinct keys.
+  static NumericCounts FromSorted(std::size_t num_classes, std::span<const ValueClassCount> sorted);
+  // MergeEntries sets `out` to the union of two entry lists sorted by (value, cls) with distinct
+  // keys; the counts of equal keys add up.
+  static void MergeEntries(std::span<const ValueClassCount> a, std::span<const ValueClassCount> b,
+                           std::vector<ValueClassCount>& out);
   // Merge returns the counts of the union of two instance sets.
   static NumericCounts Merge(const NumericCounts& a, const NumericCounts& b);
 
@@ -69,8 +72,9 @@ class NumericCounts {
   // AddClass widens the per-class summaries by one class.
   void AddClass();
 
-  // Entries returns every entry in order (for tests and merging).
+  // Entries returns every entry in order; AppendEntries appends them to `out`.
   std::vector<ValueClassCount> Entries() const;
+  void AppendEntries(std::vector<ValueClassCount>& out) const;
 
  private:
   // ChunkFor returns the index of the chunk where `value` belongs.
@@ -87,69 +91,6 @@ class NumericCounts {
   std::vector<Chunk> chunks_;
   std::vector<double> last_;  // last_[i] = chunks_[i].entries.back().value, for ChunkFor()
 };
-
-// Builder makes counts from entries given in (value, cls) order, cutting chunks as they
-// arrive, so each entry is copied once.  An entry with the key of the one before it adds to
-// that entry's count.  Finish() hands the counts over and leaves the builder empty; its buffer
-// is kept, so one builder reused for many attributes allocates only the chunks themselves.
-class NumericCounts::Builder {
- public:
-  explicit Builder(std::size_t num_classes) : num_classes_(num_classes), out_(num_classes) {}
-
-  void Add(double value, ClassId cls, std::uint32_t count) {
-    if (!run_.empty()) {
-      ValueClassCount& last = run_.back();
-      if (last.value == value && last.cls == cls) {
-        last.count += count;
-        return;
-      }
-      if (run_.size() >= kChunkTarget && last.value != value) Flush();
-    }
-    run_.push_back({value, cls, count});
-  }
-  NumericCounts Finish();
-
- private:
-  void Flush();
-
-  std::size_t num_classes_;
-  NumericCounts out_;
-  std::vector<ValueClassCount> run_;  // the entries of the chunk being filled
-};
-
-// Cursor walks a NumericCounts' entries in (value, cls) order.  The counts must not change
-// while it does.
-class NumericCounts::Cursor {
- public:
-  explicit Cursor(const NumericCounts& c) : chunks_(&c.chunks_) {}
-  bool done() const { return chunk_ == chunks_->size(); }
-  const ValueClassCount& get() const { return (*chunks_)[chunk_].entries[i_]; }
-  void next() {
-    if (++i_ == (*chunks_)[chunk_].entries.size()) ++chunk_, i_ = 0;  // chunks are never empty
-  }
-
- private:
-  const std::vector<Chunk>* chunks_;
-  std::size_t chunk_ = 0, i_ = 0;
-};
-
-// MergeSorted feeds the union of two sorted entry sources into `out` in order (equal keys add
-// up).  A source has done(), get() (a ValueClassCount) and next(), as Cursor does.
-template <typename A, typename B>
-void MergeSorted(A a, B b, NumericCounts::Builder& out) {
-  while (!a.done() && !b.done()) {
-    const ValueClassCount x = a.get(), y = b.get();
-    if (y.value < x.value || (y.value == x.value && y.cls < x.cls)) {
-      out.Add(y.value, y.cls, y.count);
-      b.next();
-    } else {
-      out.Add(x.value, x.cls, x.count);
-      a.next();
-    }
-  }
-  for (; !a.done(); a.next()) out.Add(a.get().value, a.get().cls, a.get().count);
-  for (; !b.done(); b.next()) out.Add(b.get().value, b.get().cls, b.get().count);
-}
 
 // SymbolicCounts holds, per symbol, the class counts of the instances with that symbol.
 class SymbolicCounts {
