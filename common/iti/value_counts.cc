@@ -160,7 +160,8 @@ void NumericCounts::AddSorted(std::span<const std::pair<double, ClassId>> xs) {
     std::size_t fresh = 0;
     auto pos = e.begin();
     for (std::size_t k = i; k < j; ++k) {
-      const auto [value, cls] = xs[k];
+      const double value = xs[k].first;
+      const ClassId cls = xs[k].second;
       if (k > i && xs[k] == xs[k - 1]) continue;
       pos = std::lower_bound(pos, e.end(), 0,
                              [&](const ValueClassCount& x, int) { return Less(x, value, cls); });
@@ -173,7 +174,8 @@ void NumericCounts::AddSorted(std::span<const std::pair<double, ClassId>> xs) {
     std::uint32_t* totals = c.class_totals();
     std::uint32_t* max_at = c.max_at_value();
     for (std::size_t k = j; k-- > i;) {
-      const auto [value, cls] = xs[k];
+      const double value = xs[k].first;
+      const ClassId cls = xs[k].second;
       totals[cls] += 1;
       if (w < e.size() && e[w].value == value && e[w].cls == cls) {  // a repeat in the run
         max_at[cls] = std::max(max_at[cls], ++e[w].count);
