@@ -55,14 +55,6 @@ void NumericCounts::MergeEntries(std::span<const ValueClassCount> a,
   out.insert(out.end(), b.begin() + static_cast<std::ptrdiff_t>(j), b.end());
 }
 
-NumericCounts NumericCounts::Merge(const NumericCounts& a, const NumericCounts& b) {
-  std::vector<ValueClassCount> ea, eb, out;
-  a.AppendEntries(ea);
-  b.AppendEntries(eb);
-  MergeEntries(ea, eb, out);
-  return FromSorted(std::max(a.num_classes_, b.num_classes_), out);
-}
-
 std::size_t NumericCounts::ChunkFor(double value) const {
   // The first chunk whose last value is >= value; else the last chunk.
   auto it = std::lower_bound(last_.begin(), last_.end(), value);

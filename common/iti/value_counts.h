@@ -50,8 +50,6 @@ class NumericCounts {
   // keys; the counts of equal keys add up.
   static void MergeEntries(std::span<const ValueClassCount> a, std::span<const ValueClassCount> b,
                            std::vector<ValueClassCount>& out);
-  // Merge returns the counts of the union of two instance sets.
-  static NumericCounts Merge(const NumericCounts& a, const NumericCounts& b);
 
   void Add(double value, ClassId cls);
   // AddSorted adds one instance for each (value, class) of `xs`, which is sorted by (value,
@@ -72,7 +70,7 @@ class NumericCounts {
   // AddClass widens the per-class summaries by one class.
   void AddClass();
 
-  // Entries returns every entry in order; AppendEntries appends them to `out`.
+  // Entries returns every entry in order (for tests); AppendEntries appends them to `out`.
   std::vector<ValueClassCount> Entries() const;
   void AppendEntries(std::vector<ValueClassCount>& out) const;
 

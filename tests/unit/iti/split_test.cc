@@ -181,7 +181,9 @@ TEST(NumericCounts, AddRemoveAndMergeKeepSortedDistinctEntries) {
     (i % 2 ? a : b).Add(v, c);
     added.emplace_back(v, c);
   }
-  NumericCounts m = NumericCounts::Merge(a, b);
+  std::vector<ValueClassCount> merged;
+  NumericCounts::MergeEntries(a.Entries(), b.Entries(), merged);
+  NumericCounts m = NumericCounts::FromSorted(3, merged);
   for (std::size_t i = 0; i < added.size(); i += 2) m.Remove(added[i].first, added[i].second);
   std::vector<ValueClassCount> e = m.Entries();
   std::uint64_t total = 0;
