@@ -148,16 +148,24 @@ void NumericCounts::AddSorted(std::span<const std::pair<double, ClassId>> xs) {
     while (j < xs.size() && (ci + 1 == chunks_.size() || xs[j].first <= last_[ci])) ++j;
     Chunk& c = chunks_[ci];
     std::vector<ValueClassCount>& e = c.entries;
-    // How many of the run's keys are new to the chunk.
+    // Where each of the run's keys goes among the old entries, and how many are new to the
+    // chunk.  Positions are in the old entries' indices, which the merge below reads them in.
+    thread_local std::vector<std::pair<std::size_t, bool>> place;  // (position, counted already)
+    place.clear();
     std::size_t fresh = 0;
     auto pos = e.begin();
     for (std::size_t k = i; k < j; ++k) {
       const double value = xs[k].first;
       const ClassId cls = xs[k].second;
-      if (k > i && xs[k] == xs[k - 1]) continue;
+      if (k > i && xs[k] == xs[k - 1]) {  // a repeat in the run goes where its first went
+        place.push_back(place.back());
+        continue;
+      }
       pos = std::lower_bound(pos, e.end(), 0,
                              [&](const ValueClassCount& x, int) { return Less(x, value, cls); });
-      if (pos == e.end() || pos->value != value || pos->cls != cls) ++fresh;
+      const bool counted = pos != e.end() && pos->value == value && pos->cls == cls;
+      place.emplace_back(static_cast<std::size_t>(pos - e.begin()), counted);
+      if (!counted) ++fresh;
     }
     // Merge from the back, in place: the old entries after each new key move once, as blocks.
     std::size_t r = e.size();  // old entries [0, r) not yet placed
@@ -173,11 +181,7 @@ void NumericCounts::AddSorted(std::span<const std::pair<double, ClassId>> xs) {
         max_at[cls] = std::max(max_at[cls], ++e[w].count);
         continue;
       }
-      const auto at =
-          std::lower_bound(e.begin(), e.begin() + static_cast<std::ptrdiff_t>(r), 0,
-                           [&](const ValueClassCount& x, int) { return Less(x, value, cls); });
-      const auto p = static_cast<std::size_t>(at - e.begin());
-      const bool counted = p < r && e[p].value == value && e[p].cls == cls;
+      const auto [p, counted] = place[k - i];
       const std::size_t above = counted ? p + 1 : p;  // old entries [above, r) sort after it
       std::move_backward(e.begin() + static_cast<std::ptrdiff_t>(above),
                          e.begin() + static_cast<std::ptrdiff_t>(r),
