@@ -128,9 +128,13 @@ class TrainStream final : public grpc::ServerBidiReactor<v1::TrainRequest, v1::T
   void WriteLocked() {
     if (write_in_flight_ || writes_.empty() || finished_) return;
     write_in_flight_ = true;
-    // More acknowledgements queued behind this one: let gRPC send them in one go.
+    // More acknowledgements queued behind this one: let gRPC send them in one go.  Never on
+    // the call's first write, which carries the initial metadata: gRPC fails that write
+    // (OnWriteDone(false), grpc/grpc#34231), and the stream would stall.
+    const bool hint = writes_.size() > 1 && wrote_;
+    wrote_ = true;
     StartWrite(&writes_.front(),
-               writes_.size() > 1 ? grpc::WriteOptions().set_buffer_hint() : grpc::WriteOptions());
+               hint ? grpc::WriteOptions().set_buffer_hint() : grpc::WriteOptions());
   }
 
   // EndLocked: no more training; the first reason is the call's status.
@@ -229,6 +233,7 @@ class TrainStream final : public grpc::ServerBidiReactor<v1::TrainRequest, v1::T
   bool paced_ = false;     // incoming_ waits for its rate (a retry is queued on the pool)
   bool training_ = false;  // a job runs (or is queued) on the pool
   bool write_in_flight_ = false;
+  bool wrote_ = false;     // a write has been started (the first carried the initial metadata)
   bool ended_ = false;     // refused, stopped or cancelled: train nothing more
   bool finished_ = false;  // Finish is called (or about to be)
   grpc::Status result_;

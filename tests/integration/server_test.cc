@@ -791,6 +791,56 @@ std::string HttpGet(int port, const std::string& path) {
   return out;
 }
 
+// Robots on their own hosts: every stream on its own connection, sending a window of requests
+// before reading.  With one training thread busy with the others, a stream's first job takes
+// several requests at once, so its first write is followed by more acknowledgements (the case
+// where a buffered first write, which carries the initial metadata, failed in gRPC and the
+// stream stalled after one acknowledgement: grpc/grpc#34231).
+TEST_F(Server, StreamsOnTheirOwnConnectionsGetEveryAcknowledgement) {
+  Start({"--training-threads", "1"});
+  constexpr int kStreams = 8, kWindow = 64, kRounds = 3;
+  const auto data = behavior::Simulate({.seed = 11, .repetitions = 5});
+  for (int t = 0; t < kStreams; ++t) Create("robot" + std::to_string(t));
+  std::vector<int> acked(kStreams, 0);
+  std::vector<grpc::Status> finished(kStreams);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kStreams; ++t) {
+    threads.emplace_back([&, t] {
+      grpc::ChannelArguments args;
+      args.SetInt("oldex.test.connection", t);  // a channel of its own: its own connection
+      auto learner = v1::Learner::NewStub(
+          grpc::CreateCustomChannel(server_->address(), grpc::InsecureChannelCredentials(), args));
+      grpc::ClientContext ctx;
+      ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+      auto stream = learner->StreamTrain(&ctx);
+      std::uint64_t id = 0;
+      for (int round = 0; round < kRounds; ++round) {
+        for (int i = 0; i < kWindow; ++i, ++id) {
+          v1::TrainRequest r;
+          r.set_session("robot" + std::to_string(t));
+          r.set_request_id(id + 1);
+          v1::JointSequence s = api::ToProto(data[id % data.size()].sequence);
+          s.set_robot_id("robot" + std::to_string(t));
+          s.set_sequence_id(id + 1);
+          *r.add_sequences() = s;
+          if (!stream->Write(r)) return;
+        }
+        v1::TrainResponse resp;
+        for (int i = 0; i < kWindow && stream->Read(&resp); ++i) ++acked[t];
+      }
+      stream->WritesDone();
+      finished[t] = stream->Finish();
+    });
+  }
+  for (auto& th : threads) th.join();
+  for (int t = 0; t < kStreams; ++t) {
+    EXPECT_TRUE(finished[t].ok()) << "stream " << t << ": " << finished[t].error_message();
+    EXPECT_EQ(acked[t], kWindow * kRounds) << "stream " << t;
+    EXPECT_EQ(Get("robot" + std::to_string(t)).sequences(),
+              static_cast<std::uint64_t>(kWindow * kRounds));
+  }
+}
+
 TEST_F(Server, ServesPrometheusMetricsWhenAsked) {
   const int port = testing::FreePort();
   server_ = std::make_unique<ServerProcess>(
