@@ -38,8 +38,9 @@ struct Flags {
   int streams = 10;
   double rate = 0;  // sequences/s over all streams; 0 = as fast as acknowledgements allow
   double duration = 10;
-  int batch = 1;    // sequences per request
-  int window = 64;  // requests in flight per stream
+  int batch = 1;        // sequences per request
+  int window = 64;      // requests in flight per stream
+  int connections = 0;  // TCP connections the streams share; 0 = one per stream
   int iteration_size = 45;
   double classify_rate = 0;
   int classify_threads = 4;
@@ -94,8 +95,12 @@ struct Totals {
 };
 
 // Channel: a channel to the server with the flags' TLS and token (exits on a bad file).
-std::shared_ptr<grpc::Channel> Channel(const Flags& f) {
-  auto channel = oldex::net::OpenChannel(f.server, f.security);
+// Channel opens a channel to the server.  Channels with the same arguments share one TCP
+// connection in gRPC; a distinct `connection` key gives the channel a connection of its own.
+std::shared_ptr<grpc::Channel> Channel(const Flags& f, const std::string& connection = "") {
+  grpc::ChannelArguments args;
+  if (!connection.empty()) args.SetString("oldex.loadgen.connection", connection);
+  auto channel = oldex::net::OpenChannel(f.server, f.security, args);
   if (!channel.ok()) {
     std::fprintf(stderr, "oldex-loadgen: %s\n", std::string(channel.status().message()).c_str());
     std::exit(2);
@@ -371,7 +376,10 @@ bool CreateSession(oldex::v1::Learner::Stub& stub, const std::string& session) {
 
 void RunStream(const Flags& f, int index, const std::vector<oldex::v1::JointSequence>& data,
                Clock::time_point end, Totals& totals, Latencies& ack, Kicker& kicker, Stream& st) {
-  auto stub = oldex::v1::Learner::NewStub(Channel(f));
+  // Like robots on their own hosts, each stream has its own connection unless --connections
+  // makes them share.
+  const int connection = f.connections > 0 ? index % f.connections : index;
+  auto stub = oldex::v1::Learner::NewStub(Channel(f, "stream-" + std::to_string(connection)));
   st.session = f.prefix + "-" + std::to_string(index);
   // With --reconnect a broken call (a server restarting) is retried until the end, and then
   // for up to 30 s more to get every request acknowledged.
@@ -420,7 +428,7 @@ std::uint64_t Verify(const Flags& f, const std::vector<Stream>& streams) {
 
 void RunClassify(const Flags& f, int thread, const std::vector<oldex::v1::JointSequence>& data,
                  Clock::time_point end, Totals& totals, Latencies& lat) {
-  auto stub = oldex::v1::Learner::NewStub(Channel(f));
+  auto stub = oldex::v1::Learner::NewStub(Channel(f, "classify-" + std::to_string(thread)));
   std::mt19937 rng(static_cast<unsigned>(thread));
   while (!totals.first_iteration_done && Clock::now() < end) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -469,6 +477,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--batch", f.batch, "sequences per request")
       ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  app.add_option("--connections", f.connections,
+                 "TCP connections the streams share (0: one per stream, as robots on their own "
+                 "hosts; 1: every stream multiplexed on one)")
+      ->check(CLI::Range(0, 10000))
       ->capture_default_str();
   app.add_option("--window", f.window, "requests in flight per stream")
       ->check(CLI::Range(1, 100000))
@@ -549,7 +562,9 @@ int main(int argc, char** argv) {
   for (auto& t : threads) t.join();
   progress.join();
   const double secs = std::chrono::duration<double>(Clock::now() - start).count();
-  std::printf("streams %d, batch %d, window %d, %.1f s\n", f.streams, f.batch, f.window, secs);
+  std::printf("streams %d, connections %d, batch %d, window %d, %.1f s\n", f.streams,
+              f.connections > 0 ? std::min(f.connections, f.streams) : f.streams, f.batch, f.window,
+              secs);
   std::printf(
       "ingest: %llu sequences acknowledged, %.0f sequences/s, stream errors %llu, reconnects "
       "%llu\n",
