@@ -124,6 +124,9 @@ struct Stream {
   std::map<std::uint64_t, Pending> unacked;
   std::uint64_t next_id = 1, sequences = 0, acked_sequences = 0;
   int iteration = 0;
+  // An iteration end of it is acknowledged: its session has a model to classify with.  Read
+  // by the Classify threads without the stream's lock.
+  std::atomic<bool> has_model{false};
 };
 
 // Next takes the stream's next request (the paper's behaviours in turn, an iteration end every
@@ -269,7 +272,10 @@ class TrainCall final
         totals_.acked += n;
         st_.unacked.erase(it);
       }
-      if (response_.iterations_ended() > 0) totals_.first_iteration_done = true;
+      if (response_.iterations_ended() > 0) {
+        st_.has_model = true;  // before the flag the Classify threads wait for
+        totals_.first_iteration_done = true;
+      }
       StartRead(&response_);
     }
     PumpAndUnlock(lock);
@@ -426,8 +432,14 @@ std::uint64_t Verify(const Flags& f, const std::vector<Stream>& streams) {
   return lost;
 }
 
+// The first this many Classify errors are printed; the rest only counted.
+constexpr std::uint64_t kErrorsShown = 5;
+
+// RunClassify asks Classify of random sessions that have a model, with random sequences, at
+// this thread's share of --classify-rate.
 void RunClassify(const Flags& f, int thread, const std::vector<oldex::v1::JointSequence>& data,
-                 Clock::time_point end, Totals& totals, Latencies& lat) {
+                 const std::vector<Stream>& streams, Clock::time_point end, Totals& totals,
+                 Latencies& lat) {
   auto stub = oldex::v1::Learner::NewStub(Channel(f, "classify-" + std::to_string(thread)));
   std::mt19937 rng(static_cast<unsigned>(thread));
   while (!totals.first_iteration_done && Clock::now() < end) {
@@ -436,8 +448,11 @@ void RunClassify(const Flags& f, int thread, const std::vector<oldex::v1::JointS
   const double per_thread = f.classify_rate / f.classify_threads;
   const auto start = Clock::now();
   for (std::uint64_t k = 0; Clock::now() < end; ++k) {
+    // A random stream's session, or the next one after it that has a model (there is one).
+    std::size_t pick = rng() % streams.size();
+    while (!streams[pick].has_model) pick = (pick + 1) % streams.size();
     oldex::v1::ClassifyRequest req;
-    req.set_session(f.prefix + "-" + std::to_string(rng() % static_cast<unsigned>(f.streams)));
+    req.set_session(f.prefix + "-" + std::to_string(pick));
     *req.mutable_sequence() = data[rng() % data.size()];
     req.mutable_sequence()->clear_label();
     grpc::ClientContext ctx;
@@ -445,14 +460,19 @@ void RunClassify(const Flags& f, int thread, const std::vector<oldex::v1::JointS
     const auto t0 = Clock::now();
     const grpc::Status st = stub->Classify(&ctx, req, &resp);
     lat.Add(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
-    // A session that has not ended an iteration yet has no model: not an error of the server.
+    // A sequence whose configuration no context serves (a robot that lost a joint in the
+    // simulated data) is FAILED_PRECONDITION: the server's right answer, not an error.
     if (st.ok()) {
       ++totals.classified;
     } else if (f.reconnect && (st.error_code() == grpc::StatusCode::UNAVAILABLE ||
                                st.error_code() == grpc::StatusCode::CANCELLED)) {
       ++totals.classify_unavailable;  // the server restarting
     } else if (st.error_code() != grpc::StatusCode::FAILED_PRECONDITION) {
-      ++totals.classify_errors;
+      if (++totals.classify_errors <= kErrorsShown) {
+        std::fprintf(stderr, "oldex-loadgen: Classify %s: code %d: %s\n", req.session().c_str(),
+                     static_cast<int>(st.error_code()),
+                     oldex::net::ExplainFailure(f.server, f.security, st).c_str());
+      }
     }
     std::this_thread::sleep_until(
         start + std::chrono::duration_cast<Clock::duration>(
@@ -542,7 +562,7 @@ int main(int argc, char** argv) {
   }
   if (f.classify_rate > 0) {
     for (int i = 0; i < f.classify_threads; ++i) {
-      threads.emplace_back([&, i] { RunClassify(f, i, data, end, totals, classify); });
+      threads.emplace_back([&, i] { RunClassify(f, i, data, streams, end, totals, classify); });
     }
   }
   std::thread progress([&] {
