@@ -43,7 +43,7 @@ struct Flags {
   int connections = 0;  // TCP connections the streams share; 0 = one per stream
   int iteration_size = 45;
   double classify_rate = 0;
-  int classify_threads = 4;
+  int classify_connections = 4;
   int server_pid = 0;
   std::string prefix = "load";
   bool reconnect = false;
@@ -432,53 +432,119 @@ std::uint64_t Verify(const Flags& f, const std::vector<Stream>& streams) {
   return lost;
 }
 
-// The first this many Classify errors are printed; the rest only counted.
-constexpr std::uint64_t kErrorsShown = 5;
-
-// RunClassify asks Classify of random sessions that have a model, with random sequences, at
-// this thread's share of --classify-rate.
-void RunClassify(const Flags& f, int thread, const std::vector<oldex::v1::JointSequence>& data,
-                 const std::vector<Stream>& streams, Clock::time_point end, Totals& totals,
-                 Latencies& lat) {
-  auto stub = oldex::v1::Learner::NewStub(Channel(f, "classify-" + std::to_string(thread)));
-  std::mt19937 rng(static_cast<unsigned>(thread));
-  while (!totals.first_iteration_done && Clock::now() < end) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+// ClassifyLoad calls Classify open loop: call k is due at start + k / --classify-rate whether
+// or not the earlier ones have answered, and its latency counts from when it was due.  A server
+// that stalls then shows in the percentiles instead of slowing the calls down (no coordinated
+// omission, which a closed-loop client waiting for each answer suffers).  Each call asks a
+// random session that has a model, with a random sequence; the calls go round-robin over
+// --classify-connections connections of their own.
+class ClassifyLoad {
+ public:
+  ClassifyLoad(const Flags& f, const std::vector<oldex::v1::JointSequence>& data,
+               const std::vector<Stream>& streams, Totals& totals, Latencies& lat)
+      : f_(f), data_(data), streams_(streams), totals_(totals), lat_(lat) {
+    for (int i = 0; i < f.classify_connections; ++i) {
+      stubs_.push_back(oldex::v1::Learner::NewStub(Channel(f, "classify-" + std::to_string(i))));
+    }
   }
-  const double per_thread = f.classify_rate / f.classify_threads;
-  const auto start = Clock::now();
-  for (std::uint64_t k = 0; Clock::now() < end; ++k) {
-    // A random stream's session, or the next one after it that has a model (there is one).
-    std::size_t pick = rng() % streams.size();
-    while (!streams[pick].has_model) pick = (pick + 1) % streams.size();
-    oldex::v1::ClassifyRequest req;
-    req.set_session(f.prefix + "-" + std::to_string(pick));
-    *req.mutable_sequence() = data[rng() % data.size()];
-    req.mutable_sequence()->clear_label();
+
+  // Run issues the calls from when the first model exists until `end`, then waits for every
+  // answer (each call has a deadline, so this ends); prints the first errors.
+  void Run(Clock::time_point end) {
+    while (!totals_.first_iteration_done && Clock::now() < end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    std::mt19937 rng(1);
+    const auto start = Clock::now();
+    for (std::uint64_t k = 0;; ++k) {
+      const auto due =
+          start + std::chrono::duration_cast<Clock::duration>(
+                      std::chrono::duration<double>(static_cast<double>(k) / f_.classify_rate));
+      if (due >= end) {
+        issued_ = k;
+        seconds_ = std::chrono::duration<double>(due - start).count();
+        break;
+      }
+      std::this_thread::sleep_until(due);
+      std::unique_lock lock(mu_);
+      // Bounded memory if the server stops answering; the wait counts in the latencies.
+      cv_.wait(lock, [&] { return in_flight_ < kMaxInFlight; });
+      ++in_flight_;
+      lock.unlock();
+      Issue(*stubs_[k % stubs_.size()], due, end, rng);
+    }
+    std::unique_lock lock(mu_);
+    cv_.wait(lock, [&] { return in_flight_ == 0; });
+    for (const grpc::Status& st : shown_) {
+      std::fprintf(stderr, "oldex-loadgen: Classify: code %d: %s\n",
+                   static_cast<int>(st.error_code()),
+                   oldex::net::ExplainFailure(f_.server, f_.security, st).c_str());
+    }
+  }
+
+  // After Run: how many calls were due, over how many seconds.
+  std::uint64_t issued() const { return issued_; }
+  double seconds() const { return seconds_; }
+
+ private:
+  static constexpr std::size_t kMaxInFlight = 10000;
+  static constexpr std::size_t kErrorsShown = 5;  // the rest are only counted
+
+  struct Call {
     grpc::ClientContext ctx;
+    oldex::v1::ClassifyRequest req;
     oldex::v1::ClassifyResponse resp;
-    const auto t0 = Clock::now();
-    const grpc::Status st = stub->Classify(&ctx, req, &resp);
-    lat.Add(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  };
+
+  void Issue(oldex::v1::Learner::Stub& stub, Clock::time_point due, Clock::time_point end,
+             std::mt19937& rng) {
+    auto call = std::make_shared<Call>();
+    // A random stream's session, or the next one after it that has a model (there is one).
+    std::size_t pick = rng() % streams_.size();
+    while (!streams_[pick].has_model) pick = (pick + 1) % streams_.size();
+    call->req.set_session(f_.prefix + "-" + std::to_string(pick));
+    *call->req.mutable_sequence() = data_[rng() % data_.size()];
+    call->req.mutable_sequence()->clear_label();
+    // gRPC takes deadlines on the system clock.
+    call->ctx.set_deadline(std::chrono::system_clock::now() + (end - Clock::now()) +
+                           std::chrono::seconds(10));
+    stub.async()->Classify(&call->ctx, &call->req, &call->resp,
+                           [this, call, due](grpc::Status st) { Done(st, due); });
+  }
+
+  void Done(const grpc::Status& st, Clock::time_point due) {
+    lat_.Add(std::chrono::duration<double, std::micro>(Clock::now() - due).count());
     // A sequence whose configuration no context serves (a robot that lost a joint in the
     // simulated data) is FAILED_PRECONDITION: the server's right answer, not an error.
+    bool show = false;
     if (st.ok()) {
-      ++totals.classified;
-    } else if (f.reconnect && (st.error_code() == grpc::StatusCode::UNAVAILABLE ||
-                               st.error_code() == grpc::StatusCode::CANCELLED)) {
-      ++totals.classify_unavailable;  // the server restarting
+      ++totals_.classified;
+    } else if (f_.reconnect && (st.error_code() == grpc::StatusCode::UNAVAILABLE ||
+                                st.error_code() == grpc::StatusCode::CANCELLED)) {
+      ++totals_.classify_unavailable;  // the server restarting
     } else if (st.error_code() != grpc::StatusCode::FAILED_PRECONDITION) {
-      if (++totals.classify_errors <= kErrorsShown) {
-        std::fprintf(stderr, "oldex-loadgen: Classify %s: code %d: %s\n", req.session().c_str(),
-                     static_cast<int>(st.error_code()),
-                     oldex::net::ExplainFailure(f.server, f.security, st).c_str());
-      }
+      show = ++totals_.classify_errors <= kErrorsShown;
     }
-    std::this_thread::sleep_until(
-        start + std::chrono::duration_cast<Clock::duration>(
-                    std::chrono::duration<double>(static_cast<double>(k + 1) / per_thread)));
+    std::lock_guard lock(mu_);
+    if (show) shown_.push_back(st);
+    --in_flight_;
+    cv_.notify_all();
   }
-}
+
+  const Flags& f_;
+  const std::vector<oldex::v1::JointSequence>& data_;
+  const std::vector<Stream>& streams_;
+  Totals& totals_;
+  Latencies& lat_;
+  std::vector<std::unique_ptr<oldex::v1::Learner::Stub>> stubs_;
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::size_t in_flight_ = 0;
+  std::vector<grpc::Status> shown_;  // the first errors, printed at the end
+  std::uint64_t issued_ = 0;
+  double seconds_ = 0;
+};
 
 }  // namespace
 
@@ -512,7 +578,9 @@ int main(int argc, char** argv) {
   app.add_option("--classify-rate", f.classify_rate, "Classify calls/s (0: none)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  app.add_option("--classify-threads", f.classify_threads, "threads issuing Classify")
+  app.add_option("--classify-connections", f.classify_connections,
+                 "connections the Classify calls take turns on (calls are issued open loop: "
+                 "on schedule, whether or not earlier ones answered)")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   app.add_option("--server-pid", f.server_pid, "report this process's RSS (same host)");
@@ -560,10 +628,10 @@ int main(int argc, char** argv) {
       RunStream(f, i, data, end, totals, ack, kicker, streams[static_cast<std::size_t>(i)]);
     });
   }
+  std::unique_ptr<ClassifyLoad> classify_load;
   if (f.classify_rate > 0) {
-    for (int i = 0; i < f.classify_threads; ++i) {
-      threads.emplace_back([&, i] { RunClassify(f, i, data, streams, end, totals, classify); });
-    }
+    classify_load = std::make_unique<ClassifyLoad>(f, data, streams, totals, classify);
+    threads.emplace_back([&] { classify_load->Run(end); });
   }
   std::thread progress([&] {
     const auto step = std::chrono::duration_cast<Clock::duration>(
@@ -593,11 +661,15 @@ int main(int argc, char** argv) {
       static_cast<unsigned long long>(totals.reconnects.load()));
   std::printf("ack latency per request: %s\n", ack.Summary().c_str());
   if (f.classify_rate > 0) {
-    std::printf("classify: %llu ok, %.0f/s, errors %llu, unavailable %llu; latency %s\n",
-                static_cast<unsigned long long>(totals.classified.load()), totals.classified / secs,
-                static_cast<unsigned long long>(totals.classify_errors.load()),
-                static_cast<unsigned long long>(totals.classify_unavailable.load()),
-                classify.Summary().c_str());
+    std::printf(
+        "classify: %llu ok of %llu issued open loop over %.1f s (%.0f/s), errors %llu, "
+        "unavailable %llu; latency from when each was due: %s\n",
+        static_cast<unsigned long long>(totals.classified.load()),
+        static_cast<unsigned long long>(classify_load->issued()), classify_load->seconds(),
+        classify_load->seconds() > 0 ? classify_load->issued() / classify_load->seconds() : 0.0,
+        static_cast<unsigned long long>(totals.classify_errors.load()),
+        static_cast<unsigned long long>(totals.classify_unavailable.load()),
+        classify.Summary().c_str());
   }
   std::printf("server RSS: %s\n", Rss(f.server_pid).c_str());
   const std::uint64_t lost = f.verify ? Verify(f, streams) : 0;
