@@ -437,7 +437,9 @@ std::uint64_t Verify(const Flags& f, const std::vector<Stream>& streams) {
 // that stalls then shows in the percentiles instead of slowing the calls down (no coordinated
 // omission, which a closed-loop client waiting for each answer suffers).  Each call asks a
 // random session that has a model, with a random sequence; the calls go round-robin over
-// --classify-connections connections of their own.
+// --classify-connections connections of their own.  Answers are taken from a completion queue
+// of its own by one thread, not on gRPC's callback threads, which the streams keep busy: an
+// answer is timed when it arrives, not when a callback thread gets round to it.
 class ClassifyLoad {
  public:
   ClassifyLoad(const Flags& f, const std::vector<oldex::v1::JointSequence>& data,
@@ -446,7 +448,9 @@ class ClassifyLoad {
     for (int i = 0; i < f.classify_connections; ++i) {
       stubs_.push_back(oldex::v1::Learner::NewStub(Channel(f, "classify-" + std::to_string(i))));
     }
+    completer_ = std::thread([this] { Complete(); });
   }
+  ~ClassifyLoad() { StopCompleting(); }
 
   // Run issues the calls from when the first model exists until `end`, then waits for every
   // answer (each call has a deadline, so this ends); prints the first errors.
@@ -473,8 +477,11 @@ class ClassifyLoad {
       lock.unlock();
       Issue(*stubs_[k % stubs_.size()], due, end, rng);
     }
-    std::unique_lock lock(mu_);
-    cv_.wait(lock, [&] { return in_flight_ == 0; });
+    {
+      std::unique_lock lock(mu_);
+      cv_.wait(lock, [&] { return in_flight_ == 0; });
+    }
+    StopCompleting();
     for (const grpc::Status& st : shown_) {
       std::fprintf(stderr, "oldex-loadgen: Classify: code %d: %s\n",
                    static_cast<int>(st.error_code()),
@@ -494,11 +501,15 @@ class ClassifyLoad {
     grpc::ClientContext ctx;
     oldex::v1::ClassifyRequest req;
     oldex::v1::ClassifyResponse resp;
+    grpc::Status status;
+    Clock::time_point due;
+    std::unique_ptr<grpc::ClientAsyncResponseReader<oldex::v1::ClassifyResponse>> reader;
   };
 
   void Issue(oldex::v1::Learner::Stub& stub, Clock::time_point due, Clock::time_point end,
              std::mt19937& rng) {
-    auto call = std::make_shared<Call>();
+    auto* call = new Call;  // the completion thread deletes it
+    call->due = due;
     // A random stream's session, or the next one after it that has a model (there is one).
     std::size_t pick = rng() % streams_.size();
     while (!streams_[pick].has_model) pick = (pick + 1) % streams_.size();
@@ -508,8 +519,25 @@ class ClassifyLoad {
     // gRPC takes deadlines on the system clock.
     call->ctx.set_deadline(std::chrono::system_clock::now() + (end - Clock::now()) +
                            std::chrono::seconds(10));
-    stub.async()->Classify(&call->ctx, &call->req, &call->resp,
-                           [this, call, due](grpc::Status st) { Done(st, due); });
+    call->reader = stub.PrepareAsyncClassify(&call->ctx, call->req, &cq_);
+    call->reader->StartCall();
+    call->reader->Finish(&call->resp, &call->status, call);
+  }
+
+  void Complete() {
+    void* tag;
+    bool ok;
+    while (cq_.Next(&tag, &ok)) {
+      std::unique_ptr<Call> call(static_cast<Call*>(tag));
+      Done(call->status, call->due);
+    }
+  }
+
+  // StopCompleting ends the completion thread once every call has answered.
+  void StopCompleting() {
+    if (!completer_.joinable()) return;
+    cq_.Shutdown();
+    completer_.join();
   }
 
   void Done(const grpc::Status& st, Clock::time_point due) {
@@ -544,6 +572,8 @@ class ClassifyLoad {
   std::vector<grpc::Status> shown_;  // the first errors, printed at the end
   std::uint64_t issued_ = 0;
   double seconds_ = 0;
+  grpc::CompletionQueue cq_;
+  std::thread completer_;  // last: starts once the rest is built
 };
 
 }  // namespace
