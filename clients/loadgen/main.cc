@@ -95,8 +95,8 @@ struct Totals {
 };
 
 // Channel: a channel to the server with the flags' TLS and token (exits on a bad file).
-// Channel opens a channel to the server.  Channels with the same arguments share one TCP
-// connection in gRPC; a distinct `connection` key gives the channel a connection of its own.
+// Channels with the same arguments share one TCP connection in gRPC; a distinct `connection`
+// key gives the channel a connection of its own.
 std::shared_ptr<grpc::Channel> Channel(const Flags& f, const std::string& connection = "") {
   grpc::ChannelArguments args;
   if (!connection.empty()) args.SetString("oldex.loadgen.connection", connection);

@@ -802,7 +802,7 @@ TEST_F(Server, StreamsOnTheirOwnConnectionsGetEveryAcknowledgement) {
   const auto data = behavior::Simulate({.seed = 11, .repetitions = 5});
   for (int t = 0; t < kStreams; ++t) Create("robot" + std::to_string(t));
   std::vector<int> acked(kStreams, 0);
-  std::vector<grpc::Status> finished(kStreams);
+  std::vector<grpc::Status> finished(kStreams, grpc::Status(grpc::StatusCode::UNKNOWN, "not run"));
   std::vector<std::thread> threads;
   for (int t = 0; t < kStreams; ++t) {
     threads.emplace_back([&, t] {
@@ -814,8 +814,9 @@ TEST_F(Server, StreamsOnTheirOwnConnectionsGetEveryAcknowledgement) {
       ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
       auto stream = learner->StreamTrain(&ctx);
       std::uint64_t id = 0;
-      for (int round = 0; round < kRounds; ++round) {
-        for (int i = 0; i < kWindow; ++i, ++id) {
+      bool open = true;  // the stream takes writes
+      for (int round = 0; round < kRounds && open; ++round) {
+        for (int i = 0; i < kWindow && open; ++i, ++id) {
           v1::TrainRequest r;
           r.set_session("robot" + std::to_string(t));
           r.set_request_id(id + 1);
@@ -823,7 +824,7 @@ TEST_F(Server, StreamsOnTheirOwnConnectionsGetEveryAcknowledgement) {
           s.set_robot_id("robot" + std::to_string(t));
           s.set_sequence_id(id + 1);
           *r.add_sequences() = s;
-          if (!stream->Write(r)) return;
+          open = stream->Write(r);
         }
         v1::TrainResponse resp;
         for (int i = 0; i < kWindow && stream->Read(&resp); ++i) ++acked[t];
