@@ -1,10 +1,12 @@
 // oldex-loadgen — load for oldex-server: N robot streams (StreamTrain, pipelined) at a target
-// rate, plus Classify at a target rate; prints throughput, latency percentiles, errors and the
-// server's RSS.  `oldex-loadgen --help` lists the flags.
+// rate, plus Classify (and, for its floor, gRPC health checks) at a target rate; prints
+// throughput, latency percentiles, errors and the server's RSS.  `oldex-loadgen --help` lists
+// the flags.
 //
 // Each stream is one robot in its own session; it sends the paper's nine behaviours
 // (simulated, 15 frames × theta2/theta3) and ends an iteration every --iteration-size
 // sequences, so OLDEX and ITI do their real work.
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -43,6 +45,7 @@ struct Flags {
   int connections = 0;  // TCP connections the streams share; 0 = one per stream
   int iteration_size = 45;
   double classify_rate = 0;
+  double health_rate = 0;
   int classify_connections = 4;
   int server_pid = 0;
   std::string prefix = "load";
@@ -89,8 +92,7 @@ std::string Rss(int pid) {
 }
 
 struct Totals {
-  std::atomic<std::uint64_t> acked{0}, errors{0}, classified{0}, classify_errors{0};
-  std::atomic<std::uint64_t> reconnects{0}, classify_unavailable{0};
+  std::atomic<std::uint64_t> acked{0}, errors{0}, reconnects{0};
   std::atomic<bool> first_iteration_done{false};
 };
 
@@ -125,7 +127,7 @@ struct Stream {
   std::uint64_t next_id = 1, sequences = 0, acked_sequences = 0;
   int iteration = 0;
   // An iteration end of it is acknowledged: its session has a model to classify with.  Read
-  // by the Classify threads without the stream's lock.
+  // by the Classify calls without the stream's lock.
   std::atomic<bool> has_model{false};
 };
 
@@ -273,7 +275,7 @@ class TrainCall final
         st_.unacked.erase(it);
       }
       if (response_.iterations_ended() > 0) {
-        st_.has_model = true;  // before the flag the Classify threads wait for
+        st_.has_model = true;  // before the flag the Classify calls wait for
         totals_.first_iteration_done = true;
       }
       StartRead(&response_);
@@ -432,38 +434,50 @@ std::uint64_t Verify(const Flags& f, const std::vector<Stream>& streams) {
   return lost;
 }
 
-// ClassifyLoad calls Classify open loop: call k is due at start + k / --classify-rate whether
-// or not the earlier ones have answered, and its latency counts from when it was due.  A server
-// that stalls then shows in the percentiles instead of slowing the calls down (no coordinated
-// omission, which a closed-loop client waiting for each answer suffers).  Each call asks a
-// random session that has a model, with a random sequence; the calls go round-robin over
-// --classify-connections connections of their own.  Answers are taken from a completion queue
-// of its own by one thread, not on gRPC's callback threads, which the streams keep busy: an
-// answer is timed when it arrives, not when a callback thread gets round to it.
-class ClassifyLoad {
+// OpenLoopCalls makes one unary method's calls open loop: call k is due at start + k / rate
+// whether or not the earlier ones have answered, and its latency counts from when it was due.
+// A server that stalls then shows in the percentiles instead of slowing the calls down (no
+// coordinated omission, which a closed-loop client waiting for each answer suffers).  The calls
+// go round-robin over connections of their own, as serialized messages (a generic stub: the
+// answer is timed, not parsed).  Answers are taken from a completion queue of its own by one
+// thread, not on gRPC's callback threads, which the streams keep busy: an answer is timed when
+// it arrives, not when a callback thread gets round to it.
+class OpenLoopCalls {
  public:
-  ClassifyLoad(const Flags& f, const std::vector<oldex::v1::JointSequence>& data,
-               const std::vector<Stream>& streams, Totals& totals, Latencies& lat)
-      : f_(f), data_(data), streams_(streams), totals_(totals), lat_(lat) {
-    for (int i = 0; i < f.classify_connections; ++i) {
-      stubs_.push_back(oldex::v1::Learner::NewStub(Channel(f, "classify-" + std::to_string(i))));
+  struct Options {
+    std::string name;    // for the summary and errors: "classify"
+    std::string method;  // "/oldex.v1.Learner/Classify"
+    double rate = 0;     // calls/s
+    int connections = 1;
+    // A status code that is a right answer here, counted apart and not as an error (e.g.
+    // FAILED_PRECONDITION for a Classify query no context serves); OK if none.
+    grpc::StatusCode expected = grpc::StatusCode::OK;
+    std::string expected_name;  // printed with its count
+  };
+  // `ready` says whether calls can start (polled every 10 ms); `request` writes the next
+  // call's serialized request.
+  OpenLoopCalls(const Flags& f, Options o, std::function<bool()> ready,
+                std::function<std::string(std::mt19937&)> request)
+      : f_(f), o_(std::move(o)), ready_(std::move(ready)), request_(std::move(request)) {
+    for (int i = 0; i < o_.connections; ++i) {
+      stubs_.push_back(
+          std::make_unique<grpc::GenericStub>(Channel(f, o_.name + "-" + std::to_string(i))));
     }
     completer_ = std::thread([this] { Complete(); });
   }
-  ~ClassifyLoad() { StopCompleting(); }
+  ~OpenLoopCalls() { StopCompleting(); }
 
-  // Run issues the calls from when the first model exists until `end`, then waits for every
-  // answer (each call has a deadline, so this ends); prints the first errors.
+  // Run issues the calls from when `ready` until `end`, then waits for every answer (each call
+  // has a deadline, so this ends); prints the first errors.
   void Run(Clock::time_point end) {
-    while (!totals_.first_iteration_done && Clock::now() < end) {
+    while (!ready_() && Clock::now() < end) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     std::mt19937 rng(1);
     const auto start = Clock::now();
     for (std::uint64_t k = 0;; ++k) {
-      const auto due =
-          start + std::chrono::duration_cast<Clock::duration>(
-                      std::chrono::duration<double>(static_cast<double>(k) / f_.classify_rate));
+      const auto due = start + std::chrono::duration_cast<Clock::duration>(
+                                   std::chrono::duration<double>(static_cast<double>(k) / o_.rate));
       if (due >= end) {
         issued_ = k;
         seconds_ = std::chrono::duration<double>(due - start).count();
@@ -483,15 +497,31 @@ class ClassifyLoad {
     }
     StopCompleting();
     for (const grpc::Status& st : shown_) {
-      std::fprintf(stderr, "oldex-loadgen: Classify: code %d: %s\n",
+      std::fprintf(stderr, "oldex-loadgen: %s: code %d: %s\n", o_.name.c_str(),
                    static_cast<int>(st.error_code()),
                    oldex::net::ExplainFailure(f_.server, f_.security, st).c_str());
     }
   }
 
-  // After Run: how many calls were due, over how many seconds.
-  std::uint64_t issued() const { return issued_; }
-  double seconds() const { return seconds_; }
+  // Summary (after Run): what was issued and answered, and the latency percentiles.
+  std::string Summary() {
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "%s: %llu ok of %llu issued open loop over %.1f s (%.0f/s), errors %llu, "
+                  "unavailable %llu",
+                  o_.name.c_str(), static_cast<unsigned long long>(ok_.load()),
+                  static_cast<unsigned long long>(issued_), seconds_,
+                  seconds_ > 0 ? static_cast<double>(issued_) / seconds_ : 0.0,
+                  static_cast<unsigned long long>(errors_.load()),
+                  static_cast<unsigned long long>(unavailable_.load()));
+    std::string out = buf;
+    if (o_.expected != grpc::StatusCode::OK) {
+      out += ", " + o_.expected_name + " " + std::to_string(expected_.load());
+    }
+    return out + "; latency from when each was due: " + from_due_.Summary() +
+           "; from when it was sent: " + from_sent_.Summary();
+  }
+  std::uint64_t errors() const { return errors_; }
 
  private:
   static constexpr std::size_t kMaxInFlight = 10000;
@@ -499,27 +529,24 @@ class ClassifyLoad {
 
   struct Call {
     grpc::ClientContext ctx;
-    oldex::v1::ClassifyRequest req;
-    oldex::v1::ClassifyResponse resp;
+    grpc::ByteBuffer resp;
     grpc::Status status;
-    Clock::time_point due;
-    std::unique_ptr<grpc::ClientAsyncResponseReader<oldex::v1::ClassifyResponse>> reader;
+    Clock::time_point due, sent;
+    std::unique_ptr<grpc::ClientAsyncResponseReader<grpc::ByteBuffer>> reader;
   };
 
-  void Issue(oldex::v1::Learner::Stub& stub, Clock::time_point due, Clock::time_point end,
+  void Issue(grpc::GenericStub& stub, Clock::time_point due, Clock::time_point end,
              std::mt19937& rng) {
     auto* call = new Call;  // the completion thread deletes it
     call->due = due;
-    // A random stream's session, or the next one after it that has a model (there is one).
-    std::size_t pick = rng() % streams_.size();
-    while (!streams_[pick].has_model) pick = (pick + 1) % streams_.size();
-    call->req.set_session(f_.prefix + "-" + std::to_string(pick));
-    *call->req.mutable_sequence() = data_[rng() % data_.size()];
-    call->req.mutable_sequence()->clear_label();
+    const std::string bytes = request_(rng);
+    grpc::Slice slice(bytes);
+    const grpc::ByteBuffer req(&slice, 1);
     // gRPC takes deadlines on the system clock.
     call->ctx.set_deadline(std::chrono::system_clock::now() + (end - Clock::now()) +
                            std::chrono::seconds(10));
-    call->reader = stub.PrepareAsyncClassify(&call->ctx, call->req, &cq_);
+    call->reader = stub.PrepareUnaryCall(&call->ctx, o_.method, req, &cq_);
+    call->sent = Clock::now();
     call->reader->StartCall();
     call->reader->Finish(&call->resp, &call->status, call);
   }
@@ -529,7 +556,7 @@ class ClassifyLoad {
     bool ok;
     while (cq_.Next(&tag, &ok)) {
       std::unique_ptr<Call> call(static_cast<Call*>(tag));
-      Done(call->status, call->due);
+      Done(*call);
     }
   }
 
@@ -540,18 +567,21 @@ class ClassifyLoad {
     completer_.join();
   }
 
-  void Done(const grpc::Status& st, Clock::time_point due) {
-    lat_.Add(std::chrono::duration<double, std::micro>(Clock::now() - due).count());
-    // A sequence whose configuration no context serves (a robot that lost a joint in the
-    // simulated data) is FAILED_PRECONDITION: the server's right answer, not an error.
+  void Done(const Call& call) {
+    const auto now = Clock::now();
+    from_due_.Add(std::chrono::duration<double, std::micro>(now - call.due).count());
+    from_sent_.Add(std::chrono::duration<double, std::micro>(now - call.sent).count());
+    const grpc::Status& st = call.status;
     bool show = false;
     if (st.ok()) {
-      ++totals_.classified;
+      ++ok_;
+    } else if (st.error_code() == o_.expected) {
+      ++expected_;
     } else if (f_.reconnect && (st.error_code() == grpc::StatusCode::UNAVAILABLE ||
                                 st.error_code() == grpc::StatusCode::CANCELLED)) {
-      ++totals_.classify_unavailable;  // the server restarting
-    } else if (st.error_code() != grpc::StatusCode::FAILED_PRECONDITION) {
-      show = ++totals_.classify_errors <= kErrorsShown;
+      ++unavailable_;  // the server restarting
+    } else {
+      show = ++errors_ <= kErrorsShown;
     }
     std::lock_guard lock(mu_);
     if (show) shown_.push_back(st);
@@ -560,11 +590,14 @@ class ClassifyLoad {
   }
 
   const Flags& f_;
-  const std::vector<oldex::v1::JointSequence>& data_;
-  const std::vector<Stream>& streams_;
-  Totals& totals_;
-  Latencies& lat_;
-  std::vector<std::unique_ptr<oldex::v1::Learner::Stub>> stubs_;
+  const Options o_;
+  const std::function<bool()> ready_;
+  const std::function<std::string(std::mt19937&)> request_;
+  std::vector<std::unique_ptr<grpc::GenericStub>> stubs_;
+  // From when each call was due (what a caller on that schedule sees), and from when it was
+  // sent (without this client's own lateness: its thread waking up late, the in-flight cap).
+  Latencies from_due_, from_sent_;
+  std::atomic<std::uint64_t> ok_{0}, expected_{0}, errors_{0}, unavailable_{0};
 
   std::mutex mu_;
   std::condition_variable cv_;
@@ -575,6 +608,48 @@ class ClassifyLoad {
   grpc::CompletionQueue cq_;
   std::thread completer_;  // last: starts once the rest is built
 };
+
+// ClassifyCalls: Classify at --classify-rate, from when the first session has a model; each
+// call asks a random session that has one, with a random sequence (labels cleared).  A sequence
+// no context serves (a robot that lost a joint in the simulated data) gets FAILED_PRECONDITION:
+// the server's right answer, not an error.
+std::unique_ptr<OpenLoopCalls> ClassifyCalls(const Flags& f,
+                                             const std::vector<oldex::v1::JointSequence>& data,
+                                             const std::vector<Stream>& streams,
+                                             const Totals& totals) {
+  OpenLoopCalls::Options o{
+      .name = "classify",
+      .method = "/oldex.v1.Learner/Classify",
+      .rate = f.classify_rate,
+      .connections = f.classify_connections,
+      .expected = grpc::StatusCode::FAILED_PRECONDITION,
+      .expected_name = "FAILED_PRECONDITION (no context for the configuration)"};
+  auto request = [&f, &data, &streams](std::mt19937& rng) {
+    // A random stream's session, or the next one after it that has a model (there is one).
+    std::size_t pick = rng() % streams.size();
+    while (!streams[pick].has_model) pick = (pick + 1) % streams.size();
+    oldex::v1::ClassifyRequest req;
+    req.set_session(f.prefix + "-" + std::to_string(pick));
+    *req.mutable_sequence() = data[rng() % data.size()];
+    req.mutable_sequence()->clear_label();
+    return req.SerializeAsString();
+  };
+  return std::make_unique<OpenLoopCalls>(
+      f, o, [&totals] { return totals.first_iteration_done.load(); }, request);
+}
+
+// HealthCalls: grpc.health.v1.Health/Check (the server's overall status) at --health-rate,
+// from the start.  Its handler does next to nothing, so its latency is the floor any call to
+// this server has here (transport, gRPC's threads, the scheduler), to compare Classify's with.
+std::unique_ptr<OpenLoopCalls> HealthCalls(const Flags& f) {
+  OpenLoopCalls::Options o{.name = "health",
+                           .method = "/grpc.health.v1.Health/Check",
+                           .rate = f.health_rate,
+                           .connections = f.classify_connections};
+  // An empty HealthCheckRequest (service "") serializes to no bytes.
+  return std::make_unique<OpenLoopCalls>(
+      f, o, [] { return true; }, [](std::mt19937&) { return std::string(); });
+}
 
 }  // namespace
 
@@ -608,9 +683,15 @@ int main(int argc, char** argv) {
   app.add_option("--classify-rate", f.classify_rate, "Classify calls/s (0: none)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  app.add_option("--health-rate", f.health_rate,
+                 "grpc.health.v1.Health/Check calls/s (0: none), on connections of their own: "
+                 "the latency floor of any call to this server, to compare Classify's with")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--classify-connections", f.classify_connections,
-                 "connections the Classify calls take turns on (calls are issued open loop: "
-                 "on schedule, whether or not earlier ones answered)")
+                 "connections the Classify calls take turns on, and the Health calls on others "
+                 "(calls are issued open loop: on schedule, whether or not earlier ones "
+                 "answered)")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   app.add_option("--server-pid", f.server_pid, "report this process's RSS (same host)");
@@ -646,7 +727,7 @@ int main(int argc, char** argv) {
     data.push_back(oldex::api::ToProto(s.sequence));
   }
   Totals totals;
-  Latencies ack, classify;
+  Latencies ack;
   const auto start = Clock::now();
   const auto end = start + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(f.duration));
@@ -658,11 +739,10 @@ int main(int argc, char** argv) {
       RunStream(f, i, data, end, totals, ack, kicker, streams[static_cast<std::size_t>(i)]);
     });
   }
-  std::unique_ptr<ClassifyLoad> classify_load;
-  if (f.classify_rate > 0) {
-    classify_load = std::make_unique<ClassifyLoad>(f, data, streams, totals, classify);
-    threads.emplace_back([&] { classify_load->Run(end); });
-  }
+  std::vector<std::unique_ptr<OpenLoopCalls>> unary;
+  if (f.classify_rate > 0) unary.push_back(ClassifyCalls(f, data, streams, totals));
+  if (f.health_rate > 0) unary.push_back(HealthCalls(f));
+  for (auto& u : unary) threads.emplace_back([&u, end] { u->Run(end); });
   std::thread progress([&] {
     const auto step = std::chrono::duration_cast<Clock::duration>(
         std::chrono::duration<double>(f.progress_seconds));
@@ -690,18 +770,12 @@ int main(int argc, char** argv) {
       static_cast<unsigned long long>(totals.errors.load()),
       static_cast<unsigned long long>(totals.reconnects.load()));
   std::printf("ack latency per request: %s\n", ack.Summary().c_str());
-  if (f.classify_rate > 0) {
-    std::printf(
-        "classify: %llu ok of %llu issued open loop over %.1f s (%.0f/s), errors %llu, "
-        "unavailable %llu; latency from when each was due: %s\n",
-        static_cast<unsigned long long>(totals.classified.load()),
-        static_cast<unsigned long long>(classify_load->issued()), classify_load->seconds(),
-        classify_load->seconds() > 0 ? classify_load->issued() / classify_load->seconds() : 0.0,
-        static_cast<unsigned long long>(totals.classify_errors.load()),
-        static_cast<unsigned long long>(totals.classify_unavailable.load()),
-        classify.Summary().c_str());
+  std::uint64_t unary_errors = 0;
+  for (auto& u : unary) {
+    std::printf("%s\n", u->Summary().c_str());
+    unary_errors += u->errors();
   }
   std::printf("server RSS: %s\n", Rss(f.server_pid).c_str());
   const std::uint64_t lost = f.verify ? Verify(f, streams) : 0;
-  return totals.errors || totals.classify_errors || lost ? 1 : 0;
+  return totals.errors || unary_errors || lost ? 1 : 0;
 }
