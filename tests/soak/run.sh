@@ -1,6 +1,6 @@
 #!/bin/bash
 # run.sh BUILD_DIR [SECONDS] [STREAMS] [OUT_DIR] — the soak (docs/faults.md): oldex-loadgen with
-# STREAMS concurrent robot streams (default 100) and Classify traffic for SECONDS (default 600)
+# STREAMS robot streams (default 100), Classify and health checks for SECONDS (default 600)
 # against oldex-server, which is killed (-9) and restarted half way.  Passes when no
 # acknowledged sequence was lost (every session holds at least what it was acknowledged), the
 # server never crashed on its own, and every stream finished.  Writes to OUT_DIR (default
@@ -63,7 +63,7 @@ echo "soak: $streams streams + Classify for $seconds s against $addr; restart ($
 pids+=($!)
 
 "$loadgen" --server "$addr" --streams "$streams" --duration "$seconds" --classify-rate 200 \
-  --reconnect --verify --progress-seconds 10 --prefix soak >"$out/loadgen.txt" 2>"$out/loadgen.log" &
+  --health-rate 200 --reconnect --verify --progress-seconds 10 --prefix soak >"$out/loadgen.txt" 2>"$out/loadgen.log" &
 loadgen_pid=$!
 pids+=("$loadgen_pid")
 
