@@ -29,3 +29,4 @@ oldex_executable(oldex_bench SOURCES oldex_bench.cc
   DEPS oldex_oldex oldex_behavior benchmark::benchmark)
 oldex_executable(session_bench SOURCES session_bench.cc
   DEPS oldex_server_core benchmark::benchmark)
+oldex_executable(platform_bench SOURCES platform_bench.cc DEPS benchmark::benchmark)
