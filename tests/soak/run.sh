@@ -3,9 +3,9 @@
 # STREAMS robot streams (default 100), Classify and health checks for SECONDS (default 600)
 # against oldex-server, which is killed (-9) and restarted half way.  Passes when no
 # acknowledged sequence was lost (every session holds at least what it was acknowledged), the
-# server never crashed on its own, and every stream finished.  Writes to OUT_DIR (default
-# out/soak): loadgen.txt (throughput, latency percentiles), rss.csv and rss.svg (the server's
-# resident memory over time), server-1.log and server-2.log.  CI runs it for 60 s.
+# server never crashed on its own, every stream finished and Classify and health calls were
+# answered.  Writes to OUT_DIR (default out/soak): loadgen.txt (throughput, latency percentiles),
+# rss.csv and rss.svg (the server's memory over time), server-1.log and server-2.log.
 set -euo pipefail
 if [[ $# -lt 1 || $1 == -h || $1 == --help ]]; then
   sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'
@@ -118,8 +118,12 @@ if rows:
 PY
 cat "$out/loadgen.txt"
 lost=$(sed -n 's/^verify: .* \([0-9]*\) lost$/\1/p' "$out/loadgen.txt")
-if [[ $loadgen_status != 0 || -z $lost || $lost != 0 || $alive != 1 ]]; then
-  echo "soak: FAILED (loadgen exit $loadgen_status, lost '${lost:-?}', server alive $alive); logs in $out" >&2
+classified=$(sed -n 's/^classify: \([0-9]*\) ok .*/\1/p' "$out/loadgen.txt")
+checked=$(sed -n 's/^health: \([0-9]*\) ok .*/\1/p' "$out/loadgen.txt")
+if [[ $loadgen_status != 0 || -z $lost || $lost != 0 || $alive != 1 || ${classified:-0} == 0 ||
+  ${checked:-0} == 0 ]]; then
+  echo "soak: FAILED (loadgen exit $loadgen_status, lost '${lost:-?}', server alive $alive," \
+    "Classify answered ${classified:-?}, health checks answered ${checked:-?}); logs in $out" >&2
   tail -5 "$out/loadgen.log" >&2
   exit 1
 fi
