@@ -1,5 +1,6 @@
-// session.h — one learning lineage (shared/DESIGN.md §2): its configuration, its OLDEX state
-// and library of context models, and an immutable snapshot of those models for classification.
+// session.h — one learning lineage (docs/architecture.md#session): its configuration, its OLDEX
+// state and library of context models, and an immutable snapshot of those models for
+// classification.
 //
 // Training is serialised per session, in arrival order: validate everything, make it durable
 // (Store::Append), then apply it to OLDEX and publish a new snapshot.  The log order is the

@@ -1,6 +1,6 @@
 // joint_sequence.h — one performance of one behaviour as a robot saw it: F frames (default 15,
 // paper §4.1) of each joint's angle, and how it flattens into OLDEX's attributes
-// `<joint>_<frame>` (theta2_01 … theta3_15, paper Fig. 9; shared/DESIGN.md §4).
+// `<joint>_<frame>` (theta2_01 … theta3_15, paper Fig. 9; docs/architecture.md#attribute-names).
 //
 //   JointSequence s{.robot_id = "r1", .label = "waving", .joints = {"theta2", "theta3"},
 //                   .angles = {{...15 values...}, {...}}};

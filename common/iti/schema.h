@@ -46,7 +46,7 @@ struct Attribute {
 };
 
 // Schema is the ordered attribute list and the class list.  Class order is significant: it is
-// the order the KS metric's stable sort keeps for ties (reference/iti.md).
+// the order the KS metric's stable sort keeps for ties (docs/iti.md#the-rules).
 class Schema {
  public:
   Schema() = default;

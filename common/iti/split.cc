@@ -197,7 +197,7 @@ bool Better(const Candidate& a, const Candidate& b) {
 }
 
 // Scorer evaluates merits at one node.  For a numeric boundary at v(j) the KS metric looks at
-// L (counts below v(j)) and G = T - N(v(j)) (reference/iti.md: this, not T - L, is what the C
+// L (counts below v(j)) and G = T - N(v(j)) (docs/iti.md#the-rules: this, not T - L, is what the C
 // program computes); the entropy metrics compare L with R = T - L.
 class Scorer {
  public:

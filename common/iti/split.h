@@ -1,6 +1,6 @@
 // split.h (internal) — choosing the test at a node: the metrics and the search over cut
 // points.  The rules (candidate cuts, KS superclasses, merit rounding, ties) are ITI 3.10's as
-// written down in shared/reference/iti.md; docs/iti.md says where we had to choose.
+// written down in docs/iti.md#the-rules, which also says where we had to choose.
 #pragma once
 
 #include <cstdint>

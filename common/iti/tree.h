@@ -17,7 +17,7 @@
 
 namespace oldex::iti {
 
-// Metric chooses the test at a node.  kKs is ITI 3.10's default (reference/iti.md).
+// Metric chooses the test at a node.  kKs is ITI 3.10's default (docs/iti.md#the-rules).
 enum class Metric { kKs, kGain, kGainRatio };
 std::string_view MetricName(Metric m);
 std::optional<Metric> ParseMetric(std::string_view name);

@@ -1,5 +1,5 @@
 // delimiter.h — OLDEX, the on-line delimiter for context (paper Algorithm 4, made precise in
-// shared/DESIGN.md §6).
+// this comment; overview in docs/architecture.md#the-oldex-rule).
 //
 //   Delimiter oldex;                              // documented defaults
 //   for (const Example& e : iteration) oldex.Observe(e);

@@ -1,8 +1,8 @@
-// virtual_robot.h — the paper's "virtual KHR-1" role (shared/DESIGN.md §9): draws a KHR-1-like
-// figure facing the camera, with the twelve coloured stickers of §3.2.1 at its landmarks, from
-// joint angles, at 640×480 by default.  Optional sensor noise and blur; stickers can be hidden
-// (a lost limb delivers nothing).  The ground-truth sticker centres come with the image, so
-// vision can be tested against them.
+// virtual_robot.h — the paper's "virtual KHR-1" role (docs/architecture.md#virtual-bodies): draws a
+// KHR-1-like figure facing the camera, with the twelve coloured stickers of §3.2.1 at its
+// landmarks, from joint angles, at 640×480 by default.  Optional sensor noise and blur; stickers
+// can be hidden (a lost limb delivers nothing).  The ground-truth sticker centres come with the
+// image, so vision can be tested against them.
 //
 //   VirtualRobot robot;
 //   RenderedFrame f = robot.Render({.right = {.theta2_deg = 40, .theta3_deg = 140}});

@@ -1,4 +1,4 @@
-// streams.h — benchmark streams with known change points (shared/reference/streams.md), as
+// streams.h — benchmark streams with known change points (docs/streams.md), as
 // OLDEX examples cut into iterations of a fixed chunk size.
 //
 //   Stream s = Stagger({.seed = 3, .concepts = "ABCA"});
@@ -61,9 +61,9 @@ std::vector<context::ContextEvent> Delimit(const Stream& stream, context::Delimi
 // DriftAlarms: the chunks at which `events` delimit a drift context (kDrift events).
 std::vector<int> DriftAlarms(const std::vector<context::ContextEvent>& events);
 
-// ChangeScore follows shared/reference/streams.md: a change is detected by the first alarm at or
-// after it and before the next change; its delay is that alarm's chunk minus the change's.  All
-// other alarms are false.
+// ChangeScore follows docs/streams.md#scoring-change-detection: a change is detected by the first
+// alarm at or after it and before the next change; its delay is that alarm's chunk minus the
+// change's.  All other alarms are false.
 struct ChangeScore {
   int changes = 0;
   int detected = 0;

@@ -7,7 +7,7 @@ camera: /dev/video0           # or 0, firewire:0 (IIDC), a video file, frames/%0
 serial: /dev/ttyUSB0
 dtr_low: true                 # the Kondo ICS-PC cable needs DTR held low
 joints:
-  # The right arm (reference khr1-rcb1.md §2: board 0 channel 7 shoulder pitch, 9 elbow).
+  # The right arm (docs/rcb1.md §2: board 0 channel 7 shoulder pitch, 9 elbow).
   # Sign and offset are a starting point, NOT measured: no source gives them.  Calibrate with
   #   oldex-robotd servo --serial /dev/ttyUSB0 set 7=175 9=90
   # and adjust until theta2 = 0 hangs the arm down and theta3 = 180 straightens the elbow.

@@ -1,4 +1,4 @@
-// hth_motion.h — HeartToHeart (RCB-1 era) CSV motions (reference khr1-rcb1.md §3): read them,
+// hth_motion.h — HeartToHeart (RCB-1 era) CSV motions (docs/rcb1.md §3): read them,
 // play them on a KHR-1's two boards, or store them on the boards as a motion.
 //
 // The CSV: a header line (skipped); per row, two ignored columns, the speed code (0–7), then
@@ -37,9 +37,9 @@ absl::StatusOr<std::vector<HthPose>> ReadHthCsv(const std::string& path);
 // Absolute positions of `pose` on `board` (0 or 1).
 rcb1::Positions HthPositions(const HthPose& pose, int board, const KhrHome& home);
 
-// PlayHth sends each pose to both boards (FD, the pose's speed) and waits the reference's
-// heuristic time for it, max(max |Δ°|, 10) × seconds-per-degree(speed), divided by
-// `time_scale` (an emulator's clock; 1 for a robot).
+// PlayHth sends each pose to both boards (FD, the pose's speed) and waits the heuristic of
+// docs/rcb1.md §1.3 heuristic time for it, max(max |Δ°|, 10) × seconds-per-degree(speed), divided
+// by `time_scale` (an emulator's clock; 1 for a robot).
 absl::Status PlayHth(rcb1::Rcb1Driver& driver, const std::vector<HthPose>& poses,
                      const KhrHome& home, double time_scale = 1);
 

@@ -8,7 +8,7 @@
 //   joints:
 //     theta2: {board: 0, channel: 7, sign: 1, offset: 0, min: 0, max: 180}
 //     theta3: {board: 0, channel: 9, sign: 1, offset: 0, min: 0, max: 180}
-// Channels are 1..12 as in the reference's channel map (khr1-rcb1.md §2).
+// Channels are 1..12 as in the channel map of docs/rcb1.md §2.
 #pragma once
 
 #include <string>
@@ -38,7 +38,7 @@ class JointMap {
  public:
   // Defaults: the right arm of a KHR-1 — theta2 (shoulder) on board 0 channel 7, theta3 (elbow)
   // on board 0 channel 9 — with servo degrees equal to the joint's.  A real robot needs its
-  // calibration (sign and offset measured on the robot: the reference has no source for them).
+  // calibration (sign and offset measured on the robot: no source gives them, docs/rcb1.md §2).
   static JointMap Defaults();
   // FromYaml reads a `joints:` mapping.  INVALID_ARGUMENT naming the joint and field.
   static absl::StatusOr<JointMap> FromYaml(const YAML::Node& joints);

@@ -1,6 +1,7 @@
 // frame_source.h — where robotd's frames come from: a camera (V4L2 index or device path,
 // FireWire/IIDC through OpenCV's CAP_FIREWIRE), a video file, an image-sequence pattern, or the
-// virtual robot's renderer showing a stage (the teacher's body poses, shared/DESIGN.md §9).
+// virtual robot's renderer showing a stage (the teacher's body poses,
+// docs/architecture.md#virtual-bodies).
 //
 //   auto cam = OpenFrameSource("/dev/video0");   // or "0", "firewire:0", "run.avi",
 //   while (auto f = (*cam)->Next()) { ... }      //    "frames/%04d.png"

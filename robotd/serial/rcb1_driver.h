@@ -1,7 +1,7 @@
 // rcb1_driver.h — a KHR-1's RCB-1 boards on one serial line: each command written, its reply
 // awaited within the command's limit (30 ms, 10 ms for FB/F9) and checked; on a timeout, a
 // short reply or a bad checksum the driver waits 10 ms, flushes its input and sends again, up
-// to `tries` times in all (reference khr1-rcb1.md §1.1).
+// to `tries` times in all (docs/rcb1.md §1.1).
 //
 //   auto port = SerialPort::Open("/dev/ttyUSB0", {});
 //   Rcb1Driver khr1(*std::move(port));

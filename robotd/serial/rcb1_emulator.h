@@ -1,5 +1,5 @@
 // rcb1_emulator.h — RCB-1 boards in software, for tests and the virtual robot: the command
-// table of shared/reference/khr1-rcb1.md §1.2 byte for byte, servo state that moves at a
+// table of docs/rcb1.md §1.2 byte for byte, servo state that moves at a
 // speed-dependent rate, home poses and stored motions.
 //
 //   Rcb1Emulator boards({0, 1});

@@ -1,5 +1,5 @@
 // rcb1_protocol.h — the Kondo RCB-1 board protocol (KHR-1), byte for byte, as pinned down in
-// shared/reference/khr1-rcb1.md §1.  No I/O here: packets built and replies checked.
+// docs/rcb1.md §1.  No I/O here: packets built and replies checked.
 //
 //   Packet p = SetPositions(0, 3, positions);      // FD 00 03 CH1..CH12 CHK
 //   absl::Status s = CheckAck(reply, 0);           // [ID, 06]
@@ -68,7 +68,7 @@ Packet GetHome(int board);
 Packet PlayMotion(int board, int motion);
 Packet GetBoardId();
 
-// Servo timing, the heuristic of the reference (§1.3; not measured on a robot): seconds per
+// Servo timing, the heuristic of docs/rcb1.md §1.3 (not measured on a robot): seconds per
 // degree at speed codes 0 (fastest) .. 7, and the slowest code that moves `degrees` within
 // `seconds` (0 when even the fastest cannot).
 double SecondsPerDegree(int speed);

@@ -1,5 +1,5 @@
 // serial_port.h — a POSIX serial line (termios): raw 8N1 at a given baud, DTR held low if asked
-// (the ICS-PC cable ties the robot's TX to DTR; reference khr1-rcb1.md §1.1), timed reads.
+// (the ICS-PC cable ties the robot's TX to DTR; docs/rcb1.md §1.1), timed reads.
 //
 // Errors: UNAVAILABLE when the port cannot be opened or configured, DEADLINE_EXCEEDED when a
 // read times out (with what did arrive kept in the error message's byte count).

@@ -1,5 +1,5 @@
-// store.h — what the server keeps durably (shared/DESIGN.md §8).  The observation log is the
-// source of truth: per session, an ordered log of sequence batches and iteration ends.
+// store.h — what the server keeps durably (docs/architecture.md#on-disk-formats).  The observation
+// log is the source of truth: per session, an ordered log of sequence batches and iteration ends.
 // Contexts and trees are derived from it by replaying it through OLDEX, which is
 // deterministic, so a restart rebuilds identical trees.  A checkpoint (a session's derived
 // state at some log position) lets a restart replay only the log after it; it is derived data

@@ -1,9 +1,9 @@
 find_package(benchmark REQUIRED)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-# The data the issue's figures are measured on: shared/bench/gen_paperlike.py STEM N SEED.
+# The data the benchmarks are measured on: gen_paperlike.py STEM N SEED (its docstring says what).
 set(OLDEX_BENCH_DATA ${CMAKE_CURRENT_BINARY_DIR}/data)
-set(OLDEX_GEN ${PROJECT_SOURCE_DIR}/../shared/bench/gen_paperlike.py)
+set(OLDEX_GEN ${CMAKE_CURRENT_SOURCE_DIR}/gen_paperlike.py)
 set(bench_files "")
 foreach(n 1000 10000 100000)
   add_custom_command(

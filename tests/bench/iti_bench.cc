@@ -1,4 +1,4 @@
-// ITI's cost on the paper-like data of shared/bench/gen_paperlike.py (9 behaviours,
+// ITI's cost on the paper-like data of tests/bench/gen_paperlike.py (9 behaviours,
 // 30 numeric attributes, drifting over 20 repetitions), for trees of 1k, 10k and 100k instances:
 //   BM_Batch          batch build; counters: bytes of memory per stored instance
 //   BM_Iteration      one OLDEX iteration (100 instances) into a tree of n - 100 instances

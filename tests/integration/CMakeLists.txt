@@ -1,7 +1,7 @@
 # Integration tests: the real oldex-server binary on 127.0.0.1, real gRPC, a real SQLite file.
 
 # The standard health and reflection protos, for clients (explicit protoc: they live outside
-# the tree, see shared/reference/build-notes.md).
+# the tree, and protobuf_generate writes such files to the wrong paths).
 set(GRPC_PROTO_ROOT /usr/share/grpc-proto)
 set(STD_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/std_protos)
 set(STD_PROTO_SRCS)

@@ -1,6 +1,6 @@
 oldex_library(oldex_iti_testing SOURCES testing.cc DEPS oldex_iti oldex_dataset GTest::gtest)
 target_compile_definitions(oldex_iti_testing PUBLIC
-  OLDEX_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/../shared/reference")
+  OLDEX_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 
 oldex_test(iti_golden_test SOURCES golden_test.cc DEPS oldex_iti_testing LABELS unit)
 oldex_test(iti_exactness_test SOURCES exactness_test.cc DEPS oldex_iti_testing LABELS unit)

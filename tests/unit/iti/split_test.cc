@@ -1,4 +1,4 @@
-// The metric and search rules of shared/reference/iti.md, checked on small hand cases, and
+// The metric and search rules of docs/iti.md#the-rules, checked on small hand cases, and
 // the chunk-bound pruning checked against the full scan.
 #include <gtest/gtest.h>
 

@@ -13,11 +13,11 @@
 
 namespace oldex::iti::testing {
 
-// ReferencePath is a file under shared/reference (the build records where shared/ is;
+// ReferencePath is a file under tests/data (the build records where that is;
 // OLDEX_REFERENCE_DIR in the environment overrides it).
 std::string ReferencePath(const std::string& relative);
 
-// LoadReference reads a C4.5 data set under shared/reference; fails the test on error.
+// LoadReference reads a C4.5 data set under tests/data; fails the test on error.
 dataset::Dataset LoadReference(const std::string& data, const std::string& names);
 
 // TextNode is one line of the tree text format: a test "attr < cut" or a leaf "-> class",

@@ -270,7 +270,7 @@ TEST(Delimiter, BadExamplesAreRejectedAndKeepNothing) {
 }
 
 TEST(Delimiter, SymbolicStreamDriftIsSeenWhenTheTestedAttributesChange) {
-  // STAGGER (reference/streams.md): concept A (small and red) for three iterations of 40,
+  // STAGGER (docs/streams.md): concept A (small and red) for three iterations of 40,
   // then B (green or circle).
   Delimiter d;
   const auto all = streams::Delimit(

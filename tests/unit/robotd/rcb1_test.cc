@@ -1,4 +1,4 @@
-// The RCB-1 protocol against the reference's test vectors, byte for byte, and the driver
+// The RCB-1 protocol against the test vectors of docs/rcb1.md §1.4, byte for byte, and the driver
 // against the board emulator over a real pseudo-terminal, with dropped and corrupted replies.
 #include <gtest/gtest.h>
 
@@ -19,7 +19,7 @@ const Positions kBoard0Home = {0x05, 0x00, 0x5A, 0x00, 0x00, 0x5A,
 const Positions kBoard1Home = {0x58, 0x73, 0x73, 0x5A, 0x5C, 0x00,
                                0x5C, 0x41, 0x41, 0x5A, 0x58, 0x00};
 
-// shared/reference/khr1-rcb1.md §1.4.
+// docs/rcb1.md §1.4.
 TEST(Rcb1Protocol, BuildsTheReferenceTestVectors) {
   EXPECT_EQ(GetBoardId(), Bytes({0xFE, 0x7E}));
   Positions all45;
