@@ -1,7 +1,14 @@
 # Helpers that give every target of ours the same warnings and sanitizer flags.
-# Third-party and generated code is compiled without -Werror (see proto/CMakeLists.txt).
+# Third-party and generated code is compiled without warnings as errors (proto/CMakeLists.txt).
 
-set(OLDEX_WARNINGS -Wall -Wextra -Werror -Wshadow -Wnon-virtual-dtor -Wno-missing-field-initializers)
+# Warnings are errors only when asked (-DOLDEX_WERROR=ON: CI and deploy/run-tests.sh): a user's
+# build with another compiler or optimisation level must not fail on a new or false warning
+# (GCC 12's -Wrestrict at -O3 is one).
+option(OLDEX_WERROR "Treat warnings in oldex's own code as errors" OFF)
+set(OLDEX_WARNINGS -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wno-missing-field-initializers)
+if(OLDEX_WERROR)
+  list(APPEND OLDEX_WARNINGS -Werror)
+endif()
 
 # OLDEX_FUZZ (clang only): every target gets libFuzzer's coverage and ASan + UBSan; the fuzz
 # targets under tests/fuzz link libFuzzer's main.

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Configures, builds (Release with debug info, Ninja, 2 jobs) and runs every test with ctest.
+# Configures, builds (Release with debug info, warnings as errors, Ninja, 2 jobs) and runs every
+# test with ctest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOLDEX_WERROR=ON >/dev/null
 ninja -C build -j2
 ctest --test-dir build --output-on-failure -j2 --timeout 900

@@ -35,7 +35,9 @@ std::map<std::string, std::vector<std::string>> FramesOf(const context::Example&
   return frames;
 }
 
-std::string Describe(const context::Configuration& c) { return "{" + absl::StrJoin(c, ", ") + "}"; }
+std::string Describe(const context::Configuration& c) {
+  return absl::StrCat("{", absl::StrJoin(c, ", "), "}");
+}
 
 }  // namespace
 
