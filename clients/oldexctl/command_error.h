@@ -1,6 +1,6 @@
 // command_error.h — how an oldexctl subcommand fails: it throws CommandError, and RunCommand
-// prints "oldexctl: error: <message>" on stderr and exits with the error's code
-// (1 for bad data or I/O, 2 for bad usage).
+// prints "oldexctl: error: <message>" on stderr and exits with the error's code, one of
+// common/util/exit_codes.h (kExitCodesHelp says them in every --help).
 #pragma once
 
 #include <cstdio>
@@ -8,12 +8,19 @@
 #include <iostream>
 #include <string>
 
+#include "common/util/exit_codes.h"
+
 namespace oldex::oldexctl {
 
 struct CommandError {
   std::string message;
-  int exit_code = 1;
+  int exit_code = util::kExitRefused;
 };
+
+// UsageError: a CommandError for bad usage or input that cannot be read or parsed.
+inline CommandError UsageError(std::string message) {
+  return CommandError{std::move(message), util::kExitUsage};
+}
 
 // RunCommand calls `body`, turning a CommandError into the message and the exit status.
 template <typename Body>

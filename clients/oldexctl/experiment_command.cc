@@ -31,7 +31,7 @@ struct ExperimentArgs {
 void WriteFile(const fs::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::trunc);
   out << text;
-  if (!out.flush()) throw CommandError{"cannot write " + p.string()};
+  if (!out.flush()) throw UsageError("cannot write " + p.string());
 }
 
 // Plot runs gnuplot on a script kept beside the data, so a plot can be redrawn by hand.
@@ -396,7 +396,7 @@ void Run(const ExperimentArgs& a) {
   const fs::path dir(a.out);
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw CommandError{"cannot create " + a.out + ": " + ec.message()};
+  if (ec) throw UsageError("cannot create " + a.out + ": " + ec.message());
   std::string report =
       "# The paper's experiments, reproduced\n\n"
       "Regenerate: `oldexctl experiment paper --out " +
@@ -527,7 +527,9 @@ void AddExperimentCommand(CLI::App& app) {
       "experiment",
       "Reproduce the paper's experiments and write CSV data, plots (gnuplot) and a Markdown "
       "report next to the paper's figures.");
-  cmd->footer("Example:\n  oldexctl experiment paper --out out/paper && open out/paper/report.md");
+  cmd->footer(
+      "Example:\n  oldexctl experiment paper --out out/paper && open out/paper/report.md\n" +
+      std::string(util::kExitCodesHelp));
   cmd->add_option("WHICH", args->which, "the experiment set: paper")
       ->check(CLI::IsMember({"paper"}))
       ->capture_default_str();

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <numeric>
@@ -11,6 +10,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "clients/oldexctl/command_error.h"
+#include "clients/oldexctl/tree_output.h"
 #include "common/dataset/dataset.h"
 #include "common/iti/inducer.h"
 #include "common/iti/render.h"
@@ -33,53 +33,13 @@ struct ItiArgs {
   std::string tree_out;
   std::string format;
   bool quiet = false;
+  std::vector<std::string> numeric, symbolic;  // declared column kinds (CSV)
 };
 
 using Clock = std::chrono::steady_clock;
 
 double MillisSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-std::string FormatFor(const ItiArgs& a) {
-  if (!a.format.empty()) return a.format;
-  for (const char* ext : {"json", "dot", "svg", "png"}) {
-    if (a.tree_out.size() > 4 && a.tree_out.ends_with(std::string(".") + ext)) return ext;
-  }
-  return "text";
-}
-
-void WriteTree(const iti::Tree& tree, const ItiArgs& a) {
-  const std::string format = FormatFor(a);
-  std::string body;
-  if (format == "text") {
-    body = iti::ToText(tree);
-  } else if (format == "json") {
-    body = iti::ToJson(tree);
-  } else {  // dot, svg, png
-    body = iti::ToDot(tree, {.title = a.data});
-  }
-  if (format == "svg" || format == "png") {
-    if (a.tree_out == "-" || a.tree_out.empty()) {
-      throw CommandError{"--format " + format + " needs --tree-out FILE", 2};
-    }
-    // Graphviz lays the picture out; we only write the DOT it reads.
-    const std::string cmd = "dot -T" + format + " -o '" + a.tree_out + "'";
-    std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "w"), pclose);
-    if (!pipe) throw CommandError{"cannot run Graphviz 'dot'"};
-    std::fwrite(body.data(), 1, body.size(), pipe.get());
-    if (pclose(pipe.release()) != 0) {
-      throw CommandError{"Graphviz 'dot' failed (is graphviz installed?) writing " + a.tree_out};
-    }
-    return;
-  }
-  if (a.tree_out == "-") {
-    std::cout << body;
-    return;
-  }
-  std::ofstream out(a.tree_out, std::ios::binary | std::ios::trunc);
-  out << body;
-  if (!out.flush()) throw CommandError{"cannot write " + a.tree_out};
 }
 
 // Progress prints a line to stderr at most every two seconds while a long job runs.
@@ -103,7 +63,7 @@ iti::Inducer Train(const dataset::Dataset& d, const ItiArgs& a, iti::Metric metr
   const iti::InducerOptions options{.metric = metric, .lazy = a.lazy};
   if (!a.incremental) {
     auto built = iti::Inducer::BuildBatch(d.schema, d.instances, options);
-    if (!built.ok()) throw CommandError{std::string(built.status().message())};
+    if (!built.ok()) throw CommandError{std::string(built.status().message())};  // refused
     return *std::move(built);
   }
   std::vector<std::size_t> order(d.instances.size());
@@ -168,10 +128,12 @@ void RunIti(const ItiArgs& a) {
   if ((a.shuffle_seed >= 0 || a.chunk != 1 || a.lazy) && !a.incremental) {
     throw CommandError{"--shuffle, --chunk and --lazy go with --incremental", 2};
   }
-  const dataset::ReadOptions read{.class_column = a.class_column, .names_path = a.names};
+  const dataset::ReadOptions read{.class_column = a.class_column,
+                                  .names_path = a.names,
+                                  .kinds = {.numeric = a.numeric, .symbolic = a.symbolic}};
   auto train = dataset::ReadDataset(a.data, read);
-  if (!train.ok()) throw CommandError{std::string(train.status().message())};
-  if (train->instances.empty()) throw CommandError{a.data + ": no instances"};
+  if (!train.ok()) throw UsageError(std::string(train.status().message()));
+  if (train->instances.empty()) throw UsageError(a.data + ": no instances");
 
   const auto t0 = Clock::now();
   iti::Inducer iti = Train(*train, a, *metric);
@@ -207,10 +169,14 @@ void RunIti(const ItiArgs& a) {
           static_cast<unsigned long long>(c.collapses));
     }
   }
-  if (!a.tree_out.empty()) WriteTree(tree, a);
+  if (!a.tree_out.empty()) {
+    WriteTree(tree, {.format = a.format.empty() ? FormatFromPath(a.tree_out) : a.format,
+                     .path = a.tree_out,
+                     .title = a.data});
+  }
   if (!a.test.empty()) {
     auto test = dataset::ReadDataset(a.test, read, &train->schema);
-    if (!test.ok()) throw CommandError{std::string(test.status().message())};
+    if (!test.ok()) throw UsageError(std::string(test.status().message()));
     Evaluate(tree, *test, a);
   } else if (a.predictions) {
     Evaluate(tree, *train, a);
@@ -230,7 +196,10 @@ void AddItiCommand(CLI::App& app) {
       "  oldexctl iti pima.data --test pima.test\n"
       "  oldexctl iti stream.csv --class label --incremental --chunk 100 --tree-out tree.dot\n"
       "  oldexctl iti train.arff --metric gain-ratio --tree-out tree.svg\n"
-      "The incremental tree equals the batch tree; --incremental shows it (and its cost).");
+      "The incremental tree equals the batch tree; --incremental shows it (and its cost).\n"
+      "A CSV column is numeric when all its values are numbers, symbolic when none is; a column\n"
+      "with both is an error naming the odd value: fix it, or declare --numeric/--symbolic.\n" +
+      std::string(util::kExitCodesHelp));
   cmd->add_option("DATA", args->data, "training data file")->required()->check(CLI::ExistingFile);
   cmd->add_option("--class", args->class_column,
                   "CSV/ARFF: name of the class column (default: the last column)");
@@ -258,7 +227,13 @@ void AddItiCommand(CLI::App& app) {
   cmd->add_option("--format", args->format,
                   "tree format: text, json, dot, svg, png (svg/png need Graphviz; default: "
                   "from --tree-out's extension, else text)")
-      ->check(CLI::IsMember({"text", "json", "dot", "svg", "png"}));
+      ->check(CLI::IsMember(kTreeFormats));
+  cmd->add_option("--numeric", args->numeric,
+                  "CSV: columns that are numeric whatever their values (a non-number is an error)")
+      ->delimiter(',');
+  cmd->add_option("--symbolic", args->symbolic,
+                  "CSV: columns that are symbolic whatever their values (numbers are symbols)")
+      ->delimiter(',');
   cmd->add_flag("-q,--quiet", args->quiet, "no summary or progress");
   cmd->callback([args] { RunCommand([&] { RunIti(*args); }); });
 }

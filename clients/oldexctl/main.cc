@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 #include "CLI/CLI.hpp"
 #include "clients/oldexctl/experiment_command.h"
@@ -11,6 +12,7 @@
 #include "clients/oldexctl/server_commands.h"
 #include "clients/oldexctl/simulate_command.h"
 #include "clients/oldexctl/stream_command.h"
+#include "common/util/exit_codes.h"
 
 namespace {
 
@@ -27,17 +29,27 @@ int main(int argc, char** argv) {
       "context delimiting)."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "oldexctl 0.1.0");
+  app.footer(
+      "The offline tools (iti, replay, simulate, stream, experiment) work on files.  The others\n"
+      "talk to an oldex-server: --server HOST:PORT, else $OLDEX_SERVER, else 127.0.0.1:50051\n"
+      "(TLS and tokens: --tls-ca, --token-file or $OLDEX_TLS_CA, $OLDEX_TOKEN; docs/security.md).\n"
+      "`oldexctl COMMAND --help` says more.\n" +
+      std::string(oldex::util::kExitCodesHelp));
   oldex::oldexctl::AddItiCommand(app);
   oldex::oldexctl::AddReplayCommand(app);
   oldex::oldexctl::AddSimulateCommand(app);
   oldex::oldexctl::AddStreamCommand(app);
   oldex::oldexctl::AddExperimentCommand(app);
   oldex::oldexctl::AddServerCommands(app);
+  if (argc == 1) {  // no command: what there is to do, not only that something is missing
+    std::fputs(app.help().c_str(), stderr);
+    return oldex::util::kExitUsage;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help and --version exit 0; every usage error exits 2, as the commands' own do.
-    return app.exit(e) == 0 ? 0 : 2;
+    return app.exit(e) == 0 ? oldex::util::kExitDone : oldex::util::kExitUsage;
   }
   return 0;
 }

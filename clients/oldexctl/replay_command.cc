@@ -3,16 +3,18 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <map>
 
 #include "absl/strings/str_cat.h"
 #include "clients/oldexctl/command_error.h"
+#include "clients/oldexctl/proto_json.h"
+#include "clients/oldexctl/tree_output.h"
 #include "common/dataset/dataset.h"
-#include "common/iti/render.h"
 #include "common/oldex/delimiter.h"
+#include "common/oldex/state.h"
 #include "nlohmann/json.hpp"
+#include "oldex/v1/admin.pb.h"
 
 namespace oldex::oldexctl {
 namespace {
@@ -28,6 +30,7 @@ struct ReplayArgs {
   std::string metric = "ks";
   std::string trees_out;
   std::vector<std::string> ignore;
+  dataset::DeclaredKinds kinds;
 };
 
 // A stream iteration's name as JSON: a number when it reads as one, else the text.
@@ -39,19 +42,41 @@ nlohmann::ordered_json IterationJson(const std::string& text) {
   return text;
 }
 
-void Throw(const absl::Status& s) { throw CommandError{std::string(s.message())}; }
+// An event line: oldex.v1.SessionEvent in protobuf's JSON mapping, the shape `oldexctl events
+// -o json` prints, with the stream's name for the iteration in `iteration_name`.
+std::string EventLine(const context::ContextEvent& e, const std::string& iteration_name) {
+  v1::SessionEvent event;
+  *event.mutable_context() = context::ToProto(e);
+  event.mutable_context()->set_iteration_name(iteration_name);
+  return ProtoJsonLine(event);
+}
+
+// TreesDir makes --trees-out's directory before any work, so a bad path costs nothing.
+void MakeTreesDir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir)) {
+    throw UsageError(absl::StrCat("--trees-out ", dir, ": cannot make a directory there (",
+                                  ec ? ec.message() : "it is a file", ")"));
+  }
+}
 
 void Run(const ReplayArgs& a) {
+  if (!a.trees_out.empty()) MakeTreesDir(a.trees_out);
   auto table = dataset::ReadCsvTable(a.file);
-  if (!table.ok()) Throw(table.status());
+  if (!table.ok()) throw UsageError(std::string(table.status().message()));
   const auto it_col = table->Column(a.iteration_column);
   const auto label_col = table->Column(a.label_column);
-  if (!it_col) throw CommandError{a.file + ": no column named '" + a.iteration_column + "'", 2};
-  if (!label_col) throw CommandError{a.file + ": no column named '" + a.label_column + "'", 2};
-  // Attribute columns; numeric when every present value is a number.
+  if (!it_col) throw UsageError(a.file + ": no column named '" + a.iteration_column + "'");
+  if (!label_col) throw UsageError(a.file + ": no column named '" + a.label_column + "'");
   for (const std::string& name : a.ignore) {
-    if (!table->Column(name)) throw CommandError{a.file + ": no column named '" + name + "'", 2};
+    if (!table->Column(name)) throw UsageError(a.file + ": no column named '" + name + "'");
   }
+  if (table->rows.empty()) throw UsageError(a.file + ": a header but no rows");
+  if (auto s = dataset::CheckDeclaredKinds(*table, a.kinds); !s.ok()) {
+    throw UsageError(std::string(s.message()));
+  }
+  // Attribute columns and their kinds (dataset::IsNumericColumn's rule, as `iti` reads CSV).
   std::vector<std::size_t> columns;
   std::vector<bool> numeric;
   for (std::size_t c = 0; c < table->header.size(); ++c) {
@@ -59,13 +84,10 @@ void Run(const ReplayArgs& a) {
     if (std::find(a.ignore.begin(), a.ignore.end(), table->header[c].text) != a.ignore.end()) {
       continue;
     }
-    bool all_numbers = true;
-    for (const auto& row : table->rows) {
-      const std::string& t = row[c].text;
-      if (!dataset::IsMissingText(t) && !dataset::ParseNumber(t)) all_numbers = false;
-    }
+    auto is_numeric = dataset::IsNumericColumn(*table, c, a.kinds);
+    if (!is_numeric.ok()) throw UsageError(std::string(is_numeric.status().message()));
     columns.push_back(c);
-    numeric.push_back(all_numbers);
+    numeric.push_back(*is_numeric);
   }
 
   context::DelimiterOptions options;
@@ -81,34 +103,27 @@ void Run(const ReplayArgs& a) {
   std::map<std::string, std::size_t> ended;  // name -> its first row, for iterations done
   auto print = [&](const std::vector<context::ContextEvent>& events) {
     for (const context::ContextEvent& e : events) {
-      nlohmann::ordered_json j;
-      j["iteration"] = IterationJson(names[static_cast<std::size_t>(e.iteration - 1)]);
-      j["kind"] = context::EventKindName(e.kind);
-      j["from_context"] = e.from_context;
-      j["to_context"] = e.to_context;
-      j["removed"] = e.removed;
-      j["added"] = e.added;
-      j["old_tests"] = e.old_tests;
-      j["new_tests"] = e.new_tests;
-      std::cout << j.dump() << "\n";
+      std::cout << EventLine(e, names[static_cast<std::size_t>(e.iteration - 1)]) << "\n";
     }
+  };
+  auto bad_input = [&](std::size_t r, const dataset::CsvCell& cell, const std::string& what) {
+    return UsageError(std::string(table->Error(r, cell, what).message()));
   };
   std::size_t first_row = 0;
   for (std::size_t r = 0; r < table->rows.size(); ++r) {
     const auto& row = table->rows[r];
     const std::string& name = row[*it_col].text;
-    if (dataset::IsMissingText(name))
-      Throw(table->Error(r, row[*it_col], "the iteration is missing"));
+    if (dataset::IsMissingText(name)) throw bad_input(r, row[*it_col], "the iteration is missing");
     if (names.empty() || name != names.back()) {
       if (!names.empty()) {
         ended[names.back()] = first_row;
         print(oldex.EndIteration());
       }
       if (auto prior = ended.find(name); prior != ended.end()) {
-        Throw(table->Error(r, row[*it_col],
-                           absl::StrCat("iteration '", name, "' already ended (it began on line ",
-                                        table->lines[prior->second],
-                                        "); rows of one iteration must be together")));
+        throw bad_input(
+            r, row[*it_col],
+            absl::StrCat("iteration '", name, "' already ended (it began on line ",
+                         table->lines[prior->second], "); rows of one iteration must be together"));
       }
       names.push_back(name);
       first_row = r;
@@ -116,7 +131,7 @@ void Run(const ReplayArgs& a) {
     context::Example e;
     e.label = row[*label_col].text;
     if (dataset::IsMissingText(e.label))
-      Throw(table->Error(r, row[*label_col], "the label is missing"));
+      throw bad_input(r, row[*label_col], "the label is missing");
     for (std::size_t k = 0; k < columns.size(); ++k) {
       const dataset::CsvCell& cell = row[columns[k]];
       if (dataset::IsMissingText(cell.text)) continue;
@@ -127,11 +142,11 @@ void Run(const ReplayArgs& a) {
         e.values[attr] = cell.text;
       }
     }
-    if (const absl::Status s = oldex.Observe(std::move(e)); !s.ok()) {
-      Throw(table->Error(r, row[0], std::string(s.message())));
+    if (const absl::Status s = oldex.Observe(std::move(e)); !s.ok()) {  // OLDEX refuses it
+      throw CommandError{std::string(table->Error(r, row[0], std::string(s.message())).message())};
     }
   }
-  if (!names.empty()) print(oldex.EndIteration());
+  print(oldex.EndIteration());
 
   // The summary: every context with its spans (in the stream's iteration names) and reason.
   nlohmann::ordered_json contexts = nlohmann::ordered_json::array();
@@ -157,12 +172,12 @@ void Run(const ReplayArgs& a) {
     j["tested_attributes"] = tested;
     contexts.push_back(j);
     if (!a.trees_out.empty()) {
-      std::filesystem::create_directories(a.trees_out);
       const std::string stem = a.trees_out + "/context_" + std::to_string(c.id);
-      std::ofstream(stem + ".txt") << iti::ToText(tree);
-      std::ofstream(stem + ".dot") << iti::ToDot(
-          tree, {.title = absl::StrCat("context ", c.id, " (",
-                                       std::string(context::EventKindName(c.reason)), ")")});
+      WriteTree(tree, {.format = "text", .path = stem + ".txt"});
+      WriteTree(tree, {.format = "dot",
+                       .path = stem + ".dot",
+                       .title = absl::StrCat("context ", c.id, " (",
+                                             std::string(context::EventKindName(c.reason)), ")")});
     }
   }
   nlohmann::ordered_json summary;
@@ -178,14 +193,18 @@ void AddReplayCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "replay",
       "Run OLDEX over a CSV stream (an iteration column, a label column, attribute columns; "
-      "empty or '?' = missing) and print one JSON line per context event, then a summary.");
+      "empty or '?' = missing) and print one JSON line per context event (oldex.v1.SessionEvent, "
+      "as `oldexctl events -o json` prints), then a summary.");
   cmd->footer(
       "Rows of one iteration must be together; OLDEX decides when an iteration ends.\n"
       "Attributes named <source>_<NN> (theta3_07) are frames of one source (a joint): a\n"
       "source absent for --missing-patience iterations is a configuration change.\n"
       "Example:\n"
       "  oldexctl replay run.csv --iteration repetition --label behavior --ignore robot,simulated\n"
-      "      --trees-out trees/");
+      "      --trees-out trees/\n"
+      "A column is numeric when all its values are numbers, symbolic when none is; a column\n"
+      "with both is an error naming the odd value: fix it, or declare --numeric/--symbolic.\n" +
+      std::string(util::kExitCodesHelp));
   cmd->add_option("FILE", args->file, "the stream, CSV with a header")
       ->required()
       ->check(CLI::ExistingFile);
@@ -210,6 +229,12 @@ void AddReplayCommand(CLI::App& app) {
       ->check(CLI::IsMember({"ks", "gain", "gain-ratio"}))
       ->capture_default_str();
   cmd->add_option("--ignore", args->ignore, "columns that are not attributes (comma-separated)")
+      ->delimiter(',');
+  cmd->add_option("--numeric", args->kinds.numeric,
+                  "columns that are numeric whatever their values (a non-number is an error)")
+      ->delimiter(',');
+  cmd->add_option("--symbolic", args->kinds.symbolic,
+                  "columns that are symbolic whatever their values (numbers are symbols)")
       ->delimiter(',');
   cmd->add_option("--trees-out", args->trees_out,
                   "write each context's tree to DIR/context_<id>.txt and .dot");

@@ -19,9 +19,13 @@
 #include "absl/strings/strip.h"
 #include "clients/oldexctl/command_error.h"
 #include "clients/oldexctl/output_file.h"
+#include "clients/oldexctl/proto_json.h"
+#include "clients/oldexctl/tree_output.h"
 #include "common/dataset/dataset.h"
+#include "common/iti/tree_proto.h"
 #include "common/net/channel.h"
 #include "common/net/tls.h"
+#include "common/util/exit_codes.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 
@@ -145,16 +149,6 @@ struct Stubs {
   std::unique_ptr<v1::Learner::Stub> learner;
 };
 
-std::string Json(const google::protobuf::Message& m) {
-  std::string out;
-  google::protobuf::util::JsonPrintOptions o;
-  o.add_whitespace = true;
-  o.preserve_proto_field_names = true;
-  o.always_print_primitive_fields = true;  // a stable shape for scripts
-  (void)google::protobuf::util::MessageToJsonString(m, &out, o);
-  return out;
-}
-
 // EnumName: a proto enum value's name without its type prefix, in lower case
 // (EVENT_KIND_DRIFT -> drift).
 std::string EnumName(const std::string& full, absl::string_view prefix) {
@@ -227,7 +221,8 @@ std::vector<Query> ReadQueries(const std::string& path) {
     return out;
   }
   auto table = dataset::ReadCsvTable(path);
-  if (!table.ok()) throw CommandError{std::string(table.status().message()), 2};
+  if (!table.ok()) throw UsageError(std::string(table.status().message()));
+  if (table->rows.empty()) throw UsageError(path + ": a header but no rows");
   // Columns <joint>_<NN>: joint j, frame NN (1-based).
   std::vector<std::string> joints;
   std::vector<std::pair<std::size_t, std::pair<std::size_t, int>>> cells;  // column -> (j, f)
@@ -263,10 +258,8 @@ std::vector<Query> ReadQueries(const std::string& path) {
     for (const auto& [col, jf] : cells) {
       const dataset::CsvCell& cell = table->rows[r][col];
       if (dataset::IsMissingText(cell.text)) continue;
-      const auto v = dataset::ParseNumber(cell.text);
-      if (!v) {
-        throw CommandError{std::string(table->Error(r, cell, "not a number").message()), 2};
-      }
+      const auto v = dataset::NumberAt(*table, r, col);
+      if (!v.ok()) throw UsageError(std::string(v.status().message()));
       v1::Frame* fr = q.sequence.mutable_frames(jf.second - 1);
       fr->set_positions_deg(static_cast<int>(jf.first), *v);
       present[static_cast<std::size_t>(jf.second - 1)][jf.first] = true;
@@ -341,10 +334,6 @@ void AddConnectionFlags(CLI::App* cmd, Connection& c, bool output = true) {
   }
 }
 
-constexpr const char* kExits =
-    "Exit codes: 0 done, 1 the server refused (message printed), 2 bad usage, 3 server not "
-    "reachable or not answering in time.";
-
 // Command is a subcommand with the connection flags and, for most, a SESSION argument.
 struct Command {
   CLI::App* app;
@@ -355,7 +344,7 @@ struct Command {
 Command NewCommand(CLI::App& parent, const char* name, const char* help, bool with_session,
                    bool output = true) {
   Command k{parent.add_subcommand(name, help)};
-  k.app->footer(kExits);
+  k.app->footer(util::kExitCodesHelp);
   if (with_session) k.app->add_option("SESSION", *k.session, "session name")->required();
   AddConnectionFlags(k.app, *k.c, output);
   return k;
@@ -376,7 +365,7 @@ void OnRun(CLI::App* cmd, std::shared_ptr<Connection> c, Body body) {
 // PrintedJson prints `m` as JSON when -o json was asked for.
 bool PrintedJson(const Connection& c, const google::protobuf::Message& m) {
   if (c.output != "json") return false;
-  std::printf("%s", Json(m).c_str());
+  std::printf("%s", ProtoJson(m).c_str());
   return true;
 }
 
@@ -447,7 +436,7 @@ void AddTokenCommands(CLI::App& app) {
         ->delimiter(',');
     k.app->add_option("--description", *description, "who or what holds it");
     k.app->add_option("--out", *out, "write the token to this file (mode 0600) instead of stdout");
-    k.app->footer(std::string(kExits) +
+    k.app->footer(std::string(util::kExitCodesHelp) +
                   "\nExample:\n  oldexctl token create --role robot --robot r1 --sessions demo "
                   "--out r1.token");
     OnRun(k.app, c, [c, role, robot, sessions, description, out](Stubs& s) {
@@ -466,7 +455,7 @@ void AddTokenCommands(CLI::App& app) {
         }
         std::fprintf(stderr, "token %s (%s) written to %s\n", made.info().id().c_str(),
                      role->c_str(), out->c_str());
-        if (c->output == "json") std::printf("%s", Json(made.info()).c_str());
+        if (c->output == "json") std::printf("%s", ProtoJson(made.info()).c_str());
         return;
       }
       if (PrintedJson(*c, made)) return;
@@ -519,9 +508,9 @@ void AddServerCommands(CLI::App& app) {
       std::printf("%-24s %10s %10s %8s %8s\n", "SESSION", "ITERATIONS", "SEQUENCES", "CONTEXTS",
                   "CURRENT");
       for (const auto& x : r.sessions()) {
-        std::printf("%-24s %10d %10llu %8u %8d\n", x.name().c_str(), x.iterations_ended(),
+        std::printf("%-24s %10d %10llu %8u %8s\n", x.name().c_str(), x.iterations_ended(),
                     static_cast<unsigned long long>(x.sequences()), x.contexts(),
-                    x.current_context());
+                    x.current_context() < 0 ? "-" : std::to_string(x.current_context()).c_str());
       }
     });
   }
@@ -565,16 +554,20 @@ void AddServerCommands(CLI::App& app) {
       const auto r = Call(*c, *s.admin, &v1::Admin::Stub::GetSession, req);
       if (PrintedJson(*c, r)) return;
       const auto& o = r.config().oldex();
+      const std::string current =
+          r.current_context() < 0 ? "none yet" : std::to_string(r.current_context());
+      const std::string depth =
+          o.compare_depth() < 0 ? "all levels" : std::to_string(o.compare_depth());
       std::printf(
-          "session %s\n  iterations ended %d, sequences %llu, contexts %u, current %d\n"
-          "  frames per sequence %u, joints %s\n  OLDEX: compare %s, depth %d, warm-up %d, "
+          "session %s\n  iterations ended %d, sequences %llu, contexts %u, current context %s\n"
+          "  frames per sequence %u, joints %s\n  OLDEX: compare %s, depth %s, warm-up %d, "
           "missing patience %d\n",
           r.name().c_str(), r.iterations_ended(), static_cast<unsigned long long>(r.sequences()),
-          r.contexts(), r.current_context(), r.config().frames_per_sequence(),
+          r.contexts(), current.c_str(), r.config().frames_per_sequence(),
           r.config().joint_names().empty() ? "any"
                                            : absl::StrJoin(r.config().joint_names(), ",").c_str(),
           o.compare() == v1::COMPARE_MODE_BY_POSITION ? "by position" : "attribute set",
-          o.compare_depth(), o.warmup_iterations(), o.missing_patience());
+          depth.c_str(), o.warmup_iterations(), o.missing_patience());
     });
   }
   {
@@ -602,31 +595,47 @@ void AddServerCommands(CLI::App& app) {
     });
   }
   {
-    Command k = NewCommand(app, "tree", "Print a context's tree (text, DOT or JSON).", true, false);
+    Command k =
+        NewCommand(app, "tree", "Print a context's tree: text, JSON, DOT, or a picture (SVG, PNG).",
+                   true, false);
     auto c = k.c;
     auto name = k.session;
     CLI::App* cmd = k.app;
     auto context = std::make_shared<int>(-1);
-    auto format = std::make_shared<std::string>("text");
+    auto format = std::make_shared<std::string>();
     auto out = std::make_shared<std::string>("-");
-    cmd->footer(std::string(kExits) +
-                "\nExample:\n  oldexctl tree arm 1 --format dot --out arm1.dot");
+    cmd->footer(std::string(util::kExitCodesHelp) +
+                "\nThe text format (docs/tree_text_format.md) starts with a line naming the "
+                "classes in the order of each node's counts.\nExamples:\n  oldexctl tree arm 1 "
+                "--format dot --out arm1.dot\n  oldexctl tree arm 1 --out arm1.svg");
     cmd->add_option("CONTEXT", *context, "context id (default: the current one)");
-    cmd->add_option("--format", *format, "text (the ITI golden format), dot or json")
-        ->check(CLI::IsMember({"text", "dot", "json"}))
-        ->capture_default_str();
+    cmd->add_option("--format", *format,
+                    "text (the ITI text format), json (oldex.v1.Tree), dot, svg or png (svg and "
+                    "png need Graphviz and --out; default: from --out's extension, else text)")
+        ->check(CLI::IsMember(kTreeFormats));
     cmd->add_option("--out", *out, "file; '-' for stdout")->capture_default_str();
     OnRun(cmd, c, [c, name, context, format, out](Stubs& s) {
       v1::GetTreeRequest req;
       req.set_session(*name);
       if (*context >= 0) req.set_context(*context);
-      req.set_format(*format == "dot"    ? v1::TREE_FORMAT_DOT
-                     : *format == "text" ? v1::TREE_FORMAT_TEXT
-                                         : v1::TREE_FORMAT_PROTO);
+      req.set_format(v1::TREE_FORMAT_PROTO);
       const auto r = Call(*c, *s.admin, &v1::Admin::Stub::GetTree, req);
-      OutputFile file(*out);
-      file.stream() << (*format == "json" ? Json(r.tree()) : r.text());
-      file.Finish();
+      const std::string chosen = format->empty() ? FormatFromPath(*out) : *format;
+      if (chosen == "json") {  // the API's own message, as every -o json prints it
+        OutputFile file(*out);
+        file.stream() << ProtoJson(r.tree());
+        file.Finish();
+        return;
+      }
+      auto tree = iti::FromProto(r.tree());
+      if (!tree.ok()) {
+        throw CommandError{absl::StrCat("the server sent a tree that does not read back: ",
+                                        tree.status().message())};
+      }
+      WriteTree(*tree, {.format = chosen,
+                        .path = *out,
+                        .title = absl::StrCat(*name, ": context ", r.context()),
+                        .legend = true});
     });
   }
   {
@@ -674,18 +683,16 @@ void AddServerCommands(CLI::App& app) {
       req.set_follow(*follow);
       // Watch prints the events one server streams; it returns that call's status and context
       // (for a redirect: the server that serves the session names itself in the metadata).
+      bool ended_by_us = false;  // --until-chain-ends saw the chain end
+      bool connected = false;    // an event came: the server was there
       auto watch = [&](v1::Admin::Stub& admin, grpc::ClientContext& ctx) {
         ctx.AddMetadata("oldex-session", *name);
         auto reader = admin.WatchEvents(&ctx, req);
         v1::SessionEvent e;
         while (reader->Read(&e)) {
+          connected = true;
           if (c->output == "json") {
-            google::protobuf::util::JsonPrintOptions o;
-            o.preserve_proto_field_names = true;
-            o.always_print_primitive_fields = true;  // a stable shape for scripts
-            std::string line;
-            (void)google::protobuf::util::MessageToJsonString(e, &line, o);
-            std::printf("%s\n", line.c_str());
+            std::printf("%s\n", ProtoJsonLine(e).c_str());
           } else if (e.has_context()) {
             PrintEvent(e.context());
           } else {
@@ -693,6 +700,7 @@ void AddServerCommands(CLI::App& app) {
           }
           std::fflush(stdout);
           if (*until_chain_ends && e.has_chain() && ChainEnded(e.chain().state())) {
+            ended_by_us = true;
             ctx.TryCancel();
             break;
           }
@@ -707,8 +715,19 @@ void AddServerCommands(CLI::App& app) {
         ctx = std::make_unique<grpc::ClientContext>();
         st = watch(there, *ctx);
       }
-      if (st.ok() || st.error_code() == grpc::StatusCode::CANCELLED) return;
-      if (st.error_code() == grpc::StatusCode::UNAVAILABLE) throw Unreachable(*c, st);
+      if (ended_by_us || (st.ok() && !*follow)) return;
+      if (st.error_code() == grpc::StatusCode::UNAVAILABLE && !connected) {
+        throw Unreachable(*c, st);
+      }
+      // A followed stream ends only when we end it: anything else is the server going away
+      // (a drain ends the stream with OK or CANCELLED, a crash with UNAVAILABLE).
+      if (st.ok() || st.error_code() == grpc::StatusCode::CANCELLED ||
+          st.error_code() == grpc::StatusCode::UNAVAILABLE) {
+        throw CommandError{absl::StrFormat("oldex-server at %s ended the event stream (%s); it "
+                                           "stopped or restarted",
+                                           ServerAddress(*c), st.ok() ? "OK" : st.error_message()),
+                           util::kExitUnreachable};
+      }
       throw CommandError{st.error_message()};
     });
   }
@@ -727,7 +746,7 @@ void AddServerCommands(CLI::App& app) {
       const auto r = Call(*c, *s.admin, &v1::Admin::Stub::ExportSession, req);
       std::ofstream out(*file, std::ios::binary | std::ios::trunc);
       if (!out || !r.SerializeToOstream(&out) || !out.flush()) {
-        throw CommandError{"cannot write " + *file};
+        throw UsageError("cannot write " + *file);
       }
       std::printf("exported %s: %d log entries to %s\n", name->c_str(), r.log_size(),
                   file->c_str());
@@ -750,7 +769,7 @@ void AddServerCommands(CLI::App& app) {
         v1::ImportSessionRequest req;
         std::ifstream in(*file, std::ios::binary);
         if (!req.mutable_export_()->ParseFromIstream(&in)) {
-          throw CommandError{*file + " is not an oldex session export"};
+          throw UsageError(*file + " is not an oldex session export");
         }
         req.set_rename_to(*rename);
         Stubs s(*c);
@@ -810,6 +829,10 @@ void AddServerCommands(CLI::App& app) {
     k.app->add_option("--context", *context, "use this context for every sequence");
     OnRun(k.app, c, [c, name, file, context](Stubs& s) {
       const std::vector<Query> queries = ReadQueries(*file);
+      // The session first: a wrong name is one error, not one blamed on the file's first row.
+      v1::GetSessionRequest session_request;
+      session_request.set_session(*name);
+      Call(*c, *s.admin, &v1::Admin::Stub::GetSession, session_request);
       int known = 0, right = 0;
       if (c->output != "json") {
         std::printf("%-28s %-14s %-14s %6s %7s\n", "SEQUENCE", "EXPECTED", "LABEL", "P", "CONTEXT");
@@ -835,13 +858,8 @@ void AddServerCommands(CLI::App& app) {
           right += q.expected == r.label();
         }
         if (c->output == "json") {
-          google::protobuf::util::JsonPrintOptions o;
-          o.preserve_proto_field_names = true;
-          o.always_print_primitive_fields = true;  // a stable shape for scripts
-          std::string line;
-          (void)google::protobuf::util::MessageToJsonString(r, &line, o);
           std::printf("{\"sequence\": \"%s\", \"expected\": \"%s\", \"result\": %s}\n",
-                      q.where.c_str(), q.expected.c_str(), line.c_str());
+                      q.where.c_str(), q.expected.c_str(), ProtoJsonLine(r).c_str());
         } else {
           std::printf("%-28s %-14s %-14s %6.2f %7d\n", q.where.c_str(),
                       q.expected.empty() ? "-" : q.expected.c_str(), r.label().c_str(), p,
@@ -872,6 +890,7 @@ void AddServerCommands(CLI::App& app) {
       auto damage = std::make_shared<std::vector<std::string>>();
       auto repetitions = std::make_shared<int>(20);
       auto fps = std::make_shared<double>(5);
+      auto repair = std::make_shared<bool>(false);
       k.app->add_option("--robots", *robots, "robot ids in turn, e.g. r1,r2")
           ->required()
           ->delimiter(',');
@@ -888,32 +907,39 @@ void AddServerCommands(CLI::App& app) {
                        "ROBOT:JOINT@REPETITION, e.g. r2:theta3@10 (r2 loses its elbow at "
                        "repetition 10)")
           ->delimiter(',');
-      k.app->footer(std::string(kExits) +
-                    "\nExample:\n  oldexctl chain start demo --robots r1,r2 --repetitions 20 "
-                    "--damage r2:theta3@10");
-      OnRun(k.app, c, [c, name, req, robots, behaviors, damage, repetitions, fps](Stubs& s) {
-        req->set_session(*name);
-        for (const auto& r : *robots) req->add_robots(r);
-        for (const auto& b : *behaviors) req->add_behaviors(b);
-        req->set_repetitions(*repetitions);
-        req->set_frames_per_second(*fps);
-        for (const std::string& d : *damage) {
-          const std::size_t colon = d.find(':'), at = d.find('@');
-          int rep = 0;
-          if (colon == std::string::npos || at == std::string::npos || at < colon ||
-              !absl::SimpleAtoi(d.substr(at + 1), &rep)) {
-            throw CommandError{
-                "--damage is ROBOT:JOINT@REPETITION, e.g. r2:theta3@10; got '" + d + "'", 2};
-          }
-          v1::DamageSpec* x = req->add_damage();
-          x->set_robot_id(d.substr(0, colon));
-          x->set_joint(d.substr(colon + 1, at - colon - 1));
-          x->set_repetition(rep);
-        }
-        const auto r = Call(*c, *s.admin, &v1::Admin::Stub::StartChain, *req);
-        if (PrintedJson(*c, r)) return;
-        PrintChain(r);
-      });
+      k.app->add_flag("--repair", *repair,
+                      "repair every robot first (damage lasts until repaired or until its "
+                      "daemon restarts, also across chains)");
+      k.app->footer(
+          std::string(util::kExitCodesHelp) +
+          "\nThe robots must be connected to SESSION (oldexctl robots).\nExample:\n  "
+          "oldexctl chain start demo --robots r1,r2 --repetitions 20 --damage r2:theta3@10 "
+          "--repair");
+      OnRun(k.app, c,
+            [c, name, req, robots, behaviors, damage, repetitions, fps, repair](Stubs& s) {
+              req->set_session(*name);
+              for (const auto& r : *robots) req->add_robots(r);
+              for (const auto& b : *behaviors) req->add_behaviors(b);
+              req->set_repetitions(*repetitions);
+              req->set_frames_per_second(*fps);
+              req->set_repair(*repair);
+              for (const std::string& d : *damage) {
+                const std::size_t colon = d.find(':'), at = d.find('@');
+                int rep = 0;
+                if (colon == std::string::npos || at == std::string::npos || at < colon ||
+                    !absl::SimpleAtoi(d.substr(at + 1), &rep)) {
+                  throw UsageError("--damage is ROBOT:JOINT@REPETITION, e.g. r2:theta3@10; got '" +
+                                   d + "'");
+                }
+                v1::DamageSpec* x = req->add_damage();
+                x->set_robot_id(d.substr(0, colon));
+                x->set_joint(d.substr(colon + 1, at - colon - 1));
+                x->set_repetition(rep);
+              }
+              const auto r = Call(*c, *s.admin, &v1::Admin::Stub::StartChain, *req);
+              if (PrintedJson(*c, r)) return;
+              PrintChain(r);
+            });
     }
     AddChainQuery<v1::StopChainRequest>(*chain, "stop",
                                         "Stop the session's chain after the command in flight.",

@@ -70,7 +70,9 @@ void AddSimulateCommand(CLI::App& app) {
       "Columns: repetition, robot, simulated, behavior, theta2_01..theta2_15, theta3_01..15.\n"
       "Example:\n"
       "  oldexctl simulate --seed 3 --break-at 12 --broken both --out run.csv\n"
-      "  oldexctl replay run.csv --iteration repetition --label behavior --ignore robot,simulated");
+      "  oldexctl replay run.csv --iteration repetition --label behavior --ignore "
+      "robot,simulated\n" +
+      std::string(util::kExitCodesHelp));
   behavior::SimulatorOptions& o = args->options;
   cmd->add_option("--seed", o.seed, "random seed (the same seed gives the same data)")
       ->capture_default_str();

@@ -75,14 +75,15 @@ void AddStreamCommand(CLI::App& app) {
   auto args = std::make_shared<StreamArgs>();
   CLI::App* cmd = app.add_subcommand(
       "stream",
-      "Write a benchmark stream with known change points as CSV (shared/reference/streams.md): "
+      "Write a benchmark stream with known change points as CSV (docs/streams.md): "
       "STAGGER (symbolic, recurring concepts) or SEA (numeric, moving threshold, label noise).");
   cmd->footer(
       "Columns: iteration (1-based chunk), concept (the truth, not for learning), the "
       "attributes, class.\nThe iterations at which the concept changes are printed on stderr.\n"
       "Example:\n"
       "  oldexctl stream stagger --concepts ABCABC --out stagger.csv\n"
-      "  oldexctl replay stagger.csv --iteration iteration --label class --ignore concept");
+      "  oldexctl replay stagger.csv --iteration iteration --label class --ignore concept\n" +
+      std::string(util::kExitCodesHelp));
   cmd->add_option("WHICH", args->which, "stagger or sea")
       ->check(CLI::IsMember({"stagger", "sea"}))
       ->capture_default_str();

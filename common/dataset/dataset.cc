@@ -263,6 +263,7 @@ absl::StatusOr<Dataset> ReadCsv(const std::string& path, const ReadOptions& opti
     if (others.size() == 1) class_col = others[0];
   }
   if (header.size() < 2) return header_where.Error(1, "need at least one attribute and a class");
+  if (table.rows.empty()) return header_where.Error(1, "a header but no rows");
   const std::vector<std::vector<Field>>& rows = table.rows;
   const std::vector<std::size_t>& row_lines = table.lines;
   std::vector<std::size_t> columns;  // attribute columns in header order
@@ -287,14 +288,23 @@ absl::StatusOr<Dataset> ReadCsv(const std::string& path, const ReadOptions& opti
     }
     schema = *like;
   } else {
+    OLDEX_RETURN_IF_ERROR(CheckDeclaredKinds(table, options.kinds));
+    if (std::find(options.kinds.numeric.begin(), options.kinds.numeric.end(),
+                  header[class_col].text) != options.kinds.numeric.end() ||
+        std::find(options.kinds.symbolic.begin(), options.kinds.symbolic.end(),
+                  header[class_col].text) != options.kinds.symbolic.end()) {
+      return header_where.Error(header[class_col].column,
+                                absl::StrCat("'", header[class_col].text,
+                                             "' is the class column; only attributes have kinds"));
+    }
     std::vector<Attribute> attributes;
     for (std::size_t c : columns) {
-      bool numeric = true;
+      OLDEX_ASSIGN_OR_RETURN(const bool numeric, IsNumericColumn(table, c, options.kinds));
       std::set<std::string> symbols;
-      for (const auto& r : rows) {
-        if (IsMissingText(r[c].text)) continue;
-        symbols.insert(r[c].text);
-        if (numeric && !ParseNumber(r[c].text)) numeric = false;
+      if (!numeric) {
+        for (const auto& r : rows) {
+          if (!IsMissingText(r[c].text)) symbols.insert(r[c].text);
+        }
       }
       attributes.push_back(
           numeric ? Attribute::Numeric(header[c].text)
@@ -450,6 +460,76 @@ absl::StatusOr<CsvTable> ReadCsvTable(const std::string& path) {
         return absl::OkStatus();
       }));
   return table;
+}
+
+namespace {
+
+bool Declared(const std::vector<std::string>& names, std::string_view name) {
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
+
+}  // namespace
+
+absl::Status CheckDeclaredKinds(const CsvTable& table, const DeclaredKinds& kinds) {
+  const Where header{&table.path, table.header_line};
+  for (const auto* names : {&kinds.numeric, &kinds.symbolic}) {
+    for (const std::string& name : *names) {
+      if (!table.Column(name)) {
+        return header.Error(1, absl::StrCat("no column named '", name, "' (its kind is declared)"));
+      }
+    }
+  }
+  for (const std::string& name : kinds.numeric) {
+    if (Declared(kinds.symbolic, name)) {
+      return header.Error(table.header[*table.Column(name)].column,
+                          absl::StrCat("'", name, "' is declared both numeric and symbolic"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<double> NumberAt(const CsvTable& table, std::size_t row, std::size_t column) {
+  const CsvCell& cell = table.rows[row][column];
+  if (const std::optional<double> v = ParseNumber(cell.text)) return *v;
+  return table.Error(row, cell,
+                     absl::StrCat("expected a number for '", table.header[column].text, "', got '",
+                                  cell.text, "'"));
+}
+
+absl::StatusOr<bool> IsNumericColumn(const CsvTable& table, std::size_t column,
+                                     const DeclaredKinds& kinds) {
+  const std::string& name = table.header[column].text;
+  if (Declared(kinds.symbolic, name)) return false;
+  const bool declared_numeric = Declared(kinds.numeric, name);
+  // The first present number and the first present non-number, as rows.
+  std::optional<std::size_t> first_number, first_text;
+  std::size_t numbers = 0, texts = 0;
+  for (std::size_t r = 0; r < table.rows.size(); ++r) {
+    const std::string& t = table.rows[r][column].text;
+    if (IsMissingText(t)) continue;
+    if (ParseNumber(t)) {
+      ++numbers;
+      if (!first_number) first_number = r;
+    } else {
+      if (declared_numeric) return NumberAt(table, r, column).status();
+      ++texts;
+      if (!first_text) first_text = r;
+    }
+  }
+  if (declared_numeric || texts == 0) return true;
+  if (numbers == 0) return false;
+  // Both kinds: name the first value of the rarer kind (on a tie, the first text).
+  const bool stray_is_text = texts <= numbers;
+  const std::size_t r = stray_is_text ? *first_text : *first_number;
+  const std::size_t other = stray_is_text ? *first_number : *first_text;
+  return table.Error(
+      r, table.rows[r][column],
+      absl::StrCat(
+          "column '", name, "' has ", numbers, " numbers and ", texts, " other values (",
+          stray_is_text ? "this is the first non-number, '" : "this is the first number, '",
+          table.rows[r][column].text, "'; line ", table.lines[other], " has '",
+          table.rows[other][column].text,
+          "'): fix the value, or declare the column's kind (numeric or symbolic)"));
 }
 
 absl::StatusOr<Dataset> ReadDataset(const std::string& path, const ReadOptions& options,

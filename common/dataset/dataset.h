@@ -9,9 +9,13 @@
 //                  (final period optional), `?` missing, `|` starts a comment.
 //   .csv           a header row; the class column is ReadOptions::class_column (default: the
 //                  last; for a file read `like` a training schema, the one column that is not a
-//                  training attribute, if there is exactly one); empty or `?` is missing; a column
-//                  is numeric when every present value is a number, else symbolic.  Classes and
-//                  symbols are sorted by name, so the schema does not depend on row order.
+//                  training attribute, if there is exactly one); empty or `?` is missing.  A
+//                  column's kind (ColumnKind below) is what its values say: numeric when every
+//                  present value is a number, symbolic when none is; a column with both is an
+//                  error naming the first value of the rarer kind, unless its kind is declared
+//                  (ReadOptions::kinds) — a stray token never changes a column's meaning.
+//                  A header without rows is an error.  Classes and symbols are sorted by name,
+//                  so the schema does not depend on row order.
 //   .arff          Weka's ARFF: @attribute NAME numeric|real|integer|{a,b}; @data; `%` comments;
 //                  the class is the last attribute unless class_column names another.
 // Errors are INVALID_ARGUMENT (NOT_FOUND for a missing file) and say file:line:column.
@@ -33,9 +37,17 @@ struct Dataset {
   std::vector<std::size_t> lines;  // the 1-based source line of each instance
 };
 
+// DeclaredKinds: CSV columns whose kind the user states instead of letting the values say it.
+// A numeric column's non-numbers are errors; a symbolic column's numbers are symbols.
+struct DeclaredKinds {
+  std::vector<std::string> numeric;
+  std::vector<std::string> symbolic;
+};
+
 struct ReadOptions {
   std::string class_column;  // CSV/ARFF: the class column's name; empty = the last column
   std::string names_path;    // C4.5: the names file; empty = default (see above)
+  DeclaredKinds kinds;       // CSV, training data only (a test file takes the training schema)
 };
 
 // CsvCell is one comma-separated value and its 1-based column.
@@ -61,6 +73,21 @@ struct CsvTable {
 
 // ReadCsvTable reads a CSV file with a header row.  Quotes ('…' or "…") group a value.
 absl::StatusOr<CsvTable> ReadCsvTable(const std::string& path);
+
+// CheckDeclaredKinds: INVALID_ARGUMENT naming the header if a declared column is not in the
+// table or is declared both numeric and symbolic.
+absl::Status CheckDeclaredKinds(const CsvTable& table, const DeclaredKinds& kinds);
+
+// IsNumericColumn decides column `column`'s kind by the rule above: true for numeric, false for
+// symbolic, INVALID_ARGUMENT "path:line:column: …" for a declared-numeric column's non-number
+// or an undeclared column that mixes numbers and text.
+absl::StatusOr<bool> IsNumericColumn(const CsvTable& table, std::size_t column,
+                                     const DeclaredKinds& kinds);
+
+// NumberAt parses the cell of row `row` in column `column` as a number (the caller has checked
+// that it is not missing); INVALID_ARGUMENT "path:line:column: expected a number for 'NAME',
+// got 'TEXT'" otherwise.
+absl::StatusOr<double> NumberAt(const CsvTable& table, std::size_t row, std::size_t column);
 
 // IsMissingText: empty or "?" marks a missing value.
 bool IsMissingText(std::string_view s);

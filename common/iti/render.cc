@@ -70,6 +70,14 @@ std::string DotEscape(const std::string& s) {
 
 }  // namespace
 
+std::string TextLegend(const Tree& tree) {
+  std::string out = "classes:";
+  for (std::size_t c : SortedClassOrder(tree.schema())) {
+    absl::StrAppend(&out, " ", tree.schema().classes()[c]);
+  }
+  return out + "\n";
+}
+
 std::string ToText(const Tree& tree) {
   std::string out;
   TextNode(tree, 0, 0, SortedClassOrder(tree.schema()), out);

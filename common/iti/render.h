@@ -17,6 +17,8 @@
 namespace oldex::iti {
 
 std::string ToText(const Tree& tree);
+// TextLegend: "classes: A B …\n", the classes in the order ToText lists every node's counts.
+std::string TextLegend(const Tree& tree);
 std::string ToJson(const Tree& tree, int indent = 2);
 
 struct DotOptions {

@@ -2,6 +2,7 @@
 
 #include <grpcpp/support/client_interceptor.h>
 
+#include <charconv>
 #include <cstdlib>
 
 #include "absl/strings/ascii.h"
@@ -81,9 +82,34 @@ absl::StatusOr<std::shared_ptr<grpc::ChannelCredentials>> Credentials(const std:
 
 }  // namespace
 
+absl::Status CheckTarget(const std::string& target) {
+  if (target.empty()) return absl::InvalidArgumentError("the server address is empty (HOST:PORT)");
+  if (target.starts_with("unix:") || target.starts_with("unix-abstract:")) return absl::OkStatus();
+  std::string_view rest = target;
+  if (const std::size_t scheme = rest.find(":///"); scheme != std::string_view::npos) {
+    rest.remove_prefix(scheme + 4);
+  }
+  const std::size_t colon = rest.rfind(':');
+  const std::size_t bracket = rest.rfind(']');
+  if (colon == std::string_view::npos || (bracket != std::string_view::npos && colon < bracket)) {
+    return absl::OkStatus();  // no port: gRPC's default (443) for a name it resolves
+  }
+  const std::string_view port = rest.substr(colon + 1);
+  int value = 0;
+  const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), value);
+  if (port.empty() || ec != std::errc() || end != port.data() + port.size() || value < 1 ||
+      value > 65535) {
+    return absl::InvalidArgumentError(absl::StrCat("server address '", target, "': the port '",
+                                                   std::string(port),
+                                                   "' is not a number from 1 to 65535"));
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<std::shared_ptr<grpc::Channel>> OpenChannel(
     const std::string& target, const ClientSecurity& security,
     const grpc::ChannelArguments& arguments) {
+  if (absl::Status s = CheckTarget(target); !s.ok()) return s;
   auto credentials = Credentials(target, security);
   if (!credentials.ok()) return credentials.status();
   grpc::ChannelArguments args = arguments;

@@ -29,8 +29,13 @@ struct ClientSecurity {
   bool allow_insecure = false;  // a token over plaintext to a non-loopback host
 };
 
+// CheckTarget: INVALID_ARGUMENT for a `target` that gRPC would misread or never reach: empty,
+// or HOST:PORT whose port is not a number in 1-65535 (gRPC wraps 99999 to 34463).  Targets with
+// a scheme (dns:///…, unix:…, ipv6 in brackets with a port) are checked only for the port.
+absl::Status CheckTarget(const std::string& target);
+
 // OpenChannel: a channel to `target` secured as `security` says.  INVALID_ARGUMENT /
-// NOT_FOUND / FAILED_PRECONDITION for a bad file or combination, naming it.
+// NOT_FOUND / FAILED_PRECONDITION for a bad target (CheckTarget), file or combination, naming it.
 absl::StatusOr<std::shared_ptr<grpc::Channel>> OpenChannel(
     const std::string& target, const ClientSecurity& security,
     const grpc::ChannelArguments& arguments = grpc::ChannelArguments());

@@ -88,12 +88,12 @@ TEST_F(OldexctlIti, MalformedInputSaysFileLineAndColumn) {
   const fs::path names = Write("bad.names", "yes,no.\nx: continuous.\ny: continuous.\n");
   const fs::path data = Write("bad.data", "1,2,yes\n3,oops,no\n");
   CliRun r = Oldexctl("iti " + data.string() + " --names " + names.string());
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);  // input that cannot be parsed
   EXPECT_NE(r.out.find("bad.data:2:3: expected a number for 'y', got 'oops'"), std::string::npos)
       << r.out;
   const fs::path short_row = Write("short.data", "1,2,yes\n3,no\n");
   r = Oldexctl("iti " + short_row.string() + " --names " + names.string());
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("short.data:2:1: expected 3 values, found 2"), std::string::npos) << r.out;
   const fs::path unknown = Write("u.data", "1,2,maybe\n");
   r = Oldexctl("iti " + unknown.string() + " --names " + names.string());
@@ -111,6 +111,88 @@ TEST_F(OldexctlIti, UsageErrorsExitTwoWithHelpfulText) {
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.out.find("--incremental"), std::string::npos);
   EXPECT_NE(r.out.find("Examples:"), std::string::npos);
+}
+
+// One typo in a numeric column is an error at its cell, whether the file is the training or
+// the test data; the user may declare the column's kind instead.
+TEST_F(OldexctlIti, AStrayTokenInANumericColumnIsAnErrorNotANewKind) {
+  std::string rows = "outlook,temperature,play\n";
+  for (int i = 0; i < 12; ++i) {
+    rows += std::string(i % 3 ? "sunny," : "rain,") + std::to_string(60 + i) +
+            (i % 2 ? ",yes\n" : ",no\n");
+  }
+  const std::string good = Write("weather.csv", rows).string();
+  rows.insert(rows.find("68"), "hot");
+  rows.erase(rows.find("hot") + 3, 2);  // line 10: "sunny,hot,no" (the 68 became 'hot')
+  const std::string typo = Write("badnum.csv", rows).string();
+  CliRun r = Oldexctl("iti " + typo);
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find(typo + ":10:7: column 'temperature' has 11 numbers and 1 other values"),
+            std::string::npos)
+      << r.out;
+  r = Oldexctl("iti " + good + " --test " + typo);
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find(typo + ":10:7: expected a number for 'temperature', got 'hot'"),
+            std::string::npos)
+      << r.out;
+  r = Oldexctl("iti " + typo + " --numeric temperature");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find(typo + ":10:7: expected a number for 'temperature', got 'hot'"),
+            std::string::npos)
+      << r.out;
+  r = Oldexctl("iti " + typo + " --symbolic temperature --tree-out " + (dir_ / "t.txt").string());
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  r = Oldexctl("iti " + good + " --tree-out -");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(r.out.find("temperature = "), std::string::npos) << "numeric: tested with '<'";
+}
+
+// One exit-code table for every subcommand: printed by each --help, and the same failure exits
+// the same way in each command (2: a missing column, a malformed file, a header without rows).
+TEST_F(OldexctlIti, EveryCommandHasTheOneExitCodeTable) {
+  for (const char* cmd : {"",
+                          "iti",
+                          "replay",
+                          "simulate",
+                          "stream",
+                          "experiment",
+                          "sessions",
+                          "create",
+                          "session",
+                          "contexts",
+                          "tree",
+                          "diff",
+                          "events",
+                          "export",
+                          "import",
+                          "delete",
+                          "robots",
+                          "classify",
+                          "chain start",
+                          "chain stop",
+                          "chain status",
+                          "token create",
+                          "token list",
+                          "token revoke"}) {
+    const CliRun r = Oldexctl(std::string(cmd) + " --help");
+    EXPECT_EQ(r.exit_code, 0) << cmd << ": " << r.out;
+    EXPECT_NE(r.out.find("Exit codes: 0 done; 1 refused"), std::string::npos) << cmd;
+  }
+  const std::string csv = Write("s.csv", "t,x,c\n1,1,a\n1,2,b\n").string();
+  EXPECT_EQ(Oldexctl("iti " + csv + " --class nosuch").exit_code, 2);
+  EXPECT_EQ(Oldexctl("replay " + csv + " --iteration t --label nosuch").exit_code, 2);
+  const std::string malformed = Write("m.csv", "t,x,c\n1,'2,a\n").string();
+  EXPECT_EQ(Oldexctl("iti " + malformed).exit_code, 2);
+  EXPECT_EQ(Oldexctl("replay " + malformed + " --iteration t --label c").exit_code, 2);
+  const std::string header = Write("h.csv", "t,x,c\n").string();
+  CliRun r = Oldexctl("iti " + header);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("a header but no rows"), std::string::npos) << r.out;
+  EXPECT_EQ(Oldexctl("replay " + header + " --iteration t --label c").exit_code, 2);
+  EXPECT_EQ(Oldexctl("simulate --behaviors dance").exit_code, 2);
+  EXPECT_EQ(Oldexctl("stream stagger --concepts X").exit_code, 2);
+  EXPECT_EQ(
+      Oldexctl("iti " + csv + " --tree-out " + (dir_ / "no/such/dir/t.txt").string()).exit_code, 2);
 }
 
 }  // namespace

@@ -38,7 +38,7 @@ class OldexctlReplay : public oldex::testing::ScratchDir {
   }
 };
 
-// `oldexctl stream` writes the benchmark streams of shared/reference/streams.md.
+// `oldexctl stream` writes the benchmark streams of docs/streams.md.
 TEST_F(OldexctlReplay, StaggerGivesOneDriftEventPerConceptChangeAndASummary) {
   // Concepts A, B, C in blocks of three iterations of 40 examples: changes at iterations 4, 7.
   const std::string csv = (dir_ / "stagger.csv").string();
@@ -53,11 +53,13 @@ TEST_F(OldexctlReplay, StaggerGivesOneDriftEventPerConceptChangeAndASummary) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto lines = Lines(r.out);
   ASSERT_EQ(lines.size(), 4u) << r.out;  // start, two drifts, summary
-  EXPECT_EQ(lines[0]["kind"], "start");
-  EXPECT_EQ(lines[1]["kind"], "drift");
-  EXPECT_EQ(lines[1]["iteration"], 4);
-  EXPECT_EQ(lines[2]["iteration"], 7);
-  EXPECT_EQ(lines[1]["old_tests"], nlohmann::json({"color", "size"}));  // concept A
+  // Each event is an oldex.v1.SessionEvent, as `oldexctl events -o json` prints them.
+  EXPECT_EQ(lines[0]["context"]["kind"], "EVENT_KIND_START");
+  EXPECT_EQ(lines[1]["context"]["kind"], "EVENT_KIND_DRIFT");
+  EXPECT_EQ(lines[1]["context"]["iteration"], 4);
+  EXPECT_EQ(lines[1]["context"]["iteration_name"], "4");
+  EXPECT_EQ(lines[2]["context"]["iteration"], 7);
+  EXPECT_EQ(lines[1]["context"]["old_tests"], nlohmann::json({"color", "size"}));  // concept A
   const auto& contexts = lines[3]["summary"]["contexts"];
   ASSERT_EQ(contexts.size(), 3u);
   EXPECT_EQ(contexts[0]["spans"], nlohmann::json::parse("[[1,3]]"));
@@ -100,9 +102,9 @@ TEST_F(OldexctlReplay, ALostJointIsAConfigurationEventWithItsAttributes) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto lines = Lines(r.out);
   ASSERT_EQ(lines.size(), 3u) << r.out;
-  EXPECT_EQ(lines[1]["kind"], "configuration");
-  EXPECT_EQ(lines[1]["iteration"], 4);
-  EXPECT_EQ(lines[1]["removed"], nlohmann::json({"theta3_01", "theta3_02"}));
+  EXPECT_EQ(lines[1]["context"]["kind"], "EVENT_KIND_CONFIGURATION");
+  EXPECT_EQ(lines[1]["context"]["iteration"], 4);
+  EXPECT_EQ(lines[1]["context"]["removed_attributes"], nlohmann::json({"theta3_01", "theta3_02"}));
   EXPECT_EQ(lines[2]["summary"]["contexts"][1]["configuration"], nlohmann::json({"theta2"}));
 }
 
@@ -120,11 +122,16 @@ TEST_F(OldexctlReplay, SimulatedBreakdownIsFoundAtItsRepetition) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   int configurations = 0;
   for (const auto& line : Lines(r.out)) {
-    if (!line.contains("kind") || line["kind"] != "configuration") continue;
+    if (!line.contains("context") || line["context"]["kind"] != "EVENT_KIND_CONFIGURATION") {
+      continue;
+    }
     ++configurations;
-    EXPECT_EQ(line["iteration"], 12);
-    EXPECT_EQ(line["removed"].size(), 15u);
-    EXPECT_EQ(line["removed"][0], "theta3_01");
+    // Repetitions count from 0 (the original performance): repetition 12 is OLDEX's 13th
+    // iteration, and the event carries both.
+    EXPECT_EQ(line["context"]["iteration"], 13);
+    EXPECT_EQ(line["context"]["iteration_name"], "12");
+    EXPECT_EQ(line["context"]["removed_attributes"].size(), 15u);
+    EXPECT_EQ(line["context"]["removed_attributes"][0], "theta3_01");
   }
   EXPECT_EQ(configurations, 1);
   const auto bad =
@@ -138,7 +145,7 @@ TEST_F(OldexctlReplay, BadStreamsGetClearErrors) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("no column named 'z'"), std::string::npos) << r.err;
   r = Replay(Write("b.csv", "t,x,y\n1,1,a\n2,1,b\n1,2,a\n").string() + " --iteration t --label y");
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("b.csv:4:1: iteration '1' already ended (it began on line 2)"),
             std::string::npos)
       << r.err;
@@ -147,6 +154,60 @@ TEST_F(OldexctlReplay, BadStreamsGetClearErrors) {
   r = Replay("--help");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.out.find("--missing-patience"), std::string::npos);
+}
+
+// Stream iterations with names of their own keep them in `iteration_name`; OLDEX counts from 1.
+TEST_F(OldexctlReplay, EventsCarryTheStreamsOwnIterationNames) {
+  std::string csv = "run,label,x\n";
+  for (const char* run : {"mon", "tue", "wed"}) {
+    for (int i = 0; i < 4; ++i) csv += std::string(run) + "," + (i % 2 ? "a" : "b") + ",1\n";
+  }
+  const CliRun r = Replay(Write("named.csv", csv).string() + " --iteration run --label label");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 2u) << r.out;
+  EXPECT_EQ(lines[0]["context"]["iteration"], 1);
+  EXPECT_EQ(lines[0]["context"]["iteration_name"], "mon");
+  EXPECT_EQ(lines[1]["summary"]["contexts"][0]["spans"],
+            nlohmann::json::parse(R"([["mon","wed"]])"));
+}
+
+// --trees-out that cannot be a directory is a usage error before any work, not an abort after.
+TEST_F(OldexctlReplay, TreesOutThatIsNotADirectoryIsAUsageError) {
+  const std::string csv = Write("s.csv", "t,x,c\n1,1,a\n1,2,b\n").string();
+  const std::string file = Write("taken", "a file").string();
+  for (const std::string& where : {file, file + "/below", std::string("/proc/oldex-trees")}) {
+    const CliRun r = Replay(csv + " --iteration t --label c --trees-out " + where);
+    EXPECT_EQ(r.exit_code, 2) << where << ": " << r.err;
+    EXPECT_NE(r.err.find("oldexctl: error: --trees-out " + where + ": cannot make a directory"),
+              std::string::npos)
+        << r.err;
+    EXPECT_EQ(r.out, "") << "nothing ran";
+  }
+}
+
+// A column's kind comes from all its values; a stray token is an error, a declaration wins.
+TEST_F(OldexctlReplay, AStrayTokenInANumericColumnIsAnErrorUnlessTheKindIsDeclared) {
+  const std::string csv =
+      Write("w.csv", "t,temperature,c\n1,64,a\n1,65,b\n2,hot,a\n2,70,b\n").string();
+  CliRun r = Replay(csv + " --iteration t --label c");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(csv + ":4:3: column 'temperature' has 3 numbers and 1 other values"),
+            std::string::npos)
+      << r.err;
+  r = Replay(csv + " --iteration t --label c --numeric temperature");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(csv + ":4:3: expected a number for 'temperature', got 'hot'"),
+            std::string::npos)
+      << r.err;
+  r = Replay(csv + " --iteration t --label c --symbolic temperature");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+}
+
+TEST_F(OldexctlReplay, AHeaderWithoutRowsIsAnError) {
+  const CliRun r = Replay(Write("h.csv", "t,x,c\n").string() + " --iteration t --label c");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("a header but no rows"), std::string::npos) << r.err;
 }
 
 }  // namespace

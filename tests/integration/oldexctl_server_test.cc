@@ -122,7 +122,8 @@ TEST_F(OldexctlServer, ExportImportDeleteAndErrors) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.out.find("no context 99"), std::string::npos) << r.out;
   r = Run("import " + Write("junk.bin", "not an export").string());
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);  // unreadable input
+  EXPECT_NE(r.out.find("junk.bin is not an oldex session export"), std::string::npos) << r.out;
   r = testing::RunCommand(std::string(OLDEXCTL) + " sessions --server 127.0.0.1:1 2>&1");
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.out.find("cannot reach oldex-server at 127.0.0.1:1"), std::string::npos) << r.out;
@@ -202,20 +203,110 @@ TEST_F(OldexctlServer, RobotsAndChainCommands) {
   r = Run("chain start arm --robots r1 --damage r9:theta3@2");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.out.find("robot 'r9' is not in the chain"), std::string::npos) << r.out;
-  // A chain with its robot offline waits for it, paused; stop ends it.
-  r = Run("chain start arm --robots r1 --repetitions 2 -o json");
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_EQ(nlohmann::json::parse(r.out)["spec"]["behaviors"].size(), 9u);
-  for (int i = 0; i < 50 && Run("chain status arm").out.find("paused") == std::string::npos; ++i) {
+  // A chain needs its robots connected to the session now (none is here).
+  r = Run("chain start arm --robots r1 --repetitions 2");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("robot 'r1' is not connected (connected to session 'arm': none)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(Run("chain stop arm").exit_code, 1);  // nothing to stop
+  EXPECT_EQ(Run("chain --help").exit_code, 0);
+}
+
+// `events --follow` ends only when asked: a server that goes away is an error (exit 3).
+TEST_F(OldexctlServer, FollowingEventsFailsWhenTheServerGoesAway) {
+  const std::string out = (dir_ / "follow.txt").string();
+  testing::CommandResult followed;
+  std::thread follow([&] {  // `timeout` ends it (124) should it wait on after all
+    followed = testing::RunCommand("timeout 60 " + std::string(OLDEXCTL) + " events arm --follow " +
+                                   "--server " + server_->address() + " > " + out + " 2>&1");
+  });
+  // The past events arrive first; then the server stops.
+  for (int i = 0; i < 200 && testing::ReadFile(out).find("configuration") == std::string::npos;
+       ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  r = Run("chain status arm");
-  EXPECT_NE(r.out.find("paused: robot r1 is offline"), std::string::npos) << r.out;
-  EXPECT_EQ(Run("chain start arm --robots r1").exit_code, 1);  // one at a time
-  r = Run("chain stop arm");
+  EXPECT_NE(testing::ReadFile(out).find("configuration"), std::string::npos)
+      << testing::ReadFile(out);
+  EXPECT_EQ(server_->Stop(), 0);
+  follow.join();
+  EXPECT_EQ(followed.exit_code, 3) << testing::ReadFile(out);
+  EXPECT_NE(testing::ReadFile(out).find("ended the event stream"), std::string::npos)
+      << testing::ReadFile(out);
+}
+
+TEST_F(OldexctlServer, BadAddressesSessionsAndNumbersGetOneClearError) {
+  auto r = testing::RunCommand(std::string(OLDEXCTL) + " sessions --server 127.0.0.1:99999 2>&1");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("the port '99999' is not a number from 1 to 65535"), std::string::npos)
+      << r.out;
+  const std::string csv = Write("fresh.csv", "theta2_01,theta2_02,behavior\n1,2,waving\n").string();
+  r = Run("classify nosuch " + csv);
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_EQ(r.out, "oldexctl: error: no session named 'nosuch'\n");  // no header, no file line
+  r = Run("classify arm " + Write("bad.csv", "theta2_01,theta2_02\n1,2\n3,x4\n").string());
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("bad.csv:3:3: expected a number for 'theta2_02', got 'x4'"),
+            std::string::npos)
+      << r.out;
+}
+
+// What a new user sees: help that says where the server is, names instead of -1, trees whose
+// counts say which class they count, and pictures.
+TEST_F(OldexctlServer, HelpSessionsAndTreesSayWhatTheyMean) {
+  auto r = testing::RunCommand(std::string(OLDEXCTL) + " --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("$OLDEX_SERVER"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Exit codes: 0 done; 1 refused"), std::string::npos) << r.out;
+  r = testing::RunCommand(std::string(OLDEXCTL) + " 2>&1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("Subcommands:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("classify"), std::string::npos) << r.out;
+
+  ASSERT_EQ(Run("create empty").exit_code, 0);
+  r = Run("session empty");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_NE(r.out.find("stopped"), std::string::npos) << r.out;
-  EXPECT_EQ(Run("chain --help").exit_code, 0);
+  EXPECT_NE(r.out.find("current context none yet"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("depth all levels"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("-1"), std::string::npos) << r.out;
+
+  r = Run("tree arm 0");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  // `arm` learned waving and cheer: the counts are in sorted class-name order.
+  EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "classes: cheer waving") << r.out;
+  EXPECT_NE(r.out.find(" -> "), std::string::npos) << r.out;
+  for (const char* format : {"svg", "png"}) {
+    const std::string file = (dir_ / (std::string("tree.") + format)).string();
+    r = Run("tree arm 0 --out " + file);  // the format from the extension
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    const std::string picture = testing::ReadFile(file);
+    EXPECT_NE(picture.find(std::string(format) == "svg" ? "<svg" : "PNG"), std::string::npos);
+  }
+  r = Run("tree arm 0 --format svg");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+}
+
+// Every server subcommand exits 3 when no server answers, naming where it looked.
+TEST_F(OldexctlServer, EveryServerCommandExitsThreeWhenNoServerAnswers) {
+  const std::string csv = Write("q.csv", "theta2_01,theta2_02\n1,2\n").string();
+  const std::string file = Write("export.bin", "").string();
+  for (const std::string& cmd : std::vector<std::string>{
+           "sessions", "create x", "session x", "contexts x", "tree x", "diff x 0 1", "events x",
+           "events x --follow", "export x " + (dir_ / "x.bin").string(), "import " + file,
+           "delete x", "robots", "classify x " + csv, "chain start x --robots r1", "chain stop x",
+           "chain status x", "token list", "token create --role admin", "token revoke t1"}) {
+    const auto r = testing::RunCommand(std::string(OLDEXCTL) + " " + cmd +
+                                       " --server 127.0.0.1:1 --timeout 5 2>&1");
+    EXPECT_EQ(r.exit_code, 3) << cmd << ": " << r.out;
+    EXPECT_NE(r.out.find("cannot reach oldex-server at 127.0.0.1:1"), std::string::npos)
+        << cmd << ": " << r.out;
+  }
+}
+
+TEST_F(OldexctlServer, TheServerLogsTheAddressItBound) {
+  EXPECT_NE(server_->log().find("serving plaintext on " + server_->address() + ";"),
+            std::string::npos)
+      << server_->log();
 }
 
 }  // namespace

@@ -6,6 +6,8 @@
 
 #include <random>
 
+#include "absl/strings/match.h"
+
 #include "tests/testing/scratch_dir.h"
 
 namespace oldex::dataset {
@@ -49,6 +51,51 @@ TEST_F(Readers, TestFilesMapOntoTheTrainingSchema) {
   EXPECT_EQ(test->schema.classes(), (std::vector<std::string>{"a", "b", "new"}));
   const auto wrong = ReadDataset(Write("wrong.csv", "y,c\n1,a\n"), {}, &train->schema);
   EXPECT_EQ(wrong.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// One typo in a numeric column must not turn it symbolic: the error names the cell and value.
+TEST_F(Readers, CsvColumnMixingNumbersAndTextIsAnErrorAtTheStrayValue) {
+  const std::string path =
+      Write("mixed.csv", "temperature,play\n64,yes\n65,no\n68,yes\nhot,no\n70,yes\n");
+  const auto d = ReadDataset(path, {});
+  ASSERT_EQ(d.status().code(), absl::StatusCode::kInvalidArgument) << d.status();
+  EXPECT_TRUE(absl::StartsWith(d.status().message(), path + ":5:1: column 'temperature'"))
+      << d.status();
+  EXPECT_NE(d.status().message().find("'hot'"), absl::string_view::npos) << d.status();
+  // Mostly text with one number: the number is the stray value.
+  const std::string text = Write("text.csv", "colour,c\nred,a\nblue,b\n7,a\ngreen,b\n");
+  const auto t = ReadDataset(text, {});
+  EXPECT_TRUE(absl::StartsWith(t.status().message(), text + ":4:1: column 'colour'")) << t.status();
+}
+
+TEST_F(Readers, CsvDeclaredKindsWinOverTheValues) {
+  const std::string path = Write("mixed.csv", "size,c\n1,a\n2,b\nXL,a\n");
+  const auto symbolic = ReadDataset(path, {.kinds = {.symbolic = {"size"}}});
+  ASSERT_TRUE(symbolic.ok()) << symbolic.status();
+  EXPECT_EQ(symbolic->schema.attributes()[0].kind, iti::AttributeKind::kSymbolic);
+  EXPECT_EQ(symbolic->schema.attributes()[0].symbols, (std::vector<std::string>{"1", "2", "XL"}));
+  const auto numeric = ReadDataset(path, {.kinds = {.numeric = {"size"}}});
+  EXPECT_EQ(numeric.status().message(), path + ":4:1: expected a number for 'size', got 'XL'");
+  // A numeric-looking column declared symbolic keeps its values as symbols.
+  const auto digits =
+      ReadDataset(Write("d.csv", "code,c\n1,a\n2,b\n"), {.kinds = {.symbolic = {"code"}}});
+  ASSERT_TRUE(digits.ok()) << digits.status();
+  EXPECT_EQ(digits->schema.attributes()[0].kind, iti::AttributeKind::kSymbolic);
+}
+
+TEST_F(Readers, CsvDeclaredKindsMustNameAttributeColumnsOnce) {
+  const std::string path = Write("k.csv", "x,c\n1,a\n");
+  EXPECT_EQ(ReadDataset(path, {.kinds = {.numeric = {"nosuch"}}}).status().message(),
+            path + ":1:1: no column named 'nosuch' (its kind is declared)");
+  EXPECT_EQ(ReadDataset(path, {.kinds = {.numeric = {"x"}, .symbolic = {"x"}}}).status().message(),
+            path + ":1:1: 'x' is declared both numeric and symbolic");
+  EXPECT_EQ(ReadDataset(path, {.kinds = {.symbolic = {"c"}}}).status().message(),
+            path + ":1:3: 'c' is the class column; only attributes have kinds");
+}
+
+TEST_F(Readers, CsvHeaderWithoutRowsIsAnError) {
+  const std::string path = Write("h.csv", "x,c\n\n");
+  EXPECT_EQ(ReadDataset(path, {}).status().message(), path + ":1:1: a header but no rows");
 }
 
 TEST_F(Readers, MissingFileIsNotFound) {
