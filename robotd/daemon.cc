@@ -17,6 +17,7 @@
 #include "absl/strings/str_join.h"
 #include "common/api/sequence_proto.h"
 #include "common/behavior/simulator.h"
+#include "common/util/names.h"
 #include "robotd/body/body.h"
 #include "robotd/camera/frame_source.h"
 #include "robotd/link/link_client.h"
@@ -226,9 +227,16 @@ v1::CommandDone Daemon::Handle(const v1::ServerCommand& command) {
       fail(id.status());
     }
   } else if (command.has_damage()) {
+    if (command.damage().repair() && !lost_.empty()) {
+      spdlog::info("repaired: {} restored", absl::StrJoin(lost_, ","));
+      lost_.clear();
+    }
     for (const std::string& j : command.damage().lose_joints()) lost_.insert(j);
-    spdlog::warn("damaged: lost {}", absl::StrJoin(command.damage().lose_joints(), ","));
-    std::string state = absl::StrCat("damaged: lost ", absl::StrJoin(lost_, ","));
+    if (!command.damage().lose_joints().empty()) {
+      spdlog::warn("damaged: lost {}", absl::StrJoin(command.damage().lose_joints(), ","));
+    }
+    std::string state =
+        lost_.empty() ? "ready" : absl::StrCat("damaged: lost ", absl::StrJoin(lost_, ","));
     {
       std::lock_guard lock(state_mu_);
       state_ = state;
@@ -325,6 +333,8 @@ absl::StatusOr<DaemonConfig> LoadDaemonConfig(const std::string& path) {
 absl::Status CheckDaemonConfig(const DaemonConfig& c) {
   if (c.robot_id.empty()) return absl::InvalidArgumentError("no robot id (--robot-id)");
   if (c.session.empty()) return absl::InvalidArgumentError("no session (--session)");
+  if (auto s = util::ValidateName("robot id", c.robot_id); !s.ok()) return s;
+  if (auto s = util::ValidateName("session name", c.session); !s.ok()) return s;
   if (!c.virtual_body && c.serial.empty()) {
     return absl::InvalidArgumentError("no serial device (--serial), and not --virtual");
   }
@@ -371,8 +381,11 @@ absl::Status RunDaemon(const DaemonConfig& config) {
       return cv.wait_for(lock, wait, [&] { return stopping; });
     });
   });
-  int sig = 0;
-  sigwait(&signals, &sig);
+  // Until a signal, or until the server refuses this robot for good.
+  const timespec poll{0, 200'000'000};
+  while (sigtimedwait(&signals, nullptr, &poll) < 0 && daemon.link().refusal().ok()) {
+  }
+  const absl::Status refusal = daemon.link().refusal();
   {
     std::lock_guard lock(mu);
     stopping = true;
@@ -384,7 +397,8 @@ absl::Status RunDaemon(const DaemonConfig& config) {
                st.rejected, st.unacked);
   if (auto s = daemon.body().Deactivate(); !s.ok()) return s;  // after the command in flight
   daemon.link().Stop();
-  return daemon.body().Cleanup();
+  if (auto s = daemon.body().Cleanup(); !s.ok()) return s;
+  return refusal;
 }
 
 }  // namespace oldex::robotd

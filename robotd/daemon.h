@@ -51,13 +51,15 @@ struct DaemonConfig {
 // keys and bad values are INVALID_ARGUMENT naming the key.
 absl::StatusOr<DaemonConfig> LoadDaemonConfig(const std::string& path);
 
-// CheckDaemonConfig: what run needs (robot id, session, a body, a camera unless virtual), and
-// TLS files and a token that can be used.
+// CheckDaemonConfig: what run needs (robot id and session name by the server's rule, a body, a
+// camera unless virtual, a server address with a valid port), and TLS files and a token that can
+// be used.
 absl::Status CheckDaemonConfig(const DaemonConfig& config);
 
-// RunDaemon runs until SIGINT or SIGTERM (which the caller has blocked in every thread);
-// returns non-OK if it cannot start (serial port, camera).  Once started it prints
-// "running as ROBOT_ID" on stdout.
+// RunDaemon runs until SIGINT or SIGTERM (which the caller has blocked in every thread), or
+// until the server refuses this robot for good (LinkClient::refusal: a session that does not
+// exist, a bad token), which it returns; non-OK too if it cannot start (serial port, camera).
+// Once started it prints "running as ROBOT_ID" on stdout.
 absl::Status RunDaemon(const DaemonConfig& config);
 
 }  // namespace oldex::robotd

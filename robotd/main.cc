@@ -7,8 +7,10 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 #include "CLI/CLI.hpp"
+#include "common/util/exit_codes.h"
 #include "robotd/daemon.h"
 #include "robotd/offline_commands.h"
 
@@ -28,6 +30,10 @@ void AddRun(CLI::App& app, int& exit_code) {
       "through the RCB-1 boards, observe teachers through the camera and send the joint "
       "sequences up; reconnects by itself.  Stops on SIGINT/SIGTERM.  Settings come from "
       "--config (deploy/robotd/robot.yaml documents them); flags win.");
+  cmd->footer(std::string(oldex::util::kExitCodesHelp) +
+              "\noldex-robotd run retries a server it cannot reach until stopped (it never exits "
+              "3); it exits 1 when the server refuses the robot for good (no such session, a bad "
+              "robot id or token).");
   cmd->add_option("--config", a->config, "robot.yaml")->check(CLI::ExistingFile);
   cmd->add_option("--server", a->server,
                   "oldex-server address (default $OLDEX_SERVER, else 127.0.0.1:50051)");
@@ -59,7 +65,7 @@ void AddRun(CLI::App& app, int& exit_code) {
       auto loaded = oldex::robotd::LoadDaemonConfig(a->config);
       if (!loaded.ok()) {
         std::fprintf(stderr, "oldex-robotd: %s\n", std::string(loaded.status().message()).c_str());
-        exit_code = 2;
+        exit_code = oldex::util::kExitUsage;
         return;
       }
       c = *std::move(loaded);
@@ -80,7 +86,7 @@ void AddRun(CLI::App& app, int& exit_code) {
     if (!a->token_file.empty()) c.token_file = a->token_file;
     if (auto s = oldex::robotd::CheckDaemonConfig(c); !s.ok()) {
       std::fprintf(stderr, "oldex-robotd run: %s\n", std::string(s.message()).c_str());
-      exit_code = 2;
+      exit_code = oldex::util::kExitUsage;
       return;
     }
     if (a->check_config) {
@@ -90,8 +96,8 @@ void AddRun(CLI::App& app, int& exit_code) {
       return;
     }
     if (auto s = oldex::robotd::RunDaemon(c); !s.ok()) {
-      spdlog::critical("{}", s.ToString());
-      exit_code = 1;
+      spdlog::critical("{}", std::string(s.message()));
+      exit_code = oldex::util::kExitRefused;
     }
   });
 }
@@ -116,13 +122,14 @@ int main(int argc, char** argv) {
       "to oldex-server."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "oldex-robotd 0.1.0");
+  app.footer(oldex::util::kExitCodesHelp);
   int exit_code = 0;
   AddRun(app, exit_code);
   oldex::robotd::AddOfflineCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    return app.exit(e) == 0 ? oldex::util::kExitDone : oldex::util::kExitUsage;
   }
   return exit_code;
 }

@@ -19,6 +19,7 @@
 #include "common/api/sequence_proto.h"
 #include "common/kinematics/arm.h"
 #include "common/sim/virtual_robot.h"
+#include "common/util/exit_codes.h"
 #include "nlohmann/json.hpp"
 #include "robotd/body/hth_motion.h"
 #include "robotd/motion/sequencer.h"
@@ -79,7 +80,8 @@ void AddDetect(CLI::App& app) {
         continue;
       }
       cv::VideoCapture video(in);
-      if (!video.isOpened()) Fail(in + " is neither an image nor a video OpenCV can read");
+      if (!video.isOpened())
+        Fail(in + " is neither an image nor a video OpenCV can read", util::kExitUsage);
       std::unique_ptr<LandmarkDetector> d;
       cv::Mat frame;
       int skipped = 0;
@@ -205,7 +207,7 @@ void AddRender(CLI::App& app) {
     }
     const sim::RenderedFrame f =
         sim::VirtualRobot(o).Render({ParseArm(a->left), ParseArm(a->right)});
-    if (!cv::imwrite(a->out, f.image)) Fail("cannot write " + a->out);
+    if (!cv::imwrite(a->out, f.image)) Fail("cannot write " + a->out, util::kExitUsage);
     for (const auto& [name, c] : f.centres) std::printf("%s %.2f %.2f\n", name.c_str(), c.x, c.y);
   });
 }
@@ -282,7 +284,7 @@ void AddServo(CLI::App& app) {
   cmd->add_flag("!--no-dtr-low", a->dtr_low, "do not hold DTR low (only for non-Kondo cables)");
   auto driver = [a] {
     auto port = SerialPort::Open(a->serial, {.dtr_low = a->dtr_low});
-    if (!port.ok()) Fail(std::string(port.status().message()), 3);
+    if (!port.ok()) Fail(std::string(port.status().message()), util::kExitUnreachable);
     return rcb1::Rcb1Driver(*std::move(port));
   };
   auto print = [](const rcb1::Positions& p) {

@@ -34,8 +34,8 @@ bool Running(v1::ChainState s) {
   return s == v1::CHAIN_STATE_RUNNING || s == v1::CHAIN_STATE_PAUSED;
 }
 // The default pace, 5 frames/s (a 15-frame behaviour takes 3 s).  KRS-784 servos turn about
-// 360°/s (the reference's speed table), and the catalog's curl frames bend the elbow ~110° for
-// one frame: at 15 frames/s the servos cover a quarter of that before they turn back, at 5 most
+// 360°/s (the speed table of docs/rcb1.md §1.3), and the catalog's curl frames bend the elbow ~110°
+// for one frame: at 15 frames/s the servos cover a quarter of that before they turn back, at 5 most
 // of it, so the behaviours stay distinguishable on a real robot's pace.
 constexpr double kDefaultFramesPerSecond = 5;
 
@@ -149,10 +149,41 @@ absl::Status CheckRequest(const v1::StartChainRequest& r) {
 
 Chains::~Chains() { StopAll(); }
 
+absl::Status Chains::CheckRobots(const v1::StartChainRequest& request) const {
+  for (const std::string& id : request.robots()) {
+    const std::shared_ptr<RobotConnection> robot = robots_.Get(id);
+    if (!robot) {
+      std::vector<std::string> online;
+      for (const v1::Robot& r : robots_.List()) {
+        if (r.session() == request.session()) online.push_back(r.robot_id());
+      }
+      return absl::FailedPreconditionError(absl::StrCat(
+          "robot '", id, "' is not connected (connected to session '", request.session(),
+          "': ", online.empty() ? "none" : absl::StrJoin(online, ", "), ")"));
+    }
+    if (robot->hello().session() != request.session()) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("robot '", id, "' is connected to session '", robot->hello().session(),
+                       "', not '", request.session(), "'"));
+    }
+  }
+  for (int i = 0; i < request.damage_size(); ++i) {
+    const v1::DamageSpec& d = request.damage(i);
+    const auto& joints = robots_.Get(d.robot_id())->hello().joint_names();
+    if (std::find(joints.begin(), joints.end(), d.joint()) == joints.end()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("damage[", i, "]: robot '", d.robot_id(), "' has no joint '", d.joint(),
+                       "' (its joints: ", absl::StrJoin(joints, ", "), ")"));
+    }
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<v1::Chain> Chains::Start(const v1::StartChainRequest& request) {
   if (auto s = CheckRequest(request); !s.ok()) return s;
   auto session = sessions_.Get(request.session());
   if (!session.ok()) return session.status();
+  if (auto s = CheckRobots(request); !s.ok()) return s;
   if ((*session)->config().frames_per_sequence() != kCatalogFrames) {
     return absl::FailedPreconditionError(absl::StrCat(
         "session '", request.session(), "' has ", (*session)->config().frames_per_sequence(),
@@ -209,12 +240,25 @@ absl::StatusOr<v1::Chain> Chains::Stop(const std::string& session) {
 }
 
 absl::StatusOr<v1::Chain> Chains::Get(const std::string& session) const {
-  std::lock_guard lock(mu_);
-  auto it = runs_.find(session);
-  if (it == runs_.end()) {
+  {
+    std::lock_guard lock(mu_);
+    auto it = runs_.find(session);
+    if (it != runs_.end()) return it->second->Status();
+  }
+  // Not run since this server started: the stored record of the session's latest chain.
+  auto s = sessions_.Get(session);
+  if (!s.ok()) return s.status();
+  auto record = store_.LoadChain((*s)->id());
+  if (!record.ok()) return record.status();
+  v1::Chain chain;
+  if (!record->has_value()) {
     return absl::NotFoundError(absl::StrCat("no chain has run on session '", session, "'"));
   }
-  return it->second->Status();
+  if (!chain.ParseFromString(**record)) {
+    return absl::DataLossError(
+        absl::StrCat("session '", session, "': its chain record is unreadable"));
+  }
+  return chain;
 }
 
 void Chains::Launch(const std::shared_ptr<Run>& run, const std::shared_ptr<Session>& session,
@@ -398,6 +442,18 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session, bool res
                  spec.session(), progress.next_repetition, progress.observed.size());
   }
   auto& plans = progress.plans;
+  if (!resume && spec.repair()) {
+    for (const std::string& id :
+         std::set<std::string>(spec.robots().begin(), spec.robots().end())) {
+      v1::ServerCommand c;
+      c.mutable_damage()->set_repair(true);
+      if (auto done = ask(id, c); !done.ok()) {
+        return finish(run.stop ? v1::CHAIN_STATE_STOPPED : v1::CHAIN_STATE_FAILED,
+                      absl::StrCat("repair of ", id, ": ", done.status().message()));
+      }
+      spdlog::info("chain on session {}: robot {} repaired", spec.session(), id);
+    }
+  }
   for (int r = progress.next_repetition; r <= spec.repetitions(); ++r) {
     if (run.stop) return finish(v1::CHAIN_STATE_STOPPED, absl::StrCat("stopped at repetition ", r));
     const std::string& teacher = spec.robots((r - 1) % n);

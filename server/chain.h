@@ -7,10 +7,10 @@
 // angles become its own plan for that behaviour.  After every behaviour of a repetition the
 // session's iteration ends, so OLDEX decides once per repetition.
 //
-// Virtual bodies (shared/DESIGN.md §9): the teacher's CommandDone carries the poses its servos
-// held; they go to the student as the stage its own virtual camera renders, so the student's
-// angles come out of its own vision pipeline and error accumulates as in the paper.  A real
-// student observes while the teacher performs (both commands are sent together).
+// Virtual bodies (docs/architecture.md#virtual-bodies): the teacher's CommandDone carries the poses
+// its servos held; they go to the student as the stage its own virtual camera renders, so the
+// student's angles come out of its own vision pipeline and error accumulates as in the paper.  A
+// real student observes while the teacher performs (both commands are sent together).
 //
 // A robot that goes offline pauses the chain (state PAUSED, with the robot named); when it is
 // back the command is sent again.  Progress goes to the session's events (WatchEvents) and to
@@ -47,14 +47,17 @@ class Chains {
   ~Chains();  // StopAll
 
   // Start validates the request (INVALID_ARGUMENT: no robots, an unknown behaviour, a bad
-  // repetition count or damage entry; NOT_FOUND: unknown session; FAILED_PRECONDITION: the
-  // session's sequences are not 15 frames, the catalog's length) and starts the chain;
-  // ALREADY_EXISTS while one runs on the session.  Robots need not be online yet: the chain
-  // waits for them (PAUSED).
+  // repetition count, a damage entry naming a joint its robot does not have; NOT_FOUND: unknown
+  // session; FAILED_PRECONDITION: the session's sequences are not 15 frames, the catalog's
+  // length, or a robot is not connected to this session now) and starts the chain;
+  // ALREADY_EXISTS while one runs on the session.  A robot that goes offline later pauses the
+  // chain until it is back.  With `repair`, every robot is repaired first.
   absl::StatusOr<v1::Chain> Start(const v1::StartChainRequest& request);
   // Stop asks the chain to stop after the command in flight and waits for it.  NOT_FOUND if the
   // session never had a chain.
   absl::StatusOr<v1::Chain> Stop(const std::string& session);
+  // Get: the session's chain, running or the latest one stored (also from before a restart);
+  // NOT_FOUND if it never had one.
   absl::StatusOr<v1::Chain> Get(const std::string& session) const;
   // StopAll stops every chain after its command in flight, for a server that stops: their
   // records stay as they are, so the next start resumes them.
@@ -69,6 +72,9 @@ class Chains {
   void Launch(const std::shared_ptr<Run>& run, const std::shared_ptr<Session>& session,
               bool resume);
   absl::StatusOr<Progress> Rebuild(const Session& session, const v1::Chain& chain);
+  // CheckRobots: every robot of `request` connected to its session, every damaged joint one its
+  // robot has (Start's FAILED_PRECONDITION and INVALID_ARGUMENT).
+  absl::Status CheckRobots(const v1::StartChainRequest& request) const;
   void Execute(Run& run, const std::shared_ptr<Session>& session, bool resume);
 
   Sessions& sessions_;

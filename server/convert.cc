@@ -14,27 +14,7 @@ absl::Status Invalid(std::string_view where, const std::string& what) {
   return absl::InvalidArgumentError(absl::StrCat(std::string(where), ": ", what));
 }
 
-bool IsNameChar(char c) {
-  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
-         c == '.' || c == '-';
-}
-
 }  // namespace
-
-absl::Status ValidateName(std::string_view what, std::string_view name) {
-  if (name.empty()) return absl::InvalidArgumentError(absl::StrCat(std::string(what), " is empty"));
-  if (name.size() > 64) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(std::string(what), " is ", name.size(), " bytes; at most 64"));
-  }
-  for (char c : name) {
-    if (!IsNameChar(c)) {
-      return absl::InvalidArgumentError(absl::StrCat(std::string(what), " '", std::string(name),
-                                                     "' has a character outside [A-Za-z0-9_.-]"));
-    }
-  }
-  return absl::OkStatus();
-}
 
 absl::StatusOr<v1::SessionConfig> NormalizeConfig(const v1::SessionConfig& in,
                                                   const Limits& limits) {

@@ -12,6 +12,7 @@
 #include "common/behavior/joint_sequence.h"
 #include "common/oldex/delimiter.h"
 #include "common/oldex/state.h"  // context::ToProto for events
+#include "common/util/names.h"
 #include "oldex/v1/context.pb.h"
 #include "oldex/v1/learner.pb.h"
 #include "oldex/v1/sequence.pb.h"
@@ -33,9 +34,8 @@ struct Limits {
   double session_sps = 0;
 };
 
-// ValidateName: session names and robot ids are [A-Za-z0-9_.-]{1,64}; `what` names the
-// thing in the error ("session name", "robot id").
-absl::Status ValidateName(std::string_view what, std::string_view name);
+// ValidateName: session names and robot ids (common/util/names.h).
+using util::ValidateName;
 
 // NormalizeConfig validates a session's configuration and fills in the defaults (15 frames,
 // OLDEX's documented options), so that what is stored states every choice explicitly.

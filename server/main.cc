@@ -21,6 +21,7 @@
 #include <sstream>
 
 #include "CLI/CLI.hpp"
+#include "absl/strings/str_cat.h"
 #include "oldex/v1/server_config.pb.h"
 #include "server/admin_service.h"
 #include "server/auth.h"
@@ -274,7 +275,10 @@ int Serve(const Flags& f) {
   }
   metrics.SetSessions(sessions.List().size());
   sessions.StartRenewing();
-  spdlog::info("serving {} on {}; {}", transport, f.listen,
+  // The address bound, not the one asked for (port 0 picks a free one).
+  const std::string host = f.listen.substr(0, f.listen.rfind(':'));
+  const std::string bound = absl::StrCat(host, ":", port);
+  spdlog::info("serving {} on {}; {}", transport, bound,
                f.auth ? "tokens required" : "no tokens required (--auth is off)");
   if ((*store)->shared()) {
     spdlog::info("serving as {} at {}; leases of {} s", owner, Advertised(f, port),
@@ -282,12 +286,11 @@ int Serve(const Flags& f) {
   }
   state.ready = true;
   SetServing(*server, true);
-  const std::string host = f.listen.substr(0, f.listen.rfind(':'));
   spdlog::info("{} sessions loaded from {} in {} ms", sessions.List().size(), db,
                std::chrono::duration_cast<std::chrono::milliseconds>(
                    std::chrono::steady_clock::now() - start)
                    .count());
-  std::printf("listening on %s:%d\n", host.c_str(), port);
+  std::printf("listening on %s\n", bound.c_str());
   std::fflush(stdout);
   if (const int resumed = chains.ResumeAll(); resumed > 0) {
     spdlog::info("{} chains resumed (their robots reconnect by themselves)", resumed);

@@ -7,6 +7,22 @@
 #include "absl/strings/str_cat.h"
 
 namespace oldex::robotd {
+namespace {
+
+// CodeName: a gRPC status code as its name (NOT_FOUND), for logs people read.
+std::string CodeName(grpc::StatusCode code) {
+  return absl::StatusCodeToString(static_cast<absl::StatusCode>(code));
+}
+
+// IsRefusal: a hello answered with this code will be answered so again (a wrong session,
+// robot id, token or role); anything else (the server down, busy, draining, moving the session)
+// may pass.
+bool IsRefusal(grpc::StatusCode code) {
+  return code == grpc::StatusCode::INVALID_ARGUMENT || code == grpc::StatusCode::NOT_FOUND ||
+         code == grpc::StatusCode::PERMISSION_DENIED || code == grpc::StatusCode::UNAUTHENTICATED;
+}
+
+}  // namespace
 
 LinkClient::LinkClient(LinkOptions options, CommandHandler handler)
     : options_(std::move(options)), handler_(std::move(handler)) {
@@ -88,6 +104,11 @@ bool LinkClient::WaitConnected(std::chrono::milliseconds timeout) {
   return cv_.wait_for(lock, timeout, [&] { return connected_; });
 }
 
+absl::Status LinkClient::refusal() const {
+  std::lock_guard lock(mu_);
+  return refusal_;
+}
+
 LinkStats LinkClient::stats() const {
   std::lock_guard lock(mu_);
   LinkStats s = stats_;
@@ -149,8 +170,17 @@ bool LinkClient::Connection(grpc::ClientContext& context) {
       Dial(address);
       return false;
     }
-    spdlog::warn("link to {}: not connected ({}: {}); retrying", target_,
-                 static_cast<int>(s.error_code()),
+    if (IsRefusal(s.error_code())) {
+      // The server understood the hello and said no: dialling again gets the same answer.
+      std::lock_guard lock(mu_);
+      refusal_ = absl::Status(static_cast<absl::StatusCode>(s.error_code()),
+                              absl::StrCat("the server at ", target_, " refused this robot (",
+                                           CodeName(s.error_code()), "): ", s.error_message()));
+      stop_ = true;
+      cv_.notify_all();
+      return false;
+    }
+    spdlog::warn("link to {}: not connected ({}: {}); retrying", target_, CodeName(s.error_code()),
                  net::ExplainFailure(target_, options_.security, s));
     // A server we were sent to that fails: back to the configured one, which takes the session
     // over once its server's lease expires, or names its new server.
@@ -199,7 +229,7 @@ bool LinkClient::Connection(grpc::ClientContext& context) {
   }
   writer.join();
   const grpc::Status s = stream->Finish();
-  spdlog::warn("link to {}: disconnected ({}: {})", target_, static_cast<int>(s.error_code()),
+  spdlog::warn("link to {}: disconnected ({}: {})", target_, CodeName(s.error_code()),
                s.error_message());
   if (target_ != options_.server) Dial(options_.server);
   return true;

@@ -24,6 +24,10 @@
 // Security: the channel is opened as `security` says (TLS, mutual TLS, a token).  A TLS failure
 // is logged with its reason (net::ExplainFailure) and retried like any other.
 //
+// A hello the server refuses for good (INVALID_ARGUMENT, NOT_FOUND, PERMISSION_DENIED,
+// UNAUTHENTICATED: a wrong session, robot id, token or role) stops the link: refusal() says
+// why, and dialling again would only get the same answer.  Every other failure is retried.
+//
 // Thread safety: all public methods may be called from any thread.
 #pragma once
 
@@ -85,6 +89,9 @@ class LinkClient {
   void SetStatus(const v1::RobotStatus& status);
   // WaitConnected: true once a hello has been welcomed (within `timeout`).
   bool WaitConnected(std::chrono::milliseconds timeout);
+  // refusal: OK while the link runs or retries; the server's reason once it refused this robot
+  // for good (then the link has stopped).
+  absl::Status refusal() const;
   LinkStats stats() const;
 
  private:
@@ -116,6 +123,7 @@ class LinkClient {
   std::condition_variable cv_;
   bool stop_ = false;
   bool connected_ = false;
+  absl::Status refusal_;                    // set once, with stop_
   std::uint64_t generation_ = 0;            // connection number
   grpc::ClientContext* context_ = nullptr;  // the live call, for Stop
   std::uint64_t next_ticket_ = 1, next_id_ = 1;

@@ -266,5 +266,108 @@ TEST_F(Chain, ResumesAfterTheServerIsKilledMidChainWithNothingLostOrTrainedTwice
   EXPECT_EQ(session["sequences"], "18") << session.dump();  // 6 repetitions x 3 behaviours
 }
 
+// A robot the server refuses for good (no such session) stops and says why, instead of
+// retrying forever; an id the server would refuse is refused before it dials.  `timeout` bounds
+// the wait should the daemon retry after all (124 is timeout's own exit code).
+TEST_F(Chain, ARobotRefusedForGoodExitsSayingWhyInsteadOfRetrying) {
+  const std::string run = std::string("timeout 60 ") + ROBOTD + " run --virtual --server " +
+                          server_->address() + " --time-scale 25 ";
+  auto r = testing::RunCommand(run + "--robot-id r9 --session nosuch 2>&1");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("refused this robot (NOT_FOUND): no session named 'nosuch'"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("retrying"), std::string::npos) << r.out;
+  r = testing::RunCommand(run + "--robot-id 'r 1' --session game 2>&1");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("robot id 'r 1' has a character outside [A-Za-z0-9_.-]"), std::string::npos)
+      << r.out;
+}
+
+// A chain starts only with robots that are here, on this session, and damage names joints they
+// have: otherwise StartChain says which and nothing waits.
+TEST_F(Chain, StartRefusesRobotsThatAreAbsentOrElsewhereAndJointsTheyLack) {
+  WaitRobots(2);
+  auto r = Ctl("chain start game --robots r1,r7");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("robot 'r7' is not connected (connected to session 'game': r1, r2)"),
+            std::string::npos)
+      << r.out;
+  ASSERT_EQ(Ctl("create other").exit_code, 0);
+  robots_["r5"] = std::make_unique<testing::ChildProcess>(
+      std::vector<std::string>{ROBOTD, "run", "--virtual", "--robot-id", "r5", "--session", "other",
+                               "--server", server_->address(), "--time-scale", "25"},
+      "running as ");
+  ASSERT_TRUE(robots_["r5"]->started()) << robots_["r5"]->log();
+  WaitRobots(3);
+  r = Ctl("chain start game --robots r1,r5");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("robot 'r5' is connected to session 'other', not 'game'"), std::string::npos)
+      << r.out;
+  r = Ctl("chain start game --robots r1,r2 --damage r2:elbow@1");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("damage[0]: robot 'r2' has no joint 'elbow' (its joints: theta2, theta3)"),
+            std::string::npos)
+      << r.out;
+  // Nothing started, nothing damaged.
+  EXPECT_EQ(Ctl("chain status game").exit_code, 1);
+  const json robots = CtlJson("robots");  // kept: the loop refers into it
+  ASSERT_EQ(robots["robots"].size(), 3u) << robots.dump();
+  for (const json& robot : robots["robots"]) {
+    EXPECT_EQ(robot["state"], "ready") << robot.dump();
+  }
+  // One that starts can be stopped.
+  ASSERT_EQ(Ctl("chain start game --robots r1,r2 --repetitions 50").exit_code, 0);
+  r = Ctl("chain stop game");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("chain on game: stopped"), std::string::npos) << r.out;
+}
+
+// Damage lasts until repaired, across chains; --repair restores it.  The latest chain is still
+// there for `chain status` after the server restarts.
+TEST_F(Chain, DamageLastsAcrossChainsUntilRepairedAndTheLastChainOutlivesARestart) {
+  WaitRobots(2);
+  // Repetition 1: r1 teaches r2; repetition 2: r2 teaches r1.
+  auto play = [&](const std::string& extra) {
+    const auto started =
+        Ctl("chain start game --robots r1,r2 --repetitions 2 --behaviors waving " + extra);
+    EXPECT_EQ(started.exit_code, 0) << started.out;
+    return WaitChain([](const json& c) {
+      return c["state"] != "CHAIN_STATE_RUNNING" && c["state"] != "CHAIN_STATE_PAUSED";
+    });
+  };
+  auto state_of = [&](const std::string& id) {
+    const json robots = CtlJson("robots");  // kept: the loop refers into it
+    for (const json& robot : robots["robots"]) {
+      if (robot["robot_id"] == id) return robot.value("state", "");
+    }
+    return std::string("offline");
+  };
+  json first = play("--damage r2:theta3@1");
+  ASSERT_EQ(first["state"], "CHAIN_STATE_DONE") << first.dump();
+  EXPECT_EQ(first["done"][0]["joint_names"], json::array({"theta2"}));  // r2 observed
+  EXPECT_EQ(state_of("r2"), "damaged: lost theta3");
+
+  json second = play("");
+  ASSERT_EQ(second["state"], "CHAIN_STATE_DONE") << second.dump();
+  EXPECT_EQ(second["done"][0]["joint_names"], json::array({"theta2"})) << "the damage carries over";
+
+  json third = play("--repair");
+  ASSERT_EQ(third["state"], "CHAIN_STATE_DONE") << third.dump();
+  EXPECT_EQ(third["done"][0]["joint_names"], json::array({"theta2", "theta3"}));
+  EXPECT_EQ(state_of("r2"), "ready");
+
+  const std::string address = server_->address();
+  EXPECT_EQ(server_->Stop(), 0);
+  server_ = std::make_unique<testing::ServerProcess>(
+      OLDEX_SERVER, std::vector<std::string>{"--data-dir", (dir_ / "var").string()},
+      std::chrono::seconds(30), address);
+  ASSERT_TRUE(server_->started()) << server_->log();
+  const json after = CtlJson("chain status game");
+  EXPECT_EQ(after["state"], "CHAIN_STATE_DONE") << after.dump();
+  EXPECT_EQ(after["spec"]["repair"], true) << after.dump();
+  EXPECT_EQ(after["done"], third["done"]);
+}
+
 }  // namespace
 }  // namespace oldex
