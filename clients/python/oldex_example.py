@@ -3,10 +3,14 @@
 
 Creates a session, streams one iteration of sequences for two behaviours (StreamTrain),
 then classifies a new sequence and prints the answer.  Stubs come from the repository's
-protos, generated at build time (never committed):
+protos, generated at build time (never committed) by the target oldex_python_stubs, which the
+default build makes (`ninja -C build oldex_python_stubs` for just them):
 
     PYTHONPATH=build/clients/python/gen /usr/bin/python3 clients/python/oldex_example.py \
         --server 127.0.0.1:50051 --session demo
+
+The server is --server, else $OLDEX_SERVER, else 127.0.0.1:50051 (as for oldexctl).  Exit codes
+as oldexctl's: 0 done, 1 refused (or a wrong answer), 3 the server cannot be reached.
 
 With TLS (docs/security.md) add --tls-ca ca.pem (and --tls-cert/--tls-key for mutual TLS);
 with a server that requires tokens, --token-file FILE or OLDEX_TOKEN.
@@ -75,17 +79,33 @@ def open_channel(args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--server", required=True, help="HOST:PORT of oldex-server")
+    ap.add_argument("--server", default=os.environ.get("OLDEX_SERVER") or "127.0.0.1:50051",
+                    help="HOST:PORT of oldex-server (default $OLDEX_SERVER, else 127.0.0.1:50051)")
+    ap.add_argument("--timeout", type=float, default=10, help="seconds per call")
     ap.add_argument("--session", default="python-example", help="session to create")
     ap.add_argument("--tls-ca", help="PEM CA of the server's certificate: connect with TLS")
     ap.add_argument("--tls-cert", help="PEM client certificate (mutual TLS)")
     ap.add_argument("--tls-key", help="PEM private key of --tls-cert")
     ap.add_argument("--token-file", help="file holding a token (default $OLDEX_TOKEN)")
     args = ap.parse_args()
+    try:
+        return run(args)
+    except grpc.RpcError as e:
+        # What a user needs, not a traceback: where, and what the server (or gRPC) said.
+        if e.code() in (grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED):
+            print("oldex_example: error: cannot reach oldex-server at %s: %s" %
+                  (args.server, e.details()), file=sys.stderr)
+            return 3
+        print("oldex_example: error: oldex-server at %s refused (%s): %s" %
+              (args.server, e.code().name, e.details()), file=sys.stderr)
+        return 1
 
+
+def run(args):
     learner = learner_pb2_grpc.LearnerStub(open_channel(args))
     try:
-        learner.CreateSession(learner_pb2.CreateSessionRequest(name=args.session))
+        learner.CreateSession(learner_pb2.CreateSessionRequest(name=args.session),
+                              timeout=args.timeout)
     except grpc.RpcError as e:
         # A robot token may not create sessions: it trains one an admin created for it.
         if e.code() not in (grpc.StatusCode.ALREADY_EXISTS, grpc.StatusCode.PERMISSION_DENIED):
@@ -101,7 +121,7 @@ def main():
         yield learner_pb2.TrainRequest(session=args.session, request_id=n + 1, end_iteration=1)
 
     acked = 0
-    for response in learner.StreamTrain(requests()):
+    for response in learner.StreamTrain(requests(), timeout=args.timeout):
         acked += 1
         for event in response.events:
             print("event: iteration %d, kind %s, context %d" %
@@ -110,7 +130,8 @@ def main():
 
     query = behaviour("waving", "py", 0, 0.05)
     query.label = ""
-    answer = learner.Classify(learner_pb2.ClassifyRequest(session=args.session, sequence=query))
+    answer = learner.Classify(learner_pb2.ClassifyRequest(session=args.session, sequence=query),
+                              timeout=args.timeout)
     scores = ", ".join("%s %.2f" % (s.label, s.probability) for s in answer.scores)
     print("classified: %s (context %d; %s; %d tests on the path)" %
           (answer.label, answer.context, scores, len(answer.path)))
