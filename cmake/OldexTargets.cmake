@@ -6,6 +6,11 @@
 # (GCC 12's -Wrestrict at -O3 is one).
 option(OLDEX_WERROR "Treat warnings in oldex's own code as errors" OFF)
 set(OLDEX_WARNINGS -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wno-missing-field-initializers)
+# GCC 12 at -O2/-O3 reports -Wrestrict inside libstdc++'s own char_traits for "literal" + string
+# (GCC bugs 105329, 105651: false positives, fixed in GCC 13); it says nothing about our code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  list(APPEND OLDEX_WARNINGS -Wno-restrict)
+endif()
 if(OLDEX_WERROR)
   list(APPEND OLDEX_WARNINGS -Werror)
 endif()
