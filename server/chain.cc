@@ -38,6 +38,9 @@ bool Running(v1::ChainState s) {
 // for one frame: at 15 frames/s the servos cover a quarter of that before they turn back, at 5 most
 // of it, so the behaviours stay distinguishable on a real robot's pace.
 constexpr double kDefaultFramesPerSecond = 5;
+// How long a robot may be offline (mid-chain, or reconnecting after a restart) before the chain
+// fails: long enough for a daemon or a host to restart, short of waiting forever.
+constexpr double kDefaultOfflineTimeoutS = 600;
 
 const behavior::BehaviorTemplate* FindBehavior(const std::string& name) {
   for (const behavior::BehaviorTemplate& b : behavior::PaperBehaviors()) {
@@ -129,6 +132,10 @@ absl::Status CheckRequest(const v1::StartChainRequest& r) {
       r.command_timeout_s() > 3600) {
     return absl::InvalidArgumentError("command_timeout_s: 0 (= 30) to 3600");
   }
+  if (!std::isfinite(r.offline_timeout_s()) || r.offline_timeout_s() < 0 ||
+      r.offline_timeout_s() > 86400) {
+    return absl::InvalidArgumentError("offline_timeout_s: 0 (= 600) to 86400");
+  }
   for (int i = 0; i < r.damage_size(); ++i) {
     const v1::DamageSpec& d = r.damage(i);
     if (std::find(r.robots().begin(), r.robots().end(), d.robot_id()) == r.robots().end()) {
@@ -150,6 +157,8 @@ absl::Status CheckRequest(const v1::StartChainRequest& r) {
 Chains::~Chains() { StopAll(); }
 
 absl::Status Chains::CheckRobots(const v1::StartChainRequest& request) const {
+  // Each robot looked up once: one that leaves meanwhile is still the connection checked here.
+  std::map<std::string, std::shared_ptr<RobotConnection>> connected;
   for (const std::string& id : request.robots()) {
     const std::shared_ptr<RobotConnection> robot = robots_.Get(id);
     if (!robot) {
@@ -166,10 +175,11 @@ absl::Status Chains::CheckRobots(const v1::StartChainRequest& request) const {
           absl::StrCat("robot '", id, "' is connected to session '", robot->hello().session(),
                        "', not '", request.session(), "'"));
     }
+    connected[id] = robot;
   }
   for (int i = 0; i < request.damage_size(); ++i) {
     const v1::DamageSpec& d = request.damage(i);
-    const auto& joints = robots_.Get(d.robot_id())->hello().joint_names();
+    const auto& joints = connected.at(d.robot_id())->hello().joint_names();  // CheckRequest: in it
     if (std::find(joints.begin(), joints.end(), d.joint()) == joints.end()) {
       return absl::InvalidArgumentError(
           absl::StrCat("damage[", i, "]: robot '", d.robot_id(), "' has no joint '", d.joint(),
@@ -183,7 +193,6 @@ absl::StatusOr<v1::Chain> Chains::Start(const v1::StartChainRequest& request) {
   if (auto s = CheckRequest(request); !s.ok()) return s;
   auto session = sessions_.Get(request.session());
   if (!session.ok()) return session.status();
-  if (auto s = CheckRobots(request); !s.ok()) return s;
   if ((*session)->config().frames_per_sequence() != kCatalogFrames) {
     return absl::FailedPreconditionError(absl::StrCat(
         "session '", request.session(), "' has ", (*session)->config().frames_per_sequence(),
@@ -196,17 +205,19 @@ absl::StatusOr<v1::Chain> Chains::Start(const v1::StartChainRequest& request) {
   if (spec.repetitions() == 0) spec.set_repetitions(20);
   if (spec.frames_per_second() == 0) spec.set_frames_per_second(kDefaultFramesPerSecond);
   if (spec.command_timeout_s() == 0) spec.set_command_timeout_s(30);
+  if (spec.offline_timeout_s() == 0) spec.set_offline_timeout_s(kDefaultOfflineTimeoutS);
 
   std::lock_guard lock(mu_);
-  auto& slot = runs_[spec.session()];
-  if (slot && slot->thread.joinable()) {
-    const v1::Chain c = slot->Status();
+  const auto existing = runs_.find(spec.session());
+  if (existing != runs_.end() && existing->second->thread.joinable()) {
+    const v1::Chain c = existing->second->Status();
     if (c.state() == v1::CHAIN_STATE_RUNNING || c.state() == v1::CHAIN_STATE_PAUSED) {
       return absl::AlreadyExistsError(
           absl::StrCat("a chain is already running on session '", spec.session(), "'"));
     }
-    slot->thread.join();
+    existing->second->thread.join();
   }
+  if (auto s = CheckRobots(spec); !s.ok()) return s;
   auto run = std::make_shared<Run>();
   run->chain.set_session(spec.session());
   run->chain.set_state(v1::CHAIN_STATE_RUNNING);
@@ -217,7 +228,7 @@ absl::StatusOr<v1::Chain> Chains::Start(const v1::StartChainRequest& request) {
   if (auto st = store_.SaveChain((*session)->id(), run->chain.SerializeAsString()); !st.ok()) {
     return st;
   }
-  slot = run;
+  runs_[spec.session()] = run;
   Launch(run, *session, false);
   spdlog::info("chain on session {}: {} repetitions of {} behaviours, robots {}", spec.session(),
                spec.repetitions(), spec.behaviors_size(), absl::StrJoin(spec.robots(), ","));
@@ -229,13 +240,13 @@ absl::StatusOr<v1::Chain> Chains::Stop(const std::string& session) {
   {
     std::lock_guard lock(mu_);
     auto it = runs_.find(session);
-    if (it == runs_.end()) {
-      return absl::NotFoundError(absl::StrCat("no chain has run on session '", session, "'"));
+    if (it != runs_.end()) {
+      run = it->second;
+      run->stop = true;
+      if (run->thread.joinable()) run->thread.join();
     }
-    run = it->second;
-    run->stop = true;
-    if (run->thread.joinable()) run->thread.join();
   }
+  if (!run) return Get(session);  // none has run here since the start: nothing to stop
   return run->Status();
 }
 
@@ -257,6 +268,9 @@ absl::StatusOr<v1::Chain> Chains::Get(const std::string& session) const {
   if (!chain.ParseFromString(**record)) {
     return absl::DataLossError(
         absl::StrCat("session '", session, "': its chain record is unreadable"));
+  }
+  if (Running(chain.state())) {  // e.g. a session this server took over from another
+    chain.set_message(absl::StrCat(chain.message(), " (as recorded; not running on this server)"));
   }
   return chain;
 }
@@ -375,8 +389,24 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session, bool res
                     spec.session(), st.ToString());
     }
   };
+  // WaitOnline: the robot's connection once it is online; null if the chain is stopped first
+  // or the robot stays offline for offline_timeout_s (then `*gone` says so).
+  const auto offline_limit =
+      std::chrono::milliseconds(static_cast<std::int64_t>(spec.offline_timeout_s() * 1000));
+  auto wait_online = [&](const std::string& robot_id, absl::Status* gone) {
+    const auto deadline = std::chrono::steady_clock::now() + offline_limit;
+    std::shared_ptr<RobotConnection> robot;
+    while (!run.stop && !(robot = robots_.WaitFor(robot_id, std::chrono::milliseconds(200)))) {
+      if (std::chrono::steady_clock::now() >= deadline) {
+        *gone = absl::DeadlineExceededError(
+            absl::StrCat("robot ", robot_id, " was offline for ", spec.offline_timeout_s(), " s"));
+        break;
+      }
+    }
+    return robot;
+  };
   // Ask sends a command to a robot and waits for its answer; while the robot is offline the
-  // chain is PAUSED and the command is sent again once it is back.
+  // chain is PAUSED and the command is sent again once it is back (within offline_timeout_s).
   auto ask = [&](const std::string& robot_id,
                  const v1::ServerCommand& command) -> absl::StatusOr<v1::CommandDone> {
     while (!run.stop) {
@@ -389,8 +419,9 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session, bool res
           c.set_message(absl::StrCat("paused: robot ", robot_id, " is offline; waiting for it"));
         });
         spdlog::warn("chain on session {}: robot {} is offline; paused", spec.session(), robot_id);
-        while (!run.stop && !(robot = robots_.WaitFor(robot_id, std::chrono::milliseconds(200)))) {
-        }
+        absl::Status gone;
+        robot = wait_online(robot_id, &gone);
+        if (!gone.ok()) return gone;
         if (!robot) break;
         update([&](v1::Chain& c) {
           c.set_state(v1::CHAIN_STATE_RUNNING);
@@ -413,12 +444,18 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session, bool res
     // then does the log say what the chain still needs.
     for (const std::string& id :
          std::set<std::string>(spec.robots().begin(), spec.robots().end())) {
-      std::shared_ptr<RobotConnection> robot;
-      while (!run.stop && !(robot = robots_.WaitFor(id, std::chrono::milliseconds(200)))) {
+      std::shared_ptr<RobotConnection> robot = robots_.Get(id);
+      if (!robot) {
         update([&](v1::Chain& c) {
           c.set_state(v1::CHAIN_STATE_PAUSED);
           c.set_message(absl::StrCat("resuming: waiting for robot ", id, " to reconnect"));
         });
+        absl::Status gone;
+        robot = wait_online(id, &gone);
+        if (!gone.ok()) {
+          return finish(v1::CHAIN_STATE_FAILED,
+                        absl::StrCat("cannot resume: ", gone.message(), " after the restart"));
+        }
       }
       if (!robot) return finish(v1::CHAIN_STATE_STOPPED, "stopped while resuming");
       if (!robot->WaitResent(std::chrono::seconds(10))) {
@@ -442,7 +479,8 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session, bool res
                  spec.session(), progress.next_repetition, progress.observed.size());
   }
   auto& plans = progress.plans;
-  if (!resume && spec.repair()) {
+  // Repair before the first repetition (also when a restart came before it began).
+  if (spec.repair() && progress.next_repetition == 1) {
     for (const std::string& id :
          std::set<std::string>(spec.robots().begin(), spec.robots().end())) {
       v1::ServerCommand c;

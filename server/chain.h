@@ -13,8 +13,9 @@
 // real student observes while the teacher performs (both commands are sent together).
 //
 // A robot that goes offline pauses the chain (state PAUSED, with the robot named); when it is
-// back the command is sent again.  Progress goes to the session's events (WatchEvents) and to
-// Get.
+// back the command is sent again.  One offline for longer than offline_timeout_s (600 s) fails
+// the chain, naming it; so does one that does not reconnect within it after a restart.  Progress
+// goes to the session's events (WatchEvents) and to Get.
 //
 // Durable: the chain's record (spec, first iteration, state) is stored when it starts and when
 // it ends (done, failed, or stopped by StopChain).  A server that stops (SIGTERM) or dies
@@ -53,8 +54,8 @@ class Chains {
   // ALREADY_EXISTS while one runs on the session.  A robot that goes offline later pauses the
   // chain until it is back.  With `repair`, every robot is repaired first.
   absl::StatusOr<v1::Chain> Start(const v1::StartChainRequest& request);
-  // Stop asks the chain to stop after the command in flight and waits for it.  NOT_FOUND if the
-  // session never had a chain.
+  // Stop asks the chain to stop after the command in flight and waits for it; for a chain not
+  // running here it answers as Get.  NOT_FOUND if the session never had a chain.
   absl::StatusOr<v1::Chain> Stop(const std::string& session);
   // Get: the session's chain, running or the latest one stored (also from before a restart);
   // NOT_FOUND if it never had one.

@@ -282,6 +282,21 @@ TEST_F(Chain, ARobotRefusedForGoodExitsSayingWhyInsteadOfRetrying) {
   EXPECT_EQ(r.exit_code, 2) << r.out;
   EXPECT_NE(r.out.find("robot id 'r 1' has a character outside [A-Za-z0-9_.-]"), std::string::npos)
       << r.out;
+  // A server that is not there is retried (until `timeout` stops it), its failures logged by
+  // code name; a serial line that cannot be opened is 3, as the table every --help prints says.
+  r = testing::RunCommand(std::string("timeout 3 ") + ROBOTD +
+                          " run --virtual --robot-id r9 --session game --server 127.0.0.1:1 2>&1");
+  EXPECT_EQ(r.exit_code, 124) << r.out;
+  EXPECT_NE(r.out.find("not connected (UNAVAILABLE: "), std::string::npos) << r.out;
+  r = testing::RunCommand(
+      std::string("timeout 20 ") + ROBOTD + " run --robot-id r9 --session game --serial " +
+      (dir_ / "no-such-tty").string() + " --camera 0 --server " + server_->address() + " 2>&1");
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  for (const char* help : {" --help", " run --help"}) {
+    r = testing::RunCommand(std::string(ROBOTD) + help);
+    EXPECT_EQ(r.exit_code, 0) << help;
+    EXPECT_NE(r.out.find("Exit codes: 0 done; 1 refused"), std::string::npos) << help << r.out;
+  }
 }
 
 // A chain starts only with robots that are here, on this session, and damage names joints they
@@ -316,11 +331,29 @@ TEST_F(Chain, StartRefusesRobotsThatAreAbsentOrElsewhereAndJointsTheyLack) {
   for (const json& robot : robots["robots"]) {
     EXPECT_EQ(robot["state"], "ready") << robot.dump();
   }
-  // One that starts can be stopped.
+  // One that starts runs alone, and can be stopped.
   ASSERT_EQ(Ctl("chain start game --robots r1,r2 --repetitions 50").exit_code, 0);
+  r = Ctl("chain start game --robots r1,r2");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("a chain is already running on session 'game'"), std::string::npos) << r.out;
   r = Ctl("chain stop game");
   EXPECT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("chain on game: stopped"), std::string::npos) << r.out;
+}
+
+// A robot offline for longer than --offline-timeout fails the chain, naming it: no chain waits
+// forever for a robot that does not come back.
+TEST_F(Chain, ARobotOfflineTooLongFailsTheChainInsteadOfPausingItForever) {
+  WaitRobots(2);
+  ASSERT_EQ(Ctl("chain start game --robots r1,r2 --repetitions 20 --offline-timeout 2").exit_code,
+            0);
+  WaitChain([](const json& c) { return c.value("done", json::array()).size() >= 1; });
+  robots_["r2"]->Kill(SIGKILL);
+  const json failed = WaitChain([](const json& c) { return c["state"] == "CHAIN_STATE_FAILED"; });
+  EXPECT_EQ(failed["state"], "CHAIN_STATE_FAILED") << failed.dump();
+  EXPECT_NE(failed["message"].get<std::string>().find("robot r2 was offline for 2 s"),
+            std::string::npos)
+      << failed.dump();
 }
 
 // Damage lasts until repaired, across chains; --repair restores it.  The latest chain is still
