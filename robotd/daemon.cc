@@ -17,6 +17,7 @@
 #include "absl/strings/str_join.h"
 #include "common/api/sequence_proto.h"
 #include "common/behavior/simulator.h"
+#include "common/util/exit_codes.h"
 #include "common/util/names.h"
 #include "robotd/body/body.h"
 #include "robotd/camera/frame_source.h"
@@ -358,11 +359,16 @@ absl::Status CheckDaemonConfig(const DaemonConfig& c) {
   return absl::OkStatus();
 }
 
-absl::Status RunDaemon(const DaemonConfig& config) {
-  if (auto s = CheckDaemonConfig(config); !s.ok()) return s;
+util::ExitCode RunDaemon(const DaemonConfig& config) {
+  auto fail = [](const absl::Status& s, util::ExitCode code) {
+    spdlog::critical("{}", std::string(s.message()));
+    return code;
+  };
+  if (auto s = CheckDaemonConfig(config); !s.ok()) return fail(s, util::kExitUsage);
   Daemon daemon(config);
-  if (auto s = daemon.Init(); !s.ok()) return s;  // the body is configured
-  if (auto s = daemon.body().Activate(); !s.ok()) return s;
+  // The body: its serial line and camera, opened and started.
+  if (auto s = daemon.Init(); !s.ok()) return fail(s, util::kExitUnreachable);
+  if (auto s = daemon.body().Activate(); !s.ok()) return fail(s, util::kExitUnreachable);
   daemon.link().Start();
   spdlog::info("robot {} ({} body) serving session {} via {}", config.robot_id,
                config.virtual_body ? "virtual" : "real", config.session, config.server);
@@ -395,10 +401,12 @@ absl::Status RunDaemon(const DaemonConfig& config) {
   const LinkStats st = daemon.link().stats();
   spdlog::info("stopping: {} observations acknowledged, {} refused, {} unacknowledged", st.acked,
                st.rejected, st.unacked);
-  if (auto s = daemon.body().Deactivate(); !s.ok()) return s;  // after the command in flight
+  if (auto s = daemon.body().Deactivate(); !s.ok()) {  // after the command in flight
+    return fail(s, util::kExitUnreachable);
+  }
   daemon.link().Stop();
-  if (auto s = daemon.body().Cleanup(); !s.ok()) return s;
-  return refusal;
+  if (auto s = daemon.body().Cleanup(); !s.ok()) return fail(s, util::kExitUnreachable);
+  return refusal.ok() ? util::kExitDone : fail(refusal, util::kExitRefused);
 }
 
 }  // namespace oldex::robotd

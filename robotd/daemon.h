@@ -16,6 +16,7 @@
 #include "absl/status/statusor.h"
 #include "common/net/channel.h"
 #include "common/sim/virtual_robot.h"
+#include "common/util/exit_codes.h"
 #include "robotd/body/joint_map.h"
 
 namespace oldex::robotd {
@@ -58,8 +59,9 @@ absl::Status CheckDaemonConfig(const DaemonConfig& config);
 
 // RunDaemon runs until SIGINT or SIGTERM (which the caller has blocked in every thread), or
 // until the server refuses this robot for good (LinkClient::refusal: a session that does not
-// exist, a bad token), which it returns; non-OK too if it cannot start (serial port, camera).
-// Once started it prints "running as ROBOT_ID" on stdout.
-absl::Status RunDaemon(const DaemonConfig& config);
+// exist, a bad token).  Once started it prints "running as ROBOT_ID" on stdout.  It logs why it
+// stopped and returns the exit code: 0 after a signal, 1 refused by the server, 2 a bad
+// configuration, 3 a serial line or camera that cannot be opened or started.
+util::ExitCode RunDaemon(const DaemonConfig& config);
 
 }  // namespace oldex::robotd

@@ -31,9 +31,9 @@ void AddRun(CLI::App& app, int& exit_code) {
       "sequences up; reconnects by itself.  Stops on SIGINT/SIGTERM.  Settings come from "
       "--config (deploy/robotd/robot.yaml documents them); flags win.");
   cmd->footer(std::string(oldex::util::kExitCodesHelp) +
-              "\noldex-robotd run retries a server it cannot reach until stopped (it never exits "
-              "3); it exits 1 when the server refuses the robot for good (no such session, a bad "
-              "robot id or token).");
+              "\noldex-robotd run retries a server it cannot reach until stopped; it exits 1 when "
+              "the server refuses the robot for good (no such session, a bad robot id or token, "
+              "for 10 s), 3 when its serial line or camera cannot be opened.");
   cmd->add_option("--config", a->config, "robot.yaml")->check(CLI::ExistingFile);
   cmd->add_option("--server", a->server,
                   "oldex-server address (default $OLDEX_SERVER, else 127.0.0.1:50051)");
@@ -95,10 +95,7 @@ void AddRun(CLI::App& app, int& exit_code) {
                   c.virtual_body ? "virtual" : "real", c.joints.joints().size());
       return;
     }
-    if (auto s = oldex::robotd::RunDaemon(c); !s.ok()) {
-      spdlog::critical("{}", std::string(s.message()));
-      exit_code = oldex::util::kExitRefused;
-    }
+    exit_code = oldex::robotd::RunDaemon(c);
   });
 }
 

@@ -171,15 +171,26 @@ bool LinkClient::Connection(grpc::ClientContext& context) {
       return false;
     }
     if (IsRefusal(s.error_code())) {
-      // The server understood the hello and said no: dialling again gets the same answer.
-      std::lock_guard lock(mu_);
-      refusal_ = absl::Status(static_cast<absl::StatusCode>(s.error_code()),
-                              absl::StrCat("the server at ", target_, " refused this robot (",
-                                           CodeName(s.error_code()), "): ", s.error_message()));
-      stop_ = true;
-      cv_.notify_all();
+      // The server understood the hello and said no: give it refusal_patience to change its
+      // answer (a session or token being set up), then stop.
+      const auto now = std::chrono::steady_clock::now();
+      if (!refused_since_) {
+        refused_since_ = now;
+        spdlog::warn("link to {}: refused ({}: {}); trying again for {} s", target_,
+                     CodeName(s.error_code()), s.error_message(),
+                     std::chrono::duration<double>(options_.refusal_patience).count());
+      }
+      if (now - *refused_since_ >= options_.refusal_patience) {
+        std::lock_guard lock(mu_);
+        refusal_ = absl::Status(static_cast<absl::StatusCode>(s.error_code()),
+                                absl::StrCat("the server at ", target_, " refused this robot (",
+                                             CodeName(s.error_code()), "): ", s.error_message()));
+        stop_ = true;
+        cv_.notify_all();
+      }
       return false;
     }
+    refused_since_.reset();
     spdlog::warn("link to {}: not connected ({}: {}); retrying", target_, CodeName(s.error_code()),
                  net::ExplainFailure(target_, options_.security, s));
     // A server we were sent to that fails: back to the configured one, which takes the session
@@ -187,6 +198,7 @@ bool LinkClient::Connection(grpc::ClientContext& context) {
     if (target_ != options_.server) Dial(options_.server);
     return false;
   }
+  refused_since_.reset();
   std::uint64_t generation = 0;
   {
     std::lock_guard lock(mu_);

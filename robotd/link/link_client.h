@@ -24,9 +24,10 @@
 // Security: the channel is opened as `security` says (TLS, mutual TLS, a token).  A TLS failure
 // is logged with its reason (net::ExplainFailure) and retried like any other.
 //
-// A hello the server refuses for good (INVALID_ARGUMENT, NOT_FOUND, PERMISSION_DENIED,
-// UNAUTHENTICATED: a wrong session, robot id, token or role) stops the link: refusal() says
-// why, and dialling again would only get the same answer.  Every other failure is retried.
+// A hello the server refuses (INVALID_ARGUMENT, NOT_FOUND, PERMISSION_DENIED, UNAUTHENTICATED: a
+// wrong session, robot id, token or role) is tried again for `refusal_patience` (a session
+// being created, a token another server made that this one has not loaded yet); refused all
+// that time, the link stops and refusal() says why.  Every other failure is retried until Stop.
 //
 // Thread safety: all public methods may be called from any thread.
 #pragma once
@@ -57,6 +58,7 @@ struct LinkOptions {
   std::size_t buffer_limit = 4096;
   std::chrono::milliseconds initial_backoff{100};
   std::chrono::milliseconds max_backoff{5000};
+  std::chrono::milliseconds refusal_patience{10000};
 };
 
 struct LinkStats {
@@ -123,7 +125,9 @@ class LinkClient {
   std::condition_variable cv_;
   bool stop_ = false;
   bool connected_ = false;
-  absl::Status refusal_;                    // set once, with stop_
+  absl::Status refusal_;  // set once, with stop_
+  // Since when every hello has been refused (loop thread only); empty while none is.
+  std::optional<std::chrono::steady_clock::time_point> refused_since_;
   std::uint64_t generation_ = 0;            // connection number
   grpc::ClientContext* context_ = nullptr;  // the live call, for Stop
   std::uint64_t next_ticket_ = 1, next_id_ = 1;
