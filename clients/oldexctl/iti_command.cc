@@ -172,7 +172,8 @@ void RunIti(const ItiArgs& a) {
   if (!a.tree_out.empty()) {
     WriteTree(tree, {.format = a.format.empty() ? FormatFromPath(a.tree_out) : a.format,
                      .path = a.tree_out,
-                     .title = a.data});
+                     .title = a.data,
+                     .legend = true});
   }
   if (!a.test.empty()) {
     auto test = dataset::ReadDataset(a.test, read, &train->schema);

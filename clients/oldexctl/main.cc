@@ -29,18 +29,21 @@ int main(int argc, char** argv) {
       "context delimiting)."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "oldexctl 0.1.0");
-  app.footer(
-      "The offline tools (iti, replay, simulate, stream, experiment) work on files.  The others\n"
-      "talk to an oldex-server: --server HOST:PORT, else $OLDEX_SERVER, else 127.0.0.1:50051\n"
-      "(TLS and tokens: --tls-ca, --token-file or $OLDEX_TLS_CA, $OLDEX_TOKEN; docs/security.md).\n"
-      "`oldexctl COMMAND --help` says more.\n" +
-      std::string(oldex::util::kExitCodesHelp));
+
   oldex::oldexctl::AddItiCommand(app);
   oldex::oldexctl::AddReplayCommand(app);
   oldex::oldexctl::AddSimulateCommand(app);
   oldex::oldexctl::AddStreamCommand(app);
   oldex::oldexctl::AddExperimentCommand(app);
   oldex::oldexctl::AddServerCommands(app);
+  // After the subcommands: CLI11 copies a parent's footer into subcommands added later, and
+  // each subcommand prints its own.
+  app.footer(
+      "The offline tools (iti, replay, simulate, stream, experiment) work on files.  The others\n"
+      "talk to an oldex-server: --server HOST:PORT, else $OLDEX_SERVER, else 127.0.0.1:50051\n"
+      "(TLS and tokens: --tls-ca, --token-file or $OLDEX_TLS_CA, $OLDEX_TOKEN; docs/security.md).\n"
+      "`oldexctl COMMAND --help` says more.\n" +
+      std::string(oldex::util::kExitCodesHelp));
   if (argc == 1) {  // no command: what there is to do, not only that something is missing
     std::fputs(app.help().c_str(), stderr);
     return oldex::util::kExitUsage;

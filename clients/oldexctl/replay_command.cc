@@ -51,7 +51,7 @@ std::string EventLine(const context::ContextEvent& e, const std::string& iterati
   return ProtoJsonLine(event);
 }
 
-// TreesDir makes --trees-out's directory before any work, so a bad path costs nothing.
+// MakeTreesDir makes --trees-out's directory before any work, so a bad path costs nothing.
 void MakeTreesDir(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -73,7 +73,9 @@ void Run(const ReplayArgs& a) {
     if (!table->Column(name)) throw UsageError(a.file + ": no column named '" + name + "'");
   }
   if (table->rows.empty()) throw UsageError(a.file + ": a header but no rows");
-  if (auto s = dataset::CheckDeclaredKinds(*table, a.kinds); !s.ok()) {
+  std::vector<std::size_t> not_attributes = {*it_col, *label_col};
+  for (const std::string& name : a.ignore) not_attributes.push_back(*table->Column(name));
+  if (auto s = dataset::CheckDeclaredKinds(*table, a.kinds, not_attributes); !s.ok()) {
     throw UsageError(std::string(s.message()));
   }
   // Attribute columns and their kinds (dataset::IsNumericColumn's rule, as `iti` reads CSV).
@@ -154,7 +156,7 @@ void Run(const ReplayArgs& a) {
     const iti::Tree& tree = c.final_tree ? *c.final_tree : oldex.CurrentTree();
     nlohmann::ordered_json j;
     j["id"] = c.id;
-    j["reason"] = context::EventKindName(c.reason);
+    j["reason"] = v1::EventKind_Name(context::ToProto(c.reason));  // as the events name it
     j["derived_from"] = c.derived_from;
     j["configuration"] = c.configuration;
     nlohmann::ordered_json spans = nlohmann::ordered_json::array();
@@ -173,7 +175,7 @@ void Run(const ReplayArgs& a) {
     contexts.push_back(j);
     if (!a.trees_out.empty()) {
       const std::string stem = a.trees_out + "/context_" + std::to_string(c.id);
-      WriteTree(tree, {.format = "text", .path = stem + ".txt"});
+      WriteTree(tree, {.format = "text", .path = stem + ".txt", .legend = true});
       WriteTree(tree, {.format = "dot",
                        .path = stem + ".dot",
                        .title = absl::StrCat("context ", c.id, " (",

@@ -418,6 +418,7 @@ void AddTokenCommands(CLI::App& app) {
       "Access tokens (admin token needed): create one for an admin, a robot or a dashboard "
       "(reader), list them, revoke one.  The server keeps only a hash of each secret.");
   token->require_subcommand(1);
+  token->footer(util::kExitCodesHelp);
   {
     Command k =
         NewCommand(*token, "create",
@@ -877,6 +878,7 @@ void AddServerCommands(CLI::App& app) {
         "Run the imitation game on a session between connected robots: start, stop, "
         "status.");
     chain->require_subcommand(1);
+    chain->footer(util::kExitCodesHelp);
     {
       Command k = NewCommand(*chain, "start",
                              "Start a chain: ROBOT... in turn (one robot imitates itself), the "
@@ -891,6 +893,7 @@ void AddServerCommands(CLI::App& app) {
       auto repetitions = std::make_shared<int>(20);
       auto fps = std::make_shared<double>(5);
       auto repair = std::make_shared<bool>(false);
+      auto offline_timeout = std::make_shared<double>(600);
       k.app->add_option("--robots", *robots, "robot ids in turn, e.g. r1,r2")
           ->required()
           ->delimiter(',');
@@ -907,6 +910,11 @@ void AddServerCommands(CLI::App& app) {
                        "ROBOT:JOINT@REPETITION, e.g. r2:theta3@10 (r2 loses its elbow at "
                        "repetition 10)")
           ->delimiter(',');
+      k.app
+          ->add_option("--offline-timeout", *offline_timeout,
+                       "seconds a robot may be offline (the chain paused) before the chain fails")
+          ->check(CLI::Range(1.0, 86400.0))
+          ->capture_default_str();
       k.app->add_flag("--repair", *repair,
                       "repair every robot first (damage lasts until repaired or until its "
                       "daemon restarts, also across chains)");
@@ -916,13 +924,15 @@ void AddServerCommands(CLI::App& app) {
           "oldexctl chain start demo --robots r1,r2 --repetitions 20 --damage r2:theta3@10 "
           "--repair");
       OnRun(k.app, c,
-            [c, name, req, robots, behaviors, damage, repetitions, fps, repair](Stubs& s) {
+            [c, name, req, robots, behaviors, damage, repetitions, fps, repair,
+             offline_timeout](Stubs& s) {
               req->set_session(*name);
               for (const auto& r : *robots) req->add_robots(r);
               for (const auto& b : *behaviors) req->add_behaviors(b);
               req->set_repetitions(*repetitions);
               req->set_frames_per_second(*fps);
               req->set_repair(*repair);
+              req->set_offline_timeout_s(*offline_timeout);
               for (const std::string& d : *damage) {
                 const std::size_t colon = d.find(':'), at = d.find('@');
                 int rep = 0;

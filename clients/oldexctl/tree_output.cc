@@ -30,6 +30,7 @@ void WriteTree(const iti::Tree& tree, const TreeOutput& out) {
     if (out.path == "-" || out.path.empty()) {
       throw UsageError("--format " + out.format + " writes a picture: give a file to write it to");
     }
+    OutputFile(out.path).Finish();  // a path that cannot be written is the user's, not Graphviz's
     // Graphviz lays the picture out; we only write the DOT it reads.  The path goes to the
     // shell single-quoted, its own quotes escaped.
     std::string quoted = "'";

@@ -288,15 +288,7 @@ absl::StatusOr<Dataset> ReadCsv(const std::string& path, const ReadOptions& opti
     }
     schema = *like;
   } else {
-    OLDEX_RETURN_IF_ERROR(CheckDeclaredKinds(table, options.kinds));
-    if (std::find(options.kinds.numeric.begin(), options.kinds.numeric.end(),
-                  header[class_col].text) != options.kinds.numeric.end() ||
-        std::find(options.kinds.symbolic.begin(), options.kinds.symbolic.end(),
-                  header[class_col].text) != options.kinds.symbolic.end()) {
-      return header_where.Error(header[class_col].column,
-                                absl::StrCat("'", header[class_col].text,
-                                             "' is the class column; only attributes have kinds"));
-    }
+    OLDEX_RETURN_IF_ERROR(CheckDeclaredKinds(table, options.kinds, {class_col}));
     std::vector<Attribute> attributes;
     for (std::size_t c : columns) {
       OLDEX_ASSIGN_OR_RETURN(const bool numeric, IsNumericColumn(table, c, options.kinds));
@@ -470,12 +462,19 @@ bool Declared(const std::vector<std::string>& names, std::string_view name) {
 
 }  // namespace
 
-absl::Status CheckDeclaredKinds(const CsvTable& table, const DeclaredKinds& kinds) {
+absl::Status CheckDeclaredKinds(const CsvTable& table, const DeclaredKinds& kinds,
+                                const std::vector<std::size_t>& not_attributes) {
   const Where header{&table.path, table.header_line};
   for (const auto* names : {&kinds.numeric, &kinds.symbolic}) {
     for (const std::string& name : *names) {
-      if (!table.Column(name)) {
+      const std::optional<std::size_t> c = table.Column(name);
+      if (!c) {
         return header.Error(1, absl::StrCat("no column named '", name, "' (its kind is declared)"));
+      }
+      if (std::find(not_attributes.begin(), not_attributes.end(), *c) != not_attributes.end()) {
+        return header.Error(
+            table.header[*c].column,
+            absl::StrCat("'", name, "' is not an attribute; only attributes have kinds"));
       }
     }
   }
@@ -536,6 +535,10 @@ absl::StatusOr<Dataset> ReadDataset(const std::string& path, const ReadOptions& 
                                     const Schema* like) {
   const std::string ext = util::ToLower(std::filesystem::path(path).extension().string());
   if (ext == ".csv") return ReadCsv(path, options, like);
+  if (!options.kinds.numeric.empty() || !options.kinds.symbolic.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": declared column kinds are for CSV; this format states every attribute's kind"));
+  }
   if (ext == ".arff") return ReadArff(path, options, like);
   if (ext == ".data" || ext == ".test") return ReadC45(path, options, like);
   return absl::InvalidArgumentError(absl::StrCat(path, ": unknown data format '", ext,

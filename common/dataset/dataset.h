@@ -47,7 +47,9 @@ struct DeclaredKinds {
 struct ReadOptions {
   std::string class_column;  // CSV/ARFF: the class column's name; empty = the last column
   std::string names_path;    // C4.5: the names file; empty = default (see above)
-  DeclaredKinds kinds;       // CSV, training data only (a test file takes the training schema)
+  // CSV training data only (a test file takes the training schema; C4.5 and ARFF state their
+  // kinds themselves, so declaring any for them is an error).
+  DeclaredKinds kinds;
 };
 
 // CsvCell is one comma-separated value and its 1-based column.
@@ -75,8 +77,10 @@ struct CsvTable {
 absl::StatusOr<CsvTable> ReadCsvTable(const std::string& path);
 
 // CheckDeclaredKinds: INVALID_ARGUMENT naming the header if a declared column is not in the
-// table or is declared both numeric and symbolic.
-absl::Status CheckDeclaredKinds(const CsvTable& table, const DeclaredKinds& kinds);
+// table, is declared both numeric and symbolic, or is one of `not_attributes` (the class
+// column, an iteration column: they have no kind to declare).
+absl::Status CheckDeclaredKinds(const CsvTable& table, const DeclaredKinds& kinds,
+                                const std::vector<std::size_t>& not_attributes);
 
 // IsNumericColumn decides column `column`'s kind by the rule above: true for numeric, false for
 // symbolic, INVALID_ARGUMENT "path:line:column: …" for a declared-numeric column's non-number

@@ -27,7 +27,9 @@ using OldexctlIti = oldex::testing::ScratchDir;
 
 TEST_F(OldexctlIti, BatchAndIncrementalWriteItiThreeTenTree) {
   const std::string train = ReferencePath("iti-golden/synth300/train.data");
-  const std::string expected = ReadFile(ReferencePath("iti-golden/synth300/expected_tree.txt"));
+  // oldexctl's text trees name the order of the counts first, then ITI 3.10's format exactly.
+  const std::string expected = "classes: c0 c1 c2 c3 c4 c5 c6 c7 c8\n" +
+                               ReadFile(ReferencePath("iti-golden/synth300/expected_tree.txt"));
   CliRun r = Oldexctl("iti " + train + " --tree-out " + (dir_ / "b.txt").string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_EQ(ReadFile(dir_ / "b.txt"), expected);
@@ -119,7 +121,7 @@ TEST_F(OldexctlIti, AStrayTokenInANumericColumnIsAnErrorNotANewKind) {
   std::string rows = "outlook,temperature,play\n";
   for (int i = 0; i < 12; ++i) {
     rows += std::string(i % 3 ? "sunny," : "rain,") + std::to_string(60 + i) +
-            (i % 2 ? ",yes\n" : ",no\n");
+            (60 + i < 66 ? ",yes\n" : ",no\n");
   }
   const std::string good = Write("weather.csv", rows).string();
   rows.insert(rows.find("68"), "hot");
@@ -140,44 +142,39 @@ TEST_F(OldexctlIti, AStrayTokenInANumericColumnIsAnErrorNotANewKind) {
   EXPECT_NE(r.out.find(typo + ":10:7: expected a number for 'temperature', got 'hot'"),
             std::string::npos)
       << r.out;
-  r = Oldexctl("iti " + typo + " --symbolic temperature --tree-out " + (dir_ / "t.txt").string());
-  EXPECT_EQ(r.exit_code, 0) << r.out;
+  // The class follows the temperature (warm days: no): numeric, the tree cuts it; declared
+  // symbolic, it tests values.
   r = Oldexctl("iti " + good + " --tree-out -");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_EQ(r.out.find("temperature = "), std::string::npos) << "numeric: tested with '<'";
+  EXPECT_NE(r.out.find("temperature < "), std::string::npos) << r.out;
+  r = Oldexctl("iti " + typo + " --symbolic temperature --tree-out -");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("temperature = "), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("temperature < "), std::string::npos) << r.out;
+  EXPECT_EQ(Oldexctl("iti " + ReferencePath("iti-golden/pima/pima.data") + " --numeric glucose")
+                .exit_code,
+            2)
+      << "C4.5 states its kinds";
 }
 
 // One exit-code table for every subcommand: printed by each --help, and the same failure exits
 // the same way in each command (2: a missing column, a malformed file, a header without rows).
 TEST_F(OldexctlIti, EveryCommandHasTheOneExitCodeTable) {
-  for (const char* cmd : {"",
-                          "iti",
-                          "replay",
-                          "simulate",
-                          "stream",
-                          "experiment",
-                          "sessions",
-                          "create",
-                          "session",
-                          "contexts",
-                          "tree",
-                          "diff",
-                          "events",
-                          "export",
-                          "import",
-                          "delete",
-                          "robots",
-                          "classify",
-                          "chain start",
-                          "chain stop",
-                          "chain status",
-                          "token create",
-                          "token list",
-                          "token revoke"}) {
+  for (const char* cmd :
+       {"",           "iti",         "replay",     "simulate",     "stream", "experiment",
+        "sessions",   "create",      "session",    "contexts",     "tree",   "diff",
+        "events",     "export",      "import",     "delete",       "robots", "classify",
+        "chain",      "chain start", "chain stop", "chain status", "token",  "token create",
+        "token list", "token revoke"}) {
     const CliRun r = Oldexctl(std::string(cmd) + " --help");
     EXPECT_EQ(r.exit_code, 0) << cmd << ": " << r.out;
-    EXPECT_NE(r.out.find("Exit codes: 0 done; 1 refused"), std::string::npos) << cmd;
+    // Exactly once: each command's own (a subcommand does not inherit the top level's).
+    const std::size_t at = r.out.find("Exit codes: 0 done; 1 refused");
+    EXPECT_NE(at, std::string::npos) << cmd;
+    EXPECT_EQ(r.out.find("Exit codes:", at + 1), std::string::npos) << cmd;
   }
+  // The server flags are the top level's to explain; a file command's help does not.
+  EXPECT_EQ(Oldexctl("iti --help").out.find("OLDEX_SERVER"), std::string::npos);
   const std::string csv = Write("s.csv", "t,x,c\n1,1,a\n1,2,b\n").string();
   EXPECT_EQ(Oldexctl("iti " + csv + " --class nosuch").exit_code, 2);
   EXPECT_EQ(Oldexctl("replay " + csv + " --iteration t --label nosuch").exit_code, 2);

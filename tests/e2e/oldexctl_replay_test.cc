@@ -200,8 +200,16 @@ TEST_F(OldexctlReplay, AStrayTokenInANumericColumnIsAnErrorUnlessTheKindIsDeclar
   EXPECT_NE(r.err.find(csv + ":4:3: expected a number for 'temperature', got 'hot'"),
             std::string::npos)
       << r.err;
-  r = Replay(csv + " --iteration t --label c --symbolic temperature");
-  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = Replay(csv + " --iteration t --label c --symbolic temperature --trees-out " +
+             (dir_ / "trees").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string tree = oldex::testing::ReadFile(dir_ / "trees" / "context_0.txt");
+  EXPECT_EQ(tree.rfind("classes: a b\n", 0), 0u) << tree;
+  EXPECT_NE(tree.find("temperature = "), std::string::npos) << tree;  // symbolic tests
+  // Only attributes have kinds.
+  r = Replay(csv + " --iteration t --label c --numeric t");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("'t' is not an attribute"), std::string::npos) << r.err;
 }
 
 TEST_F(OldexctlReplay, AHeaderWithoutRowsIsAnError) {

@@ -90,7 +90,9 @@ TEST_F(Readers, CsvDeclaredKindsMustNameAttributeColumnsOnce) {
   EXPECT_EQ(ReadDataset(path, {.kinds = {.numeric = {"x"}, .symbolic = {"x"}}}).status().message(),
             path + ":1:1: 'x' is declared both numeric and symbolic");
   EXPECT_EQ(ReadDataset(path, {.kinds = {.symbolic = {"c"}}}).status().message(),
-            path + ":1:3: 'c' is the class column; only attributes have kinds");
+            path + ":1:3: 'c' is not an attribute; only attributes have kinds");
+  EXPECT_EQ(ReadDataset(Write("k.data", "1,a\n"), {.kinds = {.numeric = {"x"}}}).status().code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 TEST_F(Readers, CsvHeaderWithoutRowsIsAnError) {
