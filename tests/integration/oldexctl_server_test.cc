@@ -2,6 +2,9 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <iterator>
+#include <set>
 #include <thread>
 
 #include "nlohmann/json.hpp"
@@ -75,7 +78,11 @@ TEST_F(OldexctlServer, SessionsAndContextsAsTablesAndJson) {
 TEST_F(OldexctlServer, TreesDiffsAndEvents) {
   auto r = Run("tree arm 0");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_NE(r.out.find("theta"), std::string::npos) << r.out;
+  // The text is the JSON tree's root test, then its subtrees.
+  const auto json_tree = nlohmann::json::parse(Run("tree arm 0 --format json").out);
+  const std::string root = json_tree["nodes"][0]["test"]["attribute"];
+  ASSERT_FALSE(root.empty()) << json_tree.dump();
+  EXPECT_EQ(r.out.find("\n" + root + " < "), r.out.find('\n')) << r.out;
   r = Run("tree arm --format dot");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_EQ(r.out.rfind("digraph", 0), 0u) << r.out;
@@ -100,9 +107,39 @@ TEST_F(OldexctlServer, TreesDiffsAndEvents) {
     }
   }
   EXPECT_EQ(configuration_at, 7);
+  // The diff against the trees themselves: the attributes each one tests, read off its nodes.
+  auto tested = [&](int context) {
+    const auto tree =
+        nlohmann::json::parse(Run("tree arm " + std::to_string(context) + " --format json").out);
+    std::set<std::string> names;
+    for (const auto& node : tree["nodes"]) {
+      if (node.contains("test") && !node["test"]["attribute"].get<std::string>().empty()) {
+        names.insert(node["test"]["attribute"].get<std::string>());
+      }
+    }
+    return names;
+  };
+  const std::set<std::string> a = tested(0), b = tested(to);
+  ASSERT_FALSE(a.empty());
+  ASSERT_FALSE(b.empty());
+  std::vector<std::string> only_a, only_b, both;
+  std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(only_a));
+  std::set_difference(b.begin(), b.end(), a.begin(), a.end(), std::back_inserter(only_b));
+  std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(both));
+  r = Run("diff arm 0 " + std::to_string(to) + " -o json");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto diff = nlohmann::json::parse(r.out);
+  EXPECT_EQ(diff["only_in_a"], nlohmann::json(only_a)) << r.out;
+  EXPECT_EQ(diff["only_in_b"], nlohmann::json(only_b)) << r.out;
+  EXPECT_EQ(diff["in_both"], nlohmann::json(both)) << r.out;
   r = Run("diff arm 0 " + std::to_string(to));
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_NE(r.out.find("only in 0:"), std::string::npos) << r.out;
+  auto list = [](const std::vector<std::string>& v) {
+    std::string out;
+    for (const auto& x : v) out += (out.empty() ? "" : ", ") + x;
+    return out.empty() ? std::string("none") : out;
+  };
+  EXPECT_NE(r.out.find("only in 0: " + list(only_a) + "\n"), std::string::npos) << r.out;
 }
 
 TEST_F(OldexctlServer, ExportImportDeleteAndErrors) {
@@ -152,7 +189,19 @@ TEST_F(OldexctlServer, CreateAndClassifyFromCsvAndJson) {
   r = Run("classify arm " + csv);
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("SEQUENCE"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("of 4 as expected"), std::string::npos) << r.out;
+  // The count is the JSON's own: the labels that equal the expected ones.
+  const auto json_rows = Run("classify arm " + csv + " -o json");
+  ASSERT_EQ(json_rows.exit_code, 0) << json_rows.out;
+  int right = 0, rows_seen = 0;
+  std::istringstream each(json_rows.out);
+  for (std::string line; std::getline(each, line); ++rows_seen) {
+    const auto j = nlohmann::json::parse(line);
+    right += j["result"]["label"] == j["expected"];
+  }
+  ASSERT_EQ(rows_seen, 4) << json_rows.out;
+  EXPECT_GE(right, 3) << "waving and cheer are far apart: " << json_rows.out;
+  EXPECT_NE(r.out.find("\n" + std::to_string(right) + " of 4 as expected"), std::string::npos)
+      << r.out;
   r = Run("classify arm " + csv + " -o json --context 0");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   std::istringstream rows(r.out);

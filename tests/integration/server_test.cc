@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cmath>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "common/api/sequence_proto.h"
@@ -791,6 +792,18 @@ std::string HttpGet(int port, const std::string& path) {
   return out;
 }
 
+// MetricValue: the value of the sample named exactly `sample` (name and labels, as printed) in
+// a Prometheus text page; "" when there is no such line.  Whole lines, so `…_total 30` is not
+// found in `…_total 300` and `oldex_sessions` not in `oldex_sessions_…`.
+std::string MetricValue(const std::string& page, const std::string& sample) {
+  std::istringstream lines(page);
+  for (std::string line; std::getline(lines, line);) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.rfind(sample + " ", 0) == 0) return line.substr(sample.size() + 1);
+  }
+  return "";
+}
+
 // Robots on their own hosts: every stream on its own connection, sending a window of requests
 // before reading.  With one training thread busy with the others, a stream's first job takes
 // several requests at once, so its first write is followed by more acknowledgements (the case
@@ -863,16 +876,18 @@ TEST_F(Server, ServesPrometheusMetricsWhenAsked) {
   v1::Session ignored;
   EXPECT_EQ(admin_->GetSession(&unknown, nope, &ignored).error_code(), grpc::StatusCode::NOT_FOUND);
   const std::string page = HttpGet(port, "/metrics");
-  EXPECT_NE(page.find("oldex_sequences_trained_total 30"), std::string::npos) << page;
-  EXPECT_NE(page.find("oldex_sequences_duplicate_total 15"), std::string::npos) << page;
-  EXPECT_NE(page.find("oldex_rpc_calls_total{code=\"0\",method=\"/oldex.v1.Learner/Train\"} 3"),
-            std::string::npos)
+  EXPECT_EQ(MetricValue(page, "oldex_sequences_trained_total"), "30") << page;
+  EXPECT_EQ(MetricValue(page, "oldex_sequences_duplicate_total"), "15") << page;
+  EXPECT_EQ(
+      MetricValue(page, "oldex_rpc_calls_total{code=\"0\",method=\"/oldex.v1.Learner/Train\"}"),
+      "3")
       << page;
   // Every service's calls are counted, failures included (NOT_FOUND = 5).
-  EXPECT_NE(page.find("oldex_rpc_calls_total{code=\"5\",method=\"/oldex.v1.Admin/GetSession\"} 1"),
-            std::string::npos)
+  EXPECT_EQ(
+      MetricValue(page, "oldex_rpc_calls_total{code=\"5\",method=\"/oldex.v1.Admin/GetSession\"}"),
+      "1")
       << page;
-  EXPECT_NE(page.find("oldex_sessions 1"), std::string::npos) << page;
+  EXPECT_EQ(MetricValue(page, "oldex_sessions"), "1") << page;
 }
 
 TEST_F(Server, ReadsAConfigFileAndFlagsWinOverIt) {

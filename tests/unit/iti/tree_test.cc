@@ -40,7 +40,13 @@ TEST(Tree, MissingValueFailsEveryTestAndGoesRight) {
   Inducer iti = SmallTree();
   const Tree t = iti.Snapshot();
   const Prediction p = t.Classify({{kMissing, kMissing}, 0});
+  ASSERT_FALSE(t.root().is_leaf);
+  ASSERT_FALSE(p.path.empty());  // not vacuous: the root's test is on the path
   for (const PathStep& s : p.path) EXPECT_FALSE(s.went_left);
+  // Right at every test: the leaf at the end of the rightmost path.
+  std::uint32_t at = 0;
+  while (!t.nodes()[at].is_leaf) at = t.nodes()[at].right;
+  EXPECT_EQ(p.label, t.nodes()[at].label);
 }
 
 TEST(Tree, TrainingWithMissingValuesRoutesThemRight) {
