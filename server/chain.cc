@@ -391,15 +391,17 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session, bool res
   };
   // WaitOnline: the robot's connection once it is online; null if the chain is stopped first
   // or the robot stays offline for offline_timeout_s (then `*gone` says so).
-  const auto offline_limit =
-      std::chrono::milliseconds(static_cast<std::int64_t>(spec.offline_timeout_s() * 1000));
+  // (A record written before the field existed has 0: the default.)
+  const double offline_s =
+      spec.offline_timeout_s() > 0 ? spec.offline_timeout_s() : kDefaultOfflineTimeoutS;
+  const auto offline_limit = std::chrono::milliseconds(static_cast<std::int64_t>(offline_s * 1000));
   auto wait_online = [&](const std::string& robot_id, absl::Status* gone) {
     const auto deadline = std::chrono::steady_clock::now() + offline_limit;
     std::shared_ptr<RobotConnection> robot;
     while (!run.stop && !(robot = robots_.WaitFor(robot_id, std::chrono::milliseconds(200)))) {
       if (std::chrono::steady_clock::now() >= deadline) {
         *gone = absl::DeadlineExceededError(
-            absl::StrCat("robot ", robot_id, " was offline for ", spec.offline_timeout_s(), " s"));
+            absl::StrCat("robot ", robot_id, " was offline for ", offline_s, " s"));
         break;
       }
     }

@@ -19,6 +19,7 @@
 #include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/wait.h"
 
 namespace oldex {
 namespace {
@@ -170,7 +171,10 @@ TEST_F(Replicas, TheOtherServerTakesOverAfterKillNineWithNothingAcknowledgedLost
     for (std::size_t i = 0; i < k.size(); ++i) {
       if (!stream->Write(k[i])) break;
       if (i == 8) {
-        while (acked < 5) std::this_thread::yield();
+        if (!testing::WaitUntil([&] { return acked >= 5; }, std::chrono::seconds(60))) {
+          ADD_FAILURE() << "fewer than 5 acknowledgements in 60 s: " << acked.load();
+          break;
+        }
         a.process->Kill(SIGKILL);
         break;
       }

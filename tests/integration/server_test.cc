@@ -26,6 +26,7 @@
 #include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/wait.h"
 
 namespace oldex {
 namespace {
@@ -539,7 +540,10 @@ TEST_F(Server, EveryAcknowledgedSequenceSurvivesKillNine) {
       *r.add_sequences() = api::ToProto(data[i].sequence);
       if (!stream->Write(r)) break;
       if (i == data.size() / 2) {
-        while (acked < 10) std::this_thread::yield();
+        if (!testing::WaitUntil([&] { return acked >= 10; }, std::chrono::seconds(60))) {
+          ADD_FAILURE() << "fewer than 10 acknowledgements in 60 s: " << acked.load();
+          break;
+        }
         server_->Kill(SIGKILL);
       }
     }
