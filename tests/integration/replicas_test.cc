@@ -49,20 +49,22 @@ class Replicas : public testing::ScratchDir {
     pg_.CreateDatabase(lower);
     uri_ = pg_.uri(lower);
   }
-  Replica Start(const std::string& name) {
+  Replica Start(const std::string& name, std::vector<std::string> extra = {}) {
     Replica r;
-    r.process = std::make_unique<ServerProcess>(
-        OLDEX_SERVER,
-        std::vector<std::string>{"--data-dir", (dir_ / name).string(), "--store", uri_,
-                                 "--lease-seconds", std::to_string(kLeaseSeconds)});
+    std::vector<std::string> args = {"--data-dir",      (dir_ / name).string(),
+                                     "--store",         uri_,
+                                     "--lease-seconds", std::to_string(kLeaseSeconds)};
+    args.insert(args.end(), extra.begin(), extra.end());
+    r.process = std::make_unique<ServerProcess>(OLDEX_SERVER, std::move(args));
     EXPECT_TRUE(r.process->started()) << r.process->log();
     r.channel = grpc::CreateChannel(r.address(), grpc::InsecureChannelCredentials());
     r.learner = v1::Learner::NewStub(r.channel);
     r.admin = v1::Admin::NewStub(r.channel);
     return r;
   }
-  static grpc::Status Create(Replica& r, const std::string& name) {
+  static grpc::Status Create(Replica& r, const std::string& name, const std::string& token = "") {
     grpc::ClientContext ctx;
+    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
     v1::CreateSessionRequest req;
     req.set_name(name);
     v1::Session s;
@@ -77,8 +79,10 @@ class Replicas : public testing::ScratchDir {
     auto it = md.find("oldex-owner");
     return {st, it == md.end() ? "" : std::string(it->second.data(), it->second.size())};
   }
-  static absl::StatusOr<v1::Session> Get(Replica& r, const std::string& name) {
+  static absl::StatusOr<v1::Session> Get(Replica& r, const std::string& name,
+                                         const std::string& token = "") {
     grpc::ClientContext ctx;
+    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
     v1::GetSessionRequest req;
     req.set_session(name);
     v1::Session s;
@@ -206,6 +210,61 @@ TEST_F(Replicas, TheOtherServerTakesOverAfterKillNineWithNothingAcknowledgedLost
   const auto trees = Trees(b, "ref");
   ASSERT_GE(trees.size(), 3u);
   EXPECT_EQ(Trees(b, "k"), trees);
+}
+
+// Tokens live in the shared store: one made on a is accepted by b, and one revoked on a is
+// refused by b within the token cache's refresh (5 s, server/auth.h) — the reload path that a
+// single server never runs.
+TEST_F(Replicas, ATokenRevokedOnOneServerIsRefusedByTheOther) {
+  const std::string admin_file = (dir_ / "admin.token").string();
+  Replica a = Start("a", {"--auth", "--admin-token-file", admin_file});
+  std::string admin = testing::ReadFile(admin_file);
+  while (!admin.empty() && admin.back() == '\n') admin.pop_back();
+  ASSERT_EQ(admin.size(), 6 + 16 + 1 + 64u);
+  Replica b = Start("b", {"--auth", "--admin-token-file", (dir_ / "b.token").string()});
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "b.token")) << "b made a second first admin token";
+  ASSERT_TRUE(Create(a, "s", admin).ok());
+  EXPECT_EQ(Get(b, "s").status().code(), absl::StatusCode::kUnauthenticated);
+
+  // A reader token made on a: b reloads the tokens when it meets an unknown id.
+  v1::CreateTokenResponse reader;
+  {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", "Bearer " + admin);
+    v1::CreateTokenRequest req;
+    req.set_role(v1::TOKEN_ROLE_READER);
+    ASSERT_TRUE(a.admin->CreateToken(&ctx, req, &reader).ok());
+  }
+  // b does not own "s": a valid token gets the redirect, an invalid one UNAUTHENTICATED.
+  const auto on_b = [&] { return Get(b, "s", reader.token()).status(); };
+  EXPECT_TRUE(
+      testing::WaitUntil([&] { return on_b().code() == absl::StatusCode::kFailedPrecondition; },
+                         std::chrono::seconds(15)))
+      << "b never accepted the reader token made on a: " << on_b();
+  EXPECT_TRUE(Get(a, "s", reader.token()).ok());
+
+  {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", "Bearer " + admin);
+    v1::RevokeTokenRequest req;
+    req.set_id(reader.info().id());
+    v1::TokenInfo info;
+    ASSERT_TRUE(a.admin->RevokeToken(&ctx, req, &info).ok());
+  }
+  EXPECT_EQ(Get(a, "s", reader.token()).status().code(), absl::StatusCode::kUnauthenticated);
+  const auto revoked = std::chrono::steady_clock::now();
+  EXPECT_TRUE(
+      testing::WaitUntil([&] { return on_b().code() == absl::StatusCode::kUnauthenticated; },
+                         std::chrono::seconds(15)))
+      << "the token revoked on a still works on b after 15 s: " << on_b();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - revoked).count();
+  std::printf("revocation seen by the other server after %.2f s\n", seconds);
+  EXPECT_NE(on_b().message().find("has been revoked"), std::string::npos) << on_b();
+  EXPECT_LT(seconds, 5 + 3.0);  // the refresh, and time to spare on a loaded machine
+  // The admin token still works on both.
+  EXPECT_TRUE(Get(a, "s", admin).ok());
+  EXPECT_EQ(Get(b, "s", admin).status().code(), absl::StatusCode::kFailedPrecondition);
 }
 
 }  // namespace

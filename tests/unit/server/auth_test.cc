@@ -74,13 +74,19 @@ TEST_F(AuthTest, TokensAreMintedHashedAndRevoked) {
   EXPECT_EQ((*stored)[0].hash.size(), 64u);  // SHA-256, hex
   EXPECT_EQ(token.find((*stored)[0].hash), std::string::npos);
   EXPECT_NE((*stored)[0].hash, token.substr(23));
-  // A second server on the same store sees the token, and its revocation.
+  // Another Auth on the same file loads the token, and after a Load its revocation.  (A SQLite
+  // store has one server; the reload of a shared store is tested across two servers on one
+  // PostgreSQL in tests/integration/replicas_test.cc.)
   Auth other(**store, true);
   ASSERT_TRUE(other.Load().ok());
   ASSERT_EQ(other.List()->tokens_size(), 1);
+  EXPECT_EQ(other.List()->tokens(0).revoked_unix_ms(), 0);
   auto revoked = auth.Revoke(made->info().id());
   ASSERT_TRUE(revoked.ok());
   EXPECT_GT(revoked->revoked_unix_ms(), 0);
+  EXPECT_EQ(auth.List()->tokens(0).revoked_unix_ms(), revoked->revoked_unix_ms());
+  ASSERT_TRUE(other.Load().ok());
+  EXPECT_EQ(other.List()->tokens(0).revoked_unix_ms(), revoked->revoked_unix_ms());
   EXPECT_EQ(auth.Revoke("ffffffffffffffff").status().code(), absl::StatusCode::kNotFound);
   // Bad requests.
   for (auto bad : {v1::TOKEN_ROLE_UNSPECIFIED, v1::TOKEN_ROLE_ROBOT}) {
