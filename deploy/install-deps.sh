@@ -8,7 +8,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev libpq-dev postgresql libjemalloc-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libeigen3-dev libopencv-dev libyaml-cpp-dev
-  prometheus-cpp-dev python3 python3-grpcio python3-protobuf python3-yaml
+  prometheus-cpp-dev python3 python3-grpcio python3-protobuf python3-yaml python3-sklearn
   graphviz gnuplot-nox clang libclang-rt-14-dev
 )
 missing=()

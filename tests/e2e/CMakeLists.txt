@@ -28,3 +28,8 @@ set_tests_properties(deploy_check PROPERTIES LABELS e2e)
 add_test(NAME soak_60s COMMAND ${PROJECT_SOURCE_DIR}/tests/soak/run.sh ${PROJECT_BINARY_DIR} 60 100
                                ${CMAKE_CURRENT_BINARY_DIR}/soak)
 set_tests_properties(soak_60s PROPERTIES LABELS soak TIMEOUT 300 RUN_SERIAL TRUE)
+# The gain metric against scikit-learn's entropy tree (an independent implementation).
+add_test(NAME iti_gain_versus_sklearn
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/iti_gain_versus_sklearn.py
+                 $<TARGET_FILE:oldexctl> ${CMAKE_CURRENT_BINARY_DIR}/gain_versus_sklearn)
+set_tests_properties(iti_gain_versus_sklearn PROPERTIES LABELS e2e)

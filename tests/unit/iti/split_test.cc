@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <tuple>
 
 #include "common/iti/incremental_tree.h"
 #include "common/iti/split.h"
@@ -136,6 +137,68 @@ TEST(BestTest, EqualMeritsGoToTheSmallerAttributeName) {
   const auto t = Search({1, 1}, {a, b}, true);
   ASSERT_TRUE(t);
   EXPECT_EQ(t->attribute, 0u);  // "a" < "b"
+}
+
+// Three attributes over 12 instances (5 of class 0, 7 of class 1), each with two values, so each
+// has one cut (1.5); left is the value 1.  Worked by hand, H in bits, H(T) = H(5/12, 7/12)
+// = 0.979869; the KS merit is ks(L) + ks(T - L), with two classes 2 |pL(0) - pL(1)|:
+//   a: left (4, 3), right (1, 4)
+//      KS   2 |4/5 - 3/7| = 0.742857
+//      gain H(T) - 7/12 H(4/7, 3/7) - 5/12 H(1/5, 4/5) = 0.979869 - 0.574716 - 0.300803
+//           = 0.104349;  split info H(7/12, 5/12) = 0.979869;  gain ratio 0.106493
+//   b: left (0, 2), right (5, 5)
+//      KS   2 |0/5 - 2/7| = 0.571429
+//      gain H(T) - 2/12 * 0 - 10/12 * 1 = 0.146535;  split info H(2/12, 10/12) = 0.650022;
+//           gain ratio 0.225431
+//   c: left (1, 0), right (4, 7)
+//      KS   2 |1/5 - 0/7| = 0.4
+//      gain H(T) - 11/12 H(4/11, 7/11) = 0.979869 - 0.866855 = 0.113013;  split info
+//           H(1/12, 11/12) = 0.413817;  gain ratio 0.273100
+// So each metric picks a different attribute: KS a, gain b, gain ratio c.
+std::vector<NumericCounts> ThreeMetricsThreeAttributes() {
+  auto counts = [](std::uint32_t l0, std::uint32_t l1, std::uint32_t r0, std::uint32_t r1) {
+    std::vector<std::pair<double, ClassId>> vc;
+    for (auto [value, cls, n] : {std::tuple{1.0, ClassId{0}, l0},
+                                 {1.0, ClassId{1}, l1},
+                                 {2.0, ClassId{0}, r0},
+                                 {2.0, ClassId{1}, r1}}) {
+      for (std::uint32_t i = 0; i < n; ++i) vc.push_back({value, cls});
+    }
+    return Counts(2, vc);
+  };
+  return {counts(4, 3, 1, 4), counts(0, 2, 5, 5), counts(1, 0, 4, 7)};
+}
+
+TEST(BestTest, KsGainAndGainRatioMeritsAreTheHandComputedOnes) {
+  const auto attributes = ThreeMetricsThreeAttributes();
+  const std::vector<std::uint32_t> totals = {5, 7};
+  struct Case {
+    Metric metric;
+    std::uint32_t attribute;
+    double merit;
+  };
+  for (const Case& c : {Case{Metric::kKs, 0, 0.742857}, Case{Metric::kGain, 1, 0.146535},
+                        Case{Metric::kGainRatio, 2, 0.273100}}) {
+    SCOPED_TRACE(std::string(MetricName(c.metric)));
+    const auto t = Search(totals, attributes, true, c.metric);
+    ASSERT_TRUE(t);
+    EXPECT_EQ(t->attribute, c.attribute);
+    EXPECT_DOUBLE_EQ(t->cut, 1.5);
+    EXPECT_NEAR(t->merit, c.merit, 1e-6);
+  }
+  // Each attribute alone, under each metric: all nine merits.
+  const double merits[3][3] = {{0.742857, 0.104349, 0.106493},  // a: KS, gain, gain ratio
+                               {0.571429, 0.146535, 0.225431},  // b
+                               {0.4, 0.113013, 0.273100}};      // c
+  const Metric metrics[3] = {Metric::kKs, Metric::kGain, Metric::kGainRatio};
+  for (std::size_t a = 0; a < 3; ++a) {
+    for (std::size_t m = 0; m < 3; ++m) {
+      const auto t = Search(totals, {attributes[a]}, false, metrics[m]);
+      ASSERT_TRUE(t) << a << " " << m;
+      EXPECT_NEAR(t->merit, merits[a][m], 1e-6)
+          << "attribute " << a << ", " << MetricName(metrics[m]);
+    }
+  }
 }
 
 TEST(BestTest, PureNodeHasNoTest) {
