@@ -408,11 +408,21 @@ void RunStream(const Flags& f, int index, const std::vector<oldex::v1::JointSequ
   ++totals.errors;
 }
 
-// Verify compares what each session stored with what was acknowledged: a session that holds
-// fewer sequences than were acknowledged to it lost some.  Returns the number lost.
-std::uint64_t Verify(const Flags& f, const std::vector<Stream>& streams) {
+// VerifyResult: what --verify found against the sessions' stored counts.
+struct VerifyResult {
+  std::uint64_t lost = 0;      // acknowledged, not stored
+  std::uint64_t repeated = 0;  // stored beyond what was sent: a sequence trained twice
+};
+
+// Verify compares what each session stored with what its stream was acknowledged and sent.  The
+// server trains a (robot, sequence id) once, so a session must hold at least what was
+// acknowledged to it (else some were lost) and at most what was sent to it (else some were
+// trained twice after a reconnect re-sent them); a stream with no request left in flight must
+// hold exactly what was acknowledged.
+VerifyResult Verify(const Flags& f, const std::vector<Stream>& streams) {
   auto stub = oldex::v1::Admin::NewStub(Channel(f));
-  std::uint64_t acked = 0, stored = 0, lost = 0;
+  std::uint64_t acked = 0, stored = 0, in_flight = 0;
+  VerifyResult r;
   for (const Stream& st : streams) {
     grpc::ClientContext ctx;
     oldex::v1::GetSessionRequest req;
@@ -421,17 +431,29 @@ std::uint64_t Verify(const Flags& f, const std::vector<Stream>& streams) {
     if (const grpc::Status g = stub->GetSession(&ctx, req, &s); !g.ok()) {
       std::fprintf(stderr, "oldex-loadgen: verify %s: %s\n", st.session.c_str(),
                    g.error_message().c_str());
-      lost += st.acked_sequences;
+      r.lost += st.acked_sequences;
       continue;
     }
+    std::uint64_t sent = st.acked_sequences;
+    for (const auto& [id, p] : st.unacked) sent += static_cast<std::uint64_t>(p.sequences);
+    in_flight += sent - st.acked_sequences;
     acked += st.acked_sequences;
     stored += s.sequences();
-    if (s.sequences() < st.acked_sequences) lost += st.acked_sequences - s.sequences();
+    if (s.sequences() < st.acked_sequences) r.lost += st.acked_sequences - s.sequences();
+    if (s.sequences() > sent) {
+      r.repeated += s.sequences() - sent;
+      std::fprintf(stderr, "oldex-loadgen: verify %s: %llu stored, only %llu sent\n",
+                   st.session.c_str(), static_cast<unsigned long long>(s.sequences()),
+                   static_cast<unsigned long long>(sent));
+    }
   }
-  std::printf("verify: %zu sessions, %llu sequences acknowledged, %llu stored, %llu lost\n",
-              streams.size(), static_cast<unsigned long long>(acked),
-              static_cast<unsigned long long>(stored), static_cast<unsigned long long>(lost));
-  return lost;
+  std::printf(
+      "verify: %zu sessions, %llu sequences acknowledged, %llu in flight at the end, %llu stored, "
+      "%llu lost, %llu trained twice\n",
+      streams.size(), static_cast<unsigned long long>(acked),
+      static_cast<unsigned long long>(in_flight), static_cast<unsigned long long>(stored),
+      static_cast<unsigned long long>(r.lost), static_cast<unsigned long long>(r.repeated));
+  return r;
 }
 
 // OpenLoopCalls makes one unary method's calls open loop: call k is due at start + k / rate
@@ -776,6 +798,6 @@ int main(int argc, char** argv) {
     unary_errors += u->errors();
   }
   std::printf("server RSS: %s\n", Rss(f.server_pid).c_str());
-  const std::uint64_t lost = f.verify ? Verify(f, streams) : 0;
-  return totals.errors || unary_errors || lost ? 1 : 0;
+  const VerifyResult verified = f.verify ? Verify(f, streams) : VerifyResult{};
+  return totals.errors || unary_errors || verified.lost || verified.repeated ? 1 : 0;
 }

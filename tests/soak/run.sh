@@ -2,9 +2,9 @@
 # run.sh BUILD_DIR [SECONDS] [STREAMS] [OUT_DIR] — the soak (docs/faults.md): oldex-loadgen with
 # STREAMS robot streams (default 100), Classify and health checks for SECONDS (default 600)
 # against oldex-server, which is killed (-9) and restarted half way.  Passes when no
-# acknowledged sequence was lost (every session holds at least what it was acknowledged), the
-# server never crashed on its own, every stream finished and Classify and health calls were
-# answered.  Writes to OUT_DIR (default out/soak): loadgen.txt (throughput, latency percentiles),
+# acknowledged sequence was lost and none trained twice (every session holds at least what it
+# was acknowledged and at most what was sent), the server never crashed on its own, every stream
+# finished and Classify and health calls were answered.  Writes to OUT_DIR (default out/soak): loadgen.txt (throughput, latency percentiles),
 # rss.csv and rss.svg (the server's memory over time), server-1.log and server-2.log.
 set -euo pipefail
 if [[ $# -lt 1 || $1 == -h || $1 == --help ]]; then
@@ -117,14 +117,16 @@ if rows:
         min([v for _, v, p in rows if p != rows[0][2]] or [0]), max([v for _, v, p in rows if p != rows[0][2]] or [0]), out))
 PY
 cat "$out/loadgen.txt"
-lost=$(sed -n 's/^verify: .* \([0-9]*\) lost$/\1/p' "$out/loadgen.txt")
+lost=$(sed -n 's/^verify: .* \([0-9]*\) lost, .*$/\1/p' "$out/loadgen.txt")
+twice=$(sed -n 's/^verify: .* \([0-9]*\) trained twice$/\1/p' "$out/loadgen.txt")
 classified=$(sed -n 's/^classify: \([0-9]*\) ok .*/\1/p' "$out/loadgen.txt")
 checked=$(sed -n 's/^health: \([0-9]*\) ok .*/\1/p' "$out/loadgen.txt")
-if [[ $loadgen_status != 0 || -z $lost || $lost != 0 || $alive != 1 || ${classified:-0} == 0 ||
+if [[ $loadgen_status != 0 || -z $lost || $lost != 0 || -z $twice || $twice != 0 || $alive != 1 || ${classified:-0} == 0 ||
   ${checked:-0} == 0 ]]; then
-  echo "soak: FAILED (loadgen exit $loadgen_status, lost '${lost:-?}', server alive $alive," \
+  echo "soak: FAILED (loadgen exit $loadgen_status, lost '${lost:-?}', trained twice" \
+    "'${twice:-?}', server alive $alive," \
     "Classify answered ${classified:-?}, health checks answered ${checked:-?}); logs in $out" >&2
   tail -5 "$out/loadgen.log" >&2
   exit 1
 fi
-echo "soak: passed — nothing acknowledged was lost across the restart"
+echo "soak: passed — nothing acknowledged was lost across the restart, nothing trained twice"
