@@ -55,7 +55,7 @@ absl::Status RateLimits::Admit(const std::string& peer, const std::string& sessi
                                std::size_t sequences) {
   if (connection_rps_ <= 0 && session_sps_ <= 0) return absl::OkStatus();
   std::lock_guard lock(mu_);
-  const auto now = Clock::now();
+  const auto now = now_();
   Prune(now);
   const auto wait = Wait(peer, session, now);
   if (wait > Clock::duration::zero()) {
@@ -83,7 +83,7 @@ RateLimits::Clock::duration RateLimits::TryTake(const std::string& peer, const s
                                                 std::size_t sequences) {
   if (connection_rps_ <= 0 && session_sps_ <= 0) return Clock::duration::zero();
   std::lock_guard lock(mu_);
-  const auto now = Clock::now();
+  const auto now = now_();
   Prune(now);
   const auto wait = Wait(peer, session, now);
   if (wait > Clock::duration::zero()) return wait;

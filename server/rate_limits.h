@@ -18,9 +18,11 @@
 
 #include <chrono>
 #include <cstddef>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <string>
+#include <utility>
 
 #include "absl/status/status.h"
 
@@ -29,8 +31,11 @@ namespace oldex::server {
 class RateLimits {
  public:
   using Clock = std::chrono::steady_clock;
-  RateLimits(double connection_rps, double session_sps)
-      : connection_rps_(connection_rps), session_sps_(session_sps) {}
+  // `now` is the clock the buckets run on (tests pass their own; Pace sleeps in real time, so
+  // with a test clock only Admit and TryTake are meaningful).
+  RateLimits(double connection_rps, double session_sps,
+             std::function<Clock::time_point()> now = Clock::now)
+      : connection_rps_(connection_rps), session_sps_(session_sps), now_(std::move(now)) {}
 
   absl::Status Admit(const std::string& peer, const std::string& session, std::size_t sequences);
   void Pace(const std::string& peer, const std::string& session, std::size_t sequences);
@@ -52,6 +57,7 @@ class RateLimits {
   void Prune(Clock::time_point now);
 
   const double connection_rps_, session_sps_;
+  const std::function<Clock::time_point()> now_;
   std::mutex mu_;
   std::map<std::string, Bucket> connections_, sessions_;
   Clock::time_point pruned_{};

@@ -59,6 +59,27 @@ class Limits : public testing::ScratchDir {
     EXPECT_TRUE(v1::Admin::NewStub(Connection())->GetSession(&ctx, req, &s).ok());
     return s.sequences();
   }
+  // StreamSeconds streams `n` one-sequence requests to `session` and returns how long until the
+  // last acknowledgement; every one must be acknowledged.
+  double StreamSeconds(const std::string& session, int n) {
+    const auto start = std::chrono::steady_clock::now();
+    grpc::ClientContext ctx;
+    auto stream = v1::Learner::NewStub(Connection())->StreamTrain(&ctx);
+    std::thread writer([&] {
+      for (int k = 1; k <= n; ++k) {
+        if (!stream->Write(Request(session, static_cast<std::uint64_t>(k), 1))) break;
+      }
+      stream->WritesDone();
+    });
+    int acked = 0;
+    v1::TrainResponse r;
+    while (stream->Read(&r)) acked += static_cast<int>(r.accepted());
+    writer.join();
+    const grpc::Status st = stream->Finish();
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    EXPECT_EQ(acked, n);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
   std::unique_ptr<testing::ServerProcess> server_;
 };
 
@@ -68,22 +89,33 @@ TEST_F(Limits, AConnectionOverItsRateIsRefusedAndAnotherGoesOn) {
   v1::ClassifyRequest req;
   req.set_session("s");
   *req.mutable_sequence() = Request("s", 1, 1).sequences(0);
+  // Calls as fast as they come back for one second.  A bucket of 20 refilling at 20/s admits 21
+  // at once (the call that empties it passes) and then 20 a second: over calls spanning T
+  // seconds, 21 + 20 T of them, give or take one at either end.  This holds on a machine of any
+  // speed, since even a slow one makes calls faster than 20/s (checked).
   auto flood = v1::Learner::NewStub(Connection());
-  int exhausted = 0;
+  int calls = 0, admitted = 0;
   std::string message;
-  for (int i = 0; i < 60; ++i) {
+  const auto start = std::chrono::steady_clock::now();
+  auto last = start;
+  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(1)) {
+    last = std::chrono::steady_clock::now();
     grpc::ClientContext ctx;
     v1::ClassifyResponse r;
     const grpc::Status st = flood->Classify(&ctx, req, &r);
+    ++calls;
     if (st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
-      ++exhausted;
       message = st.error_message();
+    } else {
+      ++admitted;
     }
   }
-  // A bucket of 20 with 20/s refilling: most of 60 quick calls are refused.
-  EXPECT_GE(exhausted, 20);
-  EXPECT_NE(message.find("this connection is over its 20 requests/s; retry in"), std::string::npos)
-      << message;
+  const double span = std::chrono::duration<double>(last - start).count();
+  const double expected = 21 + 20 * span;
+  std::printf("%d calls in %.3f s: %d admitted, %.1f expected\n", calls, span, admitted, expected);
+  ASSERT_GT(calls, 3 * expected) << "the calls are too slow to test a rate of 20/s";
+  EXPECT_GE(admitted, expected - 2);
+  EXPECT_LE(admitted, expected + 2);
   // Another connection is not held back by the first one's debt.
   auto other = v1::Learner::NewStub(Connection());
   for (int i = 0; i < 10; ++i) {
@@ -94,7 +126,17 @@ TEST_F(Limits, AConnectionOverItsRateIsRefusedAndAnotherGoesOn) {
 }
 
 TEST_F(Limits, AStreamOverItsSessionsRateIsSlowedNotFailed) {
-  Start({"--session-rate", "300"});
+  // The rate is set from this machine's own speed, measured first on a server without limits,
+  // so that the limited stream must take several times longer than an unlimited one would:
+  // a missing limiter fails here however slow the machine is.
+  constexpr int kSequences = 900;
+  Start({});
+  Create("control");
+  const double unlimited = StreamSeconds("control", kSequences);
+  const int rate = std::max(10, std::min(300, static_cast<int>(kSequences / (3 * unlimited))));
+  server_.reset();
+  std::filesystem::remove_all(dir_ / "var");
+  Start({"--session-rate", std::to_string(rate)});
   Create("fast");
   Create("other");
   std::atomic<bool> streaming{true};
@@ -109,27 +151,16 @@ TEST_F(Limits, AStreamOverItsSessionsRateIsSlowedNotFailed) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
   });
-  const auto start = std::chrono::steady_clock::now();
-  grpc::ClientContext ctx;
-  auto stream = v1::Learner::NewStub(Connection())->StreamTrain(&ctx);
-  std::thread writer([&] {
-    for (std::uint64_t k = 1; k <= 900; ++k) ASSERT_TRUE(stream->Write(Request("fast", k, 1)));
-    stream->WritesDone();
-  });
-  int acked = 0;
-  v1::TrainResponse r;
-  while (stream->Read(&r)) acked += static_cast<int>(r.accepted());
-  writer.join();
-  const grpc::Status st = stream->Finish();
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double limited = StreamSeconds("fast", kSequences);
   streaming = false;
   neighbour.join();
-  EXPECT_TRUE(st.ok()) << st.error_message();
-  EXPECT_EQ(acked, 900);
-  // 300 at once (the burst), then 600 at 300/s: at least 2 s, whatever the machine.
-  EXPECT_GE(seconds, 1.9);
-  EXPECT_EQ(Stored("fast"), 900u);
+  // rate + 1 at once (the burst), then the rest at `rate`/s.
+  const double floor = static_cast<double>(kSequences - rate - 1) / rate;
+  std::printf("%d sequences: %.2f s unlimited, %.2f s at %d/s (at least %.2f s)\n", kSequences,
+              unlimited, limited, rate, floor);
+  EXPECT_GE(limited, floor * 0.98);
+  EXPECT_GT(limited, 1.5 * unlimited) << "the limited stream went as fast as an unlimited one";
+  EXPECT_EQ(Stored("fast"), static_cast<std::uint64_t>(kSequences));
   EXPECT_GT(other_ok.load(), 0);
   EXPECT_EQ(other_refused.load(), 0) << "the other session has a rate of its own";
 }

@@ -5,3 +5,4 @@ oldex_test(oldex_thread_priority_test SOURCES thread_priority_test.cc DEPS oldex
 oldex_test(oldex_auth_test SOURCES auth_test.cc DEPS oldex_server_core LABELS unit)
 oldex_test(oldex_training_pool_test SOURCES training_pool_test.cc DEPS oldex_server_core
            LABELS unit)
+oldex_test(oldex_rate_limits_test SOURCES rate_limits_test.cc DEPS oldex_server_core LABELS unit)
