@@ -219,6 +219,8 @@ absl::Status Session::WriteCheckpointLocked(Store& store) {
   log_bytes_since_checkpoint_ = 0;
   checkpoint_position_ = applied_position_;
   sequences_at_checkpoint_ = sequences_;
+  spdlog::debug("session '{}': checkpoint of {} bytes at {} sequences, {} iterations", stored_.name,
+                bytes, sequences_, oldex_.iteration());
   return absl::OkStatus();
 }
 

@@ -44,6 +44,10 @@ TEST_F(OldexctlExperiment, PaperWritesReportDataAndPlots) {
   EXPECT_EQ(rows("sensitivity.csv") % (2 * 4), 0);  // variants × behaviour sets × drift scales
   EXPECT_GE(rows("sensitivity.csv"), 2 * 2 * 4);
   EXPECT_EQ(rows("streams.csv") % 2, 0);  // STAGGER and SEA for each variant
+  // Where the drift delimiter lands under seeds 1-3 (the simulator and OLDEX are deterministic),
+  // and the report says what the data say.
+  EXPECT_EQ(ReadFile(out / "delimiters.csv"), "seed,first_delimiter_repetition\n1,6\n2,7\n3,7\n");
+  EXPECT_NE(report.find("3 seeds: first delimiter at 6, 7, 7."), std::string::npos) << report;
   // The paper's Table II claim: on each test set, the model of the matching configuration is
   // the more accurate (one robot breaking: columns original/model 1 vs model 2 and
   // damaged/model 2 vs model 1).

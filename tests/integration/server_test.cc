@@ -14,6 +14,7 @@
 #include <sstream>
 #include <thread>
 
+#include "absl/strings/str_cat.h"
 #include "common/api/sequence_proto.h"
 #include "common/behavior/simulator.h"
 #include "grpc/health/v1/health.grpc.pb.h"
@@ -393,17 +394,31 @@ TEST_F(Server, CheckpointsGiveTheTreesOfAnUninterruptedSessionAfterKillNine) {
   Create("arm");
   Create("ref");
   for (std::size_t i = 0; i < 13; ++i) ASSERT_TRUE(Train(arm[i]).ok());
+  // The last checkpoint before the kill: at S sequences and I iterations.
+  const std::string before = server_->log();
+  const std::string mark = "session 'arm': checkpoint of ";
+  const std::size_t last = before.rfind(mark);
+  ASSERT_NE(last, std::string::npos) << before;
+  int checkpoint_sequences = 0, checkpoint_iterations = 0;
+  ASSERT_EQ(
+      std::sscanf(before.c_str() + before.find(" at ", last), " at %d sequences, %d iterations",
+                  &checkpoint_sequences, &checkpoint_iterations),
+      2)
+      << before.substr(last, 120);
   server_->Kill(SIGKILL);
   Start();
   const std::string restart = server_->log();
   EXPECT_NE(restart.find("session 'arm': 585 sequences, 13 iterations"), std::string::npos)
       << restart;
-  // Only the log after the last checkpoint was replayed.
-  const std::size_t at = restart.find("from its checkpoint, ");
-  ASSERT_NE(at, std::string::npos) << restart;
-  const int replayed = std::atoi(restart.c_str() + at + 21);
-  EXPECT_GT(replayed, 0) << restart;
-  EXPECT_LT(replayed, 585) << restart;
+  // Exactly the log after that checkpoint was replayed: one record per sequence and one per
+  // iteration end.
+  const int replayed_expected = (585 - checkpoint_sequences) + (13 - checkpoint_iterations);
+  EXPECT_GT(checkpoint_sequences, 0);
+  EXPECT_NE(restart.find(absl::StrCat("(from its checkpoint, ", replayed_expected,
+                                      " log records replayed)")),
+            std::string::npos)
+      << "expected " << replayed_expected << " records after the checkpoint at "
+      << checkpoint_sequences << " sequences: " << restart;
   for (std::size_t i = 13; i < arm.size(); ++i) ASSERT_TRUE(Train(arm[i]).ok());
   for (const auto& r : ref) ASSERT_TRUE(Train(r).ok());
   const std::vector<std::string> trees = Trees("ref");

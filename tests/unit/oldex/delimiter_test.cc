@@ -157,9 +157,10 @@ TEST(Delimiter, DriftThatChangesTheTestedAttributesOpensADriftContext) {
   Delimiter d;
   std::mt19937_64 rng(5);
   for (int t = 1; t <= 3; ++t) ASSERT_TRUE(Feed(d, Shift(rng, false)).size() == (t == 1));
-  std::vector<ContextEvent> drift;
-  for (int t = 4; t <= 12 && drift.empty(); ++t) drift = Feed(d, Shift(rng, true));
+  // The shift starts at iteration 4, and at once y separates the classes better than x does.
+  const std::vector<ContextEvent> drift = Feed(d, Shift(rng, true));
   ASSERT_EQ(drift.size(), 1u);
+  EXPECT_EQ(drift[0].iteration, 4);
   EXPECT_EQ(drift[0].kind, EventKind::kDrift);
   EXPECT_EQ(drift[0].from_context, 0);
   EXPECT_EQ(drift[0].old_tests, (std::vector<std::string>{"x"}));
@@ -222,7 +223,13 @@ TEST(Delimiter, SameEventsAndTreesWhicheverOrderExamplesArriveIn) {
     }
     ASSERT_EQ(a.CurrentTree(), b.CurrentTree()) << "iteration " << a.iteration();
   }
-  EXPECT_GE(a.events().size(), 3u);  // start, configuration, recurrence at least
+  std::vector<std::string> kinds;
+  for (const ContextEvent& e : a.events()) {
+    kinds.push_back(absl::StrFormat("%s@%d", EventKindName(e.kind), e.iteration));
+  }
+  // Elbow lost at 6, back at 9; the joints of Shift() are a configuration of their own at 13.
+  EXPECT_EQ(kinds, (std::vector<std::string>{"start@1", "configuration@6", "recurrence@9",
+                                             "configuration@13"}));
 }
 
 TEST(Compensate, InterpolatesInsideAJointAndNeverInventsALostOne) {

@@ -242,15 +242,18 @@ TEST(ScoreReuse, CountsRecurringBlocksThatEndOnAContextThatServedTheirConcept) {
   EXPECT_EQ(r.reused, 1);
 }
 
-TEST(Delimit, OldexOnStaggerDelimitsTheFirstChangeAndNeverReusesADriftContext) {
+TEST(Delimit, OldexOnStaggerDelimitsEachChangeWhereItArrivesAndNeverReusesADriftContext) {
   const Stream s = Stagger({.seed = 1, .concepts = "ABCABC", .per_concept = 40, .chunk = 10});
   context::Delimiter oldex;
   const auto events = Delimit(s, oldex);
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.front().kind, EventKind::kStart);
   const ChangeScore score = ScoreAlarms(DriftAlarms(events), s.changes);
+  // Concepts of 4 chunks, warm-up 3: each change is delimited in the chunk it arrives in.
+  EXPECT_EQ(s.changes, (std::vector<int>{4, 8, 12, 16, 20}));
+  EXPECT_EQ(DriftAlarms(events), s.changes);
   EXPECT_EQ(score.changes, 5);
-  ASSERT_GE(score.detected, 1);
+  EXPECT_EQ(score.detected, 5);
   // The paper's rule keys stored models by configuration only: a recurring concept gets a new
   // drift context, never its old one.
   const ReuseScore reuse = ScoreReuse(s, ContextPerChunk(events, s.chunks));
