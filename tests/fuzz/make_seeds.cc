@@ -56,6 +56,18 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < requests.size(); ++i) {
     Put(out / "train_request", "iteration-" + std::to_string(i), requests[i].SerializeAsString());
   }
+  // Missing angles: a few frames of each sequence lack one joint.
+  v1::TrainRequest missing = requests[1];
+  for (int k = 0; k < missing.sequences_size(); ++k) {
+    v1::JointSequence* s = missing.mutable_sequences(k);
+    for (int f = 0; f < s->frames_size(); ++f) {
+      if ((k + f) % 5 == 0) {
+        s->mutable_frames(f)->add_missing_joints(
+            static_cast<std::uint32_t>(k % s->joint_names_size()));
+      }
+    }
+  }
+  Put(out / "train_request", "missing-angles", missing.SerializeAsString());
   v1::SessionExport e;
   e.set_format_version(1);
   e.set_name("fuzz");
@@ -69,6 +81,10 @@ int main(int argc, char** argv) {
   Put(out / "dataset", "small.csv", "theta2_01,theta3_01,label\n10,90,waving\n?,95,cheer\n");
   Put(out / "dataset", "small.arff",
       "@relation r\n@attribute a numeric\n@attribute c {x,y}\n@data\n1,x\n2,y\n?,x\n");
+  // C4.5: the names file, a NUL, the data (tests/fuzz/dataset_fuzzer.cc splits them there).
+  Put(out / "dataset", "c45-symbolic",
+      std::string("yes,no.\n\noutlook: sunny, overcast, rain.\ntemperature: continuous.\n") + '\0' +
+          "sunny,85,no.\novercast,83,yes.\nrain,?,yes.\nsunny,70,yes.\n");
   // RCB-1 replies: the board byte first, then the reply (a positions reply and an ACK).
   std::vector<std::uint8_t> reply = {0};  // board 0, then 12 channels at 90 degrees
   reply.insert(reply.end(), robotd::rcb1::kChannels, 90);
