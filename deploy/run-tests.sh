@@ -5,4 +5,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOLDEX_WERROR=ON >/dev/null
 ninja -C build -j2
-ctest --test-dir build --output-on-failure -j2 --timeout 900
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+status=0
+ctest --test-dir build --output-on-failure -j2 --timeout 900 | tee "$log" || status=$?
+# A skipped test passes ctest; say so where nobody can miss it.
+if grep -q "(Skipped)" "$log"; then
+  echo "SKIPPED (the test names why; see tests/testing/capability.h):"
+  grep "(Skipped)" "$log"
+fi
+exit $status

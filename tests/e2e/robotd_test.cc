@@ -8,11 +8,28 @@
 #include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/wait.h"
 
 namespace {
 
 using Robotd = oldex::testing::ScratchDir;
 using oldex::testing::RunCommand;
+
+// ReadsUntil runs `command` until it prints `expected` (10 s at most); on a timeout, the
+// failure names the last output.
+::testing::AssertionResult ReadsUntil(const std::string& command, const std::string& expected) {
+  std::string last;
+  if (oldex::testing::WaitUntil(
+          [&] {
+            last = RunCommand(command).out;
+            return last == expected;
+          },
+          std::chrono::seconds(10), std::chrono::milliseconds(50))) {
+    return ::testing::AssertionSuccess();
+  }
+  return ::testing::AssertionFailure()
+         << "`" << command << "` printed '" << last << "' for 10 s, not '" << expected << "'";
+}
 
 TEST_F(Robotd, RenderThenDetectRecoversTheArmAngles) {
   const std::string png = (dir_ / "pose.png").string();
@@ -45,10 +62,8 @@ TEST_F(Robotd, ServoCommandsDriveTheEmulatedBoardsOverAPty) {
   const std::string servo = std::string(ROBOTD) + " servo --serial " + pty;
   auto r = RunCommand(servo + " set 3=120 9=60 --speed 0 2>&1");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  usleep(300000);  // 30° at speed 0 takes ~0.1 s
-  r = RunCommand(servo + " read 2>&1");
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_EQ(r.out, "90 90 120 90 90 90 90 90 60 90 90 90\n");
+  // The servos move at their speed (30° at speed 0 ≈ 0.1 s): read until they are there.
+  EXPECT_TRUE(ReadsUntil(servo + " read 2>&1", "90 90 120 90 90 90 90 90 60 90 90 90\n"));
   r = RunCommand(servo + " --board 7 read 2>&1");  // no such board on the line
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.out.find("failed 4 tries"), std::string::npos) << r.out;
@@ -95,9 +110,8 @@ TEST_F(Robotd, AHeartToHeartCsvPlaysAndStoresOnTheBoards) {
   auto r = RunCommand(servo + " play-csv " + csv.string() + " 2>&1");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_EQ(r.out, "played 2 poses\n");
-  usleep(200000);
-  EXPECT_EQ(RunCommand(servo + " read").out, "90 90 120 90 90 90 90 90 90 90 90 90\n");
-  EXPECT_EQ(RunCommand(servo + " --board 1 read").out, "90 70 90 90 90 90 90 90 90 90 90 90\n");
+  EXPECT_TRUE(ReadsUntil(servo + " read", "90 90 120 90 90 90 90 90 90 90 90 90\n"));
+  EXPECT_TRUE(ReadsUntil(servo + " --board 1 read", "90 70 90 90 90 90 90 90 90 90 90 90\n"));
   r = RunCommand(servo + " play-csv " + csv.string() + " --store 5 2>&1");
   EXPECT_EQ(r.exit_code, 0) << r.out;
   EXPECT_EQ(r.out, "stored 2 poses as motion 5\n");

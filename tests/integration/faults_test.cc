@@ -10,6 +10,7 @@
 #include "common/behavior/simulator.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
+#include "tests/testing/capability.h"
 #include "tests/testing/server_process.h"
 
 namespace oldex {
@@ -77,7 +78,8 @@ class Faults : public testing::ScratchDir {
 };
 
 TEST_F(Faults, AFullOrReadOnlyDataDirRefusesWritesLosesNothingAndRecovers) {
-  if (!MountTmpfs("size=1m")) GTEST_SKIP() << "cannot mount a tmpfs here (needs CAP_SYS_ADMIN)";
+  OLDEX_SKIP_UNLESS(MountTmpfs("size=1m"), "mount",
+                    "cannot mount a tmpfs here (needs CAP_SYS_ADMIN)");
   Start();
   ASSERT_NO_FATAL_FAILURE(CreateSession());
   // Fill the file system: acknowledged requests until the store refuses one.

@@ -13,6 +13,7 @@
 #include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/wait.h"
 
 namespace oldex {
 namespace {
@@ -271,10 +272,9 @@ TEST_F(OldexctlServer, FollowingEventsFailsWhenTheServerGoesAway) {
                                    "--server " + server_->address() + " > " + out + " 2>&1");
   });
   // The past events arrive first; then the server stops.
-  for (int i = 0; i < 200 && testing::ReadFile(out).find("configuration") == std::string::npos;
-       ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  testing::WaitUntil(
+      [&] { return testing::ReadFile(out).find("configuration") != std::string::npos; },
+      std::chrono::seconds(10), std::chrono::milliseconds(50));
   EXPECT_NE(testing::ReadFile(out).find("configuration"), std::string::npos)
       << testing::ReadFile(out);
   EXPECT_EQ(server_->Stop(), 0);

@@ -18,6 +18,7 @@
 #include "tests/testing/free_port.h"
 #include "tests/testing/run_command.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/wait.h"
 
 namespace oldex {
 namespace {
@@ -146,7 +147,9 @@ TEST_F(Security, ExpiredAndMisnamedServerCertificatesAreNamedByTheClient) {
         {"/usr/bin/openssl", "s_server", "-accept", "127.0.0.1:" + std::to_string(port), "-cert",
          Cert(cert + ".pem"), "-key", Cert(cert + ".key"), "-quiet", "-alpn", "h2"},
         "", std::chrono::seconds(0));
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    ASSERT_TRUE(
+        testing::WaitUntil([&] { return testing::Listening(port); }, std::chrono::seconds(10)))
+        << "openssl s_server did not listen on " << port << " within 10 s: " << tls.log();
     const absl::Status probe = net::ProbeTls("127.0.0.1:" + std::to_string(port), Cert("ca.pem"),
                                              "", "", "", std::chrono::milliseconds(3000));
     EXPECT_EQ(probe.code(), absl::StatusCode::kUnavailable) << probe;

@@ -4,6 +4,7 @@
 
 #include "robotd/serial/rcb1_driver.h"
 #include "robotd/serial/rcb1_emulator.h"
+#include "tests/testing/wait.h"
 
 namespace oldex::robotd::rcb1 {
 namespace {
@@ -105,10 +106,15 @@ class Rcb1OverPty : public ::testing::Test {
 TEST_F(Rcb1OverPty, SetsReadsAndHomesBothBoards) {
   ASSERT_TRUE(driver_->SetPositions(0, 0, kBoard0Home).ok());
   ASSERT_TRUE(driver_->SetPositions(1, 0, kBoard1Home).ok());
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));  // 180° at speed 0 ≈ 0.5 s
-  auto p = driver_->GetPositions(1);
-  ASSERT_TRUE(p.ok()) << p.status();
-  EXPECT_EQ(*p, kBoard1Home);
+  // The servos move at their speed (180° at speed 0 ≈ 0.5 s): poll until they are there.
+  absl::StatusOr<Positions> p;
+  EXPECT_TRUE(oldex::testing::WaitUntil(
+      [&] {
+        p = driver_->GetPositions(1);
+        return p.ok() && *p == kBoard1Home;
+      },
+      std::chrono::seconds(10), std::chrono::milliseconds(20)))
+      << "board 1 never reached its home positions: " << p.status();
   ASSERT_TRUE(driver_->SetHome(0).ok());
   auto home = driver_->GetHome(0);
   ASSERT_TRUE(home.ok());
@@ -125,9 +131,11 @@ TEST_F(Rcb1OverPty, StoresAndPlaysAMotionOnEveryBoard) {
   }
   EXPECT_EQ(pty_.motion_count(1, 3), 1);
   ASSERT_TRUE(driver_->PlayMotion({0, 1}, 3).ok());
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  EXPECT_EQ(pty_.Current(0)[5], 120);
-  EXPECT_EQ(pty_.Current(1)[11], 120);
+  EXPECT_TRUE(oldex::testing::WaitUntil(
+      [&] { return pty_.Current(0)[5] == 120 && pty_.Current(1)[11] == 120; },
+      std::chrono::seconds(10), std::chrono::milliseconds(20)))
+      << "the motion never reached 120: " << int{pty_.Current(0)[5]} << ", "
+      << int{pty_.Current(1)[11]};
   EXPECT_EQ(driver_->PlayMotion({0}, 40).code(), absl::StatusCode::kInvalidArgument);
 }
 

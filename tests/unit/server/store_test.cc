@@ -12,6 +12,7 @@
 #include "server/store/sqlite_store.h"
 #include "tests/testing/postgres_cluster.h"
 #include "tests/testing/scratch_dir.h"
+#include "tests/testing/wait.h"
 
 namespace oldex::server {
 namespace {
@@ -429,7 +430,9 @@ TEST_F(Postgres, LeasesHaveOneHolderExpireAndFenceAppends) {
   auto b = PostgresStore::Open(db, "server-b");
   ASSERT_TRUE(a.ok() && b.ok());
   const std::int64_t id = (*a)->CreateSession("s", "", 0)->id;
-  const auto ttl = std::chrono::milliseconds(600);
+  // Long enough that no loaded machine expires it while the test looks; the expiry below
+  // comes from a renewal with a short one.
+  const auto ttl = std::chrono::seconds(60);
   auto la = (*a)->AcquireLease(id, "server-a", "a:1", ttl);
   ASSERT_TRUE(la.ok()) << la.status();
   EXPECT_TRUE(la->held);
@@ -443,9 +446,16 @@ TEST_F(Postgres, LeasesHaveOneHolderExpireAndFenceAppends) {
   // B may not append to a session it does not hold.
   EXPECT_EQ((*b)->Append(id, {{{{"r", 2, "p"}}, 0}}).status().code(),
             absl::StatusCode::kFailedPrecondition);
-  // A stops renewing: once it expires, B takes it, and A's appends are refused.
-  std::this_thread::sleep_for(ttl + std::chrono::milliseconds(200));
-  EXPECT_TRUE((*b)->AcquireLease(id, "server-b", "b:1", ttl)->held);
+  // A renews for 300 ms and then stops: once that expires, B takes it, and A's appends are
+  // refused.
+  const auto renewed = std::chrono::steady_clock::now();
+  ASSERT_TRUE((*a)->AcquireLease(id, "server-a", "a:1", std::chrono::milliseconds(300))->held);
+  ASSERT_TRUE(oldex::testing::WaitUntil(
+      [&] { return (*b)->AcquireLease(id, "server-b", "b:1", ttl)->held; },
+      std::chrono::seconds(30), std::chrono::milliseconds(20)))
+      << "B never got the lease A stopped renewing";
+  EXPECT_GE(std::chrono::steady_clock::now() - renewed, std::chrono::milliseconds(300))
+      << "B took the lease before A's renewal expired";
   auto fenced = (*a)->Append(id, {{{{"r", 3, "p"}}, 0}});
   EXPECT_EQ(fenced.status().code(), absl::StatusCode::kFailedPrecondition) << fenced.status();
   ASSERT_TRUE((*b)->Append(id, {{{{"r", 4, "p"}}, 1}}).ok());

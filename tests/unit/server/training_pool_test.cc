@@ -2,6 +2,7 @@
 // threads, as many at once as it has; timed jobs wait their delay and run in due order; the
 // destructor runs every job already due.
 #include "server/training_pool.h"
+#include "tests/testing/wait.h"
 
 #include <gtest/gtest.h>
 
@@ -68,7 +69,13 @@ TEST(TrainingPool, TimedJobsWaitTheirDelayAndRunInDueOrder) {
       std::lock_guard lock(mu);
       order.push_back(1);
     });
-    std::this_thread::sleep_for(milliseconds(200));
+    EXPECT_TRUE(oldex::testing::WaitUntil(
+        [&] {
+          std::lock_guard lock(mu);
+          return order.size() == 3;
+        },
+        std::chrono::seconds(10)))
+        << "the delayed tasks did not run within 10 s";
   }
   EXPECT_EQ(order, (std::vector<int>{1, 2, 3}));
   EXPECT_GE(first_at.load(), milliseconds(40));
