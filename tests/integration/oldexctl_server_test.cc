@@ -6,6 +6,7 @@
 #include <iterator>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include "nlohmann/json.hpp"
 #include "oldex/v1/learner.grpc.pb.h"
@@ -25,19 +26,23 @@ class OldexctlServer : public testing::ScratchDir {
     server_ = std::make_unique<testing::ServerProcess>(
         OLDEX_SERVER, std::vector<std::string>{"--data-dir", (dir_ / "data").string()});
     ASSERT_TRUE(server_->started()) << server_->log();
+    ASSERT_NO_FATAL_FAILURE(Train("arm", {"waving", "cheer"}));
+  }
+  // Train makes session `name` and trains it with `behaviors` over 10 repetitions; both robots
+  // lose the elbow at repetition 6: a configuration context at iteration 7.
+  void Train(const std::string& name, const std::vector<std::string>& behaviors) {
     auto learner = v1::Learner::NewStub(
         grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
     grpc::ClientContext ctx;
     v1::CreateSessionRequest req;
-    req.set_name("arm");
+    req.set_name(name);
     v1::Session s;
     ASSERT_TRUE(learner->CreateSession(&ctx, req, &s).ok());
-    // Both robots lose the elbow at repetition 6: a configuration context at iteration 7.
-    for (const auto& r : testing::PaperIterations("arm", {.seed = 3,
-                                                         .repetitions = 10,
-                                                         .break_at = 6,
-                                                         .broken = behavior::Broken::kBoth,
-                                                         .behaviors = {"waving", "cheer"}})) {
+    for (const auto& r : testing::PaperIterations(name, {.seed = 3,
+                                                        .repetitions = 10,
+                                                        .break_at = 6,
+                                                        .broken = behavior::Broken::kBoth,
+                                                        .behaviors = behaviors})) {
       grpc::ClientContext c;
       v1::TrainResponse resp;
       ASSERT_TRUE(learner->Train(&c, r, &resp).ok());
@@ -100,18 +105,26 @@ TEST_F(OldexctlServer, TreesDiffsAndEvents) {
   ASSERT_GE(events.size(), 2u);
   EXPECT_EQ(events[0]["kind"], "EVENT_KIND_START");
   int configuration_at = -1;
-  int to = -1;
   for (const auto& e : events) {
-    if (e["kind"] == "EVENT_KIND_CONFIGURATION") {
-      configuration_at = e["iteration"];
-      to = e["to_context"];
-    }
+    if (e["kind"] == "EVENT_KIND_CONFIGURATION") configuration_at = e["iteration"];
   }
   EXPECT_EQ(configuration_at, 7);
   // The diff against the trees themselves: the attributes each one tests, read off its nodes.
+  // In "arm" both contexts test theta2 only; in "limbs", weights and curl_mid differ in the
+  // elbow alone, so its context 0 tests theta3 and its elbowless context cannot.
+  ASSERT_NO_FATAL_FAILURE(Train("limbs", {"waving", "cheer", "weights", "curl_mid"}));
+  int limbs_to = -1;
+  {
+    std::istringstream limbs_events(Run("events limbs -o json").out);
+    for (std::string line; std::getline(limbs_events, line);) {
+      const auto e = nlohmann::json::parse(line)["context"];
+      if (e["kind"] == "EVENT_KIND_CONFIGURATION") limbs_to = e["to_context"];
+    }
+  }
+  ASSERT_GT(limbs_to, 0);
   auto tested = [&](int context) {
     const auto tree =
-        nlohmann::json::parse(Run("tree arm " + std::to_string(context) + " --format json").out);
+        nlohmann::json::parse(Run("tree limbs " + std::to_string(context) + " --format json").out);
     std::set<std::string> names;
     for (const auto& node : tree["nodes"]) {
       if (node.contains("test") && !node["test"]["attribute"].get<std::string>().empty()) {
@@ -120,20 +133,25 @@ TEST_F(OldexctlServer, TreesDiffsAndEvents) {
     }
     return names;
   };
-  const std::set<std::string> a = tested(0), b = tested(to);
+  const std::set<std::string> a = tested(0), b = tested(limbs_to);
   ASSERT_FALSE(a.empty());
   ASSERT_FALSE(b.empty());
   std::vector<std::string> only_a, only_b, both;
   std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(only_a));
   std::set_difference(b.begin(), b.end(), a.begin(), a.end(), std::back_inserter(only_b));
   std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(both));
-  r = Run("diff arm 0 " + std::to_string(to) + " -o json");
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  const auto diff = nlohmann::json::parse(r.out);
-  EXPECT_EQ(diff["only_in_a"], nlohmann::json(only_a)) << r.out;
-  EXPECT_EQ(diff["only_in_b"], nlohmann::json(only_b)) << r.out;
-  EXPECT_EQ(diff["in_both"], nlohmann::json(both)) << r.out;
-  r = Run("diff arm 0 " + std::to_string(to));
+  ASSERT_FALSE(only_a.empty() && only_b.empty()) << "the two trees test the same attributes";
+  // Both ways round, so that each of only_in_a and only_in_b is checked on a non-empty set.
+  for (const auto& [first, second, only_first, only_second] :
+       {std::tuple{0, limbs_to, only_a, only_b}, std::tuple{limbs_to, 0, only_b, only_a}}) {
+    r = Run("diff limbs " + std::to_string(first) + " " + std::to_string(second) + " -o json");
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    const auto diff = nlohmann::json::parse(r.out);
+    EXPECT_EQ(diff["only_in_a"], nlohmann::json(only_first)) << r.out;
+    EXPECT_EQ(diff["only_in_b"], nlohmann::json(only_second)) << r.out;
+    EXPECT_EQ(diff["in_both"], nlohmann::json(both)) << r.out;
+  }
+  r = Run("diff limbs 0 " + std::to_string(limbs_to));
   ASSERT_EQ(r.exit_code, 0) << r.out;
   auto list = [](const std::vector<std::string>& v) {
     std::string out;
