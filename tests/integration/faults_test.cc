@@ -11,6 +11,7 @@
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 #include "tests/testing/capability.h"
+#include "tests/testing/channel.h"
 #include "tests/testing/server_process.h"
 
 namespace oldex {
@@ -40,7 +41,7 @@ class Faults : public testing::ScratchDir {
     server_ = std::make_unique<testing::ServerProcess>(
         OLDEX_SERVER, std::vector<std::string>{"--data-dir", data_.string()});
     ASSERT_TRUE(server_->started()) << server_->log();
-    channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+    channel_ = testing::TestChannel(server_->address());
   }
   void CreateSession() {
     grpc::ClientContext ctx;

@@ -12,6 +12,7 @@
 #include "common/behavior/simulator.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
+#include "tests/testing/channel.h"
 #include "tests/testing/server_process.h"
 
 namespace oldex {
@@ -28,7 +29,7 @@ class Limits : public testing::ScratchDir {
   std::shared_ptr<grpc::Channel> Connection() {
     grpc::ChannelArguments a;
     a.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
-    return grpc::CreateCustomChannel(server_->address(), grpc::InsecureChannelCredentials(), a);
+    return testing::TestChannel(server_->address(), a);
   }
   void Create(const std::string& name) {
     grpc::ClientContext ctx;

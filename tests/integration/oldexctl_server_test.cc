@@ -10,6 +10,7 @@
 
 #include "nlohmann/json.hpp"
 #include "oldex/v1/learner.grpc.pb.h"
+#include "tests/testing/channel.h"
 #include "tests/testing/paper_requests.h"
 #include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
@@ -31,8 +32,7 @@ class OldexctlServer : public testing::ScratchDir {
   // Train makes session `name` and trains it with `behaviors` over 10 repetitions; both robots
   // lose the elbow at repetition 6: a configuration context at iteration 7.
   void Train(const std::string& name, const std::vector<std::string>& behaviors) {
-    auto learner = v1::Learner::NewStub(
-        grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
+    auto learner = v1::Learner::NewStub(testing::TestChannel(server_->address()));
     grpc::ClientContext ctx;
     v1::CreateSessionRequest req;
     req.set_name(name);

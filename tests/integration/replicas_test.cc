@@ -14,6 +14,7 @@
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 #include "robotd/link/link_client.h"
+#include "tests/testing/channel.h"
 #include "tests/testing/paper_requests.h"
 #include "tests/testing/postgres_cluster.h"
 #include "tests/testing/run_command.h"
@@ -57,7 +58,7 @@ class Replicas : public testing::ScratchDir {
     args.insert(args.end(), extra.begin(), extra.end());
     r.process = std::make_unique<ServerProcess>(OLDEX_SERVER, std::move(args));
     EXPECT_TRUE(r.process->started()) << r.process->log();
-    r.channel = grpc::CreateChannel(r.address(), grpc::InsecureChannelCredentials());
+    r.channel = testing::TestChannel(r.address());
     r.learner = v1::Learner::NewStub(r.channel);
     r.admin = v1::Admin::NewStub(r.channel);
     return r;

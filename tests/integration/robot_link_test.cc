@@ -13,6 +13,7 @@
 #include "oldex/v1/learner.grpc.pb.h"
 #include "oldex/v1/robot_link.grpc.pb.h"
 #include "robotd/link/link_client.h"
+#include "tests/testing/channel.h"
 #include "tests/testing/server_process.h"
 
 namespace oldex {
@@ -28,7 +29,7 @@ class RobotLink : public testing::ScratchDir {
         OLDEX_SERVER, std::vector<std::string>{"--data-dir", (dir_ / "var").string()},
         std::chrono::seconds(30), listen);
     ASSERT_TRUE(server_->started()) << server_->log();
-    channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+    channel_ = testing::TestChannel(server_->address());
   }
   void Create(const std::string& name, std::vector<std::string> joints = {}) {
     grpc::ClientContext ctx;

@@ -21,6 +21,7 @@
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
+#include "tests/testing/channel.h"
 #include "tests/testing/free_port.h"
 #include "tests/testing/paper_requests.h"
 #include "tests/testing/postgres_cluster.h"
@@ -45,7 +46,7 @@ class Server : public testing::ScratchDir {
     args.insert(args.end(), extra.begin(), extra.end());
     server_ = std::make_unique<ServerProcess>(OLDEX_SERVER, args, std::chrono::seconds(30), listen);
     ASSERT_TRUE(server_->started()) << server_->log();
-    channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+    channel_ = testing::TestChannel(server_->address());
     learner_ = v1::Learner::NewStub(channel_);
     admin_ = v1::Admin::NewStub(channel_);
   }
@@ -126,7 +127,7 @@ TEST_F(Server, HealthIsNotServingWhileTheSessionsLoadThenServing) {
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 10);
   args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 10);
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 20);
-  auto channel = grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  auto channel = testing::TestChannel(address, args);
   auto health = grpc::health::v1::Health::NewStub(channel);
   auto learner = v1::Learner::NewStub(channel);
   std::atomic<bool> started{false};
@@ -889,8 +890,7 @@ TEST_F(Server, StreamsOnTheirOwnConnectionsGetEveryAcknowledgement) {
     threads.emplace_back([&, t] {
       grpc::ChannelArguments args;
       args.SetInt("oldex.test.connection", t);  // a channel of its own: its own connection
-      auto learner = v1::Learner::NewStub(
-          grpc::CreateCustomChannel(server_->address(), grpc::InsecureChannelCredentials(), args));
+      auto learner = v1::Learner::NewStub(testing::TestChannel(server_->address(), args));
       grpc::ClientContext ctx;
       ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
       auto stream = learner->StreamTrain(&ctx);
@@ -929,7 +929,7 @@ TEST_F(Server, ServesPrometheusMetricsWhenAsked) {
       OLDEX_SERVER, std::vector<std::string>{"--data-dir", data(), "--metrics-listen",
                                              "127.0.0.1:" + std::to_string(port)});
   ASSERT_TRUE(server_->started()) << server_->log();
-  channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  channel_ = testing::TestChannel(server_->address());
   learner_ = v1::Learner::NewStub(channel_);
   admin_ = v1::Admin::NewStub(channel_);
   Create("p");
@@ -966,7 +966,7 @@ TEST_F(Server, ReadsAConfigFileAndFlagsWinOverIt) {
   server_ = std::make_unique<ServerProcess>(
       OLDEX_SERVER, std::vector<std::string>{"--data-dir", data(), "--config", config.string()});
   ASSERT_TRUE(server_->started()) << server_->log();
-  channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  channel_ = testing::TestChannel(server_->address());
   learner_ = v1::Learner::NewStub(channel_);
   admin_ = v1::Admin::NewStub(channel_);
   Create("c");
@@ -986,7 +986,7 @@ TEST_F(Server, AnOversizedMessageIsRefusedAndTheServerCarriesOn) {
   server_ = std::make_unique<ServerProcess>(
       OLDEX_SERVER, std::vector<std::string>{"--data-dir", data(), "--max-message-bytes", "65536"});
   ASSERT_TRUE(server_->started()) << server_->log();
-  channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  channel_ = testing::TestChannel(server_->address());
   learner_ = v1::Learner::NewStub(channel_);
   admin_ = v1::Admin::NewStub(channel_);
   Create("big");

@@ -4,7 +4,7 @@
 //
 //   ServerProcess server(OLDEX_SERVER, {"--data-dir", dir});
 //   ASSERT_TRUE(server.started()) << server.log();
-//   auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
+//   auto channel = TestChannel(server.address());   // tests/testing/channel.h
 //   server.Kill(SIGKILL);  or  EXPECT_EQ(server.Stop(), 0);   // SIGTERM, exit status
 #pragma once
 

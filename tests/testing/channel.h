@@ -1,0 +1,28 @@
+// channel.h — the tests' gRPC channel to a server under test: plaintext, and every call on it
+// (unary or stream) has a deadline even where the test sets none, so that a server that never
+// answers fails the test with DEADLINE_EXCEEDED instead of hanging it until ctest's timeout.
+//
+//   auto channel = testing::TestChannel(server.address());
+//   grpc::ClientContext ctx;  // no deadline set: kCallDeadline applies
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <memory>
+#include <string>
+
+namespace oldex::testing {
+
+// kCallDeadline: longer than any call a test makes on purpose.
+inline constexpr int kCallDeadlineSeconds = 120;
+
+// TestChannel: a plaintext channel to `address` with `args` and the default deadline (a service
+// config whose method config matches every method); a call's own earlier deadline wins.
+inline std::shared_ptr<grpc::Channel> TestChannel(const std::string& address,
+                                                  grpc::ChannelArguments args = {}) {
+  args.SetServiceConfigJSON(R"({"methodConfig": [{"name": [{}], "timeout": ")" +
+                            std::to_string(kCallDeadlineSeconds) + R"(s"}]})");
+  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+}
+
+}  // namespace oldex::testing
