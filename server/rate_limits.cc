@@ -13,8 +13,9 @@ constexpr auto kIdle = std::chrono::minutes(1);
 }  // namespace
 
 RateLimits::Clock::duration RateLimits::Refill(Bucket& b, double rate, Clock::time_point now) {
-  if (b.at == Clock::time_point{}) {
-    b.tokens = rate;  // a new bucket starts full
+  if (b.fresh) {
+    b.fresh = false;
+    b.tokens = rate;
   } else {
     b.tokens = std::min(rate, b.tokens + rate * std::chrono::duration<double>(now - b.at).count());
   }

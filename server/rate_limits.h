@@ -31,8 +31,8 @@ namespace oldex::server {
 class RateLimits {
  public:
   using Clock = std::chrono::steady_clock;
-  // `now` is the clock the buckets run on (tests pass their own; Pace sleeps in real time, so
-  // with a test clock only Admit and TryTake are meaningful).
+  // `now` is the clock the buckets run on (tests pass their own).  Pace sleeps in real time
+  // until the clock has moved on: with a clock that does not advance by itself, it never returns.
   RateLimits(double connection_rps, double session_sps,
              std::function<Clock::time_point()> now = Clock::now)
       : connection_rps_(connection_rps), session_sps_(session_sps), now_(std::move(now)) {}
@@ -45,6 +45,7 @@ class RateLimits {
 
  private:
   struct Bucket {
+    bool fresh = true;  // made by this call: it starts full
     double tokens = 0;
     Clock::time_point at{};
   };

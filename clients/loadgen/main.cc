@@ -418,7 +418,8 @@ struct VerifyResult {
 // server trains a (robot, sequence id) once, so a session must hold at least what was
 // acknowledged to it (else some were lost) and at most what was sent to it (else some were
 // trained twice after a reconnect re-sent them); a stream with no request left in flight must
-// hold exactly what was acknowledged.
+// hold exactly what was acknowledged.  The sessions must have started empty (their names are the
+// run's own, --prefix).
 VerifyResult Verify(const Flags& f, const std::vector<Stream>& streams) {
   auto stub = oldex::v1::Admin::NewStub(Channel(f));
   std::uint64_t acked = 0, stored = 0, in_flight = 0;
@@ -434,8 +435,7 @@ VerifyResult Verify(const Flags& f, const std::vector<Stream>& streams) {
       r.lost += st.acked_sequences;
       continue;
     }
-    std::uint64_t sent = st.acked_sequences;
-    for (const auto& [id, p] : st.unacked) sent += static_cast<std::uint64_t>(p.sequences);
+    const std::uint64_t sent = st.sequences;  // acknowledged, and in flight at the end
     in_flight += sent - st.acked_sequences;
     acked += st.acked_sequences;
     stored += s.sequences();
@@ -723,7 +723,8 @@ int main(int argc, char** argv) {
                "acknowledged (the server stores it once); Classify's UNAVAILABLE is counted apart");
   app.add_flag("--verify", f.verify,
                "at the end, check that every session stored at least what was acknowledged to "
-               "it (exit 1 if any was lost)");
+               "it and at most what was sent to it (exit 1 if any was lost or trained twice); "
+               "the sessions must start empty: use a --prefix of this run's own");
   app.add_option("--progress-seconds", f.progress_seconds, "seconds between progress lines")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

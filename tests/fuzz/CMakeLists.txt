@@ -17,6 +17,7 @@ function(oldex_fuzzer target)
     add_test(NAME fuzz_corpus_${target}
              COMMAND fuzz_replay_${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
     set_tests_properties(fuzz_corpus_${target} PROPERTIES LABELS unit)
+    add_dependencies(unit_tests fuzz_replay_${target})
   endif()
 endfunction()
 

@@ -22,6 +22,7 @@ void Write(const std::string& path, const std::string& bytes) {
 
 void Check(const absl::StatusOr<oldex::dataset::Dataset>& d) {
   if (!d.ok()) return;
+  FuzzAccepted();
   for (const oldex::iti::Instance& x : d->instances) {
     FuzzRequire(oldex::iti::ValidateInstance(d->schema, x).ok(),
                 "every instance read fits the schema read");

@@ -44,6 +44,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!message.ParseFromArray(data, static_cast<int>(size))) return 0;
   auto restored = oldex::context::RestoreState({}, message);
   if (!restored.ok()) return 0;
+  FuzzAccepted();
   SavesTheSameAfterARestore(*restored);
   oldex::context::Example e{"waving", {{"theta2_01", 10.0}, {"theta2_02", 20.0}}};
   (void)restored->Observe(e);

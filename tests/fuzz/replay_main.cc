@@ -1,7 +1,10 @@
 // replay_main.cc — runs a fuzz target's LLVMFuzzerTestOneInput on files, without libFuzzer, so
 // that the committed corpus (tests/fuzz/corpus) is a regression test under plain ctest, in any
 // build and with any compiler.
-//   fuzz_replay_TARGET FILE_OR_DIR...   exit 0 when every input ran; a failed property aborts.
+//   fuzz_replay_TARGET FILE_OR_DIR...
+// Exit 0 when every input ran and every seed (a file not named regression-*: those are inputs
+// that once crashed, and may be refused) was accepted (fuzz_check.h); 1 when a seed was
+// refused; a failed property aborts.
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -9,6 +12,8 @@
 #include <iterator>
 #include <string>
 #include <vector>
+
+#include "tests/fuzz/fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 extern "C" __attribute__((weak)) int LLVMFuzzerInitialize(int* argc, char*** argv);
@@ -37,12 +42,20 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "no inputs in %s\n", argv[1]);
     return 2;
   }
+  int refused = 0;
   for (const auto& p : inputs) {
     std::ifstream in(p, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    std::fprintf(stderr, "%s (%zu bytes)\n", p.c_str(), bytes.size());
+    const int before = FuzzAcceptedCount();
     LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+    const bool accepted = FuzzAcceptedCount() > before;
+    const bool seed = p.filename().string().rfind("regression-", 0) != 0;
+    std::fprintf(stderr, "%s (%zu bytes): %s\n", p.c_str(), bytes.size(),
+                 accepted ? "accepted"
+                 : seed   ? "REFUSED, but it is a seed"
+                          : "refused");
+    refused += seed && !accepted;
   }
-  std::printf("%zu inputs ran\n", inputs.size());
-  return 0;
+  std::printf("%zu inputs ran, %d seeds refused\n", inputs.size(), refused);
+  return refused ? 1 : 0;
 }

@@ -6,6 +6,7 @@
 
 #include "server/sessions.h"
 #include "server/store/sqlite_store.h"
+#include "tests/fuzz/fuzz_check.h"
 #include "tests/fuzz/fuzz_init.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -16,9 +17,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   oldex::server::Sessions sessions(**store, {});
   auto imported = sessions.Import(message, "fuzz");
   if (imported.ok()) {
-    if (!sessions.Delete("fuzz").ok()) std::abort();
-  } else if (!sessions.List().empty()) {
-    std::abort();  // nothing half-imported stays
+    FuzzAccepted();
+    FuzzRequire(sessions.Delete("fuzz").ok(), "an imported session can be deleted");
+  } else {
+    FuzzRequire(sessions.List().empty(), "a failed import leaves no session behind");
   }
   return 0;
 }

@@ -55,6 +55,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     auto in_any = oldex::server::ToSequence(s, any, {}, "sequences[0]", true);
     FuzzRequire(!in_fixed.ok() || in_any.ok(),
                 "a sequence a fixed-joint session accepts, an any-joints session accepts");
+    if (in_any.ok()) FuzzAccepted();
     if (in_fixed.ok()) CheckExample(*in_fixed);
     if (in_any.ok()) CheckExample(*in_any);
   }

@@ -92,44 +92,58 @@ TEST_F(Limits, AConnectionOverItsRateIsRefusedAndAnotherGoesOn) {
   *req.mutable_sequence() = Request("s", 1, 1).sequences(0);
   // Calls as fast as they come back for one second.  A bucket of 20 refilling at 20/s admits 21
   // at once (the call that empties it passes) and then 20 a second: over calls spanning T
-  // seconds, 21 + 20 T of them, give or take one at either end.  This holds on a machine of any
-  // speed, since even a slow one makes calls faster than 20/s (checked).
+  // seconds, 21 + 20 T of them, give or take one at either end.  The first call (which also
+  // connects) starts the bucket and the clock only once it is answered, so connecting is not
+  // counted as time; a call admitted gets the handler's answer (the session has no model yet),
+  // a call refused RESOURCE_EXHAUSTED, and nothing else is expected.
   auto flood = v1::Learner::NewStub(Connection());
-  int calls = 0, admitted = 0;
+  auto call = [&] {
+    grpc::ClientContext ctx;
+    v1::ClassifyResponse r;
+    return flood->Classify(&ctx, req, &r);
+  };
+  const grpc::Status first = call();
+  ASSERT_NE(first.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << first.error_message();
+  const grpc::StatusCode answered = first.error_code();
+  int calls = 1, admitted = 1;
   std::string message;
   const auto start = std::chrono::steady_clock::now();
   auto last = start;
   while (std::chrono::steady_clock::now() - start < std::chrono::seconds(1)) {
     last = std::chrono::steady_clock::now();
-    grpc::ClientContext ctx;
-    v1::ClassifyResponse r;
-    const grpc::Status st = flood->Classify(&ctx, req, &r);
+    const grpc::Status st = call();
     ++calls;
     if (st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
       message = st.error_message();
-    } else {
+    } else if (st.error_code() == answered) {
       ++admitted;
+    } else {
+      ADD_FAILURE() << "neither answered nor refused: " << st.error_message();
     }
   }
   const double span = std::chrono::duration<double>(last - start).count();
   const double expected = 21 + 20 * span;
   std::printf("%d calls in %.3f s: %d admitted, %.1f expected\n", calls, span, admitted, expected);
+  // Calls must come faster than the limit for the count to say anything (loopback calls do,
+  // by far, even under the sanitizers).
   ASSERT_GT(calls, 3 * expected) << "the calls are too slow to test a rate of 20/s";
   EXPECT_GE(admitted, expected - 2);
   EXPECT_LE(admitted, expected + 2);
+  EXPECT_EQ(message.rfind("this connection is over its 20 requests/s; retry in ", 0), 0u)
+      << message;
   // Another connection is not held back by the first one's debt.
   auto other = v1::Learner::NewStub(Connection());
   for (int i = 0; i < 10; ++i) {
     grpc::ClientContext ctx;
     v1::ClassifyResponse r;
-    EXPECT_NE(other->Classify(&ctx, req, &r).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_EQ(other->Classify(&ctx, req, &r).error_code(), answered);
   }
 }
 
 TEST_F(Limits, AStreamOverItsSessionsRateIsSlowedNotFailed) {
   // The rate is set from this machine's own speed, measured first on a server without limits,
-  // so that the limited stream must take several times longer than an unlimited one would:
-  // a missing limiter fails here however slow the machine is.
+  // to a third of it at most: the floor the limiter sets is then at least twice the unlimited
+  // time, so a missing limiter fails here however slow the machine is.
   constexpr int kSequences = 900;
   Start({});
   Create("control");
@@ -142,6 +156,8 @@ TEST_F(Limits, AStreamOverItsSessionsRateIsSlowedNotFailed) {
   Create("other");
   std::atomic<bool> streaming{true};
   std::atomic<int> other_refused{0}, other_ok{0};
+  // The neighbour trains at a third of the rate, so its own session's bucket never refuses it.
+  const auto pause = std::chrono::milliseconds(15 * 1000 / rate);
   std::thread neighbour([&] {
     auto stub = v1::Learner::NewStub(Connection());
     for (std::uint64_t k = 1; streaming; k += 5) {
@@ -149,7 +165,7 @@ TEST_F(Limits, AStreamOverItsSessionsRateIsSlowedNotFailed) {
       v1::TrainResponse r;
       const grpc::Status st = stub->Train(&ctx, Request("other", k, 5), &r);
       ++(st.ok() ? other_ok : other_refused);
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      std::this_thread::sleep_for(pause);
     }
   });
   const double limited = StreamSeconds("fast", kSequences);
@@ -159,8 +175,7 @@ TEST_F(Limits, AStreamOverItsSessionsRateIsSlowedNotFailed) {
   const double floor = static_cast<double>(kSequences - rate - 1) / rate;
   std::printf("%d sequences: %.2f s unlimited, %.2f s at %d/s (at least %.2f s)\n", kSequences,
               unlimited, limited, rate, floor);
-  EXPECT_GE(limited, floor * 0.98);
-  EXPECT_GT(limited, 1.5 * unlimited) << "the limited stream went as fast as an unlimited one";
+  EXPECT_GE(limited, floor * 0.98) << "an unlimited stream took " << unlimited << " s";
   EXPECT_EQ(Stored("fast"), static_cast<std::uint64_t>(kSequences));
   EXPECT_GT(other_ok.load(), 0);
   EXPECT_EQ(other_refused.load(), 0) << "the other session has a rate of its own";

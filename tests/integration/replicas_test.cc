@@ -63,9 +63,13 @@ class Replicas : public testing::ScratchDir {
     r.admin = v1::Admin::NewStub(r.channel);
     return r;
   }
+  // Authorize sends `token` with the call ("" sends none).
+  static void Authorize(grpc::ClientContext& ctx, const std::string& token) {
+    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+  }
   static grpc::Status Create(Replica& r, const std::string& name, const std::string& token = "") {
     grpc::ClientContext ctx;
-    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+    Authorize(ctx, token);
     v1::CreateSessionRequest req;
     req.set_name(name);
     v1::Session s;
@@ -83,7 +87,7 @@ class Replicas : public testing::ScratchDir {
   static absl::StatusOr<v1::Session> Get(Replica& r, const std::string& name,
                                          const std::string& token = "") {
     grpc::ClientContext ctx;
-    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+    Authorize(ctx, token);
     v1::GetSessionRequest req;
     req.set_session(name);
     v1::Session s;
@@ -231,22 +235,25 @@ TEST_F(Replicas, ATokenRevokedOnOneServerIsRefusedByTheOther) {
   v1::CreateTokenResponse reader;
   {
     grpc::ClientContext ctx;
-    ctx.AddMetadata("authorization", "Bearer " + admin);
+    Authorize(ctx, admin);
     v1::CreateTokenRequest req;
     req.set_role(v1::TOKEN_ROLE_READER);
     ASSERT_TRUE(a.admin->CreateToken(&ctx, req, &reader).ok());
   }
-  // b does not own "s": a valid token gets the redirect, an invalid one UNAUTHENTICATED.
+  // A token b accepts gets b's answer for "s" (a redirect to its owner a, or the session should
+  // b have taken it over); one it does not accept gets UNAUTHENTICATED.
   const auto on_b = [&] { return Get(b, "s", reader.token()).status(); };
-  EXPECT_TRUE(
-      testing::WaitUntil([&] { return on_b().code() == absl::StatusCode::kFailedPrecondition; },
-                         std::chrono::seconds(15)))
+  const auto accepted = [](const absl::Status& s) {
+    return s.code() != absl::StatusCode::kUnauthenticated;
+  };
+  const auto poll = std::chrono::milliseconds(50);
+  EXPECT_TRUE(testing::WaitUntil([&] { return accepted(on_b()); }, std::chrono::seconds(15), poll))
       << "b never accepted the reader token made on a: " << on_b();
-  EXPECT_TRUE(Get(a, "s", reader.token()).ok());
+  EXPECT_TRUE(accepted(Get(a, "s", reader.token()).status()));
 
   {
     grpc::ClientContext ctx;
-    ctx.AddMetadata("authorization", "Bearer " + admin);
+    Authorize(ctx, admin);
     v1::RevokeTokenRequest req;
     req.set_id(reader.info().id());
     v1::TokenInfo info;
@@ -254,18 +261,18 @@ TEST_F(Replicas, ATokenRevokedOnOneServerIsRefusedByTheOther) {
   }
   EXPECT_EQ(Get(a, "s", reader.token()).status().code(), absl::StatusCode::kUnauthenticated);
   const auto revoked = std::chrono::steady_clock::now();
-  EXPECT_TRUE(
-      testing::WaitUntil([&] { return on_b().code() == absl::StatusCode::kUnauthenticated; },
-                         std::chrono::seconds(15)))
+  EXPECT_TRUE(testing::WaitUntil([&] { return !accepted(on_b()); }, std::chrono::seconds(15), poll))
       << "the token revoked on a still works on b after 15 s: " << on_b();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - revoked).count();
   std::printf("revocation seen by the other server after %.2f s\n", seconds);
   EXPECT_NE(on_b().message().find("has been revoked"), std::string::npos) << on_b();
-  EXPECT_LT(seconds, 5 + 3.0);  // the refresh, and time to spare on a loaded machine
+  // b reloads tokens older than its refresh (5 s) at the next call: its last load was before
+  // the revocation, so within 5 s and a poll — and time to spare on a loaded machine.
+  EXPECT_LT(seconds, 5 + 3.0);
   // The admin token still works on both.
-  EXPECT_TRUE(Get(a, "s", admin).ok());
-  EXPECT_EQ(Get(b, "s", admin).status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_TRUE(accepted(Get(a, "s", admin).status()));
+  EXPECT_TRUE(accepted(Get(b, "s", admin).status()));
 }
 
 }  // namespace

@@ -395,11 +395,13 @@ TEST_F(Server, CheckpointsGiveTheTreesOfAnUninterruptedSessionAfterKillNine) {
   Create("arm");
   Create("ref");
   for (std::size_t i = 0; i < 13; ++i) ASSERT_TRUE(Train(arm[i]).ok());
-  // The last checkpoint before the kill: at S sequences and I iterations.
+  // The last checkpoint before the kill: at S sequences and I iterations (a debug line;
+  // ServerProcess runs the server with --log-level debug).
   const std::string before = server_->log();
   const std::string mark = "session 'arm': checkpoint of ";
   const std::size_t last = before.rfind(mark);
   ASSERT_NE(last, std::string::npos) << before;
+  ASSERT_NE(before.find(" at ", last), std::string::npos) << before.substr(last, 120);
   int checkpoint_sequences = 0, checkpoint_iterations = 0;
   ASSERT_EQ(
       std::sscanf(before.c_str() + before.find(" at ", last), " at %d sequences, %d iterations",

@@ -4,11 +4,12 @@
 # against oldex-server, which is killed (-9) and restarted half way.  Passes when no
 # acknowledged sequence was lost and none trained twice (every session holds at least what it
 # was acknowledged and at most what was sent), the server never crashed on its own, every stream
-# finished and Classify and health calls were answered.  Writes to OUT_DIR (default out/soak): loadgen.txt (throughput, latency percentiles),
-# rss.csv and rss.svg (the server's memory over time), server-1.log and server-2.log.
+# finished and Classify and health calls were answered.  Writes to OUT_DIR (default out/soak):
+# loadgen.txt (throughput, latency percentiles), rss.csv and rss.svg (the server's memory over
+# time), server-1.log and server-2.log.
 set -euo pipefail
 if [[ $# -lt 1 || $1 == -h || $1 == --help ]]; then
-  sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'
   exit $([[ $# -lt 1 ]] && echo 2 || echo 0)
 fi
 build=$(cd "$1" && pwd)

@@ -28,13 +28,15 @@ inline bool Required(std::string_view capability) {
 
 }  // namespace oldex::testing
 
-#define OLDEX_SKIP_UNLESS(capable, capability, why)                                         \
-  if (!(capable)) {                                                                         \
-    if (::oldex::testing::Required(capability)) {                                           \
-      FAIL() << (why) << ", and OLDEX_REQUIRE says this machine provides '" << (capability) \
-             << "'";                                                                        \
-    } else {                                                                                \
-      GTEST_SKIP() << (why) << " (set OLDEX_REQUIRE=" << (capability)                       \
-                   << " to make this a failure)";                                           \
-    }                                                                                       \
-  }
+#define OLDEX_SKIP_UNLESS(capable, capability, why)                                           \
+  do {                                                                                        \
+    if (!(capable)) {                                                                         \
+      if (::oldex::testing::Required(capability)) {                                           \
+        FAIL() << (why) << ", and OLDEX_REQUIRE says this machine provides '" << (capability) \
+               << "'";                                                                        \
+      } else {                                                                                \
+        GTEST_SKIP() << (why) << " (set OLDEX_REQUIRE=" << (capability)                       \
+                     << " to make this a failure)";                                           \
+      }                                                                                       \
+    }                                                                                         \
+  } while (0)

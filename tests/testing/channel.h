@@ -3,7 +3,7 @@
 // answers fails the test with DEADLINE_EXCEEDED instead of hanging it until ctest's timeout.
 //
 //   auto channel = testing::TestChannel(server.address());
-//   grpc::ClientContext ctx;  // no deadline set: kCallDeadline applies
+//   grpc::ClientContext ctx;  // no deadline set: kCallDeadlineSeconds applies
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -13,11 +13,14 @@
 
 namespace oldex::testing {
 
-// kCallDeadline: longer than any call a test makes on purpose.
+// kCallDeadlineSeconds: longer than any call a test makes on purpose.  (gRPC counts a
+// service-config timeout from a slightly earlier clock reading than the call's start, by up to
+// a couple of seconds here, so it is not a precise deadline.)
 inline constexpr int kCallDeadlineSeconds = 120;
 
 // TestChannel: a plaintext channel to `address` with `args` and the default deadline (a service
-// config whose method config matches every method); a call's own earlier deadline wins.
+// config whose method config matches every method; it replaces any service config in `args`);
+// a call's own earlier deadline wins.
 inline std::shared_ptr<grpc::Channel> TestChannel(const std::string& address,
                                                   grpc::ChannelArguments args = {}) {
   args.SetServiceConfigJSON(R"({"methodConfig": [{"name": [{}], "timeout": ")" +

@@ -25,6 +25,7 @@ inline int FreePort() {
 // Listening: a TCP connection to 127.0.0.1:port is accepted (and closed at once).
 inline bool Listening(int port) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return false;
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);

@@ -114,7 +114,8 @@ TEST_F(Rcb1OverPty, SetsReadsAndHomesBothBoards) {
         return p.ok() && *p == kBoard1Home;
       },
       std::chrono::seconds(10), std::chrono::milliseconds(20)))
-      << "board 1 never reached its home positions: " << p.status();
+      << "board 1 never reached its home positions: "
+      << (p.ok() ? "it stayed elsewhere" : p.status().ToString());
   ASSERT_TRUE(driver_->SetHome(0).ok());
   auto home = driver_->GetHome(0);
   ASSERT_TRUE(home.ok());

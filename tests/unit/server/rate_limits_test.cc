@@ -13,7 +13,7 @@ using std::chrono::milliseconds;
 
 class RateLimitsTest : public ::testing::Test {
  protected:
-  RateLimits::Clock::time_point now_ = RateLimits::Clock::time_point{} + std::chrono::hours(1);
+  RateLimits::Clock::time_point now_{};  // the clock's epoch: any time point works
   std::function<RateLimits::Clock::time_point()> clock_ = [this] { return now_; };
   // Admitted: how many of `calls` one-request calls on `peer` are admitted at the current time.
   static int Admitted(RateLimits& r, const std::string& peer, int calls) {

@@ -451,7 +451,10 @@ TEST_F(Postgres, LeasesHaveOneHolderExpireAndFenceAppends) {
   const auto renewed = std::chrono::steady_clock::now();
   ASSERT_TRUE((*a)->AcquireLease(id, "server-a", "a:1", std::chrono::milliseconds(300))->held);
   ASSERT_TRUE(oldex::testing::WaitUntil(
-      [&] { return (*b)->AcquireLease(id, "server-b", "b:1", ttl)->held; },
+      [&] {
+        const auto l = (*b)->AcquireLease(id, "server-b", "b:1", ttl);
+        return l.ok() && l->held;
+      },
       std::chrono::seconds(30), std::chrono::milliseconds(20)))
       << "B never got the lease A stopped renewing";
   EXPECT_GE(std::chrono::steady_clock::now() - renewed, std::chrono::milliseconds(300))
