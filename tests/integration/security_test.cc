@@ -15,6 +15,7 @@
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 #include "robotd/link/link_client.h"
+#include "tests/testing/channel.h"
 #include "tests/testing/free_port.h"
 #include "tests/testing/run_command.h"
 #include "tests/testing/server_process.h"
@@ -216,6 +217,7 @@ class Tokens : public Security {
   v1::CreateTokenResponse MakeToken(v1::TokenRole role, const std::string& robot = "",
                                     std::vector<std::string> sessions = {}) {
     grpc::ClientContext ctx;
+    testing::WithCallDeadline(ctx);
     v1::CreateTokenRequest req;
     req.set_role(role);
     req.set_robot(robot);
@@ -227,6 +229,7 @@ class Tokens : public Security {
   }
   grpc::Status CreateSession(const std::string& token, const std::string& name) {
     grpc::ClientContext ctx;
+    testing::WithCallDeadline(ctx);
     v1::CreateSessionRequest req;
     req.set_name(name);
     v1::Session s;
@@ -234,6 +237,7 @@ class Tokens : public Security {
   }
   grpc::Status GetSession(const std::string& token, const std::string& name) {
     grpc::ClientContext ctx;
+    testing::WithCallDeadline(ctx);
     v1::GetSessionRequest req;
     req.set_session(name);
     v1::Session s;
@@ -242,6 +246,7 @@ class Tokens : public Security {
   grpc::Status Train(const std::string& token, const std::string& session,
                      const std::string& robot) {
     grpc::ClientContext ctx;
+    testing::WithCallDeadline(ctx);
     v1::TrainRequest req;
     req.set_session(session);
     v1::JointSequence* s = req.add_sequences();
@@ -308,6 +313,7 @@ TEST_F(Tokens, RolesGetPermissionDeniedBeyondWhatTheyMayDo) {
   EXPECT_EQ(GetSession(robot.token(), "other").error_code(), grpc::StatusCode::PERMISSION_DENIED);
   {
     grpc::ClientContext ctx;
+    testing::WithCallDeadline(ctx);
     v1::ListTokensResponse r;
     EXPECT_EQ(v1::Admin::NewStub(Channel(robot.token()))
                   ->ListTokens(&ctx, v1::ListTokensRequest(), &r)
@@ -316,6 +322,7 @@ TEST_F(Tokens, RolesGetPermissionDeniedBeyondWhatTheyMayDo) {
   }
   // Nothing refused was stored: one sequence, the robot's.
   grpc::ClientContext ctx;
+  testing::WithCallDeadline(ctx);
   v1::GetSessionRequest req;
   req.set_session("s");
   v1::Session s;
@@ -323,6 +330,7 @@ TEST_F(Tokens, RolesGetPermissionDeniedBeyondWhatTheyMayDo) {
   EXPECT_EQ(s.sequences(), 1u);
   // Bad token requests are INVALID_ARGUMENT.
   grpc::ClientContext bad_ctx;
+  testing::WithCallDeadline(bad_ctx);
   v1::CreateTokenRequest bad;
   bad.set_role(v1::TOKEN_ROLE_ROBOT);
   bad.set_robot("r1");

@@ -8,6 +8,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <chrono>
 #include <memory>
 #include <string>
 
@@ -26,6 +27,13 @@ inline std::shared_ptr<grpc::Channel> TestChannel(const std::string& address,
   args.SetServiceConfigJSON(R"({"methodConfig": [{"name": [{}], "timeout": ")" +
                             std::to_string(kCallDeadlineSeconds) + R"(s"}]})");
   return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+}
+
+// WithCallDeadline gives `ctx` the same deadline, for calls on channels made elsewhere (TLS
+// channels from net::OpenChannel, say).
+inline grpc::ClientContext& WithCallDeadline(grpc::ClientContext& ctx) {
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(kCallDeadlineSeconds));
+  return ctx;
 }
 
 }  // namespace oldex::testing
