@@ -50,6 +50,18 @@ absl::StatusOr<v1::SessionConfig> NormalizeConfig(const v1::SessionConfig& in,
   if (!v1::CompareMode_IsValid(o.compare())) {
     return absl::InvalidArgumentError("config.oldex.compare is unknown");
   }
+  if (o.rule() == v1::RULE_UNSPECIFIED) o.set_rule(v1::RULE_EVIDENCE);
+  if (!v1::Rule_IsValid(o.rule()))
+    return absl::InvalidArgumentError("config.oldex.rule is unknown");
+  if (!o.has_confidence()) o.set_confidence(d.confidence);
+  if (!o.has_library_size()) o.set_library_size(d.library_size);
+  if (!(o.confidence() > 0.5 && o.confidence() < 1)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("config.oldex.confidence is ", o.confidence(), "; it must be in (0.5, 1)"));
+  }
+  if (o.library_size() < 1 || o.library_size() > 1000) {
+    return absl::InvalidArgumentError("config.oldex.library_size must be 1..1000");
+  }
   if (!o.has_compare_depth()) o.set_compare_depth(d.compare_depth);
   if (!o.has_warmup_iterations()) o.set_warmup_iterations(d.warmup_iterations);
   if (!o.has_missing_patience()) o.set_missing_patience(d.missing_patience);
@@ -71,6 +83,9 @@ context::DelimiterOptions DelimiterOptionsOf(const v1::SessionConfig& c) {
   d.metric = o.metric() == v1::METRIC_GAIN         ? iti::Metric::kGain
              : o.metric() == v1::METRIC_GAIN_RATIO ? iti::Metric::kGainRatio
                                                    : iti::Metric::kKs;
+  d.rule = o.rule() == v1::RULE_PAPER ? context::Rule::kPaper : context::Rule::kEvidence;
+  d.confidence = o.confidence();
+  d.library_size = o.library_size();
   d.compare = o.compare() == v1::COMPARE_MODE_BY_POSITION ? context::CompareMode::kByPosition
                                                           : context::CompareMode::kAttributeSet;
   d.compare_depth = o.compare_depth();

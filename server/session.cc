@@ -21,6 +21,8 @@ context::Context Info(const context::Context& c) {
   out.reason = c.reason;
   out.derived_from = c.derived_from;
   out.instances = c.instances;
+  out.errors = c.errors;
+  out.tolerance = c.tolerance;
   return out;
 }
 
@@ -305,14 +307,10 @@ std::shared_ptr<const Models> Session::BuildModels() {
       closed_trees_.erase(c.id);
       m.tree = served(oldex_.CurrentTree());
     }
-    models->by_configuration[c.configuration] = c.id;  // later contexts of a configuration win
+    if (const std::optional<int> serving = oldex_.ServingContext(c.configuration)) {
+      models->by_configuration[c.configuration] = *serving;
+    }
     models->contexts.push_back(std::move(m));
-  }
-  // A configuration's serving context is the one its last change went to (a recurrence
-  // re-uses an older id), which is the current context for the current configuration.
-  if (oldex_.current_context() >= 0) {
-    const auto& cur = models->contexts[static_cast<std::size_t>(oldex_.current_context())].info;
-    models->by_configuration[cur.configuration] = cur.id;
   }
   return models;
 }

@@ -194,14 +194,23 @@ std::string DriftTreesSection(const fs::path& dir, std::uint64_t seed) {
 
 // Evidence: the study's numbers the choice of defaults rests on (filled by the sections).
 struct Evidence {
-  RobotDriftResult still[2], drifting[2];  // nine behaviours, ×0 and ×1; [paper, default]
-  StreamResult stagger[2], sea[2];
+  // Nine behaviours, ×0 and ×1; [paper, paper with warm-up 3, evidence (the default)].
+  RobotDriftResult still[3], drifting[3];
+  StreamResult stagger[3], sea[3];
   ConfigurationResult one_broken[2];  // missing patience 1, 2
 };
 
 bool IsDefault(const Variant& v) {
   const context::DelimiterOptions d;
-  return v.options.compare == d.compare && v.options.compare_depth == d.compare_depth &&
+  return v.options.rule == d.rule && v.options.confidence == d.confidence &&
+         v.options.library_size == d.library_size;
+}
+
+// IsPaperDefault: the paper's rule with the options `--rule paper` defaults to.
+bool IsPaperDefault(const Variant& v) {
+  const context::DelimiterOptions d;
+  return v.options.rule == context::Rule::kPaper && v.options.compare == d.compare &&
+         v.options.compare_depth == d.compare_depth &&
          v.options.warmup_iterations == d.warmup_iterations;
 }
 
@@ -209,11 +218,13 @@ std::string VariantName(const Variant& v) {
   return v.name + (IsDefault(v) ? " **[default]**" : "");
 }
 
-// Slot: 0 for the paper's rule (the first variant), 1 for the defaults, -1 otherwise.
+// Slots: 0 for the paper's rule (the first variant), 1 for the paper's rule with its default
+// options, 2 for the defaults.
 std::vector<int> Slots(const std::vector<Variant>& variants, std::size_t v) {
   std::vector<int> out;
   if (v == 0) out.push_back(0);
-  if (IsDefault(variants[v])) out.push_back(1);
+  if (IsPaperDefault(variants[v])) out.push_back(1);
+  if (IsDefault(variants[v])) out.push_back(2);
   return out;
 }
 
@@ -349,46 +360,44 @@ std::string ConfigurationSection(std::uint64_t seed, int seeds, Evidence& eviden
 
 std::string DefaultsSection(const Evidence& e) {
   const context::DelimiterOptions d;
+  auto per_run = [](const StreamResult& r) {
+    return r.runs ? static_cast<double>(r.false_alarms) / r.runs : 0.0;
+  };
   return absl::StrFormat(
-      "## The defaults, and why\n\nOLDEX's defaults: compare the **set of attributes tested by "
-      "all decision nodes** (the paper's rule), a **warm-up of %d iterations** before a new "
-      "context's tree is compared, **missing patience %d**. The paper is silent on warm-up: "
-      "comparing from a context's second iteration (warm-up 1) compares trees grown from one "
-      "or two iterations of data, which change for want of data, not because the behaviour "
-      "changed. From this run:\n\n"
-      "- Nine behaviours, no drift (×0): %.1f false delimiters per run with warm-up 1, %.1f "
-      "with warm-up %d.\n"
-      "- Nine behaviours, Table I's drift (×1): %.1f delimiters per 20 repetitions with warm-up "
-      "1 — a new context almost every repetition, each too small to classify well — and %.1f "
-      "with warm-up %d.\n"
-      "- STAGGER: warm-up 1 detects %d/%d changes with %.1f false alarms per run; warm-up %d "
-      "detects %d/%d with %.1f. It misses a change that arrives while the context "
-      "opened by the previous delimiter is still in its warm-up of %d iterations (STAGGER's "
-      "concepts last 4).\n"
-      "- Three behaviours (the paper's drift subset) are the same either way (table above).\n"
-      "- Depth limits and comparison by position do not help: on STAGGER and the nine "
-      "behaviours they cut false alarms less than warm-up does, and on SEA the variants that "
-      "\"detect\" do so by firing on most iterations (false alarms per run in the SEA "
-      "table).\n"
+      "## The defaults, and why\n\nOLDEX's default rule is **evidence** (docs/oldex.md): a "
+      "drift is a rise of the current model's test-then-train error, by Fisher's exact test at "
+      "confidence %g, and a drift re-uses the stored context of the configuration that fits the "
+      "new data (%d kept per configuration); **missing patience %d**. The paper's rule "
+      "(`--rule paper`: the set of attributes tested by all decision nodes changes) stays by "
+      "name, with a **warm-up of %d iterations** before a new context's tree is compared (the "
+      "paper is silent on warm-up; warm-up 1 compares trees grown from one or two iterations, "
+      "which change for want of data). From this run:\n\n"
+      "- Nine behaviours, no drift (×0): %.1f false delimiters per run with the paper's rule, "
+      "%.1f with warm-up %d, %.1f with the evidence rule.\n"
+      "- Nine behaviours, Table I's drift (×1): %.1f delimiters per 20 repetitions with the "
+      "paper's rule, %.1f with warm-up %d, %.1f with the evidence rule (a delimiter only where "
+      "the model's error rose).\n"
+      "- STAGGER: the paper's rule detects %d/%d changes with %.1f false alarms per run, "
+      "warm-up %d %d/%d with %.1f, the evidence rule %d/%d with %.1f (and re-uses returning "
+      "concepts' contexts: re-use column).\n"
+      "- SEA: the paper's rule detects %d/%d, warm-up %d %d/%d, the evidence rule %d/%d. A "
+      "threshold move keeps the tested attributes, so the paper's rule cannot see it; the error "
+      "sees it when the move is large against the 10 %% label noise (θ 8 → 9 moves 8.5 %% of "
+      "the examples, often within the test's noise for a few iterations of 100).\n"
       "- Missing patience %d: with one robot broken, configurations alternate every repetition; "
       "patience 1 matches %.1f %% of repetitions to a model of their configuration, patience 2 "
       "only %.1f %% (it never sees two absent repetitions in a row, so the broken robot's "
       "data train the original model). Raise it only for sources that drop out briefly (a "
-      "camera that loses a marker).\n\n"
-      "**Where OLDEX cannot see a change.** SEA's concepts keep the attributes and move a "
-      "threshold: the tree's tested attributes stay {f1, f2} (f3 under noise), so the paper's "
-      "rule detects %d/%d of SEA's changes (and the default %d/%d). A threshold move changes "
-      "cuts, not attributes; seeing it needs the cuts or the error rate, which OLDEX does not "
-      "compare. Recurring drift contexts are not re-used either: stored models are keyed by "
-      "configuration, so STAGGER's returning concepts get fresh contexts (re-use column).\n\n",
-      d.warmup_iterations, d.missing_patience, e.still[0].mean_delimiters,
-      e.still[1].mean_delimiters, d.warmup_iterations, e.drifting[0].mean_delimiters,
-      e.drifting[1].mean_delimiters, d.warmup_iterations, e.stagger[0].detected,
-      e.stagger[0].changes, static_cast<double>(e.stagger[0].false_alarms) / e.stagger[0].runs,
-      d.warmup_iterations, e.stagger[1].detected, e.stagger[1].changes,
-      static_cast<double>(e.stagger[1].false_alarms) / e.stagger[1].runs, d.warmup_iterations,
-      d.missing_patience, 100 * e.one_broken[0].matched, 100 * e.one_broken[1].matched,
-      e.sea[0].detected, e.sea[0].changes, e.sea[1].detected, e.sea[1].changes);
+      "camera that loses a marker).\n\n",
+      d.confidence, d.library_size, d.missing_patience, d.warmup_iterations,
+      e.still[0].mean_delimiters, e.still[1].mean_delimiters, d.warmup_iterations,
+      e.still[2].mean_delimiters, e.drifting[0].mean_delimiters, e.drifting[1].mean_delimiters,
+      d.warmup_iterations, e.drifting[2].mean_delimiters, e.stagger[0].detected,
+      e.stagger[0].changes, per_run(e.stagger[0]), d.warmup_iterations, e.stagger[1].detected,
+      e.stagger[1].changes, per_run(e.stagger[1]), e.stagger[2].detected, e.stagger[2].changes,
+      per_run(e.stagger[2]), e.sea[0].detected, e.sea[0].changes, d.warmup_iterations,
+      e.sea[1].detected, e.sea[1].changes, e.sea[2].detected, e.sea[2].changes, d.missing_patience,
+      100 * e.one_broken[0].matched, 100 * e.one_broken[1].matched);
 }
 
 void Run(const ExperimentArgs& a) {

@@ -151,7 +151,7 @@ SliceOneResult SliceOne(std::uint64_t seed) {
 }
 
 int FirstDelimiter(std::uint64_t seed) {
-  context::Delimiter oldex;
+  context::Delimiter oldex({.rule = context::Rule::kPaper});
   const auto data = behavior::Simulate({.seed = seed, .behaviors = kDriftSubset});
   for (const context::ContextEvent& e : behavior::DelimitRepetitions(data, oldex)) {
     if (e.kind == context::EventKind::kDrift) return e.iteration - 1;  // repetitions from 0

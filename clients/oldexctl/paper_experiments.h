@@ -43,7 +43,7 @@ struct SliceOneResult {
 };
 SliceOneResult SliceOne(std::uint64_t seed);
 
-// FirstDelimiter: the first repetition where OLDEX (default options) delimits a drift context
+// FirstDelimiter: the first repetition where OLDEX (the paper's rule) delimits a drift context
 // on the drift subset, or -1 when it never does.
 int FirstDelimiter(std::uint64_t seed);
 
@@ -89,6 +89,7 @@ struct DriftTrees {
   std::vector<std::string> old_tests, new_tests;  // what OLDEX compared (the event's)
 };
 std::optional<DriftTrees> FirstDrift(std::uint64_t seed, std::uint64_t test_seed,
-                                     const context::DelimiterOptions& options = {});
+                                     const context::DelimiterOptions& options = {
+                                         .rule = context::Rule::kPaper});
 
 }  // namespace oldex::oldexctl

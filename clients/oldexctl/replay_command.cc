@@ -24,6 +24,9 @@ struct ReplayArgs {
   std::string file;
   std::string iteration_column;
   std::string label_column;
+  std::string rule{context::RuleName(context::DelimiterOptions{}.rule)};
+  double confidence = context::DelimiterOptions{}.confidence;
+  int library_size = context::DelimiterOptions{}.library_size;
   int missing_patience = context::DelimiterOptions{}.missing_patience;
   int warmup = context::DelimiterOptions{}.warmup_iterations;
   std::string compare = "set";
@@ -64,6 +67,9 @@ void MakeTreesDir(const std::string& dir) {
 }
 
 void Run(const ReplayArgs& a) {
+  if (!(a.confidence > 0.5 && a.confidence < 1)) {
+    throw UsageError(absl::StrCat("--confidence ", a.confidence, ": it must be in (0.5, 1)"));
+  }
   if (!a.trees_out.empty()) MakeTreesDir(a.trees_out);
   auto table = dataset::ReadCsvTable(a.file);
   if (!table.ok()) throw UsageError(std::string(table.status().message()));
@@ -95,6 +101,9 @@ void Run(const ReplayArgs& a) {
   }
 
   context::DelimiterOptions options;
+  options.rule = *context::ParseRule(a.rule);
+  options.confidence = a.confidence;
+  options.library_size = a.library_size;
   options.missing_patience = a.missing_patience;
   options.warmup_iterations = a.warmup;
   options.compare =
@@ -170,6 +179,11 @@ void Run(const ReplayArgs& a) {
     j["spans"] = spans;
     j["instances"] = c.instances;
     j["open"] = !c.final_tree.has_value();
+    if (a.rule == "evidence") {
+      const context::IterationErrors settled = c.errors.Total();
+      j["settled_error"] = {{"errors", settled.errors}, {"examples", settled.examples}};
+      j["tolerance"] = c.tolerance;
+    }
     j["tests"] = tree.num_tests();
     std::vector<std::string> tested = tree.TestedAttributes();
     std::sort(tested.begin(), tested.end());
@@ -219,19 +233,33 @@ void AddReplayCommand(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--iteration", args->iteration_column, "the iteration column")->required();
   cmd->add_option("--label", args->label_column, "the label (class) column")->required();
+  cmd->add_option("--rule", args->rule,
+                  "what a drift is — evidence: the context's test-then-train error rose "
+                  "significantly; paper: the tested attributes changed (docs/oldex.md)")
+      ->check(CLI::IsMember({"evidence", "paper"}))
+      ->capture_default_str();
+  cmd->add_option("--confidence", args->confidence,
+                  "evidence: the error test's confidence (false alarms per iteration: 1 - it)")
+      ->capture_default_str();
+  cmd->add_option("--library-size", args->library_size,
+                  "evidence: context models kept per configuration for re-use")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   cmd->add_option("--missing-patience", args->missing_patience,
                   "iterations a source may be absent before it counts as lost")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--warmup", args->warmup,
-                  "iterations a context absorbs before its tree is compared")
+                  "paper: iterations a context absorbs before its tree is compared")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--compare", args->compare,
-                  "set: the sets of tested attributes; position: the attribute at each node")
+                  "paper: set compares the sets of tested attributes; position the attribute at "
+                  "each node")
       ->check(CLI::IsMember({"set", "position"}))
       ->capture_default_str();
-  cmd->add_option("--depth", args->depth, "compare decision nodes down to this depth; -1 = all")
+  cmd->add_option("--depth", args->depth,
+                  "paper: compare decision nodes down to this depth; -1 = all")
       ->check(CLI::Range(-1, 1000))
       ->capture_default_str();
   cmd->add_option("--metric", args->metric, "ITI's metric: ks, gain or gain-ratio")

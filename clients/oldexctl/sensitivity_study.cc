@@ -37,7 +37,10 @@ std::vector<Variant> ComparisonVariants() {
   using context::CompareMode;
   auto v = [](std::string name, CompareMode mode, int depth, int warmup) {
     return Variant{std::move(name),
-                   {.compare = mode, .compare_depth = depth, .warmup_iterations = warmup}};
+                   {.rule = context::Rule::kPaper,
+                    .compare = mode,
+                    .compare_depth = depth,
+                    .warmup_iterations = warmup}};
   };
   return {
       v("set, all nodes (paper)", CompareMode::kAttributeSet, -1, 1),
@@ -48,6 +51,7 @@ std::vector<Variant> ComparisonVariants() {
       v("set, root only", CompareMode::kAttributeSet, 0, 1),
       v("position, depth <= 2", CompareMode::kByPosition, 2, 1),
       v("position, depth <= 1", CompareMode::kByPosition, 1, 1),
+      Variant{"evidence: error test", {}},
   };
 }
 

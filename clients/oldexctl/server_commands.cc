@@ -530,9 +530,22 @@ void AddServerCommands(CLI::App& app) {
         ->capture_default_str();
     k.app->add_option("--joints", *joints, "the joints sequences may carry (default: any)")
         ->delimiter(',');
-    OnRun(k.app, c, [c, name, frames, joints](Stubs& s) {
+    auto rule = std::make_shared<std::string>("evidence");
+    auto confidence = std::make_shared<double>(0);
+    k.app
+        ->add_option("--rule", *rule,
+                     "what a drift is — evidence: the context's error rose significantly; "
+                     "paper: the tested attributes changed (docs/oldex.md)")
+        ->check(CLI::IsMember({"evidence", "paper"}))
+        ->capture_default_str();
+    k.app->add_option("--confidence", *confidence,
+                      "evidence: the error test's confidence, in (0.5, 1) (default 0.99)");
+    OnRun(k.app, c, [c, name, frames, joints, rule, confidence](Stubs& s) {
       v1::CreateSessionRequest req;
       req.set_name(*name);
+      v1::OldexOptions& o = *req.mutable_config()->mutable_oldex();
+      o.set_rule(*rule == "paper" ? v1::RULE_PAPER : v1::RULE_EVIDENCE);
+      if (*confidence != 0) o.set_confidence(*confidence);  // the server checks the range
       req.mutable_config()->set_frames_per_sequence(*frames);
       for (const auto& j : *joints) req.mutable_config()->add_joint_names(j);
       const auto r = Call(*c, *s.learner, &v1::Learner::Stub::CreateSession, req);
@@ -561,12 +574,13 @@ void AddServerCommands(CLI::App& app) {
           o.compare_depth() < 0 ? "all levels" : std::to_string(o.compare_depth());
       std::printf(
           "session %s\n  iterations ended %d, sequences %llu, contexts %u, current context %s\n"
-          "  frames per sequence %u, joints %s\n  OLDEX: compare %s, depth %s, warm-up %d, "
-          "missing patience %d\n",
+          "  frames per sequence %u, joints %s\n  OLDEX: rule %s (confidence %g, %d models per "
+          "configuration); paper rule: compare %s, depth %s, warm-up %d; missing patience %d\n",
           r.name().c_str(), r.iterations_ended(), static_cast<unsigned long long>(r.sequences()),
           r.contexts(), current.c_str(), r.config().frames_per_sequence(),
           r.config().joint_names().empty() ? "any"
                                            : absl::StrJoin(r.config().joint_names(), ",").c_str(),
+          o.rule() == v1::RULE_PAPER ? "paper" : "evidence", o.confidence(), o.library_size(),
           o.compare() == v1::COMPARE_MODE_BY_POSITION ? "by position" : "attribute set",
           depth.c_str(), o.warmup_iterations(), o.missing_patience());
     });
@@ -583,15 +597,21 @@ void AddServerCommands(CLI::App& app) {
       req.set_session(*name);
       const auto r = Call(*c, *s.admin, &v1::Admin::Stub::ListContexts, req);
       if (PrintedJson(*c, r)) return;
-      std::printf("%-4s %-14s %-8s %-22s %-16s %9s %5s\n", "ID", "REASON", "FROM", "CONFIGURATION",
-                  "ITERATIONS", "INSTANCES", "TESTS");
+      std::printf("%-4s %-14s %-8s %-22s %-16s %9s %5s %8s %9s\n", "ID", "REASON", "FROM",
+                  "CONFIGURATION", "ITERATIONS", "INSTANCES", "TESTS", "ERROR", "TOLERANCE");
       for (const auto& x : r.contexts()) {
-        std::printf("%-4d %-14s %-8s %-22s %-16s %9llu %5u%s\n", x.id(),
+        // The error it settled at and the largest rise it absorbed (the evidence rule).
+        const auto& e = x.settled_errors();
+        const std::string error =
+            e.examples() ? absl::StrFormat("%.1f%%", 100.0 * static_cast<double>(e.errors()) /
+                                                         static_cast<double>(e.examples()))
+                         : "-";
+        std::printf("%-4d %-14s %-8s %-22s %-16s %9llu %5u %8s %8.1f%%%s\n", x.id(),
                     KindName(x.reason()).c_str(),
                     x.derived_from() < 0 ? "-" : std::to_string(x.derived_from()).c_str(),
                     absl::StrJoin(x.configuration(), ",").c_str(), Spans(x).c_str(),
-                    static_cast<unsigned long long>(x.instances()), x.tests(),
-                    x.current() ? "  (current)" : "");
+                    static_cast<unsigned long long>(x.instances()), x.tests(), error.c_str(),
+                    100 * x.tolerance(), x.current() ? "  (current)" : "");
       }
     });
   }

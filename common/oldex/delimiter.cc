@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "common/iti/prune.h"
 
 namespace oldex::context {
 
@@ -21,8 +22,19 @@ std::string_view EventKindName(EventKind kind) {
   return "start";
 }
 
+std::string_view RuleName(Rule rule) { return rule == Rule::kPaper ? "paper" : "evidence"; }
+
+std::optional<Rule> ParseRule(std::string_view name) {
+  for (Rule r : {Rule::kEvidence, Rule::kPaper}) {
+    if (RuleName(r) == name) return r;
+  }
+  return std::nullopt;
+}
+
 Delimiter::Delimiter(DelimiterOptions options)
-    : options_(options), old_tree_(iti::Schema({}, {"?"}), options.metric) {}
+    : options_(options),
+      library_(options.rule == Rule::kPaper ? 1 : static_cast<std::size_t>(options.library_size)),
+      old_tree_(iti::Schema({}, {"?"}), options.metric) {}
 
 namespace {
 
@@ -35,6 +47,23 @@ std::vector<std::string> Minus(const Configuration& a, const Configuration& b) {
   std::vector<std::string> out;
   std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
   return out;
+}
+
+// ErrorsOf counts the examples `tree` misclassifies (a label it does not know is an error).
+IterationErrors ErrorsOf(const iti::Tree& tree, const std::vector<Example>& examples) {
+  IterationErrors out;
+  for (const Example& e : examples) {
+    const iti::Prediction p = tree.Classify(InstanceUnder(tree.schema(), e));
+    ++out.examples;
+    if (tree.schema().classes()[p.label] != e.label) ++out.errors;
+  }
+  return out;
+}
+
+// PrunedTests: the attributes the virtually pruned view of `tree` tests, what a drift by evidence
+// reports as the tree's structure (noise-deep tests are pruned away).
+std::vector<std::string> PrunedTests(const iti::Tree& tree) {
+  return iti::ViewTestedAttributeSet(iti::VirtuallyPrune(tree));
 }
 
 }  // namespace
@@ -233,9 +262,16 @@ std::vector<ContextEvent> Delimiter::EndIteration() {
   }
   std::sort(next.begin(), next.end());
   if (changed) return {ChangeConfiguration(std::move(next), std::move(examples))};
-  std::optional<ContextEvent> drift = AddAndCompare(std::move(examples));
+  std::optional<ContextEvent> drift = options_.rule == Rule::kPaper
+                                          ? AddAndCompare(std::move(examples))
+                                          : TestThenTrain(std::move(examples));
   if (!drift) return {};
   return {*drift};
+}
+
+std::optional<int> Delimiter::ServingContext(const Configuration& configuration) const {
+  if (current_ >= 0 && configuration == configuration_) return current_;
+  return library_.Find(configuration);
 }
 
 ContextEvent Delimiter::ChangeConfiguration(Configuration next, std::vector<Example> examples) {
@@ -247,6 +283,7 @@ ContextEvent Delimiter::ChangeConfiguration(Configuration next, std::vector<Exam
   Close(current_, old_tree_);
   if (const std::optional<int> found = library_.Find(next)) {
     ev.kind = EventKind::kRecurrence;
+    library_.Touch(next, *found);
     current_ = *found;
     contexts_[static_cast<std::size_t>(current_)].spans.push_back({iteration_, iteration_});
     contexts_[static_cast<std::size_t>(current_)].final_tree.reset();
@@ -288,30 +325,96 @@ std::optional<ContextEvent> Delimiter::AddAndCompare(std::vector<Example> exampl
   if (iterations_in_context_ > options_.warmup_iterations) {
     std::vector<std::string> before = Compared(old_tree_), after = Compared(tree);
     if (before != after) {
-      // Drift: the context closes with its tree before E_t; a new one learns from E_t alone.
       ContextEvent ev;
-      ev.iteration = iteration_;
       ev.kind = EventKind::kDrift;
-      ev.from_context = current_;
       ev.old_tests = std::move(before);
       ev.new_tests = std::move(after);
-      cur.instances -= xs.size();
-      Close(current_, old_tree_);
-      iti::Inducer fresh(model.schema(), {.metric = options_.metric});
-      (void)fresh.AddBatch(xs);
-      const int id = Open(EventKind::kDrift, current_, configuration_);
-      contexts_[static_cast<std::size_t>(id)].instances = fresh.num_instances();
-      old_tree_ = fresh.Snapshot();
-      library_.Store(configuration_, id, std::move(fresh));  // the closed model is released
-      current_ = id;
-      iterations_in_context_ = 1;
-      ev.to_context = id;
-      events_.push_back(ev);
-      return ev;
+      return Drift(std::move(ev), xs, /*trained=*/true, std::nullopt);
     }
   }
   old_tree_ = std::move(tree);
   return std::nullopt;
+}
+
+std::optional<ContextEvent> Delimiter::TestThenTrain(std::vector<Example> examples) {
+  iti::Inducer& model = library_.Model(current_);
+  EnsureAttributes(model, configuration_);
+  const std::vector<iti::Instance> xs = ToInstances(model, examples);
+  Context& cur = contexts_[static_cast<std::size_t>(current_)];
+  const IterationErrors now = ErrorsOf(old_tree_, examples);
+  const double delta = 1 - options_.confidence;
+  const RiseTest test = cur.errors.AddAndTest(now, delta);
+  if (test.alarm) {
+    ContextEvent ev;
+    ev.kind = EventKind::kDrift;
+    ev.evidence =
+        Evidence{.before = test.before,
+                 .after = test.after,
+                 .iterations_after = static_cast<int>(cur.errors.iterations().size()) - test.split,
+                 .p_value = test.p_value,
+                 .threshold = test.threshold};
+    cur.errors.KeepFirst(static_cast<std::size_t>(test.split));  // its error before the change
+    // Re-use: the stored context of this configuration that fits E_t best, if any fits.
+    std::optional<int> reuse;
+    for (int id : library_.Contexts(configuration_)) {
+      const Context& c = contexts_[static_cast<std::size_t>(id)];
+      if (id == current_ || !c.final_tree) continue;
+      const IterationErrors theirs = ErrorsOf(*c.final_tree, examples);
+      const IterationErrors settled = c.errors.Total();
+      const bool fits = theirs.rate() < now.rate() && FisherUpperTail(settled, theirs) > delta;
+      if (fits && (!reuse || theirs.rate() < ev.evidence->reused_now.rate())) {
+        reuse = id;
+        ev.evidence->reused_now = theirs;
+        ev.evidence->reused_settled = settled;
+      }
+    }
+    ev.kind = reuse ? EventKind::kRecurrence : EventKind::kDrift;
+    ev.old_tests = PrunedTests(old_tree_);
+    return Drift(std::move(ev), xs, /*trained=*/false, reuse);
+  }
+  if (test.split > 0) {
+    cur.tolerance = std::max(cur.tolerance, test.after.rate() - test.before.rate());
+  }
+  (void)model.AddBatch(xs);
+  ++iterations_in_context_;
+  cur.spans.back().last = iteration_;
+  cur.instances = model.num_instances();
+  old_tree_ = model.Snapshot();
+  return std::nullopt;
+}
+
+ContextEvent Delimiter::Drift(ContextEvent ev, const std::vector<iti::Instance>& xs, bool trained,
+                              std::optional<int> next) {
+  ev.iteration = iteration_;
+  ev.from_context = current_;
+  Context& cur = contexts_[static_cast<std::size_t>(current_)];
+  if (trained) cur.instances -= xs.size();
+  Close(current_, old_tree_);
+  if (next) {  // a stored context fits: it learns E_t
+    Context& back = contexts_[static_cast<std::size_t>(*next)];
+    back.spans.push_back({iteration_, iteration_});
+    back.final_tree.reset();
+    back.errors.Append(ev.evidence->reused_now);
+    library_.Touch(configuration_, *next);
+    iti::Inducer& model = library_.Model(*next);
+    (void)model.AddBatch(xs);
+    back.instances = model.num_instances();
+    old_tree_ = model.Snapshot();
+    current_ = *next;
+  } else {  // a new context learns E_t alone
+    iti::Inducer fresh(library_.Model(current_).schema(), {.metric = options_.metric});
+    (void)fresh.AddBatch(xs);
+    const int id = Open(EventKind::kDrift, current_, configuration_);
+    contexts_[static_cast<std::size_t>(id)].instances = fresh.num_instances();
+    old_tree_ = fresh.Snapshot();
+    library_.Store(configuration_, id, std::move(fresh));  // past the cap, the LRU is released
+    current_ = id;
+  }
+  if (ev.evidence) ev.new_tests = PrunedTests(old_tree_);
+  iterations_in_context_ = 1;
+  ev.to_context = current_;
+  events_.push_back(ev);
+  return ev;
 }
 
 absl::StatusOr<ContextPrediction> Delimiter::Classify(const Example& example) const {

@@ -14,11 +14,24 @@
 //     (recurrence), or a new one is derived from the current model — attributes of removed
 //     sources and every test on them deleted, attributes of added sources appended, old
 //     instances kept (paper §3.3.3 a/b).  E_t is added to it.
-//  3. Otherwise E_t is added to the current model and the attributes its decision nodes test are
-//     compared with those of the tree after t-1.  If they differ (once the context has absorbed
-//     `warmup_iterations`), drift changed the tree: the context closes with the tree before E_t
-//     (ITI removal restores it exactly) and a new context is trained on E_t alone.
-//  4. The resulting tree is the one compared next time.
+//  3. Otherwise the rule decides whether E_t shows a drift (DelimiterOptions::rule):
+//     - kEvidence (the default): E_t is first classified by the current context's tree (test,
+//       then train) and its errors join the context's ErrorWindow (evidence.h); a drift is a
+//       significant rise of that error, at `confidence`.  The stored contexts of the
+//       configuration are then tried on E_t: one whose error on E_t is not significantly above
+//       the error it had settled at (the same test), and below the failing model's, is re-used
+//       (kRecurrence, the lowest error first); otherwise a new context opens.  A context absorbs
+//       every rise the test does not call significant: the largest is its `tolerance`.
+//     - kPaper (the paper's rule): E_t is added to the current model and the attributes its
+//       decision nodes test are compared with those of the tree after t-1.  If they differ (once
+//       the context has absorbed `warmup_iterations`), drift changed the tree.
+//     Either way the drifting context closes with its tree before E_t (ITI removal restores it
+//     exactly) and the next one — new, or re-used — learns E_t.
+//  4. The resulting tree is the one compared (kPaper) or tested (kEvidence) next time.
+//
+// The library keeps, per configuration, the models of the `library_size` most recently used
+// contexts (the least recently used goes first; kPaper keeps one, the newest, as the paper
+// does); a configuration change re-uses the most recently used context of the configuration.
 // The same stream gives the same events and trees whether examples arrive one by one or at
 // once, and in any order within an iteration (ITI is order-independent).
 //
@@ -34,6 +47,7 @@
 #include "absl/status/statusor.h"
 #include "common/iti/inducer.h"
 #include "common/oldex/context_library.h"
+#include "common/oldex/evidence.h"
 #include "common/oldex/example.h"
 
 namespace oldex::v1 {
@@ -45,6 +59,14 @@ namespace oldex::context {
 enum class EventKind { kStart, kDrift, kConfiguration, kRecurrence };
 std::string_view EventKindName(EventKind kind);
 
+// Rule: what a drift is (step 3 of the header comment).
+enum class Rule {
+  kEvidence,  // the current model's test-then-train error rose significantly (default)
+  kPaper,     // the tested attributes changed (paper Algorithm 4)
+};
+std::string_view RuleName(Rule rule);  // "evidence", "paper"
+std::optional<Rule> ParseRule(std::string_view name);
+
 // CompareMode: what "the tests differ" means.
 enum class CompareMode {
   kAttributeSet,  // the sets of attributes tested differ (the paper's reading; default)
@@ -53,10 +75,27 @@ enum class CompareMode {
 
 struct DelimiterOptions {
   iti::Metric metric = iti::Metric::kKs;
+  Rule rule = Rule::kEvidence;
+  // kEvidence: the confidence of the error test (1 - the false-alarm probability per iteration).
+  double confidence = 0.99;
+  // kEvidence: models kept per configuration (kPaper keeps 1).
+  int library_size = 8;
+  // kPaper: what is compared, and after how many iterations of a context.
   CompareMode compare = CompareMode::kAttributeSet;
   int compare_depth = -1;     // decision nodes down to this depth (root = 0); -1 = all
   int warmup_iterations = 3;  // iterations a context absorbs before its tree is compared
   int missing_patience = 1;   // iterations a source may be absent before it counts as lost
+};
+
+// Evidence is what the error test saw when it declared a drift (Rule::kEvidence).
+struct Evidence {
+  IterationErrors before;    // the context's errors before the change (W0)
+  IterationErrors after;     // since the change, up to and including this iteration (W1)
+  int iterations_after = 0;  // iterations in W1
+  double p_value = 1;        // Fisher's one-sided p-value of the rise
+  double threshold = 0;      // the alarm's threshold: (1 - confidence) / splits tested
+  // A recurrence: the re-used context's error on this iteration and the error it had settled at.
+  IterationErrors reused_now, reused_settled;
 };
 
 // ContextEvent is one decision, with its reason.
@@ -65,8 +104,11 @@ struct ContextEvent {
   EventKind kind = EventKind::kStart;
   int from_context = -1;  // -1 for kStart
   int to_context = 0;
-  std::vector<std::string> removed, added;        // attributes (configuration changes)
-  std::vector<std::string> old_tests, new_tests;  // what was compared (drift)
+  std::vector<std::string> removed, added;  // attributes (configuration changes)
+  // Drift: what was compared (kPaper), or the attributes the virtually pruned trees before and
+  // after test (kEvidence).
+  std::vector<std::string> old_tests, new_tests;
+  std::optional<Evidence> evidence;  // drift and recurrence by error (kEvidence)
 };
 
 struct Span {
@@ -82,6 +124,10 @@ struct Context {
   int derived_from = -1;
   std::size_t instances = 0;            // instances in its model (when last current)
   std::optional<iti::Tree> final_tree;  // set when it closes
+  // kEvidence: its test-then-train errors since they settled (the reference a rise is measured
+  // against), and the largest rise of the error rate it absorbed without a drift.
+  ErrorWindow errors;
+  double tolerance = 0;
 };
 
 struct ContextPrediction {
@@ -110,6 +156,9 @@ class Delimiter {
   int iteration() const { return iteration_; }  // iterations ended so far
   const std::vector<Context>& contexts() const { return contexts_; }
   int current_context() const { return current_; }  // -1 before the first iteration
+  // ServingContext is the context that classifies `configuration`: the current one for the
+  // current configuration, else the most recently used stored one; nullopt if none.
+  std::optional<int> ServingContext(const Configuration& configuration) const;
   const std::vector<ContextEvent>& events() const { return events_; }
   // CurrentTree is the current context's tree after the last iteration (empty tree before any).
   const iti::Tree& CurrentTree() const { return old_tree_; }
@@ -131,6 +180,11 @@ class Delimiter {
   void Close(int context, iti::Tree final_tree);
   ContextEvent ChangeConfiguration(Configuration next, std::vector<Example> examples);
   std::optional<ContextEvent> AddAndCompare(std::vector<Example> examples);
+  std::optional<ContextEvent> TestThenTrain(std::vector<Example> examples);
+  // Drift closes the current context with its tree before E_t (`xs`, added to `model` already,
+  // or not: `trained`) and moves to `next` (a re-used context) or a fresh one learning `xs`.
+  ContextEvent Drift(ContextEvent ev, const std::vector<iti::Instance>& xs, bool trained,
+                     std::optional<int> next);
 
   DelimiterOptions options_;
   int iteration_ = 0;

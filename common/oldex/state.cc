@@ -1,5 +1,6 @@
 #include "common/oldex/state.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
@@ -59,6 +60,8 @@ absl::StatusOr<Example> FromProto(const v1::Example& m, const std::string& where
   return e;
 }
 
+IterationErrors FromProto(const v1::ErrorCount& m) { return {m.errors(), m.examples()}; }
+
 v1::ContextRecord ToProto(const Context& c) {
   v1::ContextRecord m;
   m.set_id(c.id);
@@ -72,6 +75,8 @@ v1::ContextRecord ToProto(const Context& c) {
   m.set_derived_from(c.derived_from);
   m.set_instances(c.instances);
   if (c.final_tree) *m.mutable_final_tree() = iti::ToProto(*c.final_tree);
+  for (const IterationErrors& e : c.errors.iterations()) *m.add_errors() = ToProto(e);
+  m.set_tolerance(c.tolerance);
   return m;
 }
 
@@ -97,6 +102,19 @@ absl::StatusOr<Context> FromProto(const v1::ContextRecord& m, int index) {
     if (!tree.ok()) return Corrupt(where, tree.status().message());
     c.final_tree = *std::move(tree);
   }
+  if (static_cast<std::size_t>(m.errors_size()) > ErrorWindow::kMaxIterations) {
+    return Corrupt(where, absl::StrCat("has ", m.errors_size(), " iterations of errors"));
+  }
+  for (const v1::ErrorCount& e : m.errors()) {
+    if (e.errors() > e.examples()) {
+      return Corrupt(where, absl::StrCat(e.errors(), " errors in ", e.examples(), " examples"));
+    }
+    c.errors.Append(FromProto(e));
+  }
+  if (!(m.tolerance() >= 0 && m.tolerance() <= 1)) {
+    return Corrupt(where, absl::StrCat("tolerance ", m.tolerance()));
+  }
+  c.tolerance = m.tolerance();
   return c;
 }
 
@@ -145,6 +163,13 @@ absl::StatusOr<iti::Inducer> FromProto(const v1::ModelRecord& m, const Delimiter
 
 }  // namespace
 
+v1::ErrorCount ToProto(const IterationErrors& e) {
+  v1::ErrorCount m;
+  m.set_errors(e.errors);
+  m.set_examples(e.examples);
+  return m;
+}
+
 v1::EventKind ToProto(EventKind kind) {
   switch (kind) {
     case EventKind::kStart:
@@ -184,6 +209,19 @@ v1::ContextEvent ToProto(const ContextEvent& e) {
   AddAll(e.added, m.mutable_added_attributes());
   AddAll(e.old_tests, m.mutable_old_tests());
   AddAll(e.new_tests, m.mutable_new_tests());
+  if (e.evidence) {
+    const Evidence& x = *e.evidence;
+    v1::DriftEvidence* v = m.mutable_evidence();
+    *v->mutable_before() = ToProto(x.before);
+    *v->mutable_after() = ToProto(x.after);
+    v->set_iterations_after(x.iterations_after);
+    v->set_p_value(x.p_value);
+    v->set_threshold(x.threshold);
+    if (e.kind == EventKind::kRecurrence) {
+      *v->mutable_reused_now() = ToProto(x.reused_now);
+      *v->mutable_reused_settled() = ToProto(x.reused_settled);
+    }
+  }
   return m;
 }
 
@@ -197,6 +235,16 @@ absl::StatusOr<ContextEvent> FromProto(const v1::ContextEvent& m) {
   e.added = ToStrings(m.added_attributes());
   e.old_tests = ToStrings(m.old_tests());
   e.new_tests = ToStrings(m.new_tests());
+  if (m.has_evidence()) {
+    const v1::DriftEvidence& v = m.evidence();
+    e.evidence = Evidence{.before = FromProto(v.before()),
+                          .after = FromProto(v.after()),
+                          .iterations_after = v.iterations_after(),
+                          .p_value = v.p_value(),
+                          .threshold = v.threshold(),
+                          .reused_now = FromProto(v.reused_now()),
+                          .reused_settled = FromProto(v.reused_settled())};
+  }
   return e;
 }
 
@@ -216,8 +264,10 @@ v1::OldexState SaveState(const Delimiter& d) {
   }
   for (const Context& c : d.contexts_) *m.add_contexts() = ToProto(c);
   for (const ContextEvent& e : d.events_) *m.add_events() = ToProto(e);
-  for (const auto& [configuration, context] : d.library_.entries()) {
-    *m.add_models() = ToProto(configuration, context, d.library_.Model(context));
+  for (const auto& [configuration, contexts] : d.library_.entries()) {
+    for (int context : contexts) {
+      *m.add_models() = ToProto(configuration, context, d.library_.Model(context));
+    }
   }
   m.set_current_context(d.current_);
   AddAll(d.configuration_, m.mutable_configuration());
@@ -270,7 +320,14 @@ absl::StatusOr<Delimiter> RestoreState(const DelimiterOptions& options, const v1
       return Corrupt(where, absl::StrCat("names context ", r.context()));
     }
     const Configuration configuration = ToStrings(r.configuration());
-    if (d.library_.Find(configuration)) return Corrupt(where, "configuration stored twice");
+    const std::vector<int>& stored = d.library_.Contexts(configuration);
+    if (std::find(stored.begin(), stored.end(), r.context()) != stored.end()) {
+      return Corrupt(where, absl::StrCat("context ", r.context(), " stored twice"));
+    }
+    if (stored.size() >= d.library_.per_configuration()) {
+      return Corrupt(where, absl::StrCat("more than ", d.library_.per_configuration(),
+                                         " models of one configuration"));
+    }
     OLDEX_ASSIGN_OR_RETURN(iti::Inducer model, FromProto(r, options, where));
     d.library_.Store(configuration, r.context(), std::move(model));
   }

@@ -29,6 +29,7 @@ absl::StatusOr<Delimiter> RestoreState(const DelimiterOptions& options,
 v1::EventKind ToProto(EventKind kind);
 absl::StatusOr<EventKind> FromProto(v1::EventKind kind);
 v1::ContextEvent ToProto(const ContextEvent& event);
+v1::ErrorCount ToProto(const IterationErrors& errors);
 absl::StatusOr<ContextEvent> FromProto(const v1::ContextEvent& event);
 
 }  // namespace oldex::context

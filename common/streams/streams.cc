@@ -304,7 +304,11 @@ std::vector<context::ContextEvent> Delimit(const Stream& stream, context::Delimi
 std::vector<int> DriftAlarms(const std::vector<context::ContextEvent>& events) {
   std::vector<int> out;
   for (const context::ContextEvent& e : events) {
-    if (e.kind == context::EventKind::kDrift) out.push_back(e.iteration - 1);
+    // A drift, or a drift declared by evidence that re-used a stored context.
+    if (e.kind == context::EventKind::kDrift ||
+        (e.kind == context::EventKind::kRecurrence && e.evidence)) {
+      out.push_back(e.iteration - 1);
+    }
   }
   return out;
 }
@@ -365,6 +369,31 @@ ReuseScore ScoreReuse(const Stream& stream, const std::vector<int>& context_at) 
     }
   }
   return r;
+}
+
+double ConceptF1(const Stream& stream, const std::vector<int>& context_at) {
+  // Examples per (concept, context), per concept and per context.
+  std::map<std::string, std::map<int, double>> both;
+  std::map<std::string, double> per_concept;
+  std::map<int, double> per_context;
+  for (const StreamExample& x : stream.examples) {
+    if (x.chunk < 0 || x.chunk >= static_cast<int>(context_at.size())) continue;
+    const std::string& c = stream.block_concepts[static_cast<std::size_t>(x.block)];
+    const int k = context_at[static_cast<std::size_t>(x.chunk)];
+    both[c][k] += 1;
+    per_concept[c] += 1;
+    per_context[k] += 1;
+  }
+  if (per_concept.empty()) return 0;
+  double sum = 0;
+  for (const auto& [c, by_context] : both) {
+    double best = 0;
+    for (const auto& [k, n] : by_context) {
+      best = std::max(best, 2 * n / (per_concept[c] + per_context[k]));
+    }
+    sum += best;
+  }
+  return sum / static_cast<double>(per_concept.size());
 }
 
 }  // namespace oldex::streams

@@ -107,7 +107,8 @@ Stream Rbf(const RbfOptions& options);
 // Delimit feeds the stream to `oldex`, one OLDEX iteration per chunk, and returns every event.
 std::vector<context::ContextEvent> Delimit(const Stream& stream, context::Delimiter& oldex);
 
-// DriftAlarms: the chunks at which `events` delimit a drift context (kDrift events).
+// DriftAlarms: the chunks at which `events` declare a drift (kDrift events, and kRecurrence
+// events with evidence: a drift that re-used a stored context).
 std::vector<int> DriftAlarms(const std::vector<context::ContextEvent>& events);
 
 // ChangeScore follows docs/streams.md#scoring-change-detection: a change is detected by the first
@@ -130,6 +131,12 @@ struct ReuseScore {
   int reused = 0;
 };
 ReuseScore ScoreReuse(const Stream& stream, const std::vector<int>& context_at);
+
+// ConceptF1 is Halstead et al.'s concept-identification measure (C-F1): for each concept, the
+// best F1 of any context's examples against that concept's (an example belongs to the context
+// current in its chunk), averaged over concepts.  1 when every concept has a context of its own
+// serving exactly its examples, whether the concept recurs or not.
+double ConceptF1(const Stream& stream, const std::vector<int>& context_at);
 
 // ContextPerChunk: the current context of every chunk, from the events of Delimit().
 std::vector<int> ContextPerChunk(const std::vector<context::ContextEvent>& events, int chunks);

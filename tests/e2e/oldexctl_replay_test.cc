@@ -75,11 +75,50 @@ TEST_F(OldexctlReplay, SeaThresholdMovesAreInvisibleToTheAttributeRule) {
                               (dir_ / "gen.txt").string());
   ASSERT_EQ(gen.exit_code, 0) << gen.err;
   EXPECT_NE(gen.err.find("change at iterations 6, 11, 16"), std::string::npos) << gen.err;
-  const CliRun r = Replay(csv + " --iteration iteration --label class --ignore concept");
+  const CliRun r =
+      Replay(csv + " --iteration iteration --label class --ignore concept --rule paper");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto lines = Lines(r.out);
   ASSERT_EQ(lines.size(), 2u) << r.out;  // start, summary
   EXPECT_EQ(lines[1]["summary"]["contexts"][0]["spans"], nlohmann::json::parse("[[1,20]]"));
+}
+
+// The evidence rule (the default) on AGRAWAL F1, F3, F1: a drift when F3 starts, with its
+// evidence, and the return of F1 re-uses context 0; the summary gives each context's settled
+// error and tolerance.
+TEST_F(OldexctlReplay, TheEvidenceRuleReportsItsEvidenceAndReusesARecurringConcept) {
+  const std::string csv = (dir_ / "agrawal.csv").string();
+  const CliRun gen = Oldexctl("stream agrawal --functions 1,3,1 --seed 4 --out " + csv,
+                              (dir_ / "gen.txt").string());
+  ASSERT_EQ(gen.exit_code, 0) << gen.err;
+  const CliRun r = Replay(csv + " --iteration iteration --label class --ignore concept");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 4u) << r.out;  // start, drift, recurrence, summary
+  const auto& drift = lines[1]["context"];
+  EXPECT_EQ(drift["kind"], "EVENT_KIND_DRIFT");
+  const int change = drift["iteration"];
+  EXPECT_GE(change, 16);  // F3 starts at iteration 16
+  EXPECT_LE(change, 18);
+  const auto& evidence = drift["evidence"];
+  const double before = std::stod(evidence["before"]["errors"].get<std::string>()) /
+                        std::stod(evidence["before"]["examples"].get<std::string>());
+  const double after = std::stod(evidence["after"]["errors"].get<std::string>()) /
+                       std::stod(evidence["after"]["examples"].get<std::string>());
+  EXPECT_LT(before, after) << evidence;
+  EXPECT_LE(evidence["p_value"].get<double>(), evidence["threshold"].get<double>()) << evidence;
+  const auto& back = lines[2]["context"];
+  EXPECT_EQ(back["kind"], "EVENT_KIND_RECURRENCE");
+  EXPECT_EQ(back["to_context"], 0);
+  EXPECT_TRUE(back["evidence"].contains("reused_now")) << back;
+  const auto& contexts = lines[3]["summary"]["contexts"];
+  ASSERT_EQ(contexts.size(), 2u);
+  EXPECT_EQ(contexts[0]["spans"].size(), 2u);
+  EXPECT_TRUE(contexts[0].contains("tolerance")) << contexts[0];
+  EXPECT_TRUE(contexts[0].contains("settled_error")) << contexts[0];
+  const CliRun bad = Replay(csv + " --iteration iteration --label class --confidence 1");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--confidence 1: it must be in (0.5, 1)"), std::string::npos) << bad.err;
 }
 
 // AGRAWAL F1 depends on age alone; with 5 % label noise the full tree tests nearly every

@@ -79,6 +79,27 @@ TEST_F(OldexctlServer, SessionsAndContextsAsTablesAndJson) {
   r = Run("contexts arm");
   EXPECT_NE(r.out.find("configuration  "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("(current)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("TOLERANCE"), std::string::npos) << r.out;
+}
+
+// The rule is chosen at creation and shown by `session`; a confidence outside (0.5, 1) is
+// refused by the server, naming the field.
+TEST_F(OldexctlServer, CreateChoosesTheRuleAndTheServerChecksTheConfidence) {
+  auto r = Run("create by-paper --rule paper");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = Run("session by-paper -o json");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["config"]["oldex"]["rule"], "RULE_PAPER") << r.out;
+  r = Run("create by-evidence --confidence 0.999");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = Run("session by-evidence");
+  EXPECT_NE(r.out.find("rule evidence (confidence 0.999, 8 models per configuration)"),
+            std::string::npos)
+      << r.out;
+  r = Run("create sure --confidence 1.5");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("config.oldex.confidence is 1.5; it must be in (0.5, 1)"), std::string::npos)
+      << r.out;
 }
 
 TEST_F(OldexctlServer, TreesDiffsAndEvents) {

@@ -213,7 +213,7 @@ TEST_F(Replicas, TheOtherServerTakesOverAfterKillNineWithNothingAcknowledgedLost
   EXPECT_EQ(Get(b, "k")->sequences(), 20u * 45u);
   for (const auto& r : testing::PaperIterations("ref", data)) ASSERT_TRUE(Train(b, r).first.ok());
   const auto trees = Trees(b, "ref");
-  ASSERT_GE(trees.size(), 3u);
+  ASSERT_GE(trees.size(), 2u);  // the first context and at least one more
   EXPECT_EQ(Trees(b, "k"), trees);
 }
 

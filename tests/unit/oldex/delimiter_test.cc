@@ -154,7 +154,7 @@ std::vector<Example> Shift(std::mt19937_64& rng, bool late) {
 }
 
 TEST(Delimiter, DriftThatChangesTheTestedAttributesOpensADriftContext) {
-  Delimiter d;
+  Delimiter d({.rule = Rule::kPaper});
   std::mt19937_64 rng(5);
   for (int t = 1; t <= 3; ++t) ASSERT_TRUE(Feed(d, Shift(rng, false)).size() == (t == 1));
   // The shift starts at iteration 4, and at once y separates the classes better than x does.
@@ -174,7 +174,7 @@ TEST(Delimiter, DriftThatChangesTheTestedAttributesOpensADriftContext) {
 
 TEST(Delimiter, AnUnchangingStreamOpensNoContextAfterWarmUp) {
   for (CompareMode mode : {CompareMode::kAttributeSet, CompareMode::kByPosition}) {
-    Delimiter d({.compare = mode});
+    Delimiter d({.rule = Rule::kPaper, .compare = mode});
     std::mt19937_64 rng(6);
     const std::vector<Example> same = Iteration(rng, kBoth, 5, 3);
     for (int t = 1; t <= 15; ++t) {
@@ -191,12 +191,12 @@ TEST(Delimiter, NoDriftIsDelimitedDuringWarmUp) {
   // STAGGER A for one iteration of 40, then B: the tested attributes change at iteration 2.
   const streams::Stream s =
       streams::Stagger({.seed = 3, .concepts = "AB", .per_concept = 40, .chunk = 40});
-  Delimiter paper({.warmup_iterations = 1});
+  Delimiter paper({.rule = Rule::kPaper, .warmup_iterations = 1});
   const auto early = streams::Delimit(s, paper);
   ASSERT_EQ(early.size(), 2u);
   EXPECT_EQ(early[1].kind, EventKind::kDrift);
   EXPECT_EQ(early[1].iteration, 2);
-  Delimiter patient({.warmup_iterations = 3});
+  Delimiter patient({.rule = Rule::kPaper, .warmup_iterations = 3});
   const auto events = streams::Delimit(s, patient);
   ASSERT_EQ(events.size(), 1u);  // only the start
   EXPECT_EQ(patient.contexts().size(), 1u);
@@ -209,27 +209,30 @@ TEST(Delimiter, SameEventsAndTreesWhicheverOrderExamplesArriveIn) {
     stream.push_back(t >= 6 && t <= 8 ? Iteration(rng, kNoElbow) : Iteration(rng, kBoth));
   }
   for (int t = 0; t < 6; ++t) stream.push_back(Shift(rng, t >= 2));
-  Delimiter a, b;
-  for (auto xs : stream) {
-    const auto ea = Feed(a, xs);
-    std::shuffle(xs.begin(), xs.end(), shuffle);
-    const auto eb = Feed(b, xs);
-    ASSERT_EQ(ea.size(), eb.size());
-    for (std::size_t i = 0; i < ea.size(); ++i) {
-      EXPECT_EQ(ea[i].kind, eb[i].kind);
-      EXPECT_EQ(ea[i].to_context, eb[i].to_context);
-      EXPECT_EQ(ea[i].removed, eb[i].removed);
-      EXPECT_EQ(ea[i].new_tests, eb[i].new_tests);
+  for (Rule rule : {Rule::kEvidence, Rule::kPaper}) {
+    Delimiter a({.rule = rule}), b({.rule = rule});
+    for (auto xs : stream) {
+      const auto ea = Feed(a, xs);
+      std::shuffle(xs.begin(), xs.end(), shuffle);
+      const auto eb = Feed(b, xs);
+      ASSERT_EQ(ea.size(), eb.size());
+      for (std::size_t i = 0; i < ea.size(); ++i) {
+        EXPECT_EQ(ea[i].kind, eb[i].kind);
+        EXPECT_EQ(ea[i].to_context, eb[i].to_context);
+        EXPECT_EQ(ea[i].removed, eb[i].removed);
+        EXPECT_EQ(ea[i].new_tests, eb[i].new_tests);
+      }
+      ASSERT_EQ(a.CurrentTree(), b.CurrentTree()) << "iteration " << a.iteration();
     }
-    ASSERT_EQ(a.CurrentTree(), b.CurrentTree()) << "iteration " << a.iteration();
+    std::vector<std::string> kinds;
+    for (const ContextEvent& e : a.events()) {
+      kinds.push_back(absl::StrFormat("%s@%d", EventKindName(e.kind), e.iteration));
+    }
+    // Elbow lost at 6, back at 9; the joints of Shift() are a configuration of their own at 13.
+    EXPECT_EQ(kinds, (std::vector<std::string>{"start@1", "configuration@6", "recurrence@9",
+                                               "configuration@13"}))
+        << RuleName(rule);
   }
-  std::vector<std::string> kinds;
-  for (const ContextEvent& e : a.events()) {
-    kinds.push_back(absl::StrFormat("%s@%d", EventKindName(e.kind), e.iteration));
-  }
-  // Elbow lost at 6, back at 9; the joints of Shift() are a configuration of their own at 13.
-  EXPECT_EQ(kinds, (std::vector<std::string>{"start@1", "configuration@6", "recurrence@9",
-                                             "configuration@13"}));
 }
 
 TEST(Compensate, InterpolatesInsideAJointAndNeverInventsALostOne) {
@@ -279,13 +282,84 @@ TEST(Delimiter, BadExamplesAreRejectedAndKeepNothing) {
 TEST(Delimiter, SymbolicStreamDriftIsSeenWhenTheTestedAttributesChange) {
   // STAGGER (docs/streams.md): concept A (small and red) for three iterations of 40,
   // then B (green or circle).
-  Delimiter d;
+  Delimiter d({.rule = Rule::kPaper});
   const auto all = streams::Delimit(
       streams::Stagger({.seed = 8, .concepts = "AB", .per_concept = 120, .chunk = 40}), d);
   ASSERT_GE(all.size(), 2u);
   EXPECT_EQ(all[1].kind, EventKind::kDrift);
   EXPECT_EQ(all[1].iteration, 4);
   EXPECT_EQ(all[1].old_tests, (std::vector<std::string>{"color", "size"}));
+}
+
+// The evidence rule (the default): the change of concept in Shift() makes the current model
+// err on the new iterations, and the error test says so with its evidence.
+TEST(Delimiter, ARiseInTheModelsErrorOpensADriftContextWithItsEvidence) {
+  Delimiter d;
+  std::mt19937_64 rng(5);
+  for (int t = 1; t <= 6; ++t) ASSERT_EQ(Feed(d, Shift(rng, false)).size(), t == 1 ? 1u : 0u);
+  std::vector<ContextEvent> drift;
+  for (int t = 7; t <= 9 && drift.empty(); ++t) drift = Feed(d, Shift(rng, true));
+  ASSERT_EQ(drift.size(), 1u);
+  EXPECT_EQ(drift[0].kind, EventKind::kDrift);
+  ASSERT_TRUE(drift[0].evidence.has_value());
+  const Evidence& ev = *drift[0].evidence;
+  EXPECT_LT(ev.before.rate(), 0.2);
+  EXPECT_GT(ev.after.rate(), 0.3);
+  EXPECT_LE(ev.p_value, ev.threshold);
+  EXPECT_GE(ev.iterations_after, 1);
+  EXPECT_EQ(drift[0].old_tests, (std::vector<std::string>{"x"}));
+  // The closed context keeps the tree it had before the drifting iteration, and its error
+  // window only what came before the change.
+  const Context& before = d.contexts()[0];
+  ASSERT_TRUE(before.final_tree.has_value());
+  EXPECT_EQ(before.spans.back().last, drift[0].iteration - 1);
+  EXPECT_EQ(before.errors.Total().examples, ev.before.examples);
+  EXPECT_EQ(d.contexts()[static_cast<std::size_t>(drift[0].to_context)].instances, 40u);
+}
+
+// No change, no drift: a noisy stationary stream (AGRAWAL F1, 5 % label noise, 9,000 examples)
+// opens no context under the evidence rule, where the paper's rule fires on noise.
+TEST(Delimiter, TheEvidenceRuleStaysQuietOnANoisyStreamThatDoesNotChange) {
+  const streams::Stream s = streams::Agrawal({.seed = 3, .functions = {1}, .per_concept = 9000});
+  Delimiter evidence;
+  const auto events = streams::Delimit(s, evidence);
+  EXPECT_EQ(events.size(), 1u);
+  EXPECT_GT(evidence.contexts()[0].tolerance, 0.0);  // it absorbed the noise's ups and downs
+  EXPECT_LT(evidence.contexts()[0].tolerance, 0.1);
+}
+
+// A concept that returns re-uses the context that learnt it: AGRAWAL F1, F3, F1 — the third
+// block goes back to context 0, naming it, with the evidence that it fits.
+TEST(Delimiter, ARecurringConceptReusesItsStoredContext) {
+  const streams::Stream s = streams::Agrawal({.seed = 4, .functions = {1, 3, 1}});
+  Delimiter d;
+  const auto events = streams::Delimit(s, d);
+  ASSERT_EQ(events.size(), 3u);
+  EXPECT_EQ(events[1].kind, EventKind::kDrift);
+  EXPECT_EQ(events[1].to_context, 1);
+  EXPECT_EQ(events[2].kind, EventKind::kRecurrence);
+  EXPECT_EQ(events[2].from_context, 1);
+  EXPECT_EQ(events[2].to_context, 0);
+  ASSERT_TRUE(events[2].evidence.has_value());
+  EXPECT_LT(events[2].evidence->reused_now.rate(), events[2].evidence->after.rate());
+  EXPECT_EQ(d.contexts()[0].spans.size(), 2u);
+  EXPECT_EQ(d.ServingContext(d.contexts()[0].configuration), 0);
+}
+
+// With a library of one model per configuration a drift context's predecessor is released, so a
+// concept that returns gets a fresh context (the paper's library).
+TEST(Delimiter, ALibraryOfOneCannotReuseADriftContext) {
+  const streams::Stream s = streams::Agrawal({.seed = 4, .functions = {1, 3, 1}});
+  Delimiter d({.library_size = 1});
+  const auto events = streams::Delimit(s, d);
+  ASSERT_EQ(events.size(), 3u);
+  EXPECT_EQ(events[2].kind, EventKind::kDrift);
+  EXPECT_EQ(events[2].to_context, 2);
+}
+
+TEST(Rule, NamesRoundTrip) {
+  for (Rule r : {Rule::kEvidence, Rule::kPaper}) EXPECT_EQ(ParseRule(RuleName(r)), r);
+  EXPECT_FALSE(ParseRule("ddm").has_value());
 }
 
 }  // namespace

@@ -82,18 +82,28 @@ void ExpectRestoreAnywhere(const Iterations& stream, const DelimiterOptions& opt
   }
 }
 
-TEST(State, TelephoneGameContinuesIdenticallyFromAnyPoint) {
-  const Iterations stream = TelephoneGame();
-  Delimiter d;
+std::set<EventKind> KindsOf(const Iterations& stream, const DelimiterOptions& options) {
+  Delimiter d(options);
   for (const auto& xs : stream) {
-    for (const Example& e : xs) ASSERT_TRUE(d.Observe(e).ok());
+    for (const Example& e : xs) EXPECT_TRUE(d.Observe(e).ok());
     d.EndIteration();
   }
-  // The stream exercises what the state must carry: drift, configuration, recurrence.
   std::set<EventKind> kinds;
   for (const ContextEvent& e : d.events()) kinds.insert(e.kind);
-  ASSERT_EQ(kinds, (std::set<EventKind>{EventKind::kStart, EventKind::kDrift,
-                                        EventKind::kConfiguration, EventKind::kRecurrence}));
+  return kinds;
+}
+
+TEST(State, TelephoneGameContinuesIdenticallyFromAnyPoint) {
+  const Iterations stream = TelephoneGame();
+  // Under the paper's rule the stream exercises what the state must carry: drift,
+  // configuration, recurrence.
+  ASSERT_EQ(KindsOf(stream, {.rule = Rule::kPaper}),
+            (std::set<EventKind>{EventKind::kStart, EventKind::kDrift, EventKind::kConfiguration,
+                                 EventKind::kRecurrence}));
+  ExpectRestoreAnywhere(stream, {.rule = Rule::kPaper});
+  // The evidence rule carries error windows as well.
+  ASSERT_EQ(KindsOf(stream, {}), (std::set<EventKind>{EventKind::kStart, EventKind::kConfiguration,
+                                                      EventKind::kRecurrence}));
   ExpectRestoreAnywhere(stream, {});
 }
 
@@ -115,13 +125,31 @@ TEST(State, AJointMissingForLessThanThePatienceIsRemembered) {
 TEST(State, SymbolicStreamWithDriftContinuesIdentically) {
   ExpectRestoreAnywhere(
       FromStream(streams::Stagger({.seed = 5, .concepts = "ABCA", .per_concept = 80, .chunk = 40})),
-      {.warmup_iterations = 1});
+      {.rule = Rule::kPaper, .warmup_iterations = 1});
+}
+
+// STAGGER's recurring concepts: drifts by evidence, and recurrences to drift contexts whose
+// error windows and library order the state must carry.
+TEST(State, RecurringDriftContextsContinueIdentically) {
+  const Iterations stream = FromStream(
+      streams::Stagger({.seed = 2, .concepts = "ABCABC", .per_concept = 80, .chunk = 20}));
+  Delimiter d;
+  for (const auto& xs : stream) {
+    for (const Example& e : xs) ASSERT_TRUE(d.Observe(e).ok());
+    d.EndIteration();
+  }
+  ASSERT_TRUE(std::any_of(d.events().begin(), d.events().end(), [](const ContextEvent& e) {
+    return e.kind == EventKind::kRecurrence && e.evidence;
+  }));
+  ExpectRestoreAnywhere(stream, {});
+  ExpectRestoreAnywhere(stream, {.library_size = 1});
 }
 
 TEST(State, OtherOptionsContinueIdentically) {
   ExpectRestoreAnywhere(FromStream(streams::Sea(
                             {.seed = 2, .thresholds = {8, 9.5}, .per_concept = 400, .chunk = 100})),
                         {.metric = iti::Metric::kGainRatio,
+                         .rule = Rule::kPaper,
                          .compare = CompareMode::kByPosition,
                          .compare_depth = 1,
                          .warmup_iterations = 2});
@@ -135,7 +163,7 @@ TEST(State, AnEmptyDelimiterRestoresEmpty) {
 }
 
 TEST(State, CorruptStatesAreRefusedNamingThePart) {
-  Delimiter d;
+  Delimiter d({.rule = Rule::kPaper});
   for (const auto& xs : TelephoneGame()) {
     for (const Example& e : xs) ASSERT_TRUE(d.Observe(e).ok());
     d.EndIteration();
@@ -183,13 +211,29 @@ TEST(State, CorruptStatesAreRefusedNamingThePart) {
          }
        },
        "contexts["},
+      {"more errors than examples",
+       [](v1::OldexState& m) {
+         v1::ErrorCount* e = m.mutable_contexts(1)->add_errors();
+         e->set_errors(5);
+         e->set_examples(2);
+       },
+       "contexts[1]"},
+      {"tolerance above 1", [](v1::OldexState& m) { m.mutable_contexts(1)->set_tolerance(2); },
+       "contexts[1]"},
+      {"two models of a configuration in a library of one",
+       [](v1::OldexState& m) {
+         v1::ModelRecord copy = m.models(0);
+         copy.set_context(copy.context() == 0 ? 1 : 0);
+         *m.add_models() = copy;
+       },
+       "models["},
       {"frame attribute without a type",
        [](v1::OldexState& m) { m.mutable_frames(0)->add_attributes("ghost_01"); }, "frames"},
   };
   for (const Case& c : cases) {
     v1::OldexState bad = good;
     c.damage(bad);
-    auto r = RestoreState({}, bad);
+    auto r = RestoreState({.rule = Rule::kPaper}, bad);
     ASSERT_FALSE(r.ok()) << c.name;
     EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
     EXPECT_NE(r.status().message().find(c.expect), std::string::npos)

@@ -242,9 +242,9 @@ TEST(ScoreReuse, CountsRecurringBlocksThatEndOnAContextThatServedTheirConcept) {
   EXPECT_EQ(r.reused, 1);
 }
 
-TEST(Delimit, OldexOnStaggerDelimitsEachChangeWhereItArrivesAndNeverReusesADriftContext) {
+TEST(Delimit, ThePaperRuleOnStaggerDelimitsEachChangeWhereItArrivesAndNeverReusesADriftContext) {
   const Stream s = Stagger({.seed = 1, .concepts = "ABCABC", .per_concept = 40, .chunk = 10});
-  context::Delimiter oldex;
+  context::Delimiter oldex({.rule = context::Rule::kPaper});
   const auto events = Delimit(s, oldex);
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.front().kind, EventKind::kStart);
