@@ -10,7 +10,8 @@
 # summary are written to out/demo/.  Everything it started is stopped on exit, also on Ctrl-C.
 #
 # Environment: OLDEX_DEMO_OUT (default out/demo), OLDEX_DEMO_REPETITIONS (20),
-# OLDEX_DEMO_TIME_SCALE (8: the virtual robots run 8x faster than real time).
+# OLDEX_DEMO_TIME_SCALE (8: the virtual robots run 8x faster than real time), OLDEX_DEMO_RULE
+# (evidence, the default, or paper: OLDEX's rule, docs/oldex.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ ! -f build/CMakeCache.txt ]; then
@@ -23,6 +24,7 @@ cmake --build build -j2 --target oldex-server oldex-robotd oldexctl >/dev/null
 out=${OLDEX_DEMO_OUT:-out/demo}
 reps=${OLDEX_DEMO_REPETITIONS:-20}
 scale=${OLDEX_DEMO_TIME_SCALE:-8}
+rule=${OLDEX_DEMO_RULE:-evidence}
 damage_at=$(( reps / 2 ))
 rm -rf "$out"
 mkdir -p "$out"
@@ -48,7 +50,7 @@ address=$(sed -n 's/^listening on //p' "$out/server.out")
 export OLDEX_SERVER=$address
 echo "== oldex-server on $address (store $out/var/oldex.db)"
 
-"$ctl" create demo
+"$ctl" create demo --rule "$rule"
 for r in r1 r2; do
   build/robotd/oldex-robotd run --virtual --robot-id "$r" --session demo --server "$address" \
     --time-scale "$scale" 2>"$out/$r.log" &
@@ -89,6 +91,7 @@ cut -d, -f1-19 "$out/fresh.csv" >"$out/fresh-no-elbow.csv"
 "$ctl" classify demo "$out/fresh.csv" >"$out/classify.txt"
 "$ctl" classify demo "$out/fresh-no-elbow.csv" >"$out/classify-no-elbow.txt"
 "$ctl" classify demo "$out/fresh.csv" --context 0 >"$out/classify-context0.txt"
+"$ctl" classify demo "$out/fresh.csv" --best-context >"$out/classify-best.txt"
 ctx() { awk 'NR > 1 && NF == 5 {print $5}' "$1" | sort -u | tr '\n' ' '; }
 summary() { tail -n 1 "$1"; }
 {
@@ -102,8 +105,9 @@ summary() { tail -n 1 "$1"; }
   echo "  with elbow, by configuration {theta2,theta3} (context $(ctx "$out/classify.txt")): $(summary "$out/classify.txt")"
   echo "  without elbow, by configuration {theta2} (context $(ctx "$out/classify-no-elbow.txt")): $(summary "$out/classify-no-elbow.txt")"
   echo "  with elbow, context 0 (before any drift): $(summary "$out/classify-context0.txt")"
+  echo "  with elbow, the most confident context of {theta2,theta3} per sequence (context $(ctx "$out/classify-best.txt")): $(summary "$out/classify-best.txt")"
 } >"$out/summary.txt"
 echo
-cat "$out/summary.txt" | tail -n 4
+cat "$out/summary.txt" | tail -n 5
 echo
 echo "written to $out/: summary.txt, events.txt, chain.txt, contexts, context-N.{dot,txt$(command -v dot >/dev/null && echo ,svg)}, logs"

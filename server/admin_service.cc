@@ -66,8 +66,10 @@ grpc::Status AdminService::ListContexts(grpc::ServerContext* context,
     m->set_current(c.info.id == snap->current_context);
     m->set_tests(static_cast<std::uint32_t>(c.tree->num_tests()));
     for (const auto& a : c.tree->TestedAttributeSet()) m->add_tested_attributes(a);
-    m->set_tolerance(c.info.tolerance);
-    *m->mutable_settled_errors() = context::ToProto(c.info.errors.Total());
+    if (const context::IterationErrors settled = c.info.errors.Total(); settled.examples > 0) {
+      m->set_tolerance(c.info.tolerance);  // the evidence rule's: a paper session has none
+      *m->mutable_settled_errors() = context::ToProto(settled);
+    }
   }
   return grpc::Status::OK;
 }

@@ -87,7 +87,8 @@ grpc::Status LearnerService::ClassifyImpl(const v1::ClassifyRequest& request,
   if (!s.ok()) return ToGrpc(s.status());
   auto r =
       (*s)->Classify(request.sequence(),
-                     request.has_context() ? std::optional<int>(request.context()) : std::nullopt);
+                     request.has_context() ? std::optional<int>(request.context()) : std::nullopt,
+                     request.choice());
   metrics_.ObserveClassifySeconds(
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   if (!r.ok()) return ToGrpc(r.status());

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "common/iti/prune.h"
 #include "common/util/status_macros.h"
@@ -326,7 +327,14 @@ std::shared_ptr<const Snapshot> Session::snapshot() const {
 }
 
 absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& sequence,
-                                                       std::optional<int> context) const {
+                                                       std::optional<int> context,
+                                                       v1::ContextChoice choice) const {
+  if (context && choice != v1::CONTEXT_CHOICE_UNSPECIFIED) {
+    return absl::InvalidArgumentError("a classify request names a context or a choice, not both");
+  }
+  if (!v1::ContextChoice_IsValid(choice)) {
+    return absl::InvalidArgumentError(absl::StrCat("unknown context choice ", choice));
+  }
   auto seq = ToSequence(sequence, config_, limits_, "sequence", false);
   if (!seq.ok()) return seq.status();
   const std::shared_ptr<const Snapshot> snap = snapshot();
@@ -340,6 +348,7 @@ absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& 
   for (const auto& [name, value] : example.values) present.insert(context::PlaceOf(name).source);
   const context::Configuration configuration(present.begin(), present.end());
   int chosen;
+  v1::ClassifyResponse r;
   if (context) {
     if (*context < 0 || static_cast<std::size_t>(*context) >= snap->models->contexts.size()) {
       return absl::NotFoundError(absl::StrCat("session '", stored_.name, "' has no context ",
@@ -357,10 +366,10 @@ absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& 
           Describe(configuration), "; stored configurations: ", absl::StrJoin(known, ", ")));
     }
     chosen = it->second;
+    if (choice == v1::CONTEXT_CHOICE_BEST) chosen = ChooseBest(*snap->models, example, chosen, r);
   }
   const iti::Tree& tree = *snap->models->contexts[static_cast<std::size_t>(chosen)].tree;
   const iti::Prediction p = tree.Classify(context::InstanceUnder(tree.schema(), example));
-  v1::ClassifyResponse r;
   r.set_label(tree.schema().classes()[p.label]);
   r.set_context(chosen);
   for (std::size_t c = 0; c < tree.schema().classes().size(); ++c) {
@@ -375,6 +384,47 @@ absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& 
     s->set_passed(step.went_left);
   }
   return r;
+}
+
+int Session::ChooseBest(const Models& models, const context::Example& example, int serving,
+                        v1::ClassifyResponse& r) {
+  const context::Configuration& configuration =
+      models.contexts[static_cast<std::size_t>(serving)].info.configuration;
+  std::vector<v1::ContextScore> scores;
+  for (const ContextModel& m : models.contexts) {
+    if (m.info.configuration != configuration) continue;
+    const iti::Tree& tree = *m.tree;
+    const iti::Prediction p = tree.Classify(context::InstanceUnder(tree.schema(), example));
+    std::uint64_t total = 0;
+    for (std::uint64_t n : p.class_counts) total += n;
+    const std::uint64_t count = p.label < p.class_counts.size() ? p.class_counts[p.label] : 0;
+    v1::ContextScore& s = scores.emplace_back();
+    s.set_context(m.info.id);
+    s.set_label(tree.schema().classes()[p.label]);
+    s.set_confidence(static_cast<double>(count + 1) /
+                     static_cast<double>(total + tree.schema().classes().size()));
+    s.set_leaf_instances(total);
+  }
+  // Best first; ties to the serving context, then the lower id.
+  std::stable_sort(scores.begin(), scores.end(),
+                   [serving](const v1::ContextScore& a, const v1::ContextScore& b) {
+                     if (a.confidence() != b.confidence()) return a.confidence() > b.confidence();
+                     return a.context() == serving && b.context() != serving;
+                   });
+  const v1::ContextScore& best = scores.front();
+  const auto serving_score = std::find_if(
+      scores.begin(), scores.end(), [serving](const auto& s) { return s.context() == serving; });
+  r.set_reason(absl::StrFormat(
+      "context %d of %d with configuration %s is the most confident: '%s' at %.3f (a leaf of "
+      "%u instances)%s",
+      best.context(), scores.size(), Describe(configuration), best.label(), best.confidence(),
+      best.leaf_instances(),
+      best.context() == serving
+          ? "; it is the configuration's serving context"
+          : absl::StrFormat("; the serving context %d says '%s' at %.3f", serving,
+                            serving_score->label(), serving_score->confidence())));
+  for (v1::ContextScore& s : scores) *r.add_candidates() = std::move(s);
+  return r.candidates(0).context();
 }
 
 std::vector<v1::SessionEvent> Session::EventsFrom(std::size_t from,

@@ -93,11 +93,14 @@ class Session {
 
   std::shared_ptr<const Snapshot> snapshot() const;
 
-  // Classify picks the context for the sequence's configuration, or `context` if given.
+  // Classify picks the context for the sequence's configuration, or `context` if given, or
+  // with CONTEXT_CHOICE_BEST the configuration's most confident context (learner.proto).
   // NOT_FOUND for an unknown context, FAILED_PRECONDITION when no context serves the
-  // configuration (or before the first iteration ends).
-  absl::StatusOr<v1::ClassifyResponse> Classify(const v1::JointSequence& sequence,
-                                                std::optional<int> context) const;
+  // configuration (or before the first iteration ends), INVALID_ARGUMENT for both a context
+  // and a choice.
+  absl::StatusOr<v1::ClassifyResponse> Classify(
+      const v1::JointSequence& sequence, std::optional<int> context,
+      v1::ContextChoice choice = v1::CONTEXT_CHOICE_UNSPECIFIED) const;
 
   // EventsFrom returns the events from index `from` on (events are numbered from 0 in the
   // order they happened), waiting up to `wait` for one if there is none yet.  Context events
@@ -123,6 +126,10 @@ class Session {
   void Publish();
   // BuildModels makes the models of the current state; caller holds train_mu_.
   std::shared_ptr<const Models> BuildModels();
+  // ChooseBest scores every context of the serving context's configuration on `example`, adds
+  // the candidates and the reason to `r`, and returns the most confident context.
+  static int ChooseBest(const Models& models, const context::Example& example, int serving,
+                        v1::ClassifyResponse& r);
   // WriteCheckpointLocked stores the state; caller holds train_mu_.
   absl::Status WriteCheckpointLocked(Store& store);
 

@@ -19,6 +19,14 @@ std::int64_t NowUnixMs() {
       .count();
 }
 
+// KeepThePaperRuleOfOldConfigs: a config stored or exported without a rule was written when the
+// paper's rule was the only one, and keeps that meaning (NormalizeConfig gives new sessions the
+// default rule explicitly, so only such configs lack one).
+void KeepThePaperRuleOfOldConfigs(v1::SessionConfig& config) {
+  if (config.oldex().rule() == v1::RULE_UNSPECIFIED)
+    config.mutable_oldex()->set_rule(v1::RULE_PAPER);
+}
+
 }  // namespace
 
 absl::StatusOr<std::shared_ptr<Session>> Sessions::LoadOne(const StoredSession& s) {
@@ -273,7 +281,9 @@ absl::StatusOr<std::shared_ptr<Session>> Sessions::Import(const v1::SessionExpor
         absl::StrCat("export format_version ", data.format_version(), " is not 1"));
   }
   const std::string name = rename_to.empty() ? data.name() : rename_to;
-  auto session = Create(name, data.config());
+  v1::SessionConfig config = data.config();
+  KeepThePaperRuleOfOldConfigs(config);
+  auto session = Create(name, config);
   if (!session.ok()) return session.status();
   auto train = [&](const v1::TrainRequest& request, int i) -> absl::Status {
     auto r = (*session)->Train(request, store_);

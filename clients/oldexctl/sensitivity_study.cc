@@ -95,7 +95,7 @@ ConfigurationResult ConfigurationStudy(behavior::Broken broken, int break_at, in
     const auto data = behavior::Simulate({.seed = base_seed + static_cast<std::uint64_t>(i),
                                           .break_at = break_at,
                                           .broken = broken});
-    context::Delimiter oldex({.missing_patience = patience});
+    context::Delimiter oldex({.rule = context::Rule::kPaper, .missing_patience = patience});
     Run run;
     std::size_t at = 0;
     while (at < data.size()) {

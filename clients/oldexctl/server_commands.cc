@@ -600,18 +600,20 @@ void AddServerCommands(CLI::App& app) {
       std::printf("%-4s %-14s %-8s %-22s %-16s %9s %5s %8s %9s\n", "ID", "REASON", "FROM",
                   "CONFIGURATION", "ITERATIONS", "INSTANCES", "TESTS", "ERROR", "TOLERANCE");
       for (const auto& x : r.contexts()) {
-        // The error it settled at and the largest rise it absorbed (the evidence rule).
+        // The error it settled at and the largest rise it absorbed (the evidence rule's).
         const auto& e = x.settled_errors();
+        auto percent = [](double v) { return absl::StrFormat("%.1f%%", 100 * v); };
         const std::string error =
-            e.examples() ? absl::StrFormat("%.1f%%", 100.0 * static_cast<double>(e.errors()) /
-                                                         static_cast<double>(e.examples()))
-                         : "-";
-        std::printf("%-4d %-14s %-8s %-22s %-16s %9llu %5u %8s %8.1f%%%s\n", x.id(),
+            e.examples()
+                ? percent(static_cast<double>(e.errors()) / static_cast<double>(e.examples()))
+                : "-";
+        const std::string tolerance = e.examples() ? percent(x.tolerance()) : "-";
+        std::printf("%-4d %-14s %-8s %-22s %-16s %9llu %5u %8s %9s%s\n", x.id(),
                     KindName(x.reason()).c_str(),
                     x.derived_from() < 0 ? "-" : std::to_string(x.derived_from()).c_str(),
                     absl::StrJoin(x.configuration(), ",").c_str(), Spans(x).c_str(),
                     static_cast<unsigned long long>(x.instances()), x.tests(), error.c_str(),
-                    100 * x.tolerance(), x.current() ? "  (current)" : "");
+                    tolerance.c_str(), x.current() ? "  (current)" : "");
       }
     });
   }
@@ -847,8 +849,14 @@ void AddServerCommands(CLI::App& app) {
                      "per line)")
         ->required()
         ->check(CLI::ExistingFile);
+    auto best = std::make_shared<bool>(false);
     k.app->add_option("--context", *context, "use this context for every sequence");
-    OnRun(k.app, c, [c, name, file, context](Stubs& s) {
+    k.app
+        ->add_flag("--best-context", *best,
+                   "use, for each sequence, the context of its configuration whose tree is most "
+                   "confident about it (CONTEXT_CHOICE_BEST; -o json gives every candidate)")
+        ->excludes("--context");
+    OnRun(k.app, c, [c, name, file, context, best](Stubs& s) {
       const std::vector<Query> queries = ReadQueries(*file);
       // The session first: a wrong name is one error, not one blamed on the file's first row.
       v1::GetSessionRequest session_request;
@@ -863,6 +871,7 @@ void AddServerCommands(CLI::App& app) {
         req.set_session(*name);
         *req.mutable_sequence() = q.sequence;
         if (*context >= 0) req.set_context(*context);
+        if (*best) req.set_choice(v1::CONTEXT_CHOICE_BEST);
         v1::ClassifyResponse r;
         try {
           r = Call(*c, *s.learner, &v1::Learner::Stub::Classify, req);

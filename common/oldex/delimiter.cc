@@ -329,7 +329,7 @@ std::optional<ContextEvent> Delimiter::AddAndCompare(std::vector<Example> exampl
       ev.kind = EventKind::kDrift;
       ev.old_tests = std::move(before);
       ev.new_tests = std::move(after);
-      return Drift(std::move(ev), xs, /*trained=*/true, std::nullopt);
+      return Drift(std::move(ev), examples, xs, /*trained=*/true, std::nullopt);
     }
   }
   old_tree_ = std::move(tree);
@@ -370,11 +370,9 @@ std::optional<ContextEvent> Delimiter::TestThenTrain(std::vector<Example> exampl
     }
     ev.kind = reuse ? EventKind::kRecurrence : EventKind::kDrift;
     ev.old_tests = PrunedTests(old_tree_);
-    return Drift(std::move(ev), xs, /*trained=*/false, reuse);
+    return Drift(std::move(ev), examples, xs, /*trained=*/false, reuse);
   }
-  if (test.split > 0) {
-    cur.tolerance = std::max(cur.tolerance, test.after.rate() - test.before.rate());
-  }
+  cur.tolerance = std::max(cur.tolerance, test.max_rise);
   (void)model.AddBatch(xs);
   ++iterations_in_context_;
   cur.spans.back().last = iteration_;
@@ -383,7 +381,8 @@ std::optional<ContextEvent> Delimiter::TestThenTrain(std::vector<Example> exampl
   return std::nullopt;
 }
 
-ContextEvent Delimiter::Drift(ContextEvent ev, const std::vector<iti::Instance>& xs, bool trained,
+ContextEvent Delimiter::Drift(ContextEvent ev, const std::vector<Example>& examples,
+                              const std::vector<iti::Instance>& xs, bool trained,
                               std::optional<int> next) {
   ev.iteration = iteration_;
   ev.from_context = current_;
@@ -396,8 +395,10 @@ ContextEvent Delimiter::Drift(ContextEvent ev, const std::vector<iti::Instance>&
     back.final_tree.reset();
     back.errors.Append(ev.evidence->reused_now);
     library_.Touch(configuration_, *next);
+    // Its schema has its own classes and symbols: the examples are laid out along it.
     iti::Inducer& model = library_.Model(*next);
-    (void)model.AddBatch(xs);
+    EnsureAttributes(model, configuration_);
+    (void)model.AddBatch(ToInstances(model, examples));
     back.instances = model.num_instances();
     old_tree_ = model.Snapshot();
     current_ = *next;

@@ -125,7 +125,8 @@ struct Context {
   std::size_t instances = 0;            // instances in its model (when last current)
   std::optional<iti::Tree> final_tree;  // set when it closes
   // kEvidence: its test-then-train errors since they settled (the reference a rise is measured
-  // against), and the largest rise of the error rate it absorbed without a drift.
+  // against), and the largest rise of the error rate (over the splits tested) it absorbed
+  // without a drift.
   ErrorWindow errors;
   double tolerance = 0;
 };
@@ -181,10 +182,11 @@ class Delimiter {
   ContextEvent ChangeConfiguration(Configuration next, std::vector<Example> examples);
   std::optional<ContextEvent> AddAndCompare(std::vector<Example> examples);
   std::optional<ContextEvent> TestThenTrain(std::vector<Example> examples);
-  // Drift closes the current context with its tree before E_t (`xs`, added to `model` already,
-  // or not: `trained`) and moves to `next` (a re-used context) or a fresh one learning `xs`.
-  ContextEvent Drift(ContextEvent ev, const std::vector<iti::Instance>& xs, bool trained,
-                     std::optional<int> next);
+  // Drift closes the current context with its tree before E_t (`examples`, laid out as `xs` for
+  // the current model, added to it already or not: `trained`) and moves to `next` (a re-used
+  // context, learning `examples` along its own schema) or a fresh one learning `xs`.
+  ContextEvent Drift(ContextEvent ev, const std::vector<Example>& examples,
+                     const std::vector<iti::Instance>& xs, bool trained, std::optional<int> next);
 
   DelimiterOptions options_;
   int iteration_ = 0;

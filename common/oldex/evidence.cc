@@ -15,9 +15,9 @@ struct Hypergeometric {
   double population, successes, draws;  // N, K, n
   double lo() const { return std::max(0.0, draws + successes - population); }
   double hi() const { return std::min(draws, successes); }
-  double Pmf(double x) const {
-    return std::exp(LogChoose(successes, x) + LogChoose(population - successes, draws - x) -
-                    LogChoose(population, draws));
+  double LogPmf(double x) const {
+    return LogChoose(successes, x) + LogChoose(population - successes, draws - x) -
+           LogChoose(population, draws);
   }
   // Ratio(j) = Pmf(j + 1) / Pmf(j).
   double Ratio(double j) const {
@@ -30,20 +30,26 @@ Hypergeometric LawOf(const IterationErrors& before, const IterationErrors& after
           static_cast<double>(before.errors + after.errors), static_cast<double>(after.examples)};
 }
 
-// Sum adds terms until they stop mattering: once they shrink and fall below 1e-17 of the sum.
-class TailSum {
- public:
-  bool Add(double term) {
-    const bool shrinking = term < last_;
-    last_ = term;
-    sum_ += term;
-    return !(shrinking && term <= sum_ * 1e-17);
+// Tail sums the law's probabilities from x outwards (step +1: the upper tail; -1: the lower) in
+// log space, so that a tail starting far out (where each term underflows) still sums right.
+double Tail(const Hypergeometric& h, double x, int step) {
+  double log_term = h.LogPmf(x);
+  double log_max = log_term, sum = 0;  // sum of exp(log_term - log_max)
+  for (double j = x;;) {
+    if (log_term > log_max) {
+      sum *= std::exp(log_max - log_term);
+      log_max = log_term;
+    }
+    const double term = std::exp(log_term - log_max);
+    sum += term;
+    if (term < 1e-17 * sum && log_term < log_max) break;  // past the mode, negligible
+    const double next = j + step;
+    if (next < h.lo() || next > h.hi()) break;
+    log_term += step > 0 ? std::log(h.Ratio(j)) : -std::log(h.Ratio(next));
+    j = next;
   }
-  double value() const { return std::clamp(sum_, 0.0, 1.0); }
-
- private:
-  double sum_ = 0, last_ = 0;
-};
+  return std::clamp(std::exp(log_max + std::log(sum)), 0.0, 1.0);
+}
 
 }  // namespace
 
@@ -52,10 +58,7 @@ double FisherUpperTail(const IterationErrors& before, const IterationErrors& aft
   const Hypergeometric h = LawOf(before, after);
   const double x = static_cast<double>(after.errors);
   if (x <= h.lo()) return 1.0;
-  TailSum tail;
-  double term = h.Pmf(x);
-  for (double j = x; j <= h.hi() && tail.Add(term); ++j) term *= h.Ratio(j);
-  return tail.value();
+  return Tail(h, x, +1);
 }
 
 double FisherLowerTail(const IterationErrors& before, const IterationErrors& after) {
@@ -63,10 +66,7 @@ double FisherLowerTail(const IterationErrors& before, const IterationErrors& aft
   const Hypergeometric h = LawOf(before, after);
   const double x = static_cast<double>(after.errors);
   if (x >= h.hi()) return 1.0;
-  TailSum tail;
-  double term = h.Pmf(x);
-  for (double j = x; j >= h.lo() && tail.Add(term); --j) term /= h.Ratio(j - 1);
-  return tail.value();
+  return Tail(h, x, -1);
 }
 
 std::vector<std::size_t> ErrorWindow::LaterSizes(std::size_t k) {
@@ -95,6 +95,7 @@ RiseTest ErrorWindow::AddAndTest(IterationErrors iteration, double delta) {
     for (; in_after < size; ++in_after) after += iterations_[k - 1 - in_after];
     const IterationErrors before{total.errors - after.errors, total.examples - after.examples};
     const std::size_t split = k - size;
+    best.max_rise = std::max(best.max_rise, after.rate() - before.rate());
     const double rise = FisherUpperTail(before, after);
     if (best.split == 0 || rise < best.p_value) {
       best.p_value = rise;

@@ -15,11 +15,12 @@
 // throughout", how likely is it that W1 holds at least as many of the window's errors as it
 // does?  An alarm is raised when the smallest such probability is at most delta / (number of
 // splits) — Bonferroni over the splits, so an iteration raises a false alarm with probability at
-// most delta when the error rate did not change.  The same test the other way round (W1 holds
-// significantly fewer errors: the model has learnt) drops W0, as ADWIN (Bifet & Gavaldà 2007)
-// drops the part of its window that no longer describes the data; so the reference a rise is
-// measured against is the context's settled error, not its learning curve.  The window keeps at
-// most kMaxIterations iterations (the oldest go first).
+// most about delta when the error rate did not change (the bound is exact for the splits of one
+// window; dropping W0 after a fall, below, depends on the data and loosens it slightly).  The same
+// test the other way round (W1 holds significantly fewer errors: the model has learnt) drops W0, as
+// ADWIN (Bifet & Gavaldà 2007) drops the part of its window that no longer describes the data; so
+// the reference a rise is measured against is the context's settled error, not its learning curve.
+// The window keeps at most kMaxIterations iterations (the oldest go first).
 //
 // Fisher's test is exact for any sample size, which matters here: a robot's iteration is a few
 // sequences (nine behaviours, one performance each), where a Hoeffding or Bernstein bound cannot
@@ -60,6 +61,7 @@ struct RiseTest {
   IterationErrors after;   // W1's totals
   double p_value = 1;      // of that split
   double threshold = 0;    // delta / splits tested
+  double max_rise = 0;     // the largest rise of the error rate over the splits tested (>= 0)
 };
 
 class ErrorWindow {

@@ -31,11 +31,13 @@ class OldexctlServer : public testing::ScratchDir {
   }
   // Train makes session `name` and trains it with `behaviors` over 10 repetitions; both robots
   // lose the elbow at repetition 6: a configuration context at iteration 7.
-  void Train(const std::string& name, const std::vector<std::string>& behaviors) {
+  void Train(const std::string& name, const std::vector<std::string>& behaviors,
+             v1::Rule rule = v1::RULE_UNSPECIFIED) {
     auto learner = v1::Learner::NewStub(testing::TestChannel(server_->address()));
     grpc::ClientContext ctx;
     v1::CreateSessionRequest req;
     req.set_name(name);
+    req.mutable_config()->mutable_oldex()->set_rule(rule);
     v1::Session s;
     ASSERT_TRUE(learner->CreateSession(&ctx, req, &s).ok());
     for (const auto& r : testing::PaperIterations(name, {.seed = 3,
@@ -80,6 +82,40 @@ TEST_F(OldexctlServer, SessionsAndContextsAsTablesAndJson) {
   EXPECT_NE(r.out.find("configuration  "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("(current)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("TOLERANCE"), std::string::npos) << r.out;
+}
+
+// --best-context asks the server for the context of the sequence's configuration whose tree is
+// most confident; the answer lists every candidate, best first, and says why.  Under the paper's
+// rule the nine behaviours drift into several contexts of one configuration.
+TEST_F(OldexctlServer, BestContextChoosesTheMostConfidentContextAndSaysWhy) {
+  ASSERT_NO_FATAL_FAILURE(Train("nine", {}, v1::RULE_PAPER));
+  const std::string csv = (dir_ / "fresh9.csv").string();
+  ASSERT_EQ(testing::RunCommand(std::string(OLDEXCTL) +
+                                " simulate --repetitions 1 --instances 1 --out " + csv)
+                .exit_code,
+            0);
+  const auto r = Run("classify nine " + csv + " --best-context -o json");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  std::istringstream rows(r.out);
+  int n = 0;
+  for (std::string line; std::getline(rows, line); ++n) {
+    const auto result = nlohmann::json::parse(line)["result"];
+    const auto& candidates = result["candidates"];
+    ASSERT_GE(candidates.size(), 2u) << line;
+    for (std::size_t i = 1; i < candidates.size(); ++i) {
+      EXPECT_GE(candidates[i - 1]["confidence"].get<double>(),
+                candidates[i]["confidence"].get<double>())
+          << line;
+    }
+    EXPECT_EQ(result.value("context", 0), candidates[0].value("context", 0)) << line;
+    EXPECT_EQ(result["label"], candidates[0]["label"]) << line;
+    EXPECT_NE(result["reason"].get<std::string>().find("is the most confident"), std::string::npos)
+        << line;
+  }
+  EXPECT_EQ(n, 9);
+  const auto both = Run("classify nine " + csv + " --best-context --context 0");
+  EXPECT_EQ(both.exit_code, 2) << both.out;
+  EXPECT_NE(both.out.find("excludes"), std::string::npos) << both.out;
 }
 
 // The rule is chosen at creation and shown by `session`; a confidence outside (0.5, 1) is

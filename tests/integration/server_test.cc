@@ -823,8 +823,27 @@ TEST_F(Server, ExportImportGivesTheSameTreesAndDeleteForgets) {
     req.set_rename_to("copy");
     v1::Session s;
     ASSERT_TRUE(admin_->ImportSession(&ctx, req, &s).ok());
+    EXPECT_EQ(s.config().oldex().rule(), v1::RULE_EVIDENCE);
   }
   EXPECT_EQ(Trees("copy"), trees);
+  {
+    // An export written before rules existed has none: it keeps the paper's rule, the only one
+    // there was, instead of silently changing meaning.
+    grpc::ClientContext ctx;
+    v1::ImportSessionRequest req;
+    *req.mutable_export_() = exported;
+    req.mutable_export_()->mutable_config()->mutable_oldex()->set_rule(v1::RULE_UNSPECIFIED);
+    req.set_rename_to("old");
+    v1::Session s;
+    ASSERT_TRUE(admin_->ImportSession(&ctx, req, &s).ok());
+    EXPECT_EQ(s.config().oldex().rule(), v1::RULE_PAPER);
+    EXPECT_EQ(s.iterations_ended(), Get("src").iterations_ended());
+    grpc::ClientContext del_ctx;
+    v1::DeleteSessionRequest del;
+    del.set_session("old");
+    v1::DeleteSessionResponse resp;
+    ASSERT_TRUE(admin_->DeleteSession(&del_ctx, del, &resp).ok());
+  }
   {
     grpc::ClientContext ctx;
     v1::DeleteSessionRequest req;

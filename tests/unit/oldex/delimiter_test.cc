@@ -344,6 +344,58 @@ TEST(Delimiter, ARecurringConceptReusesItsStoredContext) {
   EXPECT_LT(events[2].evidence->reused_now.rate(), events[2].evidence->after.rate());
   EXPECT_EQ(d.contexts()[0].spans.size(), 2u);
   EXPECT_EQ(d.ServingContext(d.contexts()[0].configuration), 0);
+  // The re-used context learnt every iteration of its spans (100 examples each).
+  int iterations = 0;
+  for (const Span& span : d.contexts()[0].spans) iterations += span.last - span.first + 1;
+  EXPECT_EQ(d.contexts()[0].instances, 100u * static_cast<std::size_t>(iterations));
+}
+
+// A symbol first seen while a drift context is current is known to that context's model only;
+// when the old context is re-used, the iteration is laid out along its own schema and learnt.
+TEST(Delimiter, AReusedContextLearnsSymbolsItHadNotSeen) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  auto iteration = [&](bool reversed, bool green) {
+    std::vector<Example> out;
+    const std::vector<std::string> colours = green
+                                                 ? std::vector<std::string>{"red", "blue", "green"}
+                                                 : std::vector<std::string>{"red", "blue"};
+    for (int i = 0; i < 40; ++i) {
+      const double x = u(rng);
+      Example e{(x < 0.5) != reversed ? "a" : "b", {}};
+      e.values["x"] = x;
+      e.values["colour"] = colours[static_cast<std::size_t>(i) % colours.size()];
+      out.push_back(std::move(e));
+    }
+    return out;
+  };
+  Delimiter d;
+  for (int t = 1; t <= 6; ++t) Feed(d, iteration(false, false));
+  for (int t = 7; t <= 12; ++t) Feed(d, iteration(true, t >= 8));
+  for (int t = 13; t <= 18; ++t) Feed(d, iteration(false, true));
+  std::vector<std::string> kinds;
+  for (const ContextEvent& e : d.events()) {
+    kinds.push_back(absl::StrFormat("%s:%d", EventKindName(e.kind), e.to_context));
+  }
+  ASSERT_EQ(kinds, (std::vector<std::string>{"start:0", "drift:1", "recurrence:0"}));
+  int iterations = 0;
+  for (const Span& span : d.contexts()[0].spans) iterations += span.last - span.first + 1;
+  EXPECT_EQ(d.contexts()[0].instances, 40u * static_cast<std::size_t>(iterations));
+  EXPECT_EQ(d.current_context(), 0);
+}
+
+// Past `library_size` models of a configuration the least recently used is released: with a
+// library of 2, AGRAWAL F1, F3, F5, F1 cannot go back to F1's context.
+TEST(Delimiter, TheLibraryReleasesItsLeastRecentlyUsedModel) {
+  const streams::Stream s = streams::Agrawal({.seed = 4, .functions = {1, 3, 5, 1}});
+  Delimiter small({.library_size = 2}), large;
+  const auto a = streams::Delimit(s, small), b = streams::Delimit(s, large);
+  ASSERT_EQ(a.size(), 4u);
+  ASSERT_EQ(b.size(), 4u);
+  EXPECT_EQ(a[3].kind, EventKind::kDrift);  // F1's model was released when F5's opened
+  EXPECT_EQ(a[3].to_context, 3);
+  EXPECT_EQ(b[3].kind, EventKind::kRecurrence);
+  EXPECT_EQ(b[3].to_context, 0);
 }
 
 // With a library of one model per configuration a drift context's predecessor is released, so a

@@ -32,6 +32,14 @@ TEST(Fisher, LargeSamplesStayFiniteAndOrdered) {
               1.0, 1e-9);
 }
 
+// Far from the mode each term underflows a double; the tails are summed in log space.
+TEST(Fisher, TailsFarFromTheModeAreRight) {
+  EXPECT_GT(FisherUpperTail({1500, 5000}, {150, 5000}), 0.999999);  // the error fell: no rise
+  EXPECT_LT(FisherLowerTail({1500, 5000}, {150, 5000}), 1e-100);    // a certain fall
+  EXPECT_GT(FisherLowerTail({150, 5000}, {1500, 5000}), 0.999999);
+  EXPECT_LT(FisherUpperTail({150, 5000}, {1500, 5000}), 1e-100);
+}
+
 TEST(ErrorWindow, TestsSplitsAtGeometricSizes) {
   EXPECT_TRUE(ErrorWindow::LaterSizes(1).empty());
   EXPECT_EQ(ErrorWindow::LaterSizes(2), (std::vector<std::size_t>{1}));
