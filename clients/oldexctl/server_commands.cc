@@ -167,16 +167,41 @@ std::string Spans(const v1::ContextInfo& c) {
   return absl::StrJoin(s, ",");
 }
 
+std::string Percent(const v1::ErrorCount& e) {
+  return e.examples() ? absl::StrFormat("%.1f %% of %u",
+                                        100.0 * static_cast<double>(e.errors()) /
+                                            static_cast<double>(e.examples()),
+                                        e.examples())
+                      : "-";
+}
+
+// EvidenceInWords says why the evidence rule declared a drift (and chose a stored context).
+std::string EvidenceInWords(const v1::ContextEvent& e) {
+  const v1::DriftEvidence& v = e.evidence();
+  std::string out = absl::StrFormat(
+      "\n    the model's error rose from %s before to %s over the last %d iteration%s "
+      "(p = %.2g <= %.2g)",
+      Percent(v.before()), Percent(v.after()), v.iterations_after(),
+      v.iterations_after() == 1 ? "" : "s", v.p_value(), v.threshold());
+  if (e.kind() == v1::EVENT_KIND_RECURRENCE) {
+    out += absl::StrFormat(
+        "\n    context %d fits this iteration: %s wrong now, %s when it was current",
+        e.to_context(), Percent(v.reused_now()), Percent(v.reused_settled()));
+  }
+  return out;
+}
+
 void PrintEvent(const v1::ContextEvent& e) {
   std::string what;
   if (e.removed_attributes_size()) what += " removed " + absl::StrJoin(e.removed_attributes(), ",");
   if (e.added_attributes_size() && e.kind() != v1::EVENT_KIND_START) {
     what += " added " + absl::StrJoin(e.added_attributes(), ",");
   }
-  if (e.kind() == v1::EVENT_KIND_DRIFT) {
+  if (e.kind() == v1::EVENT_KIND_DRIFT || e.has_evidence()) {
     what += " tests {" + absl::StrJoin(e.old_tests(), ",") + "} -> {" +
             absl::StrJoin(e.new_tests(), ",") + "}";
   }
+  if (e.has_evidence()) what += EvidenceInWords(e);
   std::printf("iteration %d  %-13s context %d -> %d%s\n", e.iteration(), KindName(e.kind()).c_str(),
               e.from_context(), e.to_context(), what.c_str());
 }

@@ -118,6 +118,40 @@ TEST_F(OldexctlServer, BestContextChoosesTheMostConfidentContextAndSaysWhy) {
   EXPECT_NE(both.out.find("excludes"), std::string::npos) << both.out;
 }
 
+// Under the evidence rule `events` says, in words, why a drift was declared and why a stored
+// context was taken back: here waving and cheer swap labels for three repetitions and then
+// swap back.
+TEST_F(OldexctlServer, EventsSayWhyTheEvidenceRuleDeclaredADrift) {
+  auto learner = v1::Learner::NewStub(testing::TestChannel(server_->address()));
+  {
+    grpc::ClientContext ctx;
+    v1::CreateSessionRequest req;
+    req.set_name("swap");
+    v1::Session s;
+    ASSERT_TRUE(learner->CreateSession(&ctx, req, &s).ok());
+  }
+  auto requests = testing::PaperIterations(
+      "swap", {.seed = 5, .repetitions = 14, .behaviors = {"waving", "cheer"}});
+  for (std::size_t i = 6; i < 9; ++i) {
+    for (v1::JointSequence& q : *requests[i].mutable_sequences()) {
+      q.set_label(q.label() == "waving" ? "cheer" : "waving");
+    }
+  }
+  for (const auto& r : requests) {
+    grpc::ClientContext c;
+    v1::TrainResponse resp;
+    ASSERT_TRUE(learner->Train(&c, r, &resp).ok());
+  }
+  const auto r = Run("events swap");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("drift         context 0 -> 1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the model's error rose from"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("recurrence    context 1 -> 0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("context 0 fits this iteration"), std::string::npos) << r.out;
+  const auto contexts = Run("contexts swap");
+  EXPECT_NE(contexts.out.find("%"), std::string::npos) << contexts.out;  // error and tolerance
+}
+
 // The rule is chosen at creation and shown by `session`; a confidence outside (0.5, 1) is
 // refused by the server, naming the field.
 TEST_F(OldexctlServer, CreateChoosesTheRuleAndTheServerChecksTheConfidence) {
