@@ -329,11 +329,13 @@ std::shared_ptr<const Snapshot> Session::snapshot() const {
 absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& sequence,
                                                        std::optional<int> context,
                                                        v1::ContextChoice choice) const {
-  if (context && choice != v1::CONTEXT_CHOICE_UNSPECIFIED) {
-    return absl::InvalidArgumentError("a classify request names a context or a choice, not both");
-  }
   if (!v1::ContextChoice_IsValid(choice)) {
-    return absl::InvalidArgumentError(absl::StrCat("unknown context choice ", choice));
+    return absl::InvalidArgumentError(absl::StrCat("choice ", choice, " is not a ContextChoice"));
+  }
+  if (context && choice != v1::CONTEXT_CHOICE_UNSPECIFIED) {
+    return absl::InvalidArgumentError(absl::StrCat("context (", *context, ") and choice (",
+                                                   v1::ContextChoice_Name(choice),
+                                                   ") are exclusive: give one"));
   }
   auto seq = ToSequence(sequence, config_, limits_, "sequence", false);
   if (!seq.ok()) return seq.status();
@@ -414,15 +416,17 @@ int Session::ChooseBest(const Models& models, const context::Example& example, i
   const v1::ContextScore& best = scores.front();
   const auto serving_score = std::find_if(
       scores.begin(), scores.end(), [serving](const auto& s) { return s.context() == serving; });
+  const std::string serving_says =
+      serving_score == scores.end()
+          ? ""
+          : absl::StrFormat("; the serving context %d says '%s' at %.3f", serving,
+                            serving_score->label(), serving_score->confidence());
   r.set_reason(absl::StrFormat(
       "context %d of %d with configuration %s is the most confident: '%s' at %.3f (a leaf of "
       "%u instances)%s",
       best.context(), scores.size(), Describe(configuration), best.label(), best.confidence(),
       best.leaf_instances(),
-      best.context() == serving
-          ? "; it is the configuration's serving context"
-          : absl::StrFormat("; the serving context %d says '%s' at %.3f", serving,
-                            serving_score->label(), serving_score->confidence())));
+      best.context() == serving ? "; it is the configuration's serving context" : serving_says));
   for (v1::ContextScore& s : scores) *r.add_candidates() = std::move(s);
   return r.candidates(0).context();
 }

@@ -361,7 +361,8 @@ std::optional<ContextEvent> Delimiter::TestThenTrain(std::vector<Example> exampl
       if (id == current_ || !c.final_tree) continue;
       const IterationErrors theirs = ErrorsOf(*c.final_tree, examples);
       const IterationErrors settled = c.errors.Total();
-      const bool fits = theirs.rate() < now.rate() && FisherUpperTail(settled, theirs) > delta;
+      const bool fits = settled.examples > 0 && theirs.rate() < now.rate() &&
+                        FisherUpperTail(settled, theirs) > delta;
       if (fits && (!reuse || theirs.rate() < ev.evidence->reused_now.rate())) {
         reuse = id;
         ev.evidence->reused_now = theirs;

@@ -6,8 +6,15 @@
 namespace oldex::context {
 namespace {
 
+// LogGamma is lgamma without glibc's global sign (lgamma writes `signgam`: a data race when two
+// sessions train at once).
+double LogGamma(double x) {
+  int sign = 0;
+  return lgamma_r(x, &sign);
+}
+
 double LogChoose(double n, double k) {
-  return std::lgamma(n + 1) - std::lgamma(k + 1) - std::lgamma(n - k + 1);
+  return LogGamma(n + 1) - LogGamma(k + 1) - LogGamma(n - k + 1);
 }
 
 // The hypergeometric law of the errors in `after` given the window's totals.

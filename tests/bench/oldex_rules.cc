@@ -66,7 +66,7 @@ class Ddm : public Detector {
 };
 
 // Page–Hinkley on the error: m_T = Σ (x_t − mean_t − δ), drift when m_T − min m_t > λ
-// (δ = 0.005, λ = 50, the values MOA and River default to).
+// (MOA's and River's δ = 0.005 and λ = 50, without their fading factor and 30-example minimum).
 class PageHinkley : public Detector {
  public:
   void Add(bool error) override {

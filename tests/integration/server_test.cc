@@ -13,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "absl/strings/str_cat.h"
 #include "common/api/sequence_proto.h"
@@ -259,6 +260,23 @@ TEST_F(Server, LearnsThePapersBehavioursAndClassifiesWithScoresAndPath) {
     ++n;
   }
   EXPECT_GE(right, n * 9 / 10) << right << " of " << n;
+  // A context and a choice together, or a choice that does not exist, are refused by name.
+  const auto one = behavior::Simulate({.seed = 99, .repetitions = 1, .behaviors = kThree});
+  for (const auto& [context, choice, says] : std::vector<std::tuple<int, int, std::string>>{
+           {0, v1::CONTEXT_CHOICE_BEST,
+            "context (0) and choice (CONTEXT_CHOICE_BEST) are exclusive"},
+           {-1, 99, "choice 99 is not a ContextChoice"}}) {
+    grpc::ClientContext ctx;
+    v1::ClassifyRequest req;
+    req.set_session("arm");
+    *req.mutable_sequence() = api::ToProto(one.front().sequence);
+    if (context >= 0) req.set_context(context);
+    req.set_choice(static_cast<v1::ContextChoice>(choice));
+    v1::ClassifyResponse resp;
+    const grpc::Status st = learner_->Classify(&ctx, req, &resp);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << says;
+    EXPECT_NE(st.error_message().find(says), std::string::npos) << st.error_message();
+  }
 }
 
 TEST_F(Server, StreamTrainAcknowledgesEachRequestInOrderWithItsEvents) {

@@ -382,6 +382,11 @@ TEST(Delimiter, AReusedContextLearnsSymbolsItHadNotSeen) {
   for (const Span& span : d.contexts()[0].spans) iterations += span.last - span.first + 1;
   EXPECT_EQ(d.contexts()[0].instances, 40u * static_cast<std::size_t>(iterations));
   EXPECT_EQ(d.current_context(), 0);
+  // Context 0's own schema learnt the symbol.
+  const iti::Schema& schema = d.CurrentTree().schema();
+  const auto colour = schema.AttributeIndex("colour");
+  ASSERT_TRUE(colour.has_value());
+  EXPECT_TRUE(schema.attributes()[*colour].SymbolIndex("green").has_value());
 }
 
 // Past `library_size` models of a configuration the least recently used is released: with a
