@@ -33,7 +33,9 @@ std::optional<Rule> ParseRule(std::string_view name) {
 
 Delimiter::Delimiter(DelimiterOptions options)
     : options_(options),
-      library_(options.rule == Rule::kPaper ? 1 : static_cast<std::size_t>(options.library_size)),
+      library_(options.rule == Rule::kPaper
+                   ? 1
+                   : static_cast<std::size_t>(std::max(options.library_size, 1))),
       old_tree_(iti::Schema({}, {"?"}), options.metric) {}
 
 namespace {

@@ -414,6 +414,15 @@ TEST(Delimiter, ALibraryOfOneCannotReuseADriftContext) {
   EXPECT_EQ(events[2].to_context, 2);
 }
 
+// A library size below 1 is 1 (not, cast to a size, unlimited).
+TEST(Delimiter, ALibrarySizeBelowOneIsOne) {
+  const streams::Stream s = streams::Agrawal({.seed = 4, .functions = {1, 3, 1}});
+  Delimiter d({.library_size = -5});
+  const auto events = streams::Delimit(s, d);
+  ASSERT_EQ(events.size(), 3u);
+  EXPECT_EQ(events[2].kind, EventKind::kDrift);  // F1's context was released
+}
+
 TEST(Rule, NamesRoundTrip) {
   for (Rule r : {Rule::kEvidence, Rule::kPaper}) EXPECT_EQ(ParseRule(RuleName(r)), r);
   EXPECT_FALSE(ParseRule("ddm").has_value());
