@@ -15,6 +15,7 @@
 #include "clients/oldexctl/paper_experiments.h"
 #include "clients/oldexctl/sensitivity_study.h"
 #include "common/iti/render.h"
+#include "common/streams/study.h"
 
 namespace oldex::oldexctl {
 namespace {
@@ -239,7 +240,8 @@ std::string SensitivitySection(const fs::path& dir, std::uint64_t seed, int seed
   std::string gp_plot;
   for (std::size_t v = 0; v < variants.size(); ++v) {
     for (int all : {0, 1}) {
-      const std::vector<std::string> behaviors = all ? std::vector<std::string>{} : kDriftSubset;
+      const std::vector<std::string> behaviors =
+          all ? std::vector<std::string>{} : behavior::kDriftSubset;
       table += absl::StrFormat("| %s | %s |", VariantName(variants[v]), all ? "nine" : "three");
       for (double s : scales) {
         const RobotDriftResult r = RobotDrift(variants[v], behaviors, s, seed, seeds);
@@ -356,6 +358,96 @@ std::string ConfigurationSection(std::uint64_t seed, int seeds, Evidence& eviden
     }
   }
   return out + "\n";
+}
+
+// BaselinesSection: the study (common/streams/study.h) — OLDEX's two rules beside the classic
+// detectors on every study stream, with a plot of C-F1 and prequential accuracy.
+std::string BaselinesSection(const fs::path& dir, std::uint64_t seed, int seeds) {
+  const std::vector<streams::NamedStream> named = streams::StudyStreams();
+  const std::vector<streams::Method> methods =
+      streams::StudyMethods(context::DelimiterOptions{}.confidence);
+  std::string csv =
+      "stream,method,runs,changes,within3,median_delay,false_per_1000,contexts,concept_f1,"
+      "accuracy\n";
+  std::string wide = "stream";  // one row per stream: C-F1 of each method, then accuracy
+  for (const char* what : {"C-F1", "accuracy"}) {
+    for (const streams::Method& m : methods) wide += absl::StrFormat(",%s %s", m.name, what);
+  }
+  wide += "\n";
+  std::string table =
+      "| stream | method | detected within 3 | median delay | false / 1000 | contexts | C-F1 | "
+      "accuracy |\n|---|---|---|---|---|---|---|---|\n";
+  std::string setups, leads, trails;
+  for (const streams::NamedStream& n : named) {
+    setups += absl::StrFormat("- **%s**: %s.\n", n.name, n.setup);
+    std::vector<streams::StudyRow> rows;
+    for (const streams::Method& m : methods) {
+      Progress("  " + n.name + ": " + m.name);
+      rows.push_back(streams::Study(n, m, seed, seeds));
+      const streams::StudyRow& r = rows.back();
+      csv += absl::StrFormat("%s,%s,%d,%d,%d,%g,%.3f,%.2f,%.4f,%.4f\n", n.name, m.name, r.runs,
+                             r.changes, r.within3, r.median_delay, r.false_per_1000, r.contexts,
+                             r.concept_f1, r.accuracy);
+      table +=
+          absl::StrFormat("| %s | %s | %s | %s | %.2f | %.1f | %.3f | %.1f %% |\n", n.name, m.name,
+                          r.changes ? absl::StrFormat("%d / %d", r.within3, r.changes) : "–",
+                          r.median_delay < 0 ? "–" : absl::StrFormat("%g", r.median_delay),
+                          r.false_per_1000, r.contexts, r.concept_f1, 100 * r.accuracy);
+    }
+    wide += n.name;
+    for (const auto& r : rows) wide += absl::StrFormat(",%.4f", r.concept_f1);
+    for (const auto& r : rows) wide += absl::StrFormat(",%.4f", r.accuracy);
+    wide += "\n";
+    // The default (StudyMethods' first) against the best baseline (from the third on).
+    double best_f1 = 0, best_accuracy = 0;
+    for (std::size_t m = 2; m < rows.size(); ++m) {
+      best_f1 = std::max(best_f1, rows[m].concept_f1);
+      best_accuracy = std::max(best_accuracy, rows[m].accuracy);
+    }
+    const streams::StudyRow& ours = rows[0];
+    std::string& list =
+        ours.concept_f1 >= best_f1 && ours.accuracy >= best_accuracy ? leads : trails;
+    list += absl::StrFormat(
+        "%s%s (C-F1 %.3f against the best baseline's %.3f, accuracy %.1f %% against %.1f %%)",
+        list.empty() ? "" : "; ", n.name, ours.concept_f1, best_f1, 100 * ours.accuracy,
+        100 * best_accuracy);
+  }
+  WriteFile(dir / "study.csv", csv);
+  WriteFile(dir / "study_plot.csv", wide);
+  const int k = static_cast<int>(methods.size());
+  Plot(dir, "study",
+       absl::StrFormat(
+           "set terminal svg size 960,720 font 'Helvetica,11'\nset output 'study.svg'\n"
+           "set datafile separator ','\nset style data histograms\n"
+           "set style histogram clustered gap 1\nset style fill solid 0.8 border -1\n"
+           "set key outside right\nset xtics rotate by -30\nset grid ytics\n"
+           "set multiplot layout 2,1 title 'OLDEX beside the classic detectors (%d seeds)'\n"
+           "set yrange [0:1.05]\nset ylabel 'C-F1'\n"
+           "plot for [i=2:%d] 'study_plot.csv' using i:xtic(1) title columnhead\n"
+           "set yrange [0.5:1]\nset ylabel 'prequential accuracy'\n"
+           "plot for [i=%d:%d] 'study_plot.csv' using i:xtic(1) title columnhead\n"
+           "unset multiplot\n",
+           seeds, k + 1, k + 2, 2 * k + 1));
+  return absl::StrFormat(
+             "## OLDEX beside the classic detectors (the study)\n\n"
+             "Each method is tested, then trained, iteration by iteration (iterations of 100 "
+             "examples unless said; one repetition per iteration in the telephone game), %d "
+             "seeds per stream. DDM, ADWIN and Page–Hinkley each drive an ITI that restarts on "
+             "an alarm; one ITI never restarts. *Detected within 3*: changes whose first alarm "
+             "came at most 3 iterations after them (and before the next change); *false*: "
+             "the other alarms, per 1,000 examples (on the telephone game with Table I's drift "
+             "there is no change point, so every alarm counts as false); *C-F1*: for each true "
+             "concept, the best F1 of any context's iterations against that concept's, averaged "
+             "over concepts (1 when each concept has a context of its own, recurring or not); "
+             "*accuracy*: prequential, each example classified before it is learnt.\n\n%s\n",
+             seeds, setups) +
+         table +
+         absl::StrFormat(
+             "\n![the study](study.svg)\n\nThe default (OLDEX evidence) is at or above every "
+             "baseline on both C-F1 and accuracy on: %s.\n\nIt trails on: %s.\n\nData: "
+             "`study.csv`; the plot's: `study_plot.csv` (`bench/oldex_rules --seeds N` prints "
+             "the same table).\n\n",
+             leads.empty() ? "none" : leads, trails.empty() ? "none" : trails);
 }
 
 std::string DefaultsSection(const Evidence& e) {
@@ -523,6 +615,8 @@ void Run(const ExperimentArgs& a) {
   report += StreamsSection(dir, a.base_seed, a.seeds, evidence);
   Progress("configuration changes and missing patience");
   report += ConfigurationSection(a.base_seed, a.seeds, evidence);
+  Progress("the study: OLDEX beside the classic detectors");
+  report += BaselinesSection(dir, a.base_seed, a.seeds);
   report += DefaultsSection(evidence);
   WriteFile(dir / "report.md", report);
   std::printf("wrote %s/report.md\n", a.out.c_str());
@@ -543,7 +637,8 @@ void AddExperimentCommand(CLI::App& app) {
       ->check(CLI::IsMember({"paper"}))
       ->capture_default_str();
   cmd->add_option("--out", args->out, "directory for the report, data and plots")->required();
-  cmd->add_option("--seeds", args->seeds, "seeds for the delimiter-placement study")
+  cmd->add_option("--seeds", args->seeds,
+                  "seeds for each study (delimiter placement, sensitivity, streams, baselines)")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   cmd->add_option("--seed", args->base_seed, "first seed")->capture_default_str();

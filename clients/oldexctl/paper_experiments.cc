@@ -107,10 +107,11 @@ std::vector<RepetitionAccuracy> AccuracyByRepetition(std::uint64_t train_seed,
 }
 
 std::vector<OutOfContextPoint> OutOfContext(std::uint64_t seed, std::uint64_t test_seed) {
-  const Data train =
-      ToData(behavior::Simulate({.seed = seed, .behaviors = kDriftSubset}), kDriftSubset);
+  const Data train = ToData(behavior::Simulate({.seed = seed, .behaviors = behavior::kDriftSubset}),
+                            behavior::kDriftSubset);
   const Data test =
-      ToData(behavior::Simulate({.seed = test_seed, .behaviors = kDriftSubset}), kDriftSubset);
+      ToData(behavior::Simulate({.seed = test_seed, .behaviors = behavior::kDriftSubset}),
+             behavior::kDriftSubset);
   constexpr int kReps = 20;
   std::vector<OutOfContextPoint> out;
   for (int percent = 10; percent <= 90; percent += 10) {
@@ -126,7 +127,8 @@ std::vector<OutOfContextPoint> OutOfContext(std::uint64_t seed, std::uint64_t te
 }
 
 SliceOneResult SliceOne(std::uint64_t seed) {
-  Data d = ToData(behavior::Simulate({.seed = seed, .behaviors = kDriftSubset}), kDriftSubset);
+  Data d = ToData(behavior::Simulate({.seed = seed, .behaviors = behavior::kDriftSubset}),
+                  behavior::kDriftSubset);
   std::vector<iti::Attribute> attributes = d.schema.attributes();
   attributes.push_back(iti::Attribute::Numeric("repetition"));
   const iti::Schema schema(std::move(attributes), d.schema.classes());
@@ -152,7 +154,7 @@ SliceOneResult SliceOne(std::uint64_t seed) {
 
 int FirstDelimiter(std::uint64_t seed) {
   context::Delimiter oldex({.rule = context::Rule::kPaper});
-  const auto data = behavior::Simulate({.seed = seed, .behaviors = kDriftSubset});
+  const auto data = behavior::Simulate({.seed = seed, .behaviors = behavior::kDriftSubset});
   for (const context::ContextEvent& e : behavior::DelimitRepetitions(data, oldex)) {
     if (e.kind == context::EventKind::kDrift) return e.iteration - 1;  // repetitions from 0
   }
@@ -238,15 +240,16 @@ std::vector<TableTwoRow> TableTwo(std::uint64_t seed, int break_at, int folds) {
 std::optional<DriftTrees> FirstDrift(std::uint64_t seed, std::uint64_t test_seed,
                                      const context::DelimiterOptions& options) {
   context::Delimiter oldex(options);
-  const auto run = behavior::Simulate({.seed = seed, .behaviors = kDriftSubset});
+  const auto run = behavior::Simulate({.seed = seed, .behaviors = behavior::kDriftSubset});
   const auto events = behavior::DelimitRepetitions(run, oldex);
   const auto drift = std::find_if(events.begin(), events.end(), [](const context::ContextEvent& e) {
     return e.kind == context::EventKind::kDrift;
   });
   if (drift == events.end()) return std::nullopt;
-  const Data train = ToData(run, kDriftSubset);
+  const Data train = ToData(run, behavior::kDriftSubset);
   const Data test =
-      ToData(behavior::Simulate({.seed = test_seed, .behaviors = kDriftSubset}), kDriftSubset);
+      ToData(behavior::Simulate({.seed = test_seed, .behaviors = behavior::kDriftSubset}),
+             behavior::kDriftSubset);
   // The delimiter's trees are over its own schema; lay the test data out by attribute name.
   auto accuracy = [&](const DriftContext& d) {
     const iti::Schema& schema = d.tree.schema();

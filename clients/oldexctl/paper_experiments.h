@@ -12,9 +12,6 @@
 
 namespace oldex::oldexctl {
 
-// The paper's subset for the drift study (§5.5.1).
-inline const std::vector<std::string> kDriftSubset = {"waving", "hail_cab", "cheer"};
-
 // AccuracyByRepetition: ITI trained on all repetitions of one simulated run, tested on an
 // independent run (another seed), per test repetition (paper §5.4: 100 % everywhere).
 struct RepetitionAccuracy {

@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <set>
-#include <thread>
+
+#include "common/util/parallel.h"
 
 namespace oldex::oldexctl {
 namespace {
@@ -12,23 +13,6 @@ double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
   return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
-}
-
-// ForSeeds runs `run(i)` for i in [0, n) on all cores and returns the results in i's order, so
-// the aggregate does not depend on scheduling.  Each run owns all of its state.
-template <typename Run>
-auto ForSeeds(int n, const Run& run) -> std::vector<decltype(run(0))> {
-  std::vector<decltype(run(0))> out(static_cast<std::size_t>(std::max(n, 0)));
-  const int threads =
-      std::max(1, std::min(n, static_cast<int>(std::thread::hardware_concurrency())));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) {
-    pool.emplace_back([&, t] {
-      for (int i = t; i < n; i += threads) out[static_cast<std::size_t>(i)] = run(i);
-    });
-  }
-  for (std::thread& th : pool) th.join();
-  return out;
 }
 
 }  // namespace
@@ -61,7 +45,7 @@ RobotDriftResult RobotDrift(const Variant& variant, const std::vector<std::strin
     int delimiters = 0;
     int first = -1;
   };
-  const std::vector<Run> runs = ForSeeds(seeds, [&](int i) {
+  const std::vector<Run> runs = util::ParallelMap(seeds, [&](int i) {
     context::Delimiter oldex(variant.options);
     const auto data = behavior::Simulate({.seed = base_seed + static_cast<std::uint64_t>(i),
                                           .drift_scale = drift_scale,
@@ -91,7 +75,7 @@ ConfigurationResult ConfigurationStudy(behavior::Broken broken, int break_at, in
   struct Run {
     int matched = 0, repetitions = 0, configurations = 0, recurrences = 0, first = -1;
   };
-  const std::vector<Run> runs = ForSeeds(seeds, [&](int i) {
+  const std::vector<Run> runs = util::ParallelMap(seeds, [&](int i) {
     const auto data = behavior::Simulate({.seed = base_seed + static_cast<std::uint64_t>(i),
                                           .break_at = break_at,
                                           .broken = broken});
@@ -144,7 +128,7 @@ StreamResult StudyStream(const std::function<streams::Stream(std::uint64_t)>& ma
     streams::ReuseScore reuse;
     std::size_t examples = 0;
   };
-  const std::vector<Run> runs = ForSeeds(seeds, [&](int i) {
+  const std::vector<Run> runs = util::ParallelMap(seeds, [&](int i) {
     const streams::Stream s = make(base_seed + static_cast<std::uint64_t>(i));
     context::Delimiter oldex(variant.options);
     const auto events = streams::Delimit(s, oldex);

@@ -28,6 +28,9 @@ struct BehaviorTemplate {
 // PaperBehaviors returns the nine templates, in the order above.
 const std::vector<BehaviorTemplate>& PaperBehaviors();
 
+// kDriftSubset: the three behaviours of the paper's drift study (§5.5.1).
+inline const std::vector<std::string> kDriftSubset = {"waving", "hail_cab", "cheer"};
+
 // kCurlAngle is the tighter elbow angle of the curl behaviours' bent frame.
 inline constexpr double kCurlAngle = 40.0;
 

@@ -140,10 +140,8 @@ void Delimiter::EnsureAttributes(iti::Inducer& model, const Configuration& confi
   }
 }
 
-std::vector<iti::Instance> Delimiter::ToInstances(iti::Inducer& model,
+std::vector<iti::Instance> InstancesGrowingSchema(iti::Inducer& model,
                                                   const std::vector<Example>& xs) {
-  // New classes and symbols join in name order, so arrival order inside an iteration does not
-  // matter.
   std::set<std::string> labels;
   std::map<std::string, std::set<std::string>> symbols;
   for (const Example& e : xs) {
@@ -234,7 +232,7 @@ std::vector<ContextEvent> Delimiter::EndIteration() {
     EnsureAttributes(model, seen);
     configuration_ = seen;
     current_ = Open(EventKind::kStart, -1, seen);
-    (void)model.AddBatch(ToInstances(model, examples));
+    (void)model.AddBatch(InstancesGrowingSchema(model, examples));
     contexts_[0].instances = model.num_instances();
     old_tree_ = model.Snapshot();
     library_.Store(seen, current_, std::move(model));
@@ -305,7 +303,7 @@ ContextEvent Delimiter::ChangeConfiguration(Configuration next, std::vector<Exam
   for (const std::string& s : configuration_) absent_for_[s] = 0;
   iti::Inducer& model = library_.Model(current_);
   EnsureAttributes(model, configuration_);
-  (void)model.AddBatch(ToInstances(model, examples));
+  (void)model.AddBatch(InstancesGrowingSchema(model, examples));
   contexts_[static_cast<std::size_t>(current_)].instances = model.num_instances();
   old_tree_ = model.Snapshot();
   iterations_in_context_ = 1;
@@ -317,7 +315,7 @@ ContextEvent Delimiter::ChangeConfiguration(Configuration next, std::vector<Exam
 std::optional<ContextEvent> Delimiter::AddAndCompare(std::vector<Example> examples) {
   iti::Inducer& model = library_.Model(current_);
   EnsureAttributes(model, configuration_);
-  const std::vector<iti::Instance> xs = ToInstances(model, examples);
+  const std::vector<iti::Instance> xs = InstancesGrowingSchema(model, examples);
   (void)model.AddBatch(xs);
   iti::Tree tree = model.Snapshot();
   ++iterations_in_context_;
@@ -341,7 +339,7 @@ std::optional<ContextEvent> Delimiter::AddAndCompare(std::vector<Example> exampl
 std::optional<ContextEvent> Delimiter::TestThenTrain(std::vector<Example> examples) {
   iti::Inducer& model = library_.Model(current_);
   EnsureAttributes(model, configuration_);
-  const std::vector<iti::Instance> xs = ToInstances(model, examples);
+  const std::vector<iti::Instance> xs = InstancesGrowingSchema(model, examples);
   Context& cur = contexts_[static_cast<std::size_t>(current_)];
   const IterationErrors now = ErrorsOf(old_tree_, examples);
   const double delta = 1 - options_.confidence;
@@ -401,7 +399,7 @@ ContextEvent Delimiter::Drift(ContextEvent ev, const std::vector<Example>& examp
     // Its schema has its own classes and symbols: the examples are laid out along it.
     iti::Inducer& model = library_.Model(*next);
     EnsureAttributes(model, configuration_);
-    (void)model.AddBatch(ToInstances(model, examples));
+    (void)model.AddBatch(InstancesGrowingSchema(model, examples));
     back.instances = model.num_instances();
     old_tree_ = model.Snapshot();
     current_ = *next;

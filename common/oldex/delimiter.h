@@ -142,6 +142,12 @@ struct ContextPrediction {
 // label is the schema's class of that name, or 0 when it has none.
 iti::Instance InstanceUnder(const iti::Schema& schema, const Example& example);
 
+// InstancesGrowingSchema adds to `model`'s schema the classes and the symbols of its symbolic
+// attributes that `examples` bring and it lacks (in name order, so the order of examples does
+// not matter), then lays each example out under the grown schema (InstanceUnder).
+std::vector<iti::Instance> InstancesGrowingSchema(iti::Inducer& model,
+                                                  const std::vector<Example>& examples);
+
 class Delimiter {
  public:
   explicit Delimiter(DelimiterOptions options = {});
@@ -173,7 +179,6 @@ class Delimiter {
   friend absl::StatusOr<Delimiter> RestoreState(const DelimiterOptions& options,
                                                 const v1::OldexState& state);
 
-  std::vector<iti::Instance> ToInstances(iti::Inducer& model, const std::vector<Example>& xs);
   void EnsureAttributes(iti::Inducer& model, const Configuration& configuration);
   std::vector<std::string> AttributesOf(const Configuration& configuration) const;
   std::vector<std::string> Compared(const iti::Tree& tree) const;

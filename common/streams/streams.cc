@@ -289,6 +289,43 @@ Stream Rbf(const RbfOptions& o) {
   return s;
 }
 
+Stream TelephoneGame(const behavior::SimulatorOptions& options) {
+  Stream s;
+  std::set<std::string> all_joints, attributes;
+  const std::vector<behavior::SimulatedSequence> data = behavior::Simulate(options);
+  for (const behavior::SimulatedSequence& d : data) {
+    all_joints.insert(d.sequence.joints.begin(), d.sequence.joints.end());
+  }
+  // The joints present in each repetition (a joint whose angles are all missing is lost).
+  std::map<int, std::set<std::string>> present;
+  for (const behavior::SimulatedSequence& d : data) {
+    context::Example e = behavior::ToExample(d.sequence);
+    for (const auto& [name, value] : e.values) {
+      attributes.insert(name);
+      present[d.sequence.iteration].insert(context::PlaceOf(name).source);
+    }
+    s.examples.push_back({d.sequence.iteration, 0, std::move(e)});
+  }
+  std::map<int, int> block_of;
+  for (const auto& [repetition, joints] : present) {
+    std::string concept_name;
+    for (const std::string& j : all_joints) {
+      if (!joints.count(j)) concept_name += (concept_name.empty() ? "without " : ", ") + j;
+    }
+    if (concept_name.empty()) concept_name = "all joints";
+    if (s.block_concepts.empty() || s.block_concepts.back() != concept_name) {
+      if (!s.block_concepts.empty()) s.changes.push_back(repetition);
+      s.block_concepts.push_back(concept_name);
+      s.block_first_chunk.push_back(repetition);
+    }
+    block_of[repetition] = static_cast<int>(s.block_concepts.size()) - 1;
+    s.chunks = repetition + 1;
+  }
+  for (StreamExample& x : s.examples) x.block = block_of[x.chunk];
+  s.attributes.assign(attributes.begin(), attributes.end());
+  return s;
+}
+
 std::vector<context::ContextEvent> Delimit(const Stream& stream, context::Delimiter& oldex) {
   std::vector<context::ContextEvent> events;
   std::size_t i = 0;

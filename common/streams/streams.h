@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "common/behavior/simulator.h"
 #include "common/oldex/delimiter.h"
 
 namespace oldex::streams {
@@ -103,6 +104,12 @@ struct RbfOptions {
   double speed = 0.0001;
 };
 Stream Rbf(const RbfOptions& options);
+
+// TelephoneGame: the simulator's telephone game (common/behavior/simulator.h) as a stream, one
+// chunk per repetition.  A block is a run of repetitions whose sequences have the same joints,
+// so a robot that loses its elbow starts a block ("without theta3"); with no breakdown the
+// stream is one block ("all joints") that drifts slowly, with no change point.
+Stream TelephoneGame(const behavior::SimulatorOptions& options);
 
 // Delimit feeds the stream to `oldex`, one OLDEX iteration per chunk, and returns every event.
 std::vector<context::ContextEvent> Delimit(const Stream& stream, context::Delimiter& oldex);

@@ -28,7 +28,7 @@ TEST_F(OldexctlExperiment, PaperWritesReportDataAndPlots) {
         "## Where OLDEX places the drift delimiter", "## SLICE-1 baseline", "## Table II",
         "## The trees of the two drift contexts", "## Sensitivity of the drift rule",
         "## Generality: STAGGER and SEA", "## Configuration changes and missing patience",
-        "## The defaults, and why"}) {
+        "## OLDEX beside the classic detectors", "## The defaults, and why"}) {
     EXPECT_NE(report.find(section), std::string::npos) << section;
   }
   // 20 repetitions, 9 points of Fig. 10, 3 seeds.
@@ -44,6 +44,12 @@ TEST_F(OldexctlExperiment, PaperWritesReportDataAndPlots) {
   EXPECT_EQ(rows("sensitivity.csv") % (2 * 4), 0);  // variants × behaviour sets × drift scales
   EXPECT_GE(rows("sensitivity.csv"), 2 * 2 * 4);
   EXPECT_EQ(rows("streams.csv") % 2, 0);  // STAGGER and SEA for each variant
+  EXPECT_EQ(rows("study.csv"), 9 * 6);    // the study's streams × methods
+  EXPECT_EQ(rows("study_plot.csv"), 9);   // one row per stream
+  // The study's elbow loss: OLDEX's configuration rule finds it in every seed, at once.
+  EXPECT_NE(ReadFile(out / "study.csv").find("elbow lost,OLDEX evidence,3,3,3,0,"),
+            std::string::npos)
+      << ReadFile(out / "study.csv");
   // Where the drift delimiter lands under seeds 1-3 (the simulator and OLDEX are deterministic),
   // and the report says what the data say.
   EXPECT_EQ(ReadFile(out / "delimiters.csv"), "seed,first_delimiter_repetition\n1,6\n2,7\n3,7\n");
@@ -68,7 +74,7 @@ TEST_F(OldexctlExperiment, PaperWritesReportDataAndPlots) {
   EXPECT_GT(cell["1/damaged/2"], cell["1/damaged/1"]);
   EXPECT_FALSE(cell.count("0/original/2"));  // no damaged model when no robot breaks
   for (const char* svg : {"fig10.svg", "delimiters.svg", "sensitivity.svg", "fig11.svg",
-                          "fig11_trigger.svg", "fig12.svg"}) {
+                          "fig11_trigger.svg", "fig12.svg", "study.svg"}) {
     const std::string s = ReadFile(out / svg);
     EXPECT_NE(s.find("<svg"), std::string::npos) << svg;
     EXPECT_GT(s.size(), 2000u) << svg;  // axes, curves and labels, not an empty page

@@ -189,6 +189,34 @@ TEST(Rbf, CentroidsMoveWithinABlock) {
   EXPECT_NE(a.examples.back().example.values, b.examples.back().example.values);
 }
 
+TEST(TelephoneGame, OneRepetitionPerChunkAndOneBlockWithoutABreakdown) {
+  const Stream s = TelephoneGame({.seed = 3, .behaviors = behavior::kDriftSubset});
+  EXPECT_EQ(s.chunks, 20);
+  EXPECT_EQ(s.examples.size(), 20u * 3 * 5);  // repetitions × behaviours × instances
+  EXPECT_EQ(s.block_concepts, std::vector<std::string>{"all joints"});
+  EXPECT_TRUE(s.changes.empty());
+  std::set<std::string> labels;
+  int chunk = 0;
+  for (const StreamExample& x : s.examples) {
+    EXPECT_GE(x.chunk, chunk);  // in arrival order
+    chunk = x.chunk;
+    EXPECT_EQ(x.block, 0);
+    labels.insert(x.example.label);
+  }
+  EXPECT_EQ(labels, (std::set<std::string>{"cheer", "hail_cab", "waving"}));
+  EXPECT_EQ(s.attributes.size(), 2u * 15);  // theta2 and theta3, 15 frames each
+}
+
+TEST(TelephoneGame, ALostElbowStartsABlockWithoutIt) {
+  const Stream s = TelephoneGame({.seed = 3, .break_at = 10, .broken = behavior::Broken::kBoth});
+  EXPECT_EQ(s.block_concepts, (std::vector<std::string>{"all joints", "without theta3"}));
+  EXPECT_EQ(s.changes, std::vector<int>{10});
+  for (const StreamExample& x : s.examples) {
+    ASSERT_EQ(x.block, x.chunk >= 10 ? 1 : 0);
+    ASSERT_EQ(x.example.values.count("theta3_01") == 0, x.chunk >= 10) << x.chunk;
+  }
+}
+
 TEST(Streams, NewStreamsDrawFromTheRawGeneratorSoTheirValuesArePinned) {
   // Agrawal, hyperplane and RBF use the generator's raw bits (not <random>'s distributions),
   // so these values hold on any platform and standard library.
