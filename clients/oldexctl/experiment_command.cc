@@ -370,8 +370,8 @@ std::string BaselinesSection(const fs::path& dir, std::uint64_t seed, int seeds)
       "stream,method,runs,changes,within3,median_delay,false_per_1000,contexts,concept_f1,"
       "accuracy\n";
   std::string wide = "stream";  // one row per stream: C-F1 of each method, then accuracy
-  for (const char* what : {"C-F1", "accuracy"}) {
-    for (const streams::Method& m : methods) wide += absl::StrFormat(",%s %s", m.name, what);
+  for (int twice = 0; twice < 2; ++twice) {
+    for (const streams::Method& m : methods) wide += "," + m.name;  // names have no commas
   }
   wide += "\n";
   std::string table =
@@ -420,11 +420,12 @@ std::string BaselinesSection(const fs::path& dir, std::uint64_t seed, int seeds)
            "set terminal svg size 960,720 font 'Helvetica,11'\nset output 'study.svg'\n"
            "set datafile separator ','\nset style data histograms\n"
            "set style histogram clustered gap 1\nset style fill solid 0.8 border -1\n"
-           "set key outside right\nset xtics rotate by -30\nset grid ytics\n"
+           "set key outside right\nset rmargin at screen 0.76\nset xtics rotate by -30\n"
+           "set grid ytics\n"
            "set multiplot layout 2,1 title 'OLDEX beside the classic detectors (%d seeds)'\n"
            "set yrange [0:1.05]\nset ylabel 'C-F1'\n"
            "plot for [i=2:%d] 'study_plot.csv' using i:xtic(1) title columnhead\n"
-           "set yrange [0.5:1]\nset ylabel 'prequential accuracy'\n"
+           "unset key\nset yrange [0.5:1]\nset ylabel 'prequential accuracy'\n"
            "plot for [i=%d:%d] 'study_plot.csv' using i:xtic(1) title columnhead\n"
            "unset multiplot\n",
            seeds, k + 1, k + 2, 2 * k + 1));

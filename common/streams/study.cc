@@ -105,7 +105,7 @@ std::vector<Method> StudyMethods(double confidence, bool oldex_only) {
   methods.push_back({"ADWIN + ITI", restarting([] { return std::make_unique<Adwin>(); })});
   methods.push_back(
       {"Page-Hinkley + ITI", restarting([] { return std::make_unique<PageHinkley>(); })});
-  methods.push_back({"ITI, no restarts", [](const Stream& s) { return RunRestarting(s, {}); }});
+  methods.push_back({"ITI (no restarts)", [](const Stream& s) { return RunRestarting(s, {}); }});
   return methods;
 }
 

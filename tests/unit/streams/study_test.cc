@@ -104,7 +104,7 @@ TEST(StudyMethods, TheDefaultFirstThePaperSecondThenTheBaselines) {
   for (const Method& m : StudyMethods(0.99)) names.push_back(m.name);
   EXPECT_EQ(names,
             (std::vector<std::string>{"OLDEX evidence", "OLDEX paper", "DDM + ITI", "ADWIN + ITI",
-                                      "Page-Hinkley + ITI", "ITI, no restarts"}));
+                                      "Page-Hinkley + ITI", "ITI (no restarts)"}));
   EXPECT_EQ(StudyMethods(0.99, true).size(), 2u);
 }
 
