@@ -370,8 +370,8 @@ std::string BaselinesSection(const fs::path& dir, std::uint64_t seed, int seeds)
       "stream,method,runs,changes,within3,median_delay,false_per_1000,contexts,concept_f1,"
       "accuracy\n";
   std::string wide = "stream";  // one row per stream: C-F1 of each method, then accuracy
-  for (int twice = 0; twice < 2; ++twice) {
-    for (const streams::Method& m : methods) wide += "," + m.name;  // names have no commas
+  for (const char* measure : {"", " (accuracy)"}) {
+    for (const streams::Method& m : methods) wide += "," + m.name + measure;  // no commas
   }
   wide += "\n";
   std::string table =
@@ -446,8 +446,8 @@ std::string BaselinesSection(const fs::path& dir, std::uint64_t seed, int seeds)
          absl::StrFormat(
              "\n![the study](study.svg)\n\nThe default (OLDEX evidence) is at or above every "
              "baseline on both C-F1 and accuracy on: %s.\n\nIt trails on: %s.\n\nData: "
-             "`study.csv`; the plot's: `study_plot.csv` (`bench/oldex_rules --seeds N` prints "
-             "the same table).\n\n",
+             "`study.csv` (a median delay of -1: nothing detected); the plot's: `study_plot.csv`. "
+             "`bench/oldex_rules --seeds N` prints the same numbers for `--seed 1`.\n\n",
              leads.empty() ? "none" : leads, trails.empty() ? "none" : trails);
 }
 

@@ -319,9 +319,14 @@ Stream TelephoneGame(const behavior::SimulatorOptions& options) {
       s.block_first_chunk.push_back(repetition);
     }
     block_of[repetition] = static_cast<int>(s.block_concepts.size()) - 1;
-    s.chunks = repetition + 1;
   }
-  for (StreamExample& x : s.examples) x.block = block_of[x.chunk];
+  // A repetition whose angles are all missing has no joints: it stays in the block before it.
+  int block = 0;
+  for (StreamExample& x : s.examples) {
+    if (auto it = block_of.find(x.chunk); it != block_of.end()) block = it->second;
+    x.block = block;
+    s.chunks = std::max(s.chunks, x.chunk + 1);
+  }
   s.attributes.assign(attributes.begin(), attributes.end());
   return s;
 }

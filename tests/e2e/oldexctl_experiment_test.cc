@@ -46,6 +46,14 @@ TEST_F(OldexctlExperiment, PaperWritesReportDataAndPlots) {
   EXPECT_EQ(rows("streams.csv") % 2, 0);  // STAGGER and SEA for each variant
   EXPECT_EQ(rows("study.csv"), 9 * 6);    // the study's streams × methods
   EXPECT_EQ(rows("study_plot.csv"), 9);   // one row per stream
+  {
+    // The plot's columns: the stream, then C-F1 and accuracy of each of the 6 methods.
+    const std::string plot = ReadFile(out / "study_plot.csv");
+    const std::string header = plot.substr(0, plot.find('\n'));
+    EXPECT_EQ(std::count(header.begin(), header.end(), ','), 2 * 6) << header;
+    EXPECT_NE(ReadFile(out / "study.gp").find("i=2:7"), std::string::npos);
+    EXPECT_NE(ReadFile(out / "study.gp").find("i=8:13"), std::string::npos);
+  }
   // The study's elbow loss: OLDEX's configuration rule finds it in every seed, at once.
   EXPECT_NE(ReadFile(out / "study.csv").find("elbow lost,OLDEX evidence,3,3,3,0,"),
             std::string::npos)

@@ -217,6 +217,15 @@ TEST(TelephoneGame, ALostElbowStartsABlockWithoutIt) {
   }
 }
 
+TEST(TelephoneGame, OneRobotBrokenAlternatesTheBlocksFromItsFirstRepetition) {
+  // Robot A breaks and performs the even repetitions: from 12 on, even ones lack theta3.
+  const Stream s = TelephoneGame({.seed = 3, .break_at = 11, .broken = behavior::Broken::kOne});
+  EXPECT_EQ(s.changes, (std::vector<int>{12, 13, 14, 15, 16, 17, 18, 19}));
+  EXPECT_EQ(s.block_concepts[1], "without theta3");
+  EXPECT_EQ(s.block_concepts[2], "all joints");
+  EXPECT_EQ(s.chunks, 20);
+}
+
 TEST(Streams, NewStreamsDrawFromTheRawGeneratorSoTheirValuesArePinned) {
   // Agrawal, hyperplane and RBF use the generator's raw bits (not <random>'s distributions),
   // so these values hold on any platform and standard library.

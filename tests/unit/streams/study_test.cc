@@ -53,7 +53,10 @@ TEST(RunRestarting, WithoutADetectorOneModelLearnsEverythingAndTestsAllButTheFir
   EXPECT_TRUE(r.alarms.empty());
   EXPECT_EQ(r.context_at, std::vector<int>(8, 0));
   EXPECT_EQ(r.tested, 70u);
-  EXPECT_GT(r.right, 35u);  // concept A is learnt: better than a coin on its three iterations
+  // A tree that learns A, then B's disjunction, beats answering "no" throughout.
+  std::uint64_t no = 0;
+  for (const StreamExample& x : s.examples) no += x.chunk > 0 && x.example.label == "no";
+  EXPECT_GT(r.right, no);
 }
 
 TEST(RunRestarting, AnAlarmOpensANewModelFromTheAlarmingIteration) {
