@@ -13,6 +13,10 @@ endif()
 option(OLDEX_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(OLDEX_BENCHMARKS "Build the Google Benchmark programs under tests/bench" ON)
 option(OLDEX_FUZZ "Build the libFuzzer targets under tests/fuzz (clang)" OFF)
+option(OLDEX_PYTHON "Build the Python package oldex (clients/python, pybind11)" ON)
+if(OLDEX_SANITIZE OR OLDEX_FUZZ)
+  set(OLDEX_PYTHON OFF)  # a sanitized module cannot load into Debian's interpreter
+endif()
 # The allocator of the programs that train trees (oldex-server, oldexctl, the ITI benchmarks).
 # ITI allocates and frees small vectors at a high rate; glibc's malloc spent ~30 % of the
 # server's CPU on them (docs/benchmarks.md), jemalloc cuts that and raises ingest ~20 %.  The
@@ -38,6 +42,17 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
+if(OLDEX_PYTHON)
+  # The static libraries link into the Python module (a shared object) as well.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  # Debian's interpreter, whose numpy, scikit-learn and grpcio the package uses; another
+  # python3 may come first on PATH.
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+endif()
 find_package(GTest REQUIRED)
 if(OLDEX_MALLOC STREQUAL "jemalloc")
   find_package(PkgConfig REQUIRED)

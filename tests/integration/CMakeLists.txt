@@ -32,8 +32,8 @@ oldex_test(oldex_python_client_test SOURCES python_client_test.cc LABELS integra
 target_compile_definitions(
   oldex_python_client_test
   PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
-          PY_STUBS="${PROJECT_BINARY_DIR}/clients/python/gen"
-          PY_EXAMPLE="${PROJECT_SOURCE_DIR}/clients/python/oldex_example.py")
+          PY_STUBS="${OLDEX_PYTHON_PACKAGE}"
+          PY_EXAMPLE="${PROJECT_SOURCE_DIR}/clients/python/examples/oldex_example.py")
 add_dependencies(oldex_python_client_test oldex-server oldex_python_stubs)
 
 oldex_test(oldexctl_server_test SOURCES oldexctl_server_test.cc
@@ -59,8 +59,8 @@ target_compile_definitions(
   oldex_security_test
   PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>" OLDEXCTL="$<TARGET_FILE:oldexctl>"
           MAKE_CERTS="${PROJECT_SOURCE_DIR}/deploy/tls/make-certs.sh"
-          PY_STUBS="${PROJECT_BINARY_DIR}/clients/python/gen"
-          PY_EXAMPLE="${PROJECT_SOURCE_DIR}/clients/python/oldex_example.py")
+          PY_STUBS="${OLDEX_PYTHON_PACKAGE}"
+          PY_EXAMPLE="${PROJECT_SOURCE_DIR}/clients/python/examples/oldex_example.py")
 add_dependencies(oldex_security_test oldex-server oldexctl oldex_python_stubs)
 
 oldex_test(oldex_limits_test SOURCES limits_test.cc

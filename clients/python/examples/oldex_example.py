@@ -6,7 +6,7 @@ then classifies a new sequence and prints the answer.  Stubs come from the repos
 protos, generated at build time (never committed) by the target oldex_python_stubs, which the
 default build makes (`ninja -C build oldex_python_stubs` for just them):
 
-    PYTHONPATH=build/clients/python/gen /usr/bin/python3 clients/python/oldex_example.py \
+    PYTHONPATH=build/clients/python/pkg /usr/bin/python3 clients/python/examples/oldex_example.py \
         --server 127.0.0.1:50051 --session demo
 
 The server is --server, else $OLDEX_SERVER, else 127.0.0.1:50051 (as for oldexctl).  Exit codes

@@ -1,0 +1,319 @@
+"""ITIClassifier: the exact incremental decision tree as a scikit-learn estimator."""
+
+import math
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_array, check_is_fitted, column_or_1d
+
+from . import _core
+from ._encoding import Column, Schema, encode_dict, encode_frame, frame_columns, frame_symbols, \
+    is_missing
+from .tree import Tree
+
+_METRICS = ("ks", "gain", "gain-ratio")
+_RESTRUCTURE = ("adaptive", "rebuild", "transpose")
+
+
+def _is_frame(X):
+    return hasattr(X, "columns") and hasattr(X, "dtypes") and hasattr(X, "iloc")
+
+
+class ITIClassifier(ClassifierMixin, BaseEstimator):
+    """ITI (Utgoff, Berkman & Clouse 1997): a decision tree kept up to date incrementally.
+
+    The tree is a function of the rows learnt, whatever their order and chunking: ``fit(X, y)``,
+    ``partial_fit`` over any split of the same rows, and a ``learn_one`` loop give the same
+    tree (``tree_``), test for test and count for count.
+
+    Parameters
+    ----------
+    metric : {"ks", "gain", "gain-ratio"}, default "ks"
+        How a node chooses its test: ITI 3.10's Kolmogorov–Smirnov distance, information gain
+        or gain ratio (docs/iti.md).
+    lazy : bool, default False
+        Restructure only when the tree is read; the tree read is the same.
+    restructure : {"adaptive", "rebuild", "transpose"}, default "adaptive"
+        How a node gets a new best test; the same tree, different cost.
+    prune : bool, default False
+        Classify with the virtually pruned view (MDL, docs/iti.md#virtual-pruning): subtrees
+        that do not pay for themselves answer as leaves; the full tree is kept.
+
+    Data: numpy arrays are numeric; a pandas DataFrame's categorical, object and string
+    columns are symbolic. NaN (or None) is a missing value: it fails every test. A symbol
+    unseen in training is missing when classifying. ``learn_one`` takes a dict; a key that is
+    absent is missing, and a new key adds an attribute.
+    """
+
+    def __init__(self, metric="ks", lazy=False, restructure="adaptive", prune=False):
+        self.metric = metric
+        self.lazy = lazy
+        self.restructure = restructure
+        self.prune = prune
+
+    # ---- learning -------------------------------------------------------------------------
+
+    def fit(self, X, y):
+        """Build the tree on X, y from scratch."""
+        self._forget()
+        return self._learn(X, y, classes=None, first=True)
+
+    def partial_fit(self, X, y, classes=None):
+        """Add rows to the tree.  The first call needs every class (``classes=``) unless its
+        ``y`` has them all; a later label outside them is an error."""
+        first = not hasattr(self, "_schema")
+        if not first and classes is not None:
+            known = {str(c) for c in self.classes_}
+            extra = [c for c in classes if str(c) not in known]
+            if extra:
+                raise ValueError(f"classes= {list(classes)} differs from the first call's "
+                                 f"{list(self.classes_)}")
+        return self._learn(X, y, classes=classes, first=first)
+
+    def learn_one(self, x, y):
+        """Learn one row (River's protocol): ``x`` maps attribute names to values (a number,
+        a string for a symbolic attribute, None for missing).  New classes and attributes
+        join as they arrive."""
+        if not isinstance(x, dict):
+            raise TypeError(f"learn_one takes a dict of attribute -> value, not {type(x).__name__}")
+        if is_missing(y):
+            raise ValueError("the label is missing (None or NaN)")
+        if not hasattr(self, "_schema"):
+            self._start(columns=[], classes=np.asarray([y]), named_by_dicts=True)
+        schema = self._schema
+        for name, v in x.items():
+            name = str(name)
+            if name in schema.by_name or is_missing(v):
+                continue
+            symbolic = isinstance(v, str)
+            if not symbolic and isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"attribute {name!r}: a bool is neither a number nor a symbol")
+            column = Column(name, symbolic)
+            schema.columns.append(column)
+            schema.by_name[name] = column
+            self._inducer.add_attribute(name, [] if symbolic else None)
+            self._names_changed()
+        symbols = {}
+        for name, v in x.items():
+            col = schema.by_name.get(str(name))
+            if col is not None and col.symbolic and not is_missing(v):
+                symbols.setdefault(col.name, set()).add(str(v))
+        self._grow(symbols, [y] if str(y) not in schema.core_index else None)
+        row = encode_dict({str(k): v for k, v in x.items()}, schema)
+        self._inducer.add_batch(row, schema.labels([y]))
+        self._stale()
+        return self
+
+    # ---- classifying ----------------------------------------------------------------------
+
+    def predict(self, X):
+        """The class of the largest share at each row's leaf (ties: the earlier class of
+        ``classes_``)."""
+        proba = self.predict_proba(X)
+        return self.classes_[np.argmax(proba, axis=1)]
+
+    def predict_proba(self, X):
+        """Class shares at the leaf each row reaches (uniform at an empty leaf), in
+        ``classes_`` order."""
+        check_is_fitted(self, "_schema")
+        matrix = self._encode(X, reset=False)
+        core = self._view().predict_proba(matrix)
+        out = np.empty_like(core)
+        out[:, self._schema.order] = core
+        return out
+
+    def predict_one(self, x):
+        proba = self.predict_proba_one(x)
+        return max(proba, key=lambda c: (proba[c], -self._position(c)))
+
+    def predict_proba_one(self, x):
+        """{class: probability} for one row given as a dict."""
+        check_is_fitted(self, "_schema")
+        core = self._view().predict_proba(encode_dict({str(k): v for k, v in x.items()},
+                                                      self._schema))[0]
+        return {self.classes_[self._schema.order[i]]: float(p) for i, p in enumerate(core)}
+
+    @property
+    def tree_(self):
+        """The tree (an ``oldex.Tree``); with ``prune=True`` its pruned nodes are marked."""
+        check_is_fitted(self, "_schema")
+        return Tree(self._view())
+
+    @property
+    def n_instances_(self):
+        check_is_fitted(self, "_schema")
+        return self._inducer.num_instances
+
+    # ---- scikit-learn plumbing ------------------------------------------------------------
+
+    def _more_tags(self):
+        return {"allow_nan": True}
+
+    def __getstate__(self):
+        # The core is not picklable: its stored instances are, and rebuilding the tree from
+        # them is exact.
+        state = dict(super().__getstate__())
+        inducer = state.pop("_inducer", None)
+        state.pop("_cache", None)
+        if inducer is not None:
+            state["_instances"] = inducer.instances()
+        return state
+
+    def __setstate__(self, state):
+        state = dict(state)
+        instances = state.pop("_instances", None)
+        super().__setstate__(state)
+        if instances is not None:
+            self._make_inducer()
+            if len(instances[1]):
+                self._inducer.add_batch(*instances)
+        self._cache = _Cache()
+
+    # ---- internals ------------------------------------------------------------------------
+
+    def _check_params(self):
+        if self.metric not in _METRICS:
+            raise ValueError(f"metric={self.metric!r}: use one of {_METRICS}")
+        if self.restructure not in _RESTRUCTURE:
+            raise ValueError(f"restructure={self.restructure!r}: use one of {_RESTRUCTURE}")
+
+    def _forget(self):
+        for name in ("_schema", "_inducer", "_cache", "_named_by_dicts", "classes_",
+                     "n_features_in_", "feature_names_in_"):
+            self.__dict__.pop(name, None)
+
+    def _start(self, columns, classes, named_by_dicts=False):
+        self._check_params()
+        self._named_by_dicts = named_by_dicts
+        self._schema = Schema(columns, classes)
+        self._make_inducer()
+        self.classes_ = self._schema.classes
+        self._cache = _Cache()
+        self._names_changed()
+
+    def _make_inducer(self):
+        s = self._schema
+        self._inducer = _core.Inducer(s.attribute_specs(), list(s.core_classes), self.metric,
+                                      bool(self.lazy), self.restructure)
+
+    def _names_changed(self):
+        # feature_names_in_ as scikit-learn sets it: from a DataFrame's columns
+        # (_check_feature_names) or, here, from learn_one's dict keys.
+        self.n_features_in_ = len(self._schema.columns)
+        if self._named_by_dicts:
+            self.feature_names_in_ = np.array([c.name for c in self._schema.columns],
+                                              dtype=object)
+
+    def _position(self, label):
+        return int(np.flatnonzero(self.classes_ == label)[0])
+
+    def _stale(self):
+        self._cache.tree = None
+
+    def _view(self):
+        if self._cache.tree is None:
+            tree = self._inducer.snapshot()
+            self._cache.tree = tree.pruned() if self.prune else tree
+        return self._cache.tree
+
+    def _labels(self, y, n):
+        y = check_array(y, ensure_2d=False, dtype=None, input_name="y")
+        y = column_or_1d(y, warn=True)
+        if len(y) != n:
+            raise ValueError(f"X has {n} rows but y has {len(y)} labels")
+        check_classification_targets(y)
+        return y
+
+    def _learn(self, X, y, classes, first):
+        if y is None:
+            raise ValueError(f"{type(self).__name__} requires y to be passed, but the target y "
+                             "is None")
+        if first:
+            self._check_params()
+            if _is_frame(X):
+                self._check_feature_names(X, reset=True)
+                kinds = frame_columns(X)
+                columns = [Column(n, s, frame_symbols(X, j) if s else ())
+                           for j, (n, s) in enumerate(kinds)]
+                n = len(X)
+                if n == 0:
+                    raise ValueError("Found array with 0 sample(s) while a minimum of 1 is "
+                                     "required.")
+            else:
+                X = self._validate_data(X, dtype=np.float64, force_all_finite="allow-nan",
+                                        reset=True)
+                columns = [Column(f"x{j}", False) for j in range(X.shape[1])]
+                n = X.shape[0]
+            y = self._labels(y, n)
+            all_classes = np.unique(y) if classes is None else np.unique(np.asarray(classes))
+            self._start(columns, all_classes)
+            matrix = X if not _is_frame(X) else encode_frame(X, self._schema, _unreachable)
+        else:
+            check_is_fitted(self, "_schema")
+            if _is_frame(X):
+                self._check_feature_names(X, reset=False)
+                self._check_n_features(X, reset=False)
+                grown = {c.name: frame_symbols(X, j) for j, c in enumerate(self._schema.columns)
+                         if c.symbolic}
+                y = self._labels(y, len(X))
+                self._grow(grown, None)
+                matrix = encode_frame(X, self._schema, _unreachable)
+            else:
+                matrix = self._encode(X, reset=False)
+                y = self._labels(y, matrix.shape[0])
+        self._inducer.add_batch(np.ascontiguousarray(matrix), self._schema.labels(y))
+        self._stale()
+        return self
+
+    def _encode(self, X, reset):
+        if _is_frame(X):
+            self._check_feature_names(X, reset=reset)
+            self._check_n_features(X, reset=reset)
+            return encode_frame(X, self._schema, lambda col, v: math.nan)
+        X = self._validate_data(X, dtype=np.float64, force_all_finite="allow-nan", reset=reset)
+        if any(c.symbolic for c in self._schema.columns):
+            raise ValueError("the model has symbolic attributes: give X as a pandas DataFrame")
+        return np.ascontiguousarray(X)
+
+    def _grow(self, symbols, classes):
+        """Adds the symbols ({column: set of str}) and classes the schema lacks; where a new
+        name sorts before a known one, the core rebuilds under the sorted orders (exact)."""
+        schema, reorder = self._schema, False
+        for name, values in symbols.items():
+            col = schema.by_name[name]
+            new = sorted(set(values) - set(col.symbols))
+            if not new:
+                continue
+            if col.symbols and new[0] < col.symbols[-1]:
+                reorder = True
+            if not reorder:
+                for v in new:
+                    self._inducer.add_symbol(name, v)
+            col.symbols = sorted(col.symbols + new)
+            col.index = {s: i for i, s in enumerate(col.symbols)}
+        if classes is not None:
+            old = list(schema.core_classes)
+            schema.set_classes(np.unique(np.concatenate([schema.classes, np.asarray(classes)])))
+            new = [c for c in schema.core_classes if c not in set(old)]
+            if old and new and new[0] < old[-1]:
+                reorder = True
+            if not reorder:
+                for c in new:
+                    self._inducer.add_class(c)
+            self.classes_ = schema.classes
+        if reorder:
+            self._inducer.reorder(list(schema.core_classes),
+                                  {c.name: list(c.symbols) for c in schema.columns if c.symbolic})
+
+
+class _Cache:
+    """The tree read since the last change.  Held by reference, so reading it (predict) does
+    not change the estimator's __dict__, as scikit-learn requires."""
+
+    def __init__(self):
+        self.tree = None
+
+
+def _unreachable(column, value):
+    raise AssertionError(f"symbol {value!r} of {column.name!r} was not added first")
