@@ -9,9 +9,11 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -242,6 +244,86 @@ class Inducer {
     return py::make_tuple(x, y);
   }
 
+  // Encode lays one row given as a dict (name -> value) out along the schema: a name the
+  // schema lacks is ignored; None, NaN and a symbol it lacks are missing.  A symbolic
+  // attribute's value is str(value).  ValueError for a string given to a numeric attribute, a
+  // bool, or infinity.  `complete` is set false when the row brings a name or a symbol the
+  // schema lacks.
+  std::vector<double> Encode(const py::dict& values, bool* complete) const {
+    const iti::Schema& schema = inducer_.schema();
+    if (by_name_.size() != schema.num_attributes()) {  // attributes only join, at the end
+      by_name_.clear();
+      for (std::size_t a = 0; a < schema.num_attributes(); ++a) {
+        by_name_.emplace(schema.attributes()[a].name, a);
+      }
+    }
+    std::vector<double> row(schema.num_attributes(), iti::kMissing);
+    for (const auto& [k, v] : values) {
+      const std::string name = py::str(k);
+      const auto at = by_name_.find(name);
+      const std::size_t a = at == by_name_.end() ? 0 : at->second;
+      const iti::Attribute* attribute = at == by_name_.end() ? nullptr : &schema.attributes()[a];
+      double number = iti::kMissing;
+      if (v.is_none()) continue;
+      if (py::isinstance<py::bool_>(v)) {
+        throw py::value_error("attribute '" + name + "': a bool is neither a number nor a symbol");
+      }
+      if (PyFloat_Check(v.ptr()) || PyLong_Check(v.ptr())) {  // the common case, fast
+        number = PyFloat_Check(v.ptr()) ? PyFloat_AS_DOUBLE(v.ptr()) : v.cast<double>();
+        if (std::isnan(number)) continue;
+      } else if (py::str(v.get_type().attr("__name__")).cast<std::string>() == "NAType") {
+        continue;  // pandas.NA
+      }
+      if (!attribute) {
+        *complete = false;
+        continue;
+      }
+      if (attribute->kind == iti::AttributeKind::kSymbolic) {
+        const auto symbol = attribute->SymbolIndex(std::string(py::str(v)));
+        if (symbol) {
+          row[a] = *symbol;
+        } else {
+          *complete = false;
+        }
+        continue;
+      }
+      if (py::isinstance<py::str>(v)) {
+        throw py::value_error("attribute '" + name + "' is numeric; got '" + v.cast<std::string>() +
+                              "'");
+      }
+      if (std::isnan(number)) {
+        try {
+          number = v.cast<double>();
+        } catch (const py::cast_error&) {
+          throw py::value_error("attribute '" + name + "': " + std::string(py::str(py::repr(v))) +
+                                " is not a number");
+        }
+      }
+      if (std::isinf(number)) throw py::value_error("attribute '" + name + "' is infinite");
+      row[a] = number;  // NaN stays missing
+    }
+    return row;
+  }
+
+  py::array_t<double> EncodeRow(const py::dict& values) const {
+    bool complete = true;
+    const std::vector<double> row = Encode(values, &complete);
+    py::array_t<double> out({py::ssize_t{1}, static_cast<py::ssize_t>(row.size())});
+    std::copy(row.begin(), row.end(), out.mutable_data());
+    return out;
+  }
+
+  // LearnDict adds one row given as a dict with class index `label`, unless it brings a name
+  // or symbol the schema lacks: then it adds nothing and returns false (the caller grows the
+  // schema and calls again).
+  bool LearnDict(const py::dict& values, std::uint32_t label) {
+    bool complete = true;
+    iti::Instance x{Encode(values, &complete), label};
+    if (!complete) return false;
+    Check(inducer_.AddBatch(std::span<const iti::Instance>(&x, 1)).status());  // as add_batch
+    return true;
+  }
+
   Tree Snapshot() {
     py::gil_scoped_release release;
     return Tree(inducer_.Snapshot());
@@ -272,6 +354,7 @@ class Inducer {
   }
 
   iti::Inducer inducer_;
+  mutable std::map<std::string, std::size_t> by_name_;  // attribute index by name (Encode)
 };
 
 // ProtoJson: a message in protobuf's JSON mapping with the proto field names and every field
@@ -444,6 +527,8 @@ PYBIND11_MODULE(_core, m) {
       .def("add_symbol", &Inducer::AddSymbol, py::arg("attribute"), py::arg("symbol"))
       .def("reorder", &Inducer::Reorder, py::arg("classes"), py::arg("symbols"))
       .def("instances", &Inducer::Instances)
+      .def("encode", &Inducer::EncodeRow, py::arg("values"))
+      .def("learn_dict", &Inducer::LearnDict, py::arg("values"), py::arg("label"))
       .def("snapshot", &Inducer::Snapshot)
       .def_property_readonly("num_instances", &Inducer::NumInstances)
       .def_property_readonly("classes", &Inducer::Classes);

@@ -55,6 +55,7 @@ class Schema:
         self.core_classes = sorted(names)
         position = {n: i for i, n in enumerate(names)}
         self.order = np.array([position[n] for n in self.core_classes], dtype=np.intp)
+        self.same_order = bool(np.array_equal(self.order, np.arange(len(names))))
         self.core_index = {n: i for i, n in enumerate(self.core_classes)}
 
     def attribute_specs(self):
@@ -113,24 +114,3 @@ def encode_frame(frame, schema, unknown_symbol):
     if np.isinf(out).any():
         raise ValueError("X contains infinity (NaN is a missing value; infinity is not)")
     return out
-
-
-def encode_dict(x, schema):
-    """One row (a dict name -> value) under `schema`; absent keys and unknown symbols are
-    missing, keys the schema lacks are ignored."""
-    row = np.full((1, len(schema.columns)), math.nan)
-    for j, col in enumerate(schema.columns):
-        v = x.get(col.name)
-        if is_missing(v):
-            continue
-        if col.symbolic:
-            at = col.index.get(str(v))
-            if at is not None:
-                row[0, j] = at
-        else:
-            if isinstance(v, str):
-                raise ValueError(f"attribute {col.name!r} is numeric; got {v!r}")
-            row[0, j] = float(v)
-            if math.isinf(row[0, j]):
-                raise ValueError(f"attribute {col.name!r} is infinite")
-    return row

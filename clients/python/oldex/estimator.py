@@ -8,8 +8,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_array, check_is_fitted, column_or_1d
 
 from . import _core
-from ._encoding import Column, Schema, encode_dict, encode_frame, frame_columns, frame_symbols, \
-    is_missing
+from ._encoding import Column, Schema, encode_frame, frame_columns, frame_symbols, is_missing
 from .tree import Tree
 
 _METRICS = ("ks", "gain", "gain-ratio")
@@ -81,6 +80,16 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
             raise ValueError("the label is missing (None or NaN)")
         if not hasattr(self, "_schema"):
             self._start(columns=[], classes=np.asarray([y]), named_by_dicts=True)
+        label = self._schema.core_index.get(str(y))
+        if label is None or not self._inducer.learn_dict(x, label):
+            self._grow_for(x, y)  # a new attribute, symbol or class: rare
+            if not self._inducer.learn_dict(x, self._schema.core_index[str(y)]):
+                raise AssertionError(f"the schema did not grow for {x!r}")
+        self._stale()
+        return self
+
+    def _grow_for(self, x, y):
+        """Adds the attributes, symbols and class that row `x` with label `y` brings."""
         schema = self._schema
         for name, v in x.items():
             name = str(name)
@@ -100,18 +109,18 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
             if col is not None and col.symbolic and not is_missing(v):
                 symbols.setdefault(col.name, set()).add(str(v))
         self._grow(symbols, [y] if str(y) not in schema.core_index else None)
-        row = encode_dict({str(k): v for k, v in x.items()}, schema)
-        self._inducer.add_batch(row, schema.labels([y]))
-        self._stale()
-        return self
 
     # ---- classifying ----------------------------------------------------------------------
 
     def predict(self, X):
         """The class of the largest share at each row's leaf (ties: the earlier class of
-        ``classes_``)."""
-        proba = self.predict_proba(X)
-        return self.classes_[np.argmax(proba, axis=1)]
+        ``classes_``), so that it is the argmax of ``predict_proba``."""
+        check_is_fitted(self, "_schema")
+        if not self._schema.same_order:
+            return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+        # classes_ in the core's order: the core's own label is that argmax, without the
+        # probabilities.
+        return self.classes_[self._view().predict(self._encode(X, reset=False))]
 
     def predict_proba(self, X):
         """Class shares at the leaf each row reaches (uniform at an empty leaf), in
@@ -130,8 +139,7 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
     def predict_proba_one(self, x):
         """{class: probability} for one row given as a dict."""
         check_is_fitted(self, "_schema")
-        core = self._view().predict_proba(encode_dict({str(k): v for k, v in x.items()},
-                                                      self._schema))[0]
+        core = self._view().predict_proba(self._inducer.encode(x))[0]
         return {self.classes_[self._schema.order[i]]: float(p) for i, p in enumerate(core)}
 
     @property
