@@ -24,10 +24,6 @@ add_custom_command(
   COMMENT "Generating Python stubs for the oldex API")
 add_custom_target(oldex_python_stubs ALL DEPENDS ${PY_STUBS})
 
-if(NOT OLDEX_PYTHON)
-  return()
-endif()
-
 file(GLOB PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/oldex/*.py)
 set(PY_COPIES)
 foreach(f ${PY_SOURCES})
@@ -38,6 +34,13 @@ foreach(f ${PY_SOURCES})
     DEPENDS ${f})
   list(APPEND PY_COPIES ${PY_OUT}/oldex/${n})
 endforeach()
+# The pure-Python modules import without the core (oldex.Client, oldex.v1): the integration
+# tests run the example client on them in every build.
+add_custom_target(oldex_python_sources ALL DEPENDS ${PY_COPIES} oldex_python_stubs)
+
+if(NOT OLDEX_PYTHON)
+  return()
+endif()
 
 pybind11_add_module(oldex_python_core MODULE core.cc)
 set_target_properties(oldex_python_core PROPERTIES OUTPUT_NAME _core
@@ -47,4 +50,4 @@ target_compile_options(oldex_python_core PRIVATE ${OLDEX_WARNINGS})
 target_link_libraries(oldex_python_core PRIVATE oldex_oldex oldex_iti)
 
 # oldex_python: the whole package, ready to import from ${OLDEX_PYTHON_PACKAGE}.
-add_custom_target(oldex_python ALL DEPENDS ${PY_COPIES} oldex_python_core oldex_python_stubs)
+add_custom_target(oldex_python ALL DEPENDS oldex_python_sources oldex_python_core)

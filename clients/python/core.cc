@@ -12,9 +12,12 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <mutex>
 #include <optional>
+#include <set>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -157,7 +160,12 @@ class Inducer {
                  MakeOptions(metric, lazy, restructure)) {}
 
   void AddBatch(const Matrix& x, const Labels& y) {
-    std::vector<iti::Instance> rows = Rows(x, inducer_.schema().num_attributes());
+    std::size_t width = 0;
+    {
+      std::lock_guard lock(mu_);
+      width = inducer_.schema().num_attributes();
+    }
+    std::vector<iti::Instance> rows = Rows(x, width);
     if (y.ndim() != 1 || static_cast<std::size_t>(y.shape(0)) != rows.size()) {
       throw py::value_error("y must have one label per row of X");
     }
@@ -167,6 +175,7 @@ class Inducer {
     absl::Status s;
     {
       py::gil_scoped_release release;
+      std::lock_guard lock(mu_);
       s = inducer_.AddBatch(rows).status();
     }
     Check(s);
@@ -174,11 +183,16 @@ class Inducer {
 
   void AddAttribute(const std::string& name,
                     const std::optional<std::vector<std::string>>& symbols) {
+    std::lock_guard lock(mu_);
     Check(inducer_.AddAttribute(symbols ? iti::Attribute::Symbolic(name, *symbols)
                                         : iti::Attribute::Numeric(name)));
   }
-  void AddClass(const std::string& name) { (void)Value(inducer_.AddClass(name)); }
+  void AddClass(const std::string& name) {
+    std::lock_guard lock(mu_);
+    (void)Value(inducer_.AddClass(name));
+  }
   void AddSymbol(const std::string& attribute, const std::string& symbol) {
+    std::lock_guard lock(mu_);
     (void)Value(inducer_.AddSymbol(attribute, symbol));
   }
 
@@ -187,6 +201,9 @@ class Inducer {
   // is the one a batch build on the remapped instances gives.
   void Reorder(const std::vector<std::string>& classes,
                const std::map<std::string, std::vector<std::string>>& symbols) {
+    // Pure C++ from here (the arguments are converted): the GIL goes first, then the lock.
+    py::gil_scoped_release release;
+    std::lock_guard lock(mu_);
     const iti::Schema& old = inducer_.schema();
     std::vector<iti::Attribute> attributes = old.attributes();
     std::vector<std::vector<double>> symbol_map(attributes.size());
@@ -221,13 +238,13 @@ class Inducer {
       instances.push_back(std::move(x));
     }
     const iti::InducerOptions options = inducer_.options();
-    py::gil_scoped_release release;
     inducer_ = Value(iti::Inducer::BuildBatch(std::move(schema), instances, options));
   }
 
   // Instances: every stored instance, as (X, y), in the inducer's order (the tree does not
   // depend on it).
   py::tuple Instances() const {
+    std::lock_guard lock(mu_);
     std::vector<iti::Instance> xs;
     for (iti::InstanceId id : inducer_.StoredIds()) xs.push_back(Value(inducer_.Stored(id)));
     const std::size_t width = inducer_.schema().num_attributes();
@@ -249,6 +266,7 @@ class Inducer {
   // attribute's value is str(value).  ValueError for a string given to a numeric attribute, a
   // bool, or infinity.  `complete` is set false when the row brings a name or a symbol the
   // schema lacks.
+  // REQUIRES: mu_ held.
   std::vector<double> Encode(const py::dict& values, bool* complete) const {
     const iti::Schema& schema = inducer_.schema();
     if (by_name_.size() != schema.num_attributes()) {  // attributes only join, at the end
@@ -263,22 +281,33 @@ class Inducer {
       const auto at = by_name_.find(name);
       const std::size_t a = at == by_name_.end() ? 0 : at->second;
       const iti::Attribute* attribute = at == by_name_.end() ? nullptr : &schema.attributes()[a];
-      double number = iti::kMissing;
       if (v.is_none()) continue;
-      if (py::isinstance<py::bool_>(v)) {
-        throw py::value_error("attribute '" + name + "': a bool is neither a number nor a symbol");
-      }
-      if (PyFloat_Check(v.ptr()) || PyLong_Check(v.ptr())) {  // the common case, fast
-        number = PyFloat_Check(v.ptr()) ? PyFloat_AS_DOUBLE(v.ptr()) : v.cast<double>();
+      // Missing as is_missing() reads it in Python: None, or a value unequal to itself (NaN of
+      // any type, pandas.NA, NaT).
+      PyObject* o = v.ptr();
+      const bool boolean =
+          PyBool_Check(o) || std::string_view(Py_TYPE(o)->tp_name) == "numpy.bool_";
+      double number = iti::kMissing;
+      bool have_number = false;
+      if (!boolean && (PyFloat_Check(o) || PyLong_Check(o))) {  // the common case, fast
+        number = PyFloat_Check(o) ? PyFloat_AS_DOUBLE(o) : v.cast<double>();
         if (std::isnan(number)) continue;
-      } else if (py::str(v.get_type().attr("__name__")).cast<std::string>() == "NAType") {
-        continue;  // pandas.NA
+        have_number = true;
+      } else if (!boolean && !PyUnicode_Check(o)) {
+        // Not PyObject_RichCompareBool: it takes an object as equal to itself, NaN too.
+        PyObject* ne = PyObject_RichCompare(o, o, Py_NE);
+        const int unequal = ne ? PyObject_IsTrue(ne) : -1;
+        Py_XDECREF(ne);
+        if (unequal != 0) {
+          if (unequal < 0) PyErr_Clear();  // pandas.NA: its comparison is NA, not a bool
+          continue;
+        }
       }
       if (!attribute) {
         *complete = false;
         continue;
       }
-      if (attribute->kind == iti::AttributeKind::kSymbolic) {
+      if (attribute->kind == iti::AttributeKind::kSymbolic) {  // str(value), as in a DataFrame
         const auto symbol = attribute->SymbolIndex(std::string(py::str(v)));
         if (symbol) {
           row[a] = *symbol;
@@ -287,11 +316,14 @@ class Inducer {
         }
         continue;
       }
-      if (py::isinstance<py::str>(v)) {
+      if (boolean) {
+        throw py::value_error("attribute '" + name + "' is numeric; got a bool");
+      }
+      if (PyUnicode_Check(o)) {
         throw py::value_error("attribute '" + name + "' is numeric; got '" + v.cast<std::string>() +
                               "'");
       }
-      if (std::isnan(number)) {
+      if (!have_number) {
         try {
           number = v.cast<double>();
         } catch (const py::cast_error&) {
@@ -306,6 +338,7 @@ class Inducer {
   }
 
   py::array_t<double> EncodeRow(const py::dict& values) const {
+    std::lock_guard lock(mu_);
     bool complete = true;
     const std::vector<double> row = Encode(values, &complete);
     py::array_t<double> out({py::ssize_t{1}, static_cast<py::ssize_t>(row.size())});
@@ -317,6 +350,7 @@ class Inducer {
   // or symbol the schema lacks: then it adds nothing and returns false (the caller grows the
   // schema and calls again).
   bool LearnDict(const py::dict& values, std::uint32_t label) {
+    std::lock_guard lock(mu_);
     bool complete = true;
     iti::Instance x{Encode(values, &complete), label};
     if (!complete) return false;
@@ -326,10 +360,17 @@ class Inducer {
 
   Tree Snapshot() {
     py::gil_scoped_release release;
+    std::lock_guard lock(mu_);
     return Tree(inducer_.Snapshot());
   }
-  std::size_t NumInstances() const { return inducer_.num_instances(); }
-  std::vector<std::string> Classes() const { return inducer_.schema().classes(); }
+  std::size_t NumInstances() const {
+    std::lock_guard lock(mu_);
+    return inducer_.num_instances();
+  }
+  std::vector<std::string> Classes() const {
+    std::lock_guard lock(mu_);
+    return inducer_.schema().classes();
+  }
 
  private:
   static iti::Schema MakeSchema(
@@ -341,7 +382,9 @@ class Inducer {
       out.push_back(symbols ? iti::Attribute::Symbolic(name, *symbols)
                             : iti::Attribute::Numeric(name));
     }
-    return iti::Schema(std::move(out), std::move(classes));
+    iti::Schema schema(std::move(out), std::move(classes));
+    Check(schema.Validate());  // names non-empty and unique, at least one class
+    return schema;
   }
   static iti::InducerOptions MakeOptions(const std::string& metric, bool lazy,
                                          const std::string& restructure) {
@@ -353,6 +396,11 @@ class Inducer {
     return {.metric = MetricOf(metric), .restructure = *r, .lazy = lazy};
   }
 
+  // Thread safety: one lock over the inducer.  A method that releases the GIL releases it
+  // before taking the lock and retakes it after dropping the lock, so a thread never waits
+  // for the GIL while holding the lock (no deadlock with a thread that holds the GIL and
+  // waits for the lock).
+  mutable std::mutex mu_;
   iti::Inducer inducer_;
   mutable std::map<std::string, std::size_t> by_name_;  // attribute index by name (Encode)
 };
@@ -401,13 +449,16 @@ class Delimiter {
   explicit Delimiter(const py::dict& o) : delimiter_(Options(o)) {}
 
   void Observe(const py::dict& values, const std::string& label) {
-    Check(delimiter_.Observe(ToExample(values, label)));
+    context::Example e = ToExample(values, label);
+    std::lock_guard lock(mu_);
+    Check(delimiter_.Observe(std::move(e)));
   }
   // EndIteration: the events as JSON strings (oldex.v1.ContextEvent).
   std::vector<std::string> EndIteration() {
     std::vector<context::ContextEvent> events;
     {
       py::gil_scoped_release release;
+      std::lock_guard lock(mu_);  // after the GIL goes (see Inducer::mu_)
       events = delimiter_.EndIteration();
     }
     std::vector<std::string> out;
@@ -416,6 +467,7 @@ class Delimiter {
   }
 
   py::list Contexts() const {
+    std::lock_guard lock(mu_);
     py::list out;
     for (const context::Context& c : delimiter_.contexts()) {
       py::dict d;
@@ -437,8 +489,25 @@ class Delimiter {
 
   // Classify: (label, context, probabilities by class name) for one example, by the current
   // context, or by `context`'s tree when given.
-  py::tuple Classify(const py::dict& values, std::optional<int> context) const {
+  // With `by_configuration`, the context is the one serving the example's configuration (the
+  // sources it has values for): the current one for the current configuration, else the most
+  // recently used stored one.
+  py::tuple Classify(const py::dict& values, std::optional<int> context,
+                     bool by_configuration) const {
     const context::Example e = ToExample(values, "");
+    std::lock_guard lock(mu_);
+    if (by_configuration) {
+      if (context) throw py::value_error("give a context or by_configuration, not both");
+      std::set<std::string> sources;
+      for (const auto& [name, value] : e.values) sources.insert(context::PlaceOf(name).source);
+      const context::Configuration configuration(sources.begin(), sources.end());
+      context = delimiter_.ServingContext(configuration);
+      if (!context) {
+        std::string joined;
+        for (const std::string& s : configuration) joined += (joined.empty() ? "" : " ") + s;
+        throw py::value_error("no context serves the configuration {" + joined + "}");
+      }
+    }
     if (!context) {
       const context::ContextPrediction p = Value(delimiter_.Classify(e));
       return py::make_tuple(p.label, p.context,
@@ -456,8 +525,14 @@ class Delimiter {
                           *context, Probabilities(tree, p));
   }
 
-  int Iteration() const { return delimiter_.iteration(); }
-  int CurrentContext() const { return delimiter_.current_context(); }
+  int Iteration() const {
+    std::lock_guard lock(mu_);
+    return delimiter_.iteration();
+  }
+  int CurrentContext() const {
+    std::lock_guard lock(mu_);
+    return delimiter_.current_context();
+  }
 
  private:
   static py::dict Probabilities(const iti::Tree& tree, const iti::Prediction& p) {
@@ -489,6 +564,7 @@ class Delimiter {
     return d;
   }
 
+  mutable std::mutex mu_;  // as Inducer::mu_
   context::Delimiter delimiter_;
 };
 
@@ -537,7 +613,8 @@ PYBIND11_MODULE(_core, m) {
       .def("observe", &Delimiter::Observe, py::arg("values"), py::arg("label"))
       .def("end_iteration", &Delimiter::EndIteration)
       .def("contexts", &Delimiter::Contexts)
-      .def("classify", &Delimiter::Classify, py::arg("values"), py::arg("context") = py::none())
+      .def("classify", &Delimiter::Classify, py::arg("values"), py::arg("context") = py::none(),
+           py::arg("by_configuration") = false)
       .def_property_readonly("iteration", &Delimiter::Iteration)
       .def_property_readonly("current_context", &Delimiter::CurrentContext);
 }

@@ -34,7 +34,7 @@ target_compile_definitions(
   PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
           PY_STUBS="${OLDEX_PYTHON_PACKAGE}"
           PY_EXAMPLE="${PROJECT_SOURCE_DIR}/clients/python/examples/oldex_example.py")
-add_dependencies(oldex_python_client_test oldex-server oldex_python_stubs)
+add_dependencies(oldex_python_client_test oldex-server oldex_python_sources)
 
 oldex_test(oldexctl_server_test SOURCES oldexctl_server_test.cc
            DEPS oldex_server_core nlohmann_json::nlohmann_json LABELS integration)
@@ -61,7 +61,7 @@ target_compile_definitions(
           MAKE_CERTS="${PROJECT_SOURCE_DIR}/deploy/tls/make-certs.sh"
           PY_STUBS="${OLDEX_PYTHON_PACKAGE}"
           PY_EXAMPLE="${PROJECT_SOURCE_DIR}/clients/python/examples/oldex_example.py")
-add_dependencies(oldex_security_test oldex-server oldexctl oldex_python_stubs)
+add_dependencies(oldex_security_test oldex-server oldexctl oldex_python_sources)
 
 oldex_test(oldex_limits_test SOURCES limits_test.cc
            DEPS oldex_api_convert oldex_behavior oldex_api_proto LABELS integration)

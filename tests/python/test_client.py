@@ -91,3 +91,25 @@ def test_the_server_address_comes_from_the_environment(server, monkeypatch):
     assert Client().sessions() == []
     monkeypatch.delenv("OLDEX_SERVER")
     assert Client().server == "127.0.0.1:50051"
+
+
+def test_security_options_are_checked_as_oldexctl_checks_them(tmp_path, monkeypatch):
+    for name in ("OLDEX_TOKEN", "OLDEX_TLS_CA", "OLDEX_TLS_CERT", "OLDEX_TLS_KEY"):
+        monkeypatch.delenv(name, raising=False)
+    with pytest.raises(ValueError, match="refusing to send a token in plaintext to 10.1.2.3:50051"):
+        Client("10.1.2.3:50051", token="oldex_x")
+    Client("10.1.2.3:50051", token="oldex_x", allow_insecure=True)  # a trusted network
+    Client("127.0.0.1:50051", token="oldex_x")  # loopback
+    with pytest.raises(ValueError, match="tls_cert without tls_ca"):
+        Client(tls_cert="c.pem", tls_key="k.pem")
+    with pytest.raises(ValueError, match="needs both tls_cert and tls_key"):
+        Client(tls_ca="ca.pem", tls_cert="c.pem")
+    empty = tmp_path / "token"
+    empty.write_text("\n")
+    with pytest.raises(ValueError, match="is empty"):
+        Client(token_file=str(empty))
+    monkeypatch.setenv("OLDEX_TOKEN", "oldex_y\n")
+    with pytest.raises(ValueError, match="plaintext"):
+        Client("server.example:50051")  # the environment's token counts too
+    with pytest.raises(ValueError, match="every joint needs the same number of frames"):
+        sequence("w", "r", 1, {"theta2": [1.0, 2.0], "theta3": [1.0]})

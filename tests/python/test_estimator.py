@@ -48,8 +48,11 @@ def test_partial_fit_in_any_chunks_gives_the_tree_fit_gives():
 
 def test_symbols_that_arrive_late_and_sort_first_keep_the_tree_exact():
     X, y = mixed_frame(seed=9)
-    order = np.argsort(X["colour"].fillna("~").to_numpy() == "blue", kind="stable")[::-1]
-    X, y = X.iloc[order].reset_index(drop=True), y[order]  # "blue" rows first, "green" later
+    # "teal" rows first: "blue", "green" and "red" arrive later and sort before it, so the core
+    # rebuilds under the sorted order.
+    order = np.argsort(X["colour"].fillna("~").to_numpy() != "teal", kind="stable")
+    X, y = X.iloc[order].reset_index(drop=True), y[order]
+    assert set(X["colour"][:50].dropna()) == {"teal"}
     whole = oldex.ITIClassifier().fit(X, y)
     part = oldex.ITIClassifier()
     for i in range(0, len(X), 50):
@@ -77,12 +80,17 @@ def test_a_learn_one_loop_gives_the_tree_fit_gives_and_predicts_one_row():
     for row, label in zip(X.to_dict(orient="records"), y):
         stream.learn_one(row, label)
     assert stream.tree_ == whole.tree_
-    row = X.iloc[0].to_dict()
-    assert stream.predict_one(row) == whole.predict(X.iloc[:1])[0]
-    proba = stream.predict_proba_one(row)
-    assert set(proba) == {"no", "yes"} and math.isclose(sum(proba.values()), 1)
+    for i in range(0, 300, 37):
+        row = X.iloc[i].to_dict()
+        assert stream.predict_one(row) == whole.predict(X.iloc[i:i + 1])[0]
+        proba = stream.predict_proba_one(row)
+        assert proba == pytest.approx(dict(zip(whole.classes_,
+                                               whole.predict_proba(X.iloc[i:i + 1])[0])))
     # A key that is absent is missing, one the model never saw is ignored.
-    assert stream.predict_one({"b": 9.5, "unheard": 1}) in ("no", "yes")
+    missing = X.iloc[:1].copy()
+    missing[["a", "colour", "shape"]] = np.nan
+    assert stream.predict_proba_one({"b": 9.5, "unheard": 1}) == pytest.approx(dict(zip(
+        whole.classes_, whole.predict_proba(missing.assign(b=9.5))[0])))
 
 
 def test_frames_keep_their_names_and_an_unseen_symbol_is_missing():
@@ -92,9 +100,10 @@ def test_frames_keep_their_names_and_an_unseen_symbol_is_missing():
     assert clf.n_features_in_ == 4
     tested = clf.tree_.tested_attributes()
     assert "colour" in tested and "a" in tested
-    unseen = X.iloc[:5].copy()
+    unseen, as_missing = X.iloc[:40].copy(), X.iloc[:40].copy()
     unseen["colour"] = "violet"
-    assert len(clf.predict(unseen)) == 5
+    as_missing["colour"] = None
+    np.testing.assert_array_equal(clf.predict_proba(unseen), clf.predict_proba(as_missing))
     with pytest.raises(ValueError, match="feature names"):
         clf.predict(X[["b", "a", "colour", "shape"]])
 
@@ -139,6 +148,55 @@ def test_bad_input_raises_with_a_clear_message_and_keeps_the_model():
     assert clf.tree_ == before
 
 
+def test_a_failed_fit_keeps_the_model_it_had():
+    X, y = mixed_frame()
+    clf = oldex.ITIClassifier().fit(X, y)
+    before = clf.tree_
+    with pytest.raises(ValueError, match="infinity"):
+        clf.fit(X.assign(b=np.where(np.arange(len(X)) == 5, np.inf, X["b"])), y)
+    assert clf.tree_ == before and clf.n_instances_ == len(X)
+    fresh = oldex.ITIClassifier()
+    with pytest.raises(ValueError, match="label 2"):
+        fresh.partial_fit(X[:3], [0, 1, 2], classes=[0, 1])
+    assert not hasattr(fresh, "classes_")
+    fresh.partial_fit(X[:3], [0, 1, 2], classes=[0, 1, 2])  # the corrected retry
+
+
+def test_classes_are_one_per_printed_name_and_keep_their_type():
+    s = oldex.ITIClassifier()
+    s.learn_one({"a": 1.0}, 1)
+    s.learn_one({"a": 2.0}, 1.0)  # prints "1.0": a class of its own
+    assert [str(c) for c in s.classes_] == ["1", "1.0"]
+    assert set(s.predict_proba_one({"a": 2.0})) == {1, 1.0} or len(s.predict_proba_one(
+        {"a": 2.0})) == 2
+    mixed = oldex.ITIClassifier()
+    mixed.learn_one({"a": 1.0}, 0)
+    mixed.learn_one({"a": 2.0}, "b")
+    assert list(mixed.classes_) == [0, "b"] and mixed.predict_one({"a": 1.0}) == 0
+
+
+def test_learn_one_takes_any_missing_value_bools_and_new_keys_after_a_frame_fit():
+    X, y = mixed_frame()
+    clf = oldex.ITIClassifier().fit(X.assign(flag=X["b"] > 5), y)
+    assert clf.tree_.nodes and clf.predict_one({"a": 1.0, "flag": True}) in ("no", "yes")
+    for missing in (np.float32("nan"), pd.NA, None, float("nan")):
+        clf.learn_one({"a": missing, "colour": missing, "b": 9.0, "flag": False}, "yes")
+    clf.learn_one({"a": 0.5, "z": 3.0}, "no")  # a new attribute joins feature_names_in_
+    assert list(clf.feature_names_in_) == ["a", "colour", "shape", "b", "flag", "z"]
+    assert len(clf.predict(X.assign(flag=True, z=1.0))) == len(X)
+    with pytest.raises(ValueError, match="empty"):
+        clf.learn_one({"": 1.0}, "no")
+    assert clf.n_features_in_ == 6  # the refused name left nothing behind
+    with pytest.raises(ValueError, match="'b' is numeric; got 'x'"):
+        clf.learn_one({"b": "x"}, "no")
+
+
+def test_nullable_frame_columns_read_pandas_na_as_missing():
+    frame = pd.DataFrame({"i": pd.array([1, None, 3, 4], dtype="Int64"), "s": ["a", "b", None, "a"]})
+    clf = oldex.ITIClassifier().fit(frame, ["p", "q", "p", "q"])
+    assert clf.n_instances_ == 4
+
+
 def test_the_tree_renders_as_text_json_dot_and_svg():
     X, y = load_iris(return_X_y=True, as_frame=True)
     tree = oldex.ITIClassifier().fit(X, y).tree_
@@ -149,3 +207,4 @@ def test_the_tree_renders_as_text_json_dot_and_svg():
     assert "digraph" in tree.to_dot()
     assert "<svg" in tree._repr_svg_()
     assert tree.to_dict()["classes"] == ["0", "1", "2"]
+    assert tree.pruned().num_tests == tree.num_tests  # the view marks; the tree stays whole

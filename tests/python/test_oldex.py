@@ -84,8 +84,12 @@ def test_bad_options_and_examples_raise_clearly():
         oldex.OLDEX(rule="median")
     with pytest.raises(ValueError, match=r"confidence=1.5: it must be in \(0.5, 1\)"):
         oldex.OLDEX(confidence=1.5)
-    with pytest.raises(ValueError, match="warmup=0"):
-        oldex.OLDEX(warmup=0)
+    with pytest.raises(ValueError, match=r"warmup=-1: it must be a whole number in \[0, ∞\]"):
+        oldex.OLDEX(warmup=-1)
+    with pytest.raises(ValueError, match=r"library_size=1001"):
+        oldex.OLDEX(library_size=1001)
+    with pytest.raises(ValueError, match="compare='tree'"):
+        oldex.OLDEX(compare="tree")
     d = oldex.OLDEX()
     with pytest.raises(ValueError, match="the label is missing"):
         d.learn_one({"a": 1.0}, None)
@@ -94,5 +98,23 @@ def test_bad_options_and_examples_raise_clearly():
         d.learn_one({"a": "red"}, "x")  # a was numeric
     with pytest.raises(ValueError, match="X has 2 rows but y has 1"):
         d.learn_iteration([{"a": 1.0}, {"a": 2.0}], ["x"])
-    with pytest.raises(RuntimeError, match="before the first iteration|no context|iteration"):
+    with pytest.raises(RuntimeError, match="no iteration has ended yet"):
         oldex.OLDEX().predict_one({"a": 1.0})
+
+
+def test_by_configuration_picks_the_context_of_the_examples_sources():
+    d = oldex.OLDEX()
+    rows = lambda with_b: [dict({"a_01": float(i)}, **({"b_01": float(i % 2)} if with_b else {}))
+                           for i in range(20)]
+    labels = ["hi" if i >= 10 else "lo" for i in range(20)]
+    for _ in range(3):
+        d.learn_iteration(rows(True), labels)
+    events = d.learn_iteration(rows(False), labels)  # source b is lost
+    assert events[0]["kind"] == "EVENT_KIND_CONFIGURATION" and d.current_context == 1
+    assert d._classify({"a_01": 15.0, "b_01": 1.0}, None, True)[1] == 0
+    assert d._classify({"a_01": 15.0}, None, True)[1] == 1
+    assert d.predict_one({"a_01": 15.0, "b_01": 1.0}, by_configuration=True) == "hi"
+    with pytest.raises(ValueError, match=r"no context serves the configuration \{c\}"):
+        d.predict_one({"c": 1.0}, by_configuration=True)
+    with pytest.raises(ValueError, match="not both"):
+        d.predict_one({"a_01": 1.0}, context=0, by_configuration=True)

@@ -100,8 +100,8 @@ def encode_frame(frame, schema, unknown_symbol):
     for j, col in enumerate(schema.columns):
         values = frame.iloc[:, j]
         if not col.symbolic:
-            try:
-                out[:, j] = np.asarray(values, dtype=np.float64)
+            try:  # a nullable column's pandas.NA is missing
+                out[:, j] = values.to_numpy(dtype=np.float64, na_value=np.nan)
             except (TypeError, ValueError) as e:
                 raise ValueError(f"column {col.name!r} is numeric in the model: {e}") from None
             continue

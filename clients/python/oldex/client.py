@@ -15,6 +15,7 @@ that serves the session elsewhere (several servers on one store) is followed onc
 
 import math
 import os
+import time
 
 import grpc
 from google.protobuf import json_format
@@ -24,6 +25,11 @@ from .v1 import (admin_pb2, admin_pb2_grpc, context_pb2, learner_pb2, learner_pb
 
 DEFAULT_SERVER = "127.0.0.1:50051"
 _OWNER = "oldex-owner"  # trailing metadata naming the server that serves a session
+_SESSION = "oldex-session"  # request metadata a proxy routes on (docs/server.md, "Routing")
+# A connection that dies silently under a call is found within about five minutes, so a
+# stream without a deadline never waits for ever.  (Five minutes is the least interval gRPC
+# servers accept pings at by default; more often, the server ends the connection.)
+_CHANNEL_OPTIONS = [("grpc.keepalive_time_ms", 300_000), ("grpc.keepalive_timeout_ms", 20_000)]
 
 
 class ServerError(Exception):
@@ -34,21 +40,28 @@ class ServerError(Exception):
     def __init__(self, server, method, code, details, owner=None):
         self.server, self.method, self.code, self.details = server, method, code, details
         self.owner = owner
-        if code in (grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED):
+        if code == grpc.StatusCode.UNAVAILABLE:
             what = f"cannot reach oldex-server at {server}"
+        elif code == grpc.StatusCode.DEADLINE_EXCEEDED:
+            what = f"oldex-server at {server} did not answer {method} in time"
         else:
             what = f"oldex-server at {server} refused {method} ({code.name})"
         super().__init__(f"{what}: {details}")
 
     @property
     def unreachable(self):
+        """The server could not be reached or did not answer in time (oldexctl's exit 3)."""
         return self.code in (grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED)
 
 
 def sequence(label, robot, sequence_id, joints, iteration=0):
     """A JointSequence from {joint: [angle per frame]} (degrees; NaN or None: missing)."""
     names = list(joints)
-    frames = max((len(v) for v in joints.values()), default=0)
+    lengths = {len(v) for v in joints.values()}
+    if len(lengths) > 1:
+        raise ValueError(f"every joint needs the same number of frames; got "
+                         f"{ {j: len(v) for j, v in joints.items()} }")
+    frames = lengths.pop() if lengths else 0
     s = sequence_pb2.JointSequence(robot_id=robot, sequence_id=sequence_id, label=label,
                                    joint_names=names, iteration=iteration)
     for f in range(frames):
@@ -67,29 +80,46 @@ _COMPARE = {"set": context_pb2.COMPARE_MODE_ATTRIBUTE_SET,
 class Client:
     """A connection to oldex-server.
 
-    server: HOST:PORT (default $OLDEX_SERVER, else 127.0.0.1:50051).  tls_ca: the PEM CA of
-    the server's certificate (TLS); tls_cert and tls_key: a client certificate (mutual TLS).
-    token, or token_file (default $OLDEX_TOKEN): sent as "authorization: Bearer TOKEN".
-    timeout: seconds per call (streams: per acknowledgement wait is the stream's own).
+    The options follow oldexctl's flags and their environment variables:
+
+    - server: HOST:PORT (default $OLDEX_SERVER, else 127.0.0.1:50051);
+    - tls_ca: the PEM CA of the server's certificate, for TLS (default $OLDEX_TLS_CA);
+      tls_cert and tls_key: a client certificate, for mutual TLS ($OLDEX_TLS_CERT,
+      $OLDEX_TLS_KEY);
+    - token, or token_file (default $OLDEX_TOKEN): sent as "authorization: Bearer TOKEN".
+      A token is not sent in plaintext off loopback unless allow_insecure=True;
+    - timeout: seconds per unary call, a redirect included.
     """
 
     def __init__(self, server=None, *, tls_ca=None, tls_cert=None, tls_key=None, token=None,
-                 token_file=None, timeout=10.0):
+                 token_file=None, timeout=10.0, allow_insecure=False):
         self.server = server or os.environ.get("OLDEX_SERVER") or DEFAULT_SERVER
         self.timeout = timeout
+        tls_ca = tls_ca or os.environ.get("OLDEX_TLS_CA") or None
+        tls_cert = tls_cert or os.environ.get("OLDEX_TLS_CERT") or None
+        tls_key = tls_key or os.environ.get("OLDEX_TLS_KEY") or None
         if token is None and token_file:
             with open(token_file, encoding="utf-8") as f:
                 token = f.read().strip()
+            if not token:
+                raise ValueError(f"token file {token_file} is empty")
         if token is None:
-            token = os.environ.get("OLDEX_TOKEN") or None
+            token = (os.environ.get("OLDEX_TOKEN") or "").strip() or None
         if (tls_cert is None) != (tls_key is None):
-            raise ValueError("tls_cert and tls_key go together (mutual TLS)")
+            raise ValueError("a client certificate needs both tls_cert and tls_key (only one "
+                             "was given)")
+        if tls_cert and not tls_ca:
+            raise ValueError("tls_cert without tls_ca: give the CA that signed the server's "
+                             "certificate")
+        if token and not tls_ca and not allow_insecure and not _loopback(self.server):
+            raise ValueError(f"refusing to send a token in plaintext to {self.server}: give "
+                             "tls_ca (TLS), or allow_insecure=True if the network is trusted")
         self._credentials = None
         if tls_ca:
             self._credentials = grpc.ssl_channel_credentials(
                 root_certificates=_read(tls_ca), private_key=_read(tls_key) if tls_key else None,
                 certificate_chain=_read(tls_cert) if tls_cert else None)
-        self._metadata = (("authorization", "Bearer " + token),) if token else ()
+        self._token = (("authorization", "Bearer " + token),) if token else ()
         self._channels = {}
 
     # ---- sessions -------------------------------------------------------------------------
@@ -146,8 +176,9 @@ class Client:
         """StreamTrain: sends each request (TrainRequest messages, or (sequences,
         end_iteration) pairs, numbered 1, 2, …) and yields each acknowledgement as it arrives.
         A request is trained and stored when it is acknowledged.  `timeout` is the whole
-        stream's deadline in seconds (default: the client's timeout).  Streams do not follow
-        a redirect: the ServerError's ``owner`` names the server to use."""
+        stream's deadline in seconds (default none: a robot's stream lasts; keepalives find a
+        dead connection).  Streams do not follow a redirect: the ServerError's ``owner``
+        names the server to use."""
         def messages():
             for n, r in enumerate(requests, start=1):
                 if isinstance(r, learner_pb2.TrainRequest):
@@ -156,13 +187,26 @@ class Client:
                     batch, end = r
                     yield learner_pb2.TrainRequest(session=session, sequences=list(batch),
                                                    end_iteration=end, request_id=n)
+        failed = []
+
+        def checked():
+            try:
+                yield from messages()
+            except Exception as e:  # the caller's iterable: its own error, not the server's
+                failed.append(e)
+                raise
+
         stub = learner_pb2_grpc.LearnerStub(self._channel(self.server))
+        call = stub.StreamTrain(checked(), metadata=self._metadata(session), timeout=timeout)
         try:
-            yield from stub.StreamTrain(messages(), metadata=self._metadata,
-                                        timeout=timeout or self.timeout)
+            yield from call
         except grpc.RpcError as e:
+            if failed:
+                raise failed[0]
             raise ServerError(self.server, "StreamTrain", e.code(), e.details(),
                               _owner(e)) from None
+        finally:
+            call.cancel()  # the caller stopped early: end the stream
 
     def classify(self, session, seq, context=None, best=False):
         """Classify a sequence by the context serving its configuration, by `context`, or
@@ -198,7 +242,8 @@ class Client:
         stub = admin_pb2_grpc.AdminStub(self._channel(self.server))
         call = stub.WatchEvents(admin_pb2.WatchEventsRequest(
             session=session, from_iteration=from_iteration, follow=follow),
-            metadata=self._metadata, timeout=timeout if follow else (timeout or self.timeout))
+            metadata=self._metadata(session),
+            timeout=timeout if follow else (timeout or self.timeout))
         try:
             yield from call
         except grpc.RpcError as e:
@@ -230,24 +275,37 @@ class Client:
 
     def _channel(self, address):
         if address not in self._channels:
-            self._channels[address] = (grpc.secure_channel(address, self._credentials)
-                                       if self._credentials else grpc.insecure_channel(address))
+            self._channels[address] = (
+                grpc.secure_channel(address, self._credentials, options=_CHANNEL_OPTIONS)
+                if self._credentials else grpc.insecure_channel(address, options=_CHANNEL_OPTIONS))
         return self._channels[address]
 
+    def _metadata(self, session=None):
+        return self._token + (((_SESSION, session),) if session else ())
+
     def _call(self, service, method, request, session=None):
+        """One unary call; a FAILED_PRECONDITION naming the session's owner is followed once,
+        within the same deadline."""
         stubs = {"Learner": learner_pb2_grpc.LearnerStub, "Admin": admin_pb2_grpc.AdminStub}
-        address = self.server
+        address, deadline = self.server, time.monotonic() + self.timeout
         for attempt in (1, 2):
             rpc = getattr(stubs[service](self._channel(address)), method)
             try:
-                return rpc(request, timeout=self.timeout, metadata=self._metadata)
+                return rpc(request, timeout=max(deadline - time.monotonic(), 0.001),
+                           metadata=self._metadata(session))
             except grpc.RpcError as e:
                 owner = _owner(e)
-                if attempt == 1 and owner and owner != address:
-                    address = owner  # the server that serves the session; follow once
+                if (attempt == 1 and owner and owner != address and
+                        e.code() == grpc.StatusCode.FAILED_PRECONDITION):
+                    address = owner  # the server that serves the session
                     continue
                 raise ServerError(address, method, e.code(), e.details(), owner) from None
         raise AssertionError("unreachable")
+
+
+def _loopback(address):
+    host = address.rsplit(":", 1)[0].strip("[]")
+    return host in ("localhost", "::1") or host.startswith("127.") or address.startswith("unix:")
 
 
 def _owner(error):

@@ -9,6 +9,8 @@ from ._encoding import is_missing
 from .tree import Tree
 
 _RULES = ("evidence", "paper")
+_COMPARE = ("set", "position")
+_METRICS = ("ks", "gain", "gain-ratio")
 
 
 class OLDEX:
@@ -34,19 +36,30 @@ class OLDEX:
     ``events`` are dicts in the shape ``oldexctl replay`` prints (oldex.v1.ContextEvent in
     protobuf's JSON mapping: ``iteration``, ``kind`` such as ``"EVENT_KIND_DRIFT"``,
     ``from_context``, ``to_context``, ``removed_attributes``, ``added_attributes``,
-    ``old_tests``, ``new_tests`` and, for the evidence rule, ``evidence``).
+    ``old_tests``, ``new_tests`` and, for the evidence rule, ``evidence``; ``iteration_name``
+    is empty: replay fills it with the CSV's name of the iteration).
+
+    None and NaN are missing values.  oldexctl also reads "?" and "" in a CSV as missing: read
+    such a file with ``pandas.read_csv(path, na_values="?")`` to give OLDEX the same data.  A
+    bad example raises and is not kept; the iteration's examples before it stay observed.
     """
 
     def __init__(self, rule="evidence", confidence=0.99, library_size=8, warmup=3,
                  compare="set", compare_depth=-1, missing_patience=1, metric="ks"):
-        if rule not in _RULES:
-            raise ValueError(f"rule={rule!r}: use one of {_RULES}")
+        # The ranges `oldexctl replay` accepts.
+        for name, value, allowed in (("rule", rule, _RULES), ("compare", compare, _COMPARE),
+                                     ("metric", metric, _METRICS)):
+            if value not in allowed:
+                raise ValueError(f"{name}={value!r}: use one of {allowed}")
         if not 0.5 < confidence < 1:
             raise ValueError(f"confidence={confidence}: it must be in (0.5, 1)")
-        for name, value in (("library_size", library_size), ("warmup", warmup),
-                            ("missing_patience", missing_patience)):
-            if int(value) != value or value < 1:
-                raise ValueError(f"{name}={value}: it must be a whole number >= 1")
+        for name, value, low, high in (("library_size", library_size, 1, 1000),
+                                       ("warmup", warmup, 0, None),
+                                       ("compare_depth", compare_depth, -1, 1000),
+                                       ("missing_patience", missing_patience, 1, None)):
+            if int(value) != value or value < low or (high is not None and value > high):
+                raise ValueError(f"{name}={value}: it must be a whole number in [{low}, "
+                                 f"{high if high is not None else '∞'}]")
         self.options = {"rule": rule, "confidence": float(confidence),
                         "library_size": int(library_size), "warmup": int(warmup),
                         "compare": compare, "compare_depth": int(compare_depth),
@@ -105,17 +118,24 @@ class OLDEX:
         """The current context's id (-1 before the first iteration)."""
         return self._core.current_context
 
-    def predict_one(self, x, context=None):
-        """The label for one example, by the current context's tree or by ``context``'s."""
-        return self._core.classify({str(k): _plain(v) for k, v in x.items()}, context)[0]
+    def predict_one(self, x, context=None, by_configuration=False):
+        """The label for one example: by the current context's tree, by ``context``'s, or
+        (``by_configuration=True``) by the context serving the example's configuration (the
+        current one for the current configuration, else the most recently used one)."""
+        return self._classify(x, context, by_configuration)[0]
 
-    def predict_proba_one(self, x, context=None):
-        """{class: probability} for one example."""
-        return self._core.classify({str(k): _plain(v) for k, v in x.items()}, context)[2]
+    def predict_proba_one(self, x, context=None, by_configuration=False):
+        """{class: probability} for one example, chosen as ``predict_one`` chooses."""
+        return self._classify(x, context, by_configuration)[2]
 
-    def predict(self, X, context=None):
+    def predict(self, X, context=None, by_configuration=False):
         """Labels for many examples (a DataFrame or a sequence of dicts)."""
-        return np.array([self.predict_one(x, context) for x in _rows(X)], dtype=object)
+        return np.array([self.predict_one(x, context, by_configuration) for x in _rows(X)],
+                        dtype=object)
+
+    def _classify(self, x, context, by_configuration):
+        return self._core.classify({str(k): _plain(v) for k, v in x.items()}, context,
+                                   by_configuration)
 
     def __repr__(self):
         return (f"<oldex.OLDEX rule={self.options['rule']}: {self.iteration} iterations, "

@@ -54,21 +54,21 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
     # ---- learning -------------------------------------------------------------------------
 
     def fit(self, X, y):
-        """Build the tree on X, y from scratch."""
-        self._forget()
-        return self._learn(X, y, classes=None, first=True)
+        """Build the tree on X, y from scratch.  On an error the model is unchanged."""
+        return self._commit(self._staged()._learn(X, y, classes=None, first=True))
 
     def partial_fit(self, X, y, classes=None):
         """Add rows to the tree.  The first call needs every class (``classes=``) unless its
         ``y`` has them all; a later label outside them is an error."""
-        first = not hasattr(self, "_schema")
-        if not first and classes is not None:
+        if not hasattr(self, "_schema"):
+            return self._commit(self._staged()._learn(X, y, classes=classes, first=True))
+        if classes is not None:
             known = {str(c) for c in self.classes_}
             extra = [c for c in classes if str(c) not in known]
             if extra:
                 raise ValueError(f"classes= {list(classes)} differs from the first call's "
                                  f"{list(self.classes_)}")
-        return self._learn(X, y, classes=classes, first=first)
+        return self._learn(X, y, classes=classes, first=False)
 
     def learn_one(self, x, y):
         """Learn one row (River's protocol): ``x`` maps attribute names to values (a number,
@@ -85,7 +85,7 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
             self._grow_for(x, y)  # a new attribute, symbol or class: rare
             if not self._inducer.learn_dict(x, self._schema.core_index[str(y)]):
                 raise AssertionError(f"the schema did not grow for {x!r}")
-        self._stale()
+        self._cache.tree = None  # _stale(), inline: this is the per-row path
         return self
 
     def _grow_for(self, x, y):
@@ -95,13 +95,13 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
             name = str(name)
             if name in schema.by_name or is_missing(v):
                 continue
-            symbolic = isinstance(v, str)
-            if not symbolic and isinstance(v, (bool, np.bool_)):
-                raise ValueError(f"attribute {name!r}: a bool is neither a number nor a symbol")
+            # The kind comes from the first value: a string or a bool is symbolic (as a
+            # DataFrame's object and bool columns are), a number numeric.
+            symbolic = isinstance(v, (str, bool, np.bool_))
+            self._inducer.add_attribute(name, [] if symbolic else None)  # the core first
             column = Column(name, symbolic)
             schema.columns.append(column)
             schema.by_name[name] = column
-            self._inducer.add_attribute(name, [] if symbolic else None)
             self._names_changed()
         symbols = {}
         for name, v in x.items():
@@ -207,9 +207,10 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
 
     def _names_changed(self):
         # feature_names_in_ as scikit-learn sets it: from a DataFrame's columns
-        # (_check_feature_names) or, here, from learn_one's dict keys.
+        # (_check_feature_names) or, here, from learn_one's dict keys; learn_one's new keys
+        # join it either way.
         self.n_features_in_ = len(self._schema.columns)
-        if self._named_by_dicts:
+        if self._named_by_dicts or hasattr(self, "feature_names_in_"):
             self.feature_names_in_ = np.array([c.name for c in self._schema.columns],
                                               dtype=object)
 
@@ -262,16 +263,31 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
             if _is_frame(X):
                 self._check_feature_names(X, reset=False)
                 self._check_n_features(X, reset=False)
+                y = self._labels(y, len(X))
+                labels = self._schema.labels(y)  # an unknown class fails before any change
+                encode_frame(X, self._schema, lambda col, v: math.nan)  # so does a bad value
                 grown = {c.name: frame_symbols(X, j) for j, c in enumerate(self._schema.columns)
                          if c.symbolic}
-                y = self._labels(y, len(X))
                 self._grow(grown, None)
-                matrix = encode_frame(X, self._schema, _unreachable)
+                self._inducer.add_batch(encode_frame(X, self._schema, _unreachable), labels)
+                self._stale()
+                return self
             else:
                 matrix = self._encode(X, reset=False)
                 y = self._labels(y, matrix.shape[0])
         self._inducer.add_batch(np.ascontiguousarray(matrix), self._schema.labels(y))
         self._stale()
+        return self
+
+    def _staged(self):
+        """A new, unfitted estimator with this one's parameters: a first call learns into it
+        and ``_commit`` takes its state only when it succeeded."""
+        return type(self)(**self.get_params(deep=False))
+
+    def _commit(self, staged):
+        params = self.get_params(deep=False)
+        self._forget()
+        self.__dict__.update({k: v for k, v in staged.__dict__.items() if k not in params})
         return self
 
     def _encode(self, X, reset):
@@ -286,33 +302,63 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
 
     def _grow(self, symbols, classes):
         """Adds the symbols ({column: set of str}) and classes the schema lacks; where a new
-        name sorts before a known one, the core rebuilds under the sorted orders (exact)."""
+        name sorts before a known one, the core rebuilds under the sorted orders (exact).  The
+        core changes first, so a refusal leaves the Python side as it was."""
         schema, reorder = self._schema, False
+        merged_symbols = {}
         for name, values in symbols.items():
             col = schema.by_name[name]
             new = sorted(set(values) - set(col.symbols))
-            if not new:
-                continue
-            if col.symbols and new[0] < col.symbols[-1]:
-                reorder = True
-            if not reorder:
+            if new:
+                reorder = reorder or bool(col.symbols and new[0] < col.symbols[-1])
+                merged_symbols[name] = (new, sorted(col.symbols + new))
+        merged_classes, added = None, []
+        if classes is not None:
+            merged_classes = merge_classes(schema.classes, classes)
+            known = set(schema.core_classes)
+            added = sorted({str(c) for c in merged_classes} - known)
+            reorder = reorder or bool(schema.core_classes and added and
+                                      added[0] < schema.core_classes[-1])
+        if reorder:
+            core_classes = sorted(str(c) for c in (merged_classes if merged_classes is not None
+                                                    else schema.classes))
+            self._inducer.reorder(core_classes, {
+                c.name: merged_symbols[c.name][1] if c.name in merged_symbols else list(c.symbols)
+                for c in schema.columns if c.symbolic})
+        else:
+            for name, (new, _) in merged_symbols.items():
                 for v in new:
                     self._inducer.add_symbol(name, v)
-            col.symbols = sorted(col.symbols + new)
-            col.index = {s: i for i, s in enumerate(col.symbols)}
-        if classes is not None:
-            old = list(schema.core_classes)
-            schema.set_classes(np.unique(np.concatenate([schema.classes, np.asarray(classes)])))
-            new = [c for c in schema.core_classes if c not in set(old)]
-            if old and new and new[0] < old[-1]:
-                reorder = True
-            if not reorder:
-                for c in new:
-                    self._inducer.add_class(c)
+            for c in added:
+                self._inducer.add_class(c)
+        for name, (_, merged) in merged_symbols.items():
+            col = schema.by_name[name]
+            col.symbols = merged
+            col.index = {v: i for i, v in enumerate(merged)}
+        if merged_classes is not None:
+            schema.set_classes(merged_classes)
             self.classes_ = schema.classes
-        if reorder:
-            self._inducer.reorder(list(schema.core_classes),
-                                  {c.name: list(c.symbols) for c in schema.columns if c.symbolic})
+        if list(self._inducer.classes) != schema.core_classes:
+            raise AssertionError(f"the core's classes {self._inducer.classes} are not "
+                                 f"{schema.core_classes}")
+
+
+def merge_classes(known, new):
+    """The classes `known` and `new` together, one per printed name (the core's identity of a
+    class), sorted as scikit-learn's classes_ are: a numpy array of one kind when the labels
+    are all numbers or all strings, else an object array in name order."""
+    by_name = {str(c): c for c in known}
+    for c in new:
+        by_name.setdefault(str(c), c)
+    values = list(by_name.values())
+    numbers = all(isinstance(v, (int, float, np.integer, np.floating)) and
+                  not isinstance(v, (bool, np.bool_)) for v in values)
+    strings = all(isinstance(v, (str, np.str_)) for v in values)
+    if numbers or strings:
+        arr = np.unique(np.asarray(values))
+        if len(arr) == len(values):
+            return arr
+    return np.array(sorted(values, key=str), dtype=object)
 
 
 class _Cache:

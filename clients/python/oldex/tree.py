@@ -41,6 +41,11 @@ class Tree:
     def depth(self):
         return self._tree.depth
 
+    def pruned(self):
+        """The virtually pruned view (MDL, docs/iti.md#virtual-pruning): the same tree with
+        the nodes that answer as leaves marked ``pruned``; it classifies as the pruned tree."""
+        return Tree(self._tree.pruned())
+
     def tested_attributes(self):
         """The attributes tested by decision nodes, each once, sorted."""
         return sorted({n["attribute"] for n in self.nodes if not n["leaf"]})
