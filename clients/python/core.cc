@@ -269,18 +269,22 @@ class Inducer {
   // REQUIRES: mu_ held.
   std::vector<double> Encode(const py::dict& values, bool* complete) const {
     const iti::Schema& schema = inducer_.schema();
-    if (by_name_.size() != schema.num_attributes()) {  // attributes only join, at the end
-      by_name_.clear();
+    if (py::len(by_name_) != schema.num_attributes()) {  // attributes only join, at the end
+      by_name_ = py::dict();
       for (std::size_t a = 0; a < schema.num_attributes(); ++a) {
-        by_name_.emplace(schema.attributes()[a].name, a);
+        by_name_[py::str(schema.attributes()[a].name)] = a;
       }
     }
     std::vector<double> row(schema.num_attributes(), iti::kMissing);
     for (const auto& [k, v] : values) {
-      const std::string name = py::str(k);
-      const auto at = by_name_.find(name);
-      const std::size_t a = at == by_name_.end() ? 0 : at->second;
-      const iti::Attribute* attribute = at == by_name_.end() ? nullptr : &schema.attributes()[a];
+      // The key's own str object when it is one: a dict lookup on its cached hash.
+      const py::object key =
+          PyUnicode_Check(k.ptr()) ? py::reinterpret_borrow<py::object>(k) : py::object(py::str(k));
+      PyObject* found = PyDict_GetItemWithError(by_name_.ptr(), key.ptr());
+      if (!found && PyErr_Occurred()) throw py::error_already_set();
+      const std::size_t a = found ? PyLong_AsSize_t(found) : 0;
+      const iti::Attribute* attribute = found ? &schema.attributes()[a] : nullptr;
+      auto name = [&] { return attribute ? attribute->name : std::string(py::str(k)); };
       if (v.is_none()) continue;
       // Missing as is_missing() reads it in Python: None, or a value unequal to itself (NaN of
       // any type, pandas.NA, NaT).
@@ -317,21 +321,21 @@ class Inducer {
         continue;
       }
       if (boolean) {
-        throw py::value_error("attribute '" + name + "' is numeric; got a bool");
+        throw py::value_error("attribute '" + name() + "' is numeric; got a bool");
       }
       if (PyUnicode_Check(o)) {
-        throw py::value_error("attribute '" + name + "' is numeric; got '" + v.cast<std::string>() +
-                              "'");
+        throw py::value_error("attribute '" + name() + "' is numeric; got '" +
+                              v.cast<std::string>() + "'");
       }
       if (!have_number) {
         try {
           number = v.cast<double>();
         } catch (const py::cast_error&) {
-          throw py::value_error("attribute '" + name + "': " + std::string(py::str(py::repr(v))) +
+          throw py::value_error("attribute '" + name() + "': " + std::string(py::str(py::repr(v))) +
                                 " is not a number");
         }
       }
-      if (std::isinf(number)) throw py::value_error("attribute '" + name + "' is infinite");
+      if (std::isinf(number)) throw py::value_error("attribute '" + name() + "' is infinite");
       row[a] = number;  // NaN stays missing
     }
     return row;
@@ -402,7 +406,7 @@ class Inducer {
   // waits for the lock).
   mutable std::mutex mu_;
   iti::Inducer inducer_;
-  mutable std::map<std::string, std::size_t> by_name_;  // attribute index by name (Encode)
+  mutable py::dict by_name_;  // attribute name (str) -> index, for Encode; under mu_ and the GIL
 };
 
 // ProtoJson: a message in protobuf's JSON mapping with the proto field names and every field

@@ -17,6 +17,76 @@ def oldexctl():
 @pytest.fixture
 def server(tmp_path):
     """A real oldex-server on a free loopback port (its address), stopped afterwards."""
+    proc, address = start_server(tmp_path, "data")
+    try:
+        yield address
+    finally:
+        stop_server(proc)
+
+
+@pytest.fixture
+def postgres():
+    """A real PostgreSQL server on a free loopback port (its URI), as tests/testing/
+    postgres_cluster.h starts one: Debian's binaries, run as the postgres user when root."""
+    import glob
+    import pwd
+    import socket
+    import subprocess
+    import time
+
+    bins = sorted(glob.glob("/usr/lib/postgresql/*/bin/postgres"))
+    if not bins:
+        pytest.fail("no PostgreSQL server under /usr/lib/postgresql (apt-get install postgresql)")
+    import pathlib
+    import tempfile
+
+    bin_dir = os.path.dirname(bins[-1])
+    # Not under pytest's tmp_path: the postgres user cannot enter root's private directory.
+    base = pathlib.Path(tempfile.mkdtemp(prefix="oldex_pg_"))
+    (base / "data").mkdir()
+    user = None
+    if os.geteuid() == 0:
+        user = "postgres"
+        entry = pwd.getpwnam(user)
+        for p in (base, base / "data"):
+            os.chown(p, entry.pw_uid, entry.pw_gid)
+    done = subprocess.run([f"{bin_dir}/initdb", "-D", str(base / "data"), "-U", "postgres",
+                           "--auth=trust", "--no-sync", "-E", "UTF8"], user=user,
+                          capture_output=True, text=True, timeout=120, check=False)
+    if done.returncode != 0:
+        pytest.fail(f"initdb failed: {done.stdout}{done.stderr}")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    log = open(base / "postgres.log", "w")
+    proc = subprocess.Popen([f"{bin_dir}/postgres", "-D", str(base / "data"), "-p", str(port),
+                             "-k", str(base), "-c", "listen_addresses=127.0.0.1"],
+                            user=user, stdout=log, stderr=log)
+    try:
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                break
+            except OSError:
+                if time.monotonic() > deadline or proc.poll() is not None:
+                    pytest.fail("postgres did not start: " + (base / "postgres.log").read_text())
+                time.sleep(0.05)
+        time.sleep(0.3)  # the port opens before the server takes connections
+        yield f"postgresql://postgres@127.0.0.1:{port}/postgres"
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        log.close()
+        shutil.rmtree(base, ignore_errors=True)
+
+
+def start_server(tmp_path, name, *flags):
+    """oldex-server with `flags` on a free loopback port: (process, address)."""
     import subprocess
     import threading
 
@@ -24,7 +94,7 @@ def server(tmp_path):
     if not binary or not shutil.which(binary):
         pytest.fail("OLDEX_SERVER_BIN must name the oldex-server binary (ctest sets it)")
     proc = subprocess.Popen([binary, "--listen", "127.0.0.1:0", "--data-dir",
-                             str(tmp_path / "data")], stdout=subprocess.PIPE,
+                             str(tmp_path / name), *flags], stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True)
     found = {}
 
@@ -37,15 +107,18 @@ def server(tmp_path):
     reader = threading.Thread(target=read, daemon=True)
     reader.start()
     reader.join(timeout=30)  # never a wait that cannot end
+    if "address" not in found:
+        proc.kill()
+        pytest.fail(f"oldex-server did not say 'listening on' within 30 s (exit {proc.poll()})")
+    return proc, found["address"]
+
+
+def stop_server(proc):
+    import subprocess
+
+    proc.terminate()
     try:
-        if "address" not in found:
-            pytest.fail(f"oldex-server did not say 'listening on' within 30 s (exit "
-                        f"{proc.poll()})")
-        yield found["address"]
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        proc.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()

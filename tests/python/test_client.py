@@ -113,3 +113,25 @@ def test_security_options_are_checked_as_oldexctl_checks_them(tmp_path, monkeypa
         Client("server.example:50051")  # the environment's token counts too
     with pytest.raises(ValueError, match="every joint needs the same number of frames"):
         sequence("w", "r", 1, {"theta2": [1.0, 2.0], "theta3": [1.0]})
+
+
+def test_a_call_to_the_server_that_does_not_serve_the_session_follows_it_once(tmp_path,
+                                                                             postgres):
+    from conftest import start_server, stop_server
+
+    a, at_a = start_server(tmp_path, "a", "--store", postgres)
+    b, at_b = start_server(tmp_path, "b", "--store", postgres)
+    try:
+        Client(at_a, timeout=20).create_session("owned", rule="paper")
+        Client(at_a, timeout=20).train("owned", iteration("r1", 1), end_iteration=1)
+        via_b = Client(at_b, timeout=20)
+        answer = via_b.classify("owned", performance("waving", "r1", 0, 0.05, label=""))
+        assert answer.label == "waving"  # b named a as the owner; the client went there
+        assert via_b.session("owned").iterations_ended == 1
+        with pytest.raises(ServerError) as streamed:  # a stream names the owner instead
+            list(via_b.stream_train("owned", [(iteration("r1", 100), 0)]))
+        assert streamed.value.code == grpc.StatusCode.FAILED_PRECONDITION
+        assert streamed.value.owner == at_a
+    finally:
+        stop_server(b)
+        stop_server(a)

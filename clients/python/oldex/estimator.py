@@ -76,17 +76,23 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
         join as they arrive."""
         if not isinstance(x, dict):
             raise TypeError(f"learn_one takes a dict of attribute -> value, not {type(x).__name__}")
+        # The per-row path: a known class and nothing new in the row is one call into the core.
+        schema = self.__dict__.get("_schema")
+        label = schema.core_index.get(str(y)) if schema is not None else None
+        if label is None or y is None or not y == y or not self._inducer.learn_dict(x, label):
+            self._learn_one_growing(x, y)
+        self._cache.tree = None  # _stale(), inline
+        return self
+
+    def _learn_one_growing(self, x, y):
+        """learn_one for a row that brings a new class, attribute or symbol (or a bad label)."""
         if is_missing(y):
             raise ValueError("the label is missing (None or NaN)")
         if not hasattr(self, "_schema"):
             self._start(columns=[], classes=np.asarray([y]), named_by_dicts=True)
-        label = self._schema.core_index.get(str(y))
-        if label is None or not self._inducer.learn_dict(x, label):
-            self._grow_for(x, y)  # a new attribute, symbol or class: rare
-            if not self._inducer.learn_dict(x, self._schema.core_index[str(y)]):
-                raise AssertionError(f"the schema did not grow for {x!r}")
-        self._cache.tree = None  # _stale(), inline: this is the per-row path
-        return self
+        self._grow_for(x, y)
+        if not self._inducer.learn_dict(x, self._schema.core_index[str(y)]):
+            raise AssertionError(f"the schema did not grow for {x!r}")
 
     def _grow_for(self, x, y):
         """Adds the attributes, symbols and class that row `x` with label `y` brings."""
