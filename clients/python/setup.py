@@ -4,7 +4,8 @@
     .venv/bin/pip install --no-build-isolation ./clients/python
 
 The C++ core is built with the repository's CMake (target oldex_python) in build-python/ at
-the repository's root, or in $OLDEX_BUILD_DIR (an existing build is reused).  numpy,
+the repository's root, or in $OLDEX_BUILD_DIR (relative to the repository's root unless
+absolute; an existing build is reused).  numpy,
 scikit-learn, pandas and grpcio come from Debian (deploy/install-deps.sh); nothing is
 downloaded.
 """
@@ -26,7 +27,8 @@ class BuildWithCMake(build_py):
         if not os.path.exists(os.path.join(ROOT, "CMakeLists.txt")):
             sys.exit(f"oldex: {ROOT} is not the repository's root; install from a clone "
                      "(pip install --no-build-isolation ./clients/python)")
-        build = os.environ.get("OLDEX_BUILD_DIR") or os.path.join(ROOT, "build-python")
+        # pip runs this in clients/python: a relative OLDEX_BUILD_DIR is the repository's.
+        build = os.path.join(ROOT, os.environ.get("OLDEX_BUILD_DIR") or "build-python")
         if not os.path.exists(os.path.join(build, "CMakeCache.txt")):
             subprocess.check_call(["cmake", "-S", ROOT, "-B", build, "-G", "Ninja",
                                    "-DCMAKE_BUILD_TYPE=Release", "-DOLDEX_BENCHMARKS=OFF",
