@@ -1,3 +1,5 @@
+add_subdirectory(common)
 add_subdirectory(oldexctl)
 add_subdirectory(python)
 add_subdirectory(loadgen)
+add_subdirectory(web)

@@ -7,19 +7,31 @@
 # virtual camera), and runs the chain for 20 repetitions of the nine behaviours with robot r2
 # losing its elbow at repetition 10.  Context events print as they happen; then the contexts,
 # their trees (DOT, and SVG when Graphviz is present), classification per configuration and a
-# summary are written to out/demo/.  Everything it started is stopped on exit, also on Ctrl-C.
+# summary are written to out/demo/.  The web console (oldex-web) serves the page while the
+# chain runs; its URL is printed first.  The server runs with tokens (--auth): the page starts or
+# stops chains with the admin token in $out/var/admin.token, pasted into it.  Everything it
+# started is stopped on exit, also on Ctrl-C; with --keep it all stays up until Ctrl-C.
 #
 # Environment: OLDEX_DEMO_OUT (default out/demo), OLDEX_DEMO_REPETITIONS (20),
 # OLDEX_DEMO_TIME_SCALE (8: the virtual robots run 8x faster than real time), OLDEX_DEMO_RULE
-# (evidence, the default, or paper: OLDEX's rule, docs/oldex.md).
+# (evidence, the default, or paper: OLDEX's rule, docs/oldex.md), OLDEX_DEMO_WEB (the console's
+# HOST:PORT, 127.0.0.1:8080; a free port when that one is taken).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ ! -f build/CMakeCache.txt ]; then
   deploy/install-deps.sh
   cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 fi
-echo "== building oldex-server, oldex-robotd, oldexctl"
-cmake --build build -j2 --target oldex-server oldex-robotd oldexctl >/dev/null
+keep=false
+for arg in "$@"; do
+  case "$arg" in
+    --keep) keep=true ;;
+    -h|--help) sed -n '2,/^set -euo/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
+    *) echo "demo.sh: unknown argument '$arg' (--keep, --help)" >&2; exit 2 ;;
+  esac
+done
+echo "== building oldex-server, oldex-robotd, oldexctl, oldex-web"
+cmake --build build -j2 --target oldex-server oldex-robotd oldexctl oldex-web >/dev/null
 
 out=${OLDEX_DEMO_OUT:-out/demo}
 reps=${OLDEX_DEMO_REPETITIONS:-20}
@@ -38,7 +50,7 @@ cleanup() {
 trap cleanup EXIT
 trap 'echo; echo "interrupted; stopping"; exit 130' INT TERM
 
-build/server/oldex-server --listen 127.0.0.1:0 --data-dir "$out/var" >"$out/server.out" 2>"$out/server.log" &
+build/server/oldex-server --listen 127.0.0.1:0 --data-dir "$out/var" --auth >"$out/server.out" 2>"$out/server.log" &
 pids+=($!)
 for _ in $(seq 100); do
   grep -q '^listening on ' "$out/server.out" 2>/dev/null && break
@@ -48,7 +60,28 @@ done
 address=$(sed -n 's/^listening on //p' "$out/server.out")
 [ -n "$address" ] || { echo "oldex-server did not start; see $out/server.log" >&2; exit 1; }
 export OLDEX_SERVER=$address
-echo "== oldex-server on $address (store $out/var/oldex.db)"
+# The admin token the server made for this store: oldexctl and the robots send it.
+OLDEX_TOKEN=$(cat "$out/var/admin.token")
+export OLDEX_TOKEN
+echo "== oldex-server on $address (store $out/var/oldex.db, tokens on; admin token in $out/var/admin.token)"
+
+# The web console reads with a reader token of its own; writes need the token the user pastes.
+"$ctl" token create --role reader --description "demo console" --out "$out/console.token" >/dev/null
+start_web() {
+  build/clients/web/oldex-web --listen "$1" --token-file "$out/console.token" >"$out/web.out" 2>"$out/web.log" &
+  pids+=($!)
+  local pid=$!
+  for _ in $(seq 100); do
+    grep -q '^listening on ' "$out/web.out" 2>/dev/null && return 0
+    kill -0 "$pid" 2>/dev/null || return 1
+    sleep 0.1
+  done
+  return 1
+}
+start_web "${OLDEX_DEMO_WEB:-127.0.0.1:8080}" || start_web 127.0.0.1:0 ||
+  { echo "oldex-web did not start; see $out/web.log" >&2; exit 1; }
+console=$(sed -n 's/^listening on //p' "$out/web.out")
+echo "== web console: $console/#demo (paste the admin token to start or stop chains from it)"
 
 "$ctl" create demo --rule "$rule"
 for r in r1 r2; do
@@ -111,3 +144,8 @@ echo
 cat "$out/summary.txt" | tail -n 5
 echo
 echo "written to $out/: summary.txt, events.txt, chain.txt, contexts, context-N.{dot,txt$(command -v dot >/dev/null && echo ,svg)}, logs"
+if $keep; then
+  echo
+  echo "== --keep: the server, the robots and the console stay up; console at $console/#demo; Ctrl-C stops them"
+  wait
+fi

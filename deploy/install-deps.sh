@@ -11,6 +11,7 @@ packages=(
   prometheus-cpp-dev python3 python3-grpcio python3-protobuf python3-yaml python3-sklearn
   python3-dev pybind11-dev python3-pandas python3-pytest python3-matplotlib python3-venv
   python3-pip python3-setuptools python3-wheel
+  libcpp-httplib-dev chromium chromium-driver python3-selenium
   graphviz gnuplot-nox clang libclang-rt-14-dev
 )
 missing=()

@@ -9,7 +9,7 @@ protobuf_generate(TARGET oldex_proto LANGUAGE cpp IMPORT_DIRS ${CMAKE_CURRENT_SO
 target_include_directories(oldex_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(oldex_proto PUBLIC protobuf::libprotobuf)
 
-set(OLDEX_API_PROTOS oldex/v1/sequence.proto oldex/v1/learner.proto
+set(OLDEX_API_PROTOS oldex/v1/sequence.proto oldex/v1/learner.proto oldex/v1/console.proto
                      oldex/v1/admin.proto oldex/v1/robot_link.proto oldex/v1/server_config.proto)
 add_library(oldex_api_proto STATIC ${OLDEX_API_PROTOS})
 protobuf_generate(TARGET oldex_api_proto LANGUAGE cpp IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}

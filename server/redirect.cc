@@ -17,7 +17,7 @@ class Redirect final : public grpc::experimental::Interceptor {
       const grpc::Status st = methods->GetSendStatus();
       const std::string& details = st.error_details();
       if (details.rfind(kDetailsPrefix, 0) == 0) {
-        methods->GetSendTrailingMetadata()->emplace(kOwnerMetadata,
+        methods->GetSendTrailingMetadata()->emplace(net::kOwnerMetadata,
                                                     details.substr(sizeof kDetailsPrefix - 1));
         methods->ModifySendStatus(grpc::Status(st.error_code(), st.error_message()));
       }
@@ -39,7 +39,7 @@ class RedirectFactory final : public grpc::experimental::ServerInterceptorFactor
 absl::Status OwnedElsewhere(const std::string& session, const std::string& address) {
   absl::Status s = absl::FailedPreconditionError(
       absl::StrCat("session '", session, "' is served by the oldex-server at ", address,
-                   " (trailing metadata ", kOwnerMetadata, "); send its calls there"));
+                   " (trailing metadata ", net::kOwnerMetadata, "); send its calls there"));
   s.SetPayload(kPayloadUrl, absl::Cord(address));
   return s;
 }

@@ -14,10 +14,9 @@
 #include <string>
 
 #include "absl/status/status.h"
+#include "common/net/call.h"
 
 namespace oldex::server {
-
-inline constexpr char kOwnerMetadata[] = "oldex-owner";
 
 // OwnedElsewhere: `session` is served by the server at `address`.
 absl::Status OwnedElsewhere(const std::string& session, const std::string& address);

@@ -1,16 +1,26 @@
 #include "server/robots.h"
 
+#include <algorithm>
+
 #include "absl/strings/str_cat.h"
 
 namespace oldex::server {
+
+namespace {
+
+std::int64_t NowUnixMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
 
 RobotConnection::RobotConnection(v1::RobotHello hello, std::string peer,
                                  grpc::ServerContext* context, RobotStream* stream)
     : hello_(std::move(hello)),
       peer_(std::move(peer)),
-      connected_unix_ms_(std::chrono::duration_cast<std::chrono::milliseconds>(
-                             std::chrono::system_clock::now().time_since_epoch())
-                             .count()),
+      connected_unix_ms_(NowUnixMs()),
       context_(context),
       stream_(stream) {
   for (const std::string& j : hello_.joint_names()) status_.add_joint_names(j);
@@ -77,6 +87,7 @@ void RobotConnection::Done(const v1::CommandDone& done) {
 void RobotConnection::Observed(const v1::JointSequence& sequence) {
   std::lock_guard lock(mu_);
   ++observed_;
+  last_observation_unix_ms_ = NowUnixMs();
   observations_[sequence.sequence_id()] = sequence;
   while (observations_.size() > kKeptObservations) observations_.erase(observations_.begin());
 }
@@ -132,6 +143,13 @@ v1::Robot RobotConnection::Describe() const {
   r.set_observations(observed_);
   r.set_peer(peer_);
   r.set_software_version(hello_.software_version());
+  for (const std::string& j : hello_.joint_names()) {
+    if (std::find(status_.joint_names().begin(), status_.joint_names().end(), j) ==
+        status_.joint_names().end()) {
+      r.add_lost_joints(j);
+    }
+  }
+  r.set_last_observation_unix_ms(last_observation_unix_ms_);
   return r;
 }
 

@@ -81,6 +81,7 @@ class RobotConnection {
   std::map<std::uint64_t, std::optional<v1::CommandDone>> waiting_;
   std::map<std::uint64_t, v1::JointSequence> observations_;
   std::uint64_t observed_ = 0, answered_ = 0;
+  std::int64_t last_observation_unix_ms_ = 0;
   v1::RobotStatus status_;
 };
 

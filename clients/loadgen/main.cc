@@ -27,6 +27,7 @@
 #include "CLI/CLI.hpp"
 #include "common/api/sequence_proto.h"
 #include "common/behavior/simulator.h"
+#include "common/net/call.h"
 #include "common/net/channel.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
@@ -238,7 +239,7 @@ class TrainCall final
   // Run runs the call until `end` (then until every request is acknowledged, up to the drain
   // deadline); false if the call broke first.
   bool Run(oldex::v1::Learner::Stub& stub) {
-    ctx_.AddMetadata("oldex-session", st_.session);
+    ctx_.AddMetadata(oldex::net::kSessionMetadata, st_.session);
     // Everything unacknowledged goes first, in order.
     for (const auto& entry : st_.unacked) resend_.push_back(entry.first);
     start_ = Clock::now();

@@ -7,8 +7,8 @@
 #include <map>
 
 #include "absl/strings/str_cat.h"
+#include "clients/common/proto_json.h"
 #include "clients/oldexctl/command_error.h"
-#include "clients/oldexctl/proto_json.h"
 #include "clients/oldexctl/tree_output.h"
 #include "common/dataset/dataset.h"
 #include "common/iti/prune.h"
@@ -18,6 +18,9 @@
 #include "oldex/v1/admin.pb.h"
 
 namespace oldex::oldexctl {
+
+using client::ProtoJson;
+using client::ProtoJsonLine;
 namespace {
 
 struct ReplayArgs {

@@ -17,12 +17,14 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/strip.h"
+#include "clients/common/connection.h"
+#include "clients/common/proto_json.h"
 #include "clients/oldexctl/command_error.h"
 #include "clients/oldexctl/output_file.h"
-#include "clients/oldexctl/proto_json.h"
 #include "clients/oldexctl/tree_output.h"
-#include "common/dataset/dataset.h"
+#include "common/api/queries.h"
 #include "common/iti/tree_proto.h"
+#include "common/net/call.h"
 #include "common/net/channel.h"
 #include "common/net/tls.h"
 #include "common/util/exit_codes.h"
@@ -30,49 +32,38 @@
 #include "oldex/v1/learner.grpc.pb.h"
 
 namespace oldex::oldexctl {
+
+using client::ProtoJson;
+using client::ProtoJsonLine;
 namespace {
 
-struct Connection {
-  std::string server;
+// Connection: the server and how to reach it (shared with every client), and how to print.
+struct Connection : client::ServerConnection {
   std::string output = "table";
-  double timeout = 10;  // seconds per call
-  net::ClientSecurity security;
-  std::string token_file;
 };
 
-std::string ServerAddress(const Connection& c) {
-  if (!c.server.empty()) return c.server;
-  if (const char* env = std::getenv("OLDEX_SERVER"); env && *env) return env;
-  return "127.0.0.1:50051";
-}
+std::string ServerAddress(const Connection& c) { return c.Address(); }
 
-// EnvOr: `value` if set, else the environment variable `env`, else "".
-std::string EnvOr(const std::string& value, const char* env) {
-  if (!value.empty()) return value;
-  const char* v = std::getenv(env);
-  return v ? v : "";
-}
-
-// Security: the connection's TLS files and token, from flags or the environment
-// (OLDEX_TLS_CA, OLDEX_TLS_CERT, OLDEX_TLS_KEY, OLDEX_TOKEN).
+// Security: the connection's TLS files and token; a token file that cannot be read is a usage
+// error.
 net::ClientSecurity Security(const Connection& c) {
-  net::ClientSecurity s = c.security;
-  s.ca_file = EnvOr(s.ca_file, "OLDEX_TLS_CA");
-  s.cert_file = EnvOr(s.cert_file, "OLDEX_TLS_CERT");
-  s.key_file = EnvOr(s.key_file, "OLDEX_TLS_KEY");
-  auto token = net::TokenFrom(c.token_file, "OLDEX_TOKEN");
-  if (!token.ok()) throw CommandError{std::string(token.status().message()), 2};
-  s.token = *token;
-  return s;
+  auto s = c.Security();
+  if (!s.ok()) throw CommandError{std::string(s.status().message()), 2};
+  return *std::move(s);
 }
 
 // Channel: a channel to `target` with the connection's security; bad files are usage errors.
 std::shared_ptr<grpc::Channel> Channel(const Connection& c, const std::string& target) {
-  grpc::ChannelArguments a;
-  a.SetMaxReceiveMessageSize(1 << 30);  // exports and trees can be large; the server's limit holds
-  auto channel = net::OpenChannel(target, Security(c), a);
+  auto channel = c.Open(target);
   if (!channel.ok()) throw CommandError{std::string(channel.status().message()), 2};
   return *channel;
+}
+
+// Opener: the connection's way to open a channel to the server a redirect names.
+net::ChannelOpener Opener(const Connection& c) {
+  return [&c](const std::string& target) -> absl::StatusOr<std::shared_ptr<grpc::Channel>> {
+    return Channel(c, target);
+  };
 }
 
 // Unreachable: the CommandError for a call that failed with UNAVAILABLE, saying why when it
@@ -89,15 +80,6 @@ CommandError Unreachable(const Connection& c, const grpc::Status& st) {
                       3};
 }
 
-// OwnerIn: the address a server names in trailing metadata `oldex-owner` when the session is
-// served by another server on the same store (docs/server.md, "Several servers").
-std::optional<std::string> OwnerIn(const grpc::ClientContext& ctx) {
-  const auto& md = ctx.GetServerTrailingMetadata();
-  auto it = md.find("oldex-owner");
-  if (it == md.end()) return std::nullopt;
-  return std::string(it->second.data(), it->second.size());
-}
-
 // Call runs one RPC, following a redirect to the server that serves the session (once); a
 // failure becomes a CommandError with the status and what to do.
 template <typename Stub, typename Request, typename Response>
@@ -106,28 +88,8 @@ Response Call(const Connection& c, Stub& stub,
               const Request& request) {
   const auto deadline = std::chrono::system_clock::now() +
                         std::chrono::milliseconds(static_cast<int>(c.timeout * 1000));
-  // A request naming a session says so in metadata too, for proxies that route by session
-  // (deploy/envoy).
-  const auto* field = request.GetDescriptor()->FindFieldByName("session");
-  const std::string session =
-      field && field->type() == google::protobuf::FieldDescriptor::TYPE_STRING
-          ? request.GetReflection()->GetString(request, field)
-          : std::string();
-  auto fresh_context = [&] {
-    auto ctx = std::make_unique<grpc::ClientContext>();
-    ctx->set_deadline(deadline);
-    if (!session.empty()) ctx->AddMetadata("oldex-session", session);
-    return ctx;
-  };
-  auto ctx = fresh_context();
   Response response;
-  grpc::Status st = (stub.*method)(ctx.get(), request, &response);
-  if (auto owner = OwnerIn(*ctx);
-      owner && st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
-    Stub there(Channel(c, *owner));
-    ctx = fresh_context();
-    st = (there.*method)(ctx.get(), request, &response);
-  }
+  const grpc::Status st = net::UnaryCall(Opener(c), stub, method, request, &response, deadline);
   if (st.error_code() == grpc::StatusCode::UNAVAILABLE) throw Unreachable(c, st);
   if (st.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) {
     throw CommandError{absl::StrFormat("oldex-server at %s did not answer within %g s; raise "
@@ -206,101 +168,15 @@ void PrintEvent(const v1::ContextEvent& e) {
               e.from_context(), e.to_context(), what.c_str());
 }
 
-// A sequence to classify and the label it is expected to get (empty = not known).
-struct Query {
-  std::string where;
-  v1::JointSequence sequence;
-  std::string expected;
-};
-
-// ReadQueries reads FILE: JSON (one oldex.v1.JointSequence, or one per line) or CSV with
-// <joint>_<NN> columns (as `oldexctl simulate` writes; an empty cell or '?' is missing) and an
-// optional behavior or label column for the expected label.
-std::vector<Query> ReadQueries(const std::string& path) {
-  std::vector<Query> out;
-  if (absl::EndsWith(path, ".json") || absl::EndsWith(path, ".jsonl")) {
-    std::ifstream in(path);
-    if (!in) throw CommandError{"cannot read " + path, 2};
-    std::stringstream all;
-    all << in.rdbuf();
-    Query whole{path, {}, ""};
-    if (google::protobuf::util::JsonStringToMessage(all.str(), &whole.sequence).ok()) {
-      whole.expected = whole.sequence.label();
-      return {whole};
-    }
-    std::istringstream lines(all.str());
-    std::string line;
-    for (int n = 1; std::getline(lines, line); ++n) {
-      if (absl::StripAsciiWhitespace(line).empty()) continue;
-      Query q{absl::StrFormat("%s:%d", path, n), {}, ""};
-      const auto st = google::protobuf::util::JsonStringToMessage(line, &q.sequence);
-      if (!st.ok()) {
-        throw CommandError{absl::StrFormat("%s: not an oldex.v1.JointSequence in JSON: %s", q.where,
-                                           std::string(st.message())),
-                           2};
-      }
-      q.expected = q.sequence.label();
-      q.sequence.clear_label();
-      out.push_back(std::move(q));
-    }
-    return out;
-  }
-  auto table = dataset::ReadCsvTable(path);
-  if (!table.ok()) throw UsageError(std::string(table.status().message()));
-  if (table->rows.empty()) throw UsageError(path + ": a header but no rows");
-  // Columns <joint>_<NN>: joint j, frame NN (1-based).
-  std::vector<std::string> joints;
-  std::vector<std::pair<std::size_t, std::pair<std::size_t, int>>> cells;  // column -> (j, f)
-  int frames = 0;
-  for (std::size_t i = 0; i < table->header.size(); ++i) {
-    const std::string& h = table->header[i].text;
-    const std::size_t us = h.rfind('_');
-    int frame = 0;
-    if (us == std::string::npos || us + 3 != h.size() ||
-        !absl::SimpleAtoi(h.substr(us + 1), &frame) || frame < 1) {
-      continue;
-    }
-    const std::string joint = h.substr(0, us);
-    auto it = std::find(joints.begin(), joints.end(), joint);
-    if (it == joints.end()) it = joints.insert(joints.end(), joint);
-    cells.push_back({i, {static_cast<std::size_t>(it - joints.begin()), frame}});
-    frames = std::max(frames, frame);
-  }
-  if (joints.empty()) {
-    throw CommandError{path + ": no <joint>_<NN> columns (e.g. theta2_01)", 2};
-  }
-  auto label = table->Column("behavior");
-  if (!label) label = table->Column("label");
-  for (std::size_t r = 0; r < table->rows.size(); ++r) {
-    Query q{absl::StrFormat("%s:%d", path, table->lines[r]), {}, ""};
-    for (const std::string& j : joints) q.sequence.add_joint_names(j);
-    for (int f = 0; f < frames; ++f) {
-      v1::Frame* fr = q.sequence.add_frames();
-      for (std::size_t j = 0; j < joints.size(); ++j) fr->add_positions_deg(0);
-    }
-    std::vector<std::vector<bool>> present(static_cast<std::size_t>(frames),
-                                           std::vector<bool>(joints.size(), false));
-    for (const auto& [col, jf] : cells) {
-      const dataset::CsvCell& cell = table->rows[r][col];
-      if (dataset::IsMissingText(cell.text)) continue;
-      const auto v = dataset::NumberAt(*table, r, col);
-      if (!v.ok()) throw UsageError(std::string(v.status().message()));
-      v1::Frame* fr = q.sequence.mutable_frames(jf.second - 1);
-      fr->set_positions_deg(static_cast<int>(jf.first), *v);
-      present[static_cast<std::size_t>(jf.second - 1)][jf.first] = true;
-    }
-    for (int f = 0; f < frames; ++f) {
-      v1::Frame* fr = q.sequence.mutable_frames(f);
-      for (std::size_t j = 0; j < joints.size(); ++j) {
-        if (!present[static_cast<std::size_t>(f)][j]) {
-          fr->add_missing_joints(static_cast<std::uint32_t>(j));
-        }
-      }
-    }
-    if (label) q.expected = table->rows[r][*label].text;
-    out.push_back(std::move(q));
-  }
-  return out;
+// ReadQueries reads FILE as api::ParseQueries says; what it cannot read is a usage error.
+std::vector<api::Query> ReadQueries(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CommandError{"cannot read " + path, 2};
+  std::stringstream all;
+  all << in.rdbuf();
+  auto queries = api::ParseQueries(all.str(), path);
+  if (!queries.ok()) throw UsageError(std::string(queries.status().message()));
+  return *std::move(queries);
 }
 
 bool ChainEnded(v1::ChainState s) {
@@ -338,20 +214,7 @@ void PrintChain(const v1::Chain& c) {
 }
 
 void AddConnectionFlags(CLI::App* cmd, Connection& c, bool output = true) {
-  cmd->add_option("--server", c.server, "HOST:PORT (default $OLDEX_SERVER or 127.0.0.1:50051)");
-  cmd->add_option("--timeout", c.timeout, "seconds per call")->capture_default_str();
-  cmd->add_option("--tls-ca", c.security.ca_file,
-                  "PEM CA of the server's certificate: connect with TLS (default $OLDEX_TLS_CA)");
-  cmd->add_option("--tls-cert", c.security.cert_file,
-                  "PEM client certificate, for servers that require one (default $OLDEX_TLS_CERT)");
-  cmd->add_option("--tls-key", c.security.key_file,
-                  "PEM private key of --tls-cert (default $OLDEX_TLS_KEY)");
-  cmd->add_option("--tls-server-name", c.security.server_name,
-                  "the name the server's certificate carries, when --server uses another");
-  cmd->add_option("--token-file", c.token_file,
-                  "file holding the token to send (default $OLDEX_TOKEN; docs/security.md)");
-  cmd->add_flag("--allow-insecure", c.security.allow_insecure,
-                "send the token in plaintext to a non-loopback server");
+  client::AddConnectionFlags(cmd, c);
   if (output) {
     cmd->add_option("-o,--output", c.output, "table or json")
         ->check(CLI::IsMember({"table", "json"}))
@@ -734,7 +597,6 @@ void AddServerCommands(CLI::App& app) {
       bool ended_by_us = false;  // --until-chain-ends saw the chain end
       bool connected = false;    // an event came: the server was there
       auto watch = [&](v1::Admin::Stub& admin, grpc::ClientContext& ctx) {
-        ctx.AddMetadata("oldex-session", *name);
         auto reader = admin.WatchEvents(&ctx, req);
         v1::SessionEvent e;
         while (reader->Read(&e)) {
@@ -755,14 +617,8 @@ void AddServerCommands(CLI::App& app) {
         }
         return reader->Finish();
       };
-      auto ctx = std::make_unique<grpc::ClientContext>();
-      grpc::Status st = watch(*s.admin, *ctx);
-      if (auto owner = OwnerIn(*ctx);
-          owner && st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
-        v1::Admin::Stub there(Channel(*c, *owner));
-        ctx = std::make_unique<grpc::ClientContext>();
-        st = watch(there, *ctx);
-      }
+      const grpc::Status st =
+          net::FollowRedirect<v1::Admin::Stub>(Opener(*c), *s.admin, {.session = *name}, watch);
       if (ended_by_us || (st.ok() && !*follow)) return;
       if (st.error_code() == grpc::StatusCode::UNAVAILABLE && !connected) {
         throw Unreachable(*c, st);
@@ -882,7 +738,7 @@ void AddServerCommands(CLI::App& app) {
                    "confident about it (CONTEXT_CHOICE_BEST; -o json gives every candidate)")
         ->excludes("--context");
     OnRun(k.app, c, [c, name, file, context, best](Stubs& s) {
-      const std::vector<Query> queries = ReadQueries(*file);
+      const std::vector<api::Query> queries = ReadQueries(*file);
       // The session first: a wrong name is one error, not one blamed on the file's first row.
       v1::GetSessionRequest session_request;
       session_request.set_session(*name);
@@ -891,7 +747,7 @@ void AddServerCommands(CLI::App& app) {
       if (c->output != "json") {
         std::printf("%-28s %-14s %-14s %6s %7s\n", "SEQUENCE", "EXPECTED", "LABEL", "P", "CONTEXT");
       }
-      for (const Query& q : queries) {
+      for (const api::Query& q : queries) {
         v1::ClassifyRequest req;
         req.set_session(*name);
         *req.mutable_sequence() = q.sequence;

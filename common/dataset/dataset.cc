@@ -43,6 +43,19 @@ absl::StatusOr<std::vector<std::string>> ReadLines(const std::string& path) {
   return lines;
 }
 
+// SplitLines: `text` cut at '\n', a '\r' before it dropped (as ReadLines reads a file).
+std::vector<std::string> SplitLines(std::string_view text) {
+  std::vector<std::string> lines;
+  while (!text.empty()) {
+    const std::size_t end = std::min(text.find('\n'), text.size());
+    std::string line(text.substr(0, end));
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    lines.push_back(std::move(line));
+    text.remove_prefix(std::min(end + 1, text.size()));
+  }
+  return lines;
+}
+
 // SplitFields splits at commas outside quotes ('…' or "…"), trimming blanks.  Quotes are
 // removed.  An unterminated quote is an error.
 absl::StatusOr<std::vector<Field>> SplitFields(std::string_view line, const Where& where) {
@@ -433,8 +446,11 @@ std::optional<std::size_t> CsvTable::Column(std::string_view name) const {
   return std::nullopt;
 }
 
-absl::StatusOr<CsvTable> ReadCsvTable(const std::string& path) {
-  OLDEX_ASSIGN_OR_RETURN(std::vector<std::string> lines, ReadLines(path));
+namespace {
+
+// CsvTableOf cuts the lines of `path` into a table.
+absl::StatusOr<CsvTable> CsvTableOf(const std::vector<std::string>& lines,
+                                    const std::string& path) {
   CsvTable table;
   table.path = path;
   std::size_t header_at = 0;
@@ -452,6 +468,17 @@ absl::StatusOr<CsvTable> ReadCsvTable(const std::string& path) {
         return absl::OkStatus();
       }));
   return table;
+}
+
+}  // namespace
+
+absl::StatusOr<CsvTable> ReadCsvTable(const std::string& path) {
+  OLDEX_ASSIGN_OR_RETURN(std::vector<std::string> lines, ReadLines(path));
+  return CsvTableOf(lines, path);
+}
+
+absl::StatusOr<CsvTable> ParseCsvTable(std::string_view text, const std::string& name) {
+  return CsvTableOf(SplitLines(text), name);
 }
 
 namespace {

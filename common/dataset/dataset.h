@@ -75,6 +75,8 @@ struct CsvTable {
 
 // ReadCsvTable reads a CSV file with a header row.  Quotes ('…' or "…") group a value.
 absl::StatusOr<CsvTable> ReadCsvTable(const std::string& path);
+// ParseCsvTable: the same for CSV text held in memory; `name` stands for the path in errors.
+absl::StatusOr<CsvTable> ParseCsvTable(std::string_view text, const std::string& name);
 
 // CheckDeclaredKinds: INVALID_ARGUMENT naming the header if a declared column is not in the
 // table, is declared both numeric and symbolic, or is one of `not_attributes` (the class

@@ -5,14 +5,12 @@
 #include <random>
 
 #include "absl/strings/str_cat.h"
+#include "common/net/call.h"
 
 namespace oldex::robotd {
 namespace {
 
-// CodeName: a gRPC status code as its name (NOT_FOUND), for logs people read.
-std::string CodeName(grpc::StatusCode code) {
-  return absl::StatusCodeToString(static_cast<absl::StatusCode>(code));
-}
+using net::CodeName;
 
 // IsRefusal: a hello answered with this code will be answered so again (a wrong session,
 // robot id, token or role); anything else (the server down, busy, draining, moving the session)
@@ -142,7 +140,7 @@ void LinkClient::Loop() {
 
 bool LinkClient::Connection(grpc::ClientContext& context) {
   // For proxies that route by session (deploy/envoy).
-  context.AddMetadata("oldex-session", options_.hello.session());
+  context.AddMetadata(net::kSessionMetadata, options_.hello.session());
   if (!stub_) {
     Dial(options_.server);  // the files may be fixed by now
     if (!stub_) return false;
@@ -161,11 +159,9 @@ bool LinkClient::Connection(grpc::ClientContext& context) {
     // its status (and a redirect's metadata), which a cancel would lose.
     if (answered) context.TryCancel();
     const grpc::Status s = stream->Finish();
-    const auto& md = context.GetServerTrailingMetadata();
-    const auto owner = md.find("oldex-owner");
-    if (s.error_code() == grpc::StatusCode::FAILED_PRECONDITION && owner != md.end()) {
+    if (const std::optional<std::string> owner = net::RedirectIn(context, s)) {
       // Another server on the same store serves the session: go there.
-      const std::string address(owner->second.data(), owner->second.size());
+      const std::string address = *owner;
       spdlog::info("link to {}: the session is served by {}; connecting there", target_, address);
       Dial(address);
       return false;

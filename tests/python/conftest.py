@@ -2,8 +2,12 @@
 
 import os
 import shutil
+import sys
 
 import pytest
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "testing"))
+import processes  # noqa: E402  (tests/testing/processes.py)
 
 
 @pytest.fixture
@@ -75,50 +79,22 @@ def postgres():
         time.sleep(0.3)  # the port opens before the server takes connections
         yield f"postgresql://postgres@127.0.0.1:{port}/postgres"
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        processes.stop(proc)
         log.close()
         shutil.rmtree(base, ignore_errors=True)
 
 
 def start_server(tmp_path, name, *flags):
     """oldex-server with `flags` on a free loopback port: (process, address)."""
-    import subprocess
-    import threading
-
     binary = os.environ.get("OLDEX_SERVER_BIN")
     if not binary or not shutil.which(binary):
         pytest.fail("OLDEX_SERVER_BIN must name the oldex-server binary (ctest sets it)")
-    proc = subprocess.Popen([binary, "--listen", "127.0.0.1:0", "--data-dir",
-                             str(tmp_path / name), *flags], stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, text=True)
-    found = {}
-
-    def read():
-        for line in proc.stdout:
-            if line.startswith("listening on "):
-                found["address"] = line.split()[-1]
-                break
-
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
-    reader.join(timeout=30)  # never a wait that cannot end
-    if "address" not in found:
-        proc.kill()
-        pytest.fail(f"oldex-server did not say 'listening on' within 30 s (exit {proc.poll()})")
-    return proc, found["address"]
+    try:
+        return processes.start_listening([binary, "--listen", "127.0.0.1:0", "--data-dir",
+                                          str(tmp_path / name), *flags])
+    except processes.StartError as e:
+        pytest.fail(str(e))
 
 
 def stop_server(proc):
-    import subprocess
-
-    proc.terminate()
-    try:
-        proc.wait(timeout=30)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
+    processes.stop(proc)

@@ -1,6 +1,6 @@
-// proto_json.h — how oldexctl prints API messages as JSON: protobuf's JSON mapping with the
-// proto field names and every field present (a stable shape for scripts).  Events, trees and
-// listings have this one schema wherever they are printed.
+// proto_json.h — how the clients (oldexctl, oldex-web) print API messages as JSON: protobuf's JSON
+// mapping with the proto field names and every field present (a stable shape for scripts).  Events,
+// trees and listings have this one schema wherever they are printed.
 #pragma once
 
 #include <google/protobuf/message.h>
@@ -8,7 +8,7 @@
 
 #include <string>
 
-namespace oldex::oldexctl {
+namespace oldex::client {
 
 // ProtoJson: `m` as indented JSON (a whole answer, `-o json`).
 inline std::string ProtoJson(const google::protobuf::Message& m, bool indent = true) {
@@ -24,4 +24,4 @@ inline std::string ProtoJson(const google::protobuf::Message& m, bool indent = t
 // ProtoJsonLine: `m` as one line of JSON (a stream of records, one per line).
 inline std::string ProtoJsonLine(const google::protobuf::Message& m) { return ProtoJson(m, false); }
 
-}  // namespace oldex::oldexctl
+}  // namespace oldex::client
