@@ -68,7 +68,7 @@ echo "== oldex-server on $address (store $out/var/oldex.db, tokens on; admin tok
 # The web console reads with a reader token of its own; writes need the token the user pastes.
 "$ctl" token create --role reader --description "demo console" --out "$out/console.token" >/dev/null
 start_web() {
-  build/clients/web/oldex-web --listen "$1" --token-file "$out/console.token" >"$out/web.out" 2>"$out/web.log" &
+  env -u OLDEX_TOKEN build/clients/web/oldex-web --listen "$1" --token-file "$out/console.token" >"$out/web.out" 2>"$out/web.log" &
   pids+=($!)
   local pid=$!
   for _ in $(seq 100); do

@@ -25,9 +25,13 @@ absl::StatusOr<net::ClientSecurity> ServerConnection::Security() const {
   s.ca_file = EnvOr(s.ca_file, "OLDEX_TLS_CA");
   s.cert_file = EnvOr(s.cert_file, "OLDEX_TLS_CERT");
   s.key_file = EnvOr(s.key_file, "OLDEX_TLS_KEY");
-  absl::StatusOr<std::string> token = net::TokenFrom(token_file, "OLDEX_TOKEN");
-  if (!token.ok()) return token.status();
-  s.token = *std::move(token);
+  if (token) {
+    s.token = *token;
+    return s;
+  }
+  absl::StatusOr<std::string> from_file = net::TokenFrom(token_file, "OLDEX_TOKEN");
+  if (!from_file.ok()) return from_file.status();
+  s.token = *std::move(from_file);
   return s;
 }
 
@@ -37,6 +41,13 @@ absl::StatusOr<std::shared_ptr<grpc::Channel>> ServerConnection::Open(
   if (!s.ok()) return s.status();
   grpc::ChannelArguments a;
   a.SetMaxReceiveMessageSize(1 << 30);  // exports and trees can be large; the server's limit holds
+  if (long_lived) {
+    a.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 310 * 1000);
+    a.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20 * 1000);
+    a.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 500);
+    a.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 500);
+    a.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 2000);
+  }
   return net::OpenChannel(target, *s, a);
 }
 

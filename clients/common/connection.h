@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "absl/status/statusor.h"
@@ -23,11 +24,18 @@ struct ServerConnection {
   double timeout = 10;  // seconds per call
   net::ClientSecurity security;
   std::string token_file;
+  // Set: send exactly this token (the console's writes send the user's), never the file's or
+  // $OLDEX_TOKEN; "" sends none.
+  std::optional<std::string> token;
+  // Channels for calls that stay open (the console's event streams): a keepalive ping after
+  // 310 s without traffic (the server accepts one per 5 min) notices a connection that died
+  // silently, and reconnects are tried within 2 s instead of gRPC's backoff of up to 120 s.
+  bool long_lived = false;
 
   // Address: the server to dial, as the rules above say.
   std::string Address() const;
-  // Security: the TLS files and token from the flags, else the environment.  NOT_FOUND or
-  // INVALID_ARGUMENT for a token file that cannot be read or is empty.
+  // Security: the TLS files and token from the flags, else the environment (`token` first).
+  // NOT_FOUND or INVALID_ARGUMENT for a token file that cannot be read or is empty.
   absl::StatusOr<net::ClientSecurity> Security() const;
   // Open: a channel to `target` with Security() (net::OpenChannel's errors name the file).
   absl::StatusOr<std::shared_ptr<grpc::Channel>> Open(const std::string& target) const;

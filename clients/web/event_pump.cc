@@ -11,12 +11,13 @@ namespace oldex::web {
 
 EventPump::EventPump(const client::ServerConnection& connection,
                      std::shared_ptr<grpc::Channel> channel, std::string session,
-                     int from_iteration)
+                     int from_iteration, int delivered)
     : connection_(connection),
       channel_(std::move(channel)),
       admin_(v1::Admin::NewStub(channel_)),
       session_(std::move(session)),
-      next_iteration_(std::max(0, from_iteration)) {
+      next_iteration_(std::max(0, from_iteration)),
+      delivered_at_next_(std::max(0, delivered)) {
   Push("retry: 1000\n\n");  // a browser that loses the gateway asks again after a second
   thread_ = std::thread([this] { Run(); });
 }
@@ -27,7 +28,7 @@ void EventPump::Stop() {
   {
     std::lock_guard lock(mu_);
     stopped_ = true;
-    if (streaming_) streaming_->TryCancel();
+    if (calling_) calling_->TryCancel();
     cv_.notify_all();
   }
   if (thread_.joinable() && thread_.get_id() != std::this_thread::get_id()) thread_.join();
@@ -47,7 +48,7 @@ void EventPump::Push(std::string frame) {
   std::lock_guard lock(mu_);
   if (frames_.size() >= kMaxQueued) {
     dropped_ = true;
-    if (streaming_) streaming_->TryCancel();
+    if (calling_) calling_->TryCancel();
   } else {
     frames_.push_back(std::move(frame));
   }
@@ -69,6 +70,29 @@ bool EventPump::Pause(std::chrono::milliseconds d) {
   return !cv_.wait_for(lock, d, [&] { return stopped_ || dropped_; });
 }
 
+bool EventPump::Calling(grpc::ClientContext* context) {
+  std::lock_guard lock(mu_);
+  if (context && (stopped_ || dropped_)) return false;
+  calling_ = context;
+  return true;
+}
+
+grpc::Status EventPump::Reachable() {
+  v1::GetSessionRequest get;
+  get.set_session(session_);
+  v1::Session session;
+  const grpc::Status status = net::FollowRedirect<v1::Admin::Stub>(
+      connection_.Opener(), *admin_,
+      {.session = session_, .deadline = std::chrono::system_clock::now() + std::chrono::seconds(5)},
+      [&](v1::Admin::Stub& admin, grpc::ClientContext& context) {
+        if (!Calling(&context)) return grpc::Status::CANCELLED;
+        const grpc::Status answer = admin.GetSession(&context, get, &session);
+        Calling(nullptr);
+        return answer;
+      });
+  return status;
+}
+
 grpc::Status EventPump::FollowOnce() {
   v1::WatchEventsRequest request;
   request.set_session(session_);
@@ -78,11 +102,7 @@ grpc::Status EventPump::FollowOnce() {
   return net::FollowRedirect<v1::Admin::Stub>(
       connection_.Opener(), *admin_, {.session = session_},
       [&](v1::Admin::Stub& admin, grpc::ClientContext& context) {
-        {
-          std::lock_guard lock(mu_);
-          if (stopped_ || dropped_) return grpc::Status::CANCELLED;
-          streaming_ = &context;
-        }
+        if (!Calling(&context)) return grpc::Status::CANCELLED;
         auto reader = admin.WatchEvents(&context, request);
         v1::SessionEvent e;
         while (reader->Read(&e)) {
@@ -101,8 +121,7 @@ grpc::Status EventPump::FollowOnce() {
           }
         }
         const grpc::Status status = reader->Finish();
-        std::lock_guard lock(mu_);
-        streaming_ = nullptr;
+        Calling(nullptr);
         return status;
       });
 }
@@ -112,12 +131,7 @@ void EventPump::Run() {
   bool said_down = false;    // the last status frame said "not connected"
   std::string last_message;  // what the last "not connected" frame said
   while (Pause(std::chrono::milliseconds(0))) {
-    v1::GetSessionRequest get;
-    get.set_session(session_);
-    v1::Session session;
-    const grpc::Status reach =
-        net::UnaryCall(connection_.Opener(), *admin_, &v1::Admin::Stub::GetSession, get, &session,
-                       std::chrono::system_clock::now() + std::chrono::seconds(5));
+    const grpc::Status reach = Reachable();
     if (!reach.ok()) {
       const std::string message =
           absl::StrCat(CodeName(reach.error_code()), ": ", reach.error_message());

@@ -34,10 +34,11 @@ class EventPump {
   // reconnects and reloads).
   static constexpr std::size_t kMaxQueued = 20000;
 
-  // Starts following `session` from iteration `from_iteration` (0 = its first) on `channel`
+  // Starts following `session` from iteration `from_iteration` (0 = its first), skipping the
+  // first `delivered` events of that iteration (the browser has them), on `channel`
   // (redirects opened by `connection`, which must outlive the pump).
   EventPump(const client::ServerConnection& connection, std::shared_ptr<grpc::Channel> channel,
-            std::string session, int from_iteration);
+            std::string session, int from_iteration, int delivered);
   ~EventPump();  // Stop()
   EventPump(const EventPump&) = delete;
   EventPump& operator=(const EventPump&) = delete;
@@ -50,8 +51,12 @@ class EventPump {
 
  private:
   void Run();
+  // Reachable: GetSession answers (its status).
+  grpc::Status Reachable();
   // FollowOnce streams until the stream ends; returns its status.
   grpc::Status FollowOnce();
+  // Calling registers `context` as the call Stop cancels; false when already stopped.
+  bool Calling(grpc::ClientContext* context);
   void Push(std::string frame);
   void PushStatus(bool connected, bool reconnected, const std::string& message);
   // Pause waits `d` or until stopped; false when stopped.
@@ -71,7 +76,7 @@ class EventPump {
   std::deque<std::string> frames_;
   bool stopped_ = false;
   bool dropped_ = false;
-  grpc::ClientContext* streaming_ = nullptr;  // the open WatchEvents call, to cancel
+  grpc::ClientContext* calling_ = nullptr;  // the call under way, for Stop to cancel
   std::thread thread_;
 };
 

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <thread>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
@@ -23,9 +24,12 @@
 namespace oldex::web {
 namespace {
 
-constexpr std::size_t kMaxBody = 16 << 20;    // an upload to classify, a chain request
-constexpr std::size_t kMaxSequences = 10000;  // per classify request
-constexpr auto kKeepAlive = std::chrono::seconds(15);
+constexpr std::size_t kMaxBody = 16 << 20;            // an upload to classify, a chain request
+constexpr std::size_t kMaxSequences = 10000;          // per classify request
+constexpr auto kKeepAlive = std::chrono::seconds(5);  // also how soon a closed tab is noticed
+constexpr int kWorkers = 64;
+// Event streams open at once: each holds a worker, so some are always left for the rest.
+constexpr int kMaxStreams = 48;
 constexpr auto kSvgTimeout = std::chrono::seconds(10);
 
 int HttpStatus(grpc::StatusCode code) {
@@ -128,6 +132,7 @@ absl::StatusOr<std::string> Gateway::Bind(const std::string& listen) {
         "the clear): give --tls-listen-cert and --tls-listen-key, or --allow-insecure behind a "
         "proxy that terminates TLS"));
   }
+  options_.server.long_lived = true;  // the event streams' channel
   auto channel = options_.server.Open(options_.server.Address());
   if (!channel.ok()) return channel.status();
   channel_ = *channel;
@@ -144,7 +149,7 @@ absl::StatusOr<std::string> Gateway::Bind(const std::string& listen) {
     http_ = std::make_unique<httplib::Server>();
   }
   // Each event stream holds a worker for as long as its page is open.
-  http_->new_task_queue = [] { return new httplib::ThreadPool(64); };
+  http_->new_task_queue = [] { return new httplib::ThreadPool(kWorkers); };
   http_->set_payload_max_length(kMaxBody);
   // A small answer goes out as headers and body in two writes: with Nagle's algorithm the
   // second waited for the browser's delayed ACK (40 ms per call, measured by tests/web).
@@ -158,12 +163,20 @@ absl::StatusOr<std::string> Gateway::Bind(const std::string& listen) {
 }
 
 void Gateway::Serve() {
+  serving_ = true;
   if (!stopping_) http_->listen_after_bind();
+  serving_ = false;
 }
 
 void Gateway::Stop() {
   stopping_ = true;
-  if (http_) http_->stop();
+  if (!http_) return;
+  // cpp-httplib ignores stop() until its loop runs: ask again until Serve has returned.
+  http_->stop();
+  while (serving_) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    http_->stop();
+  }
 }
 
 void Gateway::Route() {
@@ -271,7 +284,11 @@ void Gateway::Route() {
       R"(/api/sessions/([^/]+)/contexts/(\d+)/tree\.(svg|txt))",
       [&server, admin, deadline](const httplib::Request& req, httplib::Response& res) {
         const std::string session = req.matches[1];
-        const int context = std::stoi(req.matches[2]);
+        int context = 0;
+        if (!absl::SimpleAtoi(req.matches[2].str(), &context)) {
+          return ReplyError(res, grpc::StatusCode::INVALID_ARGUMENT,
+                            "no context " + req.matches[2].str());
+        }
         const bool svg = req.matches[3] == "svg";
         const auto against = IntParam(req, "against");
         if (!against.ok()) return ReplyError(res, against.status());
@@ -322,15 +339,9 @@ void Gateway::Route() {
       return std::nullopt;
     }
     client::ServerConnection c = server;
-    auto security = c.Security();
-    if (!security.ok()) {
-      ReplyError(res, security.status());
-      return std::nullopt;
-    }
-    c.security = *security;
-    c.security.token = token;
-    c.token_file.clear();
-    auto channel = net::OpenChannel(c.Address(), c.security);
+    c.token = token;  // this one, on a redirected call too; never the gateway's own
+    c.long_lived = false;
+    auto channel = c.Open(c.Address());
     if (!channel.ok()) {
       ReplyError(res, channel.status());
       return std::nullopt;
@@ -372,62 +383,78 @@ void Gateway::Route() {
               });
 
   // Classify every sequence of the body (CSV or JSON, as `oldexctl classify` reads a file).
-  http_->Post(R"(/api/sessions/([^/]+)/classify)",
-              [&server, learner, deadline](const httplib::Request& req, httplib::Response& res) {
-                const auto context = IntParam(req, "context");
-                if (!context.ok()) return ReplyError(res, context.status());
-                const bool best = req.get_param_value("choice") == "best";
-                if (best && *context) {
-                  return ReplyError(res, grpc::StatusCode::INVALID_ARGUMENT,
-                                    "choose ?context=N or ?choice=best, not both");
-                }
-                auto queries = api::ParseQueries(req.body, "upload");
-                if (!queries.ok()) return ReplyError(res, queries.status());
-                if (queries->size() > kMaxSequences) {
-                  return ReplyError(
-                      res, grpc::StatusCode::INVALID_ARGUMENT,
-                      absl::StrCat("upload: ", queries->size(), " sequences; at most ",
-                                   kMaxSequences, " per request"));
-                }
-                v1::ConsoleClassifyResponse out;
-                for (api::Query& q : *queries) {
-                  v1::ClassifyRequest r;
-                  r.set_session(req.matches[1]);
-                  *r.mutable_sequence() = std::move(q.sequence);
-                  if (*context) r.set_context(**context);
-                  if (best) r.set_choice(v1::CONTEXT_CHOICE_BEST);
-                  v1::ClassifiedSequence* row = out.add_sequences();
-                  row->set_where(q.where);
-                  row->set_expected(q.expected);
-                  const grpc::Status st =
-                      net::UnaryCall(server.Opener(), *learner, &v1::Learner::Stub::Classify, r,
-                                     row->mutable_answer(), deadline());
-                  if (st.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
-                    row->set_error(st.error_message());  // this sequence's own problem
-                    continue;
-                  }
-                  if (!st.ok())
-                    return ReplyError(res, st.error_code(), q.where + ": " + st.error_message());
-                  if (!q.expected.empty()) {
-                    out.set_labelled(out.labelled() + 1);
-                    if (row->answer().label() == q.expected) out.set_correct(out.correct() + 1);
-                  }
-                }
-                Reply(res, out);
-              });
+  http_->Post(
+      R"(/api/sessions/([^/]+)/classify)",
+      [this, &server, learner, deadline](const httplib::Request& req, httplib::Response& res) {
+        const auto context = IntParam(req, "context");
+        if (!context.ok()) return ReplyError(res, context.status());
+        const bool best = req.get_param_value("choice") == "best";
+        if (best && *context) {
+          return ReplyError(res, grpc::StatusCode::INVALID_ARGUMENT,
+                            "choose ?context=N or ?choice=best, not both");
+        }
+        auto queries = api::ParseQueries(req.body, "upload");
+        if (!queries.ok()) return ReplyError(res, queries.status());
+        if (queries->size() > kMaxSequences) {
+          return ReplyError(res, grpc::StatusCode::INVALID_ARGUMENT,
+                            absl::StrCat("upload: ", queries->size(), " sequences; at most ",
+                                         kMaxSequences, " per request"));
+        }
+        v1::ConsoleClassifyResponse out;
+        for (api::Query& q : *queries) {
+          if (stopping_) {
+            return ReplyError(res, grpc::StatusCode::UNAVAILABLE, "oldex-web is stopping");
+          }
+          v1::ClassifyRequest r;
+          r.set_session(req.matches[1]);
+          *r.mutable_sequence() = std::move(q.sequence);
+          if (*context) r.set_context(**context);
+          if (best) r.set_choice(v1::CONTEXT_CHOICE_BEST);
+          v1::ClassifiedSequence* row = out.add_sequences();
+          row->set_where(q.where);
+          row->set_expected(q.expected);
+          const grpc::Status st =
+              net::UnaryCall(server.Opener(), *learner, &v1::Learner::Stub::Classify, r,
+                             row->mutable_answer(), deadline());
+          if (st.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
+            row->set_error(st.error_message());  // this sequence's own problem
+            continue;
+          }
+          if (!st.ok())
+            return ReplyError(res, st.error_code(), q.where + ": " + st.error_message());
+          if (!q.expected.empty()) {
+            out.set_labelled(out.labelled() + 1);
+            if (row->answer().label() == q.expected) out.set_correct(out.correct() + 1);
+          }
+        }
+        Reply(res, out);
+      });
 
   // Live events as Server-Sent Events (event_pump.h).
   http_->Get(R"(/api/sessions/([^/]+)/watch)", [this, &server](const httplib::Request& req,
                                                                httplib::Response& res) {
     auto from = IntParam(req, "from");
     if (!from.ok()) return ReplyError(res, from.status());
-    int start = from->value_or(0);
-    // A browser reconnecting after losing the gateway names the last event it had.
+    int start = from->value_or(0), delivered = 0;
+    // A browser reconnecting after losing the gateway names the last event it had:
+    // ITERATION.N, the N-th event of that iteration.
     if (const std::string last = req.get_header_value("Last-Event-ID"); !last.empty()) {
-      int iteration = 0;
-      if (absl::SimpleAtoi(last.substr(0, last.find('.')), &iteration)) start = iteration;
+      const std::size_t dot = last.find('.');
+      int iteration = 0, n = 0;
+      if (dot != std::string::npos && absl::SimpleAtoi(last.substr(0, dot), &iteration) &&
+          absl::SimpleAtoi(last.substr(dot + 1), &n) && iteration >= 0 && n >= 0) {
+        start = iteration, delivered = n;
+      }
     }
-    auto pump = std::make_shared<EventPump>(server, channel_, req.matches[1], start);
+    if (streams_.fetch_add(1) >= kMaxStreams) {
+      streams_.fetch_sub(1);
+      res.set_header("Retry-After", "5");
+      return ReplyError(res, grpc::StatusCode::RESOURCE_EXHAUSTED,
+                        absl::StrCat(kMaxStreams,
+                                     " event streams are open; close a console "
+                                     "tab or try again later"));
+    }
+    auto pump = std::make_shared<EventPump>(server, channel_, req.matches[1], start, delivered);
     res.set_header("Cache-Control", "no-store");
     res.set_header("X-Accel-Buffering", "no");
     res.set_chunked_content_provider(
@@ -451,7 +478,10 @@ void Gateway::Route() {
           const std::string data = frame->empty() ? std::string(": keep-alive\n\n") : *frame;
           return sink.write(data.data(), data.size());
         },
-        [pump](bool) { pump->Stop(); });
+        [this, pump](bool) {
+          pump->Stop();
+          streams_.fetch_sub(1);
+        });
   });
 }
 

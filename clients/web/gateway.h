@@ -47,10 +47,12 @@ class Gateway {
  private:
   void Route();
 
-  const GatewayOptions options_;
+  GatewayOptions options_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<httplib::Server> http_;
   std::atomic<bool> stopping_{false};
+  std::atomic<bool> serving_{false};
+  std::atomic<int> streams_{0};  // event streams open
 };
 
 }  // namespace oldex::web

@@ -46,6 +46,9 @@ absl::StatusOr<std::string> DotToSvg(const std::string& dot, std::chrono::millis
   posix_spawn_file_actions_adddup2(&actions, in.fd[0], 0);
   posix_spawn_file_actions_adddup2(&actions, out.fd[1], 1);
   posix_spawn_file_actions_adddup2(&actions, err.fd[1], 2);
+  // Nothing else of ours reaches `dot`: cpp-httplib's accepted sockets are not close-on-exec,
+  // and a browser's connection held open by a child would outlive its request.
+  posix_spawn_file_actions_addclosefrom_np(&actions, 3);
   char arg0[] = "dot", arg1[] = "-Tsvg";
   char* argv[] = {arg0, arg1, nullptr};
   pid_t pid = 0;
@@ -61,6 +64,7 @@ absl::StatusOr<std::string> DotToSvg(const std::string& dot, std::chrono::millis
   std::size_t written = 0;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   bool timed_out = false;
+  int poll_error = 0;
   while (out.fd[0] >= 0 || err.fd[0] >= 0) {
     std::array<pollfd, 3> fds{};
     nfds_t n = 0;
@@ -73,7 +77,10 @@ absl::StatusOr<std::string> DotToSvg(const std::string& dot, std::chrono::millis
       timed_out = true;
       break;
     }
-    if (poll(fds.data(), n, static_cast<int>(left.count())) < 0 && errno != EINTR) break;
+    if (poll(fds.data(), n, static_cast<int>(left.count())) < 0 && errno != EINTR) {
+      poll_error = errno;
+      break;
+    }
     for (nfds_t i = 0; i < n; ++i) {
       if (fds[i].revents == 0) continue;
       if (fds[i].fd == in.fd[1]) {
@@ -93,10 +100,11 @@ absl::StatusOr<std::string> DotToSvg(const std::string& dot, std::chrono::millis
       }
     }
   }
-  if (timed_out) kill(pid, SIGKILL);
+  if (timed_out || poll_error) kill(pid, SIGKILL);  // then waitpid cannot wait for ever
   int status = 0;
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
+  if (poll_error) return absl::InternalError(absl::StrCat("poll: ", strerror(poll_error)));
   if (timed_out) {
     return absl::DeadlineExceededError(absl::StrCat("Graphviz 'dot' took more than ",
                                                     timeout.count(), " ms; the tree is too large"));

@@ -48,8 +48,8 @@ struct CallOptions {
 
 // FollowRedirect runs `attempt` (any call, unary or streaming, on the context it is given) on
 // `stub`, and once more on the server a redirect names, on a channel from `open` (a channel
-// that cannot be opened is the call's INVALID_ARGUMENT answer).  Each attempt gets a fresh
-// context with the options' deadline and session metadata.
+// that cannot be opened is the call's UNAVAILABLE answer, naming the server and why).  Each attempt
+// gets a fresh context with the options' deadline and session metadata.
 template <typename Stub>
 grpc::Status FollowRedirect(
     const ChannelOpener& open, Stub& stub, const CallOptions& options,
@@ -65,7 +65,7 @@ grpc::Status FollowRedirect(
   if (!owner) return status;
   const auto channel = open(*owner);
   if (!channel.ok()) {
-    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+    return grpc::Status(grpc::StatusCode::UNAVAILABLE,
                         "redirected to " + *owner + ": " + std::string(channel.status().message()));
   }
   Stub there(*channel);

@@ -1,12 +1,22 @@
 """Real processes for the Python tests (tests/python, tests/web): start a program that prints
 'listening on ADDRESS', and stop one, each with a deadline."""
 
+import os
+import shutil
 import subprocess
 import threading
 
 
 class StartError(Exception):
     """A program did not come up; the message says which and how it ended."""
+
+
+def binary(var):
+    """The program the environment variable `var` names (ctest sets it)."""
+    path = os.environ.get(var)
+    if not path or not shutil.which(path):
+        raise StartError(f"{var} must name the binary (ctest sets it)")
+    return path
 
 
 def start_listening(argv, env=None, stderr=subprocess.DEVNULL, within=30):

@@ -5,7 +5,7 @@ real processes on loopback.
 From the page it starts a chain of four repetitions in which r2 loses its elbow, waits for the
 configuration event on the timeline, opens a context's tree, checks the robot table, restarts
 the server and sees the page say it lost and regained it.  Then it measures, on a session of
-100 contexts and 2,000 events, the first render, how soon a committed event reaches the page
+100 contexts and 2,000 events, the first render, how soon an event reaches the page
 and what the gateway adds to a proxied call; the figures go to artifacts/figures.json and are
 printed (they are benchmarks, docs/web.md; not asserted).  Screenshots are kept in
 artifacts/.  A JavaScript error or a console error the page logged fails the test; failed
@@ -15,7 +15,6 @@ import itertools
 import json
 import os
 import pathlib
-import shutil
 import statistics
 import subprocess
 import sys
@@ -29,17 +28,10 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "testing"))
 import processes  # noqa: E402  (tests/testing/processes.py)
 
 from oldex.v1 import admin_pb2, admin_pb2_grpc, learner_pb2, learner_pb2_grpc  # noqa: E402
-from oldex.v1 import sequence_pb2  # noqa: E402
+from oldex.v1 import context_pb2, sequence_pb2  # noqa: E402
 
 ARTIFACTS = pathlib.Path(os.environ.get("OLDEX_ARTIFACTS", "artifacts"))
 FIGURES = {}
-
-
-def binary(var):
-    path = os.environ.get(var)
-    if not path or not shutil.which(path):
-        pytest.fail(f"{var} must name the binary (ctest sets it)")
-    return path
 
 
 def browser():
@@ -70,7 +62,7 @@ class System:
         self.start_server("127.0.0.1:0")
         self.admin_token = (self.data / "admin.token").read_text().strip()
         self.env = {**os.environ, "OLDEX_TOKEN": self.admin_token, "OLDEX_SERVER": self.address}
-        ctl = binary("OLDEXCTL")
+        ctl = processes.binary("OLDEXCTL")
         subprocess.run([ctl, "create", "demo"], env=self.env, check=True, timeout=30,
                        capture_output=True)
         reader = base / "reader.token"
@@ -81,13 +73,13 @@ class System:
             log = open(base / f"{r}.log", "w")
             self.logs.append(log)
             self.procs[r] = subprocess.Popen(
-                [binary("OLDEX_ROBOTD_BIN"), "run", "--virtual", "--robot-id", r, "--session",
+                [processes.binary("OLDEX_ROBOTD_BIN"), "run", "--virtual", "--robot-id", r, "--session",
                  "demo", "--server", self.address, "--time-scale", "8"],
                 env=self.env, stdout=log, stderr=log)
         web_log = open(base / "web.log", "w")
         self.logs.append(web_log)
         self.procs["web"], self.url = processes.start_listening(
-            [binary("OLDEX_WEB_BIN"), "--listen", "127.0.0.1:0", "--server", self.address,
+            [processes.binary("OLDEX_WEB_BIN"), "--listen", "127.0.0.1:0", "--server", self.address,
              "--token-file", str(reader)],
             env={k: v for k, v in os.environ.items() if k != "OLDEX_TOKEN"}, stderr=web_log)
         self.channel = grpc.insecure_channel(self.address)
@@ -99,14 +91,16 @@ class System:
         log = open(self.base / "server.log", "a")
         self.logs.append(log)
         self.procs["server"], self.address = processes.start_listening(
-            [binary("OLDEX_SERVER_BIN"), "--listen", listen, "--data-dir", str(self.data),
+            [processes.binary("OLDEX_SERVER_BIN"), "--listen", listen, "--data-dir", str(self.data),
              "--auth"], stderr=log)
 
     def wait(self, what, condition, within=60):
+        from selenium.common.exceptions import StaleElementReferenceException
         from selenium.webdriver.support.ui import WebDriverWait
 
         try:
-            return WebDriverWait(self.driver, within, poll_frequency=0.05).until(
+            return WebDriverWait(self.driver, within, poll_frequency=0.05,
+                                 ignored_exceptions=[StaleElementReferenceException]).until(
                 lambda d: condition())
         except Exception:
             self.shot("failed-" + what.replace(" ", "-"))
@@ -117,6 +111,18 @@ class System:
 
     def find(self, css):
         return self.driver.find_element("css selector", css)
+
+    def act(self, css, action):
+        """`action` on the element `css` names, found again if the live page redrew it."""
+        from selenium.common.exceptions import StaleElementReferenceException
+
+        for attempt in range(10):
+            try:
+                return action(self.find(css))
+            except StaleElementReferenceException:
+                if attempt == 9:
+                    raise
+                time.sleep(0.1)
 
     def shot(self, name):
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
@@ -197,7 +203,7 @@ def test_a_chain_started_from_the_page_shows_the_elbow_loss_on_the_timeline(syst
                 lambda: system.js("return document.querySelectorAll("
                                   "'#events tr[data-kind=configuration]').length") > 0,
                 within=180)
-    row = system.find("#events tr[data-kind=configuration]").text
+    row = system.act("#events tr[data-kind=configuration]", lambda e: e.text)
     assert "lost theta3_01…15" in row, row
     system.wait("the configuration context's band",
                 lambda: system.js("return document.querySelectorAll('#timeline .band').length")
@@ -215,7 +221,7 @@ def test_a_chain_started_from_the_page_shows_the_elbow_loss_on_the_timeline(syst
 
 def test_a_context_opens_its_tree_with_what_changed_against_its_parent(system):
     system.tab("timeline")
-    system.find("#timeline .band[data-context='1'] rect").click()
+    system.act("#timeline .band[data-context='1'] rect", lambda e: e.click())
     system.wait("the tree of context 1",
                 lambda: system.js("const i = document.querySelector('.tree img');"
                                   "return i && i.complete && i.naturalWidth > 0"), within=30)
@@ -225,8 +231,8 @@ def test_a_context_opens_its_tree_with_what_changed_against_its_parent(system):
     svg = urllib.request.urlopen(src, timeout=30).read().decode()
     assert svg.lstrip().startswith("<?xml") and "<svg" in svg
     # Side by side: the two trees and what each tests that the other does not.
-    system.find("#cmp-a").send_keys("context 0")
-    system.find("#cmp-b").send_keys("context 1")
+    system.act("#cmp-a", lambda e: e.send_keys("context 0"))
+    system.act("#cmp-b", lambda e: e.send_keys("context 1"))
     system.find("#cmp-go").click()
     system.wait("two trees side by side",
                 lambda: system.js("const i = [...document.querySelectorAll('.trees .tree img')];"
@@ -241,29 +247,83 @@ def test_the_robot_table_shows_both_robots_and_the_elbow_r2_lost(system):
                 lambda: "theta3" in system.js(
                     "return document.querySelector('#robots tr[data-robot=r2] .damage')"
                     "?.textContent || ''"), within=30)
-    rows = {r.get_attribute("data-robot"): r.text
-            for r in system.driver.find_elements("css selector", "#robots tbody tr")}
+    rows = system.js("return Object.fromEntries([...document.querySelectorAll("
+                     "'#robots tbody tr')].map(r => [r.dataset.robot, r.innerText]))")
     assert set(rows) == {"r1", "r2"}, rows
     assert "virtual" in rows["r1"] and "none" in rows["r1"]
     assert "lost theta3" in rows["r2"]
     system.shot("robots")
 
 
+def test_an_uploaded_csv_is_classified_row_by_row(system):
+    fresh = system.base / "fresh.csv"
+    subprocess.run([processes.binary("OLDEXCTL"), "simulate", "--seed", "99", "--repetitions", "1",
+                    "--instances", "1", "--out", str(fresh)], check=True, timeout=60,
+                   capture_output=True)
+    rows = len(fresh.read_text().strip().splitlines()) - 1
+    system.tab("classify")
+    system.find("#classify-file").send_keys(str(fresh))  # the file picker, as a user would
+    system.wait("the uploaded file in the text box",
+                lambda: system.find("#classify-text").get_attribute("value").startswith(
+                    fresh.read_text().splitlines()[0]))
+    system.find("#classify-go").click()
+    system.wait("a row per sequence",
+                lambda: len(system.driver.find_elements("css selector", "#classified tbody tr"))
+                == rows)
+    summary = system.find("#classify-summary").text
+    assert f"of {rows} labelled sequences classified as expected" in summary, summary
+    first = system.driver.find_elements("css selector", "#classified tbody tr")[0].text.split()
+    assert first[0] == "upload:2" and len(first) == 5, first  # row, expected, label, share, context
+    system.shot("classify")
+
+
+def stored_events(system, session):
+    admin = admin_pb2_grpc.AdminStub(system.channel)
+    return [e.context for e in admin.WatchEvents(admin_pb2.WatchEventsRequest(session=session),
+                                                 metadata=system.metadata, timeout=30)]
+
+
 def test_the_page_recovers_when_the_server_restarts(system):
     system.tab("timeline")
     before = system.js("return window.oldexConsole.reconnects")
+    repeated = system.js("return window.oldexConsole.repeatedFrames")
     processes.stop(system.procs["server"])
     system.wait("that the server is unreachable",
                 lambda: "unreachable" in system.find("#banner").text, within=30)
     system.shot("server-down")
-    system.start_server(system.address)
+    for attempt in range(20):  # the port is the old one; a socket may hold it a moment
+        try:
+            system.start_server(system.address)
+            break
+        except processes.StartError:
+            if attempt == 19:
+                raise
+            time.sleep(0.5)
     system.wait("that it reconnected",
                 lambda: system.js("return window.oldexConsole.reconnects") > before, within=60)
     assert "reconnected" in system.find("#banner").text
-    system.wait("the configuration event again",
-                lambda: system.js("return document.querySelectorAll("
-                                  "'#events tr[data-kind=configuration]').length") == 1)
     assert system.find("#server-status").text == "server connected"
+    stored = stored_events(system, "demo")
+    system.wait("the server's events, no more, no fewer",
+                lambda: system.find("#event-count").text == f"({len(stored)})")
+
+    # A new event after the restart reaches the page once, on the resumed stream.
+    learner = learner_pb2_grpc.LearnerStub(system.channel)
+    admin = admin_pb2_grpc.AdminStub(system.channel)
+    iteration = admin.GetSession(admin_pb2.GetSessionRequest(session="demo"),
+                                 metadata=system.metadata, timeout=30).iterations_ended + 1
+    gained = sequence_pb2.JointSequence(
+        robot_id="test", sequence_id=1, label="waving", joint_names=["theta2", "theta4"],
+        frames=[sequence_pb2.Frame(positions_deg=[40.0 + f, 10.0]) for f in range(15)])
+    answer = learner.Train(learner_pb2.TrainRequest(session="demo", sequences=[gained],
+                                                    end_iteration=iteration),
+                           metadata=system.metadata, timeout=30)
+    assert [e.kind for e in answer.events] == [context_pb2.EVENT_KIND_CONFIGURATION]
+    system.wait("the event of the new joint",
+                lambda: system.find("#event-count").text == f"({len(stored) + 1})")
+    assert system.js("return window.oldexConsole.repeatedFrames") == repeated
+    newest = system.act("#events tbody tr", lambda e: e.text)
+    assert newest.startswith(f"{iteration} configuration") and "gained theta4_01…15" in newest
     system.shot("reconnected")
 
 
@@ -307,19 +367,20 @@ def test_a_large_session_renders_and_events_reach_the_page_quickly(system):
     system.shot("large-session")
     FIGURES["first_render_ms_100_contexts_2000_events"] = renders
 
-    # An event's way from the server's acknowledgement (durable) to the page.
+    # An event's way to the page, from before the training call that causes it (so the figure
+    # is an upper bound: training and the commit are in it).
     latencies = []
     for it in range(2001, 2021):
         expected = len(system.js("return window.oldexConsole.eventArrivals"))
+        sent_ms = time.time() * 1000
         answer = train(it, configs[(it * 37 + 11) % 100])
-        acked_ms = time.time() * 1000
         assert answer.events, "each iteration changes the configuration"
         system.wait("the new event", lambda: len(system.js(
             "return window.oldexConsole.eventArrivals")) > expected, within=30)
         arrival = system.js("return window.oldexConsole.eventArrivals")[expected]
         assert arrival["key"].startswith(f"{it}/")
-        latencies.append(arrival["at"] - acked_ms)
-    FIGURES["event_to_page_ms"] = {"median": statistics.median(latencies),
+        latencies.append(arrival["at"] - sent_ms)
+    FIGURES["training_call_to_page_ms"] = {"median": statistics.median(latencies),
                                    "max": max(latencies), "n": len(latencies)}
 
 

@@ -7,7 +7,10 @@ const state = {
   source: null, selected: null, showAllEvents: false, lastIteration: 0,
 };
 // What the browser test reads: when the first render ended and when each event arrived.
-window.oldexConsole = { firstRenderMs: null, sinceNavigationMs: null, eventArrivals: [], reconnects: 0, ready: false };
+window.oldexConsole = {
+  firstRenderMs: null, sinceNavigationMs: null, eventArrivals: [], reconnects: 0, ready: false,
+  contextFrames: 0, repeatedFrames: 0,  // context events on the stream, and those the page had
+};
 
 function esc(s) {
   return String(s).replace(/[&<>"']/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' }[c]));
@@ -31,6 +34,18 @@ async function api(path, options = {}) {
   return body;
 }
 
+// keepFocus re-renders with `render` and gives the focus back to the element of `container`
+// that had it (found again by its data-context or data-session), so a re-render on a live
+// event does not throw a keyboard user out.
+function keepFocus(container, render) {
+  const active = document.activeElement;
+  const key = active && container.contains(active) ? (active.dataset.context ?? active.dataset.session) : undefined;
+  render();
+  if (key === undefined) return;
+  const again = container.querySelector(`[data-context="${CSS.escape(String(key))}"], [data-session="${CSS.escape(String(key))}"]`);
+  if (again) again.focus();
+}
+
 function banner(text, ok) {
   const b = $('#banner');
   b.hidden = !text;
@@ -50,27 +65,34 @@ async function loadSessions() {
     const r = await api('/api/sessions');
     serverPill(true, 'server connected');
     const ul = $('#sessions');
-    ul.innerHTML = '';
-    for (const s of r.sessions) {
-      const li = document.createElement('li');
-      const b = document.createElement('button');
-      b.innerHTML = `${esc(s.name)}<small>${s.iterations_ended} iterations · ${s.contexts} contexts · ${s.sequences} sequences</small>`;
-      b.setAttribute('aria-current', String(s.name === state.session));
-      b.dataset.session = s.name;
-      b.onclick = () => selectSession(s.name);
-      li.appendChild(b);
-      ul.appendChild(li);
-    }
-    if (!r.sessions.length) ul.innerHTML = '<li class="note">no sessions yet</li>';
+    keepFocus(ul, () => renderSessions(ul, r.sessions));
   } catch (e) {
     serverPill(false, 'server unreachable');
   }
+}
+
+function renderSessions(ul, sessions) {
+  ul.innerHTML = '';
+  for (const s of sessions) {
+    const li = document.createElement('li');
+    const b = document.createElement('button');
+    b.innerHTML = `${esc(s.name)}<small>${s.iterations_ended} iterations · ${s.contexts} contexts · ${s.sequences} sequences</small>`;
+    b.setAttribute('aria-current', String(s.name === state.session));
+    b.dataset.session = s.name;
+    b.onclick = () => selectSession(s.name);
+    li.appendChild(b);
+    ul.appendChild(li);
+  }
+  if (!sessions.length) ul.innerHTML = '<li class="note">no sessions yet</li>';
 }
 
 async function selectSession(name) {
   const t0 = performance.now();
   state.session = name;
   state.events = []; state.eventKeys = new Set(); state.selected = null; state.lastIteration = 0;
+  state.chain = null;
+  delete $('#chain-robots').dataset.edited;
+  loadRobots();
   history.replaceState(null, '', '#' + enc(name));
   $('#session-title').textContent = 'Session ' + name;
   $('#tabs').hidden = false;
@@ -122,6 +144,7 @@ function refreshContextsSoon() {
   refreshTimer = setTimeout(async () => {
     try {
       const r = await api(`/api/sessions/${enc(state.session)}/contexts`);
+      if (JSON.stringify(r.contexts) === JSON.stringify(state.contexts)) return;  // nothing new
       state.contexts = r.contexts;
       renderTimeline(); renderContexts();
     } catch (e) { /* the status frame says why */ }
@@ -134,16 +157,24 @@ function watch() {
   const src = new EventSource(`/api/sessions/${enc(name)}/watch?from=${state.lastIteration}`);
   state.source = src;
   src.addEventListener('context', (m) => {
-    if (addEvent(JSON.parse(m.data), true)) { renderTimeline(); renderEvents(); refreshContextsSoon(); }
+    window.oldexConsole.contextFrames++;
+    if (addEvent(JSON.parse(m.data), true)) {
+      renderTimeline(); renderEvents(); refreshContextsSoon();
+    } else {
+      window.oldexConsole.repeatedFrames++;
+    }
   });
   src.addEventListener('chain', (m) => {
     const c = JSON.parse(m.data).chain;
-    // Progress carries only the latest repetition's summary: keep the ones we have.
-    const done = (state.chain && state.chain.done) || [];
-    for (const d of c.done) if (!done.some((x) => x.repetition === d.repetition)) done.push(d);
-    c.done = done;
+    // Progress carries only the latest repetition's summary: keep the ones this chain had
+    // (another chain, from its first iteration, starts afresh).
+    const same = state.chain && state.chain.first_iteration === c.first_iteration;
+    const byRepetition = new Map(same ? (state.chain.done || []).map((d) => [d.repetition, d]) : []);
+    for (const d of c.done) byRepetition.set(d.repetition, d);
+    c.done = [...byRepetition.values()];
     state.chain = c;
     renderChain();
+    refreshContextsSoon();  // the current context's span grows with the chain
   });
   src.addEventListener('status', async (m) => {
     const s = JSON.parse(m.data);
@@ -195,6 +226,8 @@ function describeEvent(c) {
   if (ev && ev.before) {
     const rate = (x) => x && Number(x.examples) ? (100 * Number(x.errors) / Number(x.examples)).toFixed(1) + '%' : '—';
     parts.push(`error ${rate(ev.before)} → ${rate(ev.after)} (p=${Number(ev.p_value).toExponential(1)} < ${Number(ev.threshold).toExponential(1)})`);
+    const from = state.contexts.find((x) => x.id === c.from_context);
+    if (from && from.tolerance) parts.push(`context ${from.id} had absorbed error rises of up to ${(100 * from.tolerance).toFixed(1)} points`);
   }
   return parts.join('; ');
 }
@@ -203,6 +236,10 @@ function describeEvent(c) {
 // was opened; events are marks under the lanes.
 function renderTimeline() {
   const el = $('#timeline');
+  keepFocus(el, () => drawTimeline(el));
+}
+
+function drawTimeline(el) {
   const contexts = state.contexts;
   let last = state.lastIteration;
   for (const c of contexts) for (const s of c.spans) last = Math.max(last, s.last_iteration);
@@ -229,12 +266,18 @@ function renderTimeline() {
     const k = kindName(e.kind), cx = x(e.iteration).toFixed(1);
     parts.push(`<path d="M${cx} ${my} l-4 8 h8 z" fill="var(--${k})" class="mark mark-${k}"><title>iteration ${e.iteration}: ${k} ${e.from_context}→${e.to_context} ${esc(describeEvent(e))}</title></path>`);
   }
-  const ticks = Math.min(10, last);
-  for (let i = 0; i <= ticks; i++) {
-    const it = Math.max(1, Math.round(1 + (i * (last - 1)) / Math.max(ticks, 1)));
-    const anchor = i === 0 ? "start" : i === ticks ? "end" : "middle";
-    parts.push(`<text x="${x(it)}" y="${my + 28}" font-size="11" fill="#5b6775" text-anchor="${anchor}">${it}</text>`);
+  // Ticks every `step` iterations, about ten of them, the last iteration always shown.
+  const step = Math.max(1, Math.ceil(last / 10));
+  const ticks = [];
+  for (let it = 1; it <= last; it += step) ticks.push(it);
+  if (ticks[ticks.length - 1] !== last) {
+    if (ticks.length > 1 && last - ticks[ticks.length - 1] < step) ticks.pop();
+    ticks.push(last);
   }
+  ticks.forEach((it, i) => {
+    const anchor = i === 0 ? 'start' : i === ticks.length - 1 ? 'end' : 'middle';
+    parts.push(`<text x="${x(it)}" y="${my + 28}" font-size="11" fill="#5b6775" text-anchor="${anchor}">${it}</text>`);
+  });
   parts.push('</svg>');
   el.innerHTML = parts.join('');
 }
@@ -257,16 +300,24 @@ const spansText = (c) => c.spans.map((s) => s.first_iteration === s.last_iterati
 const errorText = (e) => e && Number(e.examples) ? `${(100 * Number(e.errors) / Number(e.examples)).toFixed(1)}% of ${e.examples}` : '—';
 
 function renderContexts() {
+  keepFocus($('#contexts'), drawContexts);
+}
+
+function drawContexts() {
   const body = $('#contexts tbody');
   body.innerHTML = state.contexts.map((c) => `<tr tabindex="0" data-context="${c.id}" class="${state.selected === c.id ? 'selected' : ''}">` +
     `<td>${c.id}${c.current ? ' (current)' : ''}</td><td><span class="kind k-${kindName(c.reason)}">${kindName(c.reason)}</span></td>` +
     `<td>${c.derived_from}</td><td>${esc(c.configuration.join(', '))}</td><td>${spansText(c)}</td><td>${c.instances}</td>` +
     `<td>${c.tests}</td><td>${errorText(c.settled_errors)}</td><td>${c.tolerance ? (100 * c.tolerance).toFixed(1) + '%' : '—'}</td></tr>`).join('');
+  const options = state.contexts.map((c) => `<option value="${c.id}">context ${c.id}</option>`).join('');
   for (const id of ['#cmp-a', '#cmp-b']) {
     const sel = $(id), keep = sel.value;
-    sel.innerHTML = state.contexts.map((c) => `<option value="${c.id}">context ${c.id}</option>`).join('');
+    sel.innerHTML = options;
     if (keep) sel.value = keep;
   }
+  const choice = $('#classify-choice'), kept = choice.value;
+  choice.innerHTML = '<option value="">of the configuration</option><option value="best">most confident</option>' + options;
+  choice.value = kept;
 }
 
 function treeCard(c, against) {
@@ -282,13 +333,16 @@ function attachTreeFallback(el) {
     img.addEventListener('error', async () => {
       // No picture (Graphviz missing, a tree too large): say why and show the text.
       const id = img.closest('.tree').dataset.context;
-      const svg = await fetch(img.src).then((r) => r.text());
-      const text = await fetch(`/api/sessions/${enc(state.session)}/contexts/${id}/tree.txt`).then((r) => r.text());
-      const pre = document.createElement('pre');
-      pre.textContent = text;
       const why = document.createElement('p');
       why.className = 'error';
-      try { why.textContent = JSON.parse(svg).message; } catch (e) { why.textContent = 'no picture'; }
+      const pre = document.createElement('pre');
+      try {
+        const answer = await fetch(img.src).then((r) => r.text());
+        try { why.textContent = JSON.parse(answer).message; } catch (e) { why.textContent = 'no picture'; }
+        pre.textContent = await fetch(`/api/sessions/${enc(state.session)}/contexts/${id}/tree.txt`).then((r) => r.text());
+      } catch (e) {
+        why.textContent = 'the console cannot be reached: ' + e.message;
+      }
       img.closest('a').replaceWith(why, pre);
     }, { once: true });
   });
@@ -338,8 +392,8 @@ async function loadRobots() {
       `<td>${ago(x.connected_unix_ms)}</td><td>${x.observations}</td><td>${ago(x.last_observation_unix_ms)}</td></tr>`).join('') ||
       '<tr><td colspan="9" class="note">no robots connected</td></tr>';
     const input = $('#chain-robots');
-    if (!input.value && state.session) {
-      input.value = r.robots.filter((x) => x.session === state.session).map((x) => x.robot_id).join(',');
+    if (!input.dataset.edited && state.session) {
+      input.value = r.robots.filter((x) => x.session === state.session).map((x) => x.robot_id).sort().join(',');
     }
   } catch (e) { /* the pill says the server is unreachable */ }
 }
@@ -348,24 +402,26 @@ async function loadRobots() {
 function renderChain() {
   const c = state.chain;
   const progress = $('#chain-progress');
-  if (!c || !c.state) { progress.innerHTML = '<p class="note">no chain has run on this session</p>'; $('#chain-plot').innerHTML = ''; return; }
+  const plots = [$('#chain-plot'), $('#timeline-chain')];
+  const show = (html) => plots.forEach((p) => { p.innerHTML = html; });
+  if (!c || !c.state) { progress.innerHTML = '<p class="note">no chain has run on this session</p>'; show(''); return; }
   progress.innerHTML = `<p id="chain-state" data-state="${chainState(c.state)}"><b>${chainState(c.state)}</b> · repetition ${c.repetition} · ${esc(c.behavior || '')} · ${esc(c.message || '')}</p>`;
   const done = (c.done || []).slice().sort((a, b) => a.repetition - b.repetition);
-  if (!done.length) { $('#chain-plot').innerHTML = ''; return; }
+  if (!done.length) { show(''); return; }
   const W = 640, H = 220, l = 44, r = 12, t = 12, b = 32;
   const maxRep = Math.max(...done.map((d) => d.repetition), 2);
   const maxErr = Math.max(...done.map((d) => d.max_abs_error_deg), 1);
   const x = (rep) => l + ((rep - 1) / (maxRep - 1)) * (W - l - r);
   const y = (v) => H - b - (v / maxErr) * (H - t - b);
   const line = (f) => done.map((d, i) => `${i ? 'L' : 'M'}${x(d.repetition).toFixed(1)} ${y(f(d)).toFixed(1)}`).join(' ');
-  $('#chain-plot').innerHTML = `<svg viewBox="0 0 ${W} ${H}" role="img" aria-label="error per repetition">` +
+  show(`<h3>Chain: ${chainState(c.state)}, repetition ${c.repetition}</h3><svg viewBox="0 0 ${W} ${H}" role="img" aria-label="error per repetition">` +
     `<line x1="${l}" y1="${H - b}" x2="${W - r}" y2="${H - b}" stroke="#999"/><line x1="${l}" y1="${t}" x2="${l}" y2="${H - b}" stroke="#999"/>` +
     `<path d="${line((d) => d.max_abs_error_deg)}" fill="none" stroke="var(--drift)" stroke-width="2"/>` +
     `<path d="${line((d) => d.mean_abs_error_deg)}" fill="none" stroke="var(--start)" stroke-width="2"/>` +
     done.map((d) => `<circle cx="${x(d.repetition)}" cy="${y(d.mean_abs_error_deg)}" r="3" fill="var(--start)"><title>repetition ${d.repetition}: mean ${d.mean_abs_error_deg.toFixed(2)}°, max ${d.max_abs_error_deg.toFixed(2)}° (${esc(d.teacher)} → ${esc(d.student)}, joints ${esc(d.joint_names.join(','))})</title></circle>`).join('') +
     `<text x="${l}" y="${H - 8}" font-size="11">repetition 1</text><text x="${W - r}" y="${H - 8}" font-size="11" text-anchor="end">${maxRep}</text>` +
-    `<text x="4" y="${t + 10}" font-size="11">${maxErr.toFixed(1)}°</text>` +
-    `<text x="${W - r}" y="${t + 10}" font-size="11" text-anchor="end"><tspan fill="var(--start)">mean</tspan> / <tspan fill="var(--drift)">max</tspan> |error| per repetition</text></svg>`;
+    `<text x="4" y="${t + 10}" font-size="11">${maxErr.toFixed(1)}°</text><text x="${l - 6}" y="${H - b + 4}" font-size="11" text-anchor="end">0°</text>` +
+    `<text x="${W - r}" y="${t + 10}" font-size="11" text-anchor="end"><tspan fill="var(--start)">mean</tspan> / <tspan fill="var(--drift)">max</tspan> |error| per repetition</text></svg>`);
 }
 
 function parseDamage(text) {
@@ -421,7 +477,8 @@ async function classify() {
     $('#classified tbody').innerHTML = r.sequences.map((s) => {
       if (s.error) return `<tr><td>${esc(s.where)}</td><td>${esc(s.expected)}</td><td colspan="3" class="error">${esc(s.error)}</td></tr>`;
       const a = s.answer, score = a.scores.find((x) => x.label === a.label);
-      return `<tr><td>${esc(s.where)}</td><td>${esc(s.expected)}</td><td>${esc(a.label)}</td>` +
+      const wrong = s.expected && s.expected !== a.label ? ' class="error"' : '';
+      return `<tr><td>${esc(s.where)}</td><td>${esc(s.expected)}</td><td${wrong}>${esc(a.label)}</td>` +
         `<td>${score ? (100 * score.probability).toFixed(1) + '%' : '—'}</td><td>${a.context}</td></tr>`;
     }).join('');
   } catch (e) { $('#classify-summary').textContent = e.message; $('#classify-summary').className = 'error'; }
@@ -458,6 +515,7 @@ function init() {
   $('#token').value = sessionStorage.getItem('oldex-token') || '';
   $('#token').addEventListener('input', () => { sessionStorage.setItem('oldex-token', token()); updateWriteControls(); });
   $('#chain-form').addEventListener('submit', startChain);
+  $('#chain-robots').addEventListener('input', (ev) => { ev.target.dataset.edited = 'yes'; });
   $('#chain-stop').addEventListener('click', stopChain);
   $('#cmp-go').addEventListener('click', compare);
   $('#events-all').addEventListener('click', () => { state.showAllEvents = true; renderEvents(); });
@@ -485,7 +543,7 @@ function init() {
     if (wanted) selectSession(wanted);
   });
   loadRobots();
-  setInterval(loadSessions, 5000);
+  setInterval(() => { loadSessions(); if (state.session) refreshContextsSoon(); }, 5000);
   setInterval(loadRobots, 2000);
 }
 

@@ -1,0 +1,1 @@
+oldex_test(queries_test SOURCES queries_test.cc DEPS oldex_api_queries LABELS unit)
