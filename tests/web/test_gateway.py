@@ -186,3 +186,27 @@ def test_a_write_follows_a_redirect_with_the_pasted_token_never_the_gateways(tmp
         for p in (web, b, a):
             if p:
                 processes.stop(p)
+
+
+def test_it_serves_https_with_a_certificate(tmp_path):
+    import http.client
+    import ssl
+
+    certs = tmp_path / "tls"
+    script = os.path.join(os.path.dirname(__file__), "..", "..", "deploy", "tls", "make-certs.sh")
+    subprocess.run(["bash", script, str(certs), "127.0.0.1"], check=True, timeout=120,
+                   capture_output=True)
+    web, url = processes.start_listening(
+        [processes.binary("OLDEX_WEB_BIN"), "--listen", "127.0.0.1:0", "--server", "127.0.0.1:1",
+         "--tls-listen-cert", str(certs / "server.pem"), "--tls-listen-key",
+         str(certs / "server.key")])
+    try:
+        assert url.startswith("https://127.0.0.1:")
+        trusted = ssl.create_default_context(cafile=str(certs / "ca.pem"))
+        with urllib.request.urlopen(url + "/index.html", context=trusted, timeout=30) as r:
+            assert r.status == 200 and b"<title>oldex console</title>" in r.read()
+        # Plain HTTP on the TLS port gets no answer.
+        with pytest.raises((urllib.error.URLError, ConnectionError, http.client.HTTPException)):
+            urllib.request.urlopen(url.replace("https://", "http://") + "/index.html", timeout=10)
+    finally:
+        processes.stop(web)
