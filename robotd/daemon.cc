@@ -16,9 +16,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "common/api/sequence_proto.h"
-#include "common/behavior/simulator.h"
+#include "common/behavior/servo_error.h"
 #include "common/util/exit_codes.h"
 #include "common/util/names.h"
+#include "common/util/version.h"
 #include "robotd/body/body.h"
 #include "robotd/camera/frame_source.h"
 #include "robotd/link/link_client.h"
@@ -27,7 +28,7 @@
 namespace oldex::robotd {
 namespace {
 
-constexpr const char* kVersion = "oldex-robotd 0.1.0";
+const std::string kVersion = std::string("oldex-robotd ") + util::kVersion;
 
 class Daemon {
  public:

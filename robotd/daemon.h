@@ -7,7 +7,7 @@
 // With `virtual_body` and no serial device, the RCB-1 boards are an emulator on a real
 // pseudo-terminal inside the process (serial/rcb1_emulator.h), so the virtual robot is driven
 // through the same serial code as a real one; its servos settle off their targets by the
-// robot's servo error (Table I magnitudes, common/behavior/simulator.h).
+// robot's servo error (Table I magnitudes, common/behavior/servo_error.h).
 #pragma once
 
 #include <map>

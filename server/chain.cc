@@ -11,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "common/behavior/catalog.h"
+#include "common/behavior/joint_sequence.h"
 
 namespace oldex::server {
 
@@ -27,8 +28,6 @@ struct Chains::Run {
 };
 
 namespace {
-
-constexpr int kCatalogFrames = 15;
 
 bool Running(v1::ChainState s) {
   return s == v1::CHAIN_STATE_RUNNING || s == v1::CHAIN_STATE_PAUSED;
@@ -193,10 +192,10 @@ absl::StatusOr<v1::Chain> Chains::Start(const v1::StartChainRequest& request) {
   if (auto s = CheckRequest(request); !s.ok()) return s;
   auto session = sessions_.Get(request.session());
   if (!session.ok()) return session.status();
-  if ((*session)->config().frames_per_sequence() != kCatalogFrames) {
+  if ((*session)->config().frames_per_sequence() != behavior::kDefaultFrames) {
     return absl::FailedPreconditionError(absl::StrCat(
         "session '", request.session(), "' has ", (*session)->config().frames_per_sequence(),
-        " frames per sequence; the catalog's behaviours are ", kCatalogFrames));
+        " frames per sequence; the catalog's behaviours are ", behavior::kDefaultFrames));
   }
   v1::StartChainRequest spec = request;
   if (spec.behaviors().empty()) {
@@ -529,7 +528,7 @@ void Chains::Execute(Run& run, const std::shared_ptr<Session>& session, bool res
       v1::ObserveCommand* o = observe.mutable_observe();
       o->set_behavior(name);
       o->set_iteration(base + r);
-      o->set_frames(kCatalogFrames);
+      o->set_frames(behavior::kDefaultFrames);
       o->set_duration_s(perform.perform().motion().frames_size() / spec.frames_per_second());
 
       std::shared_ptr<RobotConnection> s = robots_.Get(student);

@@ -22,6 +22,7 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
+#include "common/util/version.h"
 #include "oldex/v1/server_config.pb.h"
 #include "server/admin_service.h"
 #include "server/auth.h"
@@ -431,7 +432,7 @@ int main(int argc, char** argv) {
   bool check_config = false;
   app.add_flag("--check-config", check_config,
                "check the settings (file and flags) and exit: 0 if they are valid");
-  app.set_version_flag("--version", "oldex-server 0.1.0");
+  app.set_version_flag("--version", std::string("oldex-server ") + oldex::util::kVersion);
   CLI11_PARSE(app, argc, argv);
   if (!config.empty()) {
     if (const std::string err = ApplyConfigFile(config, app, f); !err.empty()) {

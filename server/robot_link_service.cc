@@ -4,13 +4,14 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "common/util/version.h"
 #include "server/grpc_status.h"
 #include "server/thread_priority.h"
 
 namespace oldex::server {
 namespace {
 
-constexpr const char* kServerVersion = "oldex-server 0.1.0";
+const std::string kServerVersion = std::string("oldex-server ") + util::kVersion;
 
 absl::Status CheckHello(const v1::RobotHello& hello) {
   if (auto s = ValidateName("robot id", hello.robot_id()); !s.ok()) {

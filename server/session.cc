@@ -6,6 +6,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "common/iti/prune.h"
+#include "common/oldex/sequence_example.h"
 #include "common/util/status_macros.h"
 #include "oldex/v1/oldex_state.pb.h"
 #include "spdlog/spdlog.h"
@@ -259,7 +260,7 @@ std::vector<context::ContextEvent> Session::Apply(
     const std::vector<behavior::JointSequence>& sequences, int end_iteration) {
   for (const behavior::JointSequence& s : sequences) {
     // Validated sequences are numeric and labelled, which Observe always accepts.
-    (void)oldex_.Observe(behavior::ToExample(s));
+    (void)oldex_.Observe(context::ToExample(s));
   }
   sequences_ += sequences.size();
   std::vector<context::ContextEvent> events;
@@ -344,7 +345,7 @@ absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& 
     return absl::FailedPreconditionError(
         absl::StrCat("session '", stored_.name, "' has no model yet: no iteration has ended"));
   }
-  context::Example example = behavior::ToExample(*seq);
+  context::Example example = context::ToExample(*seq);
   context::Compensate(example, FramesOf(example));
   std::set<std::string> present;
   for (const auto& [name, value] : example.values) present.insert(context::PlaceOf(name).source);

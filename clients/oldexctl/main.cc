@@ -13,6 +13,7 @@
 #include "clients/oldexctl/simulate_command.h"
 #include "clients/oldexctl/stream_command.h"
 #include "common/util/exit_codes.h"
+#include "common/util/version.h"
 
 namespace {
 
@@ -28,7 +29,7 @@ int main(int argc, char** argv) {
       "oldexctl: offline tools and administration for oldex (ITI decision trees and OLDEX "
       "context delimiting)."};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "oldexctl 0.1.0");
+  app.set_version_flag("--version", std::string("oldexctl ") + oldex::util::kVersion);
 
   oldex::oldexctl::AddItiCommand(app);
   oldex::oldexctl::AddReplayCommand(app);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <set>
 
+#include "common/oldex/sequence_example.h"
 #include "common/util/parallel.h"
 
 namespace oldex::oldexctl {
@@ -87,7 +88,7 @@ ConfigurationResult ConfigurationStudy(behavior::Broken broken, int break_at, in
       std::set<std::string> joints;
       for (; at < data.size() && data[at].sequence.iteration == repetition; ++at) {
         joints.insert(data[at].sequence.joints.begin(), data[at].sequence.joints.end());
-        (void)oldex.Observe(behavior::ToExample(data[at].sequence));
+        (void)oldex.Observe(context::ToExample(data[at].sequence));
       }
       for (const context::ContextEvent& e : oldex.EndIteration()) {
         if (e.kind == context::EventKind::kConfiguration) ++run.configurations;

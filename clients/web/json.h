@@ -8,10 +8,11 @@
 
 #include "clients/common/proto_json.h"
 #include "common/net/call.h"
+#include "common/util/version.h"
 
 namespace oldex::web {
 
-inline constexpr char kVersion[] = "oldex-web 0.1.0";
+inline const std::string kVersion = std::string("oldex-web ") + util::kVersion;
 
 inline std::string ToJson(const google::protobuf::Message& m) { return client::ProtoJsonLine(m); }
 

@@ -1,5 +1,6 @@
 #include "common/behavior/joint_sequence.h"
 
+#include <cctype>
 #include <cmath>
 #include <set>
 
@@ -15,6 +16,16 @@ std::string AttributeName(std::string_view joint, int frame) {
   return name;
 }
 
+AttributePlace PlaceOf(const std::string& attribute) {
+  const std::size_t us = attribute.rfind('_');
+  if (us == std::string::npos || us == 0 || us + 1 == attribute.size()) return {attribute, 0};
+  for (std::size_t i = us + 1; i < attribute.size(); ++i) {
+    if (!std::isdigit(static_cast<unsigned char>(attribute[i]))) return {attribute, 0};
+  }
+  if (attribute.size() - us - 1 > 6) return {attribute, 0};
+  return {attribute.substr(0, us), std::stoi(attribute.substr(us + 1))};
+}
+
 absl::Status Validate(const JointSequence& s, int frames) {
   if (s.joints.empty()) return absl::InvalidArgumentError("sequence has no joints");
   if (s.angles.size() != s.joints.size()) {
@@ -28,7 +39,7 @@ absl::Status Validate(const JointSequence& s, int frames) {
     if (!seen.insert(name).second) {
       return absl::InvalidArgumentError(absl::StrCat("joint '", name, "' appears twice"));
     }
-    if (context::PlaceOf(name).frame != 0) {
+    if (PlaceOf(name).frame != 0) {
       return absl::InvalidArgumentError(
           absl::StrCat("joint name '", name, "' ends in _<digits>, which names frames"));
     }
@@ -44,24 +55,6 @@ absl::Status Validate(const JointSequence& s, int frames) {
     }
   }
   return absl::OkStatus();
-}
-
-context::Example ToExample(const JointSequence& s) {
-  context::Example e;
-  e.label = s.label;
-  std::size_t n = 0;
-  for (const auto& frames : s.angles) n += frames.size();
-  e.values.reserve(n);
-  for (std::size_t j = 0; j < s.joints.size(); ++j) {
-    for (std::size_t f = 0; f < s.angles[j].size(); ++f) {
-      if (!std::isnan(s.angles[j][f])) {
-        // A joint's frames come in name order: the hint makes each insertion O(1) then.
-        e.values.insert_or_assign(
-            e.values.end(), AttributeName(s.joints[j], static_cast<int>(f) + 1), s.angles[j][f]);
-      }
-    }
-  }
-  return e;
 }
 
 }  // namespace oldex::behavior

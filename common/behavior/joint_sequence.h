@@ -4,7 +4,7 @@
 //
 //   JointSequence s{.robot_id = "r1", .label = "waving", .joints = {"theta2", "theta3"},
 //                   .angles = {{...15 values...}, {...}}};
-//   context::Example e = ToExample(s);   // {"theta2_01": ..., "theta3_15": ...}
+// (context::ToExample, common/oldex/sequence_example.h, turns one into OLDEX's example.)
 #pragma once
 
 #include <cstdint>
@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "absl/status/status.h"
-#include "common/oldex/example.h"
 
 namespace oldex::behavior {
 
@@ -21,6 +20,15 @@ inline constexpr int kDefaultFrames = 15;
 
 // AttributeName is "<joint>_<frame>" with a two-digit frame number from 1: theta2_01.
 std::string AttributeName(std::string_view joint, int frame);
+
+// AttributePlace says which source (joint) an attribute belongs to and at which frame: PlaceOf
+// reads "<source>_<digits>" (up to 6 digits) back, and anything else as a source of its own
+// with frame 0.
+struct AttributePlace {
+  std::string source;
+  int frame = 0;  // 0 for attributes without a frame number
+};
+AttributePlace PlaceOf(const std::string& attribute);
 
 struct JointSequence {
   std::string robot_id;
@@ -34,8 +42,5 @@ struct JointSequence {
 // Validate checks a sequence: at least one joint, unique non-empty joint names without '_NN'
 // suffixes of their own, `frames` values per joint, each finite or NaN.  INVALID_ARGUMENT.
 absl::Status Validate(const JointSequence& s, int frames = kDefaultFrames);
-
-// ToExample flattens a sequence; a missing angle is left out (missing).
-context::Example ToExample(const JointSequence& s);
 
 }  // namespace oldex::behavior

@@ -4,6 +4,9 @@
 //   SimulatorOptions o{.seed = 7, .break_at = 12, .broken = Broken::kOne};
 //   std::vector<SimulatedSequence> data = Simulate(o);
 //
+// Library oldex_simulator: it learns nothing itself, but DelimitRepetitions drives OLDEX, so
+// it is kept apart from oldex_behavior, which a robot links.
+//
 // The model, as the paper describes it:
 //  - Repetition 0 is the original input angles; repetitions 1..5 are the "measured" ones and
 //    6..19 are simulated by adding the same average change again (20 in all; §5.3).
@@ -26,6 +29,7 @@
 
 #include "common/behavior/catalog.h"
 #include "common/behavior/joint_sequence.h"
+#include "common/behavior/servo_error.h"
 #include "common/oldex/delimiter.h"
 
 namespace oldex::behavior {
@@ -48,9 +52,6 @@ struct SimulatedSequence {
   JointSequence sequence;  // iteration = repetition
   bool simulated = false;  // false for repetition 0 and the measured ones
 };
-
-// TableOneDelta is Table I's error Δ for joint "theta2" or "theta3" at `angle`, interpolated.
-double TableOneDelta(const std::string& joint, double angle);
 
 std::vector<SimulatedSequence> Simulate(const SimulatorOptions& options);
 

@@ -5,16 +5,6 @@
 
 namespace oldex::context {
 
-AttributePlace PlaceOf(const std::string& attribute) {
-  const std::size_t us = attribute.rfind('_');
-  if (us == std::string::npos || us == 0 || us + 1 == attribute.size()) return {attribute, 0};
-  for (std::size_t i = us + 1; i < attribute.size(); ++i) {
-    if (!std::isdigit(static_cast<unsigned char>(attribute[i]))) return {attribute, 0};
-  }
-  if (attribute.size() - us - 1 > 6) return {attribute, 0};
-  return {attribute.substr(0, us), std::stoi(attribute.substr(us + 1))};
-}
-
 void Compensate(Example& e, const std::map<std::string, std::vector<std::string>>& frames) {
   for (const auto& [source, names] : frames) {
     if (names.size() < 3) continue;

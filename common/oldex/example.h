@@ -13,6 +13,7 @@
 #include <variant>
 #include <vector>
 
+#include "common/behavior/joint_sequence.h"
 #include "common/util/flat_map.h"
 
 namespace oldex::context {
@@ -27,12 +28,9 @@ struct Example {
   util::FlatMap<std::string, Value> values;
 };
 
-// AttributePlace says which source an attribute belongs to and at which frame.
-struct AttributePlace {
-  std::string source;
-  int frame = 0;  // 0 for attributes without a frame number
-};
-AttributePlace PlaceOf(const std::string& attribute);
+// An attribute's source and frame (behavior::PlaceOf, the naming rule's other direction).
+using behavior::AttributePlace;
+using behavior::PlaceOf;
 
 // Compensate fills a missing numeric frame value that lies between two present frames of the
 // same source by linear interpolation in the frame number (paper §5.1, Algorithm 4 step 3a).

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "absl/strings/str_format.h"
+#include "common/oldex/sequence_example.h"
 
 namespace oldex::streams {
 namespace {
@@ -299,7 +300,7 @@ Stream TelephoneGame(const behavior::SimulatorOptions& options) {
   // The joints present in each repetition (a joint whose angles are all missing is lost).
   std::map<int, std::set<std::string>> present;
   for (const behavior::SimulatedSequence& d : data) {
-    context::Example e = behavior::ToExample(d.sequence);
+    context::Example e = context::ToExample(d.sequence);
     for (const auto& [name, value] : e.values) {
       attributes.insert(name);
       present[d.sequence.iteration].insert(context::PlaceOf(name).source);

@@ -9,6 +9,7 @@
 
 #include "common/behavior/simulator.h"
 #include "common/oldex/delimiter.h"
+#include "common/oldex/sequence_example.h"
 
 namespace {
 
@@ -39,7 +40,7 @@ void BM_ToExample(benchmark::State& state) {
   const auto& data = Paper();
   std::size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(oldex::behavior::ToExample(data[i++ % data.size()].sequence));
+    benchmark::DoNotOptimize(oldex::context::ToExample(data[i++ % data.size()].sequence));
   }
 }
 BENCHMARK(BM_ToExample);

@@ -33,3 +33,10 @@ add_test(NAME iti_gain_versus_sklearn
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/iti_gain_versus_sklearn.py
                  $<TARGET_FILE:oldexctl> ${CMAKE_CURRENT_BINARY_DIR}/gain_versus_sklearn)
 set_tests_properties(iti_gain_versus_sklearn PROPERTIES LABELS e2e)
+# The dependency graph follows the data flow (docs/architecture.md#dependency-rules): a robot
+# learns nothing, so oldex-robotd holds no symbol of ITI (oldex::iti) or OLDEX (oldex::context).
+add_test(NAME robotd_links_no_learner
+         COMMAND sh -c "nm -C \"$1\" > \"$2\" && ! grep -E 'oldex::(iti|context)::' \"$2\""
+                 robotd_links_no_learner $<TARGET_FILE:oldex-robotd>
+                 ${CMAKE_CURRENT_BINARY_DIR}/oldex-robotd.symbols)
+set_tests_properties(robotd_links_no_learner PROPERTIES LABELS e2e)

@@ -30,5 +30,5 @@ oldex_fuzzer(rcb1_reply SOURCES rcb1_reply_fuzzer.cc DEPS oldex_rcb1)
 
 if(NOT OLDEX_FUZZ)
   oldex_executable(oldex_fuzz_seeds SOURCES make_seeds.cc
-                   DEPS oldex_oldex oldex_iti_proto oldex_behavior oldex_api_convert oldex_rcb1)
+                   DEPS oldex_oldex oldex_iti_proto oldex_simulator oldex_api_convert oldex_rcb1)
 endif()

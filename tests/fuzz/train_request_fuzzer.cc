@@ -9,6 +9,7 @@
 #include <variant>
 
 #include "common/behavior/joint_sequence.h"
+#include "common/oldex/sequence_example.h"
 #include "server/convert.h"
 #include "tests/fuzz/fuzz_check.h"
 #include "tests/fuzz/fuzz_init.h"
@@ -25,7 +26,7 @@ oldex::v1::SessionConfig Config(bool any_joints) {
 }
 
 void CheckExample(const oldex::behavior::JointSequence& s) {
-  const oldex::context::Example e = oldex::behavior::ToExample(s);
+  const oldex::context::Example e = oldex::context::ToExample(s);
   FuzzRequire(e.label == s.label, "the example keeps the sequence's label");
   std::size_t angles = 0;
   for (std::size_t j = 0; j < s.joints.size(); ++j) {

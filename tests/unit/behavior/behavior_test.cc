@@ -8,6 +8,7 @@
 #include "common/behavior/joint_sequence.h"
 #include "common/behavior/simulator.h"
 #include "common/oldex/delimiter.h"
+#include "common/oldex/sequence_example.h"
 
 namespace oldex::behavior {
 namespace {
@@ -18,7 +19,7 @@ TEST(JointSequence, FlattensToTwoDigitFrameAttributes) {
                   .angles = {std::vector<double>(15, 1.0), std::vector<double>(15, 2.0)}};
   s.angles[1][6] = std::nan("");
   ASSERT_TRUE(Validate(s).ok());
-  const context::Example e = ToExample(s);
+  const context::Example e = context::ToExample(s);
   EXPECT_EQ(e.label, "waving");
   EXPECT_EQ(e.values.size(), 29u);
   EXPECT_EQ(std::get<double>(e.values.at("theta2_01")), 1.0);

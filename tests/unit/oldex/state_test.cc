@@ -9,6 +9,7 @@
 
 #include "common/behavior/simulator.h"
 #include "common/iti/tree_proto.h"
+#include "common/oldex/sequence_example.h"
 #include "common/streams/streams.h"
 
 namespace oldex::context {
@@ -30,7 +31,7 @@ Iterations TelephoneGame(behavior::Broken broken = behavior::Broken::kOne) {
   Iterations out(20);
   for (const behavior::SimulatedSequence& s : behavior::Simulate(
            {.seed = 3, .instances_per_behavior = 3, .break_at = 10, .broken = broken})) {
-    out[static_cast<std::size_t>(s.sequence.iteration)].push_back(behavior::ToExample(s.sequence));
+    out[static_cast<std::size_t>(s.sequence.iteration)].push_back(context::ToExample(s.sequence));
   }
   return out;
 }
