@@ -28,7 +28,7 @@ struct ItiArgs {
   std::int64_t shuffle_seed = -1;
   std::size_t chunk = 1;
   bool lazy = false;
-  std::string restructure = "adaptive";
+  std::string restructure = "rebuild";
   bool prune = false;
   std::string metric = "ks";
   std::string test;
@@ -65,7 +65,7 @@ class Progress {
 iti::Inducer Train(const dataset::Dataset& d, const ItiArgs& a, iti::Metric metric) {
   const iti::InducerOptions options{
       .metric = metric,
-      .restructure = iti::ParseRestructure(a.restructure).value_or(iti::Restructure::kAdaptive),
+      .restructure = iti::ParseRestructure(a.restructure).value_or(iti::Restructure::kRebuild),
       .lazy = a.lazy};
   if (!a.incremental) {
     auto built = iti::Inducer::BuildBatch(d.schema, d.instances, options);
@@ -131,7 +131,7 @@ void RunIti(const ItiArgs& a) {
   const std::optional<iti::Metric> metric = iti::ParseMetric(a.metric);
   if (!metric) throw CommandError{"--metric must be ks, gain or gain-ratio", 2};
   if (a.chunk == 0) throw CommandError{"--chunk must be at least 1", 2};
-  if ((a.shuffle_seed >= 0 || a.chunk != 1 || a.lazy || a.restructure != "adaptive") &&
+  if ((a.shuffle_seed >= 0 || a.chunk != 1 || a.lazy || a.restructure != "rebuild") &&
       !a.incremental) {
     throw CommandError{"--shuffle, --chunk, --lazy and --restructure go with --incremental", 2};
   }
@@ -159,7 +159,7 @@ void RunIti(const ItiArgs& a) {
                   "incremental, chunks of ", a.chunk,
                   a.shuffle_seed >= 0 ? absl::StrCat(", shuffled (seed ", a.shuffle_seed, ")")
                                       : ", file order",
-                  a.lazy ? ", lazy" : "", a.restructure == "adaptive" ? "" : ", " + a.restructure)
+                  a.lazy ? ", lazy" : "", a.restructure == "rebuild" ? "" : ", " + a.restructure)
             : "batch";
     std::printf("tree: %zu tests, %zu leaves, depth %zu (metric %s, %s)\n", full.num_tests(),
                 full.num_leaves(), full.depth(), a.metric.c_str(), mode.c_str());
@@ -178,13 +178,16 @@ void RunIti(const ItiArgs& a) {
       std::printf(
           "restructuring: %llu test evaluations, %llu transpositions, %llu cut shifts, "
           "%llu leaf splits, %llu collapses, %llu subtree rebuilds (%llu after an abandoned "
-          "transposition)\n",
+          "transposition), %llu small subtrees rebuilt; %llu instances rebuilt, %llu searched\n",
           static_cast<unsigned long long>(c.test_evaluations),
           static_cast<unsigned long long>(c.transpositions),
           static_cast<unsigned long long>(c.cut_shifts),
           static_cast<unsigned long long>(c.leaf_splits),
           static_cast<unsigned long long>(c.collapses), static_cast<unsigned long long>(c.rebuilds),
-          static_cast<unsigned long long>(c.abandoned_transpositions));
+          static_cast<unsigned long long>(c.abandoned_transpositions),
+          static_cast<unsigned long long>(c.small_rebuilds),
+          static_cast<unsigned long long>(c.rebuilt_instances),
+          static_cast<unsigned long long>(c.searched_instances));
     }
   }
   if (!a.tree_out.empty()) {
@@ -236,9 +239,9 @@ void AddItiCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--lazy", args->lazy, "with --incremental: restructure only when the tree is read");
   cmd->add_option("--restructure", args->restructure,
-                  "with --incremental: how a node gets a new best test: transpose (ITI 3.10's "
-                  "pull-up), rebuild its subtree from its instances, or adaptive (transpose "
-                  "while it costs less than a rebuild); the same tree, different cost")
+                  "with --incremental: how a node gets a new best test: rebuild its subtree from "
+                  "its instances, transpose (ITI 3.10's pull-up), or adaptive (transpose while "
+                  "it costs less than a rebuild); the same tree, different cost")
       ->check(CLI::IsMember({"adaptive", "rebuild", "transpose"}))
       ->capture_default_str();
   cmd->add_option("--metric", args->metric, "ks (ITI 3.10's default), gain or gain-ratio")

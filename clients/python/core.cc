@@ -395,7 +395,7 @@ class Inducer {
     const auto r = iti::ParseRestructure(restructure);
     if (!r) {
       throw py::value_error("restructure '" + restructure +
-                            "': use 'adaptive', 'rebuild' or 'transpose'");
+                            "': use 'rebuild', 'adaptive' or 'transpose'");
     }
     return {.metric = MetricOf(metric), .restructure = *r, .lazy = lazy};
   }

@@ -63,8 +63,15 @@ namespace {
 // in entries per slot.
 constexpr std::int64_t kNodeOverhead = 32;
 
-// Height is the number of levels below n (0 for a leaf).
-int Height(const Node& n) { return n.leaf ? 0 : 1 + std::max(Height(*n.left), Height(*n.right)); }
+// Shape returns the number of levels below n (0 for a leaf) and adds its leaves to `leaves`.
+int Shape(const Node& n, std::size_t& leaves) {
+  if (n.leaf) {
+    ++leaves;
+    return 0;
+  }
+  const int left = Shape(*n.left, leaves);
+  return 1 + std::max(left, Shape(*n.right, leaves));
+}
 
 std::int64_t Total(const std::vector<std::uint32_t>& counts) {
   return std::accumulate(counts.begin(), counts.end(), std::int64_t{0});
@@ -115,7 +122,10 @@ std::vector<std::uint32_t> SymbolOrder(const Attribute& a) {
 }  // namespace
 
 IncrementalTree::IncrementalTree(std::size_t num_classes, Metric metric, Restructure restructure)
-    : num_classes_(num_classes), restructure_(restructure), root_(EmptyLeaf(num_classes)) {
+    : num_classes_(num_classes),
+      restructure_(restructure),
+      min_statistics_(restructure == Restructure::kTranspose ? 0 : kMinStatistics),
+      root_(EmptyLeaf(num_classes)) {
   search_.metric = metric;
 }
 
@@ -123,6 +133,7 @@ IncrementalTree::IncrementalTree(const IncrementalTree& other)
     : num_classes_(other.num_classes_),
       search_(other.search_),
       restructure_(other.restructure_),
+      min_statistics_(other.min_statistics_),
       slots_(other.slots_),
       store_(other.store_),
       root_(CloneNode(*other.root_)) {}
@@ -136,6 +147,7 @@ std::uint32_t IncrementalTree::AddSlot(const Attribute& attribute) {
       if (!n.sorted.empty()) n.sorted.emplace_back();  // no instance has a value for it
       return;
     }
+    if (!HasStatistics(n)) return;
     n.numeric.emplace_back(num_classes_);
     n.symbolic.emplace_back(num_classes_);
   });
@@ -165,6 +177,7 @@ void IncrementalTree::DeactivateSlot(std::uint32_t slot) {
       if (!n.sorted.empty()) std::vector<InstanceId>().swap(n.sorted[slot]);
       return;
     }
+    if (!HasStatistics(n)) return;
     n.numeric[slot] = NumericCounts(num_classes_);
     n.symbolic[slot] = SymbolicCounts(num_classes_);
   });
@@ -224,7 +237,7 @@ void IncrementalTree::RouteAdd(Node& n, std::span<InstanceId> ids) {
     return;
   }
   thread_local std::vector<std::pair<double, ClassId>> keys;  // done with before recursing
-  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+  for (std::uint32_t s = 0; s < slots_.size() && HasStatistics(n); ++s) {
     if (!slots_[s].active) continue;
     const bool numeric = slots_[s].attribute.kind == AttributeKind::kNumeric;
     keys.clear();
@@ -255,7 +268,7 @@ void IncrementalTree::RouteRemove(Node& root, InstanceId id) {
     n->counts[cls] -= 1;
     n->stale = true;
     if (n->leaf) break;
-    for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    for (std::uint32_t s = 0; s < slots_.size() && HasStatistics(*n); ++s) {
       if (!slots_[s].active) continue;
       const double v = store_.Value(s, id);
       if (IsMissing(v)) continue;
@@ -289,6 +302,7 @@ std::vector<AttributeView> IncrementalTree::Views(const Node& n) const {
 
 std::optional<Test> IncrementalTree::Best(const Node& n) const {
   ++counts_.test_evaluations;
+  counts_.searched_instances += static_cast<std::uint64_t>(Total(n.counts));
   const std::vector<AttributeView> views = Views(n);
   return BestTest(n.counts, views, search_, n.leaf ? nullptr : &n.test);
 }
@@ -323,15 +337,48 @@ void AddSymbols(const InstanceStore& store, std::span<const InstanceId> ids, std
 
 }  // namespace
 
+namespace {
+
+// SortKey is an instance's (value, class) for one slot, with its id: sorting and merging the
+// keys themselves (not ids through the columns) keeps the work in cache.
+struct SortKey {
+  double value;
+  ClassId cls;
+  InstanceId id;
+};
+
+bool operator<(const SortKey& a, const SortKey& b) {
+  return a.value < b.value || (a.value == b.value && a.cls < b.cls);
+}
+
+// MergeRuns sorts `keys`, made of sorted runs ending at `ends`, by merging neighbouring runs
+// pairwise: ⌈log2 runs⌉ passes.  `ends` and `scratch` are working space.
+void MergeRuns(std::vector<SortKey>& keys, std::vector<std::size_t>& ends,
+               std::vector<SortKey>& scratch) {
+  scratch.resize(keys.size());
+  while (ends.size() > 1) {
+    std::size_t begin = 0, runs = 0;
+    for (std::size_t r = 0; r < ends.size(); r += 2) {
+      const std::size_t mid = ends[r], end = r + 1 < ends.size() ? ends[r + 1] : mid;
+      std::merge(keys.begin() + static_cast<std::ptrdiff_t>(begin),
+                 keys.begin() + static_cast<std::ptrdiff_t>(mid),
+                 keys.begin() + static_cast<std::ptrdiff_t>(mid),
+                 keys.begin() + static_cast<std::ptrdiff_t>(end),
+                 scratch.begin() + static_cast<std::ptrdiff_t>(begin));
+      ends[runs++] = end;
+      begin = end;
+    }
+    ends.resize(runs);
+    keys.swap(scratch);
+  }
+}
+
+}  // namespace
+
 std::vector<std::vector<InstanceId>> IncrementalTree::SortedBySlot(
     std::span<const InstanceId> ids) const {
-  struct Key {
-    double value;
-    ClassId cls;
-    InstanceId id;
-  };
   std::vector<std::vector<InstanceId>> sorted(slots_.size());
-  std::vector<Key> keys;
+  std::vector<SortKey> keys;
   keys.reserve(ids.size());
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active || slots_[s].attribute.kind != AttributeKind::kNumeric) continue;
@@ -340,12 +387,30 @@ std::vector<std::vector<InstanceId>> IncrementalTree::SortedBySlot(
       const double v = store_.Value(s, id);
       if (!IsMissing(v)) keys.push_back({v, store_.Label(id), id});
     }
-    // Sorting the keys themselves (not ids through the columns) keeps the sort in cache.
-    std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
-      return a.value < b.value || (a.value == b.value && a.cls < b.cls);
-    });
+    std::sort(keys.begin(), keys.end());
     sorted[s].reserve(keys.size());
-    for (const Key& k : keys) sorted[s].push_back(k.id);
+    for (const SortKey& k : keys) sorted[s].push_back(k.id);
+  }
+  return sorted;
+}
+
+std::vector<std::vector<InstanceId>> IncrementalTree::MergeSorted(
+    std::span<const std::vector<std::vector<InstanceId>>* const> runs) const {
+  std::vector<std::vector<InstanceId>> sorted(slots_.size());
+  thread_local std::vector<SortKey> keys, scratch;
+  thread_local std::vector<std::size_t> ends;
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (!slots_[s].active || slots_[s].attribute.kind != AttributeKind::kNumeric) continue;
+    keys.clear();
+    ends.clear();
+    for (const std::vector<std::vector<InstanceId>>* run : runs) {
+      if (s >= run->size()) continue;
+      for (InstanceId id : (*run)[s]) keys.push_back({store_.Value(s, id), store_.Label(id), id});
+      ends.push_back(keys.size());
+    }
+    MergeRuns(keys, ends, scratch);
+    sorted[s].reserve(keys.size());
+    for (const SortKey& k : keys) sorted[s].push_back(k.id);
   }
   return sorted;
 }
@@ -384,16 +449,9 @@ void IncrementalTree::EnsureSorted(Node& n) const {
   }
   if (n.pending.empty()) return;
   // Sort the few new instances and merge them in: O(m) per attribute, not O(m log m).
-  std::vector<std::vector<InstanceId>> fresh = SortedBySlot(n.pending);
-  std::vector<InstanceId> merged;
-  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
-    if (fresh[s].empty()) continue;
-    merged.resize(n.sorted[s].size() + fresh[s].size());
-    std::merge(n.sorted[s].begin(), n.sorted[s].end(), fresh[s].begin(), fresh[s].end(),
-               merged.begin(),
-               [&](InstanceId a, InstanceId b) { return KeyLess(store_, s, a, b); });
-    n.sorted[s].swap(merged);
-  }
+  const std::vector<std::vector<InstanceId>> fresh = SortedBySlot(n.pending);
+  const std::vector<std::vector<InstanceId>>* runs[] = {&n.sorted, &fresh};
+  n.sorted = MergeSorted(runs);
   n.pending.clear();
 }
 
@@ -429,19 +487,21 @@ void IncrementalTree::Rebuild() {
   BuildSubtree(*root_, std::move(ids));
 }
 
+void IncrementalTree::DropStatistics(Node& n) {
+  std::vector<NumericCounts>().swap(n.numeric);
+  std::vector<SymbolicCounts>().swap(n.symbolic);
+}
+
 void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids,
                                std::vector<std::vector<InstanceId>> sorted) {
   n.leaf = true;
   n.stale = false;
-  n.counts.assign(num_classes_, 0);
-  for (InstanceId id : ids) ++n.counts[store_.Label(id)];
   n.instances = std::move(ids);
   n.sorted = std::move(sorted);
   n.pending.clear();
   n.left.reset();
   n.right.reset();
-  std::vector<NumericCounts>().swap(n.numeric);
-  std::vector<SymbolicCounts>().swap(n.symbolic);
+  DropStatistics(n);
 }
 
 void IncrementalTree::BuildSubtree(Node& n, std::vector<InstanceId> ids) {
@@ -460,24 +520,37 @@ void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids,
   StatsFromSorted(ids, sorted, n);
   const std::optional<Test> best = Best(n);
   if (!best) return MakeLeaf(n, std::move(ids), std::move(sorted));
+  if (Total(n.counts) < min_statistics_) DropStatistics(n);
+  Grow(n, *best, std::move(ids), std::move(sorted));
+}
+
+void IncrementalTree::Grow(Node& n, const Test& t, std::vector<InstanceId> ids,
+                           std::vector<std::vector<InstanceId>> sorted) {
   n.leaf = false;
   n.stale = false;
-  n.test = *best;
-  n.instances.clear();
-  n.instances.shrink_to_fit();
+  n.test = t;
+  std::vector<InstanceId>().swap(n.instances);
+  std::vector<std::vector<InstanceId>>().swap(n.sorted);
+  n.pending.clear();
 
+  // Which side each instance goes to, read once per instance rather than once per slot.
   // Each side gets at most as many of a slot's sorted ids as it gets instances: reserving that
   // once saves the vectors' regrowth (a good part of this build's allocations).
+  thread_local std::vector<std::uint8_t> goes_left;
+  if (goes_left.size() < store_.capacity()) goes_left.resize(store_.capacity());
   std::vector<InstanceId> left_ids, right_ids;
-  for (InstanceId id : ids) (Holds(*best, id) ? left_ids : right_ids).push_back(id);
+  for (InstanceId id : ids) {
+    goes_left[id] = Holds(t, id);
+    (goes_left[id] ? left_ids : right_ids).push_back(id);
+  }
   std::vector<InstanceId>().swap(ids);
   std::vector<std::vector<InstanceId>> left_sorted(slots_.size()), right_sorted(slots_.size());
-  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+  for (std::uint32_t s = 0; s < sorted.size(); ++s) {
     if (sorted[s].empty()) continue;
     left_sorted[s].reserve(std::min(left_ids.size(), sorted[s].size()));
     right_sorted[s].reserve(std::min(right_ids.size(), sorted[s].size()));
     for (InstanceId id : sorted[s])
-      (Holds(*best, id) ? left_sorted[s] : right_sorted[s]).push_back(id);
+      (goes_left[id] ? left_sorted[s] : right_sorted[s]).push_back(id);
     std::vector<InstanceId>().swap(sorted[s]);
   }
   std::vector<std::vector<InstanceId>>().swap(sorted);
@@ -488,24 +561,50 @@ void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids,
   BuildSorted(*n.right, std::move(right_ids), std::move(right_sorted));
 }
 
+namespace {
+
+void CollectLeaves(Node& n, std::vector<Node*>& out) {
+  if (n.leaf) return out.push_back(&n);
+  CollectLeaves(*n.left, out);
+  CollectLeaves(*n.right, out);
+}
+
+// CeilLog2 is the number of pairwise merge passes over `runs` runs.
+std::int64_t CeilLog2(std::size_t runs) {
+  std::int64_t passes = 0;
+  while ((std::size_t{1} << passes) < runs) ++passes;
+  return passes;
+}
+
+}  // namespace
+
+void IncrementalTree::TakeInstances(Node& n, std::vector<InstanceId>& ids,
+                                    std::vector<std::vector<InstanceId>>& sorted) {
+  std::vector<Node*> leaves;
+  CollectLeaves(n, leaves);
+  Spend(Total(n.counts) * ActiveSlots() * (1 + CeilLog2(leaves.size())));
+  std::vector<const std::vector<std::vector<InstanceId>>*> runs;
+  std::size_t total = 0;
+  for (Node* leaf : leaves) {
+    EnsureSorted(*leaf);
+    runs.push_back(&leaf->sorted);
+    total += leaf->instances.size();
+  }
+  sorted = MergeSorted(runs);
+  ids.clear();
+  ids.reserve(total);
+  n.counts.assign(num_classes_, 0);
+  for (const Node* leaf : leaves) {
+    ids.insert(ids.end(), leaf->instances.begin(), leaf->instances.end());
+    for (std::size_t c = 0; c < num_classes_; ++c) n.counts[c] += leaf->counts[c];
+  }
+}
+
 void IncrementalTree::Collapse(Node& n) {
   if (n.leaf) return;
-  Spend(Total(n.counts) * ActiveSlots());
-  Collapse(*n.left);
-  Collapse(*n.right);
-  Node& l = *n.left;
-  Node& r = *n.right;
-  EnsureSorted(l);
-  EnsureSorted(r);
-  std::vector<InstanceId> ids = std::move(l.instances);
-  ids.insert(ids.end(), r.instances.begin(), r.instances.end());
-  std::vector<std::vector<InstanceId>> sorted(slots_.size());
-  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
-    sorted[s].resize(l.sorted[s].size() + r.sorted[s].size());
-    std::merge(l.sorted[s].begin(), l.sorted[s].end(), r.sorted[s].begin(), r.sorted[s].end(),
-               sorted[s].begin(),
-               [&](InstanceId a, InstanceId b) { return KeyLess(store_, s, a, b); });
-  }
+  std::vector<InstanceId> ids;
+  std::vector<std::vector<InstanceId>> sorted;
+  TakeInstances(n, ids, sorted);
   MakeLeaf(n, std::move(ids), std::move(sorted));
 }
 
@@ -529,6 +628,13 @@ void IncrementalTree::EnsureBest(Node& n) {
       BuildSorted(n, std::move(ids), std::move(sorted));
     }
     return;
+  }
+  if (!HasStatistics(n)) {  // a small subtree without statistics is built anew
+    ++counts_.small_rebuilds;
+    std::vector<InstanceId> ids;
+    std::vector<std::vector<InstanceId>> sorted;
+    TakeInstances(n, ids, sorted);
+    return BuildSorted(n, std::move(ids), std::move(sorted));
   }
   Spend(Total(n.counts) * ActiveSlots());  // the search scans about this many entries
   const std::optional<Test> best = Best(n);
@@ -556,7 +662,7 @@ void IncrementalTree::ChangeTest(Node& n, const Test& best) {
   const bool adaptive = restructure_ == Restructure::kAdaptive && !budget_open_;
   if (restructure_ == Restructure::kRebuild || (adaptive && skip_tries_ > 0)) {
     if (adaptive) --skip_tries_;
-    return RebuildSubtree(n);
+    return RebuildSubtree(n, best);
   }
   if (adaptive) {
     budget_open_ = true;
@@ -579,7 +685,7 @@ void IncrementalTree::ChangeTest(Node& n, const Test& best) {
   ++counts_.abandoned_transpositions;
   failed_tries_ = std::min(failed_tries_ + 1, 6);
   skip_tries_ = 1 << (failed_tries_ - 1);
-  RebuildSubtree(n);
+  RebuildSubtree(n, best);
 }
 
 void IncrementalTree::Spend(std::int64_t units) {
@@ -595,20 +701,23 @@ std::int64_t IncrementalTree::ActiveSlots() const {
 }
 
 std::int64_t IncrementalTree::RebuildCost(const Node& n) const {
-  // Collapsing merges every active slot's sorted ids once per level of the old subtree, and
-  // building partitions them once per level of the new one (taken to be as high).
-  return Total(n.counts) * ActiveSlots() * 2 * (Height(n) + 1);
+  // Collapsing merges every active slot's leaf lists pairwise (⌈log2 leaves⌉ passes), and
+  // building partitions them once per level of the new subtree (taken to be as high as the old).
+  std::size_t leaves = 0;
+  const int height = Shape(n, leaves);
+  return Total(n.counts) * ActiveSlots() * (1 + CeilLog2(leaves) + height + 1);
 }
 
-// Building a subtree anew costs O(m · attributes · height) for its m instances, no sort:
-// collapsing merges the leaves' sorted lists and the build partitions them.
-void IncrementalTree::RebuildSubtree(Node& n) {
+// Building a subtree anew costs O(m · attributes · (log leaves + height)) for its m instances,
+// no sort: its leaves' sorted lists are merged and the build partitions them.  Node n keeps its
+// counts, statistics (its instances do not change) and the best test already found for it.
+void IncrementalTree::RebuildSubtree(Node& n, const Test& best) {
   ++counts_.rebuilds;
-  Collapse(n);
-  EnsureSorted(n);
-  std::vector<InstanceId> ids = std::move(n.instances);
-  std::vector<std::vector<InstanceId>> sorted = std::move(n.sorted);
-  BuildSorted(n, std::move(ids), std::move(sorted));
+  counts_.rebuilt_instances += static_cast<std::uint64_t>(Total(n.counts));
+  std::vector<InstanceId> ids;
+  std::vector<std::vector<InstanceId>> sorted;
+  TakeInstances(n, ids, sorted);
+  Grow(n, best, std::move(ids), std::move(sorted));
 }
 
 // When only a numeric test's cut moves, the instances between the old and the new cut change
@@ -631,8 +740,10 @@ bool IncrementalTree::ShiftCut(Node& n, const Test& t) {
   ++counts_.cut_shifts;
   std::vector<InstanceId> moving;
   CollectInRange(from, t.attribute, lo, hi, moving);
-  if (budget_open_) {  // Height() walks the subtree: only when a budget is open
-    Spend(static_cast<std::int64_t>(moving.size()) * ActiveSlots() * 2 * (Height(n) + 1));
+  if (budget_open_) {  // Shape() walks the subtree: only when a budget is open
+    std::size_t leaves = 0;
+    const int height = Shape(n, leaves);
+    Spend(static_cast<std::int64_t>(moving.size()) * ActiveSlots() * 2 * (height + 1));
   }
   for (InstanceId id : moving) RouteRemove(from, id);
   RouteAdd(to, moving);
@@ -724,6 +835,12 @@ void IncrementalTree::SetLevelOne(Node& n, std::unique_ptr<Node> left,
   // by one merge of the children's entries, a decision child's value counts or a leaf child's
   // sorted lists compressed, so a leaf's own counts are never built.
   for (std::size_t c = 0; c < num_classes_; ++c) n.counts[c] = left->counts[c] + right->counts[c];
+  // A decision child without statistics becomes a leaf (stale: EnsureBest grows it again).
+  for (Node* child : {left.get(), right.get()}) {
+    if (child->leaf || HasStatistics(*child)) continue;
+    Collapse(*child);
+    child->stale = true;
+  }
   if (left->leaf) EnsureSorted(*left);
   if (right->leaf) EnsureSorted(*right);
   n.numeric.assign(slots_.size(), NumericCounts(num_classes_));

@@ -70,10 +70,18 @@ struct Node {
   std::vector<InstanceId> pending;
   Test test;                          // decision nodes only; test.attribute is a slot
   std::unique_ptr<Node> left, right;  // decision nodes only
-  // Decision nodes only, per slot (empty for inactive slots):
+  // Decision nodes only, per slot (empty for inactive slots); both empty for a small decision
+  // node built in batch, which keeps no statistics (see HasStatistics).
   std::vector<NumericCounts> numeric;
   std::vector<SymbolicCounts> symbolic;
 };
+
+// A decision node built in batch over fewer than kMinStatistics instances keeps no value
+// counts: keeping them up to date would cost more than building its small subtree anew when it
+// next changes, which is what EnsureBest() does with such a node (and a transposition collapses
+// it to a leaf before reading it).  Restructure::kTranspose keeps them everywhere, as ITI does.
+inline constexpr std::int64_t kMinStatistics = 64;
+inline bool HasStatistics(const Node& n) { return !n.numeric.empty(); }
 
 class IncrementalTree {
  public:
@@ -118,23 +126,41 @@ class IncrementalTree {
   void RouteRemove(Node& n, InstanceId id);
   // SortedBySlot sorts `ids` by (value, class) for every active numeric slot.
   std::vector<std::vector<InstanceId>> SortedBySlot(std::span<const InstanceId> ids) const;
+  // MergeSorted merges per-slot lists that are each sorted by (value, class) (a leaf's sorted
+  // lists, say) into one per active numeric slot.
+  std::vector<std::vector<InstanceId>> MergeSorted(
+      std::span<const std::vector<std::vector<InstanceId>>* const> runs) const;
   // EnsureSorted brings leaf `n`'s sorted lists up to date.
   void EnsureSorted(Node& n) const;
   void ForgetSorted(Node& leaf, InstanceId id) const;
   void StatsFromSorted(std::span<const InstanceId> ids,
                        const std::vector<std::vector<InstanceId>>& sorted, Node& out) const;
   void BuildSubtree(Node& n, std::vector<InstanceId> ids);
+  // BuildSorted builds subtree n in batch from `ids` and their sorted lists (SortedBySlot).
   void BuildSorted(Node& n, std::vector<InstanceId> ids,
                    std::vector<std::vector<InstanceId>> sorted);
+  // Grow installs test t at n and builds both children from the two sides of `ids` and of
+  // their sorted lists.  REQUIRES: n's counts and statistics are those of `ids`, and t is
+  // Best(n).
+  void Grow(Node& n, const Test& t, std::vector<InstanceId> ids,
+            std::vector<std::vector<InstanceId>> sorted);
+  static void DropStatistics(Node& n);
+  // MakeLeaf makes n a leaf of `ids`.  REQUIRES: n.counts are the class counts of `ids`.
   void MakeLeaf(Node& n, std::vector<InstanceId> ids,
                 std::vector<std::vector<InstanceId>> sorted = {});
-  // Collapse turns a subtree into one leaf, merging its leaves' sorted lists.
+  // TakeInstances sets `ids` and `sorted` to the instances of subtree n's leaves and their
+  // sorted lists merged (pairwise, ⌈log2 leaves⌉ passes), and n.counts to their class counts;
+  // the leaves keep their instances until the caller replaces the subtree.
+  void TakeInstances(Node& n, std::vector<InstanceId>& ids,
+                     std::vector<std::vector<InstanceId>>& sorted);
+  // Collapse turns a subtree into one leaf of its leaves' instances.
   void Collapse(Node& n);
   void EnsureBest(Node& n);
   // ChangeTest gives decision node n its new best test, as restructure_ says (see the .cc).
   void ChangeTest(Node& n, const Test& best);
-  // RebuildSubtree builds subtree n anew from the instances below it, as BuildFrom() would.
-  void RebuildSubtree(Node& n);
+  // RebuildSubtree builds subtree n anew from the instances below it, as BuildFrom() would,
+  // with `best` at n.  REQUIRES: best is Best(n) (n's statistics are current).
+  void RebuildSubtree(Node& n, const Test& best);
   // RebuildCost estimates what RebuildSubtree(n) costs, in the units Spend() counts: an
   // instance-slot or an entry touched.
   std::int64_t RebuildCost(const Node& n) const;
@@ -155,6 +181,7 @@ class IncrementalTree {
   std::size_t num_classes_;
   SearchOptions search_;
   Restructure restructure_;
+  std::int64_t min_statistics_;  // kMinStatistics, or 0 for Restructure::kTranspose
   std::vector<SlotInfo> slots_;
   InstanceStore store_;
   std::unique_ptr<Node> root_;

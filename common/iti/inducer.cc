@@ -233,7 +233,7 @@ std::string_view RestructureName(Restructure r) {
     case Restructure::kTranspose:
       return "transpose";
   }
-  return "adaptive";
+  return "rebuild";
 }
 
 std::optional<Restructure> ParseRestructure(std::string_view name) {

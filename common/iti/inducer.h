@@ -36,8 +36,8 @@ using InstanceId = std::uint32_t;
 // always shifted by moving those instances across).  Both give the same tree; they differ in
 // cost (docs/iti.md#restructuring-cost).
 enum class Restructure {
-  kAdaptive,   // transpose while that costs less than a rebuild, else rebuild (the default)
-  kRebuild,    // build the subtree anew from its instances, in batch
+  kAdaptive,   // transpose while that costs less than a rebuild, else rebuild
+  kRebuild,    // build the subtree anew from its instances, in batch (the default)
   kTranspose,  // pull the test up from below and transpose, as ITI 3.10 does
 };
 
@@ -47,7 +47,7 @@ std::optional<Restructure> ParseRestructure(std::string_view name);
 
 struct InducerOptions {
   Metric metric = Metric::kKs;
-  Restructure restructure = Restructure::kAdaptive;
+  Restructure restructure = Restructure::kRebuild;
   // lazy defers restructuring until the tree is read (Snapshot, Classify, Restructure),
   // as the 1997 paper's lazy mode does.  The tree read is the same.
   bool lazy = false;
@@ -69,6 +69,9 @@ struct RestructureCounts {
   std::uint64_t leaf_splits = 0;               // impure leaves grown into subtrees
   std::uint64_t collapses = 0;                 // subtrees collapsed to a leaf
   std::uint64_t rebuilds = 0;                  // subtrees rebuilt for a new test
+  std::uint64_t small_rebuilds = 0;            // changed subtrees without statistics, rebuilt
+  std::uint64_t rebuilt_instances = 0;         // instances under the rebuilt subtrees
+  std::uint64_t searched_instances = 0;        // instances under the nodes searched
   std::uint64_t abandoned_transpositions = 0;  // tries that cost more than a rebuild
 };
 

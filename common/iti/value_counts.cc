@@ -104,7 +104,8 @@ void NumericCounts::Remove(double value, ClassId cls) {
   auto it = std::lower_bound(c.entries.begin(), c.entries.end(), 0,
                              [&](const ValueClassCount& e, int) { return Less(e, value, cls); });
   assert(it != c.entries.end() && it->value == value && it->cls == cls);
-  const bool was_max = it->count == c.max_at_value()[cls];
+  const std::uint32_t max = c.max_at_value()[cls];
+  const bool was_max = it->count == max;
   if (--it->count == 0) c.entries.erase(it);
   c.class_totals()[cls] -= 1;
   if (c.entries.empty()) {
@@ -113,7 +114,17 @@ void NumericCounts::Remove(double value, ClassId cls) {
     return;
   }
   last_[ci] = c.entries.back().value;
-  if (was_max) Summarise(c);
+  // The class's largest count falls only if no other value of it still holds that many (with
+  // near-unique values, another entry of count 1 is usually found at once).
+  if (was_max) {
+    std::uint32_t now = 0;
+    for (const ValueClassCount& e : c.entries) {
+      if (e.cls != cls) continue;
+      now = std::max(now, e.count);
+      if (now == max) break;
+    }
+    c.max_at_value()[cls] = now;
+  }
   // Keep chunks from thinning out: fold a small chunk into its right neighbour.
   if (c.entries.size() < kChunkTarget / 4 && ci + 1 < chunks_.size()) {
     Chunk& next = chunks_[ci + 1];

@@ -1,11 +1,11 @@
 // iti_versus — one stream, ITI's ways of following it, timed in one process so that the ratios
 // between them hold on a noisy machine (tests/bench/iti_versus.py puts scikit-learn beside them).
 //
-//   iti_versus DATA.csv [--chunk 100] [--modes adaptive,rebuild,transpose,refit]
+//   iti_versus DATA.csv [--chunk 100] [--modes rebuild,adaptive,transpose,refit]
 //              [--refit-every K] [--metric ks]
 //
 // The stream is DATA's rows in file order, `chunk` at a time.  Modes:
-//   adaptive, rebuild, transpose  the incremental tree (InducerOptions::restructure), brought
+//   rebuild, adaptive, transpose  the incremental tree (InducerOptions::restructure), brought
 //                                 up to date after every chunk;
 //   refit                         our batch build of every row so far, after every chunk (with
 //                                 --refit-every K only after every K-th chunk, and the time
@@ -80,14 +80,14 @@ int main(int argc, char** argv) {
   CLI::App app{"Time ITI's incremental modes and a batch refit after every chunk on one stream."};
   std::string path, metric_name = "ks";
   std::size_t chunk = 100, every = 1;
-  std::vector<std::string> modes = {"adaptive", "rebuild", "transpose", "refit"};
+  std::vector<std::string> modes = {"rebuild", "adaptive", "transpose", "refit"};
   app.add_option("DATA", path, "CSV stream, label last, in arrival order")
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--chunk", chunk, "rows per iteration")->check(CLI::Range(1, 100000000));
   app.add_option("--modes", modes, "which to run")
       ->delimiter(',')
-      ->check(CLI::IsMember({"adaptive", "rebuild", "transpose", "refit"}));
+      ->check(CLI::IsMember({"rebuild", "adaptive", "transpose", "refit"}));
   app.add_option("--refit-every", every, "refit: time every K-th refit only, times K")
       ->check(CLI::Range(1, 1000000));
   app.add_option("--metric", metric_name, "ks, gain or gain-ratio")
@@ -100,11 +100,15 @@ int main(int argc, char** argv) {
     return 2;
   }
   const InducerOptions base{.metric = *oldex::iti::ParseMetric(metric_name)};
+  // The first mode timed would otherwise also pay for the process's first touch of its memory
+  // (page faults and the allocator's first use; 5-30 % here): one untimed batch build of the
+  // whole stream warms them for every mode alike.
+  if (!Inducer::BuildBatch(d->schema, d->instances, base).ok()) return 2;
   std::optional<oldex::iti::Tree> first;
   int status = 0;
   for (const std::string& mode : modes) {
     InducerOptions o = base;
-    o.restructure = oldex::iti::ParseRestructure(mode).value_or(Restructure::kAdaptive);
+    o.restructure = oldex::iti::ParseRestructure(mode).value_or(Restructure::kRebuild);
     const Result r = mode == "refit" ? Refit(*d, chunk, every, o) : Incremental(*d, chunk, o);
     if (!first) first = r.tree;
     const bool same = *r.tree == *first;
@@ -112,12 +116,15 @@ int main(int argc, char** argv) {
     std::printf(
         "{\"mode\": \"%s\", \"seconds\": %.4f, \"estimated\": %s, \"instances\": %zu, "
         "\"chunks\": %zu, \"tests\": %zu, \"same_tree\": %s, \"transpositions\": %llu, "
-        "\"rebuilds\": %llu, \"abandoned\": %llu}\n",
+        "\"rebuilds\": %llu, \"abandoned\": %llu, \"rebuilt_instances\": %llu, "
+        "\"searched_instances\": %llu}\n",
         mode.c_str(), r.seconds, mode == "refit" && every > 1 ? "true" : "false",
         d->instances.size(), (d->instances.size() + chunk - 1) / chunk, r.tree->num_tests(),
         same ? "true" : "false", static_cast<unsigned long long>(r.counts.transpositions),
         static_cast<unsigned long long>(r.counts.rebuilds),
-        static_cast<unsigned long long>(r.counts.abandoned_transpositions));
+        static_cast<unsigned long long>(r.counts.abandoned_transpositions),
+        static_cast<unsigned long long>(r.counts.rebuilt_instances),
+        static_cast<unsigned long long>(r.counts.searched_instances));
     std::fflush(stdout);
   }
   if (status != 0) std::fprintf(stderr, "iti_versus: the modes' trees differ\n");

@@ -4,14 +4,14 @@
 For each stream it times, on this machine and in this run (docs/benchmarks.md explains why only
 ratios are quoted):
   incremental   our tree brought up to date after every iteration (build/tests/bench/iti_versus,
-                restructuring adaptive, and rebuild / transpose where asked)
+                restructuring rebuild (the default), and adaptive / transpose where asked)
   our refit     our batch tree rebuilt from scratch after every iteration
   sk refit      scikit-learn's entropy tree refitted after every iteration
   sk once       one scikit-learn fit of the whole stream
 Refits after every iteration are sampled on long streams (every K-th fit, times K), which the
 table marks with '~'.  The trees of our modes are checked equal (iti_versus fails otherwise).
 
-usage: iti_versus.py [--build DIR] [--quick] [--streams agrawal,sea,...] [--transpose]
+usage: iti_versus.py [--build DIR] [--streams agrawal,sea,...] [--adaptive] [--transpose]
 """
 import argparse
 import csv
@@ -101,7 +101,8 @@ def main():
                         help='comma-separated: ' + ', '.join(STREAMS))
     parser.add_argument('--transpose', action='store_true',
                         help='also time ITI 3.10-style transposition (slow on noisy streams)')
-    parser.add_argument('--rebuild', action='store_true', help='also time always-rebuild')
+    parser.add_argument('--adaptive', action='store_true',
+                        help='also time adaptive (transposition on a budget of one rebuild)')
     parser.add_argument('--chunk', type=int, default=100, help='examples per iteration')
     parser.add_argument('--max-fits', type=int, default=100,
                         help='sample refits so that at most this many are timed per stream')
@@ -114,7 +115,7 @@ def main():
     for name in names:
         if name not in STREAMS:
             sys.exit('iti_versus.py: unknown stream %r (known: %s)' % (name, ', '.join(STREAMS)))
-    modes = ['adaptive'] + (['rebuild'] if a.rebuild else []) + \
+    modes = ['rebuild'] + (['adaptive'] if a.adaptive else []) + \
         (['transpose'] if a.transpose else []) + ['refit']
     print('| stream | examples | tests | incremental | our refit | sk refit | sk once | '
           'incr / sk refit | incr / our refit | incr / sk once |')
@@ -132,12 +133,12 @@ def main():
                 sys.exit('iti_versus.py: %s: %s' % (name, run.stderr.strip()))
             ours = {r['mode']: r for r in map(json.loads, run.stdout.splitlines())}
             sk_refit, sk_once = sklearn_times(x, y, a.chunk, every)
-            inc = ours['adaptive']['seconds']
+            inc = ours['rebuild']['seconds']
             mark = '~' if every > 1 else ''
             extra = ''.join(' (%s %s)' % (m, seconds(ours[m]['seconds']))
-                            for m in ('rebuild', 'transpose') if m in ours)
+                            for m in ('adaptive', 'transpose') if m in ours)
             print('| %s | %d | %d | %s%s | %s%s | %s%s | %s | %.3f | %.2f | %.1f |' %
-                  (name, len(y), ours['adaptive']['tests'], seconds(inc), extra, mark,
+                  (name, len(y), ours['rebuild']['tests'], seconds(inc), extra, mark,
                    seconds(ours['refit']['seconds']), mark, seconds(sk_refit), seconds(sk_once),
                    inc / sk_refit, inc / ours['refit']['seconds'], inc / sk_once), flush=True)
 

@@ -74,7 +74,7 @@ def main():
 
     def core_loop():
         inducer = _core.Inducer([(f"x{j}", None) for j in range(X.shape[1])], classes, "ks",
-                                True, "adaptive")
+                                True, "rebuild")
         inducer.add_batch(X[:100], np.array([index[c] for c in y[:100]], dtype=np.uint32))
         for xi, yi in singles[100:]:
             inducer.add_batch(xi, yi)

@@ -12,7 +12,7 @@ from ._encoding import Column, Schema, encode_frame, frame_columns, frame_symbol
 from .tree import Tree
 
 _METRICS = ("ks", "gain", "gain-ratio")
-_RESTRUCTURE = ("adaptive", "rebuild", "transpose")
+_RESTRUCTURE = ("rebuild", "adaptive", "transpose")
 
 
 def _is_frame(X):
@@ -33,7 +33,7 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
         or gain ratio (docs/iti.md).
     lazy : bool, default False
         Restructure only when the tree is read; the tree read is the same.
-    restructure : {"adaptive", "rebuild", "transpose"}, default "adaptive"
+    restructure : {"rebuild", "adaptive", "transpose"}, default "rebuild"
         How a node gets a new best test; the same tree, different cost.
     prune : bool, default False
         Classify with the virtually pruned view (MDL, docs/iti.md#virtual-pruning): subtrees
@@ -45,7 +45,7 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
     absent is missing, and a new key adds an attribute.
     """
 
-    def __init__(self, metric="ks", lazy=False, restructure="adaptive", prune=False):
+    def __init__(self, metric="ks", lazy=False, restructure="rebuild", prune=False):
         self.metric = metric
         self.lazy = lazy
         self.restructure = restructure

@@ -229,15 +229,18 @@ TEST_P(Exactness, EveryIterationOfANoisyStreamGivesTheBatchTree) {
     case Restructure::kTranspose:
       EXPECT_GT(c.transpositions, 0u);
       EXPECT_EQ(c.rebuilds, 0u);
+      EXPECT_EQ(c.small_rebuilds, 0u);  // ITI's rule keeps statistics at every node
       break;
     case Restructure::kRebuild:
       EXPECT_EQ(c.transpositions, 0u);
       EXPECT_GT(c.rebuilds, 0u);
+      EXPECT_GT(c.small_rebuilds, 0u);  // subtrees under kMinStatistics, built anew
       break;
     case Restructure::kAdaptive:  // tries that paid, tries abandoned, and rebuilds after them
       EXPECT_GT(c.transpositions, 0u);
       EXPECT_GT(c.abandoned_transpositions, 0u);
       EXPECT_GT(c.rebuilds, c.abandoned_transpositions);
+      EXPECT_GT(c.small_rebuilds, 0u);
       break;
   }
 }
