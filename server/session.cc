@@ -28,18 +28,6 @@ context::Context Info(const context::Context& c) {
   return out;
 }
 
-// FramesOf lists, per source, an example's attributes ordered by frame (for Compensate).
-std::map<std::string, std::vector<std::string>> FramesOf(const context::Example& e) {
-  std::map<std::string, std::vector<std::string>> frames;
-  for (const auto& [name, value] : e.values) frames[context::PlaceOf(name).source].push_back(name);
-  for (auto& [source, names] : frames) {
-    std::sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
-      return context::PlaceOf(a).frame < context::PlaceOf(b).frame;
-    });
-  }
-  return frames;
-}
-
 std::string Describe(const context::Configuration& c) {
   return absl::StrCat("{", absl::StrJoin(c, ", "), "}");
 }
@@ -314,6 +302,7 @@ std::shared_ptr<const Models> Session::BuildModels() {
     }
     models->contexts.push_back(std::move(m));
   }
+  models->frames = oldex_.frames();
   return models;
 }
 
@@ -345,11 +334,10 @@ absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& 
     return absl::FailedPreconditionError(
         absl::StrCat("session '", stored_.name, "' has no model yet: no iteration has ended"));
   }
+  // Compensated and configured as training does it (OLDEX's rules, along its frames).
   context::Example example = context::ToExample(*seq);
-  context::Compensate(example, FramesOf(example));
-  std::set<std::string> present;
-  for (const auto& [name, value] : example.values) present.insert(context::PlaceOf(name).source);
-  const context::Configuration configuration(present.begin(), present.end());
+  context::Compensate(example, snap->models->frames);
+  const context::Configuration configuration = context::ConfigurationOf({&example, 1});
   int chosen;
   v1::ClassifyResponse r;
   if (context) {

@@ -46,6 +46,7 @@ struct ContextModel {
 struct Models {
   std::vector<ContextModel> contexts;
   std::map<context::Configuration, int> by_configuration;  // the context serving each
+  context::Frames frames;  // what a sequence is compensated along (Delimiter::frames())
 };
 
 // Snapshot: the session's models after some iteration end.  Immutable once published.

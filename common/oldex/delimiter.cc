@@ -45,6 +45,20 @@ bool IsPresent(const Value& v) {
   return d == nullptr || !std::isnan(*d);
 }
 
+}  // namespace
+
+Configuration ConfigurationOf(std::span<const Example> examples) {
+  std::set<std::string> present;
+  for (const Example& e : examples) {
+    for (const auto& [name, value] : e.values) {
+      if (IsPresent(value)) present.insert(PlaceOf(name).source);
+    }
+  }
+  return {present.begin(), present.end()};
+}
+
+namespace {
+
 std::vector<std::string> Minus(const Configuration& a, const Configuration& b) {
   std::vector<std::string> out;
   std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
@@ -208,21 +222,7 @@ std::vector<ContextEvent> Delimiter::EndIteration() {
   pending_.clear();
   if (examples.empty()) return {};
   for (Example& e : examples) Compensate(e, frames_);
-  // A source is present if any example has a present value of any of its attributes (every
-  // attribute observed is in frames_); the first example usually settles it.
-  std::set<std::string> present;
-  // (No structured binding here: clang 14 cannot capture one in a lambda.)
-  for (const auto& source_frames : frames_) {
-    const std::vector<std::string>& names = source_frames.second;
-    const bool any = std::any_of(examples.begin(), examples.end(), [&](const Example& e) {
-      return std::any_of(names.begin(), names.end(), [&](const std::string& name) {
-        auto it = e.values.find(name);
-        return it != e.values.end() && IsPresent(it->second);
-      });
-    });
-    if (any) present.insert(source_frames.first);
-  }
-  const Configuration seen(present.begin(), present.end());
+  const Configuration seen = ConfigurationOf(examples);
 
   if (current_ < 0) {  // the first iteration opens the first context
     std::set<std::string> labels;
@@ -247,7 +247,7 @@ std::vector<ContextEvent> Delimiter::EndIteration() {
   bool changed = false;
   for (const std::string& s : configuration_) {
     int& absent = absent_for_[s];
-    absent = present.count(s) ? 0 : absent + 1;
+    absent = std::binary_search(seen.begin(), seen.end(), s) ? 0 : absent + 1;
     if (absent >= options_.missing_patience) {
       changed = true;
     } else {

@@ -41,6 +41,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -137,6 +138,11 @@ struct ContextPrediction {
   iti::Prediction prediction;
 };
 
+// ConfigurationOf is the configuration `examples` show: the sources with a present value in any
+// of them (after Compensate()).  An iteration's configuration, and the one a sequence is
+// classified under, are both this.
+Configuration ConfigurationOf(std::span<const Example> examples);
+
 // InstanceUnder lays an example's values out along `schema`'s attributes: an attribute the
 // example lacks, or a symbol the schema does not know, is missing (it fails every test).  The
 // label is the schema's class of that name, or 0 when it has none.
@@ -167,6 +173,8 @@ class Delimiter {
   // current configuration, else the most recently used stored one; nullopt if none.
   std::optional<int> ServingContext(const Configuration& configuration) const;
   const std::vector<ContextEvent>& events() const { return events_; }
+  // frames are every observed attribute by source and frame, what Compensate() follows.
+  const Frames& frames() const { return frames_; }
   // CurrentTree is the current context's tree after the last iteration (empty tree before any).
   const iti::Tree& CurrentTree() const { return old_tree_; }
   // Classify routes an example through the current context's tree.
@@ -197,7 +205,7 @@ class Delimiter {
   int iteration_ = 0;
   std::vector<Example> pending_;
   std::map<std::string, bool> symbolic_;  // attribute -> is symbolic (fixed at first sight)
-  std::map<std::string, std::vector<std::string>> frames_;  // source -> attributes by frame
+  Frames frames_;
   std::vector<Context> contexts_;
   std::vector<ContextEvent> events_;
   ContextLibrary library_;

@@ -5,7 +5,7 @@
 
 namespace oldex::context {
 
-void Compensate(Example& e, const std::map<std::string, std::vector<std::string>>& frames) {
+void Compensate(Example& e, const Frames& frames) {
   for (const auto& [source, names] : frames) {
     if (names.size() < 3) continue;
     // The last present frame seen so far: its index and value.

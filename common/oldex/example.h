@@ -32,11 +32,14 @@ struct Example {
 using behavior::AttributePlace;
 using behavior::PlaceOf;
 
+// Frames lists, per source, its attribute names ordered by frame, ties by name
+// (Delimiter::frames() holds every attribute the delimiter has observed).
+using Frames = std::map<std::string, std::vector<std::string>>;
+
 // Compensate fills a missing numeric frame value that lies between two present frames of the
 // same source by linear interpolation in the frame number (paper §5.1, Algorithm 4 step 3a).
 // A source with no present value in the example stays missing: compensation never invents a
 // lost limb.  Frames before the first or after the last present one stay missing too.
-// `frames` lists, per source, its attribute names ordered by frame.
-void Compensate(Example& e, const std::map<std::string, std::vector<std::string>>& frames);
+void Compensate(Example& e, const Frames& frames);
 
 }  // namespace oldex::context

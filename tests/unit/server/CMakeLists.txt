@@ -6,3 +6,5 @@ oldex_test(oldex_auth_test SOURCES auth_test.cc DEPS oldex_server_core LABELS un
 oldex_test(oldex_training_pool_test SOURCES training_pool_test.cc DEPS oldex_server_core
            LABELS unit)
 oldex_test(oldex_rate_limits_test SOURCES rate_limits_test.cc DEPS oldex_server_core LABELS unit)
+oldex_test(oldex_session_test SOURCES session_test.cc DEPS oldex_server_core oldex_simulator
+           LABELS unit)
