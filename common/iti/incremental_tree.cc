@@ -290,20 +290,20 @@ void IncrementalTree::RouteRemove(Node& root, InstanceId id) {
 // ---------------------------------------------------------------------------------------------
 // Statistics and the best test
 
-std::vector<AttributeView> IncrementalTree::Views(const Node& n) const {
+std::vector<AttributeView> IncrementalTree::Views(const Node& statistics) const {
   std::vector<AttributeView> views;
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active) continue;
-    views.push_back({s, &slots_[s].attribute.name, slots_[s].attribute.kind, &n.numeric[s],
-                     &n.symbolic[s], &slots_[s].symbol_order});
+    views.push_back({s, &slots_[s].attribute.name, slots_[s].attribute.kind, &statistics.numeric[s],
+                     &statistics.symbolic[s], &slots_[s].symbol_order});
   }
   return views;
 }
 
-std::optional<Test> IncrementalTree::Best(const Node& n) const {
+std::optional<Test> IncrementalTree::Best(const Node& n, const Node& statistics) const {
   ++counts_.test_evaluations;
   counts_.searched_instances += static_cast<std::uint64_t>(Total(n.counts));
-  const std::vector<AttributeView> views = Views(n);
+  const std::vector<AttributeView> views = Views(statistics);
   return BestTest(n.counts, views, search_, n.leaf ? nullptr : &n.test);
 }
 
@@ -418,17 +418,18 @@ std::vector<std::vector<InstanceId>> IncrementalTree::MergeSorted(
 void IncrementalTree::StatsFromSorted(std::span<const InstanceId> ids,
                                       const std::vector<std::vector<InstanceId>>& sorted,
                                       Node& out) const {
-  out.numeric.assign(slots_.size(), NumericCounts(num_classes_));
-  out.symbolic.assign(slots_.size(), SymbolicCounts(num_classes_));
-  std::vector<ValueClassCount> entries;
+  out.numeric.resize(slots_.size());
+  out.symbolic.resize(slots_.size());
+  thread_local std::vector<ValueClassCount> entries;
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
-    if (!slots_[s].active) continue;
-    if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
+    out.symbolic[s].Reset(num_classes_);
+    entries.clear();
+    if (slots_[s].active && slots_[s].attribute.kind == AttributeKind::kNumeric) {
       CompressSorted(store_, s, sorted[s], entries);
-      out.numeric[s] = NumericCounts::FromSorted(num_classes_, entries);
-    } else {
+    } else if (slots_[s].active) {
       AddSymbols(store_, ids, s, out.symbolic[s]);
     }
+    out.numeric[s].Assign(num_classes_, entries);
   }
 }
 
@@ -517,10 +518,14 @@ void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids,
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
   // A leaf keeps the sorted lists it was built from (see Node::sorted).
   if (IsPure(n.counts)) return MakeLeaf(n, std::move(ids), std::move(sorted));
-  StatsFromSorted(ids, sorted, n);
-  const std::optional<Test> best = Best(n);
+  // A node that keeps no statistics searches on a scratch set of them, reused node after node.
+  thread_local Node scratch;
+  const bool keep = Total(n.counts) >= min_statistics_;
+  Node& statistics = keep ? n : scratch;
+  StatsFromSorted(ids, sorted, statistics);
+  const std::optional<Test> best = Best(n, statistics);
   if (!best) return MakeLeaf(n, std::move(ids), std::move(sorted));
-  if (Total(n.counts) < min_statistics_) DropStatistics(n);
+  if (!keep) DropStatistics(n);
   Grow(n, *best, std::move(ids), std::move(sorted));
 }
 
@@ -637,7 +642,7 @@ void IncrementalTree::EnsureBest(Node& n) {
     return BuildSorted(n, std::move(ids), std::move(sorted));
   }
   Spend(Total(n.counts) * ActiveSlots());  // the search scans about this many entries
-  const std::optional<Test> best = Best(n);
+  const std::optional<Test> best = Best(n, n);
   if (!best) {  // pure, or no test with merit > 0: the subtree collapses to a leaf
     ++counts_.collapses;
     return Collapse(n);

@@ -117,8 +117,10 @@ class IncrementalTree {
   const RestructureCounts& counts() const { return counts_; }
 
  private:
-  std::vector<AttributeView> Views(const Node& n) const;
-  std::optional<Test> Best(const Node& n) const;
+  // Views and Best read a node's value counts from `statistics`: the node itself, or the
+  // scratch counts of a node built in batch that keeps none.
+  std::vector<AttributeView> Views(const Node& statistics) const;
+  std::optional<Test> Best(const Node& n, const Node& statistics) const;
   // RouteAdd adds stored instances to subtree n: the counts along their paths, their leaves.
   // Reorders `ids` (each node's share is partitioned in place, order kept within each side).
   void RouteAdd(Node& n, std::span<InstanceId> ids);

@@ -14,20 +14,26 @@ bool Less(const ValueClassCount& a, double value, ClassId cls) {
 
 NumericCounts NumericCounts::FromSorted(std::size_t num_classes,
                                         std::span<const ValueClassCount> sorted) {
-  NumericCounts out(num_classes);
-  std::size_t i = 0;
+  NumericCounts out;
+  out.Assign(num_classes, sorted);
+  return out;
+}
+
+void NumericCounts::Assign(std::size_t num_classes, std::span<const ValueClassCount> sorted) {
+  num_classes_ = num_classes;
+  std::size_t i = 0, used = 0;
   while (i < sorted.size()) {
     std::size_t end = std::min(sorted.size(), i + kChunkTarget);
     while (end < sorted.size() && sorted[end].value == sorted[end - 1].value) ++end;
-    Chunk c;
+    if (used == chunks_.size()) chunks_.emplace_back();
+    Chunk& c = chunks_[used++];
     c.entries.assign(sorted.begin() + static_cast<std::ptrdiff_t>(i),
                      sorted.begin() + static_cast<std::ptrdiff_t>(end));
-    out.Summarise(c);
-    out.chunks_.push_back(std::move(c));
+    Summarise(c);
     i = end;
   }
-  out.SyncLast();
-  return out;
+  chunks_.resize(used);
+  SyncLast();
 }
 
 void NumericCounts::SyncLast() {

@@ -44,8 +44,10 @@ class NumericCounts {
   NumericCounts() = default;
   explicit NumericCounts(std::size_t num_classes) : num_classes_(num_classes) {}
 
-  // FromSorted builds the counts from entries sorted by (value, cls) with distinct keys.
+  // FromSorted builds the counts from entries sorted by (value, cls) with distinct keys; Assign
+  // makes these counts those, keeping the memory they hold where it can.
   static NumericCounts FromSorted(std::size_t num_classes, std::span<const ValueClassCount> sorted);
+  void Assign(std::size_t num_classes, std::span<const ValueClassCount> sorted);
   // MergeEntries sets `out` to the union of two entry lists sorted by (value, cls) with distinct
   // keys; the counts of equal keys add up.
   static void MergeEntries(std::span<const ValueClassCount> a, std::span<const ValueClassCount> b,
@@ -97,6 +99,11 @@ class SymbolicCounts {
   explicit SymbolicCounts(std::size_t num_classes) : num_classes_(num_classes) {}
 
   void Add(std::uint32_t symbol, ClassId cls, std::int64_t n = 1);
+  // Reset empties the counts (keeping their memory) for `num_classes` classes.
+  void Reset(std::size_t num_classes) {
+    num_classes_ = num_classes;
+    counts_.clear();
+  }
   void MergeFrom(const SymbolicCounts& o);
   // Count returns the counts of `symbol` (num_classes entries), or nullptr if never seen.
   const std::uint32_t* Count(std::uint32_t symbol) const;
