@@ -14,20 +14,6 @@
 namespace oldex::server {
 namespace {
 
-// Info copies a context without its final tree (snapshots share trees by pointer).
-context::Context Info(const context::Context& c) {
-  context::Context out;
-  out.id = c.id;
-  out.configuration = c.configuration;
-  out.spans = c.spans;
-  out.reason = c.reason;
-  out.derived_from = c.derived_from;
-  out.instances = c.instances;
-  out.errors = c.errors;
-  out.tolerance = c.tolerance;
-  return out;
-}
-
 std::string Describe(const context::Configuration& c) {
   return absl::StrCat("{", absl::StrJoin(c, ", "), "}");
 }
@@ -285,7 +271,8 @@ std::shared_ptr<const Models> Session::BuildModels() {
     return std::make_shared<const iti::Tree>(config_.prune() ? iti::VirtuallyPrune(t) : t);
   };
   for (const context::Context& c : oldex_.contexts()) {
-    ContextModel m{Info(c), nullptr};
+    // Everything but the final tree, which snapshots share by pointer.
+    ContextModel m{static_cast<const context::ContextInfo&>(c), nullptr};
     if (c.final_tree) {
       auto& [spans, tree] = closed_trees_[c.id];
       if (!tree || spans != c.spans.size()) {

@@ -37,7 +37,7 @@ namespace oldex::server {
 
 // ContextModel: one context as classification sees it.
 struct ContextModel {
-  context::Context info;                  // final_tree cleared; the tree is below
+  context::ContextInfo info;              // the context; its tree is below
   std::shared_ptr<const iti::Tree> tree;  // its final tree, or the current one
 };
 

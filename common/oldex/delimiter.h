@@ -116,20 +116,24 @@ struct Span {
   int first = 0, last = 0;  // iterations, inclusive
 };
 
-// Context is one span of iterations learnt by one model.
-struct Context {
+// ContextInfo is what is known of a context besides its final tree; Context adds the tree.
+struct ContextInfo {
   int id = 0;
   Configuration configuration;
   std::vector<Span> spans;  // more than one when a configuration recurs
   EventKind reason = EventKind::kStart;
   int derived_from = -1;
-  std::size_t instances = 0;            // instances in its model (when last current)
-  std::optional<iti::Tree> final_tree;  // set when it closes
+  std::size_t instances = 0;  // instances in its model (when last current)
   // kEvidence: its test-then-train errors since they settled (the reference a rise is measured
   // against), and the largest rise of the error rate (over the splits tested) it absorbed
   // without a drift.
   ErrorWindow errors;
   double tolerance = 0;
+};
+
+// Context is one span of iterations learnt by one model.
+struct Context : ContextInfo {
+  std::optional<iti::Tree> final_tree;  // set when it closes
 };
 
 struct ContextPrediction {

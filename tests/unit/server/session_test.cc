@@ -4,8 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "server/convert.h"
 #include "server/store/sqlite_store.h"
@@ -15,27 +17,61 @@
 namespace oldex::server {
 namespace {
 
-using SessionClassify = testing::ScratchDir;
+// A session "s" on a fresh SQLite file, and the paper's data (seed 1) as one Train request per
+// repetition.
+class SessionTest : public testing::ScratchDir {
+ protected:
+  void SetUp() override {
+    ScratchDir::SetUp();
+    auto store = SqliteStore::Open((dir_ / "oldex.db").string());
+    ASSERT_TRUE(store.ok()) << store.status();
+    store_ = *std::move(store);
+    auto config = NormalizeConfig({}, limits_);
+    ASSERT_TRUE(config.ok()) << config.status();
+    config_ = *config;
+    auto stored = store_->CreateSession("s", config_.SerializeAsString(), 0);
+    ASSERT_TRUE(stored.ok()) << stored.status();
+    stored_ = *stored;
+    session_ = std::make_unique<Session>(stored_, config_, limits_);
+    requests_ = testing::PaperIterations("s", {.seed = 1});
+  }
+  void TearDown() override {
+    session_.reset();
+    store_.reset();
+    ScratchDir::TearDown();
+  }
+  // Trains requests [0, n).
+  void TrainFirst(std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto trained = session_->Train(requests_[i], *store_);
+      ASSERT_TRUE(trained.ok()) << trained.status();
+    }
+  }
+  // A sequence of request `r` without its label, to classify.
+  v1::JointSequence Query(std::size_t r, int k) const {
+    v1::JointSequence q = requests_[r].sequences(k);
+    q.clear_label();
+    return q;
+  }
+
+  const Limits limits_;
+  v1::SessionConfig config_;
+  std::unique_ptr<Store> store_;
+  StoredSession stored_;
+  std::unique_ptr<Session> session_;
+  std::vector<v1::TrainRequest> requests_;
+};
+
+using SessionClassify = SessionTest;
 
 // A frame lost in the middle of a sequence is interpolated at Classify exactly as in training
 // (OLDEX's Compensate along the session's frames): the answer equals the one for the sequence
 // with the interpolated value written in.  The case is chosen so that the interpolated value
 // passes a test on that very frame, where a missing value would fail it.
 TEST_F(SessionClassify, AFrameLostInTheMiddleIsInterpolatedAsInTraining) {
-  auto store = SqliteStore::Open((dir_ / "oldex.db").string());
-  ASSERT_TRUE(store.ok()) << store.status();
-  const Limits limits;
-  const auto config = NormalizeConfig({}, limits);
-  ASSERT_TRUE(config.ok()) << config.status();
-  auto stored = (*store)->CreateSession("s", config->SerializeAsString(), 0);
-  ASSERT_TRUE(stored.ok()) << stored.status();
-  Session session(*stored, *config, limits);
-  const auto requests = testing::PaperIterations("s", {.seed = 1});
-  for (std::size_t i = 0; i < 4; ++i) {
-    const auto trained = session.Train(requests[i], **store);
-    ASSERT_TRUE(trained.ok()) << trained.status();
-  }
-
+  TrainFirst(4);
+  Session& session = *session_;
+  const auto& requests = requests_;
   bool checked = false;
   for (const v1::JointSequence& original : requests[4].sequences()) {
     v1::JointSequence filled = original;
@@ -77,6 +113,65 @@ TEST_F(SessionClassify, AFrameLostInTheMiddleIsInterpolatedAsInTraining) {
     if (checked) break;
   }
   ASSERT_TRUE(checked) << "no sequence of the paper's data passes a test on an inner frame";
+}
+
+// A request trained again (a retry) is acknowledged as duplicates and changes nothing.
+TEST_F(SessionTest, ARetriedRequestIsAcknowledgedAndTrainedOnce) {
+  TrainFirst(2);
+  const auto before = session_->snapshot();
+  const auto again = session_->Train(requests_[1], *store_);
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->accepted(), 0u);
+  EXPECT_EQ(again->duplicates(), static_cast<std::uint32_t>(requests_[1].sequences_size()));
+  const auto after = session_->snapshot();
+  EXPECT_EQ(after->sequences, before->sequences);
+  EXPECT_EQ(after->iterations_ended, before->iterations_ended);
+}
+
+// A snapshot is immutable: training on does not change one already taken, and the next one
+// has the new iteration.
+TEST_F(SessionTest, ASnapshotTakenBeforeTrainingStaysAsItWas) {
+  TrainFirst(3);
+  const std::shared_ptr<const Snapshot> old = session_->snapshot();
+  const int iterations = old->iterations_ended;
+  const std::uint64_t sequences = old->sequences;
+  const iti::Tree tree = *old->models->contexts.back().tree;
+  TrainFirst(6);  // requests 0..2 again (duplicates), then 3..5
+  EXPECT_EQ(old->iterations_ended, iterations);
+  EXPECT_EQ(old->sequences, sequences);
+  EXPECT_TRUE(*old->models->contexts.back().tree == tree);
+  EXPECT_EQ(session_->snapshot()->iterations_ended, iterations + 3);
+}
+
+// A session rebuilt from its stored log (as the server does at start-up) has the same contexts
+// and classifies every query the same way.
+TEST_F(SessionTest, ReplayingTheStoredLogGivesTheSameAnswers) {
+  TrainFirst(8);
+  Session rebuilt(stored_, config_, limits_);
+  std::vector<LogRecord> log;
+  ASSERT_TRUE(store_
+                  ->ReadLog(stored_.id, 0,
+                            [&](const LogRecord& r) {
+                              log.push_back(r);
+                              return absl::OkStatus();
+                            })
+                  .ok());
+  ASSERT_FALSE(log.empty());
+  for (const LogRecord& r : log) ASSERT_TRUE(rebuilt.Replay(r).ok());
+  rebuilt.FinishReplay();
+  const auto a = session_->snapshot(), b = rebuilt.snapshot();
+  EXPECT_EQ(b->iterations_ended, a->iterations_ended);
+  EXPECT_EQ(b->sequences, a->sequences);
+  ASSERT_EQ(b->models->contexts.size(), a->models->contexts.size());
+  for (std::size_t c = 0; c < a->models->contexts.size(); ++c) {
+    EXPECT_TRUE(*b->models->contexts[c].tree == *a->models->contexts[c].tree) << "context " << c;
+  }
+  for (int k = 0; k < requests_[8].sequences_size(); ++k) {
+    const auto want = session_->Classify(Query(8, k), std::nullopt);
+    const auto got = rebuilt.Classify(Query(8, k), std::nullopt);
+    ASSERT_TRUE(want.ok() && got.ok());
+    EXPECT_EQ(got->SerializeAsString(), want->SerializeAsString()) << "query " << k;
+  }
 }
 
 }  // namespace
