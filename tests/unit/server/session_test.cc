@@ -54,7 +54,7 @@ class SessionTest : public testing::ScratchDir {
     return q;
   }
 
-  const Limits limits_;
+  Limits limits_;
   v1::SessionConfig config_;
   std::unique_ptr<Store> store_;
   StoredSession stored_;
