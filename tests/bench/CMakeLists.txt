@@ -30,7 +30,7 @@ oldex_executable(oldex_bench SOURCES oldex_bench.cc
   DEPS oldex_oldex oldex_simulator benchmark::benchmark)
 oldex_executable(oldex_rules SOURCES oldex_rules.cc DEPS oldex_study CLI11::CLI11)
 oldex_executable(session_bench SOURCES session_bench.cc
-  DEPS oldex_server_core oldex_simulator benchmark::benchmark)
+  DEPS oldex_server_sessions oldex_simulator benchmark::benchmark)
 oldex_executable(platform_bench SOURCES platform_bench.cc DEPS benchmark::benchmark)
 oldex_executable(iti_versus SOURCES iti_versus.cc DEPS oldex_iti oldex_dataset CLI11::CLI11)
 oldex_use_allocator(iti_versus)

@@ -11,8 +11,8 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "server/convert.h"
-#include "server/session.h"
+#include "server/sessions/convert.h"
+#include "server/sessions/session.h"
 #include "server/store/sqlite_store.h"
 #include "tests/testing/paper_requests.h"
 

@@ -23,8 +23,8 @@ endfunction()
 
 oldex_fuzzer(tree_proto SOURCES tree_proto_fuzzer.cc DEPS oldex_iti_proto)
 oldex_fuzzer(oldex_state SOURCES oldex_state_fuzzer.cc DEPS oldex_oldex)
-oldex_fuzzer(train_request SOURCES train_request_fuzzer.cc DEPS oldex_server_core)
-oldex_fuzzer(session_import SOURCES session_import_fuzzer.cc DEPS oldex_server_core)
+oldex_fuzzer(train_request SOURCES train_request_fuzzer.cc DEPS oldex_server_sessions)
+oldex_fuzzer(session_import SOURCES session_import_fuzzer.cc DEPS oldex_server_sessions)
 oldex_fuzzer(dataset SOURCES dataset_fuzzer.cc DEPS oldex_dataset)
 oldex_fuzzer(rcb1_reply SOURCES rcb1_reply_fuzzer.cc DEPS oldex_rcb1)
 

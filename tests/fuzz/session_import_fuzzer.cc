@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <cstdlib>
 
-#include "server/sessions.h"
+#include "server/sessions/sessions.h"
 #include "server/store/sqlite_store.h"
 #include "tests/fuzz/fuzz_check.h"
 #include "tests/fuzz/fuzz_init.h"

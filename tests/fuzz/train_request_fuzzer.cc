@@ -10,7 +10,7 @@
 
 #include "common/behavior/joint_sequence.h"
 #include "common/oldex/sequence_example.h"
-#include "server/convert.h"
+#include "server/sessions/convert.h"
 #include "tests/fuzz/fuzz_check.h"
 #include "tests/fuzz/fuzz_init.h"
 

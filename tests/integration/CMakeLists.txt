@@ -37,7 +37,7 @@ target_compile_definitions(
 add_dependencies(oldex_python_client_test oldex-server oldex_python_sources)
 
 oldex_test(oldexctl_server_test SOURCES oldexctl_server_test.cc
-           DEPS oldex_server_core oldex_simulator nlohmann_json::nlohmann_json LABELS integration)
+           DEPS oldex_api_convert oldex_net oldex_simulator nlohmann_json::nlohmann_json LABELS integration)
 target_compile_definitions(oldexctl_server_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
                                                         OLDEXCTL="$<TARGET_FILE:oldexctl>")
 add_dependencies(oldexctl_server_test oldex-server oldexctl)

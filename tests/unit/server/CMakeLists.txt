@@ -1,10 +1,10 @@
 oldex_test(oldex_store_test SOURCES store_test.cc DEPS oldex_server_store PostgreSQL::PostgreSQL
            LABELS unit)
-oldex_test(oldex_thread_priority_test SOURCES thread_priority_test.cc DEPS oldex_server_core
+oldex_test(oldex_thread_priority_test SOURCES thread_priority_test.cc DEPS oldex_server_sessions
            LABELS unit)
-oldex_test(oldex_auth_test SOURCES auth_test.cc DEPS oldex_server_core LABELS unit)
-oldex_test(oldex_training_pool_test SOURCES training_pool_test.cc DEPS oldex_server_core
+oldex_test(oldex_auth_test SOURCES auth_test.cc DEPS oldex_server_security LABELS unit)
+oldex_test(oldex_training_pool_test SOURCES training_pool_test.cc DEPS oldex_server_sessions
            LABELS unit)
-oldex_test(oldex_rate_limits_test SOURCES rate_limits_test.cc DEPS oldex_server_core LABELS unit)
-oldex_test(oldex_session_test SOURCES session_test.cc DEPS oldex_server_core oldex_simulator
+oldex_test(oldex_rate_limits_test SOURCES rate_limits_test.cc DEPS oldex_server_security LABELS unit)
+oldex_test(oldex_session_test SOURCES session_test.cc DEPS oldex_server_sessions oldex_simulator
            LABELS unit)

@@ -1,6 +1,6 @@
 // Auth (server/auth.h) on a real SQLite store: what each role may do, tokens minted with their
 // secrets hashed, the first admin token written once, revocation.
-#include "server/auth.h"
+#include "server/security/auth.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>

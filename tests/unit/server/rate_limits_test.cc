@@ -2,7 +2,7 @@
 // debt of a large request, the wait it names, and buckets that are per connection and per
 // session.  The integration test (tests/integration/limits_test.cc) shows the same through a
 // real server; this one pins the numbers.
-#include "server/rate_limits.h"
+#include "server/security/rate_limits.h"
 
 #include <gtest/gtest.h>
 

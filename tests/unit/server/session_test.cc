@@ -1,6 +1,6 @@
 // Session without processes or sockets: a real SQLite file in a scratch directory, the paper's
 // simulated sequences as Train requests, Classify on the published snapshot.
-#include "server/session.h"
+#include "server/sessions/session.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "server/convert.h"
+#include "server/sessions/convert.h"
 #include "server/store/sqlite_store.h"
 #include "tests/testing/paper_requests.h"
 #include "tests/testing/scratch_dir.h"

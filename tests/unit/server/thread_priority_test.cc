@@ -1,6 +1,6 @@
 // Ingest threads lower their own priority (server/thread_priority.h), once, and no other
 // thread's; a nice value of 0 leaves every thread alone.
-#include "server/thread_priority.h"
+#include "server/sessions/thread_priority.h"
 
 #include <gtest/gtest.h>
 #include <sys/resource.h>

@@ -1,7 +1,7 @@
 // The threads that train for streams (server/training_pool.h): jobs run on the pool's own
 // threads, as many at once as it has; timed jobs wait their delay and run in due order; the
 // destructor runs every job already due.
-#include "server/training_pool.h"
+#include "server/sessions/training_pool.h"
 #include "tests/testing/wait.h"
 
 #include <gtest/gtest.h>

@@ -5,10 +5,10 @@
 #include <cstddef>
 
 #include "oldex/v1/learner.grpc.pb.h"
-#include "server/auth.h"
-#include "server/metrics.h"
-#include "server/sessions.h"
-#include "server/train_stream.h"
+#include "server/security/auth.h"
+#include "server/services/metrics.h"
+#include "server/services/train_stream.h"
+#include "server/sessions/sessions.h"
 
 namespace oldex::server {
 

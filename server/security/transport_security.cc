@@ -1,4 +1,4 @@
-#include "server/transport_security.h"
+#include "server/security/transport_security.h"
 
 #include <grpcpp/security/server_credentials.h>
 

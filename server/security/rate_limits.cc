@@ -1,4 +1,4 @@
-#include "server/rate_limits.h"
+#include "server/security/rate_limits.h"
 
 #include <algorithm>
 #include <thread>

@@ -1,4 +1,4 @@
-#include "server/admin_service.h"
+#include "server/services/admin_service.h"
 
 #include <algorithm>
 #include <chrono>
@@ -6,7 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "common/iti/render.h"
 #include "common/iti/tree_proto.h"
-#include "server/grpc_status.h"
+#include "server/services/grpc_status.h"
 
 namespace oldex::server {
 namespace {

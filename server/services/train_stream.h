@@ -34,10 +34,10 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "oldex/v1/learner.grpc.pb.h"
-#include "server/auth.h"
-#include "server/metrics.h"
-#include "server/sessions.h"
-#include "server/training_pool.h"
+#include "server/security/auth.h"
+#include "server/services/metrics.h"
+#include "server/sessions/sessions.h"
+#include "server/sessions/training_pool.h"
 
 namespace oldex::server {
 

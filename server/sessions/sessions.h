@@ -22,8 +22,8 @@
 #include <vector>
 
 #include "oldex/v1/admin.pb.h"
-#include "server/rate_limits.h"
-#include "server/session.h"
+#include "server/security/rate_limits.h"
+#include "server/sessions/session.h"
 
 namespace oldex::server {
 

@@ -1,4 +1,4 @@
-#include "server/chain.h"
+#include "server/chain/chain.h"
 
 #include <spdlog/spdlog.h>
 

@@ -1,4 +1,4 @@
-#include "server/sessions.h"
+#include "server/sessions/sessions.h"
 
 #include <algorithm>
 #include <atomic>
@@ -6,18 +6,15 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "common/util/clock.h"
 #include "common/util/status_macros.h"
-#include "server/redirect.h"
+#include "server/sessions/redirect.h"
 #include "spdlog/spdlog.h"
 
 namespace oldex::server {
 namespace {
 
-std::int64_t NowUnixMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+using util::NowUnixMs;
 
 // KeepThePaperRuleOfOldConfigs: a config stored or exported without a rule was written when the
 // paper's rule was the only one, and keeps that meaning (NormalizeConfig gives new sessions the

@@ -1,34 +1,27 @@
-#include "server/robots.h"
+#include "server/chain/robots.h"
 
 #include <algorithm>
 
+#include <spdlog/spdlog.h>
+
 #include "absl/strings/str_cat.h"
+#include "common/util/clock.h"
 
 namespace oldex::server {
 
-namespace {
+using util::NowUnixMs;
 
-std::int64_t NowUnixMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-}  // namespace
-
-RobotConnection::RobotConnection(v1::RobotHello hello, std::string peer,
-                                 grpc::ServerContext* context, RobotStream* stream)
+RobotConnection::RobotConnection(v1::RobotHello hello, std::string peer, RobotChannel& channel)
     : hello_(std::move(hello)),
       peer_(std::move(peer)),
       connected_unix_ms_(NowUnixMs()),
-      context_(context),
-      stream_(stream) {
+      channel_(channel) {
   for (const std::string& j : hello_.joint_names()) status_.add_joint_names(j);
 }
 
 absl::Status RobotConnection::Send(const v1::ServerCommand& command) {
   std::lock_guard write(write_mu_);
-  if (closed() || !stream_->Write(command)) {
+  if (closed() || !channel_.Write(command)) {
     return absl::UnavailableError(absl::StrCat("robot ", hello_.robot_id(), " is offline"));
   }
   return absl::OkStatus();
@@ -120,10 +113,13 @@ std::optional<v1::JointSequence> RobotConnection::Observation(std::uint64_t sequ
 void RobotConnection::Close(bool cancel) {
   {
     std::lock_guard lock(mu_);
+    // Under mu_: once a connection is closed its channel is never cancelled, so a handler that
+    // closed it (Remove) may return and take the channel with it.
+    if (cancel && !closed_) channel_.Cancel();
     closed_ = true;
     cv_.notify_all();
   }
-  if (cancel) context_->TryCancel();
+  std::lock_guard write(write_mu_);  // a Write in flight has returned: the channel is unused now
 }
 
 bool RobotConnection::closed() const {
@@ -151,6 +147,39 @@ v1::Robot RobotConnection::Describe() const {
   }
   r.set_last_observation_unix_ms(last_observation_unix_ms_);
   return r;
+}
+
+absl::StatusOr<v1::Ack> TrainObservation(
+    Session& session, Store& store, RobotConnection& robot, v1::JointSequence sequence,
+    std::optional<absl::StatusOr<v1::TrainResponse>>* trained) {
+  const std::string& robot_id = robot.hello().robot_id();
+  if (sequence.robot_id().empty()) sequence.set_robot_id(robot_id);
+  v1::Ack ack;
+  ack.set_sequence_id(sequence.sequence_id());
+  if (sequence.robot_id() != robot_id) {
+    ack.set_rejected(absl::StrCat("observation robot_id '", sequence.robot_id(),
+                                  "' is not this connection's robot '", robot_id, "'"));
+    return ack;
+  }
+  v1::TrainRequest request;
+  request.set_session(session.name());
+  *request.add_sequences() = sequence;
+  absl::StatusOr<v1::TrainResponse> response = session.Train(request, store);
+  if (trained) *trained = response;
+  if (response.ok()) {
+    robot.Observed(sequence);
+    return ack;
+  }
+  const absl::StatusCode code = response.status().code();
+  if (code == absl::StatusCode::kInvalidArgument || code == absl::StatusCode::kFailedPrecondition) {
+    spdlog::warn("robot {}: observation {} refused: {}", robot_id, sequence.sequence_id(),
+                 std::string(response.status().message()));
+    ack.set_rejected(std::string(response.status().message()));
+    return ack;
+  }
+  spdlog::error("robot {}: observation {} not stored: {}", robot_id, sequence.sequence_id(),
+                response.status().ToString());
+  return response.status();
 }
 
 void RobotRegistry::Add(const std::shared_ptr<RobotConnection>& connection) {

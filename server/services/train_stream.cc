@@ -1,11 +1,11 @@
-#include "server/train_stream.h"
+#include "server/services/train_stream.h"
 
 #include <algorithm>
 #include <deque>
 #include <optional>
 #include <vector>
 
-#include "server/grpc_status.h"
+#include "server/services/grpc_status.h"
 #include "spdlog/spdlog.h"
 
 namespace oldex::server {

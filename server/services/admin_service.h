@@ -3,10 +3,10 @@
 #pragma once
 
 #include "oldex/v1/admin.grpc.pb.h"
-#include "server/auth.h"
-#include "server/chain.h"
-#include "server/learner_service.h"
-#include "server/robots.h"
+#include "server/chain/chain.h"
+#include "server/chain/robots.h"
+#include "server/security/auth.h"
+#include "server/services/learner_service.h"
 
 namespace oldex::server {
 

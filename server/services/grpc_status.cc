@@ -1,12 +1,13 @@
-#include "server/redirect.h"
+#include "server/services/grpc_status.h"
 
-#include "absl/strings/cord.h"
-#include "absl/strings/str_cat.h"
+#include <string>
+
+#include "common/net/call.h"
+#include "server/sessions/redirect.h"
 
 namespace oldex::server {
 namespace {
 
-constexpr char kPayloadUrl[] = "type.oldex.dev/owner";
 constexpr char kDetailsPrefix[] = "oldex-owner=";
 
 class Redirect final : public grpc::experimental::Interceptor {
@@ -36,21 +37,14 @@ class RedirectFactory final : public grpc::experimental::ServerInterceptorFactor
 
 }  // namespace
 
-absl::Status OwnedElsewhere(const std::string& session, const std::string& address) {
-  absl::Status s = absl::FailedPreconditionError(
-      absl::StrCat("session '", session, "' is served by the oldex-server at ", address,
-                   " (trailing metadata ", net::kOwnerMetadata, "); send its calls there"));
-  s.SetPayload(kPayloadUrl, absl::Cord(address));
-  return s;
+grpc::Status ToGrpc(const absl::Status& s) {
+  if (s.ok()) return grpc::Status::OK;
+  if (auto owner = OwnerOf(s)) {
+    return grpc::Status(static_cast<grpc::StatusCode>(s.code()), std::string(s.message()),
+                        kDetailsPrefix + *owner);
+  }
+  return grpc::Status(static_cast<grpc::StatusCode>(s.code()), std::string(s.message()));
 }
-
-std::optional<std::string> OwnerOf(const absl::Status& status) {
-  auto p = status.GetPayload(kPayloadUrl);
-  if (!p) return std::nullopt;
-  return std::string(*p);
-}
-
-std::string OwnerDetails(const std::string& address) { return kDetailsPrefix + address; }
 
 std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> RedirectToOwner() {
   return std::make_unique<RedirectFactory>();

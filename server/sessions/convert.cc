@@ -1,4 +1,4 @@
-#include "server/convert.h"
+#include "server/sessions/convert.h"
 
 #include <algorithm>
 #include <cmath>

@@ -36,8 +36,8 @@
 #include <thread>
 
 #include "oldex/v1/admin.pb.h"
-#include "server/robots.h"
-#include "server/sessions.h"
+#include "server/chain/robots.h"
+#include "server/sessions/sessions.h"
 
 namespace oldex::server {
 

@@ -1,6 +1,6 @@
-#include "server/training_pool.h"
+#include "server/sessions/training_pool.h"
 
-#include "server/thread_priority.h"
+#include "server/sessions/thread_priority.h"
 
 namespace oldex::server {
 

@@ -12,11 +12,13 @@
 #pragma once
 
 #include "oldex/v1/robot_link.grpc.pb.h"
-#include "server/auth.h"
-#include "server/learner_service.h"
-#include "server/robots.h"
+#include "server/chain/robots.h"
+#include "server/security/auth.h"
+#include "server/services/learner_service.h"
 
 namespace oldex::server {
+
+using RobotStream = grpc::ServerReaderWriter<v1::ServerCommand, v1::RobotMessage>;
 
 class RobotLinkService final : public v1::RobotLink::Service {
  public:

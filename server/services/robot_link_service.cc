@@ -1,17 +1,30 @@
-#include "server/robot_link_service.h"
+#include "server/services/robot_link_service.h"
 
 #include <spdlog/spdlog.h>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "common/util/version.h"
-#include "server/grpc_status.h"
-#include "server/thread_priority.h"
+#include "server/services/grpc_status.h"
+#include "server/sessions/thread_priority.h"
 
 namespace oldex::server {
 namespace {
 
 const std::string kServerVersion = std::string("oldex-server ") + util::kVersion;
+
+// StreamChannel: a connection's commands go down its RobotLink stream.
+class StreamChannel final : public RobotChannel {
+ public:
+  StreamChannel(grpc::ServerContext& context, RobotStream& stream)
+      : context_(context), stream_(stream) {}
+  bool Write(const v1::ServerCommand& command) override { return stream_.Write(command); }
+  void Cancel() override { context_.TryCancel(); }
+
+ private:
+  grpc::ServerContext& context_;
+  RobotStream& stream_;
+};
 
 absl::Status CheckHello(const v1::RobotHello& hello) {
   if (auto s = ValidateName("robot id", hello.robot_id()); !s.ok()) {
@@ -48,7 +61,8 @@ grpc::Status RobotLinkService::Connect(grpc::ServerContext* context, RobotStream
   if (!session.ok()) return ToGrpc(session.status());
 
   const std::string robot_id = first.hello().robot_id();
-  auto robot = std::make_shared<RobotConnection>(first.hello(), context->peer(), context, stream);
+  StreamChannel channel(*context, *stream);
+  auto robot = std::make_shared<RobotConnection>(first.hello(), context->peer(), channel);
   // The Welcome goes first; only then is the robot registered, so that no command (the chain
   // is waiting for it) can overtake the Welcome on the stream.
   v1::ServerCommand welcome;
@@ -94,36 +108,17 @@ grpc::Status RobotLinkService::Connect(grpc::ServerContext* context, RobotStream
 
 absl::Status RobotLinkService::Observe(Session& session, RobotConnection& robot,
                                        v1::JointSequence sequence) {
-  const std::string& robot_id = robot.hello().robot_id();
-  if (sequence.robot_id().empty()) sequence.set_robot_id(robot_id);
-  v1::ServerCommand ack;
-  ack.mutable_ack()->set_sequence_id(sequence.sequence_id());
-  if (sequence.robot_id() != robot_id) {
-    ack.mutable_ack()->set_rejected(absl::StrCat("observation robot_id '", sequence.robot_id(),
-                                                 "' is not this connection's robot '", robot_id,
-                                                 "'"));
-    return robot.Send(ack);
+  std::optional<absl::StatusOr<v1::TrainResponse>> trained;
+  absl::StatusOr<v1::Ack> ack =
+      TrainObservation(session, store_, robot, std::move(sequence), &trained);
+  if (trained) {
+    metrics_.CountObservation(static_cast<int>(trained->status().code()));
+    if (trained->ok()) metrics_.AddSequences((*trained)->accepted(), (*trained)->duplicates());
   }
-  v1::TrainRequest request;
-  request.set_session(session.name());
-  *request.add_sequences() = sequence;
-  auto trained = session.Train(request, store_);
-  metrics_.CountObservation(static_cast<int>(trained.status().code()));
-  if (trained.ok()) {
-    metrics_.AddSequences(trained->accepted(), trained->duplicates());
-    robot.Observed(sequence);
-    return robot.Send(ack);
-  }
-  const absl::StatusCode code = trained.status().code();
-  if (code == absl::StatusCode::kInvalidArgument || code == absl::StatusCode::kFailedPrecondition) {
-    spdlog::warn("robot {}: observation {} refused: {}", robot_id, sequence.sequence_id(),
-                 std::string(trained.status().message()));
-    ack.mutable_ack()->set_rejected(std::string(trained.status().message()));
-    return robot.Send(ack);
-  }
-  spdlog::error("robot {}: observation {} not stored: {}", robot_id, sequence.sequence_id(),
-                trained.status().ToString());
-  return trained.status();
+  if (!ack.ok()) return ack.status();
+  v1::ServerCommand answer;
+  *answer.mutable_ack() = *std::move(ack);
+  return robot.Send(answer);
 }
 
 }  // namespace oldex::server

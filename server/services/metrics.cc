@@ -1,4 +1,4 @@
-#include "server/metrics.h"
+#include "server/services/metrics.h"
 
 #include "absl/strings/str_cat.h"
 

@@ -1,4 +1,4 @@
-#include "server/auth.h"
+#include "server/security/auth.h"
 
 #include <openssl/crypto.h>
 #include <openssl/evp.h>
@@ -12,7 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "common/net/tls.h"
-#include "server/convert.h"
+#include "common/util/names.h"
 #include "spdlog/spdlog.h"
 
 namespace oldex::server {
@@ -256,12 +256,12 @@ absl::StatusOr<std::pair<StoredToken, std::string>> Auth::Mint(const v1::CreateT
       }
       break;
     case v1::TOKEN_ROLE_ROBOT:
-      if (auto s = ValidateName("robot", r.robot()); !s.ok()) return s;
+      if (auto s = util::ValidateName("robot", r.robot()); !s.ok()) return s;
       if (r.sessions_size() == 0) {
         return absl::InvalidArgumentError("a robot token needs the sessions it may write to");
       }
       for (const auto& s : r.sessions()) {
-        if (auto v = ValidateName("session", s); !v.ok()) return v;
+        if (auto v = util::ValidateName("session", s); !v.ok()) return v;
         t.sessions.push_back(s);
       }
       t.robot = r.robot();

@@ -30,7 +30,7 @@
 #include "common/oldex/delimiter.h"
 #include "oldex/v1/admin.pb.h"
 #include "oldex/v1/learner.pb.h"
-#include "server/convert.h"
+#include "server/sessions/convert.h"
 #include "server/store/store.h"
 
 namespace oldex::server {

@@ -1,9 +1,9 @@
-#include "server/learner_service.h"
+#include "server/services/learner_service.h"
 
 #include <chrono>
 
-#include "server/grpc_status.h"
-#include "server/thread_priority.h"
+#include "server/services/grpc_status.h"
+#include "server/sessions/thread_priority.h"
 #include "spdlog/spdlog.h"
 
 namespace oldex::server {

@@ -1,4 +1,4 @@
-#include "server/thread_priority.h"
+#include "server/sessions/thread_priority.h"
 
 #include <sys/resource.h>
 #include <unistd.h>

@@ -19,20 +19,28 @@
 #include <string>
 #include <vector>
 
-#include <grpcpp/grpcpp.h>
-
 #include "absl/status/statusor.h"
 #include "oldex/v1/admin.pb.h"
-#include "oldex/v1/robot_link.grpc.pb.h"
+#include "oldex/v1/robot_link.pb.h"
+#include "server/sessions/session.h"
 
 namespace oldex::server {
 
-using RobotStream = grpc::ServerReaderWriter<v1::ServerCommand, v1::RobotMessage>;
+// RobotChannel: how a connection reaches its robot — the RobotLink stream in the server
+// (server/services/robot_link_service.cc), a robot in the same process in the unit tests.
+class RobotChannel {
+ public:
+  virtual ~RobotChannel() = default;
+  // Write sends one command; false once the robot cannot be reached.
+  virtual bool Write(const v1::ServerCommand& command) = 0;
+  // Cancel ends the link (a replaced connection, the server stopping).
+  virtual void Cancel() = 0;
+};
 
 class RobotConnection {
  public:
-  RobotConnection(v1::RobotHello hello, std::string peer, grpc::ServerContext* context,
-                  RobotStream* stream);
+  // `channel` outlives the connection (the link's handler owns both).
+  RobotConnection(v1::RobotHello hello, std::string peer, RobotChannel& channel);
 
   const v1::RobotHello& hello() const { return hello_; }
 
@@ -59,8 +67,8 @@ class RobotConnection {
   // last few are kept for the chain, which turns them into the student's motion plan).
   std::optional<v1::JointSequence> Observation(std::uint64_t sequence_id) const;
 
-  // Close wakes every waiter; with `cancel` it also cancels the call (a replaced connection,
-  // the server stopping).
+  // Close wakes every waiter; with `cancel` it also cancels the link (a replaced connection,
+  // the server stopping).  Once it returns the channel is not used again.
   void Close(bool cancel);
   bool closed() const;
   v1::Robot Describe() const;
@@ -70,8 +78,7 @@ class RobotConnection {
   const v1::RobotHello hello_;
   const std::string peer_;
   const std::int64_t connected_unix_ms_;
-  grpc::ServerContext* const context_;
-  RobotStream* const stream_;
+  RobotChannel& channel_;
 
   std::mutex write_mu_;
   mutable std::mutex mu_;
@@ -84,6 +91,16 @@ class RobotConnection {
   std::int64_t last_observation_unix_ms_ = 0;
   v1::RobotStatus status_;
 };
+
+// TrainObservation trains what a robot observed into its session and says how to answer it:
+// an Ack of its sequence id once it is durable (and kept by `robot` for the chain), or one with
+// Ack.rejected when the session refuses it (malformed, wrong joints, another robot's id; nothing
+// is stored).  An error (the store failing) means no answer: the robot keeps the observation
+// and sends it again after reconnecting.  `trained`, when given, receives the session's
+// answer when the observation went to it (not for another robot's id).
+absl::StatusOr<v1::Ack> TrainObservation(
+    Session& session, Store& store, RobotConnection& robot, v1::JointSequence sequence,
+    std::optional<absl::StatusOr<v1::TrainResponse>>* trained = nullptr);
 
 class RobotRegistry {
  public:
