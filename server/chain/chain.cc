@@ -6,7 +6,9 @@
 #include <cmath>
 #include <future>
 #include <map>
+#include <optional>
 #include <set>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -125,7 +127,8 @@ absl::Status CheckRequest(const v1::StartChainRequest& r) {
   }
   if (!std::isfinite(r.frames_per_second()) || r.frames_per_second() < 0 ||
       r.frames_per_second() > 1000) {
-    return absl::InvalidArgumentError("frames_per_second: 0 (= 15) to 1000");
+    return absl::InvalidArgumentError(
+        absl::StrCat("frames_per_second: 0 (= ", kDefaultFramesPerSecond, ") to 1000"));
   }
   if (!std::isfinite(r.command_timeout_s()) || r.command_timeout_s() < 0 ||
       r.command_timeout_s() > 3600) {
@@ -152,6 +155,318 @@ absl::Status CheckRequest(const v1::StartChainRequest& r) {
 }
 
 }  // namespace
+
+// Runner runs one chain on its thread: Execute, in the steps the header describes.
+class Chains::Runner {
+ public:
+  Runner(Chains& chains, Run& run, std::shared_ptr<Session> session)
+      : chains_(chains),
+        run_(run),
+        session_(std::move(session)),
+        spec_(run.Status().spec()),
+        base_(run.Status().first_iteration()),
+        command_timeout_(Millis(spec_.command_timeout_s())),
+        // (A record written before the field existed has 0: the default.)
+        offline_s_(spec_.offline_timeout_s() > 0 ? spec_.offline_timeout_s()
+                                                 : kDefaultOfflineTimeoutS) {}
+
+  void Execute(bool resume) {
+    Progress progress;
+    if (resume) {
+      std::optional<Progress> resumed = Resume();
+      if (!resumed) return;
+      progress = *std::move(resumed);
+    }
+    // Repair before the first repetition (also when a restart came before it began).
+    if (spec_.repair() && progress.next_repetition == 1 && !Repair()) return;
+    for (int r = progress.next_repetition; r <= spec_.repetitions(); ++r) {
+      if (run_.stop)
+        return Finish(v1::CHAIN_STATE_STOPPED, absl::StrCat("stopped at repetition ", r));
+      if (!Repetition(r, progress)) return;
+    }
+    Finish(v1::CHAIN_STATE_DONE, absl::StrCat(spec_.repetitions(), " repetitions done"));
+  }
+
+ private:
+  static std::chrono::milliseconds Millis(double seconds) {
+    return std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000));
+  }
+  std::string Teacher(int r) const { return spec_.robots((r - 1) % spec_.robots_size()); }
+  std::string Student(int r) const { return spec_.robots(r % spec_.robots_size()); }
+  std::set<std::string> Robots() const { return {spec_.robots().begin(), spec_.robots().end()}; }
+
+  // Update changes the chain's status and tells the session's watchers.  Their copy carries
+  // only the latest repetition summary (GetChain has them all), so a long chain's events stay
+  // small.
+  template <typename Change>
+  void Update(Change&& change) {
+    v1::Chain now;
+    {
+      std::lock_guard lock(run_.mu);
+      change(run_.chain);
+      now = run_.chain;
+    }
+    if (now.done_size() > 1) now.mutable_done()->DeleteSubrange(0, now.done_size() - 1);
+    session_->PublishChain(now);
+  }
+  void SetState(v1::ChainState state, const std::string& message) {
+    Update([&](v1::Chain& c) {
+      c.set_state(state);
+      c.set_message(message);
+    });
+  }
+
+  // Finish ends the chain in `state` and records its end (a server that is stopping leaves
+  // the record "running", to be resumed).
+  void Finish(v1::ChainState state, const std::string& message) {
+    SetState(state, message);
+    if (state == v1::CHAIN_STATE_FAILED) {
+      spdlog::error("chain on session {}: {}", spec_.session(), message);
+    } else {
+      spdlog::info("chain on session {}: {}", spec_.session(), message);
+    }
+    if (state == v1::CHAIN_STATE_STOPPED && chains_.shutting_down_) return;
+    if (auto st = chains_.store_.SaveChain(session_->id(), run_.Status().SerializeAsString());
+        !st.ok()) {
+      spdlog::error("chain on session {}: its end not recorded (a restart resumes it): {}",
+                    spec_.session(), st.ToString());
+    }
+  }
+  // Fail ends the chain on a step that failed: STOPPED if it was asked to stop meanwhile.
+  void Fail(const std::string& message) {
+    Finish(run_.stop ? v1::CHAIN_STATE_STOPPED : v1::CHAIN_STATE_FAILED, message);
+  }
+
+  // WaitOnline: the robot's connection once it is online; null if the chain is stopped first
+  // or the robot stays offline for offline_timeout_s (then `*gone` says so).
+  std::shared_ptr<RobotConnection> WaitOnline(const std::string& robot_id, absl::Status* gone) {
+    const auto deadline = std::chrono::steady_clock::now() + Millis(offline_s_);
+    std::shared_ptr<RobotConnection> robot;
+    while (!run_.stop &&
+           !(robot = chains_.robots_.WaitFor(robot_id, std::chrono::milliseconds(200)))) {
+      if (std::chrono::steady_clock::now() >= deadline) {
+        *gone = absl::DeadlineExceededError(
+            absl::StrCat("robot ", robot_id, " was offline for ", offline_s_, " s"));
+        break;
+      }
+    }
+    return robot;
+  }
+
+  // Ask sends a command to a robot and waits for its answer; while the robot is offline the
+  // chain is PAUSED and the command is sent again once it is back (within offline_timeout_s).
+  absl::StatusOr<v1::CommandDone> Ask(const std::string& robot_id,
+                                      const v1::ServerCommand& command) {
+    while (!run_.stop) {
+      std::shared_ptr<RobotConnection> robot = chains_.robots_.Get(robot_id);
+      if (!robot) {
+        std::string was;
+        Update([&](v1::Chain& c) {
+          was = c.message();
+          c.set_state(v1::CHAIN_STATE_PAUSED);
+          c.set_message(absl::StrCat("paused: robot ", robot_id, " is offline; waiting for it"));
+        });
+        spdlog::warn("chain on session {}: robot {} is offline; paused", spec_.session(), robot_id);
+        absl::Status gone;
+        robot = WaitOnline(robot_id, &gone);
+        if (!gone.ok()) return gone;
+        if (!robot) break;
+        SetState(v1::CHAIN_STATE_RUNNING, was);
+        spdlog::info("chain on session {}: robot {} is back; resumed", spec_.session(), robot_id);
+      }
+      auto done = robot->Command(command, command_timeout_, &run_.stop);
+      if (done.ok() || done.status().code() != absl::StatusCode::kUnavailable) return done;
+      // Its stream failed before the server dropped it: give the link a moment to go.
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return absl::CancelledError("stopped");
+  }
+
+  // Resume waits for every robot to reconnect and re-send what it holds unacknowledged, and
+  // only then reads from the log what the chain still needs; nullopt once the chain finished.
+  std::optional<Progress> Resume() {
+    for (const std::string& id : Robots()) {
+      std::shared_ptr<RobotConnection> robot = chains_.robots_.Get(id);
+      if (!robot) {
+        SetState(v1::CHAIN_STATE_PAUSED,
+                 absl::StrCat("resuming: waiting for robot ", id, " to reconnect"));
+        absl::Status gone;
+        robot = WaitOnline(id, &gone);
+        if (!gone.ok()) {
+          Finish(v1::CHAIN_STATE_FAILED,
+                 absl::StrCat("cannot resume: ", gone.message(), " after the restart"));
+          return std::nullopt;
+        }
+      }
+      if (!robot) {
+        Finish(v1::CHAIN_STATE_STOPPED, "stopped while resuming");
+        return std::nullopt;
+      }
+      if (!robot->WaitResent(std::chrono::seconds(10))) {
+        spdlog::warn("chain on session {}: robot {} did not re-send all it held within 10 s",
+                     spec_.session(), id);
+      }
+    }
+    auto rebuilt = chains_.Rebuild(*session_, run_.Status());
+    if (!rebuilt.ok()) {
+      Finish(v1::CHAIN_STATE_FAILED, absl::StrCat("cannot resume: ", rebuilt.status().message()));
+      return std::nullopt;
+    }
+    Update([&](v1::Chain& c) {
+      c.clear_done();
+      for (const auto& d : rebuilt->done) *c.add_done() = d;
+      c.set_state(v1::CHAIN_STATE_RUNNING);
+      c.set_message(absl::StrCat("resumed at repetition ", rebuilt->next_repetition));
+    });
+    spdlog::info("chain on session {}: resumed at repetition {} ({} of its behaviours observed)",
+                 spec_.session(), rebuilt->next_repetition, rebuilt->observed.size());
+    return *std::move(rebuilt);
+  }
+
+  // Repair repairs every robot; false once the chain finished.
+  bool Repair() {
+    for (const std::string& id : Robots()) {
+      v1::ServerCommand c;
+      c.mutable_damage()->set_repair(true);
+      if (auto done = Ask(id, c); !done.ok()) {
+        Fail(absl::StrCat("repair of ", id, ": ", done.status().message()));
+        return false;
+      }
+      spdlog::info("chain on session {}: robot {} repaired", spec_.session(), id);
+    }
+    return true;
+  }
+
+  // Damage applies repetition r's damage entries; false once the chain finished.
+  bool Damage(int r) {
+    for (const v1::DamageSpec& d : spec_.damage()) {
+      if (d.repetition() != r) continue;
+      v1::ServerCommand c;
+      c.mutable_damage()->add_lose_joints(d.joint());
+      if (auto done = Ask(d.robot_id(), c); !done.ok()) {
+        Fail(absl::StrCat("damage of ", d.robot_id(), ": ", done.status().message()));
+        return false;
+      }
+      spdlog::info("chain on session {}: robot {} lost {} at repetition {}", spec_.session(),
+                   d.robot_id(), d.joint(), r);
+    }
+    return true;
+  }
+
+  // Teach: the teacher performs `plan`, the student observes it; the observation the server
+  // trained and acknowledged, or why there is none.
+  absl::StatusOr<v1::JointSequence> Teach(int r, const std::string& name,
+                                          const v1::JointSequence& plan) {
+    const std::string teacher = Teacher(r), student = Student(r);
+    v1::ServerCommand perform;
+    *perform.mutable_perform()->mutable_motion() = plan;
+    perform.mutable_perform()->set_frames_per_second(spec_.frames_per_second());
+    v1::ServerCommand observe;
+    v1::ObserveCommand* o = observe.mutable_observe();
+    o->set_behavior(name);
+    o->set_iteration(base_ + r);
+    o->set_frames(behavior::kDefaultFrames);
+    o->set_duration_s(plan.frames_size() / spec_.frames_per_second());
+
+    std::shared_ptr<RobotConnection> s = chains_.robots_.Get(student);
+    absl::StatusOr<v1::CommandDone> seen = absl::UnavailableError("not asked");
+    if (s && !s->hello().virtual_body()) {
+      // A real camera sees the teacher while it performs.
+      auto watching = std::async(std::launch::async, [&] { return Ask(student, observe); });
+      auto performed = Ask(teacher, perform);
+      seen = watching.get();
+      if (!performed.ok()) seen = performed.status();
+    } else {
+      // A virtual camera renders the poses the teacher's servos held.
+      auto performed = Ask(teacher, perform);
+      if (performed.ok()) {
+        *o->mutable_stage() = performed->body();
+        seen = Ask(student, observe);
+      } else {
+        seen = performed.status();
+      }
+    }
+    if (!seen.ok()) return seen.status();
+    std::shared_ptr<RobotConnection> now = chains_.robots_.Get(student);
+    std::optional<v1::JointSequence> observed =
+        now ? now->Observation(seen->sequence_id()) : std::nullopt;
+    if (!observed) {
+      return absl::DataLossError(absl::StrCat(student, " reported observation ",
+                                              seen->sequence_id(),
+                                              " but the server did not receive it"));
+    }
+    return *std::move(observed);
+  }
+
+  // Repetition r: its damage, each behaviour taught (those a resumed chain already has are
+  // skipped), then the session's iteration ends; false once the chain finished.
+  bool Repetition(int r, Progress& progress) {
+    if (!Damage(r)) return false;
+    const std::string teacher = Teacher(r), student = Student(r);
+    Deviation deviation = r == progress.next_repetition ? progress.deviation : Deviation();
+    for (const std::string& name : spec_.behaviors()) {
+      if (r == progress.next_repetition && progress.observed.count(name)) continue;  // resumed
+      Update([&](v1::Chain& c) {
+        c.set_repetition(r);
+        c.set_behavior(name);
+        c.set_message(
+            absl::StrCat("repetition ", r, ": ", teacher, " performs ", name, " for ", student));
+      });
+      const behavior::BehaviorTemplate& truth = *FindBehavior(name);
+      const auto& plan = progress.plans[teacher];
+      const auto it = plan.find(name);
+      auto observed = Teach(r, name, it == plan.end() ? TemplateMotion(truth) : it->second);
+      if (!observed.ok()) {
+        const std::string message =
+            absl::StrCat("repetition ", r, ", ", name, ": ", observed.status().message());
+        if (observed.status().code() == absl::StatusCode::kDataLoss) {
+          Finish(v1::CHAIN_STATE_FAILED, message);
+        } else {
+          Fail(message);
+        }
+        return false;
+      }
+      deviation.Add(*observed, truth);
+      progress.plans[student][name] = *std::move(observed);
+    }
+    return EndRepetition(r, deviation);
+  }
+
+  // EndRepetition ends the session's iteration and records the repetition's summary.
+  bool EndRepetition(int r, const Deviation& deviation) {
+    v1::TrainRequest end;
+    end.set_session(spec_.session());
+    end.set_end_iteration(base_ + r);
+    auto ended = session_->Train(end, chains_.store_);
+    if (!ended.ok()) {
+      Finish(v1::CHAIN_STATE_FAILED,
+             absl::StrCat("ending iteration ", base_ + r, ": ", ended.status().message()));
+      return false;
+    }
+    const double mean = deviation.n ? deviation.sum / static_cast<double>(deviation.n) : 0;
+    Update([&](v1::Chain& c) {
+      v1::RepetitionSummary* d = c.add_done();
+      d->set_repetition(r);
+      d->set_teacher(Teacher(r));
+      d->set_student(Student(r));
+      d->set_mean_abs_error_deg(mean);
+      d->set_max_abs_error_deg(deviation.max);
+      for (const std::string& j : deviation.joints) d->add_joint_names(j);
+      c.set_message(absl::StrCat("repetition ", r, " done"));
+    });
+    spdlog::info("chain on session {}: repetition {} done ({} -> {}, mean error {:.2f} deg)",
+                 spec_.session(), r, Teacher(r), Student(r), mean);
+    return true;
+  }
+
+  Chains& chains_;
+  Run& run_;
+  const std::shared_ptr<Session> session_;
+  const v1::StartChainRequest spec_;
+  const int base_;
+  const std::chrono::milliseconds command_timeout_;
+  const double offline_s_;
+};
 
 Chains::~Chains() { StopAll(); }
 
@@ -276,7 +591,8 @@ absl::StatusOr<v1::Chain> Chains::Get(const std::string& session) const {
 
 void Chains::Launch(const std::shared_ptr<Run>& run, const std::shared_ptr<Session>& session,
                     bool resume) {
-  run->thread = std::thread([this, run, session, resume] { Execute(*run, session, resume); });
+  run->thread =
+      std::thread([this, run, session, resume] { Runner(*this, *run, session).Execute(resume); });
 }
 
 int Chains::ResumeAll() {
@@ -351,242 +667,6 @@ void Chains::StopAll() {
   for (auto& [name, run] : runs_) {
     if (run->thread.joinable()) run->thread.join();
   }
-}
-
-void Chains::Execute(Run& run, const std::shared_ptr<Session>& session, bool resume) {
-  const v1::StartChainRequest spec = run.Status().spec();
-  const int base = run.Status().first_iteration();
-  const auto timeout =
-      std::chrono::milliseconds(static_cast<std::int64_t>(spec.command_timeout_s() * 1000));
-  // Update changes the chain's status and tells the session's watchers.  Their copy carries
-  // only the latest repetition summary (GetChain has them all), so a long chain's events stay
-  // small.
-  auto update = [&](auto&& change) {
-    v1::Chain now;
-    {
-      std::lock_guard lock(run.mu);
-      change(run.chain);
-      now = run.chain;
-    }
-    if (now.done_size() > 1) now.mutable_done()->DeleteSubrange(0, now.done_size() - 1);
-    session->PublishChain(now);
-  };
-  auto finish = [&](v1::ChainState state, const std::string& message) {
-    update([&](v1::Chain& c) {
-      c.set_state(state);
-      c.set_message(message);
-    });
-    if (state == v1::CHAIN_STATE_FAILED) {
-      spdlog::error("chain on session {}: {}", spec.session(), message);
-    } else {
-      spdlog::info("chain on session {}: {}", spec.session(), message);
-    }
-    // Stopped by a server that is stopping: the record stays "running", to be resumed.
-    if (state == v1::CHAIN_STATE_STOPPED && shutting_down_) return;
-    if (auto st = store_.SaveChain(session->id(), run.Status().SerializeAsString()); !st.ok()) {
-      spdlog::error("chain on session {}: its end not recorded (a restart resumes it): {}",
-                    spec.session(), st.ToString());
-    }
-  };
-  // WaitOnline: the robot's connection once it is online; null if the chain is stopped first
-  // or the robot stays offline for offline_timeout_s (then `*gone` says so).
-  // (A record written before the field existed has 0: the default.)
-  const double offline_s =
-      spec.offline_timeout_s() > 0 ? spec.offline_timeout_s() : kDefaultOfflineTimeoutS;
-  const auto offline_limit = std::chrono::milliseconds(static_cast<std::int64_t>(offline_s * 1000));
-  auto wait_online = [&](const std::string& robot_id, absl::Status* gone) {
-    const auto deadline = std::chrono::steady_clock::now() + offline_limit;
-    std::shared_ptr<RobotConnection> robot;
-    while (!run.stop && !(robot = robots_.WaitFor(robot_id, std::chrono::milliseconds(200)))) {
-      if (std::chrono::steady_clock::now() >= deadline) {
-        *gone = absl::DeadlineExceededError(
-            absl::StrCat("robot ", robot_id, " was offline for ", offline_s, " s"));
-        break;
-      }
-    }
-    return robot;
-  };
-  // Ask sends a command to a robot and waits for its answer; while the robot is offline the
-  // chain is PAUSED and the command is sent again once it is back (within offline_timeout_s).
-  auto ask = [&](const std::string& robot_id,
-                 const v1::ServerCommand& command) -> absl::StatusOr<v1::CommandDone> {
-    while (!run.stop) {
-      std::shared_ptr<RobotConnection> robot = robots_.Get(robot_id);
-      if (!robot) {
-        std::string was;
-        update([&](v1::Chain& c) {
-          was = c.message();
-          c.set_state(v1::CHAIN_STATE_PAUSED);
-          c.set_message(absl::StrCat("paused: robot ", robot_id, " is offline; waiting for it"));
-        });
-        spdlog::warn("chain on session {}: robot {} is offline; paused", spec.session(), robot_id);
-        absl::Status gone;
-        robot = wait_online(robot_id, &gone);
-        if (!gone.ok()) return gone;
-        if (!robot) break;
-        update([&](v1::Chain& c) {
-          c.set_state(v1::CHAIN_STATE_RUNNING);
-          c.set_message(was);
-        });
-        spdlog::info("chain on session {}: robot {} is back; resumed", spec.session(), robot_id);
-      }
-      auto done = robot->Command(command, timeout, &run.stop);
-      if (done.ok() || done.status().code() != absl::StatusCode::kUnavailable) return done;
-      // Its stream failed before the server dropped it: give the link a moment to go.
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    return absl::CancelledError("stopped");
-  };
-
-  const int n = spec.robots_size();
-  Progress progress;
-  if (resume) {
-    // The robots first: each reconnects and re-sends what it holds unacknowledged, and only
-    // then does the log say what the chain still needs.
-    for (const std::string& id :
-         std::set<std::string>(spec.robots().begin(), spec.robots().end())) {
-      std::shared_ptr<RobotConnection> robot = robots_.Get(id);
-      if (!robot) {
-        update([&](v1::Chain& c) {
-          c.set_state(v1::CHAIN_STATE_PAUSED);
-          c.set_message(absl::StrCat("resuming: waiting for robot ", id, " to reconnect"));
-        });
-        absl::Status gone;
-        robot = wait_online(id, &gone);
-        if (!gone.ok()) {
-          return finish(v1::CHAIN_STATE_FAILED,
-                        absl::StrCat("cannot resume: ", gone.message(), " after the restart"));
-        }
-      }
-      if (!robot) return finish(v1::CHAIN_STATE_STOPPED, "stopped while resuming");
-      if (!robot->WaitResent(std::chrono::seconds(10))) {
-        spdlog::warn("chain on session {}: robot {} did not re-send all it held within 10 s",
-                     spec.session(), id);
-      }
-    }
-    auto rebuilt = Rebuild(*session, run.Status());
-    if (!rebuilt.ok()) {
-      return finish(v1::CHAIN_STATE_FAILED,
-                    absl::StrCat("cannot resume: ", rebuilt.status().message()));
-    }
-    progress = *std::move(rebuilt);
-    update([&](v1::Chain& c) {
-      c.clear_done();
-      for (const auto& d : progress.done) *c.add_done() = d;
-      c.set_state(v1::CHAIN_STATE_RUNNING);
-      c.set_message(absl::StrCat("resumed at repetition ", progress.next_repetition));
-    });
-    spdlog::info("chain on session {}: resumed at repetition {} ({} of its behaviours observed)",
-                 spec.session(), progress.next_repetition, progress.observed.size());
-  }
-  auto& plans = progress.plans;
-  // Repair before the first repetition (also when a restart came before it began).
-  if (spec.repair() && progress.next_repetition == 1) {
-    for (const std::string& id :
-         std::set<std::string>(spec.robots().begin(), spec.robots().end())) {
-      v1::ServerCommand c;
-      c.mutable_damage()->set_repair(true);
-      if (auto done = ask(id, c); !done.ok()) {
-        return finish(run.stop ? v1::CHAIN_STATE_STOPPED : v1::CHAIN_STATE_FAILED,
-                      absl::StrCat("repair of ", id, ": ", done.status().message()));
-      }
-      spdlog::info("chain on session {}: robot {} repaired", spec.session(), id);
-    }
-  }
-  for (int r = progress.next_repetition; r <= spec.repetitions(); ++r) {
-    if (run.stop) return finish(v1::CHAIN_STATE_STOPPED, absl::StrCat("stopped at repetition ", r));
-    const std::string& teacher = spec.robots((r - 1) % n);
-    const std::string& student = spec.robots(r % n);
-    for (const v1::DamageSpec& d : spec.damage()) {
-      if (d.repetition() != r) continue;
-      v1::ServerCommand c;
-      c.mutable_damage()->add_lose_joints(d.joint());
-      if (auto done = ask(d.robot_id(), c); !done.ok()) {
-        return finish(run.stop ? v1::CHAIN_STATE_STOPPED : v1::CHAIN_STATE_FAILED,
-                      absl::StrCat("damage of ", d.robot_id(), ": ", done.status().message()));
-      }
-      spdlog::info("chain on session {}: robot {} lost {} at repetition {}", spec.session(),
-                   d.robot_id(), d.joint(), r);
-    }
-    Deviation deviation = r == progress.next_repetition ? progress.deviation : Deviation();
-    for (const std::string& name : spec.behaviors()) {
-      if (r == progress.next_repetition && progress.observed.count(name)) continue;  // resumed
-      update([&](v1::Chain& c) {
-        c.set_repetition(r);
-        c.set_behavior(name);
-        c.set_message(
-            absl::StrCat("repetition ", r, ": ", teacher, " performs ", name, " for ", student));
-      });
-      const behavior::BehaviorTemplate& truth = *FindBehavior(name);
-      v1::ServerCommand perform;
-      auto& plan = plans[teacher];
-      auto it = plan.find(name);
-      *perform.mutable_perform()->mutable_motion() =
-          it == plan.end() ? TemplateMotion(truth) : it->second;
-      perform.mutable_perform()->set_frames_per_second(spec.frames_per_second());
-      v1::ServerCommand observe;
-      v1::ObserveCommand* o = observe.mutable_observe();
-      o->set_behavior(name);
-      o->set_iteration(base + r);
-      o->set_frames(behavior::kDefaultFrames);
-      o->set_duration_s(perform.perform().motion().frames_size() / spec.frames_per_second());
-
-      std::shared_ptr<RobotConnection> s = robots_.Get(student);
-      absl::StatusOr<v1::CommandDone> seen = absl::UnavailableError("not asked");
-      if (s && !s->hello().virtual_body()) {
-        // A real camera sees the teacher while it performs.
-        auto watching = std::async(std::launch::async, [&] { return ask(student, observe); });
-        auto performed = ask(teacher, perform);
-        seen = watching.get();
-        if (!performed.ok()) seen = performed.status();
-      } else {
-        auto performed = ask(teacher, perform);
-        if (performed.ok()) {
-          *o->mutable_stage() = performed->body();
-          seen = ask(student, observe);
-        } else {
-          seen = performed.status();
-        }
-      }
-      if (!seen.ok()) {
-        return finish(run.stop ? v1::CHAIN_STATE_STOPPED : v1::CHAIN_STATE_FAILED,
-                      absl::StrCat("repetition ", r, ", ", name, ": ", seen.status().message()));
-      }
-      std::shared_ptr<RobotConnection> now = robots_.Get(student);
-      std::optional<v1::JointSequence> observed =
-          now ? now->Observation(seen->sequence_id()) : std::nullopt;
-      if (!observed) {
-        return finish(
-            v1::CHAIN_STATE_FAILED,
-            absl::StrCat("repetition ", r, ", ", name, ": ", student, " reported observation ",
-                         seen->sequence_id(), " but the server did not receive it"));
-      }
-      deviation.Add(*observed, truth);
-      plans[student][name] = *std::move(observed);
-    }
-    v1::TrainRequest end;
-    end.set_session(spec.session());
-    end.set_end_iteration(base + r);
-    auto ended = session->Train(end, store_);
-    if (!ended.ok()) {
-      return finish(v1::CHAIN_STATE_FAILED,
-                    absl::StrCat("ending iteration ", base + r, ": ", ended.status().message()));
-    }
-    update([&](v1::Chain& c) {
-      v1::RepetitionSummary* d = c.add_done();
-      d->set_repetition(r);
-      d->set_teacher(teacher);
-      d->set_student(student);
-      d->set_mean_abs_error_deg(deviation.n ? deviation.sum / static_cast<double>(deviation.n) : 0);
-      d->set_max_abs_error_deg(deviation.max);
-      for (const std::string& j : deviation.joints) d->add_joint_names(j);
-      c.set_message(absl::StrCat("repetition ", r, " done"));
-    });
-    spdlog::info("chain on session {}: repetition {} done ({} -> {}, mean error {:.2f} deg)",
-                 spec.session(), r, teacher, student,
-                 deviation.n ? deviation.sum / static_cast<double>(deviation.n) : 0.0);
-  }
-  finish(v1::CHAIN_STATE_DONE, absl::StrCat(spec.repetitions(), " repetitions done"));
 }
 
 }  // namespace oldex::server

@@ -76,7 +76,8 @@ class Chains {
   // CheckRobots: every robot of `request` connected to its session, every damaged joint one its
   // robot has (Start's FAILED_PRECONDITION and INVALID_ARGUMENT).
   absl::Status CheckRobots(const v1::StartChainRequest& request) const;
-  void Execute(Run& run, const std::shared_ptr<Session>& session, bool resume);
+  // Runner: one chain's thread, step by step (chain.cc).
+  class Runner;
 
   Sessions& sessions_;
   Store& store_;

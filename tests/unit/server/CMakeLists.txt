@@ -8,3 +8,4 @@ oldex_test(oldex_training_pool_test SOURCES training_pool_test.cc DEPS oldex_ser
 oldex_test(oldex_rate_limits_test SOURCES rate_limits_test.cc DEPS oldex_server_security LABELS unit)
 oldex_test(oldex_session_test SOURCES session_test.cc DEPS oldex_server_sessions oldex_simulator
            LABELS unit)
+oldex_test(oldex_chain_test SOURCES chain_test.cc DEPS oldex_server_chain LABELS unit)
