@@ -20,8 +20,7 @@
 #include "absl/strings/str_join.h"
 #include "common/behavior/catalog.h"
 #include "server/sessions/convert.h"
-#include "server/store/sqlite_store.h"
-#include "tests/testing/scratch_dir.h"
+#include "tests/testing/sqlite_scratch.h"
 #include "tests/testing/wait.h"
 
 namespace oldex::server {
@@ -163,13 +162,11 @@ class InProcessRobot final : public RobotChannel {
 };
 
 // A session "s" on a fresh SQLite file, robots a (+1° of error) and b (+2°) connected to it.
-class ChainTest : public testing::ScratchDir {
+class ChainTest : public testing::SqliteScratch {
  protected:
   void SetUp() override {
-    ScratchDir::SetUp();
-    auto store = SqliteStore::Open((dir_ / "oldex.db").string());
-    ASSERT_TRUE(store.ok()) << store.status();
-    store_ = *std::move(store);
+    SqliteScratch::SetUp();
+    if (HasFatalFailure()) return;
     sessions_ = std::make_unique<Sessions>(*store_, Limits{});
     auto session = sessions_->Create("s", v1::SessionConfig());
     ASSERT_TRUE(session.ok()) << session.status();
@@ -185,8 +182,7 @@ class ChainTest : public testing::ScratchDir {
     a_.reset();
     b_.reset();
     sessions_.reset();
-    store_.reset();
-    ScratchDir::TearDown();
+    SqliteScratch::TearDown();
   }
 
   // Request: robots a and b, `repetitions` of the first two catalog behaviours.
@@ -234,7 +230,6 @@ class ChainTest : public testing::ScratchDir {
     return out;
   }
 
-  std::unique_ptr<Store> store_;
   std::unique_ptr<Sessions> sessions_;
   std::shared_ptr<Session> session_;
   RobotRegistry robots_;

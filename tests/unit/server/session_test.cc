@@ -10,22 +10,19 @@
 #include <vector>
 
 #include "server/sessions/convert.h"
-#include "server/store/sqlite_store.h"
 #include "tests/testing/paper_requests.h"
-#include "tests/testing/scratch_dir.h"
+#include "tests/testing/sqlite_scratch.h"
 
 namespace oldex::server {
 namespace {
 
 // A session "s" on a fresh SQLite file, and the paper's data (seed 1) as one Train request per
 // repetition.
-class SessionTest : public testing::ScratchDir {
+class SessionTest : public testing::SqliteScratch {
  protected:
   void SetUp() override {
-    ScratchDir::SetUp();
-    auto store = SqliteStore::Open((dir_ / "oldex.db").string());
-    ASSERT_TRUE(store.ok()) << store.status();
-    store_ = *std::move(store);
+    SqliteScratch::SetUp();
+    if (HasFatalFailure()) return;
     auto config = NormalizeConfig({}, limits_);
     ASSERT_TRUE(config.ok()) << config.status();
     config_ = *config;
@@ -37,8 +34,7 @@ class SessionTest : public testing::ScratchDir {
   }
   void TearDown() override {
     session_.reset();
-    store_.reset();
-    ScratchDir::TearDown();
+    SqliteScratch::TearDown();
   }
   // Trains requests [0, n).
   void TrainFirst(std::size_t n) {
@@ -56,7 +52,6 @@ class SessionTest : public testing::ScratchDir {
 
   Limits limits_;
   v1::SessionConfig config_;
-  std::unique_ptr<Store> store_;
   StoredSession stored_;
   std::unique_ptr<Session> session_;
   std::vector<v1::TrainRequest> requests_;
