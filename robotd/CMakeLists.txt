@@ -4,7 +4,7 @@
 find_package(yaml-cpp REQUIRED)
 oldex_library(oldex_rcb1 SOURCES serial/rcb1_protocol.cc serial/serial_port.cc
               serial/rcb1_driver.cc serial/rcb1_emulator.cc DEPS oldex_util absl::str_format)
-oldex_library(oldex_vision SOURCES vision/landmarks.cc DEPS oldex_sim opencv_core opencv_imgproc)
+oldex_library(oldex_vision SOURCES vision/landmarks.cc DEPS oldex_stickers opencv_core opencv_imgproc)
 oldex_library(oldex_motion SOURCES motion/track.cc motion/sequencer.cc
               DEPS oldex_vision oldex_kinematics oldex_behavior spdlog::spdlog)
 oldex_library(oldex_camera SOURCES camera/frame_source.cc

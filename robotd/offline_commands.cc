@@ -19,6 +19,7 @@
 #include "common/api/sequence_proto.h"
 #include "common/kinematics/arm.h"
 #include "common/sim/virtual_robot.h"
+#include "common/stickers/stickers.h"
 #include "common/util/exit_codes.h"
 #include "nlohmann/json.hpp"
 #include "robotd/body/hth_motion.h"
@@ -200,7 +201,7 @@ void AddRender(CLI::App& app) {
   cmd->callback([a] {
     sim::RenderOptions o{.noise_sigma = a->noise, .blur = a->blur};
     for (const std::string& h : a->hide) {
-      const auto& names = sim::LandmarkNames();
+      const auto& names = stickers::LandmarkNames();
       if (std::find(names.begin(), names.end(), h) == names.end())
         Fail("no landmark '" + h + "'", 2);
       o.hidden.insert(h);

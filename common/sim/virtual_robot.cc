@@ -9,18 +9,6 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180;
 
-// Saturated, well separated hues (OpenCV hue = degrees / 2): red, green, blue, yellow, magenta,
-// cyan.  The body is grey, the background dark: neither passes a sticker's saturation test.
-const std::vector<StickerColour> kColours = {
-    {"red", {0, 0, 230}},      {"green", {0, 200, 0}},     {"blue", {230, 0, 0}},
-    {"yellow", {0, 220, 230}}, {"magenta", {230, 0, 230}}, {"cyan", {230, 220, 0}},
-};
-
-const std::vector<std::string> kLandmarks = {
-    "left_shoulder", "left_elbow", "left_hand", "right_shoulder", "right_elbow", "right_hand",
-    "left_hip",      "left_knee",  "left_foot", "right_hip",      "right_knee",  "right_foot",
-};
-
 // Arm points in image coordinates (y down).  The figure faces the camera, so its right arm is
 // on the image's left; θ2 swings each arm outwards.
 void Arm(const cv::Point2d& shoulder, const ArmPose& a, double outward, cv::Point2d& elbow,
@@ -32,9 +20,6 @@ void Arm(const cv::Point2d& shoulder, const ArmPose& a, double outward, cv::Poin
 }
 
 }  // namespace
-
-const std::vector<StickerColour>& StickerColours() { return kColours; }
-const std::vector<std::string>& LandmarkNames() { return kLandmarks; }
 
 RenderedFrame VirtualRobot::Render(const Pose& pose) const {
   const RenderOptions& o = options_;
@@ -68,14 +53,16 @@ RenderedFrame VirtualRobot::Render(const Pose& pose) const {
   }
   const cv::Point2d at[] = {l_shoulder, l_elbow, l_hand, r_shoulder, r_elbow, r_hand,
                             l_hip,      l_knee,  l_foot, r_hip,      r_knee,  r_foot};
-  for (std::size_t i = 0; i < kLandmarks.size(); ++i) {
-    if (o.hidden.count(kLandmarks[i])) continue;
+  const std::vector<std::string>& names = stickers::LandmarkNames();
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (o.hidden.count(names[i])) continue;
     // Sub-pixel centres: draw with 4 bits of fractional precision.
     const cv::Point p(static_cast<int>(std::lround(at[i].x * 16)),
                       static_cast<int>(std::lround(at[i].y * 16)));
-    cv::circle(f.image, p, o.sticker_radius * 16, kColours[i % kColours.size()].bgr, cv::FILLED,
-               cv::LINE_8, 4);
-    f.centres[kLandmarks[i]] = at[i];
+    const stickers::Colour& c = stickers::ColourOf(i);
+    cv::circle(f.image, p, o.sticker_radius * 16, cv::Scalar(c.b, c.g, c.r), cv::FILLED, cv::LINE_8,
+               4);
+    f.centres[names[i]] = at[i];
   }
   if (o.blur > 1) cv::GaussianBlur(f.image, f.image, cv::Size(o.blur | 1, o.blur | 1), 0);
   if (o.noise_sigma > 0) {

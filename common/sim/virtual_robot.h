@@ -15,18 +15,9 @@
 #include <string>
 #include <vector>
 
+#include "common/stickers/stickers.h"
+
 namespace oldex::sim {
-
-// Six sticker colours (BGR), used once in the upper half (arms) and once in the lower (legs).
-struct StickerColour {
-  std::string name;
-  cv::Scalar bgr;
-};
-const std::vector<StickerColour>& StickerColours();
-
-// The twelve landmarks, in this order: arm stickers then leg stickers.  Landmark i uses colour
-// i % 6.
-const std::vector<std::string>& LandmarkNames();
 
 struct ArmPose {
   double theta2_deg = 0;    // shoulder: 0 = hanging down, 90 = horizontal, 180 = up

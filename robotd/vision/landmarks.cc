@@ -6,7 +6,7 @@
 #include <emmintrin.h>
 #endif
 
-#include "common/sim/virtual_robot.h"
+#include "common/stickers/stickers.h"
 
 namespace oldex::robotd {
 namespace {
@@ -24,15 +24,14 @@ bool InRange(const cv::Vec3b& hsv, const cv::Scalar& lo, const cv::Scalar& hi) {
 }  // namespace
 
 std::vector<LandmarkSpec> PaperLandmarks(int width, int height) {
-  // Hue centres of the virtual robot's colours (OpenCV hue = degrees / 2), ±10.
-  const double hues[] = {0, 60, 120, 30, 150, 90};
+  // Each sticker's hue centre ±10 (OpenCV hue = degrees / 2).
   std::vector<LandmarkSpec> out;
-  const auto& names = sim::LandmarkNames();
+  const auto& names = stickers::LandmarkNames();
   for (std::size_t i = 0; i < names.size(); ++i) {
-    const double h = hues[i % 6];
+    const double h = stickers::ColourOf(i).hue;
     const cv::Scalar lo(h < 10 ? h + 170 : h - 10, 120, 100),
         hi(h + 10 > 180 ? h - 170 : h + 10, 255, 255);
-    const bool arm = i < 6;
+    const bool arm = i < stickers::kArmLandmarks;
     out.push_back({names[i], lo, hi,
                    arm ? cv::Rect(0, 0, width, height / 2)
                        : cv::Rect(0, height / 2, width, height - height / 2)});

@@ -32,7 +32,7 @@ struct LandmarkSpec {
   cv::Rect region;
 };
 
-// PaperLandmarks: the virtual robot's twelve stickers (common/sim) with the paper's regions.
+// PaperLandmarks: the paper's twelve stickers (common/stickers) with the paper's regions.
 std::vector<LandmarkSpec> PaperLandmarks(int width, int height);
 
 struct DetectorOptions {

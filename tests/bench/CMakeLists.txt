@@ -22,10 +22,10 @@ target_compile_definitions(iti_bench PRIVATE OLDEX_BENCH_DATA="${OLDEX_BENCH_DAT
 add_dependencies(iti_bench bench_data)
 oldex_use_allocator(iti_bench)
 
-oldex_executable(vision_bench SOURCES vision_bench.cc DEPS oldex_vision benchmark::benchmark)
+oldex_executable(vision_bench SOURCES vision_bench.cc DEPS oldex_vision oldex_sim benchmark::benchmark)
 oldex_executable(robotd_bench SOURCES robotd_bench.cc
   DEPS oldex_motion oldex_camera oldex_api_convert benchmark::benchmark)
-oldex_executable(angle_error SOURCES angle_error.cc DEPS oldex_vision oldex_kinematics CLI11::CLI11)
+oldex_executable(angle_error SOURCES angle_error.cc DEPS oldex_vision oldex_sim oldex_kinematics CLI11::CLI11)
 oldex_executable(oldex_bench SOURCES oldex_bench.cc
   DEPS oldex_oldex oldex_simulator benchmark::benchmark)
 oldex_executable(oldex_rules SOURCES oldex_rules.cc DEPS oldex_study CLI11::CLI11)

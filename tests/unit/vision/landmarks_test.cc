@@ -9,6 +9,7 @@
 
 #include "common/kinematics/arm.h"
 #include "common/sim/virtual_robot.h"
+#include "common/stickers/stickers.h"
 
 namespace oldex::robotd {
 namespace {
@@ -82,7 +83,8 @@ TEST(LandmarkDetector, TheTrimRemovesStraySpecksOfTheSameColour) {
   const LandmarkDetector raw(PaperLandmarks(640, 480), {.trim = 1e9});
   const sim::RenderedFrame clean = robot.Render(kPoses[2]);
   const cv::Point2d truth = clean.centres.at("left_shoulder");
-  const cv::Scalar red = sim::StickerColours()[0].bgr;
+  const stickers::Colour& c = stickers::Colours()[0];
+  const cv::Scalar red(c.b, c.g, c.r);
 
   sim::RenderedFrame near = clean;
   near.image = clean.image.clone();
