@@ -10,7 +10,7 @@ oldex_library(
   oldex_server_sessions
   SOURCES sessions/convert.cc sessions/session.cc sessions/sessions.cc sessions/redirect.cc
           sessions/training_pool.cc sessions/thread_priority.cc
-  DEPS oldex_server_security oldex_server_store oldex_oldex oldex_behavior oldex_api_convert
+  DEPS oldex_server_security oldex_server_store oldex_context oldex_behavior oldex_api_convert
        oldex_iti_proto oldex_api_proto spdlog::spdlog)
 oldex_library(oldex_server_chain SOURCES chain/chain.cc chain/robots.cc
               DEPS oldex_server_sessions oldex_behavior oldex_api_proto spdlog::spdlog)

@@ -26,7 +26,7 @@
 
 #include "CLI/CLI.hpp"
 #include "common/api/sequence_proto.h"
-#include "common/behavior/simulator.h"
+#include "common/experiments/simulator.h"
 #include "common/net/call.h"
 #include "common/net/channel.h"
 #include "oldex/v1/admin.grpc.pb.h"
@@ -747,7 +747,7 @@ int main(int argc, char** argv) {
   }
 
   std::vector<oldex::v1::JointSequence> data;
-  for (const auto& s : oldex::behavior::Simulate({.seed = 1})) {
+  for (const auto& s : oldex::experiments::Simulate({.seed = 1})) {
     data.push_back(oldex::api::ToProto(s.sequence));
   }
   Totals totals;

@@ -12,13 +12,31 @@
 
 #include "absl/strings/str_format.h"
 #include "clients/oldexctl/command_error.h"
-#include "clients/oldexctl/paper_experiments.h"
-#include "clients/oldexctl/sensitivity_study.h"
+#include "common/experiments/paper_experiments.h"
+#include "common/experiments/sensitivity_study.h"
+#include "common/experiments/study.h"
 #include "common/iti/render.h"
-#include "common/streams/study.h"
 
 namespace oldex::oldexctl {
 namespace {
+
+using experiments::AccuracyByRepetition;
+using experiments::Cell;
+using experiments::ComparisonVariants;
+using experiments::ConfigurationResult;
+using experiments::ConfigurationStudy;
+using experiments::DriftTrees;
+using experiments::FirstDelimiter;
+using experiments::FirstDrift;
+using experiments::OutOfContext;
+using experiments::RobotDrift;
+using experiments::RobotDriftResult;
+using experiments::SliceOne;
+using experiments::SliceOneResult;
+using experiments::StreamResult;
+using experiments::TableTwo;
+using experiments::TableTwoRow;
+using experiments::Variant;
 
 namespace fs = std::filesystem;
 
@@ -289,16 +307,17 @@ std::string SensitivitySection(const fs::path& dir, std::uint64_t seed, int seed
 std::string StreamsSection(const fs::path& dir, std::uint64_t seed, int seeds, Evidence& evidence) {
   struct Named {
     std::string name, setup;
-    std::function<streams::Stream(std::uint64_t)> make;
+    std::function<experiments::Stream(std::uint64_t)> make;
   };
   const std::vector<Named> named = {
       {"STAGGER", "A→B→C→A→B→C, 40 examples per concept, iterations of 10 examples",
        [](std::uint64_t s) {
-         return streams::Stagger({.seed = s, .concepts = "ABCABC", .per_concept = 40, .chunk = 10});
+         return experiments::Stagger(
+             {.seed = s, .concepts = "ABCABC", .per_concept = 40, .chunk = 10});
        }},
       {"SEA", "θ = 8, 9, 7, 9.5, 1,000 examples per concept, 10 % label noise, iterations of 100",
        [](std::uint64_t s) {
-         return streams::Sea({.seed = s, .per_concept = 1000, .chunk = 100});
+         return experiments::Sea({.seed = s, .per_concept = 1000, .chunk = 100});
        }},
   };
   std::string csv =
@@ -345,13 +364,13 @@ std::string ConfigurationSection(std::uint64_t seed, int seeds, Evidence& eviden
       "other robot's stored model.\n\n| robots breaking | missing patience | first change at "
       "| configuration events / run | recurrences / run | matched |\n|---|---|---|---|---|---|\n",
       seeds);
-  for (behavior::Broken b : {behavior::Broken::kOne, behavior::Broken::kBoth}) {
+  for (experiments::Broken b : {experiments::Broken::kOne, experiments::Broken::kBoth}) {
     for (int patience : {1, 2}) {
       const ConfigurationResult r = ConfigurationStudy(b, 10, patience, seed, seeds);
-      if (b == behavior::Broken::kOne) evidence.one_broken[patience - 1] = r;
+      if (b == experiments::Broken::kOne) evidence.one_broken[patience - 1] = r;
       out += absl::StrFormat(
           "| %s | %d%s | %s | %.1f | %.1f | %.1f %% |\n",
-          b == behavior::Broken::kOne ? "one" : "both", patience,
+          b == experiments::Broken::kOne ? "one" : "both", patience,
           patience == context::DelimiterOptions{}.missing_patience ? " **[default]**" : "",
           r.median_first < 0 ? "–" : absl::StrFormat("%g", r.median_first), r.configuration_events,
           r.recurrences, 100 * r.matched);
@@ -360,31 +379,31 @@ std::string ConfigurationSection(std::uint64_t seed, int seeds, Evidence& eviden
   return out + "\n";
 }
 
-// BaselinesSection: the study (common/streams/study.h) — OLDEX's two rules beside the classic
+// BaselinesSection: the study (common/experiments/study.h) — OLDEX's two rules beside the classic
 // detectors on every study stream, with a plot of C-F1 and prequential accuracy.
 std::string BaselinesSection(const fs::path& dir, std::uint64_t seed, int seeds) {
-  const std::vector<streams::NamedStream> named = streams::StudyStreams();
-  const std::vector<streams::Method> methods =
-      streams::StudyMethods(context::DelimiterOptions{}.confidence);
+  const std::vector<experiments::NamedStream> named = experiments::StudyStreams();
+  const std::vector<experiments::Method> methods =
+      experiments::StudyMethods(context::DelimiterOptions{}.confidence);
   std::string csv =
       "stream,method,runs,changes,within3,median_delay,false_per_1000,contexts,concept_f1,"
       "accuracy\n";
   std::string wide = "stream";  // one row per stream: C-F1 of each method, then accuracy
   for (const char* measure : {"", " (accuracy)"}) {
-    for (const streams::Method& m : methods) wide += "," + m.name + measure;  // no commas
+    for (const experiments::Method& m : methods) wide += "," + m.name + measure;  // no commas
   }
   wide += "\n";
   std::string table =
       "| stream | method | detected within 3 | median delay | false / 1000 | contexts | C-F1 | "
       "accuracy |\n|---|---|---|---|---|---|---|---|\n";
   std::string setups, leads, trails;
-  for (const streams::NamedStream& n : named) {
+  for (const experiments::NamedStream& n : named) {
     setups += absl::StrFormat("- **%s**: %s.\n", n.name, n.setup);
-    std::vector<streams::StudyRow> rows;
-    for (const streams::Method& m : methods) {
+    std::vector<experiments::StudyRow> rows;
+    for (const experiments::Method& m : methods) {
       Progress("  " + n.name + ": " + m.name);
-      rows.push_back(streams::Study(n, m, seed, seeds));
-      const streams::StudyRow& r = rows.back();
+      rows.push_back(experiments::Study(n, m, seed, seeds));
+      const experiments::StudyRow& r = rows.back();
       csv += absl::StrFormat("%s,%s,%d,%d,%d,%g,%.3f,%.2f,%.4f,%.4f\n", n.name, m.name, r.runs,
                              r.changes, r.within3, r.median_delay, r.false_per_1000, r.contexts,
                              r.concept_f1, r.accuracy);
@@ -404,7 +423,7 @@ std::string BaselinesSection(const fs::path& dir, std::uint64_t seed, int seeds)
       best_f1 = std::max(best_f1, rows[m].concept_f1);
       best_accuracy = std::max(best_accuracy, rows[m].accuracy);
     }
-    const streams::StudyRow& ours = rows[0];
+    const experiments::StudyRow& ours = rows[0];
     std::string& list =
         ours.concept_f1 >= best_f1 && ours.accuracy >= best_accuracy ? leads : trails;
     list += absl::StrFormat(
@@ -504,7 +523,7 @@ void Run(const ExperimentArgs& a) {
       "Regenerate: `oldexctl experiment paper --out " +
       a.out +
       "`. Data come from "
-      "`oldexctl simulate` (common/behavior/simulator.h): nine behaviours, 20 repetitions, "
+      "`oldexctl simulate` (common/experiments/simulator.h): nine behaviours, 20 repetitions, "
       "Table I's error accumulating, 5 instances per behaviour and repetition; test data are an "
       "independent run (seed + 1000).\n\n";
 

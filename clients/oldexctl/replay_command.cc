@@ -10,10 +10,10 @@
 #include "clients/common/proto_json.h"
 #include "clients/oldexctl/command_error.h"
 #include "clients/oldexctl/tree_output.h"
+#include "common/context/delimiter.h"
+#include "common/context/state.h"
 #include "common/dataset/dataset.h"
 #include "common/iti/prune.h"
-#include "common/oldex/delimiter.h"
-#include "common/oldex/state.h"
 #include "nlohmann/json.hpp"
 #include "oldex/v1/admin.pb.h"
 

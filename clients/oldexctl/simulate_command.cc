@@ -7,22 +7,22 @@
 
 #include "clients/oldexctl/command_error.h"
 #include "clients/oldexctl/output_file.h"
-#include "common/behavior/simulator.h"
+#include "common/experiments/simulator.h"
 
 namespace oldex::oldexctl {
 namespace {
 
 struct SimulateArgs {
-  behavior::SimulatorOptions options;
+  experiments::SimulatorOptions options;
   std::string broken = "none";
   std::string out = "-";
 };
 
 void Run(SimulateArgs a) {
-  a.options.broken = a.broken == "one"    ? behavior::Broken::kOne
-                     : a.broken == "both" ? behavior::Broken::kBoth
-                                          : behavior::Broken::kNone;
-  if (a.options.broken != behavior::Broken::kNone && a.options.break_at < 0) {
+  a.options.broken = a.broken == "one"    ? experiments::Broken::kOne
+                     : a.broken == "both" ? experiments::Broken::kBoth
+                                          : experiments::Broken::kNone;
+  if (a.options.broken != experiments::Broken::kNone && a.options.break_at < 0) {
     throw CommandError{"--broken needs --break-at REPETITION", 2};
   }
   for (const std::string& b : a.options.behaviors) {
@@ -38,7 +38,7 @@ void Run(SimulateArgs a) {
   }
   out << "\n";
   char num[32];
-  for (const behavior::SimulatedSequence& s : behavior::Simulate(a.options)) {
+  for (const experiments::SimulatedSequence& s : experiments::Simulate(a.options)) {
     const behavior::JointSequence& q = s.sequence;
     out << q.iteration << "," << q.robot_id << "," << (s.simulated ? 1 : 0) << "," << q.label;
     for (const char* j : {"theta2", "theta3"}) {
@@ -73,7 +73,7 @@ void AddSimulateCommand(CLI::App& app) {
       "  oldexctl replay run.csv --iteration repetition --label behavior --ignore "
       "robot,simulated\n" +
       std::string(util::kExitCodesHelp));
-  behavior::SimulatorOptions& o = args->options;
+  experiments::SimulatorOptions& o = args->options;
   cmd->add_option("--seed", o.seed, "random seed (the same seed gives the same data)")
       ->capture_default_str();
   cmd->add_option("--repetitions", o.repetitions, "repetitions, the original included")

@@ -1,5 +1,5 @@
 // simulate_command.h — `oldexctl simulate`: the paper's behaviour data as CSV (see
-// common/behavior/simulator.h), ready for `oldexctl replay` or any other tool.
+// common/experiments/simulator.h), ready for `oldexctl replay` or any other tool.
 #pragma once
 
 #include "CLI/CLI.hpp"

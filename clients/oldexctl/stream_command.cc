@@ -6,7 +6,7 @@
 
 #include "clients/oldexctl/command_error.h"
 #include "clients/oldexctl/output_file.h"
-#include "common/streams/streams.h"
+#include "common/experiments/streams.h"
 
 namespace oldex::oldexctl {
 namespace {
@@ -16,8 +16,8 @@ struct StreamArgs {
   std::string which = "stagger";
   std::uint64_t seed = 1;
   std::string concepts;
-  std::vector<double> thresholds = streams::SeaOptions{}.thresholds;
-  std::vector<int> functions = streams::AgrawalOptions{}.functions;
+  std::vector<double> thresholds = experiments::SeaOptions{}.thresholds;
+  std::vector<int> functions = experiments::AgrawalOptions{}.functions;
   int per_concept = -1;
   int chunk = -1;
   double noise = -1;
@@ -48,21 +48,21 @@ void CheckLetters(const std::string& concepts, const std::string& allowed, const
 
 const char* const kLetters = "ABCDEFGHIJKLMNOPQRSTUVWXYZ";
 
-streams::Stream Generate(const StreamArgs& a) {
+experiments::Stream Generate(const StreamArgs& a) {
   const std::string concepts = a.concepts.empty() ? "ABCA" : a.concepts;
   if (a.which == "stagger") {
     CheckLetters(concepts, "ABC", "STAGGER");
-    streams::StaggerOptions o{.seed = a.seed, .concepts = concepts};
+    experiments::StaggerOptions o{.seed = a.seed, .concepts = concepts};
     Override(o.per_concept, a.per_concept);
     Override(o.chunk, a.chunk);
-    return streams::Stagger(o);
+    return experiments::Stagger(o);
   }
   if (a.which == "sea") {
-    streams::SeaOptions o{.seed = a.seed, .thresholds = a.thresholds};
+    experiments::SeaOptions o{.seed = a.seed, .thresholds = a.thresholds};
     Override(o.per_concept, a.per_concept);
     Override(o.chunk, a.chunk);
     Override(o.noise, a.noise);
-    return streams::Sea(o);
+    return experiments::Sea(o);
   }
   if (a.which == "agrawal") {
     for (int f : a.functions) {
@@ -71,41 +71,41 @@ streams::Stream Generate(const StreamArgs& a) {
             "--functions: " + std::to_string(f) + " is not an AGRAWAL function (1 to 10)", 2};
       }
     }
-    streams::AgrawalOptions o{.seed = a.seed, .functions = a.functions};
+    experiments::AgrawalOptions o{.seed = a.seed, .functions = a.functions};
     Override(o.per_concept, a.per_concept);
     Override(o.chunk, a.chunk);
     Override(o.noise, a.noise);
-    return streams::Agrawal(o);
+    return experiments::Agrawal(o);
   }
   CheckLetters(concepts, kLetters, a.which == "hyperplane" ? "hyperplane" : "RBF");
   if (a.which == "hyperplane") {
-    streams::HyperplaneOptions o{.seed = a.seed, .concepts = concepts};
+    experiments::HyperplaneOptions o{.seed = a.seed, .concepts = concepts};
     Override(o.dimensions, a.dimensions);
     Override(o.per_concept, a.per_concept);
     Override(o.chunk, a.chunk);
     Override(o.transition, a.transition);
     Override(o.noise, a.noise);
-    return streams::Hyperplane(o);
+    return experiments::Hyperplane(o);
   }
-  streams::RbfOptions o{.seed = a.seed, .concepts = concepts};
+  experiments::RbfOptions o{.seed = a.seed, .concepts = concepts};
   Override(o.dimensions, a.dimensions);
   Override(o.classes, a.classes);
   Override(o.centroids, a.centroids);
   Override(o.per_concept, a.per_concept);
   Override(o.chunk, a.chunk);
   Override(o.speed, a.speed);
-  return streams::Rbf(o);
+  return experiments::Rbf(o);
 }
 
 void Run(const StreamArgs& a) {
-  const streams::Stream s = Generate(a);
+  const experiments::Stream s = Generate(a);
   OutputFile output(a.out);
   std::ostream& out = output.stream();
   out << "iteration,concept";
   for (const std::string& name : s.attributes) out << "," << name;
   out << ",class\n";
   char num[32];
-  for (const streams::StreamExample& x : s.examples) {
+  for (const experiments::StreamExample& x : s.examples) {
     out << x.chunk + 1 << "," << s.block_concepts[static_cast<std::size_t>(x.block)];
     for (const std::string& name : s.attributes) {
       const context::Value& v = x.example.values.at(name);

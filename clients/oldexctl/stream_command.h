@@ -1,5 +1,5 @@
 // stream_command.h — `oldexctl stream stagger|sea`: benchmark streams with known change points
-// (common/streams/streams.h) as CSV, ready for `oldexctl replay`.
+// (common/experiments/streams.h) as CSV, ready for `oldexctl replay`.
 #pragma once
 
 #include "CLI/CLI.hpp"

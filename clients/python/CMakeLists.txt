@@ -47,7 +47,7 @@ set_target_properties(oldex_python_core PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${PY_OUT}/oldex)
 target_include_directories(oldex_python_core PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_options(oldex_python_core PRIVATE ${OLDEX_WARNINGS})
-target_link_libraries(oldex_python_core PRIVATE oldex_oldex oldex_iti)
+target_link_libraries(oldex_python_core PRIVATE oldex_context oldex_iti)
 
 # oldex_python: the whole package, ready to import from ${OLDEX_PYTHON_PACKAGE}.
 add_custom_target(oldex_python ALL DEPENDS oldex_python_sources oldex_python_core)

@@ -24,8 +24,8 @@
 #include "common/iti/inducer.h"
 #include "common/iti/prune.h"
 #include "common/iti/render.h"
-#include "common/oldex/delimiter.h"
-#include "common/oldex/state.h"
+#include "common/context/delimiter.h"
+#include "common/context/state.h"
 #include "google/protobuf/util/json_util.h"
 
 namespace py = pybind11;

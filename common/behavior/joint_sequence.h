@@ -4,7 +4,7 @@
 //
 //   JointSequence s{.robot_id = "r1", .label = "waving", .joints = {"theta2", "theta3"},
 //                   .angles = {{...15 values...}, {...}}};
-// (context::ToExample, common/oldex/sequence_example.h, turns one into OLDEX's example.)
+// (context::ToExample, common/context/sequence_example.h, turns one into OLDEX's example.)
 #pragma once
 
 #include <cstdint>

@@ -10,8 +10,8 @@
 
 #include "absl/status/statusor.h"
 #include "common/behavior/joint_sequence.h"
-#include "common/oldex/delimiter.h"
-#include "common/oldex/state.h"  // context::ToProto for events
+#include "common/context/delimiter.h"
+#include "common/context/state.h"  // context::ToProto for events
 #include "common/util/names.h"
 #include "oldex/v1/context.pb.h"
 #include "oldex/v1/learner.pb.h"

@@ -6,7 +6,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "common/iti/prune.h"
-#include "common/oldex/sequence_example.h"
+#include "common/context/sequence_example.h"
 #include "common/util/status_macros.h"
 #include "oldex/v1/oldex_state.pb.h"
 #include "spdlog/spdlog.h"

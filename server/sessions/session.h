@@ -12,7 +12,7 @@
 // does), and on WriteCheckpoint(), the session stores its whole derived state with the log
 // position it is valid after; a restart restores it (Restore) and replays only the log's tail.  ITI
 // rebuilds each model in batch from its instances, which gives the incrementally grown tree
-// (common/oldex/state.h), so the trees are identical either way.  A checkpoint is derived data: one
+// (common/context/state.h), so the trees are identical either way.  A checkpoint is derived data: one
 // that cannot be read is ignored.
 //
 // Thread safety: all methods may be called from any thread.
@@ -27,7 +27,7 @@
 #include <string>
 #include <vector>
 
-#include "common/oldex/delimiter.h"
+#include "common/context/delimiter.h"
 #include "oldex/v1/admin.pb.h"
 #include "oldex/v1/learner.pb.h"
 #include "server/sessions/convert.h"

@@ -27,10 +27,10 @@ oldex_executable(robotd_bench SOURCES robotd_bench.cc
   DEPS oldex_motion oldex_camera oldex_api_convert benchmark::benchmark)
 oldex_executable(angle_error SOURCES angle_error.cc DEPS oldex_vision oldex_sim oldex_kinematics CLI11::CLI11)
 oldex_executable(oldex_bench SOURCES oldex_bench.cc
-  DEPS oldex_oldex oldex_simulator benchmark::benchmark)
-oldex_executable(oldex_rules SOURCES oldex_rules.cc DEPS oldex_study CLI11::CLI11)
+  DEPS oldex_context oldex_experiments benchmark::benchmark)
+oldex_executable(oldex_rules SOURCES oldex_rules.cc DEPS oldex_experiments CLI11::CLI11)
 oldex_executable(session_bench SOURCES session_bench.cc
-  DEPS oldex_server_sessions oldex_simulator benchmark::benchmark)
+  DEPS oldex_server_sessions oldex_experiments benchmark::benchmark)
 oldex_executable(platform_bench SOURCES platform_bench.cc DEPS benchmark::benchmark)
 oldex_executable(iti_versus SOURCES iti_versus.cc DEPS oldex_iti oldex_dataset CLI11::CLI11)
 oldex_use_allocator(iti_versus)

@@ -1,4 +1,4 @@
-// OLDEX's cost per sequence on the paper's simulated data (common/behavior/simulator.h: nine
+// OLDEX's cost per sequence on the paper's simulated data (common/experiments/simulator.h: nine
 // behaviours × 5 instances × 20 repetitions, 15 frames of theta2/theta3), one iteration per
 // repetition — what one server session's trainer does for a robot (oldex-loadgen sends the
 // same data).  Counters: sequences per second, iterations per second.
@@ -7,14 +7,14 @@
 // Run: build/tests/bench/oldex_bench  (figures: docs/benchmarks.md, "OLDEX").
 #include <benchmark/benchmark.h>
 
-#include "common/behavior/simulator.h"
-#include "common/oldex/delimiter.h"
-#include "common/oldex/sequence_example.h"
+#include "common/experiments/simulator.h"
+#include "common/context/delimiter.h"
+#include "common/context/sequence_example.h"
 
 namespace {
 
-using oldex::behavior::Simulate;
-using oldex::behavior::SimulatedSequence;
+using oldex::experiments::Simulate;
+using oldex::experiments::SimulatedSequence;
 
 const std::vector<SimulatedSequence>& Paper() {
   static const std::vector<SimulatedSequence> data = Simulate({.seed = 1});
@@ -26,7 +26,7 @@ void BM_DelimitPaperStream(benchmark::State& state) {
   std::size_t iterations = 0;
   for (auto _ : state) {
     oldex::context::Delimiter oldex;
-    benchmark::DoNotOptimize(oldex::behavior::DelimitRepetitions(data, oldex));
+    benchmark::DoNotOptimize(oldex::experiments::DelimitRepetitions(data, oldex));
     iterations += static_cast<std::size_t>(oldex.iteration());
   }
   state.counters["sequences/s"] = benchmark::Counter(

@@ -1,18 +1,18 @@
-// oldex_rules: OLDEX's rules beside the classic drift detectors (common/streams/study.h;
+// oldex_rules: OLDEX's rules beside the classic drift detectors (common/experiments/study.h;
 // docs/oldex.md, "The study").
 //
 //   build/tests/bench/oldex_rules --seeds 10
 //
 // Per stream and method, over --seeds seeds: changes detected within 3 iterations, the median
-// delay, false alarms per 1,000 examples, contexts (models) opened, C-F1 (streams::ConceptF1)
+// delay, false alarms per 1,000 examples, contexts (models) opened, C-F1 (experiments::ConceptF1)
 // and prequential accuracy (examples classified right before they were learnt).
 #include <cstdio>
 
 #include "CLI/CLI.hpp"
-#include "common/streams/study.h"
+#include "common/experiments/study.h"
 
 int main(int argc, char** argv) {
-  namespace streams = oldex::streams;
+  namespace experiments = oldex::experiments;
   CLI::App app(
       "OLDEX's rules beside DDM, ADWIN and Page-Hinkley on the benchmark streams and the "
       "telephone game (docs/oldex.md)");
@@ -28,9 +28,9 @@ int main(int argc, char** argv) {
   std::printf(
       "| stream | method | detected within 3 iterations | median delay | false alarms / 1000 | "
       "contexts | C-F1 | prequential accuracy |\n|---|---|---|---|---|---|---|---|\n");
-  for (const streams::NamedStream& s : streams::StudyStreams()) {
-    for (const streams::Method& m : streams::StudyMethods(confidence, oldex_only)) {
-      const streams::StudyRow r = streams::Study(s, m, 1, seeds);
+  for (const experiments::NamedStream& s : experiments::StudyStreams()) {
+    for (const experiments::Method& m : experiments::StudyMethods(confidence, oldex_only)) {
+      const experiments::StudyRow r = experiments::Study(s, m, 1, seeds);
       char delay[32] = "–";
       if (r.median_delay >= 0) std::snprintf(delay, sizeof delay, "%g", r.median_delay);
       std::printf("| %s | %s | %d / %d | %s | %.3f | %.1f | %.3f | %.2f %% |\n", s.name.c_str(),

@@ -22,7 +22,7 @@ function(oldex_fuzzer target)
 endfunction()
 
 oldex_fuzzer(tree_proto SOURCES tree_proto_fuzzer.cc DEPS oldex_iti_proto)
-oldex_fuzzer(oldex_state SOURCES oldex_state_fuzzer.cc DEPS oldex_oldex)
+oldex_fuzzer(oldex_state SOURCES oldex_state_fuzzer.cc DEPS oldex_context)
 oldex_fuzzer(train_request SOURCES train_request_fuzzer.cc DEPS oldex_server_sessions)
 oldex_fuzzer(session_import SOURCES session_import_fuzzer.cc DEPS oldex_server_sessions)
 oldex_fuzzer(dataset SOURCES dataset_fuzzer.cc DEPS oldex_dataset)
@@ -30,5 +30,5 @@ oldex_fuzzer(rcb1_reply SOURCES rcb1_reply_fuzzer.cc DEPS oldex_rcb1)
 
 if(NOT OLDEX_FUZZ)
   oldex_executable(oldex_fuzz_seeds SOURCES make_seeds.cc
-                   DEPS oldex_oldex oldex_iti_proto oldex_simulator oldex_api_convert oldex_rcb1)
+                   DEPS oldex_context oldex_iti_proto oldex_experiments oldex_api_convert oldex_rcb1)
 endif()

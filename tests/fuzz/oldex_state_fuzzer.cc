@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <string>
 
-#include "common/oldex/state.h"
+#include "common/context/state.h"
 #include "tests/fuzz/fuzz_check.h"
 #include "tests/fuzz/fuzz_init.h"
 

@@ -9,7 +9,7 @@
 #include <variant>
 
 #include "common/behavior/joint_sequence.h"
-#include "common/oldex/sequence_example.h"
+#include "common/context/sequence_example.h"
 #include "server/sessions/convert.h"
 #include "tests/fuzz/fuzz_check.h"
 #include "tests/fuzz/fuzz_init.h"

@@ -22,7 +22,7 @@ target_include_directories(oldex_std_protos PUBLIC ${STD_PROTO_OUT})
 target_link_libraries(oldex_std_protos PUBLIC gRPC::grpc++ protobuf::libprotobuf)
 
 oldex_test(oldex_server_integration_test SOURCES server_test.cc
-           DEPS oldex_api_convert oldex_simulator oldex_std_protos SQLite::SQLite3 PostgreSQL::PostgreSQL
+           DEPS oldex_api_convert oldex_experiments oldex_std_protos SQLite::SQLite3 PostgreSQL::PostgreSQL
            LABELS integration)
 target_compile_definitions(oldex_server_integration_test
                            PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
@@ -37,24 +37,24 @@ target_compile_definitions(
 add_dependencies(oldex_python_client_test oldex-server oldex_python_sources)
 
 oldex_test(oldexctl_server_test SOURCES oldexctl_server_test.cc
-           DEPS oldex_api_convert oldex_net oldex_simulator nlohmann_json::nlohmann_json LABELS integration)
+           DEPS oldex_api_convert oldex_net oldex_experiments nlohmann_json::nlohmann_json LABELS integration)
 target_compile_definitions(oldexctl_server_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
                                                         OLDEXCTL="$<TARGET_FILE:oldexctl>")
 add_dependencies(oldexctl_server_test oldex-server oldexctl)
 
 oldex_test(oldex_robot_link_test SOURCES robot_link_test.cc
-           DEPS oldex_link oldex_api_convert oldex_simulator LABELS integration)
+           DEPS oldex_link oldex_api_convert oldex_experiments LABELS integration)
 target_compile_definitions(oldex_robot_link_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
 add_dependencies(oldex_robot_link_test oldex-server)
 
 oldex_test(oldex_replicas_test SOURCES replicas_test.cc
-           DEPS oldex_link oldex_api_convert oldex_simulator PostgreSQL::PostgreSQL LABELS integration)
+           DEPS oldex_link oldex_api_convert oldex_experiments PostgreSQL::PostgreSQL LABELS integration)
 target_compile_definitions(oldex_replicas_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
                                                        OLDEXCTL="$<TARGET_FILE:oldexctl>")
 add_dependencies(oldex_replicas_test oldex-server oldexctl)
 
 oldex_test(oldex_security_test SOURCES security_test.cc
-           DEPS oldex_link oldex_net oldex_api_convert oldex_simulator LABELS integration)
+           DEPS oldex_link oldex_net oldex_api_convert oldex_experiments LABELS integration)
 target_compile_definitions(
   oldex_security_test
   PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>" OLDEXCTL="$<TARGET_FILE:oldexctl>"
@@ -64,11 +64,11 @@ target_compile_definitions(
 add_dependencies(oldex_security_test oldex-server oldexctl oldex_python_sources)
 
 oldex_test(oldex_limits_test SOURCES limits_test.cc
-           DEPS oldex_api_convert oldex_simulator oldex_api_proto LABELS integration)
+           DEPS oldex_api_convert oldex_experiments oldex_api_proto LABELS integration)
 target_compile_definitions(oldex_limits_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
 add_dependencies(oldex_limits_test oldex-server)
 
 oldex_test(oldex_faults_test SOURCES faults_test.cc
-           DEPS oldex_api_convert oldex_simulator oldex_api_proto LABELS integration)
+           DEPS oldex_api_convert oldex_experiments oldex_api_proto LABELS integration)
 target_compile_definitions(oldex_faults_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
 add_dependencies(oldex_faults_test oldex-server)

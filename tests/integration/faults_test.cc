@@ -7,7 +7,7 @@
 #include <sys/mount.h>
 
 #include "common/api/sequence_proto.h"
-#include "common/behavior/simulator.h"
+#include "common/experiments/simulator.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 #include "tests/testing/capability.h"
@@ -51,7 +51,7 @@ class Faults : public testing::ScratchDir {
     ASSERT_TRUE(v1::Learner::NewStub(channel_)->CreateSession(&ctx, req, &s).ok());
   }
   grpc::Status Train(std::uint64_t first, int n, v1::TrainResponse* r) {
-    static const auto data = behavior::Simulate({.seed = 1});
+    static const auto data = experiments::Simulate({.seed = 1});
     grpc::ClientContext ctx;
     v1::TrainRequest req;
     req.set_session("s");

@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "common/api/sequence_proto.h"
-#include "common/behavior/simulator.h"
+#include "common/experiments/simulator.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 #include "tests/testing/channel.h"
@@ -40,7 +40,7 @@ class Limits : public testing::ScratchDir {
   }
   // A request of `n` sequences with ids from `first`.
   static v1::TrainRequest Request(const std::string& session, std::uint64_t first, int n) {
-    static const auto data = behavior::Simulate({.seed = 1});
+    static const auto data = experiments::Simulate({.seed = 1});
     v1::TrainRequest r;
     r.set_session(session);
     r.set_request_id(first);

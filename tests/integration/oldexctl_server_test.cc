@@ -43,7 +43,7 @@ class OldexctlServer : public testing::ScratchDir {
     for (const auto& r : testing::PaperIterations(name, {.seed = 3,
                                                         .repetitions = 10,
                                                         .break_at = 6,
-                                                        .broken = behavior::Broken::kBoth,
+                                                        .broken = experiments::Broken::kBoth,
                                                         .behaviors = behaviors})) {
       grpc::ClientContext c;
       v1::TrainResponse resp;

@@ -10,7 +10,7 @@
 #include <thread>
 
 #include "common/api/sequence_proto.h"
-#include "common/behavior/simulator.h"
+#include "common/experiments/simulator.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 #include "robotd/link/link_client.h"
@@ -166,8 +166,8 @@ TEST_F(Replicas, TheOtherServerTakesOverAfterKillNineWithNothingAcknowledgedLost
   Replica a = Start("a"), b = Start("b");
   ASSERT_TRUE(Create(a, "k").ok());
   ASSERT_TRUE(Create(b, "ref").ok());
-  const behavior::SimulatorOptions data{
-      .seed = 4, .break_at = 10, .broken = behavior::Broken::kOne};
+  const experiments::SimulatorOptions data{
+      .seed = 4, .break_at = 10, .broken = experiments::Broken::kOne};
   const auto k = testing::PaperIterations("k", data);
   std::atomic<std::size_t> acked{0};
   {

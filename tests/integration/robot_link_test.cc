@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "common/api/sequence_proto.h"
-#include "common/behavior/simulator.h"
+#include "common/experiments/simulator.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
 #include "oldex/v1/robot_link.grpc.pb.h"
@@ -71,7 +71,7 @@ class RobotLink : public testing::ScratchDir {
 
 std::vector<v1::JointSequence> Observations(int n) {
   std::vector<v1::JointSequence> out;
-  for (const auto& s : behavior::Simulate({.seed = 5, .repetitions = 4})) {
+  for (const auto& s : experiments::Simulate({.seed = 5, .repetitions = 4})) {
     if (static_cast<int>(out.size()) == n) break;
     v1::JointSequence m = api::ToProto(s.sequence);
     m.clear_robot_id();

@@ -9,7 +9,7 @@
 #include <sys/stat.h>
 
 #include "common/api/sequence_proto.h"
-#include "common/behavior/simulator.h"
+#include "common/experiments/simulator.h"
 #include "common/net/channel.h"
 #include "common/net/tls.h"
 #include "oldex/v1/admin.grpc.pb.h"
@@ -250,7 +250,7 @@ class Tokens : public Security {
     v1::TrainRequest req;
     req.set_session(session);
     v1::JointSequence* s = req.add_sequences();
-    *s = api::ToProto(behavior::Simulate({.seed = 1}).front().sequence);
+    *s = api::ToProto(experiments::Simulate({.seed = 1}).front().sequence);
     s->set_robot_id(robot);
     s->set_sequence_id(1);
     v1::TrainResponse r;
@@ -356,7 +356,7 @@ TEST_F(Tokens, ARobotLinkConnectsOnlyAsItsOwnRobot) {
   auto own = link("r1");
   own->Start();
   EXPECT_TRUE(own->WaitConnected(std::chrono::seconds(10)));
-  auto ticket = own->Send(api::ToProto(behavior::Simulate({.seed = 2}).front().sequence));
+  auto ticket = own->Send(api::ToProto(experiments::Simulate({.seed = 2}).front().sequence));
   ASSERT_TRUE(ticket.ok());
   EXPECT_TRUE(own->WaitAcked(*ticket, std::chrono::seconds(10)).ok());
   auto impostor = link("r2");

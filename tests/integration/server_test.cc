@@ -17,7 +17,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/api/sequence_proto.h"
-#include "common/behavior/simulator.h"
+#include "common/experiments/simulator.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "oldex/v1/admin.grpc.pb.h"
@@ -241,7 +241,7 @@ TEST_F(Server, LearnsThePapersBehavioursAndClassifiesWithScoresAndPath) {
   // Test data from the last repetitions of an independent run, classified by the current
   // context: the right behaviour, leaf counts as scores, a path of tests.
   int right = 0, n = 0;
-  for (const auto& t : behavior::Simulate({.seed = 99, .behaviors = kThree})) {
+  for (const auto& t : experiments::Simulate({.seed = 99, .behaviors = kThree})) {
     if (t.sequence.iteration < 18) continue;
     grpc::ClientContext ctx;
     v1::ClassifyRequest req;
@@ -261,7 +261,7 @@ TEST_F(Server, LearnsThePapersBehavioursAndClassifiesWithScoresAndPath) {
   }
   EXPECT_GE(right, n * 9 / 10) << right << " of " << n;
   // A context and a choice together, or a choice that does not exist, are refused by name.
-  const auto one = behavior::Simulate({.seed = 99, .repetitions = 1, .behaviors = kThree});
+  const auto one = experiments::Simulate({.seed = 99, .repetitions = 1, .behaviors = kThree});
   for (const auto& [context, choice, says] : std::vector<std::tuple<int, int, std::string>>{
            {0, v1::CONTEXT_CHOICE_BEST,
             "context (0) and choice (CONTEXT_CHOICE_BEST) are exclusive"},
@@ -355,7 +355,7 @@ TEST_F(Server, WatchersSeePastAndLiveEvents) {
   Start();
   Create("w");
   const auto reqs = PaperIterations(
-      "w", {.seed = 12, .break_at = 3, .broken = behavior::Broken::kBoth, .behaviors = kThree});
+      "w", {.seed = 12, .break_at = 3, .broken = experiments::Broken::kBoth, .behaviors = kThree});
   ASSERT_TRUE(Train(reqs[0]).ok());  // START, before anyone watches
   grpc::ClientContext ctx;
   v1::WatchEventsRequest req;
@@ -385,7 +385,7 @@ TEST_F(Server, RestartRebuildsIdenticalTrees) {
   Start();
   Create("arm");
   for (const auto& r :
-       PaperIterations("arm", {.seed = 5, .break_at = 10, .broken = behavior::Broken::kOne})) {
+       PaperIterations("arm", {.seed = 5, .break_at = 10, .broken = experiments::Broken::kOne})) {
     ASSERT_TRUE(Train(r).ok());
   }
   const std::vector<std::string> before = Trees("arm");
@@ -406,8 +406,8 @@ TEST_F(Server, RestartRebuildsIdenticalTrees) {
 // replayed, and nothing changes either.
 TEST_F(Server, CheckpointsGiveTheTreesOfAnUninterruptedSessionAfterKillNine) {
   const auto arm =
-      PaperIterations("arm", {.seed = 8, .break_at = 10, .broken = behavior::Broken::kOne});
-  auto ref = PaperIterations("ref", {.seed = 8, .break_at = 10, .broken = behavior::Broken::kOne});
+      PaperIterations("arm", {.seed = 8, .break_at = 10, .broken = experiments::Broken::kOne});
+  auto ref = PaperIterations("ref", {.seed = 8, .break_at = 10, .broken = experiments::Broken::kOne});
   ASSERT_EQ(arm.size(), 20u);
   Start({"--checkpoint-every", "100"});  // a repetition is 45 sequences
   Create("arm");
@@ -482,9 +482,9 @@ TEST_F(Server, RunsOnPostgreSQLAndSurvivesKillNine) {
   const std::vector<std::string> store = {"--store", pg.uri("server_pg"), "--checkpoint-every",
                                           "100"};
   const auto arm =
-      PaperIterations("arm", {.seed = 9, .break_at = 10, .broken = behavior::Broken::kOne});
+      PaperIterations("arm", {.seed = 9, .break_at = 10, .broken = experiments::Broken::kOne});
   const auto ref =
-      PaperIterations("ref", {.seed = 9, .break_at = 10, .broken = behavior::Broken::kOne});
+      PaperIterations("ref", {.seed = 9, .break_at = 10, .broken = experiments::Broken::kOne});
   const std::string listen = "127.0.0.1:" + std::to_string(testing::FreePort());
   Start(store, listen);
   EXPECT_NE(server_->log().find("sessions loaded from PostgreSQL"), std::string::npos)
@@ -511,7 +511,7 @@ TEST_F(Server, RunsOnPostgreSQLAndSurvivesKillNine) {
 TEST_F(Server, ACancelledStreamLeavesItsSessionWholeAndTheServerServing) {
   Start();
   Create("c");
-  const auto data = behavior::Simulate({.seed = 6, .repetitions = 4});
+  const auto data = experiments::Simulate({.seed = 6, .repetitions = 4});
   std::vector<v1::TrainRequest> reqs;
   for (std::size_t i = 0; i < data.size(); ++i) {
     v1::TrainRequest& r = reqs.emplace_back();
@@ -560,7 +560,7 @@ TEST_F(Server, ACancelledStreamLeavesItsSessionWholeAndTheServerServing) {
 TEST_F(Server, EveryAcknowledgedSequenceSurvivesKillNine) {
   Start();
   Create("k");
-  const auto data = behavior::Simulate({.seed = 6, .repetitions = 4});
+  const auto data = experiments::Simulate({.seed = 6, .repetitions = 4});
   std::atomic<std::size_t> acked{0};
   {
     grpc::ClientContext ctx;
@@ -742,7 +742,7 @@ TEST_F(Server, APrunedSessionServesTheMarkedFullTreeAndClassifiesWithTheView) {
   }
   EXPECT_GT(marked, 0);
   int shorter = 0;
-  for (const auto& t : behavior::Simulate({.seed = 99, .behaviors = kThree})) {
+  for (const auto& t : experiments::Simulate({.seed = 99, .behaviors = kThree})) {
     if (t.sequence.iteration < 18) continue;
     v1::ClassifyResponse answer[2];
     for (int k = 0; k < 2; ++k) {
@@ -765,7 +765,7 @@ TEST_F(Server, ClassifyNeedsAContextOfTheSequencesConfiguration) {
     ASSERT_TRUE(Train(r).ok());
   }
   behavior::JointSequence elbowless =
-      behavior::Simulate({.seed = 1, .repetitions = 1}).front().sequence;
+      experiments::Simulate({.seed = 1, .repetitions = 1}).front().sequence;
   elbowless.joints.pop_back();
   elbowless.angles.pop_back();
   grpc::ClientContext ctx;
@@ -785,7 +785,7 @@ TEST_F(Server, ManyConcurrentStreamsTrainWithoutErrors) {
   Start();
   constexpr int kStreams = 50, kPerStream = 200, kSessions = 5;
   for (int s = 0; s < kSessions; ++s) Create("fleet" + std::to_string(s));
-  const auto data = behavior::Simulate({.seed = 10, .repetitions = 5});
+  const auto data = experiments::Simulate({.seed = 10, .repetitions = 5});
   std::atomic<int> errors{0}, acked{0};
   std::vector<std::thread> threads;
   for (int t = 0; t < kStreams; ++t) {
@@ -823,7 +823,7 @@ TEST_F(Server, ExportImportGivesTheSameTreesAndDeleteForgets) {
   Start();
   Create("src");
   for (const auto& r :
-       PaperIterations("src", {.seed = 11, .break_at = 8, .broken = behavior::Broken::kBoth})) {
+       PaperIterations("src", {.seed = 11, .break_at = 8, .broken = experiments::Broken::kBoth})) {
     ASSERT_TRUE(Train(r).ok());
   }
   const auto trees = Trees("src");
@@ -920,7 +920,7 @@ std::string MetricValue(const std::string& page, const std::string& sample) {
 TEST_F(Server, StreamsOnTheirOwnConnectionsGetEveryAcknowledgement) {
   Start({"--training-threads", "1"});
   constexpr int kStreams = 8, kWindow = 64, kRounds = 3;
-  const auto data = behavior::Simulate({.seed = 11, .repetitions = 5});
+  const auto data = experiments::Simulate({.seed = 11, .repetitions = 5});
   for (int t = 0; t < kStreams; ++t) Create("robot" + std::to_string(t));
   std::vector<int> acked(kStreams, 0);
   std::vector<grpc::Status> finished(kStreams, grpc::Status(grpc::StatusCode::UNKNOWN, "not run"));

@@ -6,15 +6,15 @@
 #include <vector>
 
 #include "common/api/sequence_proto.h"
-#include "common/behavior/simulator.h"
+#include "common/experiments/simulator.h"
 #include "oldex/v1/learner.pb.h"
 
 namespace oldex::testing {
 
 inline std::vector<v1::TrainRequest> PaperIterations(const std::string& session,
-                                                     const behavior::SimulatorOptions& o) {
+                                                     const experiments::SimulatorOptions& o) {
   std::vector<v1::TrainRequest> out;
-  for (const behavior::SimulatedSequence& s : behavior::Simulate(o)) {
+  for (const experiments::SimulatedSequence& s : experiments::Simulate(o)) {
     const int r = s.sequence.iteration;
     if (out.size() <= static_cast<std::size_t>(r)) {
       out.emplace_back();

@@ -1,1 +1,1 @@
-oldex_test(behavior_test SOURCES behavior_test.cc DEPS oldex_simulator LABELS unit)
+oldex_test(behavior_test SOURCES behavior_test.cc DEPS oldex_experiments LABELS unit)

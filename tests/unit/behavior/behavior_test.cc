@@ -6,12 +6,17 @@
 
 #include "common/behavior/catalog.h"
 #include "common/behavior/joint_sequence.h"
-#include "common/behavior/simulator.h"
-#include "common/oldex/delimiter.h"
-#include "common/oldex/sequence_example.h"
+#include "common/experiments/simulator.h"
+#include "common/context/delimiter.h"
+#include "common/context/sequence_example.h"
 
 namespace oldex::behavior {
 namespace {
+
+using experiments::Broken;
+using experiments::DelimitRepetitions;
+using experiments::Simulate;
+using experiments::SimulatorOptions;
 
 TEST(JointSequence, FlattensToTwoDigitFrameAttributes) {
   JointSequence s{.label = "waving",
@@ -147,6 +152,11 @@ TEST(Simulator, ABrokenRobotLosesItsElbowAndItsStudentHoldsTheLastAngle) {
 
 namespace oldex::behavior {
 namespace {
+
+using experiments::Broken;
+using experiments::DelimitRepetitions;
+using experiments::Simulate;
+using experiments::SimulatorOptions;
 
 std::vector<context::ContextEvent> ConfigurationEvents(std::vector<context::ContextEvent> all) {
   std::erase_if(all, [](const auto& e) {

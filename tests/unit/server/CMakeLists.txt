@@ -6,9 +6,9 @@ oldex_test(oldex_auth_test SOURCES auth_test.cc DEPS oldex_server_security LABEL
 oldex_test(oldex_training_pool_test SOURCES training_pool_test.cc DEPS oldex_server_sessions
            LABELS unit)
 oldex_test(oldex_rate_limits_test SOURCES rate_limits_test.cc DEPS oldex_server_security LABELS unit)
-oldex_test(oldex_session_test SOURCES session_test.cc DEPS oldex_server_sessions oldex_simulator
+oldex_test(oldex_session_test SOURCES session_test.cc DEPS oldex_server_sessions oldex_experiments
            LABELS unit)
 oldex_test(oldex_chain_test SOURCES chain_test.cc DEPS oldex_server_chain LABELS unit)
-oldex_test(oldex_sessions_test SOURCES sessions_test.cc DEPS oldex_server_sessions oldex_simulator
+oldex_test(oldex_sessions_test SOURCES sessions_test.cc DEPS oldex_server_sessions oldex_experiments
            LABELS unit)
 oldex_test(oldex_convert_test SOURCES convert_test.cc DEPS oldex_server_sessions LABELS unit)
