@@ -11,6 +11,7 @@
 
 #include "CLI/CLI.hpp"
 #include "common/util/exit_codes.h"
+#include "common/util/version.h"
 #include "robotd/daemon.h"
 #include "robotd/offline_commands.h"
 
@@ -118,7 +119,7 @@ int main(int argc, char** argv) {
       "angles, KHR-1 servos over RCB-1, the virtual robot, and the daemon that links a robot "
       "to oldex-server."};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "oldex-robotd 0.1.0");
+  app.set_version_flag("--version", std::string("oldex-robotd ") + oldex::util::kVersion);
   app.footer(oldex::util::kExitCodesHelp);
   int exit_code = 0;
   AddRun(app, exit_code);

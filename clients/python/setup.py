@@ -11,6 +11,7 @@ downloaded.
 """
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -20,6 +21,15 @@ from setuptools.command.build_py import build_py
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
+
+
+def project_version():
+    """The version CMake's project(VERSION) states: one place for every program and package."""
+    with open(os.path.join(ROOT, "CMakeLists.txt"), encoding="utf-8") as f:
+        found = re.search(r"project\(oldex\s+VERSION\s+([0-9][0-9.]*)", f.read())
+    if not found:
+        sys.exit(f"oldex: no project(oldex VERSION ...) in {ROOT}/CMakeLists.txt")
+    return found.group(1)
 
 
 class BuildWithCMake(build_py):
@@ -48,7 +58,7 @@ class BinaryDistribution(Distribution):
 
 setup(
     name="oldex",
-    version="0.1.0",
+    version=project_version(),
     description="Exact incremental decision trees (ITI) and on-line context models (OLDEX)",
     packages=["oldex"],
     cmdclass={"build_py": BuildWithCMake},
