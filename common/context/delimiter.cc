@@ -274,6 +274,17 @@ std::optional<int> Delimiter::ServingContext(const Configuration& configuration)
   return library_.Find(configuration);
 }
 
+std::map<Configuration, int> Delimiter::ServingContexts() const {
+  std::map<Configuration, int> out;
+  for (const Context& c : contexts_) {
+    if (out.count(c.configuration)) continue;
+    if (const std::optional<int> serving = ServingContext(c.configuration)) {
+      out[c.configuration] = *serving;
+    }
+  }
+  return out;
+}
+
 ContextEvent Delimiter::ChangeConfiguration(Configuration next, std::vector<Example> examples) {
   ContextEvent ev;
   ev.iteration = iteration_;
@@ -421,10 +432,20 @@ ContextEvent Delimiter::Drift(ContextEvent ev, const std::vector<Example>& examp
 
 absl::StatusOr<ContextPrediction> Delimiter::Classify(const Example& example) const {
   if (current_ < 0) return absl::FailedPreconditionError("no iteration has ended yet");
+  return Predict(old_tree_, current_, example);
+}
+
+ContextPrediction Predict(const iti::Tree& tree, int context, const Example& example) {
   ContextPrediction p;
-  p.prediction = old_tree_.Classify(InstanceUnder(old_tree_.schema(), example));
-  p.label = old_tree_.schema().classes()[p.prediction.label];
-  p.context = current_;
+  p.prediction = tree.Classify(InstanceUnder(tree.schema(), example));
+  p.label = tree.schema().classes()[p.prediction.label];
+  p.context = context;
+  for (std::uint64_t n : p.prediction.class_counts) p.leaf_instances += n;
+  const std::uint64_t count = p.prediction.label < p.prediction.class_counts.size()
+                                  ? p.prediction.class_counts[p.prediction.label]
+                                  : 0;
+  p.confidence = static_cast<double>(count + 1) /
+                 static_cast<double>(p.leaf_instances + tree.schema().classes().size());
   return p;
 }
 

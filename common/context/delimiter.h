@@ -46,10 +46,10 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "common/iti/inducer.h"
 #include "common/context/context_library.h"
 #include "common/context/evidence.h"
 #include "common/context/example.h"
+#include "common/iti/inducer.h"
 
 namespace oldex::v1 {
 class OldexState;
@@ -140,7 +140,14 @@ struct ContextPrediction {
   std::string label;
   int context = 0;
   iti::Prediction prediction;
+  // How sure the tree is: the label's share of the leaf's instances, Laplace-corrected
+  // ((count + 1) / (instances + classes)), and how many instances the leaf holds.
+  double confidence = 0;
+  std::uint64_t leaf_instances = 0;
 };
+
+// Predict classifies `example` with `tree`, context `context`'s model (InstanceUnder).
+ContextPrediction Predict(const iti::Tree& tree, int context, const Example& example);
 
 // ConfigurationOf is the configuration `examples` show: the sources with a present value in any
 // of them (after Compensate()).  An iteration's configuration, and the one a sequence is
@@ -176,6 +183,8 @@ class Delimiter {
   // ServingContext is the context that classifies `configuration`: the current one for the
   // current configuration, else the most recently used stored one; nullopt if none.
   std::optional<int> ServingContext(const Configuration& configuration) const;
+  // ServingContexts: ServingContext of every configuration some context has.
+  std::map<Configuration, int> ServingContexts() const;
   const std::vector<ContextEvent>& events() const { return events_; }
   // frames are every observed attribute by source and frame, what Compensate() follows.
   const Frames& frames() const { return frames_; }

@@ -5,8 +5,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "common/iti/prune.h"
 #include "common/context/sequence_example.h"
+#include "common/iti/prune.h"
 #include "common/util/status_macros.h"
 #include "oldex/v1/oldex_state.pb.h"
 #include "spdlog/spdlog.h"
@@ -284,11 +284,9 @@ std::shared_ptr<const Models> Session::BuildModels() {
       closed_trees_.erase(c.id);
       m.tree = served(oldex_.CurrentTree());
     }
-    if (const std::optional<int> serving = oldex_.ServingContext(c.configuration)) {
-      models->by_configuration[c.configuration] = *serving;
-    }
     models->contexts.push_back(std::move(m));
   }
+  models->by_configuration = oldex_.ServingContexts();
   models->frames = oldex_.frames();
   return models;
 }
@@ -347,8 +345,9 @@ absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& 
     if (choice == v1::CONTEXT_CHOICE_BEST) chosen = ChooseBest(*snap->models, example, chosen, r);
   }
   const iti::Tree& tree = *snap->models->contexts[static_cast<std::size_t>(chosen)].tree;
-  const iti::Prediction p = tree.Classify(context::InstanceUnder(tree.schema(), example));
-  r.set_label(tree.schema().classes()[p.label]);
+  const context::ContextPrediction predicted = context::Predict(tree, chosen, example);
+  const iti::Prediction& p = predicted.prediction;
+  r.set_label(predicted.label);
   r.set_context(chosen);
   for (std::size_t c = 0; c < tree.schema().classes().size(); ++c) {
     v1::ClassScore* s = r.add_scores();
@@ -371,17 +370,12 @@ int Session::ChooseBest(const Models& models, const context::Example& example, i
   std::vector<v1::ContextScore> scores;
   for (const ContextModel& m : models.contexts) {
     if (m.info.configuration != configuration) continue;
-    const iti::Tree& tree = *m.tree;
-    const iti::Prediction p = tree.Classify(context::InstanceUnder(tree.schema(), example));
-    std::uint64_t total = 0;
-    for (std::uint64_t n : p.class_counts) total += n;
-    const std::uint64_t count = p.label < p.class_counts.size() ? p.class_counts[p.label] : 0;
+    const context::ContextPrediction p = context::Predict(*m.tree, m.info.id, example);
     v1::ContextScore& s = scores.emplace_back();
     s.set_context(m.info.id);
-    s.set_label(tree.schema().classes()[p.label]);
-    s.set_confidence(static_cast<double>(count + 1) /
-                     static_cast<double>(total + tree.schema().classes().size()));
-    s.set_leaf_instances(total);
+    s.set_label(p.label);
+    s.set_confidence(p.confidence);
+    s.set_leaf_instances(p.leaf_instances);
   }
   // Best first; ties to the serving context, then the lower id.
   std::stable_sort(scores.begin(), scores.end(),

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "absl/strings/str_format.h"
@@ -135,6 +136,31 @@ TEST(Delimiter, RecurringConfigurationReusesItsModel) {
   EXPECT_EQ(c.instances, 4u * 12u);        // iterations 1-3 and 6
   EXPECT_FALSE(c.final_tree.has_value());  // open again
   EXPECT_EQ(d.contexts().size(), 2u);
+  // Each configuration is served by its own context: the current one, and the stored one.
+  const std::map<Configuration, int> serving = d.ServingContexts();
+  ASSERT_EQ(serving.size(), 2u);
+  EXPECT_EQ(serving.at(d.contexts()[0].configuration), 0);
+  EXPECT_EQ(serving.at(d.contexts()[1].configuration), 1);
+  EXPECT_EQ(serving.at(Configuration{"theta2"}), 1);
+}
+
+// Predict is what a context's tree says of an example, and how sure it is: the label's
+// Laplace-corrected share of the leaf it reaches.
+TEST(Delimiter, PredictGivesTheLeafsLabelAndItsLaplaceConfidence) {
+  Delimiter d;
+  std::mt19937_64 rng(4);
+  for (int t = 1; t <= 2; ++t) Feed(d, Iteration(rng, kBoth, 4, 0));
+  const Example query = Iteration(rng, kBoth, 1, 0)[1];  // a hail_cab without noise
+  const ContextPrediction p = Predict(d.CurrentTree(), 0, query);
+  EXPECT_EQ(p.label, "hail_cab");
+  EXPECT_EQ(p.context, 0);
+  // Noise-free training separates the behaviours: the leaf holds the 8 hail_cab instances.
+  EXPECT_EQ(p.leaf_instances, 8u);
+  EXPECT_DOUBLE_EQ(p.confidence, (8.0 + 1) / (8 + 3));
+  const auto via_delimiter = d.Classify(query);
+  ASSERT_TRUE(via_delimiter.ok());
+  EXPECT_EQ(via_delimiter->label, p.label);
+  EXPECT_EQ(via_delimiter->confidence, p.confidence);
 }
 
 // x separates the classes early; later x stops separating them and y does.
@@ -320,7 +346,8 @@ TEST(Delimiter, ARiseInTheModelsErrorOpensADriftContextWithItsEvidence) {
 // No change, no drift: a noisy stationary stream (AGRAWAL F1, 5 % label noise, 9,000 examples)
 // opens no context under the evidence rule, where the paper's rule fires on noise.
 TEST(Delimiter, TheEvidenceRuleStaysQuietOnANoisyStreamThatDoesNotChange) {
-  const experiments::Stream s = experiments::Agrawal({.seed = 3, .functions = {1}, .per_concept = 9000});
+  const experiments::Stream s =
+      experiments::Agrawal({.seed = 3, .functions = {1}, .per_concept = 9000});
   Delimiter evidence;
   const auto events = experiments::Delimit(s, evidence);
   EXPECT_EQ(events.size(), 1u);
