@@ -35,43 +35,10 @@ absl::StatusOr<v1::TrainResponse> Session::Train(const v1::TrainRequest& request
 
 std::vector<absl::StatusOr<v1::TrainResponse>> Session::TrainMany(
     const std::vector<const v1::TrainRequest*>& requests, Store& store) {
-  // Validate first, outside the lock; stop at the first bad request.
-  std::vector<std::vector<behavior::JointSequence>> sequences;
-  std::vector<AppendItem> items;
-  absl::Status failure;
-  for (const v1::TrainRequest* request : requests) {
-    if (static_cast<std::size_t>(request->sequences_size()) > limits_.max_sequences_per_request) {
-      failure = absl::InvalidArgumentError(absl::StrCat(request->sequences_size(),
-                                                        " sequences in one request; at most ",
-                                                        limits_.max_sequences_per_request));
-      break;
-    }
-    if (request->end_iteration() < 0) {
-      failure = absl::InvalidArgumentError("end_iteration is negative");
-      break;
-    }
-    std::vector<behavior::JointSequence>& seqs = sequences.emplace_back();
-    AppendItem& item = items.emplace_back();
-    for (int i = 0; i < request->sequences_size() && failure.ok(); ++i) {
-      const v1::JointSequence& s = request->sequences(i);
-      auto seq = ToSequence(s, config_, limits_, absl::StrCat("sequences[", i, "]"), true);
-      if (!seq.ok()) {
-        failure = seq.status();
-        break;
-      }
-      seqs.push_back(*std::move(seq));
-      item.sequences.push_back({s.robot_id(), s.sequence_id(), s.SerializeAsString()});
-    }
-    if (!failure.ok()) {
-      sequences.pop_back();
-      items.pop_back();
-      break;
-    }
-    item.end_iteration = request->end_iteration();
-  }
+  Prepared prepared = Prepare(requests);  // outside the lock
   // The backlog bound: sequences waiting for this session's trainer (arrived, not yet trained).
   std::size_t count = 0;
-  for (const AppendItem& item : items) count += item.sequences.size();
+  for (const AppendItem& item : prepared.items) count += item.sequences.size();
   const std::size_t before = backlog_.fetch_add(count);
   if (before > 0 && before + count > limits_.max_session_backlog) {  // alone, any size passes
     backlog_ -= count;
@@ -86,65 +53,108 @@ std::vector<absl::StatusOr<v1::TrainResponse>> Session::TrainMany(
     ~Release() { backlog -= count; }
   } release{backlog_, count};
   std::lock_guard lock(train_mu_);
-  // Iteration ends must come in order: the next one, or a repeat of one already ended (a retry,
-  // acknowledged again and not stored again).
+  OrderIterationEnds(prepared);
+  std::vector<absl::StatusOr<v1::TrainResponse>> out;
+  if (!prepared.items.empty()) {
+    out = StoreAndApply(prepared, requests, store);
+    if (!out.back().ok()) return out;  // nothing stored, nothing applied
+  }
+  if (!prepared.failure.ok()) out.push_back(prepared.failure);
+  return out;
+}
+
+Session::Prepared Session::Prepare(const std::vector<const v1::TrainRequest*>& requests) const {
+  Prepared p;
+  for (const v1::TrainRequest* request : requests) {
+    if (static_cast<std::size_t>(request->sequences_size()) > limits_.max_sequences_per_request) {
+      p.failure = absl::InvalidArgumentError(absl::StrCat(request->sequences_size(),
+                                                          " sequences in one request; at most ",
+                                                          limits_.max_sequences_per_request));
+      return p;
+    }
+    if (request->end_iteration() < 0) {
+      p.failure = absl::InvalidArgumentError("end_iteration is negative");
+      return p;
+    }
+    std::vector<behavior::JointSequence> seqs;
+    AppendItem item;
+    for (int i = 0; i < request->sequences_size(); ++i) {
+      const v1::JointSequence& s = request->sequences(i);
+      auto seq = ToSequence(s, config_, limits_, absl::StrCat("sequences[", i, "]"), true);
+      if (!seq.ok()) {
+        p.failure = seq.status();
+        return p;
+      }
+      seqs.push_back(*std::move(seq));
+      item.sequences.push_back({s.robot_id(), s.sequence_id(), s.SerializeAsString()});
+    }
+    item.end_iteration = request->end_iteration();
+    p.sequences.push_back(std::move(seqs));
+    p.items.push_back(std::move(item));
+  }
+  return p;
+}
+
+void Session::OrderIterationEnds(Prepared& p) const {
   int last = oldex_.iteration();
-  for (std::size_t i = 0; i < items.size(); ++i) {
-    const int end = items[i].end_iteration;
+  for (std::size_t i = 0; i < p.items.size(); ++i) {
+    const int end = p.items[i].end_iteration;
     if (end > last + 1) {
-      failure = absl::FailedPreconditionError(
+      p.failure = absl::FailedPreconditionError(
           absl::StrCat("end_iteration ", end, " skips ahead: iteration ", last,
                        " is the last ended, so the next is ", last + 1));
-      items.resize(i);
-      sequences.resize(i);
-      break;
+      p.items.resize(i);
+      p.sequences.resize(i);
+      return;
     }
     if (end <= last) {
-      items[i].end_iteration = 0;
+      p.items[i].end_iteration = 0;
     } else {
       last = end;
     }
   }
+}
+
+std::vector<absl::StatusOr<v1::TrainResponse>> Session::StoreAndApply(
+    Prepared& p, const std::vector<const v1::TrainRequest*>& requests, Store& store) {
+  auto appended = store.Append(stored_.id, p.items);
+  if (!appended.ok()) return {appended.status()};
+  applied_position_ = std::max(applied_position_, appended->last_position);
   std::vector<absl::StatusOr<v1::TrainResponse>> out;
-  if (!items.empty()) {
-    auto appended = store.Append(stored_.id, items);
-    if (!appended.ok()) {
-      out.push_back(appended.status());  // nothing stored, nothing applied
-      return out;
+  for (std::size_t i = 0; i < p.items.size(); ++i) {
+    for (const SequenceRecord& r : p.items[i].sequences) {
+      NoteId(r.robot_id, r.sequence_id);
+      log_bytes_since_checkpoint_ += r.payload.size();
     }
-    applied_position_ = std::max(applied_position_, appended->last_position);
-    const std::vector<std::vector<bool>>* fresh = &appended->fresh;
-    for (std::size_t i = 0; i < items.size(); ++i) {
-      for (const SequenceRecord& r : items[i].sequences) {
-        NoteId(r.robot_id, r.sequence_id);
-        log_bytes_since_checkpoint_ += r.payload.size();
-      }
-      std::vector<behavior::JointSequence> apply;
-      for (std::size_t k = 0; k < sequences[i].size(); ++k) {
-        if ((*fresh)[i][k]) apply.push_back(std::move(sequences[i][k]));
-      }
-      v1::TrainResponse response;
-      response.set_request_id(requests[i]->request_id());
-      response.set_accepted(static_cast<std::uint32_t>(apply.size()));
-      response.set_duplicates(static_cast<std::uint32_t>(sequences[i].size() - apply.size()));
-      for (const context::ContextEvent& e : Apply(apply, items[i].end_iteration)) {
-        *response.add_events() = context::ToProto(e);
-      }
-      response.set_iterations_ended(oldex_.iteration());
-      out.push_back(std::move(response));
+    std::vector<behavior::JointSequence> apply;
+    for (std::size_t k = 0; k < p.sequences[i].size(); ++k) {
+      if (appended->fresh[i][k]) apply.push_back(std::move(p.sequences[i][k]));
     }
-    Publish();
-    if (checkpoint_every_ > 0 && sequences_ - sequences_at_checkpoint_ >= checkpoint_every_ &&
-        log_bytes_since_checkpoint_ >= checkpoint_bytes_) {
-      // The requests are durable and acknowledged whatever happens here: a checkpoint that
-      // cannot be stored only means a longer replay at the next start.
-      if (auto s = WriteCheckpointLocked(store); !s.ok()) {
-        spdlog::warn("session '{}': checkpoint not stored: {}", stored_.name, s.ToString());
-      }
+    v1::TrainResponse response;
+    response.set_request_id(requests[i]->request_id());
+    response.set_accepted(static_cast<std::uint32_t>(apply.size()));
+    response.set_duplicates(static_cast<std::uint32_t>(p.sequences[i].size() - apply.size()));
+    for (const context::ContextEvent& e : Apply(apply, p.items[i].end_iteration)) {
+      *response.add_events() = context::ToProto(e);
     }
+    response.set_iterations_ended(oldex_.iteration());
+    out.push_back(std::move(response));
   }
-  if (!failure.ok()) out.push_back(failure);
+  Publish();
+  CheckpointIfDue(store);
   return out;
+}
+
+void Session::CheckpointIfDue(Store& store) {
+  if (checkpoint_every_ == 0 || sequences_ - sequences_at_checkpoint_ < checkpoint_every_ ||
+      log_bytes_since_checkpoint_ < checkpoint_bytes_) {
+    return;
+  }
+  // The requests are durable and acknowledged whatever happens here: a checkpoint that cannot
+  // be stored only means a longer replay at the next start.
+  if (auto s = WriteCheckpointLocked(store); !s.ok()) {
+    spdlog::warn("session '{}': checkpoint not stored: {}", stored_.name, s.ToString());
+  }
 }
 
 absl::Status Session::Restore(const Checkpoint& checkpoint) {

@@ -12,8 +12,8 @@
 // does), and on WriteCheckpoint(), the session stores its whole derived state with the log
 // position it is valid after; a restart restores it (Restore) and replays only the log's tail.  ITI
 // rebuilds each model in batch from its instances, which gives the incrementally grown tree
-// (common/context/state.h), so the trees are identical either way.  A checkpoint is derived data: one
-// that cannot be read is ignored.
+// (common/context/state.h), so the trees are identical either way.  A checkpoint is derived data:
+// one that cannot be read is ignored.
 //
 // Thread safety: all methods may be called from any thread.
 #pragma once
@@ -120,6 +120,24 @@ class Session {
   bool closed() const;
 
  private:
+  // Prepared: TrainMany's requests validated and laid out for the store, up to the first bad
+  // one (whose error `failure` keeps).
+  struct Prepared {
+    std::vector<std::vector<behavior::JointSequence>> sequences;  // per request
+    std::vector<AppendItem> items;                                // per request
+    absl::Status failure;
+  };
+  Prepared Prepare(const std::vector<const v1::TrainRequest*>& requests) const;
+  // OrderIterationEnds keeps the requests whose iteration ends come in order (the next one, or
+  // a repeat of one already ended, which is a retry and not stored again); from the first that
+  // skips ahead on, they fail.  Caller holds train_mu_.
+  void OrderIterationEnds(Prepared& prepared) const;
+  // StoreAndApply makes the prepared requests durable in one Append, then applies the new
+  // sequences and publishes; one response per request.  Caller holds train_mu_.
+  std::vector<absl::StatusOr<v1::TrainResponse>> StoreAndApply(
+      Prepared& prepared, const std::vector<const v1::TrainRequest*>& requests, Store& store);
+  // CheckpointIfDue writes a checkpoint when checkpoint_every_ allows it; caller holds train_mu_.
+  void CheckpointIfDue(Store& store);
   // Apply feeds validated sequences (and an iteration end) to OLDEX; caller holds train_mu_
   // and publishes when done.
   std::vector<context::ContextEvent> Apply(const std::vector<behavior::JointSequence>& sequences,
