@@ -325,6 +325,55 @@ absl::StatusOr<AppendResult> PostgresStore::Append(std::int64_t session,
   return std::move(job.result);
 }
 
+// Rows: the records in job order; `origin` maps each back to its job, item and sequence.
+struct PostgresStore::Rows {
+  struct Origin {
+    std::size_t job, item;
+    std::optional<std::size_t> sequence;  // nullopt: the item's iteration end
+  };
+  std::vector<Origin> origin;
+  std::string sessions, robots, ids, ends, payloads;  // PostgreSQL array literals' contents
+
+  // Add lays out the job's records; a job whose session is not writable gets its error instead.
+  void Add(std::size_t j, AppendJob& job, const std::set<std::int64_t>& known,
+           const std::set<std::int64_t>& writable) {
+    if (!known.count(job.session)) {
+      job.result = absl::NotFoundError(absl::StrCat("no session with id ", job.session));
+      return;
+    }
+    if (!writable.count(job.session)) {
+      job.result = absl::FailedPreconditionError(
+          absl::StrCat("this server does not hold the lease of session ", job.session,
+                       " (it expired; another server may serve the session now)"));
+      return;
+    }
+    AppendResult& result = *job.result;
+    for (std::size_t i = 0; i < job.items->size(); ++i) {
+      const AppendItem& item = (*job.items)[i];
+      result.fresh.emplace_back(item.sequences.size(), false);
+      for (std::size_t k = 0; k < item.sequences.size(); ++k) {
+        const SequenceRecord& r = item.sequences[k];
+        Record(job.session, &r.robot_id, Signed(r.sequence_id), std::nullopt, &r.payload);
+        origin.push_back({j, i, k});
+      }
+      if (item.end_iteration > 0) {
+        Record(job.session, nullptr, std::nullopt, item.end_iteration, nullptr);
+        origin.push_back({j, i, std::nullopt});
+      }
+    }
+  }
+
+ private:
+  void Record(std::int64_t session, const std::string* robot, std::optional<std::int64_t> id,
+              std::optional<std::int64_t> end, const std::string* payload) {
+    AppendArrayNumber(sessions, session);
+    AppendArrayText(robots, robot);
+    AppendArrayNumber(ids, id);
+    AppendArrayNumber(ends, end);
+    AppendArrayBytes(payloads, payload);
+  }
+};
+
 void PostgresStore::CommitBatch(const std::vector<AppendJob*>& jobs) {
   auto fail_all = [&](const absl::Status& s) {
     for (AppendJob* j : jobs) j->result = s;
@@ -335,120 +384,90 @@ void PostgresStore::CommitBatch(const std::vector<AppendJob*>& jobs) {
     (void)Exec(conn_, where_, "ROLLBACK");
     fail_all(s);
   };
-  // Which sessions exist (and stay, until commit: KEY SHARE blocks their deletion).
   std::string ids;
   for (AppendJob* j : jobs) AppendArrayNumber(ids, j->session);
+  // Which sessions exist (and stay, until commit: KEY SHARE blocks their deletion).
   auto known_rows =
       Exec(conn_, where_, "SELECT id FROM sessions WHERE id = ANY($1::bigint[]) FOR KEY SHARE",
            {Param::Text(Braced(ids))}, PGRES_TUPLES_OK);
   if (!known_rows.ok()) return rollback(known_rows.status());
   std::set<std::int64_t> known;
   for (int i = 0; i < known_rows->rows(); ++i) known.insert(known_rows->Int8(i, 0));
-  // Fencing: only sessions whose lease is ours and unexpired, share-locked until commit.
-  std::set<std::int64_t> leased = known;
+  std::set<std::int64_t> writable = known;
   if (!owner_.empty()) {
-    auto lease_rows = Exec(conn_, where_,
-                           "SELECT session_id FROM leases WHERE session_id = ANY($1::bigint[]) "
-                           "AND owner = $2 AND expires_at > now() FOR SHARE",
-                           {Param::Text(Braced(ids)), Param::Text(owner_)}, PGRES_TUPLES_OK);
-    if (!lease_rows.ok()) return rollback(lease_rows.status());
-    leased.clear();
-    for (int i = 0; i < lease_rows->rows(); ++i) leased.insert(lease_rows->Int8(i, 0));
+    auto leased = LeasedSessions(ids);
+    if (!leased.ok()) return rollback(leased.status());
+    writable = *std::move(leased);
   }
-
-  // Every record of every job, in order, as parallel arrays; `origin` maps a record back.
-  struct Origin {
-    std::size_t job, item;
-    std::optional<std::size_t> sequence;  // nullopt: the item's iteration end
-  };
-  std::vector<Origin> origin;
-  std::string sessions_a, robots_a, ids_a, ends_a, payloads_a;
-  for (std::size_t j = 0; j < jobs.size(); ++j) {
-    AppendJob& job = *jobs[j];
-    if (!known.count(job.session)) {
-      job.result = absl::NotFoundError(absl::StrCat("no session with id ", job.session));
-      continue;
-    }
-    if (!leased.count(job.session)) {
-      job.result = absl::FailedPreconditionError(
-          absl::StrCat("this server does not hold the lease of session ", job.session,
-                       " (it expired; another server may serve the session now)"));
-      continue;
-    }
-    AppendResult& result = *job.result;
-    for (std::size_t i = 0; i < job.items->size(); ++i) {
-      const AppendItem& item = (*job.items)[i];
-      result.fresh.emplace_back(item.sequences.size(), false);
-      for (std::size_t k = 0; k < item.sequences.size(); ++k) {
-        const SequenceRecord& r = item.sequences[k];
-        AppendArrayNumber(sessions_a, job.session);
-        AppendArrayText(robots_a, &r.robot_id);
-        AppendArrayNumber(ids_a, Signed(r.sequence_id));
-        AppendArrayNumber(ends_a, std::nullopt);
-        AppendArrayBytes(payloads_a, &r.payload);
-        origin.push_back({j, i, k});
-      }
-      if (item.end_iteration > 0) {
-        AppendArrayNumber(sessions_a, job.session);
-        AppendArrayText(robots_a, nullptr);
-        AppendArrayNumber(ids_a, std::nullopt);
-        AppendArrayNumber(ends_a, item.end_iteration);
-        AppendArrayBytes(payloads_a, nullptr);
-        origin.push_back({j, i, std::nullopt});
-      }
-    }
-  }
-  if (!origin.empty()) {
-    // Rows are inserted in array order, so their seq (a bigserial) follows it; a sequence
-    // already stored, or repeated within the batch, conflicts and is skipped.  RETURNING names
-    // the rows inserted: sequences by their key, iteration ends by their seq order.
-    auto inserted = Exec(
-        conn_, where_,
-        "INSERT INTO observations (session_id, robot_id, sequence_id, end_iteration, payload) "
-        "SELECT s, r, q, e, p FROM unnest($1::bigint[], $2::text[], $3::bigint[], $4::int[], "
-        "$5::bytea[]) WITH ORDINALITY AS t(s, r, q, e, p, o) ORDER BY o "
-        "ON CONFLICT DO NOTHING RETURNING seq, session_id, robot_id, sequence_id",
-        {Param::Text(Braced(sessions_a)), Param::Text(Braced(robots_a)), Param::Text(Braced(ids_a)),
-         Param::Text(Braced(ends_a)), Param::Text(Braced(payloads_a))},
-        PGRES_TUPLES_OK);
-    if (!inserted.ok()) return rollback(inserted.status());
-    std::map<std::int64_t, int> rows_by_seq;  // seq -> row, in seq order
-    for (int row = 0; row < inserted->rows(); ++row) rows_by_seq[inserted->Int8(row, 0)] = row;
-    // Map the inserted rows back: walk the records in order; each inserted sequence's key
-    // appears once among the rows, and ends are matched in seq order.
-    std::map<std::tuple<std::int64_t, std::string, std::int64_t>, std::int64_t> sequence_seq;
-    std::vector<std::int64_t> end_seqs;
-    for (const auto& [seq, row] : rows_by_seq) {
-      if (inserted->null(row, 2)) {
-        end_seqs.push_back(seq);
-      } else {
-        sequence_seq[{inserted->Int8(row, 1), inserted->Bytes(row, 2), inserted->Int8(row, 3)}] =
-            seq;
-      }
-    }
-    std::size_t next_end = 0;
-    for (const Origin& o : origin) {
-      AppendJob& job = *jobs[o.job];
-      AppendResult& result = *job.result;
-      std::int64_t seq = 0;
-      if (o.sequence) {
-        const SequenceRecord& r = (*job.items)[o.item].sequences[*o.sequence];
-        auto it = sequence_seq.find({job.session, r.robot_id, Signed(r.sequence_id)});
-        if (it == sequence_seq.end()) continue;  // a duplicate
-        seq = it->second;
-        sequence_seq.erase(it);  // a repeat within the batch is a duplicate
-        result.fresh[o.item][*o.sequence] = true;
-      } else {
-        seq = end_seqs[next_end++];
-      }
-      result.last_position = std::max(result.last_position, seq);
-    }
+  Rows rows;
+  for (std::size_t j = 0; j < jobs.size(); ++j) rows.Add(j, *jobs[j], known, writable);
+  if (!rows.origin.empty()) {
+    if (auto s = Insert(jobs, rows); !s.ok()) return rollback(s);
   }
   if (auto s = Exec(conn_, where_, "COMMIT"); !s.ok()) {
     for (AppendJob* j : jobs) {
       if (j->result.ok()) j->result = s.status();
     }
   }
+}
+
+absl::StatusOr<std::set<std::int64_t>> PostgresStore::LeasedSessions(const std::string& ids) {
+  std::set<std::int64_t> out;
+  auto lease_rows = Exec(conn_, where_,
+                         "SELECT session_id FROM leases WHERE session_id = ANY($1::bigint[]) "
+                         "AND owner = $2 AND expires_at > now() FOR SHARE",
+                         {Param::Text(Braced(ids)), Param::Text(owner_)}, PGRES_TUPLES_OK);
+  if (!lease_rows.ok()) return lease_rows.status();
+  for (int i = 0; i < lease_rows->rows(); ++i) out.insert(lease_rows->Int8(i, 0));
+  return out;
+}
+
+absl::Status PostgresStore::Insert(const std::vector<AppendJob*>& jobs, const Rows& rows) {
+  // Rows are inserted in array order, so their seq (a bigserial) follows it; a sequence
+  // already stored, or repeated within the batch, conflicts and is skipped.  RETURNING names
+  // the rows inserted: sequences by their key, iteration ends by their seq order.
+  auto inserted =
+      Exec(conn_, where_,
+           "INSERT INTO observations (session_id, robot_id, sequence_id, end_iteration, payload) "
+           "SELECT s, r, q, e, p FROM unnest($1::bigint[], $2::text[], $3::bigint[], $4::int[], "
+           "$5::bytea[]) WITH ORDINALITY AS t(s, r, q, e, p, o) ORDER BY o "
+           "ON CONFLICT DO NOTHING RETURNING seq, session_id, robot_id, sequence_id",
+           {Param::Text(Braced(rows.sessions)), Param::Text(Braced(rows.robots)),
+            Param::Text(Braced(rows.ids)), Param::Text(Braced(rows.ends)),
+            Param::Text(Braced(rows.payloads))},
+           PGRES_TUPLES_OK);
+  if (!inserted.ok()) return inserted.status();
+  std::map<std::int64_t, int> rows_by_seq;  // seq -> row, in seq order
+  for (int row = 0; row < inserted->rows(); ++row) rows_by_seq[inserted->Int8(row, 0)] = row;
+  // Map the inserted rows back: walk the records in order; each inserted sequence's key
+  // appears once among the rows, and ends are matched in seq order.
+  std::map<std::tuple<std::int64_t, std::string, std::int64_t>, std::int64_t> sequence_seq;
+  std::vector<std::int64_t> end_seqs;
+  for (const auto& [seq, row] : rows_by_seq) {
+    if (inserted->null(row, 2)) {
+      end_seqs.push_back(seq);
+    } else {
+      sequence_seq[{inserted->Int8(row, 1), inserted->Bytes(row, 2), inserted->Int8(row, 3)}] = seq;
+    }
+  }
+  std::size_t next_end = 0;
+  for (const Rows::Origin& o : rows.origin) {
+    AppendJob& job = *jobs[o.job];
+    AppendResult& result = *job.result;
+    std::int64_t seq = 0;
+    if (o.sequence) {
+      const SequenceRecord& r = (*job.items)[o.item].sequences[*o.sequence];
+      auto it = sequence_seq.find({job.session, r.robot_id, Signed(r.sequence_id)});
+      if (it == sequence_seq.end()) continue;  // a duplicate
+      seq = it->second;
+      sequence_seq.erase(it);  // a repeat within the batch is a duplicate
+      result.fresh[o.item][*o.sequence] = true;
+    } else {
+      seq = end_seqs[next_end++];
+    }
+    result.last_position = std::max(result.last_position, seq);
+  }
+  return absl::OkStatus();
 }
 
 absl::Status PostgresStore::ReadLog(std::int64_t session, std::int64_t after,

@@ -29,6 +29,7 @@
 
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 
 #include "server/store/group_commit.h"
@@ -79,7 +80,18 @@ class PostgresStore final : public Store {
   absl::Status Migrate();
   // Connected re-establishes a broken connection; caller holds mu_.
   absl::Status Connected();
+  // CommitBatch appends every job's items in one transaction (group commit); each job gets its
+  // own result.  Caller holds mu_.
   void CommitBatch(const std::vector<AppendJob*>& jobs);
+  // LeasedSessions (fencing): of the sessions `ids` lists (array literal contents), those whose
+  // lease this server holds unexpired, share-locked until the commit.  Caller holds mu_, in a
+  // transaction.
+  absl::StatusOr<std::set<std::int64_t>> LeasedSessions(const std::string& ids);
+  // Rows: every record of the jobs that may write, as the INSERT's parallel arrays
+  // (postgres_store.cc).
+  struct Rows;
+  // Insert inserts `rows` and marks in each job's result what was new and its last position.
+  absl::Status Insert(const std::vector<AppendJob*>& jobs, const Rows& rows);
 
   GroupCommit commits_{1024};
   std::mutex mu_;  // the connection
