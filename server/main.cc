@@ -192,6 +192,82 @@ std::string Advertised(const Flags& f, int port) {
   return host + ":" + std::to_string(port);
 }
 
+// StartAuth loads the stored tokens and, with --auth on a store without an admin token,
+// writes the first one; false (logged) when either fails.
+bool StartAuth(const Flags& f, oldex::server::Auth& auth, const std::string& db) {
+  if (auto s = auth.Load(); !s.ok()) {
+    spdlog::critical("cannot read the tokens in {}: {}", db, s.ToString());
+    return false;
+  }
+  if (f.auth) {
+    const std::string file = f.admin_token_file.empty()
+                                 ? (fs::path(f.data_dir) / "admin.token").string()
+                                 : f.admin_token_file;
+    auto first = auth.Bootstrap(file);
+    if (!first.ok()) {
+      spdlog::critical("{}", first.status().ToString());
+      return false;
+    }
+    if (!first->empty()) {
+      spdlog::warn(
+          "no admin token existed: created token {} and wrote it to {} (mode 0600); "
+          "use it to create the others (oldexctl token create), then keep it safe",
+          *first, file);
+    }
+  }
+  return true;
+}
+
+// BuildServer starts the gRPC server on --listen with `services`, health, reflection and the
+// interceptors (call counting, redirects); null (logged) when it cannot listen.  `port` is the
+// port bound.
+std::unique_ptr<grpc::Server> BuildServer(
+    const Flags& f, const std::shared_ptr<grpc::ServerCredentials>& credentials,
+    oldex::server::Metrics& metrics, const std::vector<grpc::Service*>& services, int& port) {
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(f.listen, credentials, &port);
+  builder.SetMaxReceiveMessageSize(f.max_message_bytes);
+  builder.SetMaxSendMessageSize(f.max_message_bytes);
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(oldex::server::CallCounting(metrics));
+  interceptors.push_back(oldex::server::RedirectToOwner());
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
+  for (grpc::Service* service : services) builder.RegisterService(service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || port == 0) {
+    spdlog::critical("cannot listen on {}", f.listen);
+    return nullptr;
+  }
+  return server;
+}
+
+// Drain stops accepting, lets in-flight calls finish (--drain-seconds), stops the streams and
+// chains after their work in hand, checkpoints every session and gives the leases up.
+void Drain(const Flags& f, grpc::Server& server, oldex::server::ServingState& state,
+           oldex::server::LearnerService& learner, oldex::server::Chains& chains,
+           oldex::server::RobotRegistry& robots, oldex::server::Sessions& sessions) {
+  SetServing(server, false);
+  state.stopping = true;
+  learner.StopStreams();  // after the job in hand; the clients reconnect elsewhere
+  chains.StopAll();       // after the command in flight
+  robots.CloseAll();
+  sessions.CloseAll();
+  server.Shutdown(std::chrono::system_clock::now() +
+                  std::chrono::milliseconds(static_cast<int>(f.drain_seconds * 1000)));
+  // Every call has finished: checkpoint so that the next start replays nothing.
+  const auto flush = std::chrono::steady_clock::now();
+  if (auto s = sessions.CheckpointAll(); s.ok()) {
+    spdlog::info("sessions checkpointed in {} ms",
+                 std::chrono::duration_cast<std::chrono::milliseconds>(
+                     std::chrono::steady_clock::now() - flush)
+                     .count());
+  }
+  sessions.StopAndRelease();
+  spdlog::info("stopped");
+}
+
 int Serve(const Flags& f) {
   std::string transport;
   auto credentials = oldex::server::ServerCredentials(f.listen, f.tls, transport);
@@ -220,26 +296,7 @@ int Serve(const Flags& f) {
     spdlog::info("metrics on http://{}/metrics", f.metrics_listen);
   }
   oldex::server::Auth auth(**store, f.auth);
-  if (auto s = auth.Load(); !s.ok()) {
-    spdlog::critical("cannot read the tokens in {}: {}", db, s.ToString());
-    return 1;
-  }
-  if (f.auth) {
-    const std::string file = f.admin_token_file.empty()
-                                 ? (fs::path(f.data_dir) / "admin.token").string()
-                                 : f.admin_token_file;
-    auto first = auth.Bootstrap(file);
-    if (!first.ok()) {
-      spdlog::critical("{}", first.status().ToString());
-      return 1;
-    }
-    if (!first->empty()) {
-      spdlog::warn(
-          "no admin token existed: created token {} and wrote it to {} (mode 0600); "
-          "use it to create the others (oldexctl token create), then keep it safe",
-          *first, file);
-    }
-  }
+  if (!StartAuth(f, auth, db)) return 1;
   oldex::server::LearnerService learner(sessions, **store, auth, state, metrics,
                                         static_cast<std::size_t>(f.training_threads));
   oldex::server::RobotRegistry robots;
@@ -247,25 +304,10 @@ int Serve(const Flags& f) {
   oldex::server::AdminService admin(sessions, robots, chains, auth, state);
   oldex::server::RobotLinkService link(sessions, **store, robots, auth, state, metrics);
 
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(f.listen, *credentials, &port);
-  builder.SetMaxReceiveMessageSize(f.max_message_bytes);
-  builder.SetMaxSendMessageSize(f.max_message_bytes);
-  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
-  interceptors.push_back(oldex::server::CallCounting(metrics));
-  interceptors.push_back(oldex::server::RedirectToOwner());
-  builder.experimental().SetInterceptorCreators(std::move(interceptors));
-  builder.RegisterService(&learner);
-  builder.RegisterService(&admin);
-  builder.RegisterService(&link);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (!server || port == 0) {
-    spdlog::critical("cannot listen on {}", f.listen);
-    return 1;
-  }
+  std::unique_ptr<grpc::Server> server =
+      BuildServer(f, *credentials, metrics, {&learner, &admin, &link}, port);
+  if (!server) return 1;
   SetServing(*server, false);  // health answers NOT_SERVING while the sessions load
   const auto start = std::chrono::steady_clock::now();
   sessions.SetAddress(Advertised(f, port));
@@ -305,43 +347,12 @@ int Serve(const Flags& f) {
   int sig = 0;
   sigwait(&signals, &sig);
   spdlog::info("{}: draining", sig == SIGTERM ? "SIGTERM" : "SIGINT");
-  SetServing(*server, false);
-  state.stopping = true;
-  learner.StopStreams();  // after the job in hand; the clients reconnect elsewhere
-  chains.StopAll();       // after the command in flight
-  robots.CloseAll();
-  sessions.CloseAll();
-  server->Shutdown(std::chrono::system_clock::now() +
-                   std::chrono::milliseconds(static_cast<int>(f.drain_seconds * 1000)));
-  // Every call has finished: checkpoint so that the next start replays nothing.
-  const auto flush = std::chrono::steady_clock::now();
-  if (auto s = sessions.CheckpointAll(); s.ok()) {
-    spdlog::info("sessions checkpointed in {} ms",
-                 std::chrono::duration_cast<std::chrono::milliseconds>(
-                     std::chrono::steady_clock::now() - flush)
-                     .count());
-  }
-  sessions.StopAndRelease();
-  spdlog::info("stopped");
+  Drain(f, *server, state, learner, chains, robots, sessions);
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  // Signals are taken by sigwait in Serve; block them before any thread starts.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-
-  Flags f;
-  CLI::App app{
-      "oldex-server: learns behaviours from robots' joint sequences (ITI), delimits contexts "
-      "on-line (OLDEX) and classifies, over gRPC (services oldex.v1.Learner, oldex.v1.Admin, "
-      "oldex.v1.RobotLink, grpc.health.v1.Health, reflection).  Prints 'listening on HOST:PORT' "
-      "on stdout once it serves; logs go to stderr."};
+// AddFlags adds every flag of oldex-server to `app` (the settings file's fields too).
+void AddFlags(CLI::App& app, Flags& f, std::string& config, bool& check_config) {
   app.add_option("--listen", f.listen, "address to serve on; port 0 picks a free port")
       ->capture_default_str();
   app.add_option("--data-dir", f.data_dir, "directory of the store (oldex.db, SQLite WAL)")
@@ -424,23 +435,17 @@ int main(int argc, char** argv) {
                "--admin-token-file");
   app.add_option("--admin-token-file", f.admin_token_file,
                  "where --auth writes the first admin token (default DATA_DIR/admin.token)");
-  std::string config;
   app.add_option("--config", config,
                  "settings file, oldex.v1.ServerConfig in protobuf text format "
                  "(proto/oldex/v1/server_config.proto); command-line flags win")
       ->check(CLI::ExistingFile);
-  bool check_config = false;
   app.add_flag("--check-config", check_config,
                "check the settings (file and flags) and exit: 0 if they are valid");
-  app.set_version_flag("--version", std::string("oldex-server ") + oldex::util::kVersion);
-  CLI11_PARSE(app, argc, argv);
-  if (!config.empty()) {
-    if (const std::string err = ApplyConfigFile(config, app, f); !err.empty()) {
-      std::fprintf(stderr, "oldex-server: %s", err.c_str());
-      if (err.back() != '\n') std::fputc('\n', stderr);
-      return 2;
-    }
-  }
+}
+
+// CheckFlags: 0 when the settings (file and flags) are usable, else 2 with the reason printed.
+// The flags' own checks cover the command line; these cover values from the settings file.
+int CheckFlags(const Flags& f) {
   static const std::set<std::string> kLevels = {"trace", "debug",    "info", "warn",
                                                 "error", "critical", "off"};
   if (!kLevels.count(f.log_level)) {
@@ -466,19 +471,54 @@ int main(int argc, char** argv) {
                  f.store.substr(0, f.store.find(':')).c_str());
     return 2;
   }
-  if (check_config) {
-    std::string transport;
-    if (auto c = oldex::server::ServerCredentials(f.listen, f.tls, transport); !c.ok()) {
-      std::fprintf(stderr, "oldex-server: %s\n", std::string(c.status().message()).c_str());
+  return 0;
+}
+
+// CheckConfig (--check-config): the settings summarised, 0 if valid, 2 otherwise.
+int CheckConfig(const Flags& f) {
+  std::string transport;
+  if (auto c = oldex::server::ServerCredentials(f.listen, f.tls, transport); !c.ok()) {
+    std::fprintf(stderr, "oldex-server: %s\n", std::string(c.status().message()).c_str());
+    return 2;
+  }
+  std::printf("settings valid: listen %s (%s), store %s, metrics %s, log level %s, %s\n",
+              f.listen.c_str(), transport.c_str(),
+              f.store.empty() ? ("SQLite in " + f.data_dir).c_str() : "PostgreSQL",
+              f.metrics_listen.empty() ? "off" : f.metrics_listen.c_str(), f.log_level.c_str(),
+              f.auth ? "tokens required" : "no tokens");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Signals are taken by sigwait in Serve; block them before any thread starts.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  Flags f;
+  CLI::App app{
+      "oldex-server: learns behaviours from robots' joint sequences (ITI), delimits contexts "
+      "on-line (OLDEX) and classifies, over gRPC (services oldex.v1.Learner, oldex.v1.Admin, "
+      "oldex.v1.RobotLink, grpc.health.v1.Health, reflection).  Prints 'listening on HOST:PORT' "
+      "on stdout once it serves; logs go to stderr."};
+  std::string config;
+  bool check_config = false;
+  AddFlags(app, f, config, check_config);
+  app.set_version_flag("--version", std::string("oldex-server ") + oldex::util::kVersion);
+  CLI11_PARSE(app, argc, argv);
+  if (!config.empty()) {
+    if (const std::string err = ApplyConfigFile(config, app, f); !err.empty()) {
+      std::fprintf(stderr, "oldex-server: %s", err.c_str());
+      if (err.back() != '\n') std::fputc('\n', stderr);
       return 2;
     }
-    std::printf("settings valid: listen %s (%s), store %s, metrics %s, log level %s, %s\n",
-                f.listen.c_str(), transport.c_str(),
-                f.store.empty() ? ("SQLite in " + f.data_dir).c_str() : "PostgreSQL",
-                f.metrics_listen.empty() ? "off" : f.metrics_listen.c_str(), f.log_level.c_str(),
-                f.auth ? "tokens required" : "no tokens");
-    return 0;
   }
+  if (const int bad = CheckFlags(f); bad != 0) return bad;
+  if (check_config) return CheckConfig(f);
 
   auto logger = spdlog::stderr_color_mt("oldex-server");
   spdlog::set_default_logger(logger);
