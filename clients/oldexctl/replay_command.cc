@@ -69,6 +69,142 @@ void MakeTreesDir(const std::string& dir) {
   }
 }
 
+// AttributeColumns: the CSV's attribute columns (all but the iteration, the label and
+// --ignore) and whether each is numeric (dataset::IsNumericColumn's rule, as `iti` reads CSV).
+struct AttributeColumns {
+  std::vector<std::size_t> columns;
+  std::vector<bool> numeric;
+};
+
+AttributeColumns AttributesOf(const ReplayArgs& a, const dataset::CsvTable& t, std::size_t it_col,
+                              std::size_t label_col) {
+  AttributeColumns out;
+  for (std::size_t c = 0; c < t.header.size(); ++c) {
+    if (c == it_col || c == label_col) continue;
+    if (std::find(a.ignore.begin(), a.ignore.end(), t.header[c].text) != a.ignore.end()) {
+      continue;
+    }
+    auto is_numeric = dataset::IsNumericColumn(t, c, a.kinds);
+    if (!is_numeric.ok()) throw UsageError(std::string(is_numeric.status().message()));
+    out.columns.push_back(c);
+    out.numeric.push_back(*is_numeric);
+  }
+  return out;
+}
+
+// OptionsOf: OLDEX's options as the flags give them.
+context::DelimiterOptions OptionsOf(const ReplayArgs& a) {
+  context::DelimiterOptions options;
+  options.rule = *context::ParseRule(a.rule);
+  options.confidence = a.confidence;
+  options.library_size = a.library_size;
+  options.missing_patience = a.missing_patience;
+  options.warmup_iterations = a.warmup;
+  options.compare =
+      a.compare == "set" ? context::CompareMode::kAttributeSet : context::CompareMode::kByPosition;
+  options.compare_depth = a.depth;
+  options.metric = *iti::ParseMetric(a.metric);
+  context::Delimiter oldex(options);
+  return options;
+}
+
+// Feed gives the CSV's rows to `oldex`, an iteration per run of rows with one iteration name,
+// and prints each event as it happens; returns the iteration names by OLDEX iteration.
+std::vector<std::string> Feed(const dataset::CsvTable& t, std::size_t it_col, std::size_t label_col,
+                              const AttributeColumns& attributes, context::Delimiter& oldex) {
+  std::vector<std::string> names;            // stream iteration names, by OLDEX iteration (1-based)
+  std::map<std::string, std::size_t> ended;  // name -> its first row, for iterations done
+  auto print = [&](const std::vector<context::ContextEvent>& events) {
+    for (const context::ContextEvent& e : events) {
+      std::cout << EventLine(e, names[static_cast<std::size_t>(e.iteration - 1)]) << "\n";
+    }
+  };
+  auto bad_input = [&](std::size_t r, const dataset::CsvCell& cell, const std::string& what) {
+    return UsageError(std::string(t.Error(r, cell, what).message()));
+  };
+  std::size_t first_row = 0;
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    const auto& row = t.rows[r];
+    const std::string& name = row[it_col].text;
+    if (dataset::IsMissingText(name)) throw bad_input(r, row[it_col], "the iteration is missing");
+    if (names.empty() || name != names.back()) {
+      if (!names.empty()) {
+        ended[names.back()] = first_row;
+        print(oldex.EndIteration());
+      }
+      if (auto prior = ended.find(name); prior != ended.end()) {
+        throw bad_input(
+            r, row[it_col],
+            absl::StrCat("iteration '", name, "' already ended (it began on line ",
+                         t.lines[prior->second], "); rows of one iteration must be together"));
+      }
+      names.push_back(name);
+      first_row = r;
+    }
+    context::Example e;
+    e.label = row[label_col].text;
+    if (dataset::IsMissingText(e.label)) throw bad_input(r, row[label_col], "the label is missing");
+    for (std::size_t k = 0; k < attributes.columns.size(); ++k) {
+      const dataset::CsvCell& cell = row[attributes.columns[k]];
+      if (dataset::IsMissingText(cell.text)) continue;
+      const std::string& attr = t.header[attributes.columns[k]].text;
+      if (attributes.numeric[k]) {
+        e.values[attr] = *dataset::ParseNumber(cell.text);
+      } else {
+        e.values[attr] = cell.text;
+      }
+    }
+    if (const absl::Status s = oldex.Observe(std::move(e)); !s.ok()) {  // OLDEX refuses it
+      throw CommandError{std::string(t.Error(r, row[0], std::string(s.message())).message())};
+    }
+  }
+  print(oldex.EndIteration());
+  return names;
+}
+
+// ContextJson: one context of the summary, its spans in the stream's iteration names.
+nlohmann::ordered_json ContextJson(const ReplayArgs& a, const context::Context& c,
+                                   const iti::Tree& tree, const std::vector<std::string>& names) {
+  nlohmann::ordered_json j;
+  j["id"] = c.id;
+  j["reason"] = v1::EventKind_Name(context::ToProto(c.reason));  // as the events name it
+  j["derived_from"] = c.derived_from;
+  j["configuration"] = c.configuration;
+  nlohmann::ordered_json spans = nlohmann::ordered_json::array();
+  for (const context::Span& s : c.spans) {
+    spans.push_back({IterationJson(names[static_cast<std::size_t>(s.first - 1)]),
+                     IterationJson(names[static_cast<std::size_t>(s.last - 1)])});
+  }
+  j["spans"] = spans;
+  j["instances"] = c.instances;
+  j["open"] = !c.final_tree.has_value();
+  if (a.rule == "evidence") {
+    const context::IterationErrors settled = c.errors.Total();
+    j["settled_error"] = {{"errors", settled.errors}, {"examples", settled.examples}};
+    j["tolerance"] = c.tolerance;
+  }
+  j["tests"] = tree.num_tests();
+  std::vector<std::string> tested = tree.TestedAttributes();
+  std::sort(tested.begin(), tested.end());
+  tested.erase(std::unique(tested.begin(), tested.end()), tested.end());
+  j["tested_attributes"] = tested;
+  if (a.prune) {
+    j["pruned_view"] = {{"tests", iti::ViewSize(tree).tests},
+                        {"tested_attributes", iti::ViewTestedAttributeSet(tree)}};
+  }
+  return j;
+}
+
+// WriteContextTrees writes context c's tree to --trees-out as text and DOT.
+void WriteContextTrees(const ReplayArgs& a, const context::Context& c, const iti::Tree& tree) {
+  const std::string stem = a.trees_out + "/context_" + std::to_string(c.id);
+  WriteTree(tree, {.format = "text", .path = stem + ".txt", .legend = true});
+  WriteTree(tree, {.format = "dot",
+                   .path = stem + ".dot",
+                   .title = absl::StrCat("context ", c.id, " (",
+                                         std::string(context::EventKindName(c.reason)), ")")});
+}
+
 void Run(const ReplayArgs& a) {
   if (!(a.confidence > 0.5 && a.confidence < 1)) {
     throw UsageError(absl::StrCat("--confidence ", a.confidence, ": it must be in (0.5, 1)"));
@@ -89,122 +225,17 @@ void Run(const ReplayArgs& a) {
   if (auto s = dataset::CheckDeclaredKinds(*table, a.kinds, not_attributes); !s.ok()) {
     throw UsageError(std::string(s.message()));
   }
-  // Attribute columns and their kinds (dataset::IsNumericColumn's rule, as `iti` reads CSV).
-  std::vector<std::size_t> columns;
-  std::vector<bool> numeric;
-  for (std::size_t c = 0; c < table->header.size(); ++c) {
-    if (c == *it_col || c == *label_col) continue;
-    if (std::find(a.ignore.begin(), a.ignore.end(), table->header[c].text) != a.ignore.end()) {
-      continue;
-    }
-    auto is_numeric = dataset::IsNumericColumn(*table, c, a.kinds);
-    if (!is_numeric.ok()) throw UsageError(std::string(is_numeric.status().message()));
-    columns.push_back(c);
-    numeric.push_back(*is_numeric);
-  }
-
-  context::DelimiterOptions options;
-  options.rule = *context::ParseRule(a.rule);
-  options.confidence = a.confidence;
-  options.library_size = a.library_size;
-  options.missing_patience = a.missing_patience;
-  options.warmup_iterations = a.warmup;
-  options.compare =
-      a.compare == "set" ? context::CompareMode::kAttributeSet : context::CompareMode::kByPosition;
-  options.compare_depth = a.depth;
-  options.metric = *iti::ParseMetric(a.metric);
-  context::Delimiter oldex(options);
-
-  std::vector<std::string> names;            // stream iteration names, by OLDEX iteration (1-based)
-  std::map<std::string, std::size_t> ended;  // name -> its first row, for iterations done
-  auto print = [&](const std::vector<context::ContextEvent>& events) {
-    for (const context::ContextEvent& e : events) {
-      std::cout << EventLine(e, names[static_cast<std::size_t>(e.iteration - 1)]) << "\n";
-    }
-  };
-  auto bad_input = [&](std::size_t r, const dataset::CsvCell& cell, const std::string& what) {
-    return UsageError(std::string(table->Error(r, cell, what).message()));
-  };
-  std::size_t first_row = 0;
-  for (std::size_t r = 0; r < table->rows.size(); ++r) {
-    const auto& row = table->rows[r];
-    const std::string& name = row[*it_col].text;
-    if (dataset::IsMissingText(name)) throw bad_input(r, row[*it_col], "the iteration is missing");
-    if (names.empty() || name != names.back()) {
-      if (!names.empty()) {
-        ended[names.back()] = first_row;
-        print(oldex.EndIteration());
-      }
-      if (auto prior = ended.find(name); prior != ended.end()) {
-        throw bad_input(
-            r, row[*it_col],
-            absl::StrCat("iteration '", name, "' already ended (it began on line ",
-                         table->lines[prior->second], "); rows of one iteration must be together"));
-      }
-      names.push_back(name);
-      first_row = r;
-    }
-    context::Example e;
-    e.label = row[*label_col].text;
-    if (dataset::IsMissingText(e.label))
-      throw bad_input(r, row[*label_col], "the label is missing");
-    for (std::size_t k = 0; k < columns.size(); ++k) {
-      const dataset::CsvCell& cell = row[columns[k]];
-      if (dataset::IsMissingText(cell.text)) continue;
-      const std::string& attr = table->header[columns[k]].text;
-      if (numeric[k]) {
-        e.values[attr] = *dataset::ParseNumber(cell.text);
-      } else {
-        e.values[attr] = cell.text;
-      }
-    }
-    if (const absl::Status s = oldex.Observe(std::move(e)); !s.ok()) {  // OLDEX refuses it
-      throw CommandError{std::string(table->Error(r, row[0], std::string(s.message())).message())};
-    }
-  }
-  print(oldex.EndIteration());
+  const AttributeColumns attributes = AttributesOf(a, *table, *it_col, *label_col);
+  context::Delimiter oldex(OptionsOf(a));
+  const std::vector<std::string> names = Feed(*table, *it_col, *label_col, attributes, oldex);
 
   // The summary: every context with its spans (in the stream's iteration names) and reason.
   nlohmann::ordered_json contexts = nlohmann::ordered_json::array();
   for (const context::Context& c : oldex.contexts()) {
     const iti::Tree& full = c.final_tree ? *c.final_tree : oldex.CurrentTree();
     const iti::Tree tree = a.prune ? iti::VirtuallyPrune(full) : full;
-    nlohmann::ordered_json j;
-    j["id"] = c.id;
-    j["reason"] = v1::EventKind_Name(context::ToProto(c.reason));  // as the events name it
-    j["derived_from"] = c.derived_from;
-    j["configuration"] = c.configuration;
-    nlohmann::ordered_json spans = nlohmann::ordered_json::array();
-    for (const context::Span& s : c.spans) {
-      spans.push_back({IterationJson(names[static_cast<std::size_t>(s.first - 1)]),
-                       IterationJson(names[static_cast<std::size_t>(s.last - 1)])});
-    }
-    j["spans"] = spans;
-    j["instances"] = c.instances;
-    j["open"] = !c.final_tree.has_value();
-    if (a.rule == "evidence") {
-      const context::IterationErrors settled = c.errors.Total();
-      j["settled_error"] = {{"errors", settled.errors}, {"examples", settled.examples}};
-      j["tolerance"] = c.tolerance;
-    }
-    j["tests"] = tree.num_tests();
-    std::vector<std::string> tested = tree.TestedAttributes();
-    std::sort(tested.begin(), tested.end());
-    tested.erase(std::unique(tested.begin(), tested.end()), tested.end());
-    j["tested_attributes"] = tested;
-    if (a.prune) {
-      j["pruned_view"] = {{"tests", iti::ViewSize(tree).tests},
-                          {"tested_attributes", iti::ViewTestedAttributeSet(tree)}};
-    }
-    contexts.push_back(j);
-    if (!a.trees_out.empty()) {
-      const std::string stem = a.trees_out + "/context_" + std::to_string(c.id);
-      WriteTree(tree, {.format = "text", .path = stem + ".txt", .legend = true});
-      WriteTree(tree, {.format = "dot",
-                       .path = stem + ".dot",
-                       .title = absl::StrCat("context ", c.id, " (",
-                                             std::string(context::EventKindName(c.reason)), ")")});
-    }
+    contexts.push_back(ContextJson(a, c, tree, names));
+    if (!a.trees_out.empty()) WriteContextTrees(a, c, tree);
   }
   nlohmann::ordered_json summary;
   summary["summary"] = {
