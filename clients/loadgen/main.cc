@@ -8,6 +8,7 @@
 // sequences, so OLDEX and ITI do their real work.
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -21,10 +22,13 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "CLI/CLI.hpp"
+#include "absl/strings/str_format.h"
 #include "common/api/sequence_proto.h"
 #include "common/experiments/simulator.h"
 #include "common/net/call.h"
@@ -90,6 +94,28 @@ std::string Rss(int pid) {
     if (line.rfind("VmRSS:", 0) == 0) return line.substr(line.find_first_not_of(" \t", 6));
   }
   return "unknown (no such process)";
+}
+
+// CpuSeconds: the user and system CPU time process `pid` has used (/proc/PID/stat, fields 14
+// and 15); nullopt when it cannot be read.
+std::optional<double> CpuSeconds(int pid) {
+  if (pid <= 0) return std::nullopt;
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat;
+  if (!std::getline(in, stat)) return std::nullopt;
+  // The command name (field 2) is in parentheses and may hold spaces: count after its end.
+  const std::size_t close = stat.rfind(')');
+  if (close == std::string::npos) return std::nullopt;
+  std::istringstream fields(stat.substr(close + 2));
+  std::string field;
+  unsigned long long utime = 0, stime = 0;
+  for (int n = 3; n <= 15 && fields >> field; ++n) {
+    if (n == 14) utime = std::stoull(field);
+    if (n == 15) stime = std::stoull(field);
+  }
+  const long ticks = sysconf(_SC_CLK_TCK);
+  if (ticks <= 0) return std::nullopt;
+  return static_cast<double>(utime + stime) / static_cast<double>(ticks);
 }
 
 struct Totals {
@@ -676,9 +702,8 @@ std::unique_ptr<OpenLoopCalls> HealthCalls(const Flags& f) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  Flags f;
-  CLI::App app{"oldex-loadgen: robot streams and Classify calls against oldex-server."};
+// AddFlags: every flag of oldex-loadgen.
+void AddFlags(CLI::App& app, Flags& f) {
   app.add_option("--server", f.server, "HOST:PORT")->capture_default_str();
   app.add_option("--streams", f.streams, "concurrent robot streams (one session each)")
       ->check(CLI::Range(1, 10000))
@@ -733,6 +758,64 @@ int main(int argc, char** argv) {
   app.add_option("--tls-cert", f.security.cert_file, "PEM client certificate (mutual TLS)");
   app.add_option("--tls-key", f.security.key_file, "PEM private key of --tls-cert");
   app.add_option("--token-file", f.token_file, "file holding a token (default $OLDEX_TOKEN)");
+}
+
+// PrintProgress prints a line every --progress-seconds until `end`.
+void PrintProgress(const Flags& f, Clock::time_point start, Clock::time_point end,
+                   const Totals& totals) {
+  const auto step = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(f.progress_seconds));
+  for (auto next = start + step; next < end; next += step) {
+    std::this_thread::sleep_until(next);
+    std::fprintf(stderr,
+                 "oldex-loadgen: %.0f s, %llu sequences acknowledged, %llu reconnects, "
+                 "server RSS %s\n",
+                 std::chrono::duration<double>(Clock::now() - start).count(),
+                 static_cast<unsigned long long>(totals.acked.load()),
+                 static_cast<unsigned long long>(totals.reconnects.load()),
+                 Rss(f.server_pid).c_str());
+  }
+}
+
+// PrintReport prints the run's figures: ingest, latencies, the unary calls, and with
+// --server-pid the server's RSS and its CPU time per acknowledged sequence (/proc, from
+// `cpu_before` at the start).  Returns the unary calls' errors.
+std::uint64_t PrintReport(const Flags& f, double secs, const Totals& totals, Latencies& ack,
+                          const std::vector<std::unique_ptr<OpenLoopCalls>>& unary,
+                          std::optional<double> cpu_before) {
+  std::printf("streams %d, connections %d, batch %d, window %d, %.1f s\n", f.streams,
+              f.connections > 0 ? std::min(f.connections, f.streams) : f.streams, f.batch, f.window,
+              secs);
+  std::printf(
+      "ingest: %llu sequences acknowledged, %.0f sequences/s, stream errors %llu, reconnects "
+      "%llu\n",
+      static_cast<unsigned long long>(totals.acked.load()), totals.acked / secs,
+      static_cast<unsigned long long>(totals.errors.load()),
+      static_cast<unsigned long long>(totals.reconnects.load()));
+  std::printf("ack latency per request: %s\n", ack.Summary().c_str());
+  std::uint64_t unary_errors = 0;
+  for (auto& u : unary) {
+    std::printf("%s\n", u->Summary().c_str());
+    unary_errors += u->errors();
+  }
+  std::printf("server RSS: %s\n", Rss(f.server_pid).c_str());
+  const std::optional<double> cpu_after = CpuSeconds(f.server_pid);
+  if (cpu_before && cpu_after) {
+    const double cpu = *cpu_after - *cpu_before;
+    const double acked = static_cast<double>(totals.acked.load());
+    const std::string per = acked > 0 ? absl::StrFormat("%.1f us", 1e6 * cpu / acked) : "-";
+    std::printf("server CPU: %.2f s (%.2f cores), %s per acknowledged sequence\n", cpu, cpu / secs,
+                per.c_str());
+  } else {
+    std::printf("server CPU: unknown (pass --server-pid of a server on this host)\n");
+  }
+  return unary_errors;
+}
+
+int main(int argc, char** argv) {
+  Flags f;
+  CLI::App app{"oldex-loadgen: robot streams and Classify calls against oldex-server."};
+  AddFlags(app, f);
   CLI11_PARSE(app, argc, argv);
   if (auto token = oldex::net::TokenFrom(f.token_file, "OLDEX_TOKEN"); token.ok()) {
     f.security.token = *token;
@@ -767,39 +850,13 @@ int main(int argc, char** argv) {
   if (f.classify_rate > 0) unary.push_back(ClassifyCalls(f, data, streams, totals));
   if (f.health_rate > 0) unary.push_back(HealthCalls(f));
   for (auto& u : unary) threads.emplace_back([&u, end] { u->Run(end); });
-  std::thread progress([&] {
-    const auto step = std::chrono::duration_cast<Clock::duration>(
-        std::chrono::duration<double>(f.progress_seconds));
-    for (auto next = start + step; next < end; next += step) {
-      std::this_thread::sleep_until(next);
-      std::fprintf(stderr,
-                   "oldex-loadgen: %.0f s, %llu sequences acknowledged, %llu reconnects, "
-                   "server RSS %s\n",
-                   std::chrono::duration<double>(Clock::now() - start).count(),
-                   static_cast<unsigned long long>(totals.acked.load()),
-                   static_cast<unsigned long long>(totals.reconnects.load()),
-                   Rss(f.server_pid).c_str());
-    }
-  });
+  const std::optional<double> cpu_before = CpuSeconds(f.server_pid);
+  std::thread progress([&] { PrintProgress(f, start, end, totals); });
   for (auto& t : threads) t.join();
   progress.join();
-  const double secs = std::chrono::duration<double>(Clock::now() - start).count();
-  std::printf("streams %d, connections %d, batch %d, window %d, %.1f s\n", f.streams,
-              f.connections > 0 ? std::min(f.connections, f.streams) : f.streams, f.batch, f.window,
-              secs);
-  std::printf(
-      "ingest: %llu sequences acknowledged, %.0f sequences/s, stream errors %llu, reconnects "
-      "%llu\n",
-      static_cast<unsigned long long>(totals.acked.load()), totals.acked / secs,
-      static_cast<unsigned long long>(totals.errors.load()),
-      static_cast<unsigned long long>(totals.reconnects.load()));
-  std::printf("ack latency per request: %s\n", ack.Summary().c_str());
-  std::uint64_t unary_errors = 0;
-  for (auto& u : unary) {
-    std::printf("%s\n", u->Summary().c_str());
-    unary_errors += u->errors();
-  }
-  std::printf("server RSS: %s\n", Rss(f.server_pid).c_str());
+  const std::uint64_t unary_errors =
+      PrintReport(f, std::chrono::duration<double>(Clock::now() - start).count(), totals, ack,
+                  unary, cpu_before);
   const VerifyResult verified = f.verify ? Verify(f, streams) : VerifyResult{};
   return totals.errors || unary_errors || verified.lost || verified.repeated ? 1 : 0;
 }

@@ -512,24 +512,10 @@ std::string DefaultsSection(const Evidence& e) {
       100 * e.one_broken[0].matched, 100 * e.one_broken[1].matched);
 }
 
-void Run(const ExperimentArgs& a) {
-  if (a.which != "paper") throw CommandError{"unknown experiment '" + a.which + "'", 2};
-  const fs::path dir(a.out);
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw UsageError("cannot create " + a.out + ": " + ec.message());
-  std::string report =
-      "# The paper's experiments, reproduced\n\n"
-      "Regenerate: `oldexctl experiment paper --out " +
-      a.out +
-      "`. Data come from "
-      "`oldexctl simulate` (common/experiments/simulator.h): nine behaviours, 20 repetitions, "
-      "Table I's error accumulating, 5 instances per behaviour and repetition; test data are an "
-      "independent run (seed + 1000).\n\n";
-
-  // §5.4: ITI trained on all 20 repetitions, tested on every repetition.
+// AccuracySection: §5.4: ITI trained on all 20 repetitions, tested on every repetition.
+std::string AccuracySection(const fs::path& dir, std::uint64_t seed) {
   Progress("ITI on all repetitions");
-  const auto acc = AccuracyByRepetition(a.base_seed, a.base_seed + 1000);
+  const auto acc = AccuracyByRepetition(seed, seed + 1000);
   std::string csv = "repetition,accuracy\n";
   double worst = 1, sum = 0;
   for (const auto& r : acc) {
@@ -538,16 +524,18 @@ void Run(const ExperimentArgs& a) {
     sum += r.accuracy;
   }
   WriteFile(dir / "accuracy_by_repetition.csv", csv);
-  report += absl::StrFormat(
+  return absl::StrFormat(
       "## ITI trained on all repetitions (§5.4)\n\n| | paper | ours |\n|---|---|---|\n"
       "| test accuracy, every repetition | 100 %% | mean %.1f %%, worst repetition %.1f %% |\n\n"
       "Per repetition: `accuracy_by_repetition.csv`.\n\n",
       100 * sum / static_cast<double>(acc.size()), 100 * worst);
+}
 
-  // Fig. 10: out-of-context accuracy.
+// OutOfContextSection: Fig. 10: out-of-context accuracy.
+std::string OutOfContextSection(const fs::path& dir, std::uint64_t seed) {
   Progress("out-of-context accuracy (Fig. 10)");
-  const auto fig10 = OutOfContext(a.base_seed, a.base_seed + 1000);
-  csv = "percent,early_on_late,late_on_early\n";
+  const auto fig10 = OutOfContext(seed, seed + 1000);
+  std::string csv = "percent,early_on_late,late_on_early\n";
   std::string table =
       "| trained on | early → tested on late | late → tested on early |\n|---|---|---|\n";
   for (const auto& p : fig10) {
@@ -564,19 +552,20 @@ void Run(const ExperimentArgs& a) {
        "plot 'fig10.csv' every ::1 using 1:2 with linespoints dt 2 title 'trained early, tested "
        "late', "
        "'' every ::1 using 1:3 with linespoints dt 3 title 'trained late, tested early'\n");
-  report +=
-      "## Out-of-context accuracy (Fig. 10)\n\nPaper: accuracy improves sharply once about "
-      "66 % of the repetitions are used, whichever end the training context is taken "
-      "from.\n\n![Fig. 10](fig10.svg)\n\n" +
-      table + "\n";
+  return "## Out-of-context accuracy (Fig. 10)\n\nPaper: accuracy improves sharply once about "
+         "66 % of the repetitions are used, whichever end the training context is taken "
+         "from.\n\n![Fig. 10](fig10.svg)\n\n" +
+         table + "\n";
+}
 
-  // §5.5.1: where OLDEX places the drift delimiter, over seeds.
+// DelimitersSection: §5.5.1: where OLDEX places the drift delimiter, over seeds.
+std::string DelimitersSection(const fs::path& dir, std::uint64_t base_seed, int seeds) {
   Progress("OLDEX delimiter placement over seeds");
-  csv = "seed,first_delimiter_repetition\n";
+  std::string csv = "seed,first_delimiter_repetition\n";
   std::map<int, int> histogram;
   std::string list;
-  for (int i = 0; i < a.seeds; ++i) {
-    const std::uint64_t seed = a.base_seed + static_cast<std::uint64_t>(i);
+  for (int i = 0; i < seeds; ++i) {
+    const std::uint64_t seed = base_seed + static_cast<std::uint64_t>(i);
     const int at = FirstDelimiter(seed);
     csv += absl::StrFormat("%d,%d\n", seed, at);
     ++histogram[at];
@@ -592,20 +581,22 @@ void Run(const ExperimentArgs& a) {
        "set xrange [-1.5:20]\nset xlabel 'first drift delimiter at repetition (-1 = none)'\n"
        "set ylabel 'seeds'\nset title 'Where OLDEX delimits the drift (paper: 12 | 13)'\n"
        "plot 'delimiters_histogram.csv' every ::1 using 1:2 with boxes notitle\n");
-  report += absl::StrFormat(
+  return absl::StrFormat(
       "## Where OLDEX places the drift delimiter (§5.5.1)\n\nPaper: one run, the attribute "
       "choice changes between repetitions 12 and 13. Ours, with OLDEX's defaults "
       "(tested-attribute sets over all decision nodes, warm-up %d; see the last section), %d "
       "seeds: first delimiter at %s.\n\n![delimiters](delimiters.svg)\n\n",
-      context::DelimiterOptions{}.warmup_iterations, a.seeds, list);
+      context::DelimiterOptions{}.warmup_iterations, seeds, list);
+}
 
-  // SLICE-1: time as an attribute of a batch tree.
+// SliceOneSection: SLICE-1: time as an attribute of a batch tree (the paper's baseline).
+std::string SliceOneSection(const fs::path& dir, std::uint64_t base_seed, int seeds) {
   Progress("SLICE-1 baseline");
-  csv = "seed,tests,time_tests,shallowest_time_depth,time_cuts\n";
+  std::string csv = "seed,tests,time_tests,shallowest_time_depth,time_cuts\n";
   int tested = 0;
   std::string cuts_seen;
-  for (int i = 0; i < a.seeds; ++i) {
-    const std::uint64_t seed = a.base_seed + static_cast<std::uint64_t>(i);
+  for (int i = 0; i < seeds; ++i) {
+    const std::uint64_t seed = base_seed + static_cast<std::uint64_t>(i);
     const SliceOneResult s = SliceOne(seed);
     std::string cuts;
     for (double c : s.cuts) cuts += absl::StrFormat("%s%g", cuts.empty() ? "" : " ", c);
@@ -618,11 +609,32 @@ void Run(const ExperimentArgs& a) {
     }
   }
   WriteFile(dir / "slice1.csv", csv);
-  report += absl::StrFormat(
+  return absl::StrFormat(
       "## SLICE-1 baseline (repetition as an attribute, batch tree)\n\n| | paper | ours |\n"
       "|---|---|---|\n| does the tree test time? | no | in %d of %d seeds |\n\n%s\n\n"
       "Per seed: `slice1.csv`.\n\n",
-      tested, a.seeds, cuts_seen.empty() ? "No seed's tree tests the repetition." : cuts_seen);
+      tested, seeds, cuts_seen.empty() ? "No seed's tree tests the repetition." : cuts_seen);
+}
+
+void Run(const ExperimentArgs& a) {
+  if (a.which != "paper") throw CommandError{"unknown experiment '" + a.which + "'", 2};
+  const fs::path dir(a.out);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw UsageError("cannot create " + a.out + ": " + ec.message());
+  std::string report =
+      "# The paper's experiments, reproduced\n\n"
+      "Regenerate: `oldexctl experiment paper --out " +
+      a.out +
+      "`. Data come from "
+      "`oldexctl simulate` (common/experiments/simulator.h): nine behaviours, 20 repetitions, "
+      "Table I's error accumulating, 5 instances per behaviour and repetition; test data are an "
+      "independent run (seed + 1000).\n\n";
+
+  report += AccuracySection(dir, a.base_seed);
+  report += OutOfContextSection(dir, a.base_seed);
+  report += DelimitersSection(dir, a.base_seed, a.seeds);
+  report += SliceOneSection(dir, a.base_seed, a.seeds);
 
   Progress("Table II: 10-fold cross-validation, robots breaking down");
   report += TableTwoSection(dir, a.base_seed);
