@@ -138,10 +138,18 @@ TEST_F(Chain, TwoVirtualRobotsPlayTheGameAndOldexSeesTheElbowGo) {
                                 (dir_ / "fresh.csv").string())
                 .exit_code,
             0);
-  ASSERT_EQ(testing::RunCommand("cut -d, -f1-19 " + (dir_ / "fresh.csv").string() + " > " +
-                                (dir_ / "no-elbow.csv").string())
-                .exit_code,
-            0);
+  {  // the same sequences without the elbow: the first 19 columns (4 + theta2_01..theta2_15)
+    std::istringstream fresh(testing::ReadFile(dir_ / "fresh.csv"));
+    std::string no_elbow;
+    for (std::string line; std::getline(fresh, line);) {
+      std::size_t end = 0;
+      for (int commas = 0; end < line.size() && !(line[end] == ',' && ++commas == 19);) ++end;
+      no_elbow += line.substr(0, end) + "\n";
+    }
+    ASSERT_NE(no_elbow.find("theta2_15"), std::string::npos) << no_elbow.substr(0, 300);
+    ASSERT_EQ(no_elbow.find("theta3"), std::string::npos) << no_elbow.substr(0, 300);
+    Write("no-elbow.csv", no_elbow);
+  }
   for (auto [file, conf] :
        {std::pair{"fresh.csv", "theta2,theta3,"}, std::pair{"no-elbow.csv", "theta2,"}}) {
     const auto r = Ctl("classify game " + (dir_ / file).string() + " -o json");
