@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The main job: the telephone game of the paper (Fig. 1) run for real on this machine.
+# The main job: the imitation game of the paper (Fig. 1) run for real on this machine.
 #
 # It installs what is missing (Debian 12 packages), builds, starts oldex-server on the embedded
 # store (one SQLite file under $out/var), starts two virtual robots (oldex-robotd --virtual:

@@ -451,11 +451,11 @@ std::string BaselinesSection(const fs::path& dir, std::uint64_t seed, int seeds)
   return absl::StrFormat(
              "## OLDEX beside the classic detectors (the study)\n\n"
              "Each method is tested, then trained, iteration by iteration (iterations of 100 "
-             "examples unless said; one repetition per iteration in the telephone game), %d "
+             "examples unless said; one repetition per iteration in the imitation game), %d "
              "seeds per stream. DDM, ADWIN and Page–Hinkley each drive an ITI that restarts on "
              "an alarm; one ITI never restarts. *Detected within 3*: changes whose first alarm "
              "came at most 3 iterations after them (and before the next change); *false*: "
-             "the other alarms, per 1,000 examples (on the telephone game with Table I's drift "
+             "the other alarms, per 1,000 examples (on the imitation game with Table I's drift "
              "there is no change point, so every alarm counts as false); *C-F1*: for each true "
              "concept, the best F1 of any context's iterations against that concept's, averaged "
              "over concepts (1 when each concept has a context of its own, recurring or not); "

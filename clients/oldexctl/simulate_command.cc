@@ -65,7 +65,7 @@ void AddSimulateCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "simulate",
       "Write the paper's behaviour data as CSV: nine behaviours over 20 repetitions of the "
-      "telephone game, error accumulating as in Table I, robots that may lose the elbow.");
+      "imitation game, error accumulating as in Table I, robots that may lose the elbow.");
   cmd->footer(
       "Columns: repetition, robot, simulated, behavior, theta2_01..theta2_15, theta3_01..15.\n"
       "Example:\n"

@@ -1,5 +1,5 @@
 // simulator.h — the paper's data (§5.3–5.5): behaviours performed over repetitions of the
-// telephone game with error that accumulates, and robots that break down.
+// imitation game with error that accumulates, and robots that break down.
 //
 //   SimulatorOptions o{.seed = 7, .break_at = 12, .broken = Broken::kOne};
 //   std::vector<SimulatedSequence> data = Simulate(o);

@@ -290,7 +290,7 @@ Stream Rbf(const RbfOptions& o) {
   return s;
 }
 
-Stream TelephoneGame(const experiments::SimulatorOptions& options) {
+Stream ImitationGame(const experiments::SimulatorOptions& options) {
   Stream s;
   std::set<std::string> all_joints, attributes;
   const std::vector<experiments::SimulatedSequence> data = experiments::Simulate(options);

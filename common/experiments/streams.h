@@ -105,11 +105,11 @@ struct RbfOptions {
 };
 Stream Rbf(const RbfOptions& options);
 
-// TelephoneGame: the simulator's telephone game (common/experiments/simulator.h) as a stream, one
+// ImitationGame: the simulator's imitation game (common/experiments/simulator.h) as a stream, one
 // chunk per repetition.  A block is a run of repetitions whose sequences have the same joints,
 // so a robot that loses its elbow starts a block ("without theta3"); with no breakdown the
 // stream is one block ("all joints") that drifts slowly, with no change point.
-Stream TelephoneGame(const experiments::SimulatorOptions& options);
+Stream ImitationGame(const experiments::SimulatorOptions& options);
 
 // Delimit feeds the stream to `oldex`, one OLDEX iteration per chunk, and returns every event.
 std::vector<context::ContextEvent> Delimit(const Stream& stream, context::Delimiter& oldex);

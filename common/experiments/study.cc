@@ -131,15 +131,15 @@ std::vector<NamedStream> StudyStreams() {
        [](std::uint64_t s) { return Rbf({.seed = s}); }},
       {"AGRAWAL (no change)", "function F1 only, 9,000 examples, 5 % label noise",
        [](std::uint64_t s) { return Agrawal({.seed = s, .functions = {1}, .per_concept = 9000}); }},
-      {"telephone (3)", "waving, hail_cab, cheer; Table I's drift; 20 repetitions",
+      {"imitation (3)", "waving, hail_cab, cheer; Table I's drift; 20 repetitions",
        [](std::uint64_t s) {
-         return TelephoneGame({.seed = s, .behaviors = behavior::kDriftSubset});
+         return ImitationGame({.seed = s, .behaviors = behavior::kDriftSubset});
        }},
-      {"telephone (9)", "nine behaviours; Table I's drift; 20 repetitions",
-       [](std::uint64_t s) { return TelephoneGame({.seed = s}); }},
+      {"imitation (9)", "nine behaviours; Table I's drift; 20 repetitions",
+       [](std::uint64_t s) { return ImitationGame({.seed = s}); }},
       {"elbow lost", "nine behaviours; both robots lose the elbow at repetition 10",
        [](std::uint64_t s) {
-         return TelephoneGame({.seed = s, .break_at = 10, .broken = Broken::kBoth});
+         return ImitationGame({.seed = s, .break_at = 10, .broken = Broken::kBoth});
        }},
   };
 }

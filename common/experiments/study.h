@@ -1,6 +1,6 @@
 // study.h — OLDEX beside the classic drift detectors (docs/oldex.md, "The study"): each method
 // is tested, then trained, iteration by iteration, on streams with known change points and on
-// the telephone game, and scored by docs/streams.md's measures.
+// the imitation game, and scored by docs/streams.md's measures.
 //
 //   for (const NamedStream& s : StudyStreams())
 //     for (const Method& m : StudyMethods(0.99)) Print(Study(s, m, /*base_seed=*/1, /*seeds=*/10));
@@ -56,7 +56,7 @@ struct NamedStream {
 };
 
 // StudyStreams: AGRAWAL (recurring functions), SEA, STAGGER, rotating hyperplane (gradual),
-// random RBF, AGRAWAL with no change (false alarms), and the telephone game: three and nine
+// random RBF, AGRAWAL with no change (false alarms), and the imitation game: three and nine
 // behaviours with Table I's drift, and nine with the elbow lost at repetition 10.
 std::vector<NamedStream> StudyStreams();
 

@@ -6,7 +6,7 @@ attributes theta2_01 ... theta3_15).  The three curls share one motion and diffe
 of 35 degrees in one theta3 frame (frames 4, 8 and 12), so they are hard to tell apart.  Every
 instance carries Gaussian noise per angle (sigma 4 for theta2, 3 for theta3), and an offset that
 grows with the repetition it falls in (20 repetitions over the file: 3.8 and 2.1 degrees each),
-the accumulated error of the telephone game.
+the accumulated error of the imitation game.
 
 usage: gen_paperlike.py STEM N SEED
 

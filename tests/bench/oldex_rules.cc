@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
   namespace experiments = oldex::experiments;
   CLI::App app(
       "OLDEX's rules beside DDM, ADWIN and Page-Hinkley on the benchmark streams and the "
-      "telephone game (docs/oldex.md)");
+      "imitation game (docs/oldex.md)");
   int seeds = 10;
   double confidence = oldex::context::DelimiterOptions{}.confidence;
   bool oldex_only = false;

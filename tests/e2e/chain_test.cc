@@ -1,4 +1,4 @@
-// The telephone game end to end, as a user runs it: the real oldex-server, two real
+// The imitation game end to end, as a user runs it: the real oldex-server, two real
 // oldex-robotd processes with virtual bodies (RCB-1 emulators on ptys, virtual cameras), and
 // oldexctl.  A short chain (8 repetitions, 3 behaviours, r2 loses its elbow at repetition 4):
 // the configuration event comes at iteration 4, each configuration has its contexts, the trees

@@ -46,9 +46,9 @@ int main(int argc, char** argv) {
   const fs::path out = argv[1];
   for (int reps : {1, 4, 12}) {
     context::Delimiter d = Delimited(reps);
-    Put(out / "oldex_state", "telephone-" + std::to_string(reps),
+    Put(out / "oldex_state", "imitation-" + std::to_string(reps),
         context::SaveState(d).SerializeAsString());
-    Put(out / "tree_proto", "telephone-" + std::to_string(reps),
+    Put(out / "tree_proto", "imitation-" + std::to_string(reps),
         iti::ToProto(d.CurrentTree()).SerializeAsString());
   }
   const auto requests =

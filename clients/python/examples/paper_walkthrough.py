@@ -5,7 +5,7 @@ take it, cell by cell (docs/python.md, "The paper's data").
     PYTHONPATH=build/clients/python/pkg /usr/bin/python3 \
         clients/python/examples/paper_walkthrough.py --oldexctl build/clients/oldexctl/oldexctl
 
-1. The data: nine behaviours over 20 repetitions of the telephone game, Table I's error
+1. The data: nine behaviours over 20 repetitions of the imitation game, Table I's error
    accumulating, both robots losing the elbow (theta3) at repetition 10 (`oldexctl simulate`).
 2. ITI trained on the intact repetitions, tested on the same repetitions of an independent
    run (the paper's §5.4 trains and tests on all of them).

@@ -25,9 +25,9 @@ Iterations FromStream(const experiments::Stream& s) {
   return out;
 }
 
-// The paper's telephone game: two robots, one losing its elbow at repetition 10, so the
+// The paper's imitation game: two robots, one losing its elbow at repetition 10, so the
 // configuration alternates (configuration changes, then recurrences) while error drifts.
-Iterations TelephoneGame(experiments::Broken broken = experiments::Broken::kOne) {
+Iterations ImitationGame(experiments::Broken broken = experiments::Broken::kOne) {
   Iterations out(20);
   for (const experiments::SimulatedSequence& s : experiments::Simulate(
            {.seed = 3, .instances_per_behavior = 3, .break_at = 10, .broken = broken})) {
@@ -94,8 +94,8 @@ std::set<EventKind> KindsOf(const Iterations& stream, const DelimiterOptions& op
   return kinds;
 }
 
-TEST(State, TelephoneGameContinuesIdenticallyFromAnyPoint) {
-  const Iterations stream = TelephoneGame();
+TEST(State, ImitationGameContinuesIdenticallyFromAnyPoint) {
+  const Iterations stream = ImitationGame();
   // Under the paper's rule the stream exercises what the state must carry: drift,
   // configuration, recurrence.
   ASSERT_EQ(KindsOf(stream, {.rule = Rule::kPaper}),
@@ -111,7 +111,7 @@ TEST(State, TelephoneGameContinuesIdenticallyFromAnyPoint) {
 TEST(State, AJointMissingForLessThanThePatienceIsRemembered) {
   // Both robots lose the elbow at repetition 10; with patience 2 it counts as lost only after
   // the second iteration without it, so a split between the two must carry the count.
-  const Iterations stream = TelephoneGame(experiments::Broken::kBoth);
+  const Iterations stream = ImitationGame(experiments::Broken::kBoth);
   Delimiter d({.missing_patience = 2});
   for (const auto& xs : stream) {
     for (const Example& e : xs) ASSERT_TRUE(d.Observe(e).ok());
@@ -165,7 +165,7 @@ TEST(State, AnEmptyDelimiterRestoresEmpty) {
 
 TEST(State, CorruptStatesAreRefusedNamingThePart) {
   Delimiter d({.rule = Rule::kPaper});
-  for (const auto& xs : TelephoneGame()) {
+  for (const auto& xs : ImitationGame()) {
     for (const Example& e : xs) ASSERT_TRUE(d.Observe(e).ok());
     d.EndIteration();
   }

@@ -189,8 +189,8 @@ TEST(Rbf, CentroidsMoveWithinABlock) {
   EXPECT_NE(a.examples.back().example.values, b.examples.back().example.values);
 }
 
-TEST(TelephoneGame, OneRepetitionPerChunkAndOneBlockWithoutABreakdown) {
-  const Stream s = TelephoneGame({.seed = 3, .behaviors = behavior::kDriftSubset});
+TEST(ImitationGame, OneRepetitionPerChunkAndOneBlockWithoutABreakdown) {
+  const Stream s = ImitationGame({.seed = 3, .behaviors = behavior::kDriftSubset});
   EXPECT_EQ(s.chunks, 20);
   EXPECT_EQ(s.examples.size(), 20u * 3 * 5);  // repetitions × behaviours × instances
   EXPECT_EQ(s.block_concepts, std::vector<std::string>{"all joints"});
@@ -207,8 +207,8 @@ TEST(TelephoneGame, OneRepetitionPerChunkAndOneBlockWithoutABreakdown) {
   EXPECT_EQ(s.attributes.size(), 2u * 15);  // theta2 and theta3, 15 frames each
 }
 
-TEST(TelephoneGame, ALostElbowStartsABlockWithoutIt) {
-  const Stream s = TelephoneGame({.seed = 3, .break_at = 10, .broken = experiments::Broken::kBoth});
+TEST(ImitationGame, ALostElbowStartsABlockWithoutIt) {
+  const Stream s = ImitationGame({.seed = 3, .break_at = 10, .broken = experiments::Broken::kBoth});
   EXPECT_EQ(s.block_concepts, (std::vector<std::string>{"all joints", "without theta3"}));
   EXPECT_EQ(s.changes, std::vector<int>{10});
   for (const StreamExample& x : s.examples) {
@@ -217,9 +217,9 @@ TEST(TelephoneGame, ALostElbowStartsABlockWithoutIt) {
   }
 }
 
-TEST(TelephoneGame, OneRobotBrokenAlternatesTheBlocksFromItsFirstRepetition) {
+TEST(ImitationGame, OneRobotBrokenAlternatesTheBlocksFromItsFirstRepetition) {
   // Robot A breaks and performs the even repetitions: from 12 on, even ones lack theta3.
-  const Stream s = TelephoneGame({.seed = 3, .break_at = 11, .broken = experiments::Broken::kOne});
+  const Stream s = ImitationGame({.seed = 3, .break_at = 11, .broken = experiments::Broken::kOne});
   EXPECT_EQ(s.changes, (std::vector<int>{12, 13, 14, 15, 16, 17, 18, 19}));
   EXPECT_EQ(s.block_concepts[1], "without theta3");
   EXPECT_EQ(s.block_concepts[2], "all joints");

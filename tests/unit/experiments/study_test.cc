@@ -70,7 +70,7 @@ TEST(RunRestarting, AnAlarmOpensANewModelFromTheAlarmingIteration) {
 }
 
 TEST(RunOldex, AConfigurationChangeIsAnAlarmAtTheLoss) {
-  const Stream s = TelephoneGame({.seed = 4, .break_at = 10, .broken = experiments::Broken::kBoth});
+  const Stream s = ImitationGame({.seed = 4, .break_at = 10, .broken = experiments::Broken::kBoth});
   const RunResult r = RunOldex(s, {});
   ASSERT_FALSE(r.alarms.empty());
   const ChangeScore score = ScoreAlarms(r.alarms, s.changes);
