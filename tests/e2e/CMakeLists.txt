@@ -40,3 +40,7 @@ add_test(NAME robotd_links_no_learner
                  robotd_links_no_learner $<TARGET_FILE:oldex-robotd>
                  ${CMAKE_CURRENT_BINARY_DIR}/oldex-robotd.symbols)
 set_tests_properties(robotd_links_no_learner PROPERTIES LABELS e2e)
+# Every #include follows the same graph, room by room (tests/e2e/include_rules.py lists the rules).
+add_test(NAME include_rules COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/include_rules.py
+                                    ${PROJECT_SOURCE_DIR})
+set_tests_properties(include_rules PROPERTIES LABELS e2e)
