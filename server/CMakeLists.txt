@@ -1,5 +1,5 @@
 # server — oldex-server: sessions of OLDEX + ITI behind gRPC, durable in SQLite or PostgreSQL.
-# One library per room; each lists only the rooms below it (docs/architecture.md, "Server rooms"):
+# One library per room; each lists only the rooms below it (docs/architecture.md, "Parts" and "Dependency rules"):
 #   store ← security ← sessions ← chain ← services ← oldex-server
 oldex_library(oldex_server_store SOURCES store/sqlite_store.cc store/postgres_store.cc
               DEPS SQLite::SQLite3 PostgreSQL::PostgreSQL oldex_util)

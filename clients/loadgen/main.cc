@@ -835,6 +835,7 @@ int main(int argc, char** argv) {
   }
   Totals totals;
   Latencies ack;
+  const std::optional<double> cpu_before = CpuSeconds(f.server_pid);  // before any connection
   const auto start = Clock::now();
   const auto end = start + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(f.duration));
@@ -850,7 +851,6 @@ int main(int argc, char** argv) {
   if (f.classify_rate > 0) unary.push_back(ClassifyCalls(f, data, streams, totals));
   if (f.health_rate > 0) unary.push_back(HealthCalls(f));
   for (auto& u : unary) threads.emplace_back([&u, end] { u->Run(end); });
-  const std::optional<double> cpu_before = CpuSeconds(f.server_pid);
   std::thread progress([&] { PrintProgress(f, start, end, totals); });
   for (auto& t : threads) t.join();
   progress.join();

@@ -104,7 +104,6 @@ context::DelimiterOptions OptionsOf(const ReplayArgs& a) {
       a.compare == "set" ? context::CompareMode::kAttributeSet : context::CompareMode::kByPosition;
   options.compare_depth = a.depth;
   options.metric = *iti::ParseMetric(a.metric);
-  context::Delimiter oldex(options);
   return options;
 }
 

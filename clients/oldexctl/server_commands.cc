@@ -7,7 +7,7 @@ void AddServerCommands(CLI::App& app) {
   AddContextCommands(app);
   AddClassifyCommand(app);
   AddRobotCommands(app);
-  AddTokenCommands(app);
+  AddTokenCommands(app);  // --help lists them in this order
 }
 
 }  // namespace oldex::oldexctl

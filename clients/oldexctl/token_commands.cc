@@ -1,30 +1,16 @@
 // token_commands.cc — oldexctl token create|list|revoke.
 #include "clients/oldexctl/server_call.h"
 
-#include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
 
-#include <chrono>
 #include <cstdio>
-#include <cstdlib>
-#include <fstream>
 #include <memory>
-#include <optional>
-#include <sstream>
 
 #include "absl/strings/ascii.h"
-#include "absl/strings/match.h"
-#include "absl/strings/numbers.h"
-#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "absl/strings/strip.h"
 #include "clients/common/connection.h"
 #include "clients/common/proto_json.h"
 #include "clients/oldexctl/command_error.h"
-#include "clients/oldexctl/output_file.h"
-#include "clients/oldexctl/tree_output.h"
-#include "common/api/queries.h"
-#include "common/iti/tree_proto.h"
 #include "common/net/call.h"
 #include "common/net/channel.h"
 #include "common/net/tls.h"

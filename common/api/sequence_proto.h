@@ -15,7 +15,7 @@ namespace oldex::api {
 // joint, missing_joints indices are in range, present positions are finite (missing ones
 // become NaN).  Errors are INVALID_ARGUMENT prefixed with `where` ("sequences[3]: frames[7]
 // has 1 positions for 2 joints").  It does not check names, frame counts or labels against a
-// session: callers that need that do it (server/convert.h).
+// session: callers that need that do it (server/sessions/convert.h).
 absl::StatusOr<behavior::JointSequence> FromProto(const v1::JointSequence& s,
                                                   std::string_view where);
 

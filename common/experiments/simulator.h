@@ -4,8 +4,8 @@
 //   SimulatorOptions o{.seed = 7, .break_at = 12, .broken = Broken::kOne};
 //   std::vector<SimulatedSequence> data = Simulate(o);
 //
-// Library oldex_simulator: it learns nothing itself, but DelimitRepetitions drives OLDEX, so
-// it is kept apart from oldex_behavior, which a robot links.
+// Part of oldex_experiments: DelimitRepetitions drives OLDEX, so the simulator is kept apart
+// from oldex_behavior, which a robot links.
 //
 // The model, as the paper describes it:
 //  - Repetition 0 is the original input angles; repetitions 1..5 are the "measured" ones and

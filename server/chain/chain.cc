@@ -156,7 +156,8 @@ absl::Status CheckRequest(const v1::StartChainRequest& r) {
 
 }  // namespace
 
-// Runner runs one chain on its thread: Execute, in the steps the header describes.
+// Runner runs one chain on its thread: resume (after a restart), repair, then each repetition
+// (its damage, each behaviour taught, the iteration ended), then the record of its end.
 class Chains::Runner {
  public:
   Runner(Chains& chains, Run& run, std::shared_ptr<Session> session)
@@ -354,9 +355,10 @@ class Chains::Runner {
   }
 
   // Teach: the teacher performs `plan`, the student observes it; the observation the server
-  // trained and acknowledged, or why there is none.
-  absl::StatusOr<v1::JointSequence> Teach(int r, const std::string& name,
-                                          const v1::JointSequence& plan) {
+  // trained and acknowledged, or nullopt once the chain finished (a command failed, or the
+  // observation the student reported never arrived).
+  std::optional<v1::JointSequence> Teach(int r, const std::string& name,
+                                         const v1::JointSequence& plan) {
     const std::string teacher = Teacher(r), student = Student(r);
     v1::ServerCommand perform;
     *perform.mutable_perform()->mutable_motion() = plan;
@@ -386,16 +388,20 @@ class Chains::Runner {
         seen = performed.status();
       }
     }
-    if (!seen.ok()) return seen.status();
+    const std::string where = absl::StrCat("repetition ", r, ", ", name, ": ");
+    if (!seen.ok()) {
+      Fail(where + std::string(seen.status().message()));
+      return std::nullopt;
+    }
     std::shared_ptr<RobotConnection> now = chains_.robots_.Get(student);
     std::optional<v1::JointSequence> observed =
         now ? now->Observation(seen->sequence_id()) : std::nullopt;
     if (!observed) {
-      return absl::DataLossError(absl::StrCat(student, " reported observation ",
-                                              seen->sequence_id(),
-                                              " but the server did not receive it"));
+      Finish(v1::CHAIN_STATE_FAILED,
+             absl::StrCat(where, student, " reported observation ", seen->sequence_id(),
+                          " but the server did not receive it"));
     }
-    return *std::move(observed);
+    return observed;
   }
 
   // Repetition r: its damage, each behaviour taught (those a resumed chain already has are
@@ -416,16 +422,7 @@ class Chains::Runner {
       const auto& plan = progress.plans[teacher];
       const auto it = plan.find(name);
       auto observed = Teach(r, name, it == plan.end() ? TemplateMotion(truth) : it->second);
-      if (!observed.ok()) {
-        const std::string message =
-            absl::StrCat("repetition ", r, ", ", name, ": ", observed.status().message());
-        if (observed.status().code() == absl::StatusCode::kDataLoss) {
-          Finish(v1::CHAIN_STATE_FAILED, message);
-        } else {
-          Fail(message);
-        }
-        return false;
-      }
+      if (!observed) return false;
       deviation.Add(*observed, truth);
       progress.plans[student][name] = *std::move(observed);
     }

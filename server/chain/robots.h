@@ -39,7 +39,9 @@ class RobotChannel {
 
 class RobotConnection {
  public:
-  // `channel` outlives the connection (the link's handler owns both).
+  // `channel` must stay valid until Close() has returned; after that the connection never
+  // uses it (the link's handler closes the connection, through RobotRegistry::Remove, before
+  // its channel goes).
   RobotConnection(v1::RobotHello hello, std::string peer, RobotChannel& channel);
 
   const v1::RobotHello& hello() const { return hello_; }

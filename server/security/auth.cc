@@ -12,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "common/net/tls.h"
+#include "common/util/clock.h"
 #include "common/util/names.h"
 #include "spdlog/spdlog.h"
 
@@ -64,12 +65,6 @@ const char* RoleName(v1::TokenRole r) {
     default:
       return "unknown role";
   }
-}
-
-std::int64_t NowMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
 }
 
 }  // namespace
@@ -279,7 +274,7 @@ absl::StatusOr<std::pair<StoredToken, std::string>> Auth::Mint(const v1::CreateT
   t.id = *id;
   t.hash = Sha256Hex(*secret);
   t.description = r.description();
-  t.created_unix_ms = NowMs();
+  t.created_unix_ms = util::NowUnixMs();
   return std::pair{t, absl::StrCat(kPrefix, t.id, "_", *secret)};
 }
 
@@ -300,7 +295,7 @@ absl::StatusOr<v1::ListTokensResponse> Auth::List() {
 
 absl::StatusOr<v1::TokenInfo> Auth::Revoke(const std::string& id) {
   std::lock_guard lock(mu_);
-  if (auto s = store_.RevokeToken(id, NowMs()); !s.ok()) return s;
+  if (auto s = store_.RevokeToken(id, util::NowUnixMs()); !s.ok()) return s;
   if (auto s = LoadLocked(); !s.ok()) return s;
   spdlog::info("token {} revoked", id);
   return TokenInfoOf(tokens_.at(id));

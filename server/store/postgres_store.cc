@@ -45,7 +45,7 @@ const char* const kMigrations[] = {
     "  owner text NOT NULL,"
     "  address text NOT NULL,"
     "  expires_at timestamptz NOT NULL);",
-    // 2 -> 3: access tokens (server/auth.h), and chain records (server/chain.h).
+    // 2 -> 3: access tokens (server/security/auth.h), and chain records (server/chain/chain.h).
     "CREATE TABLE chains ("
     "  session_id bigint PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,"
     "  record bytea NOT NULL);"

@@ -32,13 +32,13 @@ const char* const kMigrations[] = {
     "  payload BLOB,"
     "  UNIQUE (session_id, robot_id, sequence_id));"
     "CREATE INDEX observations_by_session ON observations (session_id, seq);",
-    // 1 -> 2: checkpoints of each session's derived state (server/session.h).
+    // 1 -> 2: checkpoints of each session's derived state (server/sessions/session.h).
     "CREATE TABLE checkpoints ("
     "  session_id INTEGER PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,"
     "  position INTEGER NOT NULL,"
     "  payload BLOB NOT NULL);",
-    // 2 -> 3: access tokens (server/auth.h; sessions joined by ','), and chain records
-    // (server/chain.h).
+    // 2 -> 3: access tokens (server/security/auth.h; sessions joined by ','), and chain records
+    // (server/chain/chain.h).
     "CREATE TABLE chains ("
     "  session_id INTEGER PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,"
     "  record BLOB NOT NULL);"

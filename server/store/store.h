@@ -68,7 +68,7 @@ struct Checkpoint {
   std::string payload;
 };
 
-// StoredToken: an access token (server/auth.h).  Only a hash of its secret is stored.
+// StoredToken: an access token (server/security/auth.h).  Only a hash of its secret is stored.
 struct StoredToken {
   std::string id;                     // the public part: names the token in lists and revocations
   std::string hash;                   // SHA-256 of the secret part, hex

@@ -12,8 +12,9 @@ import pathlib
 import re
 import sys
 
-# (folder, folders it must not include from, why).  The first matching folder's rules apply;
-# a folder lists what it may not use, so a new room is checked by the rules of its parent.
+# (folder, folders it must not include from, why).  A file is checked by the rules of every
+# folder it is in (server/sessions by those of server/sessions and of server), so a new room is
+# checked by the rules of its parents.
 RULES = [
     ("common/behavior", ["common/context", "common/iti", "common/experiments", "server", "robotd",
                          "clients"], "sequences and the catalog learn nothing"),
@@ -42,11 +43,9 @@ RULES = [
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
 
 
-def rule_for(path):
-    for folder, forbidden, why in RULES:
-        if path == folder or path.startswith(folder.rstrip("/") + "/"):
-            return folder, forbidden, why
-    return None
+def rules_for(path):
+    return [(folder, forbidden, why) for folder, forbidden, why in RULES
+            if path.startswith(folder.rstrip("/") + "/")]
 
 
 def main():
@@ -58,25 +57,29 @@ def main():
         if source.suffix not in (".h", ".cc") or "build" in source.relative_to(root).parts[0]:
             continue
         rel = source.relative_to(root).as_posix()
-        rule = rule_for(rel)
-        if not rule:
+        rules = rules_for(rel)
+        if not rules:
             continue
-        folder, forbidden, why = rule
+        own = rel.rsplit("/", 1)[0] + "/"  # the file's own folder may always be included
         for number, line in enumerate(source.read_text(encoding="utf-8").splitlines(), 1):
             m = INCLUDE.match(line)
             if not m:
                 continue
             checked += 1
             included = m.group(1)
-            if included.startswith(folder.rstrip("/") + "/") and folder != "common/":
-                continue  # its own room
-            for f in forbidden:
-                if included == f or included.startswith(f.rstrip("/") + "/"):
-                    broken.append(f"{rel}:{number}: {included} ({folder} may not use {f}: {why})")
+            if included.startswith(own):
+                continue
+            for folder, forbidden, why in rules:
+                for f in forbidden:
+                    if included.startswith(f.rstrip("/") + "/"):
+                        broken.append(
+                            f"{rel}:{number}: {included} ({folder} may not use {f}: {why})")
     for b in broken:
         print(b)
     if broken:
         sys.exit(1)
+    if checked == 0:
+        sys.exit(f"no includes found under {root}: is it the repository's root?")
     print(f"{checked} includes follow the rules")
 
 

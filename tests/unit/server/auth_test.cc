@@ -1,4 +1,4 @@
-// Auth (server/auth.h) on a real SQLite store: what each role may do, tokens minted with their
+// Auth (server/security/auth.h) on a real SQLite store: what each role may do, tokens minted with their
 // secrets hashed, the first admin token written once, revocation.
 #include "server/security/auth.h"
 

@@ -25,7 +25,9 @@ class SessionsTest : public testing::SqliteScratch {
     sessions_.reset();
     SqliteScratch::TearDown();
   }
-  // Trains the paper's repetitions [0, n) (seed 1) into `session`.
+  // Trains the paper's repetitions [0, n) (seed 1) into `session`.  Repetitions trained before
+  // are sent again and acknowledged as duplicates (a retry), so Train(s, 8) after Train(s, 4)
+  // adds repetitions 4..7.
   void Train(Session& session, std::size_t n) {
     const auto requests = testing::PaperIterations(session.name(), {.seed = 1});
     ASSERT_LE(n, requests.size());
@@ -118,13 +120,17 @@ TEST_F(SessionsTest, LoadStartsFromTheCheckpointAndReplaysOnlyTheLogAfterIt) {
   // The checkpoint at the log's end restores all 8 repetitions.
   {
     const auto restarted = Restarted();
-    ExpectSameModels(**restarted->Get("s"), **s);
+    const auto again = restarted->Get("s");
+    ASSERT_TRUE(again.ok()) << again.status();
+    ExpectSameModels(**again, **s);
   }
   Checkpoint moved = **at4;
   moved.position = (*at8)->position + 1;  // beyond every record: nothing after it
   ASSERT_TRUE(store_->SaveCheckpoint((*s)->id(), moved).ok());
   const auto restarted = Restarted();
-  EXPECT_EQ((*restarted->Get("s"))->snapshot()->iterations_ended, 4);
+  const auto again = restarted->Get("s");
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ((*again)->snapshot()->iterations_ended, 4);
 }
 
 // A checkpoint that cannot be restored costs only time: the whole log is replayed instead.
@@ -134,7 +140,9 @@ TEST_F(SessionsTest, AnUnreadableCheckpointFallsBackToTheWholeLog) {
   Train(**s, 6);
   ASSERT_TRUE(store_->SaveCheckpoint((*s)->id(), Checkpoint{1, "not a checkpoint"}).ok());
   const auto restarted = Restarted();
-  ExpectSameModels(**restarted->Get("s"), **s);
+  const auto again = restarted->Get("s");
+  ASSERT_TRUE(again.ok()) << again.status();
+  ExpectSameModels(**again, **s);
 }
 
 // Export then Import under another name rebuilds the same contexts and trees.

@@ -1,4 +1,4 @@
-// Ingest threads lower their own priority (server/thread_priority.h), once, and no other
+// Ingest threads lower their own priority (server/sessions/thread_priority.h), once, and no other
 // thread's; a nice value of 0 leaves every thread alone.
 #include "server/sessions/thread_priority.h"
 

@@ -1,4 +1,4 @@
-// The threads that train for streams (server/training_pool.h): jobs run on the pool's own
+// The threads that train for streams (server/sessions/training_pool.h): jobs run on the pool's own
 // threads, as many at once as it has; timed jobs wait their delay and run in due order; the
 // destructor runs every job already due.
 #include "server/sessions/training_pool.h"
