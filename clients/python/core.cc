@@ -21,11 +21,11 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "common/context/delimiter.h"
+#include "common/context/state.h"
 #include "common/iti/inducer.h"
 #include "common/iti/prune.h"
 #include "common/iti/render.h"
-#include "common/context/delimiter.h"
-#include "common/context/state.h"
 #include "google/protobuf/util/json_util.h"
 
 namespace py = pybind11;

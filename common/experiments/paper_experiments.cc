@@ -6,8 +6,8 @@
 #include <numeric>
 #include <random>
 
-#include "common/iti/inducer.h"
 #include "common/context/delimiter.h"
+#include "common/iti/inducer.h"
 
 namespace oldex::experiments {
 namespace {
@@ -107,8 +107,9 @@ std::vector<RepetitionAccuracy> AccuracyByRepetition(std::uint64_t train_seed,
 }
 
 std::vector<OutOfContextPoint> OutOfContext(std::uint64_t seed, std::uint64_t test_seed) {
-  const Data train = ToData(experiments::Simulate({.seed = seed, .behaviors = behavior::kDriftSubset}),
-                            behavior::kDriftSubset);
+  const Data train =
+      ToData(experiments::Simulate({.seed = seed, .behaviors = behavior::kDriftSubset}),
+             behavior::kDriftSubset);
   const Data test =
       ToData(experiments::Simulate({.seed = test_seed, .behaviors = behavior::kDriftSubset}),
              behavior::kDriftSubset);

@@ -49,8 +49,8 @@ RobotDriftResult RobotDrift(const Variant& variant, const std::vector<std::strin
   const std::vector<Run> runs = util::ParallelMap(seeds, [&](int i) {
     context::Delimiter oldex(variant.options);
     const auto data = experiments::Simulate({.seed = base_seed + static_cast<std::uint64_t>(i),
-                                          .drift_scale = drift_scale,
-                                          .behaviors = behaviors});
+                                             .drift_scale = drift_scale,
+                                             .behaviors = behaviors});
     Run run;
     for (const context::ContextEvent& e : experiments::DelimitRepetitions(data, oldex)) {
       if (e.kind != context::EventKind::kDrift) continue;
@@ -78,8 +78,8 @@ ConfigurationResult ConfigurationStudy(experiments::Broken broken, int break_at,
   };
   const std::vector<Run> runs = util::ParallelMap(seeds, [&](int i) {
     const auto data = experiments::Simulate({.seed = base_seed + static_cast<std::uint64_t>(i),
-                                          .break_at = break_at,
-                                          .broken = broken});
+                                             .break_at = break_at,
+                                             .broken = broken});
     context::Delimiter oldex({.rule = context::Rule::kPaper, .missing_patience = patience});
     Run run;
     std::size_t at = 0;

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "common/experiments/simulator.h"
 #include "common/context/delimiter.h"
+#include "common/experiments/simulator.h"
 #include "common/experiments/streams.h"
 
 namespace oldex::experiments {

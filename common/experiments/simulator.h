@@ -50,7 +50,7 @@ struct SimulatorOptions {
 
 struct SimulatedSequence {
   behavior::JointSequence sequence;  // iteration = repetition
-  bool simulated = false;  // false for repetition 0 and the measured ones
+  bool simulated = false;            // false for repetition 0 and the measured ones
 };
 
 std::vector<SimulatedSequence> Simulate(const SimulatorOptions& options);

@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "common/experiments/simulator.h"
 #include "common/context/delimiter.h"
+#include "common/experiments/simulator.h"
 
 namespace oldex::experiments {
 

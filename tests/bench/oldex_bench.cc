@@ -7,9 +7,9 @@
 // Run: build/tests/bench/oldex_bench  (figures: docs/benchmarks.md, "OLDEX").
 #include <benchmark/benchmark.h>
 
-#include "common/experiments/simulator.h"
 #include "common/context/delimiter.h"
 #include "common/context/sequence_example.h"
+#include "common/experiments/simulator.h"
 
 namespace {
 

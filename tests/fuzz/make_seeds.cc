@@ -6,10 +6,10 @@
 #include <fstream>
 #include <string>
 
+#include "common/context/state.h"
 #include "common/experiments/simulator.h"
 #include "common/iti/inducer.h"
 #include "common/iti/tree_proto.h"
-#include "common/context/state.h"
 #include "oldex/v1/admin.pb.h"
 #include "robotd/serial/rcb1_protocol.h"
 #include "tests/testing/paper_requests.h"
@@ -28,11 +28,11 @@ void Put(const fs::path& dir, const std::string& name, const std::string& bytes)
 context::Delimiter Delimited(int repetitions) {
   context::Delimiter d;
   experiments::DelimitRepetitions(experiments::Simulate({.seed = 3,
-                                                   .repetitions = repetitions,
-                                                   .instances_per_behavior = 2,
-                                                   .break_at = repetitions / 2,
-                                                   .broken = experiments::Broken::kOne}),
-                               d);
+                                                         .repetitions = repetitions,
+                                                         .instances_per_behavior = 2,
+                                                         .break_at = repetitions / 2,
+                                                         .broken = experiments::Broken::kOne}),
+                                  d);
   return d;
 }
 

@@ -218,8 +218,8 @@ TEST_F(Replicas, TheOtherServerTakesOverAfterKillNineWithNothingAcknowledgedLost
 }
 
 // Tokens live in the shared store: one made on a is accepted by b, and one revoked on a is
-// refused by b within the token cache's refresh (5 s, server/security/auth.h) — the reload path that a
-// single server never runs.
+// refused by b within the token cache's refresh (5 s, server/security/auth.h) — the reload path
+// that a single server never runs.
 TEST_F(Replicas, ATokenRevokedOnOneServerIsRefusedByTheOther) {
   const std::string admin_file = (dir_ / "admin.token").string();
   Replica a = Start("a", {"--auth", "--admin-token-file", admin_file});

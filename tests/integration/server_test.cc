@@ -407,7 +407,8 @@ TEST_F(Server, RestartRebuildsIdenticalTrees) {
 TEST_F(Server, CheckpointsGiveTheTreesOfAnUninterruptedSessionAfterKillNine) {
   const auto arm =
       PaperIterations("arm", {.seed = 8, .break_at = 10, .broken = experiments::Broken::kOne});
-  auto ref = PaperIterations("ref", {.seed = 8, .break_at = 10, .broken = experiments::Broken::kOne});
+  auto ref =
+      PaperIterations("ref", {.seed = 8, .break_at = 10, .broken = experiments::Broken::kOne});
   ASSERT_EQ(arm.size(), 20u);
   Start({"--checkpoint-every", "100"});  // a repetition is 45 sequences
   Create("arm");

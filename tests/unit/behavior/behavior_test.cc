@@ -6,9 +6,9 @@
 
 #include "common/behavior/catalog.h"
 #include "common/behavior/joint_sequence.h"
-#include "common/experiments/simulator.h"
 #include "common/context/delimiter.h"
 #include "common/context/sequence_example.h"
+#include "common/experiments/simulator.h"
 
 namespace oldex::behavior {
 namespace {

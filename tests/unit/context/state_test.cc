@@ -7,10 +7,10 @@
 
 #include <gtest/gtest.h>
 
-#include "common/experiments/simulator.h"
-#include "common/iti/tree_proto.h"
 #include "common/context/sequence_example.h"
+#include "common/experiments/simulator.h"
 #include "common/experiments/streams.h"
+#include "common/iti/tree_proto.h"
 
 namespace oldex::context {
 namespace {
@@ -124,9 +124,9 @@ TEST(State, AJointMissingForLessThanThePatienceIsRemembered) {
 }
 
 TEST(State, SymbolicStreamWithDriftContinuesIdentically) {
-  ExpectRestoreAnywhere(
-      FromStream(experiments::Stagger({.seed = 5, .concepts = "ABCA", .per_concept = 80, .chunk = 40})),
-      {.rule = Rule::kPaper, .warmup_iterations = 1});
+  ExpectRestoreAnywhere(FromStream(experiments::Stagger(
+                            {.seed = 5, .concepts = "ABCA", .per_concept = 80, .chunk = 40})),
+                        {.rule = Rule::kPaper, .warmup_iterations = 1});
 }
 
 // STAGGER's recurring concepts: drifts by evidence, and recurrences to drift contexts whose

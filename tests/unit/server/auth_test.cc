@@ -1,5 +1,5 @@
-// Auth (server/security/auth.h) on a real SQLite store: what each role may do, tokens minted with their
-// secrets hashed, the first admin token written once, revocation.
+// Auth (server/security/auth.h) on a real SQLite store: what each role may do, tokens minted with
+// their secrets hashed, the first admin token written once, revocation.
 #include "server/security/auth.h"
 
 #include <gtest/gtest.h>

@@ -1,5 +1,5 @@
-// RateLimits (server/security/rate_limits.h) on a clock the test moves: the burst, the refill rate, the
-// debt of a large request, the wait it names, and buckets that are per connection and per
+// RateLimits (server/security/rate_limits.h) on a clock the test moves: the burst, the refill rate,
+// the debt of a large request, the wait it names, and buckets that are per connection and per
 // session.  The integration test (tests/integration/limits_test.cc) shows the same through a
 // real server; this one pins the numbers.
 #include "server/security/rate_limits.h"
