@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Configures, builds (Release with debug info, warnings as errors, Ninja, 2 jobs) and runs every
-# test with ctest.
+# Configures, builds (Release, warnings as errors, Ninja, 2 jobs) and runs every test with ctest.
+# Release is what a robot host or a server runs, so the tests prove that build; for a debugger,
+# configure another directory with -DCMAKE_BUILD_TYPE=RelWithDebInfo (the CMake default).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOLDEX_WERROR=ON >/dev/null
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DOLDEX_WERROR=ON >/dev/null
 ninja -C build -j2
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
