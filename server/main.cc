@@ -297,12 +297,14 @@ int Serve(const Flags& f) {
   }
   oldex::server::Auth auth(**store, f.auth);
   if (!StartAuth(f, auth, db)) return 1;
-  oldex::server::LearnerService learner(sessions, **store, auth, state, metrics,
-                                        static_cast<std::size_t>(f.training_threads));
+  // The threads that train for streaming calls (StreamTrain and RobotLink): before the services,
+  // so that it outlives every call.
+  oldex::server::TrainingPool training(static_cast<std::size_t>(f.training_threads));
+  oldex::server::LearnerService learner(sessions, **store, auth, state, metrics, training);
   oldex::server::RobotRegistry robots;
   oldex::server::Chains chains(sessions, **store, robots);
   oldex::server::AdminService admin(sessions, robots, chains, auth, state);
-  oldex::server::RobotLinkService link(sessions, **store, robots, auth, state, metrics);
+  oldex::server::RobotLinkService link(sessions, **store, robots, auth, state, metrics, training);
 
   int port = 0;
   std::unique_ptr<grpc::Server> server =

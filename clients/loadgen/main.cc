@@ -1,14 +1,14 @@
-// oldex-loadgen — load for oldex-server: N robot streams (StreamTrain, pipelined) at a target
-// rate, plus Classify (and, for its floor, gRPC health checks) at a target rate; prints
-// throughput, latency percentiles, errors and the server's RSS.  `oldex-loadgen --help` lists
-// the flags.
+// oldex-loadgen — load for oldex-server: N robot streams (StreamTrain, pipelined, or with
+// --rpc robotlink robots on RobotLink.Connect) at a target rate, plus Classify (and, for its
+// floor, gRPC health checks) at a target rate; prints throughput, latency percentiles, errors,
+// and the server's RSS and CPU per acknowledged sequence.  `oldex-loadgen --help` lists the
+// flags.
 //
 // Each stream is one robot in its own session; it sends the paper's nine behaviours
 // (simulated, 15 frames × theta2/theta3) and ends an iteration every --iteration-size
 // sequences, so OLDEX and ITI do their real work.
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -24,7 +24,6 @@
 #include <mutex>
 #include <optional>
 #include <random>
-#include <sstream>
 #include <thread>
 
 #include "CLI/CLI.hpp"
@@ -33,8 +32,10 @@
 #include "common/experiments/simulator.h"
 #include "common/net/call.h"
 #include "common/net/channel.h"
+#include "common/util/process_cpu.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
+#include "oldex/v1/robot_link.grpc.pb.h"
 
 namespace {
 
@@ -54,6 +55,7 @@ struct Flags {
   int classify_connections = 4;
   int server_pid = 0;
   std::string prefix = "load";
+  std::string rpc = "streamtrain";  // or "robotlink"
   bool reconnect = false;
   bool verify = false;
   double progress_seconds = 2;
@@ -94,28 +96,6 @@ std::string Rss(int pid) {
     if (line.rfind("VmRSS:", 0) == 0) return line.substr(line.find_first_not_of(" \t", 6));
   }
   return "unknown (no such process)";
-}
-
-// CpuSeconds: the user and system CPU time process `pid` has used (/proc/PID/stat, fields 14
-// and 15); nullopt when it cannot be read.
-std::optional<double> CpuSeconds(int pid) {
-  if (pid <= 0) return std::nullopt;
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string stat;
-  if (!std::getline(in, stat)) return std::nullopt;
-  // The command name (field 2) is in parentheses and may hold spaces: count after its end.
-  const std::size_t close = stat.rfind(')');
-  if (close == std::string::npos) return std::nullopt;
-  std::istringstream fields(stat.substr(close + 2));
-  std::string field;
-  unsigned long long utime = 0, stime = 0;
-  for (int n = 3; n <= 15 && fields >> field; ++n) {
-    if (n == 14) utime = std::stoull(field);
-    if (n == 15) stime = std::stoull(field);
-  }
-  const long ticks = sysconf(_SC_CLK_TCK);
-  if (ticks <= 0) return std::nullopt;
-  return static_cast<double>(utime + stime) / static_cast<double>(ticks);
 }
 
 struct Totals {
@@ -435,6 +415,104 @@ void RunStream(const Flags& f, int index, const std::vector<oldex::v1::JointSequ
   ++totals.errors;
 }
 
+// EndIteration ends the stream's iteration `iteration` with a Learner.Train call, as the chain
+// does on the server for robots; false (counted as an error) if the server refuses it.
+bool EndIteration(oldex::v1::Learner::Stub& learner, Stream& st, int iteration, Totals& totals) {
+  grpc::ClientContext ctx;
+  oldex::v1::TrainRequest req;
+  req.set_session(st.session);
+  req.set_end_iteration(iteration);
+  oldex::v1::TrainResponse r;
+  const grpc::Status s = learner.Train(&ctx, req, &r);
+  if (!s.ok()) {
+    std::fprintf(stderr, "oldex-loadgen: %s: ending iteration %d: %s\n", st.session.c_str(),
+                 iteration, s.error_message().c_str());
+    return false;
+  }
+  st.has_model = true;
+  totals.first_iteration_done = true;
+  return true;
+}
+
+// RunRobot is one stream as a robot daemon talks to the server: RobotLink.Connect with a
+// RobotHello as robot-INDEX of its session, then observations (one sequence each, --window in
+// flight, paced by --rate) acknowledged by Ack; when the observation that completes an
+// iteration is acknowledged, the iteration is ended with Learner.Train.  One thread per robot,
+// on the synchronous API (a robot has one link).  No --reconnect: a broken link is an error.
+void RunRobot(const Flags& f, int index, const std::vector<oldex::v1::JointSequence>& data,
+              Clock::time_point end, Totals& totals, Latencies& ack, Stream& st) {
+  const int connection = f.connections > 0 ? index % f.connections : index;
+  auto channel = Channel(f, "stream-" + std::to_string(connection));
+  auto learner = oldex::v1::Learner::NewStub(channel);
+  st.session = f.prefix + "-" + std::to_string(index);
+  if (!CreateSession(*learner, st.session)) {
+    ++totals.errors;
+    return;
+  }
+  grpc::ClientContext ctx;
+  ctx.AddMetadata(oldex::net::kSessionMetadata, st.session);
+  ctx.set_deadline(std::chrono::system_clock::now() + (end - Clock::now()) +
+                   std::chrono::seconds(10));  // the drain's bound
+  auto link = oldex::v1::RobotLink::NewStub(channel)->Connect(&ctx);
+  oldex::v1::RobotMessage out;
+  out.mutable_hello()->set_robot_id("robot-" + std::to_string(index));
+  out.mutable_hello()->set_session(st.session);
+  *out.mutable_hello()->mutable_joint_names() = data.front().joint_names();
+  oldex::v1::ServerCommand in;
+  bool ok = link->Write(out) && link->Read(&in) && in.has_welcome();
+  const auto start = Clock::now();
+  const double per_stream = f.rate > 0 ? f.rate / f.streams : 0;
+  std::string refused;
+  while (ok && refused.empty()) {
+    const auto now = Clock::now();
+    if (now < end && st.unacked.size() < static_cast<std::size_t>(f.window)) {
+      const auto due =
+          per_stream > 0
+              ? start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                            static_cast<double>(st.sequences) / per_stream))
+              : now;
+      if (due <= now) {
+        const std::uint64_t id = Next(f, st, now);  // --batch 1: the id is the sequence's
+        *out.mutable_observation() = data[(id - 1) % data.size()];
+        out.mutable_observation()->set_robot_id("robot-" + std::to_string(index));
+        out.mutable_observation()->set_sequence_id(id);
+        ok = link->Write(out);
+        continue;
+      }
+      if (st.unacked.empty()) {
+        std::this_thread::sleep_until(due);
+        continue;
+      }
+    }
+    if (st.unacked.empty()) break;  // past the end, everything acknowledged
+    ok = link->Read(&in);
+    if (!ok || !in.has_ack()) continue;  // a command: a load robot performs nothing
+    auto it = st.unacked.find(in.ack().sequence_id());
+    if (it == st.unacked.end()) continue;
+    refused = in.ack().rejected();
+    ack.Add(std::chrono::duration<double, std::micro>(Clock::now() - it->second.sent).count());
+    ++st.acked_sequences;
+    ++totals.acked;
+    const int iteration = it->second.end_iteration;
+    st.unacked.erase(it);
+    if (iteration > 0 && !EndIteration(*learner, st, iteration, totals)) refused = "iteration";
+  }
+  if (ok) link->WritesDone();
+  while (ok && link->Read(&in)) {
+  }
+  const grpc::Status status = link->Finish();
+  if (!refused.empty() || !ok || !status.ok()) {
+    if (!refused.empty() && refused != "iteration") {
+      std::fprintf(stderr, "oldex-loadgen: robot %d: an observation was refused: %s\n", index,
+                   refused.c_str());
+    } else if (!status.ok()) {
+      std::fprintf(stderr, "oldex-loadgen: robot %d: %s\n", index,
+                   oldex::net::ExplainFailure(f.server, f.security, status).c_str());
+    }
+    ++totals.errors;
+  }
+}
+
 // VerifyResult: what --verify found against the sessions' stored counts.
 struct VerifyResult {
   std::uint64_t lost = 0;      // acknowledged, not stored
@@ -744,6 +822,12 @@ void AddFlags(CLI::App& app, Flags& f) {
       ->capture_default_str();
   app.add_option("--server-pid", f.server_pid, "report this process's RSS (same host)");
   app.add_option("--prefix", f.prefix, "session name prefix")->capture_default_str();
+  app.add_option("--rpc", f.rpc,
+                 "how the streams train: streamtrain (Learner.StreamTrain, --batch sequences per "
+                 "request) or robotlink (RobotLink.Connect as robots: one sequence per "
+                 "observation, iterations ended with Learner.Train)")
+      ->check(CLI::IsMember({"streamtrain", "robotlink"}))
+      ->capture_default_str();
   app.add_flag("--reconnect", f.reconnect,
                "survive server restarts: a broken stream reconnects and re-sends what was not "
                "acknowledged (the server stores it once); Classify's UNAVAILABLE is counted apart");
@@ -783,9 +867,9 @@ void PrintProgress(const Flags& f, Clock::time_point start, Clock::time_point en
 std::uint64_t PrintReport(const Flags& f, double secs, const Totals& totals, Latencies& ack,
                           const std::vector<std::unique_ptr<OpenLoopCalls>>& unary,
                           std::optional<double> cpu_before) {
-  std::printf("streams %d, connections %d, batch %d, window %d, %.1f s\n", f.streams,
-              f.connections > 0 ? std::min(f.connections, f.streams) : f.streams, f.batch, f.window,
-              secs);
+  std::printf("%s: streams %d, connections %d, batch %d, window %d, %.1f s\n", f.rpc.c_str(),
+              f.streams, f.connections > 0 ? std::min(f.connections, f.streams) : f.streams,
+              f.batch, f.window, secs);
   std::printf(
       "ingest: %llu sequences acknowledged, %.0f sequences/s, stream errors %llu, reconnects "
       "%llu\n",
@@ -799,7 +883,7 @@ std::uint64_t PrintReport(const Flags& f, double secs, const Totals& totals, Lat
     unary_errors += u->errors();
   }
   std::printf("server RSS: %s\n", Rss(f.server_pid).c_str());
-  const std::optional<double> cpu_after = CpuSeconds(f.server_pid);
+  const std::optional<double> cpu_after = oldex::util::CpuSeconds(f.server_pid);
   if (cpu_before && cpu_after) {
     const double cpu = *cpu_after - *cpu_before;
     const double acked = static_cast<double>(totals.acked.load());
@@ -823,6 +907,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "oldex-loadgen: %s\n", std::string(token.status().message()).c_str());
     return 2;
   }
+  if (f.rpc == "robotlink" && (f.batch != 1 || f.reconnect)) {
+    std::fprintf(stderr,
+                 "oldex-loadgen: --rpc robotlink sends one sequence per observation and does not "
+                 "reconnect: --batch must be 1 and --reconnect is not available\n");
+    return 2;
+  }
   if (f.batch > f.iteration_size) {
     std::fprintf(stderr, "oldex-loadgen: --batch (%d) must not exceed --iteration-size (%d)\n",
                  f.batch, f.iteration_size);
@@ -835,7 +925,8 @@ int main(int argc, char** argv) {
   }
   Totals totals;
   Latencies ack;
-  const std::optional<double> cpu_before = CpuSeconds(f.server_pid);  // before any connection
+  const std::optional<double> cpu_before =
+      oldex::util::CpuSeconds(f.server_pid);  // before any connection
   const auto start = Clock::now();
   const auto end = start + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(f.duration));
@@ -844,7 +935,12 @@ int main(int argc, char** argv) {
   std::vector<Stream> streams(static_cast<std::size_t>(f.streams));
   for (int i = 0; i < f.streams; ++i) {
     threads.emplace_back([&, i] {
-      RunStream(f, i, data, end, totals, ack, kicker, streams[static_cast<std::size_t>(i)]);
+      Stream& st = streams[static_cast<std::size_t>(i)];
+      if (f.rpc == "robotlink") {
+        RunRobot(f, i, data, end, totals, ack, st);
+      } else {
+        RunStream(f, i, data, end, totals, ack, kicker, st);
+      }
     });
   }
   std::vector<std::unique_ptr<OpenLoopCalls>> unary;

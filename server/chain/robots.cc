@@ -149,37 +149,64 @@ v1::Robot RobotConnection::Describe() const {
   return r;
 }
 
-absl::StatusOr<v1::Ack> TrainObservation(
-    Session& session, Store& store, RobotConnection& robot, v1::JointSequence sequence,
-    std::optional<absl::StatusOr<v1::TrainResponse>>* trained) {
+namespace {
+
+// Refusal: whether the session's error refuses the observation for good (the robot is told
+// why) rather than failing the link.
+bool Refusal(const absl::Status& s) {
+  return s.code() == absl::StatusCode::kInvalidArgument ||
+         s.code() == absl::StatusCode::kFailedPrecondition;
+}
+
+}  // namespace
+
+ObservationAnswers TrainObservations(Session& session, Store& store, RobotConnection& robot,
+                                     std::vector<v1::JointSequence> sequences) {
   const std::string& robot_id = robot.hello().robot_id();
-  if (sequence.robot_id().empty()) sequence.set_robot_id(robot_id);
-  v1::Ack ack;
-  ack.set_sequence_id(sequence.sequence_id());
-  if (sequence.robot_id() != robot_id) {
-    ack.set_rejected(absl::StrCat("observation robot_id '", sequence.robot_id(),
-                                  "' is not this connection's robot '", robot_id, "'"));
-    return ack;
+  ObservationAnswers out;
+  for (std::size_t i = 0; i < sequences.size();) {
+    // The run of this robot's observations from i, one request each, for one commit.
+    std::vector<v1::TrainRequest> requests;
+    for (std::size_t j = i; j < sequences.size(); ++j) {
+      v1::JointSequence& s = sequences[j];
+      if (s.robot_id().empty()) s.set_robot_id(robot_id);
+      if (s.robot_id() != robot_id) break;
+      v1::TrainRequest& r = requests.emplace_back();
+      r.set_session(session.name());
+      *r.add_sequences() = s;
+    }
+    if (requests.empty()) {  // another robot's id: refused here, not shown to the session
+      ObservationAnswer& a = out.answered.emplace_back();
+      a.ack.set_sequence_id(sequences[i].sequence_id());
+      a.ack.set_rejected(absl::StrCat("observation robot_id '", sequences[i].robot_id(),
+                                      "' is not this connection's robot '", robot_id, "'"));
+      ++i;
+      continue;
+    }
+    std::vector<const v1::TrainRequest*> group;
+    for (const v1::TrainRequest& r : requests) group.push_back(&r);
+    for (absl::StatusOr<v1::TrainResponse>& response : session.TrainMany(group, store)) {
+      const v1::JointSequence& s = sequences[i++];
+      if (!response.ok() && !Refusal(response.status())) {
+        spdlog::error("robot {}: observation {} not stored: {}", robot_id, s.sequence_id(),
+                      response.status().ToString());
+        out.error = response.status();
+        out.failed = std::move(response);
+        return out;
+      }
+      ObservationAnswer& a = out.answered.emplace_back();
+      a.ack.set_sequence_id(s.sequence_id());
+      if (response.ok()) {
+        robot.Observed(s);
+      } else {
+        spdlog::warn("robot {}: observation {} refused: {}", robot_id, s.sequence_id(),
+                     std::string(response.status().message()));
+        a.ack.set_rejected(std::string(response.status().message()));
+      }
+      a.trained = std::move(response);
+    }
   }
-  v1::TrainRequest request;
-  request.set_session(session.name());
-  *request.add_sequences() = sequence;
-  absl::StatusOr<v1::TrainResponse> response = session.Train(request, store);
-  if (trained) *trained = response;
-  if (response.ok()) {
-    robot.Observed(sequence);
-    return ack;
-  }
-  const absl::StatusCode code = response.status().code();
-  if (code == absl::StatusCode::kInvalidArgument || code == absl::StatusCode::kFailedPrecondition) {
-    spdlog::warn("robot {}: observation {} refused: {}", robot_id, sequence.sequence_id(),
-                 std::string(response.status().message()));
-    ack.set_rejected(std::string(response.status().message()));
-    return ack;
-  }
-  spdlog::error("robot {}: observation {} not stored: {}", robot_id, sequence.sequence_id(),
-                response.status().ToString());
-  return response.status();
+  return out;
 }
 
 void RobotRegistry::Add(const std::shared_ptr<RobotConnection>& connection) {

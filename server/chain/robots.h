@@ -94,15 +94,31 @@ class RobotConnection {
   v1::RobotStatus status_;
 };
 
-// TrainObservation trains what a robot observed into its session and says how to answer it:
-// an Ack of its sequence id once it is durable (and kept by `robot` for the chain), or one with
-// Ack.rejected when the session refuses it (malformed, wrong joints, another robot's id; nothing
-// is stored).  An error (the store failing) means no answer: the robot keeps the observation
-// and sends it again after reconnecting.  `trained`, when given, receives the session's
-// answer when the observation went to it (not for another robot's id).
-absl::StatusOr<v1::Ack> TrainObservation(
-    Session& session, Store& store, RobotConnection& robot, v1::JointSequence sequence,
-    std::optional<absl::StatusOr<v1::TrainResponse>>* trained = nullptr);
+// ObservationAnswer: how to answer one observation, and what the session said of it.
+struct ObservationAnswer {
+  v1::Ack ack;
+  // The session's answer when the observation went to it (not for another robot's id).
+  std::optional<absl::StatusOr<v1::TrainResponse>> trained;
+};
+
+// ObservationAnswers: an answer per observation, in order, up to `error`.
+struct ObservationAnswers {
+  std::vector<ObservationAnswer> answered;
+  // Not OK (the store failing, the session's backlog full): the observation after the answered
+  // ones got this error and no answer, and the ones after it were not looked at; the robot keeps
+  // them and sends them again after reconnecting.
+  absl::Status error;
+  // The session's answer to the observation that got `error`.
+  std::optional<absl::StatusOr<v1::TrainResponse>> failed;
+};
+
+// TrainObservations trains what a robot observed into its session, in order, and says how to
+// answer each: an Ack of its sequence id once it is durable (and kept by `robot` for the chain),
+// or one with Ack.rejected when it is refused (malformed, wrong joints, another robot's id;
+// nothing of it is stored).  The observations between two refusals go to the store in one
+// commit (Session::TrainMany).
+ObservationAnswers TrainObservations(Session& session, Store& store, RobotConnection& robot,
+                                     std::vector<v1::JointSequence> sequences);
 
 class RobotRegistry {
  public:

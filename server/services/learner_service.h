@@ -26,15 +26,15 @@ struct ServingState {
 class LearnerService final : public v1::Learner::WithCallbackMethod_StreamTrain<
                                  v1::Learner::WithCallbackMethod_Classify<v1::Learner::Service>> {
  public:
-  // `training_threads`: the TrainingPool's threads (REQUIRES: >= 1).
+  // `pool` trains for StreamTrain (and RobotLink: robot_link_service.h).
   LearnerService(Sessions& sessions, Store& store, Auth& auth, const ServingState& state,
-                 Metrics& metrics, std::size_t training_threads)
+                 Metrics& metrics, TrainingPool& pool)
       : sessions_(sessions),
         store_(store),
         auth_(auth),
         state_(state),
         metrics_(metrics),
-        streams_(sessions, store, metrics, training_threads) {}
+        streams_(sessions, store, metrics, pool) {}
 
   // StopStreams ends every training stream with UNAVAILABLE (the server is stopping).
   void StopStreams() { streams_.StopAll(); }

@@ -9,33 +9,44 @@
 // RobotStatus messages go to the robot's RobotConnection.  With auth required (auth.h) the
 // caller needs a token that may write to the hello's session, and a robot token connects only
 // as its own robot id.
+//
+// Threading: StreamTrain's (queued_stream.h).  Each call is a gRPC callback reactor whose
+// reactions only move messages; the robot's messages are handled in order by one job at a time
+// on the server's TrainingPool (the hello; the observations queued in a row, trained in one
+// commit; the robot's answers to commands), and the server's commands and acknowledgements are
+// written in order, one write in flight.  Back-pressure: with kMaxQueued messages unanswered, or
+// an observation over the connection's or session's rate (rate_limits.h), the stream is not read.
 #pragma once
 
 #include "oldex/v1/robot_link.grpc.pb.h"
 #include "server/chain/robots.h"
 #include "server/security/auth.h"
 #include "server/services/learner_service.h"
+#include "server/sessions/training_pool.h"
 
 namespace oldex::server {
 
-using RobotStream = grpc::ServerReaderWriter<v1::ServerCommand, v1::RobotMessage>;
-
-class RobotLinkService final : public v1::RobotLink::Service {
+class RobotLinkService final : public v1::RobotLink::CallbackService {
  public:
+  static constexpr std::size_t kMaxQueued = 64;  // messages read, not yet handled
+
+  // Everything given must outlive the service, which must outlive every call (the grpc::Server
+  // is shut down first).
   RobotLinkService(Sessions& sessions, Store& store, RobotRegistry& robots, Auth& auth,
-                   const ServingState& state, Metrics& metrics)
+                   const ServingState& state, Metrics& metrics, TrainingPool& pool)
       : sessions_(sessions),
         store_(store),
         robots_(robots),
         auth_(auth),
         state_(state),
-        metrics_(metrics) {}
+        metrics_(metrics),
+        pool_(pool) {}
 
-  grpc::Status Connect(grpc::ServerContext* context, RobotStream* stream) override;
+  grpc::ServerBidiReactor<v1::RobotMessage, v1::ServerCommand>* Connect(
+      grpc::CallbackServerContext* context) override;
 
  private:
-  // Observe trains one observation and answers it; a non-OK status ends the stream.
-  absl::Status Observe(Session& session, RobotConnection& robot, v1::JointSequence sequence);
+  friend class RobotLink;
 
   Sessions& sessions_;
   Store& store_;
@@ -43,6 +54,7 @@ class RobotLinkService final : public v1::RobotLink::Service {
   Auth& auth_;
   const ServingState& state_;
   Metrics& metrics_;
+  TrainingPool& pool_;
 };
 
 }  // namespace oldex::server

@@ -1,15 +1,16 @@
-// train_stream.h — Learner.StreamTrain as a gRPC callback reactor per call.
+// train_stream.h — Learner.StreamTrain, a gRPC callback reactor per call.
 //
-//   TrainStreams streams(sessions, store, metrics, /*threads=*/8);
+//   TrainingPool pool(8);
+//   TrainStreams streams(sessions, store, metrics, pool);
 //   return streams.Open(context, caller);   // in LearnerService::StreamTrain
 //   ...
 //   streams.StopAll();                      // the server is stopping
 //
-// A stream's reactions only move messages: a read queues the request and reads the next; the
-// training (validation, the durable append, OLDEX and ITI) runs on a TrainingPool thread, one
-// job per stream at a time, which takes every request queued so far (so a pipelining client
-// gets many requests into one commit) and queues one acknowledgement per request, written in
-// order once each is durable.  One read and one write are in flight at most.
+// Each call is a QueuedStream (queued_stream.h: the server's one threading model for streams):
+// its reactions only move messages, and the training (validation, the durable append, OLDEX and
+// ITI) runs on the TrainingPool, one job per stream at a time, which takes every request queued
+// so far, up to kMaxTakenAtOnce (so a pipelining client gets many requests into one commit), and
+// answers each request with one acknowledgement, written in order once it is durable.
 //
 // Back-pressure, never refusal: with kMaxUnanswered requests read and not yet acknowledged, or
 // over the connection's or session's rate (rate_limits.h), the stream is not read, and HTTP/2
@@ -21,8 +22,8 @@
 // UNAVAILABLE once the job in hand is done: what was acknowledged is stored, and the client
 // reconnects and re-sends the rest.
 //
-// Lifetime: the Sessions, Store and Metrics must outlive the TrainStreams, which must outlive
-// every call (the grpc::Server is shut down first).  Thread-safe.
+// Lifetime: the Sessions, Store, Metrics and TrainingPool must outlive the TrainStreams, which
+// must outlive every call (the grpc::Server is shut down first).  Thread-safe.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -52,8 +53,7 @@ class TrainStreams {
   static constexpr std::size_t kMaxTakenAtOnce = 256;  // requests one training job takes
   static constexpr std::size_t kMaxUnanswered = 1024;  // read, not yet acknowledged
 
-  // REQUIRES: threads >= 1.
-  TrainStreams(Sessions& sessions, Store& store, Metrics& metrics, std::size_t threads);
+  TrainStreams(Sessions& sessions, Store& store, Metrics& metrics, TrainingPool& pool);
   ~TrainStreams();
 
   // Open: the reactor serving a new StreamTrain call by `caller` (it deletes itself when done);
@@ -73,7 +73,7 @@ class TrainStreams {
   std::mutex mu_;
   std::set<TrainStream*> live_;
   bool stopping_ = false;
-  TrainingPool pool_;  // last: its threads stop before the rest goes
+  TrainingPool& pool_;
 };
 
 }  // namespace oldex::server

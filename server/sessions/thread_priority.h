@@ -1,11 +1,11 @@
 // thread_priority.h — training yields the CPU to classification.
 //
 // Classify must answer in about a millisecond while the same cores train (issue: Classify p99
-// under ingest load).  Training runs on the threads of the ingest handlers (Train and
-// RobotLink.Connect: gRPC's synchronous pool; StreamTrain: the TrainingPool, training_pool.h),
-// and those threads lower their own priority to the configured nice value the first time they
-// do so; Classify, and StreamTrain's reads and writes, run on gRPC's callback threads, which
-// never train.  Linux's scheduler then runs a woken Classify ahead of the training threads,
+// under ingest load).  Training runs on the threads of the ingest handlers (Train: gRPC's
+// synchronous pool; StreamTrain and RobotLink.Connect: the TrainingPool, training_pool.h), and
+// those threads lower their own priority to the configured nice value the first time they do
+// so; Classify, and the streams' reads and writes, run on gRPC's callback threads, which never
+// train.  Linux's scheduler then runs a woken Classify ahead of the training threads,
 // while training still gets every idle cycle.
 //
 // An unprivileged process cannot raise a thread's priority back, so a pool thread that once

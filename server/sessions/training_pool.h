@@ -4,9 +4,10 @@
 //   pool.Run([&] { session.TrainMany(requests, store); });
 //   pool.RunAfter(std::chrono::milliseconds(30), [&] { ResumePacedStream(); });
 //
-// StreamTrain runs as a gRPC callback reactor (train_stream.h): its reactions only queue
-// requests and hand the training — which waits for the group commit's sync — to these threads,
-// so a hundred streams need a handful of threads instead of two each.  Each thread lowers its
+// StreamTrain and RobotLink run as gRPC callback reactors (train_stream.h,
+// robot_link_service.h): their reactions only queue messages and hand the training — which waits
+// for the group commit's sync — to these threads, so a hundred streams need a handful of threads
+// instead of two each.  The server has one pool for both.  Each thread lowers its
 // priority once (thread_priority.h), so Classify, on gRPC's callback threads, runs first.
 //
 // Jobs run in the order they became due; a job may block (a commit), which holds its thread

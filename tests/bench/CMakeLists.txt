@@ -34,3 +34,10 @@ oldex_executable(session_bench SOURCES session_bench.cc
 oldex_executable(platform_bench SOURCES platform_bench.cc DEPS benchmark::benchmark)
 oldex_executable(iti_versus SOURCES iti_versus.cc DEPS oldex_iti oldex_dataset CLI11::CLI11)
 oldex_use_allocator(iti_versus)
+# The threading models of a bidirectional stream, each a server process of its own.
+oldex_executable(stream_models SOURCES stream_models.cc
+  DEPS oldex_server_sessions oldex_api_proto oldex_util gRPC::grpc++ CLI11::CLI11)
+# It must keep working (a benchmark that broke unnoticed measures nothing): one short round.
+add_test(NAME stream_models_smoke
+  COMMAND stream_models --streams 2 --seconds 0.5 --rounds 1)
+set_tests_properties(stream_models_smoke PROPERTIES TIMEOUT 60 LABELS e2e)

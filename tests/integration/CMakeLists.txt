@@ -44,8 +44,9 @@ add_dependencies(oldexctl_server_test oldex-server oldexctl)
 
 oldex_test(oldex_robot_link_test SOURCES robot_link_test.cc
            DEPS oldex_link oldex_api_convert oldex_experiments LABELS integration)
-target_compile_definitions(oldex_robot_link_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
-add_dependencies(oldex_robot_link_test oldex-server)
+target_compile_definitions(oldex_robot_link_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
+                                                         OLDEX_LOADGEN="$<TARGET_FILE:oldex-loadgen>")
+add_dependencies(oldex_robot_link_test oldex-server oldex-loadgen)
 
 oldex_test(oldex_replicas_test SOURCES replicas_test.cc
            DEPS oldex_link oldex_api_convert oldex_experiments PostgreSQL::PostgreSQL LABELS integration)

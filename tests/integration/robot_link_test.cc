@@ -1,10 +1,12 @@
 // RobotLink against the real oldex-server: the hello is checked, observations are trained once
 // and acknowledged, a refused one is acknowledged with its reason, and robotd's link client
 // survives the server being killed (-9) and restarted mid-stream with nothing lost and nothing
-// trained twice.
+// trained twice; a robot over its session's rate is slowed, not failed; the load generator's
+// robots are acknowledged and stored once.
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
+#include <numeric>
 #include <thread>
 
 #include "common/api/sequence_proto.h"
@@ -14,6 +16,7 @@
 #include "oldex/v1/robot_link.grpc.pb.h"
 #include "robotd/link/link_client.h"
 #include "tests/testing/channel.h"
+#include "tests/testing/run_command.h"
 #include "tests/testing/server_process.h"
 
 namespace oldex {
@@ -23,11 +26,11 @@ using testing::ServerProcess;
 
 class RobotLink : public testing::ScratchDir {
  protected:
-  void Start(const std::string& listen = "127.0.0.1:0") {
+  void Start(const std::string& listen = "127.0.0.1:0", std::vector<std::string> flags = {}) {
     server_.reset();
-    server_ = std::make_unique<ServerProcess>(
-        OLDEX_SERVER, std::vector<std::string>{"--data-dir", (dir_ / "var").string()},
-        std::chrono::seconds(30), listen);
+    flags.insert(flags.begin(), {"--data-dir", (dir_ / "var").string()});
+    server_ =
+        std::make_unique<ServerProcess>(OLDEX_SERVER, flags, std::chrono::seconds(30), listen);
     ASSERT_TRUE(server_->started()) << server_->log();
     channel_ = testing::TestChannel(server_->address());
   }
@@ -126,6 +129,80 @@ TEST_F(RobotLink, RefusedObservationsAreAcknowledgedWithTheReason) {
   EXPECT_EQ(Sequences("fixed"), 1u);  // only the good one
   stream->WritesDone();
   EXPECT_TRUE(stream->Finish().ok());
+}
+
+// The stream is not read while the session is over its rate (the handler does not block a
+// thread either: the link's job comes back when the rate allows), so a robot that sends 40
+// observations at once gets them acknowledged at 10/s after the burst of 11, every one of them.
+TEST_F(RobotLink, ObservationsOverTheSessionsRateAreSlowedNotFailed) {
+  Start("127.0.0.1:0", {"--session-rate", "10"});
+  Create("paced");
+  grpc::ClientContext ctx;
+  auto stream = v1::RobotLink::NewStub(channel_)->Connect(&ctx);
+  ASSERT_TRUE(stream->Write(Hello("r1", "paced")));
+  v1::ServerCommand c;
+  ASSERT_TRUE(stream->Read(&c));
+  ASSERT_TRUE(c.has_welcome());
+  constexpr int kObservations = 40;
+  const auto observations = Observations(kObservations);
+  ASSERT_EQ(observations.size(), static_cast<std::size_t>(kObservations));
+  const auto start = std::chrono::steady_clock::now();
+  std::thread writer([&] {
+    for (int i = 0; i < kObservations; ++i) {
+      v1::RobotMessage m;
+      *m.mutable_observation() = observations[static_cast<std::size_t>(i)];
+      m.mutable_observation()->set_sequence_id(static_cast<std::uint64_t>(i + 1));
+      if (!stream->Write(m)) break;
+    }
+  });
+  std::vector<std::uint64_t> acked;
+  while (acked.size() < static_cast<std::size_t>(kObservations) && stream->Read(&c)) {
+    ASSERT_TRUE(c.has_ack());
+    EXPECT_EQ(c.ack().rejected(), "");
+    acked.push_back(c.ack().sequence_id());
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  writer.join();
+  std::vector<std::uint64_t> expected(kObservations);
+  std::iota(expected.begin(), expected.end(), 1);
+  EXPECT_EQ(acked, expected) << "every observation acknowledged once, in order";
+  const double floor = (kObservations - 11) / 10.0;
+  EXPECT_GE(seconds, floor * 0.98) << "40 observations at 10/s after a burst of 11";
+  EXPECT_EQ(Sequences("paced"), static_cast<std::uint64_t>(kObservations));
+  stream->WritesDone();
+  EXPECT_TRUE(stream->Finish().ok());
+}
+
+// oldex-loadgen --rpc robotlink, the load behind docs/server.md's RobotLink figures: its robots
+// pipeline observations on RobotLink and end iterations, and every acknowledged observation is
+// stored once (--verify).
+TEST_F(RobotLink, TheLoadGeneratorsRobotsAreAcknowledgedAndStoredOnce) {
+  Start();
+  const auto run = testing::RunCommand(
+      std::string(OLDEX_LOADGEN) + " --rpc robotlink --server " + server_->address() +
+      " --streams 3 --duration 1.5 --iteration-size 20 --window 8 --prefix lg --verify 2>&1");
+  EXPECT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("robotlink: streams 3, connections 3, batch 1, window 8"),
+            std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("stream errors 0"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("verify: 3 sessions"), std::string::npos) << run.out;
+  for (const char* session : {"lg-0", "lg-1", "lg-2"}) {
+    grpc::ClientContext ctx;
+    v1::GetSessionRequest req;
+    req.set_session(session);
+    v1::Session s;
+    ASSERT_TRUE(v1::Admin::NewStub(channel_)->GetSession(&ctx, req, &s).ok()) << session;
+    EXPECT_GE(s.sequences(), 20u) << session;
+    EXPECT_GE(s.iterations_ended(), 1) << session << ": the robot ends an iteration every 20";
+  }
+  EXPECT_EQ(
+      testing::RunCommand(std::string(OLDEX_LOADGEN) + " --rpc robotlink --batch 5 --server " +
+                          server_->address() + " 2>&1")
+          .exit_code,
+      2)
+      << "an observation is one sequence";
 }
 
 TEST_F(RobotLink, ALinkSurvivesAServerKilledAndRestartedMidStream) {

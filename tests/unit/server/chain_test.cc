@@ -28,7 +28,7 @@ namespace {
 
 // InProcessRobot: a virtual-bodied robot whose observations read every joint `error_deg` too
 // high.  It answers commands on its own thread, trains its observations through
-// TrainObservation (what RobotLink does), and can be told to drop its link instead of
+// TrainObservations (what RobotLink does), and can be told to drop its link instead of
 // answering its n-th Perform.
 class InProcessRobot final : public RobotChannel {
  public:
@@ -134,10 +134,12 @@ class InProcessRobot final : public RobotChannel {
       for (v1::Frame& f : *seen.mutable_frames()) {
         for (double& p : *f.mutable_positions_deg()) p += error_deg_;
       }
-      auto ack = TrainObservation(*session_, store_, connection, seen);
+      const ObservationAnswers answers = TrainObservations(*session_, store_, connection, {seen});
       connection.Answered();
-      if (!ack.ok() || !ack->rejected().empty()) {
-        done.set_error(ack.ok() ? ack->rejected() : std::string(ack.status().message()));
+      if (!answers.error.ok()) {
+        done.set_error(std::string(answers.error.message()));
+      } else if (!answers.answered.at(0).ack.rejected().empty()) {
+        done.set_error(answers.answered[0].ack.rejected());
       }
       done.set_sequence_id(seen.sequence_id());
     }
