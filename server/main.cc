@@ -128,10 +128,13 @@ std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags&
     f.limits.max_session_backlog = c.limits().max_session_backlog();
   }
   if (c.limits().has_connection_rate() && !given("--connection-rate")) {
-    f.limits.connection_rps = c.limits().connection_rate();
+    f.limits.rates.connection_rps = c.limits().connection_rate();
+  }
+  if (c.limits().has_token_rate() && !given("--token-rate")) {
+    f.limits.rates.token_rps = c.limits().token_rate();
   }
   if (c.limits().has_session_rate() && !given("--session-rate")) {
-    f.limits.session_sps = c.limits().session_rate();
+    f.limits.rates.session_sps = c.limits().session_rate();
   }
   return "";
 }
@@ -392,12 +395,18 @@ void AddFlags(CLI::App& app, Flags& f, std::string& config, bool& check_config) 
                  "(RESOURCE_EXHAUSTED; a request alone always passes)")
       ->check(CLI::Range(1, 100000000))
       ->capture_default_str();
-  app.add_option("--connection-rate", f.limits.connection_rps,
+  app.add_option("--connection-rate", f.limits.rates.connection_rps,
                  "requests per second one connection may make (unary calls over it are refused "
                  "with RESOURCE_EXHAUSTED, streams slowed down); 0 = unlimited")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  app.add_option("--session-rate", f.limits.session_sps,
+  app.add_option("--token-rate", f.limits.rates.token_rps,
+                 "requests per second one token may make over all its connections, the same "
+                 "way (with --auth; a client cannot multiply it by opening connections); "
+                 "0 = unlimited")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--session-rate", f.limits.rates.session_sps,
                  "sequences per second one session may take, the same way; 0 = unlimited")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();

@@ -215,10 +215,11 @@ absl::Status Auth::AuthorizeRobot(const Principal& p, const std::string& robot_i
 }
 
 absl::Status Auth::Allow(const grpc::ServerContextBase& ctx, Access access,
-                         const std::string& session, const char* method) {
+                         const std::string& session, const char* method, Principal* caller) {
   if (!required_) return absl::OkStatus();
   auto p = Identify(ctx);
   if (!p.ok()) return p.status();
+  if (caller != nullptr) *caller = *p;
   absl::Status s = Authorize(*p, access, session, method);
   if (!s.ok()) spdlog::warn("call from {} refused: {}", ctx.peer(), std::string(s.message()));
   return s;

@@ -65,9 +65,10 @@ class Auth {
   // no one session) — the message names the token, the method and what its role allows.
   static absl::Status Authorize(const Principal& p, Access access, const std::string& session,
                                 const char* method);
-  // Allow = Identify + Authorize.
+  // Allow = Identify + Authorize (a refusal is logged); `caller`, when given, receives the
+  // caller once identified (left as it is when auth is not required).
   absl::Status Allow(const grpc::ServerContextBase& ctx, Access access, const std::string& session,
-                     const char* method);
+                     const char* method, Principal* caller = nullptr);
   // AuthorizeRobot: a robot token acts only as its own robot.
   static absl::Status AuthorizeRobot(const Principal& p, const std::string& robot_id,
                                      const char* method);

@@ -1,7 +1,6 @@
 #include "server/security/rate_limits.h"
 
 #include <algorithm>
-#include <thread>
 
 #include "absl/strings/str_cat.h"
 
@@ -25,19 +24,25 @@ RateLimits::Clock::duration RateLimits::Refill(Bucket& b, double rate, Clock::ti
       std::chrono::duration<double>(-b.tokens / rate));
 }
 
-RateLimits::Clock::duration RateLimits::Wait(const std::string& peer, const std::string& session,
+RateLimits::Clock::duration RateLimits::Wait(const Caller& caller, const std::string& session,
                                              Clock::time_point now) {
   Clock::duration wait = Clock::duration::zero();
-  if (connection_rps_ > 0) wait = std::max(wait, Refill(connections_[peer], connection_rps_, now));
-  if (session_sps_ > 0 && !session.empty()) {
-    wait = std::max(wait, Refill(sessions_[session], session_sps_, now));
+  if (rates_.connection_rps > 0) {
+    wait = std::max(wait, Refill(connections_[caller.peer], rates_.connection_rps, now));
+  }
+  if (rates_.token_rps > 0 && !caller.token.empty()) {
+    wait = std::max(wait, Refill(tokens_[caller.token], rates_.token_rps, now));
+  }
+  if (rates_.session_sps > 0 && !session.empty()) {
+    wait = std::max(wait, Refill(sessions_[session], rates_.session_sps, now));
   }
   return wait;
 }
 
-void RateLimits::Take(const std::string& peer, const std::string& session, std::size_t sequences) {
-  if (connection_rps_ > 0) connections_[peer].tokens -= 1;
-  if (session_sps_ > 0 && !session.empty()) {
+void RateLimits::Take(const Caller& caller, const std::string& session, std::size_t sequences) {
+  if (rates_.connection_rps > 0) connections_[caller.peer].tokens -= 1;
+  if (rates_.token_rps > 0 && !caller.token.empty()) tokens_[caller.token].tokens -= 1;
+  if (rates_.session_sps > 0 && !session.empty()) {
     sessions_[session].tokens -= static_cast<double>(sequences);
   }
 }
@@ -45,50 +50,48 @@ void RateLimits::Take(const std::string& peer, const std::string& session, std::
 void RateLimits::Prune(Clock::time_point now) {
   if (now - pruned_ < kIdle) return;
   pruned_ = now;
-  for (auto* m : {&connections_, &sessions_}) {
+  for (auto* m : {&connections_, &tokens_, &sessions_}) {
     for (auto it = m->begin(); it != m->end();) {
       it = now - it->second.at > kIdle ? m->erase(it) : std::next(it);
     }
   }
 }
 
-absl::Status RateLimits::Admit(const std::string& peer, const std::string& session,
+absl::Status RateLimits::Admit(const Caller& caller, const std::string& session,
                                std::size_t sequences) {
-  if (connection_rps_ <= 0 && session_sps_ <= 0) return absl::OkStatus();
+  if (off()) return absl::OkStatus();
   std::lock_guard lock(mu_);
   const auto now = now_();
   Prune(now);
-  const auto wait = Wait(peer, session, now);
+  const auto wait = Wait(caller, session, now);
   if (wait > Clock::duration::zero()) {
-    const bool connection = connection_rps_ > 0 && connections_[peer].tokens < 0;
+    std::string what;
+    if (rates_.connection_rps > 0 && connections_[caller.peer].tokens < 0) {
+      what = absl::StrCat("this connection is over its ", rates_.connection_rps, " requests/s");
+    } else if (rates_.token_rps > 0 && !caller.token.empty() && tokens_[caller.token].tokens < 0) {
+      what = absl::StrCat("token ", caller.token, " is over its ", rates_.token_rps,
+                          " requests/s (over all its connections)");
+    } else {
+      what =
+          absl::StrCat("session '", session, "' is over its ", rates_.session_sps, " sequences/s");
+    }
     return absl::ResourceExhaustedError(absl::StrCat(
-        connection
-            ? absl::StrCat("this connection is over its ", connection_rps_, " requests/s")
-            : absl::StrCat("session '", session, "' is over its ", session_sps_, " sequences/s"),
-        "; retry in ", std::chrono::duration_cast<std::chrono::milliseconds>(wait).count() + 1,
-        " ms"));
+        what, "; retry in ",
+        std::chrono::duration_cast<std::chrono::milliseconds>(wait).count() + 1, " ms"));
   }
-  Take(peer, session, sequences);
+  Take(caller, session, sequences);
   return absl::OkStatus();
 }
 
-void RateLimits::Pace(const std::string& peer, const std::string& session, std::size_t sequences) {
-  for (;;) {
-    const auto wait = TryTake(peer, session, sequences);
-    if (wait <= Clock::duration::zero()) return;
-    std::this_thread::sleep_for(wait);
-  }
-}
-
-RateLimits::Clock::duration RateLimits::TryTake(const std::string& peer, const std::string& session,
+RateLimits::Clock::duration RateLimits::TryTake(const Caller& caller, const std::string& session,
                                                 std::size_t sequences) {
-  if (connection_rps_ <= 0 && session_sps_ <= 0) return Clock::duration::zero();
+  if (off()) return Clock::duration::zero();
   std::lock_guard lock(mu_);
   const auto now = now_();
   Prune(now);
-  const auto wait = Wait(peer, session, now);
+  const auto wait = Wait(caller, session, now);
   if (wait > Clock::duration::zero()) return wait;
-  Take(peer, session, sequences);
+  Take(caller, session, sequences);
   return Clock::duration::zero();
 }
 

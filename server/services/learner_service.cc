@@ -44,7 +44,7 @@ grpc::Status LearnerService::Train(grpc::ServerContext* context, const v1::Train
     spdlog::warn("call from {} refused: {}", context->peer(), std::string(a.message()));
     return ToGrpc(a);
   }
-  if (auto r = sessions_.rates().Admit(context->peer(), request->session(),
+  if (auto r = sessions_.rates().Admit({context->peer(), caller->token_id}, request->session(),
                                        static_cast<std::size_t>(request->sequences_size()));
       !r.ok()) {
     return ToGrpc(r);
@@ -69,13 +69,11 @@ grpc::ServerUnaryReactor* LearnerService::Classify(grpc::CallbackServerContext* 
                                                    const v1::ClassifyRequest* request,
                                                    v1::ClassifyResponse* response) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  if (auto a = auth_.Allow(*context, Access::kRead, request->session(), "Classify"); !a.ok()) {
-    reactor->Finish(ToGrpc(a));
-  } else if (auto r = sessions_.rates().Admit(context->peer(), "", 0); !r.ok()) {
-    reactor->Finish(ToGrpc(r));
-  } else {
-    reactor->Finish(ClassifyImpl(*request, response));
-  }
+  Principal caller;
+  absl::Status allowed =
+      auth_.Allow(*context, Access::kRead, request->session(), "Classify", &caller);
+  if (allowed.ok()) allowed = sessions_.rates().Admit({context->peer(), caller.token_id}, "", 0);
+  reactor->Finish(allowed.ok() ? ClassifyImpl(*request, response) : ToGrpc(allowed));
   return reactor;
 }
 

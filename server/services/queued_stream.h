@@ -4,8 +4,10 @@
 // A call is a gRPC callback reactor whose reactions only move messages: a read admits the
 // message (or, over its rate, holds it and reads nothing until a retry admits it) and queues
 // it; the work runs on the server's TrainingPool, one job per call at a time, which takes the
-// messages queued so far (as many as Take says) and hands them to Handle; what Handle answers
-// is written in order, one write in flight, with whatever Send queued from other threads.
+// messages queued so far (as many as Take says) and hands them to Handle, then goes to the back
+// of the pool's queue if more are waiting (so a busy stream cannot hold a thread the others
+// need); what Handle answers is written in order, one write in flight, with whatever Send
+// queued from other threads.
 //
 // Back-pressure, never refusal: with `max_unanswered` messages read and not yet answered (the
 // queue, the job's batch and the writes due), or while a message waits for its rate, the
@@ -82,11 +84,11 @@ class QueuedStream : public grpc::ServerBidiReactor<In, Out> {
     delete this;
   }
 
-  // Send queues `out` behind the writes due; false once nothing more can be written (the call
-  // is cancelled, a write failed, or it has finished).
+  // Send queues `out` behind the writes due; false once the call has ended (nothing more is
+  // handled, so nothing sent now could be answered) or nothing more can be written.
   bool Send(Out out) {
     std::lock_guard lock(mu_);
-    if (unwritable_ || finished_) return false;
+    if (ended_ || unwritable_ || finished_) return false;
     writes_.push_back(std::move(out));
     WriteLocked();
     return true;
@@ -126,6 +128,9 @@ class QueuedStream : public grpc::ServerBidiReactor<In, Out> {
   virtual grpc::Status Handle(std::vector<In> batch, std::vector<Out>& answers) = 0;
   // Finishing runs on the pool once the call's last write is done, before it finishes.
   virtual void Finishing(const grpc::Status&) {}
+  // ReadAhead: whether more messages may be read while some are unanswered (else one at a
+  // time).  Called under the stream's lock.
+  virtual bool ReadAhead() const { return true; }
   // Done runs in OnDone, just before the object is deleted.
   virtual void Done() {}
 
@@ -137,8 +142,9 @@ class QueuedStream : public grpc::ServerBidiReactor<In, Out> {
   // ReadLocked asks for the next message unless one is asked for, the client is done, the call
   // is ending, a message waits for its rate or too many are unanswered.
   void ReadLocked() {
+    const std::size_t unanswered = UnansweredLocked();
     if (!reading_ || read_in_flight_ || paced_ || ended_ || finished_ ||
-        UnansweredLocked() >= max_unanswered_) {
+        unanswered >= max_unanswered_ || (unanswered > 0 && !ReadAhead())) {
       return;
     }
     read_in_flight_ = true;
@@ -168,11 +174,11 @@ class QueuedStream : public grpc::ServerBidiReactor<In, Out> {
     ReadLocked();
   }
 
-  // Work runs on the pool: it hands what is queued to Handle, writes the answers, and goes on
-  // until the queue is empty or the call has ended.
+  // Work runs on the pool: it hands one batch of what is queued to Handle and writes the
+  // answers; with more queued it comes back as a new job, behind the other streams' jobs.
   void Work() {
     std::unique_lock lock(mu_);
-    while (!ended_ && !queue_.empty()) {
+    if (!ended_ && !queue_.empty()) {
       const std::size_t n = std::clamp<std::size_t>(Take(queue_), 1, queue_.size());
       const auto end = queue_.begin() + static_cast<std::ptrdiff_t>(n);
       std::vector<In> batch(std::make_move_iterator(queue_.begin()), std::make_move_iterator(end));
@@ -189,6 +195,10 @@ class QueuedStream : public grpc::ServerBidiReactor<In, Out> {
       if (!handled.ok()) EndLocked(handled);
       WriteLocked();
       ReadLocked();
+    }
+    if (!ended_ && !queue_.empty()) {
+      pool_.Run([this] { Work(); });  // working_ stays set: the call cannot finish meanwhile
+      return;
     }
     working_ = false;
     FinishIfDone(lock);

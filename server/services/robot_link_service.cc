@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <deque>
 #include <memory>
 #include <optional>
@@ -56,8 +57,12 @@ class RobotLink final : public QueuedStream<v1::RobotMessage, v1::ServerCommand>
     if (!read_any_) rated_session_ = m.hello().session();  // the job checks that it is a hello
     read_any_ = true;
     if (!m.has_observation()) return Clock::duration::zero();
-    return owner_.sessions_.rates().TryTake(peer_, rated_session_, 1);
+    return owner_.sessions_.rates().TryTake({peer_, caller_->token_id}, rated_session_, 1);
   }
+
+  // ReadAhead: nothing is read past the hello until it is accepted (so nothing is charged to a
+  // session's rate before the caller is known to be allowed it).
+  bool ReadAhead() const override { return accepted_; }
 
   // Take: the observations in a row at the front go together (one commit); anything else, and
   // the hello, alone.
@@ -121,6 +126,10 @@ class RobotLink final : public QueuedStream<v1::RobotMessage, v1::ServerCommand>
     if (!robot->Send(welcome).ok()) return absl::CancelledError("the robot went away");
     robot_ = robot;
     owner_.robots_.Add(robot_);
+    accepted_ = true;
+    if (owner_.state_.stopping) {  // registered after Drain closed the robots: end it here
+      return absl::UnavailableError("the server is stopping: reconnect");
+    }
     spdlog::info("robot {} connected from {} (session {}, joints {}, {} body)", hello.robot_id(),
                  peer_, hello.session(), absl::StrJoin(hello.joint_names(), ","),
                  hello.virtual_body() ? "virtual" : "real");
@@ -180,6 +189,7 @@ class RobotLink final : public QueuedStream<v1::RobotMessage, v1::ServerCommand>
   bool read_any_ = false;      // Wait's
   std::shared_ptr<Session> session_;
   std::shared_ptr<RobotConnection> robot_;  // registered after the Welcome
+  std::atomic<bool> accepted_{false};       // the hello is (robot_ is set)
 };
 
 grpc::ServerBidiReactor<v1::RobotMessage, v1::ServerCommand>* RobotLinkService::Connect(

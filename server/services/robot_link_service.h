@@ -15,7 +15,9 @@
 // on the server's TrainingPool (the hello; the observations queued in a row, trained in one
 // commit; the robot's answers to commands), and the server's commands and acknowledgements are
 // written in order, one write in flight.  Back-pressure: with kMaxQueued messages unanswered, or
-// an observation over the connection's or session's rate (rate_limits.h), the stream is not read.
+// an observation over the connection's or session's rate (rate_limits.h), the stream is not read;
+// nothing is read past the hello until it is accepted.  While the server stops, a link ends with
+// UNAVAILABLE (or CANCELLED, when Drain closes the robots), and the robot reconnects.
 #pragma once
 
 #include "oldex/v1/robot_link.grpc.pb.h"

@@ -32,7 +32,7 @@ class TrainStream final : public QueuedStream<v1::TrainRequest, v1::TrainRespons
 
  private:
   Clock::duration Wait(const v1::TrainRequest& r) override {
-    return owner_.sessions_.rates().TryTake(peer_, r.session(),
+    return owner_.sessions_.rates().TryTake({peer_, caller_.token_id}, r.session(),
                                             static_cast<std::size_t>(r.sequences_size()));
   }
 

@@ -16,6 +16,7 @@
 #include "oldex/v1/context.pb.h"
 #include "oldex/v1/learner.pb.h"
 #include "oldex/v1/sequence.pb.h"
+#include "server/security/rate_limits.h"
 
 namespace oldex::server {
 
@@ -28,10 +29,9 @@ struct Limits {
   // Sequences a session holds in arrival, waiting for its trainer, before it refuses more
   // with RESOURCE_EXHAUSTED (a request alone is always admitted).
   std::size_t max_session_backlog = 50000;
-  // Requests per second per connection and sequences per second per session (rate_limits.h);
-  // 0 = unlimited.
-  double connection_rps = 0;
-  double session_sps = 0;
+  // Requests per second per connection and per token, sequences per second per session
+  // (rate_limits.h); 0 = unlimited.
+  Rates rates;
 };
 
 // ValidateName: session names and robot ids (common/util/names.h).

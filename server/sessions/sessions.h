@@ -41,7 +41,7 @@ class Sessions {
            LeaseOptions leases = {})
       : store_(store),
         limits_(limits),
-        rates_(limits.connection_rps, limits.session_sps),
+        rates_(limits.rates),
         checkpoint_every_(checkpoint_every),
         leases_(leases) {}
 

@@ -157,12 +157,16 @@ TEST_F(RobotLink, ObservationsOverTheSessionsRateAreSlowedNotFailed) {
   });
   std::vector<std::uint64_t> acked;
   while (acked.size() < static_cast<std::size_t>(kObservations) && stream->Read(&c)) {
-    ASSERT_TRUE(c.has_ack());
+    if (!c.has_ack()) {
+      ADD_FAILURE() << "not an Ack: " << c.ShortDebugString();
+      break;
+    }
     EXPECT_EQ(c.ack().rejected(), "");
     acked.push_back(c.ack().sequence_id());
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (acked.size() < static_cast<std::size_t>(kObservations)) ctx.TryCancel();  // frees the writer
   writer.join();
   std::vector<std::uint64_t> expected(kObservations);
   std::iota(expected.begin(), expected.end(), 1);

@@ -194,13 +194,18 @@ class Tokens : public Security {
  protected:
   void SetUp() override {
     Security::SetUp();
-    server_ = Start({"--tls-cert", Cert("server.pem"), "--tls-key", Cert("server.key"),
-                     "--tls-client-ca", Cert("ca.pem"), "--auth"});
+    std::vector<std::string> flags = {
+        "--tls-cert",      Cert("server.pem"), "--tls-key", Cert("server.key"),
+        "--tls-client-ca", Cert("ca.pem"),     "--auth"};
+    for (const std::string& f : ServerFlags()) flags.push_back(f);
+    server_ = Start(flags);
     ASSERT_TRUE(server_->started()) << server_->log();
     admin_token_ = testing::ReadFile(dir_ / "var" / "admin.token");
     while (!admin_token_.empty() && admin_token_.back() == '\n') admin_token_.pop_back();
     ASSERT_EQ(admin_token_.size(), 6 + 16 + 1 + 64u);
   }
+  // ServerFlags: what a suite adds to the server's flags.
+  virtual std::vector<std::string> ServerFlags() const { return {}; }
   net::ClientSecurity As(const std::string& token) const {
     net::ClientSecurity s;
     s.ca_file = Cert("ca.pem");
@@ -384,6 +389,66 @@ TEST_F(Tokens, SecretsAreStoredHashedAndNeverLogged) {
     EXPECT_FALSE(Has(db, secret)) << "the secret is not stored";
     EXPECT_FALSE(Has(log, secret)) << log;
     EXPECT_FALSE(Has(listed.out, secret)) << listed.out;
+  }
+}
+
+// --token-rate: a token's requests per second hold over all the connections that carry it, so
+// four connections get no more than one would; another token has a budget of its own.
+class TokenRates : public Tokens {
+ protected:
+  std::vector<std::string> ServerFlags() const override { return {"--token-rate", "10"}; }
+};
+
+TEST_F(TokenRates, ATokensRateHoldsOverAllItsConnections) {
+  ASSERT_TRUE(CreateSession(admin_token_, "s").ok());
+  const std::string reader = MakeToken(v1::TOKEN_ROLE_READER).token();
+  const std::string other = MakeToken(v1::TOKEN_ROLE_READER).token();
+  auto stub = [&](const std::string& token, int connection) {
+    grpc::ChannelArguments a;
+    a.SetInt("oldex.test.connection", connection);  // a TCP connection of its own
+    auto c = net::OpenChannel(server_->address(), As(token), a);
+    EXPECT_TRUE(c.ok()) << c.status();
+    return v1::Learner::NewStub(*c);
+  };
+  std::vector<std::unique_ptr<v1::Learner::Stub>> stubs;
+  for (int c = 0; c < 4; ++c) stubs.push_back(stub(reader, c));
+  v1::ClassifyRequest req;
+  req.set_session("s");
+  *req.mutable_sequence() = api::ToProto(experiments::Simulate({.seed = 1}).at(0).sequence);
+  auto call = [&](v1::Learner::Stub& s) {
+    grpc::ClientContext ctx;
+    testing::WithCallDeadline(ctx);
+    v1::ClassifyResponse r;
+    return s.Classify(&ctx, req, &r);
+  };
+  // Calls in turn over the four connections for half a second, counted from the first call's
+  // answer (which starts the bucket).  A bucket of 10 at 10/s admits 11 at once and then 10 a
+  // second, give or take one at either end, however many connections.
+  int calls = 1, admitted = call(*stubs[0]).error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED;
+  std::string message;
+  const auto start = std::chrono::steady_clock::now();
+  auto last = start;
+  while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(500)) {
+    last = std::chrono::steady_clock::now();
+    const grpc::Status st = call(*stubs[static_cast<std::size_t>(calls++ % 4)]);
+    if (st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+      message = st.error_message();
+    } else {
+      ++admitted;
+    }
+  }
+  const double expected = 11 + 10 * std::chrono::duration<double>(last - start).count();
+  ASSERT_GT(calls, 3 * expected) << "the calls are too slow to test a rate of 10/s";
+  EXPECT_LE(admitted, expected + 2) << calls << " calls over 4 connections";
+  EXPECT_GE(admitted, expected - 2) << calls << " calls over 4 connections";
+  EXPECT_EQ(message.rfind("token ", 0), 0u) << message;
+  EXPECT_NE(message.find(" is over its 10 requests/s (over all its connections); retry in "),
+            std::string::npos)
+      << message;
+  auto fresh = stub(other, 9);
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_NE(call(*fresh).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
+        << "another token is not charged for the first one's calls";
   }
 }
 

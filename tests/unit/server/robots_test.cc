@@ -1,7 +1,7 @@
 // How a connected robot's observations are trained and answered (server/chain/robots.h): in
-// order, one answer each, the runs between refusals in one commit, and a refused one (wrong
-// joints, another robot's id, malformed) answered with its reason and stored nowhere.  A real
-// SQLite file; no processes, no sockets.
+// order, one answer each, training going on after a refusal, and a refused one (wrong joints,
+// another robot's id, malformed) answered with its reason and stored nowhere.  A real SQLite
+// file; no processes, no sockets.
 #include "server/chain/robots.h"
 
 #include <gtest/gtest.h>
