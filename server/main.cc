@@ -47,6 +47,7 @@ struct Flags {
   std::string store;  // empty: SQLite in data_dir; postgres://… or postgresql://…: PostgreSQL
   std::string log_level = "info";
   std::string metrics_listen;  // empty: off
+  bool metrics_auth = false;
   int max_message_bytes = 16 << 20;
   Limits limits;
   double drain_seconds = 10;
@@ -95,6 +96,7 @@ std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags&
   if (c.has_advertise() && !given("--advertise")) f.advertise = c.advertise();
   if (c.has_lease_seconds() && !given("--lease-seconds")) f.lease_seconds = c.lease_seconds();
   if (c.has_metrics_listen() && !given("--metrics-listen")) f.metrics_listen = c.metrics_listen();
+  if (c.has_metrics_auth() && !given("--metrics-auth")) f.metrics_auth = c.metrics_auth();
   if (c.has_log_level() && !given("--log-level")) f.log_level = c.log_level();
   if (c.has_drain_seconds() && !given("--drain-seconds")) f.drain_seconds = c.drain_seconds();
   if (c.has_ingest_nice() && !given("--ingest-nice")) f.ingest_nice = c.ingest_nice();
@@ -221,6 +223,24 @@ bool StartAuth(const Flags& f, oldex::server::Auth& auth, const std::string& db)
   return true;
 }
 
+// ServeMetrics serves /metrics as the flags say (nothing without --metrics-listen); false
+// (logged) when it cannot.
+bool ServeMetrics(const Flags& f, oldex::server::Metrics& metrics, oldex::server::Auth& auth) {
+  if (f.metrics_listen.empty()) return true;
+  std::function<bool(const std::string&)> allow;
+  if (f.metrics_auth) {
+    allow = [&auth](const std::string& token) { return auth.MayReadServer(token, "GET /metrics"); };
+  }
+  if (auto s = metrics.Serve(f.metrics_listen, std::move(allow)); !s.ok()) {
+    spdlog::critical("{}", s.ToString());
+    return false;
+  }
+  spdlog::info("metrics on http://{}/metrics ({})", f.metrics_listen,
+               f.metrics_auth ? "an admin or reader token as the HTTP Basic password"
+                              : "open to anyone who can reach it");
+  return true;
+}
+
 // BuildServer starts the gRPC server on --listen with `services`, health, reflection and the
 // interceptors (call counting, redirects); null (logged) when it cannot listen.  `port` is the
 // port bound.
@@ -291,15 +311,9 @@ int Serve(const Flags& f) {
   oldex::server::SetIngestNice(f.ingest_nice);
   oldex::server::ServingState state;
   oldex::server::Metrics metrics;
-  if (!f.metrics_listen.empty()) {
-    if (auto s = metrics.Serve(f.metrics_listen); !s.ok()) {
-      spdlog::critical("{}", s.ToString());
-      return 1;
-    }
-    spdlog::info("metrics on http://{}/metrics", f.metrics_listen);
-  }
   oldex::server::Auth auth(**store, f.auth);
   if (!StartAuth(f, auth, db)) return 1;
+  if (!ServeMetrics(f, metrics, auth)) return 1;
   // The threads that train for streaming calls (StreamTrain and RobotLink): before the services,
   // so that it outlives every call.
   oldex::server::TrainingPool training(static_cast<std::size_t>(f.training_threads));
@@ -380,6 +394,10 @@ void AddFlags(CLI::App& app, Flags& f, std::string& config, bool& check_config) 
       ->capture_default_str();
   app.add_option("--metrics-listen", f.metrics_listen,
                  "HOST:PORT to serve Prometheus metrics on (/metrics); off by default");
+  app.add_flag("--metrics-auth", f.metrics_auth,
+               "the metrics ask for HTTP Basic authentication whose password is an admin or "
+               "reader token (any user name; Prometheus: basic_auth.password_file); needs "
+               "--auth");
   app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error, critical, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
@@ -473,6 +491,18 @@ int CheckFlags(const Flags& f) {
   if (f.training_threads < 1 || f.training_threads > 256) {
     std::fprintf(stderr, "oldex-server: training_threads %d is not in 1..256\n",
                  f.training_threads);
+    return 2;
+  }
+  if (f.metrics_auth && !f.auth) {
+    std::fprintf(stderr,
+                 "oldex-server: metrics_auth checks tokens, and tokens need auth: give --auth "
+                 "too\n");
+    return 2;
+  }
+  if (f.metrics_auth && f.metrics_listen.empty()) {
+    std::fprintf(stderr,
+                 "oldex-server: metrics_auth is about the metrics endpoint: give "
+                 "--metrics-listen too\n");
     return 2;
   }
   if (!f.store.empty() && !IsPostgres(f.store)) {

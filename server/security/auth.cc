@@ -180,6 +180,13 @@ absl::StatusOr<Principal> Auth::Identify(const grpc::ServerContextBase& ctx) {
   return p;
 }
 
+bool Auth::MayReadServer(const std::string& token, const char* what) {
+  auto p = Verify(token);
+  absl::Status s = p.ok() ? Authorize(*p, Access::kRead, "", what) : p.status();
+  if (!s.ok()) spdlog::warn("{} refused: {}", what, std::string(s.message()));
+  return s.ok();
+}
+
 absl::Status Auth::Authorize(const Principal& p, Access access, const std::string& session,
                              const char* method) {
   switch (p.role) {

@@ -69,6 +69,9 @@ class Auth {
   // caller once identified (left as it is when auth is not required).
   absl::Status Allow(const grpc::ServerContextBase& ctx, Access access, const std::string& session,
                      const char* method, Principal* caller = nullptr);
+  // MayReadServer: whether `token` (the whole "oldex_ID_SECRET") is a valid token that may read
+  // what is about every session (admin and reader tokens): the metrics endpoint's check.
+  bool MayReadServer(const std::string& token, const char* what);
   // AuthorizeRobot: a robot token acts only as its own robot.
   static absl::Status AuthorizeRobot(const Principal& p, const std::string& robot_id,
                                      const char* method);

@@ -37,12 +37,20 @@ Metrics::Metrics()
                     .Register(*registry_)
                     .Add({})) {}
 
-absl::Status Metrics::Serve(const std::string& address) {
+absl::Status Metrics::Serve(const std::string& address,
+                            std::function<bool(const std::string& password)> allow) {
   try {
     exposer_ = std::make_unique<prometheus::Exposer>(address);
   } catch (const std::exception& e) {
     return absl::UnavailableError(
         absl::StrCat("cannot serve metrics on ", address, ": ", e.what()));
+  }
+  if (allow) {
+    exposer_->RegisterAuth(
+        [allow = std::move(allow)](const std::string&, const std::string& password) {
+          return allow(password);
+        },
+        "oldex-server metrics");
   }
   exposer_->RegisterCollectable(registry_);
   return absl::OkStatus();

@@ -1,5 +1,7 @@
 // metrics.h — what the server counts, in Prometheus form.  The registry always exists; it is
-// served over HTTP (text exposition) only when --metrics-listen is given.
+// served over HTTP (text exposition) only when --metrics-listen is given, to anyone who can
+// reach it or, with --metrics-auth, to callers whose HTTP Basic password is a token that may
+// read the server (docs/server.md, "Metrics").
 //
 // Thread safety: all methods may be called from any thread (prometheus-cpp metrics are atomic).
 #pragma once
@@ -11,6 +13,7 @@
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -22,8 +25,11 @@ class Metrics {
  public:
   Metrics();
 
-  // Serve exposes /metrics on `address` (HOST:PORT).  UNAVAILABLE if it cannot bind.
-  absl::Status Serve(const std::string& address);
+  // Serve exposes /metrics on `address` (HOST:PORT), to anyone when `allow` is empty, else
+  // behind HTTP Basic authentication, admitted when `allow` says yes to the password.
+  // UNAVAILABLE if it cannot bind.
+  absl::Status Serve(const std::string& address,
+                     std::function<bool(const std::string& password)> allow = nullptr);
 
   // Counts one RPC of `method` ("/oldex.v1.Learner/Train") that ended with `code` (a
   // grpc::StatusCode number).  CallCounting() does it for every call the server handles.

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <fstream>
+
 #include "common/api/sequence_proto.h"
 #include "common/experiments/simulator.h"
 #include "common/net/channel.h"
@@ -450,6 +452,65 @@ TEST_F(TokenRates, ATokensRateHoldsOverAllItsConnections) {
     EXPECT_NE(call(*fresh).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
         << "another token is not charged for the first one's calls";
   }
+}
+
+// --metrics-auth: /metrics only for an admin or reader token given as the HTTP Basic password
+// (read with Python's urllib, as a scraper would).
+class MetricsAccess : public Tokens {
+ protected:
+  std::vector<std::string> ServerFlags() const override {
+    return {"--metrics-listen", "127.0.0.1:" + std::to_string(port_), "--metrics-auth"};
+  }
+  // Get: the HTTP status of GET /metrics, with `password` as the Basic password unless it is
+  // empty, and the page's first line when it is 200.
+  std::string Get(const std::string& password) const {
+    const std::string script =
+        "import base64, sys, urllib.request, urllib.error\n"
+        "r = urllib.request.Request('http://127.0.0.1:" +
+        std::to_string(port_) +
+        "/metrics')\n"
+        "if sys.argv[1]:\n"
+        "    r.add_header('Authorization', 'Basic ' + base64.b64encode(('prometheus:' + "
+        "sys.argv[1]).encode()).decode())\n"
+        "try:\n"
+        "    with urllib.request.urlopen(r, timeout=10) as page:\n"
+        "        print(page.status, page.read().decode().splitlines()[0])\n"
+        "except urllib.error.HTTPError as e:\n"
+        "    print(e.code)\n";
+    std::ofstream(dir_ / "get.py") << script;
+    const auto r =
+        RunCommand("/usr/bin/python3 " + (dir_ / "get.py").string() + " '" + password + "' 2>&1");
+    return r.out.substr(0, r.out.find('\n'));
+  }
+  const int port_ = testing::FreePort();
+};
+
+TEST_F(MetricsAccess, OnlyAnAdminOrReaderTokenReadsTheMetrics) {
+  ASSERT_TRUE(server_->started()) << server_->log();
+  EXPECT_EQ(Get(""), "401") << "no credentials";
+  EXPECT_EQ(Get("oldex_0123456789abcdef_nope"), "401") << "not a token";
+  const std::string reader = MakeToken(v1::TOKEN_ROLE_READER).token();
+  const std::string robot = MakeToken(v1::TOKEN_ROLE_ROBOT, "r1", {"s"}).token();
+  EXPECT_EQ(Get(robot), "401") << "a robot token reads nothing about every session";
+  EXPECT_EQ(Get(reader).rfind("200 # HELP ", 0), 0u) << Get(reader);
+  EXPECT_EQ(Get(admin_token_).rfind("200 # HELP ", 0), 0u);
+  // A revoked token is refused from then on (the next refresh of the tokens at the latest).
+  grpc::ClientContext ctx;
+  testing::WithCallDeadline(ctx);
+  v1::RevokeTokenRequest req;
+  req.set_id(reader.substr(6, 16));
+  v1::TokenInfo info;
+  ASSERT_TRUE(v1::Admin::NewStub(Channel(admin_token_))->RevokeToken(&ctx, req, &info).ok());
+  EXPECT_TRUE(testing::WaitUntil([&] { return Get(reader) == "401"; }, std::chrono::seconds(15)))
+      << "the revoked reader token still reads the metrics";
+}
+
+TEST_F(Security, MetricsAuthWithoutAuthIsRefusedAtStart) {
+  const auto [code, log] = FailedStart({"--metrics-listen", "127.0.0.1:1", "--metrics-auth"});
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(log.find("metrics_auth checks tokens, and tokens need auth: give --auth too"),
+            std::string::npos)
+      << log;
 }
 
 TEST_F(Tokens, ThePythonClientUsesTlsAndAToken) {
