@@ -152,11 +152,10 @@ v1::Robot RobotConnection::Describe() const {
 namespace {
 
 // Refusal: whether the session's error refuses the observation for good (the robot is told
-// why) rather than failing the link.
-bool Refusal(const absl::Status& s) {
-  return s.code() == absl::StatusCode::kInvalidArgument ||
-         s.code() == absl::StatusCode::kFailedPrecondition;
-}
+// why) rather than failing the link.  Only a malformed observation is: FAILED_PRECONDITION, for
+// an observation (which ends no iteration), means the session is not this server's to train
+// (served elsewhere, or its lease lost), and the robot must send it again where it is.
+bool Refusal(const absl::Status& s) { return s.code() == absl::StatusCode::kInvalidArgument; }
 
 }  // namespace
 

@@ -114,9 +114,10 @@ struct ObservationAnswers {
 
 // TrainObservations trains what a robot observed into its session, in order, and says how to
 // answer each: an Ack of its sequence id once it is durable (and kept by `robot` for the chain),
-// or one with Ack.rejected when it is refused (malformed, wrong joints, another robot's id;
-// nothing of it is stored).  The observations between two refusals go to the store in one
-// commit (Session::TrainMany).
+// or one with Ack.rejected when it is refused (malformed, wrong joints: INVALID_ARGUMENT, or
+// another robot's id; nothing of it is stored).  Any other error (the store failing, the
+// session's lease lost) answers nothing from that observation on.  The observations between two
+// refusals go to the store in one commit (Session::TrainMany).
 ObservationAnswers TrainObservations(Session& session, Store& store, RobotConnection& robot,
                                      std::vector<v1::JointSequence> sequences);
 

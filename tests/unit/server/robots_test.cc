@@ -6,17 +6,72 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <limits>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "server/sessions/sessions.h"
 #include "tests/testing/paper_requests.h"
 #include "tests/testing/sqlite_scratch.h"
 
 namespace oldex::server {
 namespace {
+
+// LosingStore: the SQLite store, until lose() is called; from then on every Append fails as
+// PostgresStore's does for a session whose lease this server lost.
+class LosingStore final : public Store {
+ public:
+  explicit LosingStore(Store& inner) : inner_(inner) {}
+  void lose() { lost_ = true; }
+
+  absl::StatusOr<AppendResult> Append(std::int64_t session,
+                                      const std::vector<AppendItem>& items) override {
+    if (lost_) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("this server does not hold the lease of session ", session));
+    }
+    return inner_.Append(session, items);
+  }
+  absl::StatusOr<StoredSession> CreateSession(const std::string& name, const std::string& config,
+                                              std::int64_t created_unix_ms) override {
+    return inner_.CreateSession(name, config, created_unix_ms);
+  }
+  absl::StatusOr<std::vector<StoredSession>> ListSessions() override {
+    return inner_.ListSessions();
+  }
+  absl::Status DeleteSession(std::int64_t session) override {
+    return inner_.DeleteSession(session);
+  }
+  absl::Status ReadLog(std::int64_t session, std::int64_t after,
+                       const std::function<absl::Status(const LogRecord&)>& visit) override {
+    return inner_.ReadLog(session, after, visit);
+  }
+  absl::Status SaveCheckpoint(std::int64_t session, const Checkpoint& checkpoint) override {
+    return inner_.SaveCheckpoint(session, checkpoint);
+  }
+  absl::StatusOr<std::optional<Checkpoint>> LoadCheckpoint(std::int64_t session) override {
+    return inner_.LoadCheckpoint(session);
+  }
+  absl::Status SaveChain(std::int64_t session, const std::string& record) override {
+    return inner_.SaveChain(session, record);
+  }
+  absl::StatusOr<std::optional<std::string>> LoadChain(std::int64_t session) override {
+    return inner_.LoadChain(session);
+  }
+  absl::Status SaveToken(const StoredToken& token) override { return inner_.SaveToken(token); }
+  absl::StatusOr<std::vector<StoredToken>> ListTokens() override { return inner_.ListTokens(); }
+  absl::Status RevokeToken(const std::string& id, std::int64_t when) override {
+    return inner_.RevokeToken(id, when);
+  }
+
+ private:
+  Store& inner_;
+  bool lost_ = false;
+};
 
 // Unused: TrainObservations writes nothing; the link writes the answers.
 class NoChannel final : public RobotChannel {
@@ -95,6 +150,23 @@ TEST_F(Observations, EachIsAnsweredInOrderAndOnlyTheGoodOnesAreStored) {
   EXPECT_TRUE(robot_->Observation(1).has_value()) << "kept for the chain";
   EXPECT_TRUE(robot_->Observation(4).has_value());
   EXPECT_FALSE(robot_->Observation(2).has_value()) << "a refused observation is not kept";
+}
+
+// A session whose lease this server lost answers FAILED_PRECONDITION: that is no refusal of the
+// observation (the robot would drop it for good) but an error that ends the link, so the robot
+// keeps what was not acknowledged and sends it again to the server that holds the session now.
+TEST_F(Observations, ALostLeaseAnswersNothingInsteadOfRefusing) {
+  LosingStore store(*store_);
+  ObservationAnswers before = TrainObservations(*session_, store, *robot_, {paper_[0]});
+  ASSERT_TRUE(before.error.ok()) << before.error;
+  store.lose();
+  const ObservationAnswers after =
+      TrainObservations(*session_, store, *robot_, {paper_[1], paper_[2]});
+  EXPECT_EQ(after.error.code(), absl::StatusCode::kFailedPrecondition) << after.error;
+  EXPECT_TRUE(after.answered.empty()) << "neither observation is acknowledged or refused";
+  ASSERT_TRUE(after.failed.has_value());
+  EXPECT_FALSE(after.failed->ok());
+  EXPECT_EQ(session_->snapshot()->sequences, 1u);
 }
 
 TEST_F(Observations, AnObservationWithoutARobotIdIsTheConnectionsRobots) {
