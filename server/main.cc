@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <random>
@@ -54,6 +55,7 @@ struct Flags {
   std::uint64_t checkpoint_every = 5000;
   int ingest_nice = 10;
   int training_threads = 8;
+  double commit_window_ms = 0;
   std::string advertise;  // empty: the listen address with its port
   double lease_seconds = 10;
   oldex::server::ServerTls tls;
@@ -102,6 +104,9 @@ std::string ApplyConfigFile(const std::string& path, const CLI::App& app, Flags&
   if (c.has_ingest_nice() && !given("--ingest-nice")) f.ingest_nice = c.ingest_nice();
   if (c.has_training_threads() && !given("--training-threads")) {
     f.training_threads = static_cast<int>(c.training_threads());
+  }
+  if (c.has_commit_window_ms() && !given("--commit-window-ms")) {
+    f.commit_window_ms = c.commit_window_ms();
   }
   if (c.tls().has_cert_file() && !given("--tls-cert")) f.tls.cert_file = c.tls().cert_file();
   if (c.tls().has_key_file() && !given("--tls-key")) f.tls.key_file = c.tls().key_file();
@@ -305,6 +310,11 @@ int Serve(const Flags& f) {
     spdlog::critical("{}", store.status().ToString());
     return 1;
   }
+  (*store)->SetCommitWindow(std::chrono::microseconds(std::llround(f.commit_window_ms * 1000)));
+  if (f.commit_window_ms > 0) {
+    spdlog::info("commit window {} ms: each commit holds the appends made meanwhile",
+                 f.commit_window_ms);
+  }
   oldex::server::Sessions sessions(
       **store, f.limits, f.checkpoint_every,
       {owner, "", std::chrono::milliseconds(static_cast<int>(f.lease_seconds * 1000))});
@@ -447,6 +457,13 @@ void AddFlags(CLI::App& app, Flags& f, std::string& config, bool& check_config) 
                  "more threads put more streams into one commit)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
+  app.add_option("--commit-window-ms", f.commit_window_ms,
+                 "how long the first append waiting for a commit holds it open for the appends "
+                 "made meanwhile: adds up to this much latency to an acknowledgement and, under "
+                 "light load, puts more sequences into each commit, so fewer page writes and "
+                 "syncs per sequence (docs/server.md, \"Group commit\"); 0 = commit at once")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
   app.add_option("--tls-cert", f.tls.cert_file, "PEM certificate (chain) to serve TLS with")
       ->check(CLI::ExistingFile);
   app.add_option("--tls-key", f.tls.key_file, "PEM private key of --tls-cert")
@@ -491,6 +508,11 @@ int CheckFlags(const Flags& f) {
   if (f.training_threads < 1 || f.training_threads > 256) {
     std::fprintf(stderr, "oldex-server: training_threads %d is not in 1..256\n",
                  f.training_threads);
+    return 2;
+  }
+  if (!(f.commit_window_ms >= 0 && f.commit_window_ms <= 1000)) {
+    std::fprintf(stderr, "oldex-server: commit_window_ms %g is not in 0..1000\n",
+                 f.commit_window_ms);
     return 2;
   }
   if (f.metrics_auth && !f.auth) {

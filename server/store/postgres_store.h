@@ -49,6 +49,8 @@ class PostgresStore final : public Store {
                                                              std::string owner = "");
   ~PostgresStore() override;
 
+  void SetCommitWindow(std::chrono::microseconds window) override { commits_.SetWindow(window); }
+
   absl::StatusOr<StoredSession> CreateSession(const std::string& name, const std::string& config,
                                               std::int64_t created_unix_ms) override;
   absl::StatusOr<std::vector<StoredSession>> ListSessions() override;

@@ -36,6 +36,8 @@ class SqliteStore final : public Store {
                                                            bool check = true);
   ~SqliteStore() override;
 
+  void SetCommitWindow(std::chrono::microseconds window) override { commits_.SetWindow(window); }
+
   absl::StatusOr<StoredSession> CreateSession(const std::string& name, const std::string& config,
                                               std::int64_t created_unix_ms) override;
   absl::StatusOr<std::vector<StoredSession>> ListSessions() override;

@@ -91,6 +91,12 @@ class Store {
  public:
   virtual ~Store() = default;
 
+  // SetCommitWindow: from now on the first Append waiting for a commit holds it open for
+  // `window` (group_commit.h), so that the Appends made meanwhile share it; 0 (the default):
+  // commit at once.  A window puts more sequences into each commit, hence fewer page writes
+  // and syncs per sequence when the load is light, and adds up to `window` to every Append.
+  virtual void SetCommitWindow(std::chrono::microseconds window) = 0;
+
   // shared: several servers may use this store at once, so each session must be leased by the
   // one that serves it.  A store only one server can open (SQLite) is not shared and grants
   // every lease.

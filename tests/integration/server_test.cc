@@ -618,6 +618,27 @@ TEST_F(Server, ResentSequencesAndIterationEndsAreAcknowledgedAndAppliedOnce) {
   EXPECT_EQ(Get("d").sequences(), 3u * 3 * 5);
 }
 
+// --commit-window-ms: each acknowledgement waits for its commit's window, and what was
+// acknowledged is stored (a restart without the window has it all, and the same trees).
+TEST_F(Server, ACommitWindowDelaysEachAcknowledgementAndStoresEverything) {
+  const auto window = std::chrono::milliseconds(250);
+  Start({"--commit-window-ms", std::to_string(window.count())});
+  Create("w");
+  const auto reqs = PaperIterations("w", {.seed = 7, .repetitions = 2, .behaviors = kThree});
+  for (const auto& r : reqs) {
+    const auto t0 = std::chrono::steady_clock::now();
+    v1::TrainResponse resp;
+    ASSERT_TRUE(Train(r, &resp).ok());
+    EXPECT_GE(std::chrono::steady_clock::now() - t0, window);
+    EXPECT_EQ(resp.accepted(), static_cast<std::uint32_t>(r.sequences_size()));
+  }
+  const auto trees = Trees("w");
+  ASSERT_EQ(Stop(), 0);
+  Start();
+  EXPECT_EQ(Get("w").sequences(), 2u * 3 * 5);
+  EXPECT_EQ(Trees("w"), trees);
+}
+
 // A table of malformed requests, each with the code and a word of the message it must get;
 // afterwards the session is exactly as it was.
 TEST_F(Server, MalformedRequestsGetTheirCodeAndChangeNothing) {
@@ -1020,6 +1041,13 @@ TEST_F(Server, ReadsAConfigFileAndFlagsWinOverIt) {
       oldex::testing::RunCommand(std::string(OLDEX_SERVER) + " --config " + bad.string() + " 2>&1");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find(bad.string() + ":2:30:"), std::string::npos) << r.out;
+
+  // A value the flag's range would refuse is refused from the file too.
+  const auto far = Write("far.txtpb", "commit_window_ms: 5000\n");
+  const auto f = oldex::testing::RunCommand(std::string(OLDEX_SERVER) + " --config " +
+                                            far.string() + " --check-config 2>&1");
+  EXPECT_EQ(f.exit_code, 2);
+  EXPECT_NE(f.out.find("commit_window_ms 5000 is not in 0..1000"), std::string::npos) << f.out;
 }
 
 TEST_F(Server, AnOversizedMessageIsRefusedAndTheServerCarriesOn) {

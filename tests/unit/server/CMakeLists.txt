@@ -1,5 +1,6 @@
 oldex_test(oldex_store_test SOURCES store_test.cc DEPS oldex_server_store PostgreSQL::PostgreSQL
            LABELS unit)
+oldex_test(oldex_group_commit_test SOURCES group_commit_test.cc DEPS oldex_server_store LABELS unit)
 oldex_test(oldex_thread_priority_test SOURCES thread_priority_test.cc DEPS oldex_server_sessions
            LABELS unit)
 oldex_test(oldex_auth_test SOURCES auth_test.cc DEPS oldex_server_security LABELS unit)

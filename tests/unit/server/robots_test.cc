@@ -28,6 +28,9 @@ class LosingStore final : public Store {
   explicit LosingStore(Store& inner) : inner_(inner) {}
   void lose() { lost_ = true; }
 
+  void SetCommitWindow(std::chrono::microseconds window) override {
+    inner_.SetCommitWindow(window);
+  }
   absl::StatusOr<AppendResult> Append(std::int64_t session,
                                       const std::vector<AppendItem>& items) override {
     if (lost_) {

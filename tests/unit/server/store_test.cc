@@ -295,6 +295,29 @@ TEST_P(StoreContract, ConcurrentAppendsAllCommitAndOneFailureFailsOnlyItself) {
   for (const LogRecord& r : log) EXPECT_EQ(r.sequence->sequence_id, next[r.sequence->robot_id]++);
 }
 
+TEST_P(StoreContract, AppendsUnderACommitWindowWaitForItAndAllCommit) {
+  auto s = Open();
+  ASSERT_TRUE(s);
+  const std::int64_t id = s->CreateSession("a", "", 0)->id;
+  const auto window = std::chrono::milliseconds(300);
+  s->SetCommitWindow(window);
+  constexpr int kWriters = 4;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kWriters; ++t) {
+    threads.emplace_back([&, t] {
+      auto ok = s->Append(id, {{{{"r" + std::to_string(t), 1, "p"}}, 0}});
+      EXPECT_TRUE(ok.ok()) << ok.status();
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, window);
+  EXPECT_EQ(Log(*s, id).size(), static_cast<std::size_t>(kWriters));
+  s->SetCommitWindow(std::chrono::microseconds(0));
+  EXPECT_TRUE(s->Append(id, {{{{"r0", 2, "p"}}, 0}}).ok());
+  EXPECT_EQ(Log(*s, id).size(), static_cast<std::size_t>(kWriters + 1));
+}
+
 TEST_P(StoreContract, DeletingASessionDeletesItsLog) {
   auto s = Open();
   ASSERT_TRUE(s);
