@@ -1,10 +1,11 @@
-// process_cpu.h — how much CPU a process has used, from /proc (Linux).
+// process_cpu.h — how much CPU a process (from /proc) or the calling thread has used (Linux).
 //
 //   const std::optional<double> before = util::CpuSeconds(server_pid);
 //   ...
 //   const double used = *util::CpuSeconds(server_pid) - *before;   // seconds of CPU
 #pragma once
 
+#include <time.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -34,6 +35,15 @@ inline std::optional<double> CpuSeconds(int pid) {
   const long ticks = sysconf(_SC_CLK_TCK);
   if (ticks <= 0) return std::nullopt;
   return static_cast<double>(utime + stime) / static_cast<double>(ticks);
+}
+
+// ThreadCpuSeconds: the CPU time the calling thread has used (CLOCK_THREAD_CPUTIME_ID, to the
+// nanosecond; a system call, 1-2 µs on the project's VM).  The difference of two readings is the
+// thread's work between them without the time it waited for a core or a lock.
+inline double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_nsec) * 1e-9;
 }
 
 }  // namespace oldex::util

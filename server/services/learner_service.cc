@@ -2,6 +2,7 @@
 
 #include <chrono>
 
+#include "common/util/process_cpu.h"
 #include "server/services/grpc_status.h"
 #include "server/sessions/thread_priority.h"
 #include "spdlog/spdlog.h"
@@ -68,27 +69,30 @@ grpc::ServerBidiReactor<v1::TrainRequest, v1::TrainResponse>* LearnerService::St
 grpc::ServerUnaryReactor* LearnerService::Classify(grpc::CallbackServerContext* context,
                                                    const v1::ClassifyRequest* request,
                                                    v1::ClassifyResponse* response) {
+  const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = util::ThreadCpuSeconds();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   Principal caller;
   absl::Status allowed =
       auth_.Allow(*context, Access::kRead, request->session(), "Classify", &caller);
   if (allowed.ok()) allowed = sessions_.rates().Admit({context->peer(), caller.token_id}, "", 0);
-  reactor->Finish(allowed.ok() ? ClassifyImpl(*request, response) : ToGrpc(allowed));
+  const grpc::Status status = allowed.ok() ? ClassifyImpl(*request, response) : ToGrpc(allowed);
+  metrics_.ObserveClassify(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+      util::ThreadCpuSeconds() - cpu_start);
+  reactor->Finish(status);
   return reactor;
 }
 
 grpc::Status LearnerService::ClassifyImpl(const v1::ClassifyRequest& request,
                                           v1::ClassifyResponse* response) {
   if (!state_.ready) return NotReady();
-  const auto start = std::chrono::steady_clock::now();
   auto s = sessions_.Get(request.session());
   if (!s.ok()) return ToGrpc(s.status());
   auto r =
       (*s)->Classify(request.sequence(),
                      request.has_context() ? std::optional<int>(request.context()) : std::nullopt,
                      request.choice());
-  metrics_.ObserveClassifySeconds(
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   if (!r.ok()) return ToGrpc(r.status());
   *response = *std::move(r);
   return grpc::Status::OK;

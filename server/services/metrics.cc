@@ -3,6 +3,15 @@
 #include "absl/strings/str_cat.h"
 
 namespace oldex::server {
+namespace {
+
+// ClassifyBuckets: 10 µs to 100 ms, fine enough to read a p99 near 50 µs.
+prometheus::Histogram::BucketBoundaries ClassifyBuckets() {
+  return {0.00001, 0.000025, 0.00005, 0.0001, 0.00025, 0.0005,
+          0.001,   0.0025,   0.005,   0.01,   0.025,   0.1};
+}
+
+}  // namespace
 
 Metrics::Metrics()
     : registry_(std::make_shared<prometheus::Registry>()),
@@ -24,13 +33,18 @@ Metrics::Metrics()
                       .Help("Re-sent sequences acknowledged again and not trained")
                       .Register(*registry_)
                       .Add({})),
-      classify_seconds_(
-          prometheus::BuildHistogram()
-              .Name("oldex_classify_seconds")
-              .Help("Classify handling time")
-              .Register(*registry_)
-              .Add({}, prometheus::Histogram::BucketBoundaries{0.0001, 0.00025, 0.0005, 0.001,
-                                                               0.0025, 0.005, 0.01, 0.025, 0.1})),
+      classify_seconds_(prometheus::BuildHistogram()
+                            .Name("oldex_classify_seconds")
+                            .Help("Classify handler time, wall clock: authentication, rate "
+                                  "limits, the session's snapshot, the tree and the answer")
+                            .Register(*registry_)
+                            .Add({}, ClassifyBuckets())),
+      classify_cpu_seconds_(prometheus::BuildHistogram()
+                                .Name("oldex_classify_cpu_seconds")
+                                .Help("Classify handler time its thread ran (the rest of "
+                                      "oldex_classify_seconds it waited for a core or a lock)")
+                                .Register(*registry_)
+                                .Add({}, ClassifyBuckets())),
       sessions_(prometheus::BuildGauge()
                     .Name("oldex_sessions")
                     .Help("Sessions hosted")
@@ -69,7 +83,10 @@ void Metrics::AddSequences(std::uint64_t accepted, std::uint64_t duplicates) {
   duplicates_.Increment(static_cast<double>(duplicates));
 }
 
-void Metrics::ObserveClassifySeconds(double seconds) { classify_seconds_.Observe(seconds); }
+void Metrics::ObserveClassify(double wall_seconds, double cpu_seconds) {
+  classify_seconds_.Observe(wall_seconds);
+  classify_cpu_seconds_.Observe(cpu_seconds);
+}
 
 void Metrics::SetSessions(std::size_t n) { sessions_.Set(static_cast<double>(n)); }
 

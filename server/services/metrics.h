@@ -37,7 +37,9 @@ class Metrics {
   // Counts one observation received on a RobotLink stream, by the code it was answered with.
   void CountObservation(int code);
   void AddSequences(std::uint64_t accepted, std::uint64_t duplicates);
-  void ObserveClassifySeconds(double seconds);
+  // ObserveClassify records one Classify handler's time: `wall` from its start to its answer,
+  // and `cpu`, the part of it its thread ran (the rest it waited for a core).
+  void ObserveClassify(double wall_seconds, double cpu_seconds);
   void SetSessions(std::size_t n);
 
  private:
@@ -48,6 +50,7 @@ class Metrics {
   prometheus::Counter& accepted_;
   prometheus::Counter& duplicates_;
   prometheus::Histogram& classify_seconds_;
+  prometheus::Histogram& classify_cpu_seconds_;
   prometheus::Gauge& sessions_;
 };
 

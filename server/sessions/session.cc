@@ -276,23 +276,31 @@ void Session::Publish() {
 
 std::shared_ptr<const Models> Session::BuildModels() {
   auto models = std::make_shared<Models>();
-  // The tree a context serves: its own, or its virtually pruned view (SessionConfig.prune).
-  auto served = [&](const iti::Tree& t) {
-    return std::make_shared<const iti::Tree>(config_.prune() ? iti::VirtuallyPrune(t) : t);
+  // The tree a context serves (its own, or its virtually pruned view: SessionConfig.prune) and
+  // its tests, into `m`.
+  auto serve = [&](const iti::Tree& t, ContextModel& m) {
+    auto tree = std::make_shared<const iti::Tree>(config_.prune() ? iti::VirtuallyPrune(t) : t);
+    auto tests = std::make_shared<std::vector<std::string>>(tree->nodes().size());
+    for (std::size_t i = 0; i < tree->nodes().size(); ++i) {
+      if (!tree->nodes()[i].is_leaf) (*tests)[i] = tree->DescribeTest(tree->nodes()[i].test);
+    }
+    m.tree = std::move(tree);
+    m.tests = std::move(tests);
   };
   for (const context::Context& c : oldex_.contexts()) {
     // Everything but the final tree, which snapshots share by pointer.
-    ContextModel m{static_cast<const context::ContextInfo&>(c), nullptr};
+    ContextModel m{static_cast<const context::ContextInfo&>(c), nullptr, nullptr};
     if (c.final_tree) {
-      auto& [spans, tree] = closed_trees_[c.id];
-      if (!tree || spans != c.spans.size()) {
-        tree = served(*c.final_tree);
+      auto& [spans, closed] = closed_trees_[c.id];
+      if (!closed.tree || spans != c.spans.size()) {
+        serve(*c.final_tree, closed);
         spans = c.spans.size();
       }
-      m.tree = tree;
+      m.tree = closed.tree;
+      m.tests = closed.tests;
     } else {
       closed_trees_.erase(c.id);
-      m.tree = served(oldex_.CurrentTree());
+      serve(oldex_.CurrentTree(), m);
     }
     models->contexts.push_back(std::move(m));
   }
@@ -354,7 +362,8 @@ absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& 
     chosen = it->second;
     if (choice == v1::CONTEXT_CHOICE_BEST) chosen = ChooseBest(*snap->models, example, chosen, r);
   }
-  const iti::Tree& tree = *snap->models->contexts[static_cast<std::size_t>(chosen)].tree;
+  const ContextModel& model = snap->models->contexts[static_cast<std::size_t>(chosen)];
+  const iti::Tree& tree = *model.tree;
   const context::ContextPrediction predicted = context::Predict(tree, chosen, example);
   const iti::Prediction& p = predicted.prediction;
   r.set_label(predicted.label);
@@ -367,7 +376,7 @@ absl::StatusOr<v1::ClassifyResponse> Session::Classify(const v1::JointSequence& 
   }
   for (const iti::PathStep& step : p.path) {
     v1::PathStep* s = r.add_path();
-    s->set_test(tree.DescribeTest(tree.nodes()[step.node].test));
+    s->set_test((*model.tests)[static_cast<std::size_t>(step.node)]);
     s->set_passed(step.went_left);
   }
   return r;

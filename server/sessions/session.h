@@ -39,6 +39,9 @@ namespace oldex::server {
 struct ContextModel {
   context::ContextInfo info;              // the context; its tree is below
   std::shared_ptr<const iti::Tree> tree;  // its final tree, or the current one
+  // Each node's test as Tree::DescribeTest renders it ("" at a leaf): rendered once per tree,
+  // for Classify's path, instead of on every call.
+  std::shared_ptr<const std::vector<std::string>> tests;
 };
 
 // Models: every context and which one serves each configuration.  They change only when an
@@ -169,8 +172,9 @@ class Session {
   mutable std::mutex ids_mu_;
   std::map<std::string, std::uint64_t> last_ids_;  // robot -> highest stored sequence id
   void NoteId(const std::string& robot_id, std::uint64_t sequence_id);
-  // Closed contexts' trees, shared between snapshots: context id -> (spans, tree).
-  std::map<int, std::pair<std::size_t, std::shared_ptr<const iti::Tree>>> closed_trees_;
+  // Closed contexts' served trees (tree and tests), shared between snapshots: context id ->
+  // (spans, model).
+  std::map<int, std::pair<std::size_t, ContextModel>> closed_trees_;
 
   mutable std::mutex snapshot_mu_;  // guards the pointer only
   std::shared_ptr<const Snapshot> snapshot_;

@@ -24,8 +24,10 @@ target_link_libraries(oldex_std_protos PUBLIC gRPC::grpc++ protobuf::libprotobuf
 oldex_test(oldex_server_integration_test SOURCES server_test.cc
            DEPS oldex_api_convert oldex_experiments oldex_std_protos SQLite::SQLite3 PostgreSQL::PostgreSQL
            LABELS integration)
-target_compile_definitions(oldex_server_integration_test
-                           PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>")
+target_compile_definitions(
+  oldex_server_integration_test
+  PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"
+          CLASSIFY_TAIL="${PROJECT_SOURCE_DIR}/tests/bench/classify_tail.py")
 add_dependencies(oldex_server_integration_test oldex-server)
 
 oldex_test(oldex_python_client_test SOURCES python_client_test.cc LABELS integration)

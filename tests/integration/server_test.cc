@@ -1004,7 +1004,33 @@ TEST_F(Server, ServesPrometheusMetricsWhenAsked) {
   nope.set_session("nope");
   v1::Session ignored;
   EXPECT_EQ(admin_->GetSession(&unknown, nope, &ignored).error_code(), grpc::StatusCode::NOT_FOUND);
+  // Classify's handler time is observed for every call, a refused one too.
+  for (const char* session : {"p", "p", "nope"}) {
+    grpc::ClientContext ctx;
+    v1::ClassifyRequest req;
+    req.set_session(session);
+    *req.mutable_sequence() =
+        api::ToProto(experiments::Simulate({.seed = 5, .behaviors = kThree}).front().sequence);
+    v1::ClassifyResponse resp;
+    EXPECT_EQ(learner_->Classify(&ctx, req, &resp).ok(), std::string(session) == "p");
+  }
   const std::string page = HttpGet(port, "/metrics");
+  EXPECT_EQ(MetricValue(page, "oldex_classify_seconds_count"), "3") << page;
+  EXPECT_EQ(MetricValue(page, "oldex_classify_cpu_seconds_count"), "3") << page;
+  // The handler's thread ran for part of its time, never more (to the clocks' microsecond).
+  const double wall = std::stod(MetricValue(page, "oldex_classify_seconds_sum"));
+  const double cpu = std::stod(MetricValue(page, "oldex_classify_cpu_seconds_sum"));
+  EXPECT_GT(cpu, 0);
+  EXPECT_LE(cpu, wall + 1e-6);
+  // docs/server.md's command I reads both histograms off this page.
+  const auto tail = oldex::testing::RunCommand(std::string("/usr/bin/python3 ") + CLASSIFY_TAIL +
+                                               " --metrics 127.0.0.1:" + std::to_string(port) +
+                                               " --seconds 0.1 2>&1");
+  EXPECT_EQ(tail.exit_code, 0) << tail.out;
+  EXPECT_NE(tail.out.find("oldex_classify_seconds: no calls in the window"), std::string::npos)
+      << tail.out;
+  EXPECT_NE(tail.out.find("oldex_classify_cpu_seconds: no calls in the window"), std::string::npos)
+      << tail.out;
   EXPECT_EQ(MetricValue(page, "oldex_sequences_trained_total"), "30") << page;
   EXPECT_EQ(MetricValue(page, "oldex_sequences_duplicate_total"), "15") << page;
   EXPECT_EQ(

@@ -59,6 +59,28 @@ class SessionTest : public testing::SqliteScratch {
 
 using SessionClassify = SessionTest;
 
+// The path names the served tree's tests from the root to the leaf reached, each as
+// Tree::DescribeTest renders it, and which way the sequence went.
+TEST_F(SessionClassify, ThePathIsTheServedTreesTestsFromTheRootToTheLeaf) {
+  TrainFirst(6);
+  std::size_t steps = 0;
+  for (int k = 0; k < requests_[6].sequences_size(); ++k) {
+    const auto r = session_->Classify(Query(6, k), std::nullopt);
+    ASSERT_TRUE(r.ok()) << r.status();
+    const auto snap = session_->snapshot();
+    const iti::Tree& tree = *snap->models->contexts[static_cast<std::size_t>(r->context())].tree;
+    std::uint32_t node = 0;
+    for (const v1::PathStep& step : r->path()) {
+      ASSERT_FALSE(tree.nodes()[node].is_leaf);
+      EXPECT_EQ(step.test(), tree.DescribeTest(tree.nodes()[node].test));
+      node = step.passed() ? tree.nodes()[node].left : tree.nodes()[node].right;
+    }
+    EXPECT_TRUE(tree.nodes()[node].is_leaf);
+    steps += static_cast<std::size_t>(r->path_size());
+  }
+  EXPECT_GT(steps, 0u);
+}
+
 // A frame lost in the middle of a sequence is interpolated at Classify exactly as in training
 // (OLDEX's Compensate along the session's frames): the answer equals the one for the sequence
 // with the interpolated value written in.  The case is chosen so that the interpolated value
