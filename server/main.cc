@@ -461,7 +461,7 @@ void AddFlags(CLI::App& app, Flags& f, std::string& config, bool& check_config) 
                  "how long the first append waiting for a commit holds it open for the appends "
                  "made meanwhile: adds up to this much latency to an acknowledgement and, under "
                  "light load, puts more sequences into each commit, so fewer page writes and "
-                 "syncs per sequence (docs/server.md, \"Group commit\"); 0 = commit at once")
+                 "syncs per sequence (docs/server.md, \"Commit window\"); 0 = commit at once")
       ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
   app.add_option("--tls-cert", f.tls.cert_file, "PEM certificate (chain) to serve TLS with")

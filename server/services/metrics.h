@@ -38,7 +38,7 @@ class Metrics {
   void CountObservation(int code);
   void AddSequences(std::uint64_t accepted, std::uint64_t duplicates);
   // ObserveClassify records one Classify handler's time: `wall` from its start to its answer,
-  // and `cpu`, the part of it its thread ran (the rest it waited for a core).
+  // and `cpu`, the part of it its thread ran (the rest it waited for a core or a lock).
   void ObserveClassify(double wall_seconds, double cpu_seconds);
   void SetSessions(std::size_t n);
 

@@ -94,7 +94,8 @@ class Store {
   // SetCommitWindow: from now on the first Append waiting for a commit holds it open for
   // `window` (group_commit.h), so that the Appends made meanwhile share it; 0 (the default):
   // commit at once.  A window puts more sequences into each commit, hence fewer page writes
-  // and syncs per sequence when the load is light, and adds up to `window` to every Append.
+  // and syncs per sequence when the load is light, and makes an Append wait up to `window`
+  // longer than the commit it is in.
   virtual void SetCommitWindow(std::chrono::microseconds window) = 0;
 
   // shared: several servers may use this store at once, so each session must be leased by the
