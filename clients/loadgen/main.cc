@@ -800,7 +800,9 @@ void AddFlags(CLI::App& app, Flags& f) {
                  "hosts; 1: every stream multiplexed on one)")
       ->check(CLI::Range(0, 10000))
       ->capture_default_str();
-  app.add_option("--window", f.window, "requests in flight per stream")
+  app.add_option("--window", f.window,
+                 "messages sent and not yet answered, per stream: requests (--rpc streamtrain) "
+                 "or observations (--rpc robotlink)")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   app.add_option("--iteration-size", f.iteration_size, "sequences per iteration and session")

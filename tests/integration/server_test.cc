@@ -100,6 +100,54 @@ class Server : public testing::ScratchDir {
     return out;
   }
 
+  // KillNineDuringAStream streams sequences to a server started with `flags`, kills it with
+  // SIGKILL half way, and checks after a restart that every acknowledged sequence is stored and
+  // that sending everything again trains each sequence exactly once.
+  void KillNineDuringAStream(const std::vector<std::string>& flags) {
+    Start(flags);
+    Create("k");
+    const auto data = experiments::Simulate({.seed = 6, .repetitions = 4});
+    std::atomic<std::size_t> acked{0};
+    {
+      grpc::ClientContext ctx;
+      auto stream = learner_->StreamTrain(&ctx);
+      std::thread reader([&] {
+        v1::TrainResponse resp;
+        while (stream->Read(&resp)) acked = resp.request_id() + 1;
+      });
+      for (std::size_t i = 0; i < data.size(); ++i) {
+        v1::TrainRequest r;
+        r.set_session("k");
+        r.set_request_id(i);
+        *r.add_sequences() = api::ToProto(data[i].sequence);
+        if (!stream->Write(r)) break;
+        if (i == data.size() / 2) {
+          if (!testing::WaitUntil([&] { return acked >= 10; }, std::chrono::seconds(60))) {
+            ADD_FAILURE() << "fewer than 10 acknowledgements in 60 s: " << acked.load();
+            break;
+          }
+          server_->Kill(SIGKILL);
+        }
+      }
+      ctx.TryCancel();
+      reader.join();
+    }
+    ASSERT_GE(acked.load(), 10u);
+    Start();
+    const std::uint64_t stored = Get("k").sequences();
+    EXPECT_GE(stored, acked.load());  // every acknowledged one
+    EXPECT_LE(stored, data.size() / 2 + 1);
+    // Sending everything again: the stored ones are duplicates, the rest train; nothing twice.
+    v1::TrainRequest all;
+    all.set_session("k");
+    for (const auto& s : data) *all.add_sequences() = api::ToProto(s.sequence);
+    v1::TrainResponse resp;
+    ASSERT_TRUE(Train(all, &resp).ok());
+    EXPECT_EQ(resp.duplicates(), stored);
+    EXPECT_EQ(resp.accepted(), data.size() - stored);
+    EXPECT_EQ(Get("k").sequences(), data.size());
+  }
+
   std::unique_ptr<ServerProcess> server_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Learner::Stub> learner_;
@@ -558,49 +606,11 @@ TEST_F(Server, ACancelledStreamLeavesItsSessionWholeAndTheServerServing) {
   EXPECT_EQ(Get("c").iterations_ended(), static_cast<int>(reqs.size() / 45));
 }
 
-TEST_F(Server, EveryAcknowledgedSequenceSurvivesKillNine) {
-  Start();
-  Create("k");
-  const auto data = experiments::Simulate({.seed = 6, .repetitions = 4});
-  std::atomic<std::size_t> acked{0};
-  {
-    grpc::ClientContext ctx;
-    auto stream = learner_->StreamTrain(&ctx);
-    std::thread reader([&] {
-      v1::TrainResponse resp;
-      while (stream->Read(&resp)) acked = resp.request_id() + 1;
-    });
-    for (std::size_t i = 0; i < data.size(); ++i) {
-      v1::TrainRequest r;
-      r.set_session("k");
-      r.set_request_id(i);
-      *r.add_sequences() = api::ToProto(data[i].sequence);
-      if (!stream->Write(r)) break;
-      if (i == data.size() / 2) {
-        if (!testing::WaitUntil([&] { return acked >= 10; }, std::chrono::seconds(60))) {
-          ADD_FAILURE() << "fewer than 10 acknowledgements in 60 s: " << acked.load();
-          break;
-        }
-        server_->Kill(SIGKILL);
-      }
-    }
-    ctx.TryCancel();
-    reader.join();
-  }
-  ASSERT_GE(acked.load(), 10u);
-  Start();
-  const std::uint64_t stored = Get("k").sequences();
-  EXPECT_GE(stored, acked.load());  // every acknowledged one
-  EXPECT_LE(stored, data.size() / 2 + 1);
-  // Sending everything again: the stored ones are duplicates, the rest train; nothing twice.
-  v1::TrainRequest all;
-  all.set_session("k");
-  for (const auto& s : data) *all.add_sequences() = api::ToProto(s.sequence);
-  v1::TrainResponse resp;
-  ASSERT_TRUE(Train(all, &resp).ok());
-  EXPECT_EQ(resp.duplicates(), stored);
-  EXPECT_EQ(resp.accepted(), data.size() - stored);
-  EXPECT_EQ(Get("k").sequences(), data.size());
+TEST_F(Server, EveryAcknowledgedSequenceSurvivesKillNine) { KillNineDuringAStream({}); }
+
+// The same with a commit window: an acknowledgement still means committed.
+TEST_F(Server, EveryAcknowledgedSequenceSurvivesKillNineUnderACommitWindow) {
+  KillNineDuringAStream({"--commit-window-ms", "20"});
 }
 
 TEST_F(Server, ResentSequencesAndIterationEndsAreAcknowledgedAndAppliedOnce) {
