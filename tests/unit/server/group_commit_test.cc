@@ -42,7 +42,7 @@ steady_clock::duration RunAll(GroupCommit& commits, Batches& batches, int n) {
 TEST(GroupCommit, WithoutAWindowALoneJobCommitsAtOnceAndAlone) {
   GroupCommit commits(1024);
   Batches batches;
-  RunAll(commits, batches, 1);
+  EXPECT_LT(RunAll(commits, batches, 1), std::chrono::seconds(10));  // nothing held it
   EXPECT_EQ(batches.sizes, std::vector<std::size_t>{1});
 }
 
