@@ -57,13 +57,21 @@ void RateLimits::Prune(Clock::time_point now) {
   }
 }
 
+RateLimits::Clock::duration RateLimits::TryTakeLocked(const Caller& caller,
+                                                      const std::string& session,
+                                                      std::size_t sequences) {
+  const auto now = now_();
+  Prune(now);
+  const auto wait = Wait(caller, session, now);
+  if (wait <= Clock::duration::zero()) Take(caller, session, sequences);
+  return wait;
+}
+
 absl::Status RateLimits::Admit(const Caller& caller, const std::string& session,
                                std::size_t sequences) {
   if (off()) return absl::OkStatus();
   std::lock_guard lock(mu_);
-  const auto now = now_();
-  Prune(now);
-  const auto wait = Wait(caller, session, now);
+  const auto wait = TryTakeLocked(caller, session, sequences);
   if (wait > Clock::duration::zero()) {
     std::string what;
     if (rates_.connection_rps > 0 && connections_[caller.peer].tokens < 0) {
@@ -79,7 +87,6 @@ absl::Status RateLimits::Admit(const Caller& caller, const std::string& session,
         what, "; retry in ",
         std::chrono::duration_cast<std::chrono::milliseconds>(wait).count() + 1, " ms"));
   }
-  Take(caller, session, sequences);
   return absl::OkStatus();
 }
 
@@ -87,12 +94,7 @@ RateLimits::Clock::duration RateLimits::TryTake(const Caller& caller, const std:
                                                 std::size_t sequences) {
   if (off()) return Clock::duration::zero();
   std::lock_guard lock(mu_);
-  const auto now = now_();
-  Prune(now);
-  const auto wait = Wait(caller, session, now);
-  if (wait > Clock::duration::zero()) return wait;
-  Take(caller, session, sequences);
-  return Clock::duration::zero();
+  return TryTakeLocked(caller, session, sequences);
 }
 
 }  // namespace oldex::server

@@ -72,6 +72,9 @@ class RateLimits {
   // Wait: how long until all of the call's buckets are out of debt; creates them.
   Clock::duration Wait(const Caller& caller, const std::string& session, Clock::time_point now);
   void Take(const Caller& caller, const std::string& session, std::size_t sequences);
+  // TryTakeLocked: TryTake, under mu_.
+  Clock::duration TryTakeLocked(const Caller& caller, const std::string& session,
+                                std::size_t sequences);
   void Prune(Clock::time_point now);
 
   const Rates rates_;

@@ -5,10 +5,13 @@
 namespace oldex::server {
 namespace {
 
-// ClassifyBuckets: 10 µs to 100 ms, fine enough to read a p99 near 50 µs.
-prometheus::Histogram::BucketBoundaries ClassifyBuckets() {
-  return {0.00001, 0.000025, 0.00005, 0.0001, 0.00025, 0.0005,
-          0.001,   0.0025,   0.005,   0.01,   0.025,   0.1};
+// ClassifyHistogram registers one of Classify's time histograms: buckets from 10 µs to 100 ms,
+// fine enough to read a p99 near 50 µs.
+prometheus::Histogram& ClassifyHistogram(prometheus::Registry& registry, const std::string& name,
+                                         const std::string& help) {
+  return prometheus::BuildHistogram().Name(name).Help(help).Register(registry).Add(
+      {}, prometheus::Histogram::BucketBoundaries{0.00001, 0.000025, 0.00005, 0.0001, 0.00025,
+                                                  0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.1});
 }
 
 }  // namespace
@@ -33,18 +36,14 @@ Metrics::Metrics()
                       .Help("Re-sent sequences acknowledged again and not trained")
                       .Register(*registry_)
                       .Add({})),
-      classify_seconds_(prometheus::BuildHistogram()
-                            .Name("oldex_classify_seconds")
-                            .Help("Classify handler time, wall clock: authentication, rate "
-                                  "limits, the session's snapshot, the tree and the answer")
-                            .Register(*registry_)
-                            .Add({}, ClassifyBuckets())),
-      classify_cpu_seconds_(prometheus::BuildHistogram()
-                                .Name("oldex_classify_cpu_seconds")
-                                .Help("Classify handler time its thread ran (the rest of "
-                                      "oldex_classify_seconds it waited for a core or a lock)")
-                                .Register(*registry_)
-                                .Add({}, ClassifyBuckets())),
+      classify_seconds_(ClassifyHistogram(*registry_, "oldex_classify_seconds",
+                                          "Classify handler time, wall clock: authentication, "
+                                          "rate limits, the session's snapshot, the tree and "
+                                          "the answer")),
+      classify_cpu_seconds_(ClassifyHistogram(*registry_, "oldex_classify_cpu_seconds",
+                                              "Classify handler time its thread ran (the rest of "
+                                              "oldex_classify_seconds it waited for a core or a "
+                                              "lock)")),
       sessions_(prometheus::BuildGauge()
                     .Name("oldex_sessions")
                     .Help("Sessions hosted")

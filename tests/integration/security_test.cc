@@ -405,15 +405,15 @@ TEST_F(TokenRates, ATokensRateHoldsOverAllItsConnections) {
   ASSERT_TRUE(CreateSession(admin_token_, "s").ok());
   const std::string reader = MakeToken(v1::TOKEN_ROLE_READER).token();
   const std::string other = MakeToken(v1::TOKEN_ROLE_READER).token();
-  auto stub = [&](const std::string& token, int connection) {
+  auto learner = [&](const std::string& token, int connection) {
     grpc::ChannelArguments a;
     a.SetInt("oldex.test.connection", connection);  // a TCP connection of its own
     auto c = net::OpenChannel(server_->address(), As(token), a);
     EXPECT_TRUE(c.ok()) << c.status();
     return v1::Learner::NewStub(*c);
   };
-  std::vector<std::unique_ptr<v1::Learner::Stub>> stubs;
-  for (int c = 0; c < 4; ++c) stubs.push_back(stub(reader, c));
+  std::vector<std::unique_ptr<v1::Learner::Stub>> learners;
+  for (int c = 0; c < 4; ++c) learners.push_back(learner(reader, c));
   v1::ClassifyRequest req;
   req.set_session("s");
   *req.mutable_sequence() = api::ToProto(experiments::Simulate({.seed = 1}).at(0).sequence);
@@ -426,13 +426,13 @@ TEST_F(TokenRates, ATokensRateHoldsOverAllItsConnections) {
   // Calls in turn over the four connections for half a second, counted from the first call's
   // answer (which starts the bucket).  A bucket of 10 at 10/s admits 11 at once and then 10 a
   // second, give or take one at either end, however many connections.
-  int calls = 1, admitted = call(*stubs[0]).error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED;
+  int calls = 1, admitted = call(*learners[0]).error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED;
   std::string message;
   const auto start = std::chrono::steady_clock::now();
   auto last = start;
   while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(500)) {
     last = std::chrono::steady_clock::now();
-    const grpc::Status st = call(*stubs[static_cast<std::size_t>(calls++ % 4)]);
+    const grpc::Status st = call(*learners[static_cast<std::size_t>(calls++ % 4)]);
     if (st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
       message = st.error_message();
     } else {
@@ -447,7 +447,7 @@ TEST_F(TokenRates, ATokensRateHoldsOverAllItsConnections) {
   EXPECT_NE(message.find(" is over its 10 requests/s (over all its connections); retry in "),
             std::string::npos)
       << message;
-  auto fresh = stub(other, 9);
+  auto fresh = learner(other, 9);
   for (int i = 0; i < 5; ++i) {
     EXPECT_NE(call(*fresh).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
         << "another token is not charged for the first one's calls";
