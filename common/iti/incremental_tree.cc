@@ -309,21 +309,38 @@ std::optional<Test> IncrementalTree::Best(const Node& n, const Node& statistics)
 
 namespace {
 
-// CompressSorted sets `out` to the (value, class, count) entries of `sorted`, ids sorted by
-// (value, class) for one slot.
-void CompressSorted(const InstanceStore& store, std::uint32_t slot,
-                    std::span<const InstanceId> sorted, std::vector<ValueClassCount>& out) {
-  out.clear();
-  out.reserve(sorted.size());
-  for (InstanceId id : sorted) {
-    const double v = store.Value(slot, id);
-    const ClassId c = store.Label(id);
-    if (!out.empty() && out.back().value == v && out.back().cls == c) {
-      ++out.back().count;
+// Compress sets `out` to the (value, class, count) entries of `size` instances in (value,
+// class) order, the i-th being key(i) = {value, class}.
+template <typename Key>
+void Compress(std::size_t size, Key key, std::vector<ValueClassCount>& out) {
+  out.resize(size);
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < size; ++i) {
+    const auto [v, c] = key(i);
+    if (n > 0 && out[n - 1].value == v && out[n - 1].cls == c) {
+      ++out[n - 1].count;
     } else {
-      out.push_back({v, c, 1});
+      out[n++] = {v, c, 1};
     }
   }
+  out.resize(n);
+}
+
+// CompressSorted is Compress() of ids sorted by (value, class) for one slot.
+void CompressSorted(const InstanceStore& store, std::uint32_t slot,
+                    std::span<const InstanceId> sorted, std::vector<ValueClassCount>& out) {
+  Compress(
+      sorted.size(),
+      [&](std::size_t i) {
+        return std::pair(store.Value(slot, sorted[i]), store.Label(sorted[i]));
+      },
+      out);
+}
+
+// CompressKeys is Compress() of sorted keys.
+void CompressKeys(std::span<const SortKey> sorted, std::vector<ValueClassCount>& out) {
+  Compress(
+      sorted.size(), [&](std::size_t i) { return std::pair(sorted[i].value, sorted[i].cls); }, out);
 }
 
 // AddSymbols adds the symbols of `ids` for a symbolic slot to `out`.
@@ -337,71 +354,34 @@ void AddSymbols(const InstanceStore& store, std::span<const InstanceId> ids, std
 
 }  // namespace
 
-namespace {
-
-// SortKey is an instance's (value, class) for one slot, with its id: sorting and merging the
-// keys themselves (not ids through the columns) keeps the work in cache.
-struct SortKey {
-  double value;
-  ClassId cls;
-  InstanceId id;
-};
-
-bool operator<(const SortKey& a, const SortKey& b) {
-  return a.value < b.value || (a.value == b.value && a.cls < b.cls);
-}
-
-// MergeRuns sorts `keys`, made of sorted runs ending at `ends`, by merging neighbouring runs
-// pairwise: ⌈log2 runs⌉ passes.  `ends` and `scratch` are working space.
-void MergeRuns(std::vector<SortKey>& keys, std::vector<std::size_t>& ends,
-               std::vector<SortKey>& scratch) {
-  scratch.resize(keys.size());
-  while (ends.size() > 1) {
-    std::size_t begin = 0, runs = 0;
-    for (std::size_t r = 0; r < ends.size(); r += 2) {
-      const std::size_t mid = ends[r], end = r + 1 < ends.size() ? ends[r + 1] : mid;
-      std::merge(keys.begin() + static_cast<std::ptrdiff_t>(begin),
-                 keys.begin() + static_cast<std::ptrdiff_t>(mid),
-                 keys.begin() + static_cast<std::ptrdiff_t>(mid),
-                 keys.begin() + static_cast<std::ptrdiff_t>(end),
-                 scratch.begin() + static_cast<std::ptrdiff_t>(begin));
-      ends[runs++] = end;
-      begin = end;
-    }
-    ends.resize(runs);
-    keys.swap(scratch);
-  }
-}
-
-}  // namespace
-
-std::vector<std::vector<InstanceId>> IncrementalTree::SortedBySlot(
-    std::span<const InstanceId> ids) const {
-  std::vector<std::vector<InstanceId>> sorted(slots_.size());
-  std::vector<SortKey> keys;
-  keys.reserve(ids.size());
+SlotKeys IncrementalTree::SortedBySlot(std::span<const InstanceId> ids) const {
+  SlotKeys sorted(slots_.size());
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active || slots_[s].attribute.kind != AttributeKind::kNumeric) continue;
-    keys.clear();
+    std::vector<SortKey>& keys = sorted[s];
+    keys.reserve(ids.size());
     for (InstanceId id : ids) {
       const double v = store_.Value(s, id);
       if (!IsMissing(v)) keys.push_back({v, store_.Label(id), id});
     }
-    std::sort(keys.begin(), keys.end());
-    sorted[s].reserve(keys.size());
-    for (const SortKey& k : keys) sorted[s].push_back(k.id);
+    SortKeys(keys);
   }
   return sorted;
 }
 
-std::vector<std::vector<InstanceId>> IncrementalTree::MergeSorted(
+SlotKeys IncrementalTree::MergeSorted(
     std::span<const std::vector<std::vector<InstanceId>>* const> runs) const {
-  std::vector<std::vector<InstanceId>> sorted(slots_.size());
-  thread_local std::vector<SortKey> keys, scratch;
+  SlotKeys sorted(slots_.size());
+  thread_local std::vector<SortKey> scratch;
   thread_local std::vector<std::size_t> ends;
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active || slots_[s].attribute.kind != AttributeKind::kNumeric) continue;
-    keys.clear();
+    std::vector<SortKey>& keys = sorted[s];
+    std::size_t total = 0;
+    for (const std::vector<std::vector<InstanceId>>* run : runs) {
+      if (s < run->size()) total += (*run)[s].size();
+    }
+    keys.reserve(total);
     ends.clear();
     for (const std::vector<std::vector<InstanceId>>* run : runs) {
       if (s >= run->size()) continue;
@@ -409,14 +389,20 @@ std::vector<std::vector<InstanceId>> IncrementalTree::MergeSorted(
       ends.push_back(keys.size());
     }
     MergeRuns(keys, ends, scratch);
-    sorted[s].reserve(keys.size());
-    for (const SortKey& k : keys) sorted[s].push_back(k.id);
   }
   return sorted;
 }
 
-void IncrementalTree::StatsFromSorted(std::span<const InstanceId> ids,
-                                      const std::vector<std::vector<InstanceId>>& sorted,
+std::vector<std::vector<InstanceId>> IncrementalTree::IdsOf(const SlotKeys& keys) {
+  std::vector<std::vector<InstanceId>> ids(keys.size());
+  for (std::size_t s = 0; s < keys.size(); ++s) {
+    ids[s].reserve(keys[s].size());
+    for (const SortKey& k : keys[s]) ids[s].push_back(k.id);
+  }
+  return ids;
+}
+
+void IncrementalTree::StatsFromSorted(std::span<const InstanceId> ids, const SlotKeys& sorted,
                                       Node& out) const {
   out.numeric.resize(slots_.size());
   out.symbolic.resize(slots_.size());
@@ -425,7 +411,7 @@ void IncrementalTree::StatsFromSorted(std::span<const InstanceId> ids,
     out.symbolic[s].Reset(num_classes_);
     entries.clear();
     if (slots_[s].active && slots_[s].attribute.kind == AttributeKind::kNumeric) {
-      CompressSorted(store_, s, sorted[s], entries);
+      CompressKeys(sorted[s], entries);
     } else if (slots_[s].active) {
       AddSymbols(store_, ids, s, out.symbolic[s]);
     }
@@ -444,15 +430,15 @@ bool KeyLess(const InstanceStore& store, std::uint32_t slot, InstanceId a, Insta
 
 void IncrementalTree::EnsureSorted(Node& n) const {
   if (n.sorted.empty()) {
-    n.sorted = SortedBySlot(n.instances);
+    n.sorted = IdsOf(SortedBySlot(n.instances));
     n.pending.clear();
     return;
   }
   if (n.pending.empty()) return;
   // Sort the few new instances and merge them in: O(m) per attribute, not O(m log m).
-  const std::vector<std::vector<InstanceId>> fresh = SortedBySlot(n.pending);
+  const std::vector<std::vector<InstanceId>> fresh = IdsOf(SortedBySlot(n.pending));
   const std::vector<std::vector<InstanceId>>* runs[] = {&n.sorted, &fresh};
-  n.sorted = MergeSorted(runs);
+  n.sorted = IdsOf(MergeSorted(runs));
   n.pending.clear();
 }
 
@@ -508,29 +494,27 @@ void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids,
 void IncrementalTree::BuildSubtree(Node& n, std::vector<InstanceId> ids) {
   // Sort once per numeric attribute here; below, children inherit sorted lists by stable
   // partition, so the build costs O(n · attributes · depth) after this sort.
-  std::vector<std::vector<InstanceId>> sorted = SortedBySlot(ids);
+  SlotKeys sorted = SortedBySlot(ids);
   BuildSorted(n, std::move(ids), std::move(sorted));
 }
 
-void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids,
-                                  std::vector<std::vector<InstanceId>> sorted) {
+void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids, SlotKeys sorted) {
   n.counts.assign(num_classes_, 0);
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
   // A leaf keeps the sorted lists it was built from (see Node::sorted).
-  if (IsPure(n.counts)) return MakeLeaf(n, std::move(ids), std::move(sorted));
+  if (IsPure(n.counts)) return MakeLeaf(n, std::move(ids), IdsOf(sorted));
   // A node that keeps no statistics searches on a scratch set of them, reused node after node.
   thread_local Node scratch;
   const bool keep = Total(n.counts) >= min_statistics_;
   Node& statistics = keep ? n : scratch;
   StatsFromSorted(ids, sorted, statistics);
   const std::optional<Test> best = Best(n, statistics);
-  if (!best) return MakeLeaf(n, std::move(ids), std::move(sorted));
+  if (!best) return MakeLeaf(n, std::move(ids), IdsOf(sorted));
   if (!keep) DropStatistics(n);
   Grow(n, *best, std::move(ids), std::move(sorted));
 }
 
-void IncrementalTree::Grow(Node& n, const Test& t, std::vector<InstanceId> ids,
-                           std::vector<std::vector<InstanceId>> sorted) {
+void IncrementalTree::Grow(Node& n, const Test& t, std::vector<InstanceId> ids, SlotKeys sorted) {
   n.leaf = false;
   n.stale = false;
   n.test = t;
@@ -549,16 +533,16 @@ void IncrementalTree::Grow(Node& n, const Test& t, std::vector<InstanceId> ids,
     (goes_left[id] ? left_ids : right_ids).push_back(id);
   }
   std::vector<InstanceId>().swap(ids);
-  std::vector<std::vector<InstanceId>> left_sorted(slots_.size()), right_sorted(slots_.size());
+  SlotKeys left_sorted(slots_.size()), right_sorted(slots_.size());
   for (std::uint32_t s = 0; s < sorted.size(); ++s) {
     if (sorted[s].empty()) continue;
     left_sorted[s].reserve(std::min(left_ids.size(), sorted[s].size()));
     right_sorted[s].reserve(std::min(right_ids.size(), sorted[s].size()));
-    for (InstanceId id : sorted[s])
-      (goes_left[id] ? left_sorted[s] : right_sorted[s]).push_back(id);
-    std::vector<InstanceId>().swap(sorted[s]);
+    for (const SortKey& k : sorted[s])
+      (goes_left[k.id] ? left_sorted[s] : right_sorted[s]).push_back(k);
+    std::vector<SortKey>().swap(sorted[s]);
   }
-  std::vector<std::vector<InstanceId>>().swap(sorted);
+  SlotKeys().swap(sorted);
 
   n.left = std::make_unique<Node>();
   n.right = std::make_unique<Node>();
@@ -583,8 +567,7 @@ std::int64_t CeilLog2(std::size_t runs) {
 
 }  // namespace
 
-void IncrementalTree::TakeInstances(Node& n, std::vector<InstanceId>& ids,
-                                    std::vector<std::vector<InstanceId>>& sorted) {
+void IncrementalTree::TakeInstances(Node& n, std::vector<InstanceId>& ids, SlotKeys& sorted) {
   std::vector<Node*> leaves;
   CollectLeaves(n, leaves);
   Spend(Total(n.counts) * ActiveSlots() * (1 + CeilLog2(leaves.size())));
@@ -608,9 +591,9 @@ void IncrementalTree::TakeInstances(Node& n, std::vector<InstanceId>& ids,
 void IncrementalTree::Collapse(Node& n) {
   if (n.leaf) return;
   std::vector<InstanceId> ids;
-  std::vector<std::vector<InstanceId>> sorted;
+  SlotKeys sorted;
   TakeInstances(n, ids, sorted);
-  MakeLeaf(n, std::move(ids), std::move(sorted));
+  MakeLeaf(n, std::move(ids), IdsOf(sorted));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -628,8 +611,9 @@ void IncrementalTree::EnsureBest(Node& n) {
       Spend(RebuildCost(n));
       // An impure leaf grows a subtree as a batch build would, from its own sorted lists.
       EnsureSorted(n);
+      const std::vector<std::vector<InstanceId>>* runs[] = {&n.sorted};
+      SlotKeys sorted = MergeSorted(runs);
       std::vector<InstanceId> ids = std::move(n.instances);
-      std::vector<std::vector<InstanceId>> sorted = std::move(n.sorted);
       BuildSorted(n, std::move(ids), std::move(sorted));
     }
     return;
@@ -637,7 +621,7 @@ void IncrementalTree::EnsureBest(Node& n) {
   if (!HasStatistics(n)) {  // a small subtree without statistics is built anew
     ++counts_.small_rebuilds;
     std::vector<InstanceId> ids;
-    std::vector<std::vector<InstanceId>> sorted;
+    SlotKeys sorted;
     TakeInstances(n, ids, sorted);
     return BuildSorted(n, std::move(ids), std::move(sorted));
   }
@@ -720,7 +704,7 @@ void IncrementalTree::RebuildSubtree(Node& n, const Test& best) {
   ++counts_.rebuilds;
   counts_.rebuilt_instances += static_cast<std::uint64_t>(Total(n.counts));
   std::vector<InstanceId> ids;
-  std::vector<std::vector<InstanceId>> sorted;
+  SlotKeys sorted;
   TakeInstances(n, ids, sorted);
   Grow(n, best, std::move(ids), std::move(sorted));
 }

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "common/iti/inducer.h"
+#include "common/iti/sort_keys.h"
 #include "common/iti/split.h"
 #include "common/iti/tree.h"
 #include "common/iti/value_counts.h"
@@ -126,26 +127,24 @@ class IncrementalTree {
   void RouteAdd(Node& n, std::span<InstanceId> ids);
   // RouteRemove takes a stored instance out of subtree n, the reverse of RouteAdd.
   void RouteRemove(Node& n, InstanceId id);
-  // SortedBySlot sorts `ids` by (value, class) for every active numeric slot.
-  std::vector<std::vector<InstanceId>> SortedBySlot(std::span<const InstanceId> ids) const;
-  // MergeSorted merges per-slot lists that are each sorted by (value, class) (a leaf's sorted
-  // lists, say) into one per active numeric slot.
-  std::vector<std::vector<InstanceId>> MergeSorted(
-      std::span<const std::vector<std::vector<InstanceId>>* const> runs) const;
+  // SortedBySlot sorts the keys of `ids` by (value, class) for every active numeric slot.
+  SlotKeys SortedBySlot(std::span<const InstanceId> ids) const;
+  // MergeSorted merges per-slot id lists that are each sorted by (value, class) (a leaf's
+  // sorted lists, say) into one key list per active numeric slot.
+  SlotKeys MergeSorted(std::span<const std::vector<std::vector<InstanceId>>* const> runs) const;
+  // IdsOf is `keys` without the keys: the sorted lists a leaf keeps.
+  static std::vector<std::vector<InstanceId>> IdsOf(const SlotKeys& keys);
   // EnsureSorted brings leaf `n`'s sorted lists up to date.
   void EnsureSorted(Node& n) const;
   void ForgetSorted(Node& leaf, InstanceId id) const;
-  void StatsFromSorted(std::span<const InstanceId> ids,
-                       const std::vector<std::vector<InstanceId>>& sorted, Node& out) const;
+  void StatsFromSorted(std::span<const InstanceId> ids, const SlotKeys& sorted, Node& out) const;
   void BuildSubtree(Node& n, std::vector<InstanceId> ids);
-  // BuildSorted builds subtree n in batch from `ids` and their sorted lists (SortedBySlot).
-  void BuildSorted(Node& n, std::vector<InstanceId> ids,
-                   std::vector<std::vector<InstanceId>> sorted);
+  // BuildSorted builds subtree n in batch from `ids` and their sorted keys (SortedBySlot).
+  void BuildSorted(Node& n, std::vector<InstanceId> ids, SlotKeys sorted);
   // Grow installs test t at n and builds both children from the two sides of `ids` and of
-  // their sorted lists.  REQUIRES: n's counts and statistics are those of `ids`, and t is
+  // their sorted keys.  REQUIRES: n's counts and statistics are those of `ids`, and t is
   // Best(n).
-  void Grow(Node& n, const Test& t, std::vector<InstanceId> ids,
-            std::vector<std::vector<InstanceId>> sorted);
+  void Grow(Node& n, const Test& t, std::vector<InstanceId> ids, SlotKeys sorted);
   static void DropStatistics(Node& n);
   // MakeLeaf makes n a leaf of `ids`.  REQUIRES: n.counts are the class counts of `ids`.
   void MakeLeaf(Node& n, std::vector<InstanceId> ids,
@@ -153,8 +152,7 @@ class IncrementalTree {
   // TakeInstances sets `ids` and `sorted` to the instances of subtree n's leaves and their
   // sorted lists merged (pairwise, ⌈log2 leaves⌉ passes), and n.counts to their class counts;
   // the leaves keep their instances until the caller replaces the subtree.
-  void TakeInstances(Node& n, std::vector<InstanceId>& ids,
-                     std::vector<std::vector<InstanceId>>& sorted);
+  void TakeInstances(Node& n, std::vector<InstanceId>& ids, SlotKeys& sorted);
   // Collapse turns a subtree into one leaf of its leaves' instances.
   void Collapse(Node& n);
   void EnsureBest(Node& n);

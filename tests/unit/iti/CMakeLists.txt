@@ -7,3 +7,4 @@ oldex_test(iti_exactness_test SOURCES exactness_test.cc DEPS oldex_iti_testing L
 oldex_test(iti_split_test SOURCES split_test.cc DEPS oldex_iti_testing LABELS unit)
 oldex_test(iti_tree_test SOURCES tree_test.cc DEPS oldex_iti_testing oldex_iti_proto LABELS unit)
 oldex_test(iti_prune_test SOURCES prune_test.cc DEPS oldex_iti_testing oldex_iti_proto LABELS unit)
+oldex_test(iti_sort_keys_test SOURCES sort_keys_test.cc DEPS oldex_iti LABELS unit)
