@@ -228,8 +228,16 @@ class Scorer {
     return KsComplement(at, t_.data(), present_, at_classes);
   }
 
-  // A binary partition given by its left counts (symbolic tests).
+  // A binary partition given by its left counts (symbolic tests).  With two classes a and b,
+  // KsDistance(x) is |x_a/T_a - x_b/T_b|, computed here by the same operations.
   double PartitionMerit(const std::uint32_t* left) {
+    if (metric_ == Metric::kKs && present_.size() == 2) {
+      const ClassId a = present_[0], b = present_[1];
+      const double ta = t_[a], tb = t_[b];
+      return std::fabs(static_cast<double>(left[a]) / ta - static_cast<double>(left[b]) / tb) +
+             std::fabs(static_cast<double>(t_[a] - left[a]) / ta -
+                       static_cast<double>(t_[b] - left[b]) / tb);
+    }
     if (metric_ == Metric::kKs) {
       for (ClassId c : present_) right_[c] = t_[c] - left[c];
       return KsDistance(left, t_.data(), present_) + KsDistance(right_.data(), t_.data(), present_);
@@ -349,12 +357,79 @@ PrevValue LastValueOf(const NumericCounts::Chunk& c) {
   return p;
 }
 
+// Offer makes the boundary between `prev` and `v` (the upper value, the attribute's rank-th
+// entry) a candidate with `merit`, and the best if it is better.
+void Offer(const AttributeView& a, double prev, double v, std::size_t rank, double merit,
+           std::optional<Candidate>& best) {
+  if (best && CannotReach(merit, best->rounded)) return;  // cheaper than rounding it
+  const std::int64_t rounded = RoundMerit(merit);
+  if (rounded <= 0) return;
+  Candidate c;
+  c.test.attribute = a.slot;
+  c.test.kind = AttributeKind::kNumeric;
+  // The midpoint — unless the values are adjacent doubles and it rounds down onto the lower
+  // one, which would send both sides right (and grow the tree without end).
+  c.test.cut = prev + (v - prev) / 2;
+  if (!(prev < c.test.cut)) c.test.cut = v;
+  c.test.merit = merit;
+  c.rounded = rounded;
+  c.name = a.name;
+  c.rank = rank;
+  if (!best || Better(c, *best)) best = c;
+}
+
+// ScanTwoClassKs is ScanChunk for the KS metric at a node where exactly two classes a and b are
+// present.  There each superclass is one class, so ks(L) = |L_a/T_a - L_b/T_b| and ks(G) =
+// |(T_a - N_a)/T_a - (T_b - N_b)/T_b|, or |1 - (T_c - N_c)/T_c| when class c alone has the
+// value: the expressions KsGrowing::Value() and Scorer::KsAtValue() evaluate for two classes,
+// operation for operation, so the merits are bit-identical.  The bound is not needed: with two
+// classes it is the merit itself (Spread() = ks(L)), and a merit that cannot reach the best is
+// no better than it.
+void ScanTwoClassKs(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& left,
+                    PrevValue prev, const AttributeView& a, std::size_t rank_base, Scorer& s,
+                    std::optional<Candidate>& best) {
+  const ClassId ca = s.present()[0], cb = s.present()[1];
+  const std::uint32_t ta = s.totals()[ca], tb = s.totals()[cb];
+  const double da = ta, db = tb;
+  std::uint32_t la = left[ca], lb = left[cb];
+  const auto& e = chunk.entries;
+  std::size_t i = 0;
+  while (i < e.size()) {
+    const double v = e[i].value;
+    std::uint32_t na = 0, nb = 0;
+    std::size_t j = i;
+    for (; j < e.size() && e[j].value == v; ++j) (e[j].cls == ca ? na : nb) += e[j].count;
+    const bool single = j - i == 1;
+    if (prev.exists && !(single && prev.single && prev.cls == e[i].cls)) {
+      const double ks_left = std::fabs(static_cast<double>(la) / da - static_cast<double>(lb) / db);
+      double g;
+      if (single) {
+        const bool is_a = e[i].cls == ca;
+        const std::uint32_t t = is_a ? ta : tb, n = is_a ? na : nb;
+        g = std::fabs(1.0 - static_cast<double>(t - n) / static_cast<double>(t));
+      } else {
+        g = std::fabs(static_cast<double>(ta - na) / da - static_cast<double>(tb - nb) / db);
+      }
+      Offer(a, prev.value, v, rank_base + i, ks_left + g, best);
+    }
+    la += na;
+    lb += nb;
+    prev = {true, v, single, e[i].cls};
+    i = j;
+  }
+  left[ca] = la;
+  left[cb] = lb;
+}
+
 // ScanChunk scores every candidate boundary whose upper value is in `chunk`, updating `best`.
 // With `prune` (KS only), a boundary whose bound Spread() + ks(G) cannot reach the best found
 // is not scored: Value() costs O(classes), the bound O(1).
 void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& left, PrevValue prev,
                const AttributeView& a, std::size_t rank_base, Scorer& s, bool prune,
                std::optional<Candidate>& best) {
+  if (s.metric() == Metric::kKs && s.present().size() == 2) {
+    return ScanTwoClassKs(chunk, left, prev, a, rank_base, s, best);
+  }
   thread_local std::vector<std::uint32_t> at;
   thread_local std::vector<ClassId> at_classes;
   at.assign(left.size(), 0);
@@ -383,21 +458,7 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& le
       } else {
         merit = s.NumericMerit(left.data());
       }
-      const std::int64_t rounded = RoundMerit(merit);
-      if (rounded > 0) {
-        Candidate c;
-        c.test.attribute = a.slot;
-        c.test.kind = AttributeKind::kNumeric;
-        // The midpoint — unless the values are adjacent doubles and it rounds down onto the
-        // lower one, which would send both sides right (and grow the tree without end).
-        c.test.cut = prev.value + (v - prev.value) / 2;
-        if (!(prev.value < c.test.cut)) c.test.cut = v;
-        c.test.merit = merit;
-        c.rounded = rounded;
-        c.name = a.name;
-        c.rank = rank_base + i;
-        if (!best || Better(c, *best)) best = c;
-      }
+      Offer(a, prev.value, v, rank_base + i, merit, best);
     }
     for (std::size_t k = i; k < j; ++k) {
       left[e[k].cls] += e[k].count;

@@ -2,6 +2,7 @@
 // the chunk-bound pruning checked against the full scan.
 #include <gtest/gtest.h>
 
+#include <numeric>
 #include <random>
 #include <tuple>
 
@@ -232,6 +233,113 @@ TEST(BestTest, PruningNeverChangesTheChosenTest) {
     EXPECT_EQ(*pruned, *full) << "trial " << trial;
   }
   EXPECT_GT(found, 50);
+}
+
+// The KS merit of every boundary of one numeric attribute by the plain formula (KsDistance of
+// L and of G = T - N(v)), and the boundary the search must choose: the highest rounded merit,
+// the first in cut order among equals.
+std::optional<iti::Test> PlainKsSearch(const std::vector<std::uint32_t>& totals,
+                                       const NumericCounts& counts) {
+  std::vector<ClassId> present;
+  for (ClassId c = 0; c < totals.size(); ++c) {
+    if (totals[c] > 0) present.push_back(c);
+  }
+  const std::vector<ValueClassCount> e = counts.Entries();
+  std::vector<std::uint32_t> left(totals.size(), 0);
+  std::optional<iti::Test> best;
+  std::int64_t best_rounded = 0;
+  for (std::size_t i = 0; i < e.size();) {
+    std::size_t j = i;
+    std::vector<std::uint32_t> g = totals;
+    for (; j < e.size() && e[j].value == e[i].value; ++j) g[e[j].cls] -= e[j].count;
+    if (i > 0) {
+      // Not a boundary between two values that each hold one and the same single class.
+      std::size_t p = i - 1;
+      while (p > 0 && e[p - 1].value == e[i - 1].value) --p;
+      const bool same_single = j - i == 1 && i - p == 1 && e[p].cls == e[i].cls;
+      const double merit = KsDistance(left.data(), totals.data(), present) +
+                           KsDistance(g.data(), totals.data(), present);
+      const std::int64_t rounded = RoundMerit(merit);
+      if (!same_single && rounded > 0 && rounded > best_rounded) {
+        best_rounded = rounded;
+        best = iti::Test{};
+        best->kind = AttributeKind::kNumeric;
+        best->cut = e[i - 1].value + (e[i].value - e[i - 1].value) / 2;
+        best->merit = merit;
+      }
+    }
+    for (std::size_t k = i; k < j; ++k) left[e[k].cls] += e[k].count;
+    i = j;
+  }
+  return best;
+}
+
+TEST(BestTest, TwoClassKsMeritsAreThePlainFormulasBitForBit) {
+  // Two classes present among four (ids 1 and 3), coarse and fine values, pruning on and off.
+  std::mt19937_64 rng(5);
+  int found = 0;
+  for (int trial = 0; trial < 80; ++trial) {
+    NumericCounts counts(4);
+    std::vector<std::uint32_t> totals(4, 0);
+    const int rows = 2 + static_cast<int>(rng() % 2000);
+    const int distinct = trial % 2 == 0 ? 15 : 1000000;
+    for (int r = 0; r < rows; ++r) {
+      const ClassId c = rng() % 3 == 0 ? 1 : 3;
+      ++totals[c];
+      counts.Add(static_cast<double>(rng() % distinct) + (c == 3 && trial % 4 == 1 ? 7 : 0), c);
+    }
+    const std::optional<iti::Test> plain = PlainKsSearch(totals, counts);
+    for (bool prune : {true, false}) {
+      const auto t = Search(totals, {counts}, prune);
+      ASSERT_EQ(t.has_value(), plain.has_value()) << "trial " << trial;
+      if (!t) continue;
+      ++found;
+      EXPECT_EQ(t->cut, plain->cut) << "trial " << trial;
+      EXPECT_EQ(t->merit, plain->merit) << "trial " << trial;  // bit for bit
+    }
+  }
+  EXPECT_GT(found, 100);
+}
+
+TEST(BestTest, TwoClassKsMeritOfASymbolIsThePlainFormulaBitForBit) {
+  std::mt19937_64 rng(9);
+  for (int trial = 0; trial < 40; ++trial) {
+    SymbolicCounts symbols(3);
+    std::vector<std::uint32_t> totals(3, 0);
+    const std::uint32_t k = 2 + static_cast<std::uint32_t>(rng() % 6);
+    for (int r = 0; r < 200; ++r) {
+      const ClassId c = rng() % 2 == 0 ? 0 : 2;
+      const std::uint32_t sym = static_cast<std::uint32_t>(rng() % k);
+      symbols.Add(sym, c);
+      ++totals[c];
+    }
+    std::vector<std::uint32_t> order(k);
+    std::iota(order.begin(), order.end(), 0);
+    const std::string name = "s";
+    const AttributeView view{0, &name, AttributeKind::kSymbolic, nullptr, &symbols, &order};
+    const auto t = BestTest(totals, std::span(&view, 1), {});
+    // The plain formula: the first symbol in order with the highest rounded merit.
+    const std::vector<ClassId> present = {0, 2};
+    std::optional<double> merit;
+    std::int64_t best_rounded = 0;
+    std::uint32_t best_symbol = 0;
+    for (std::uint32_t sym : order) {
+      const std::uint32_t* left = symbols.Count(sym);
+      if (left == nullptr || left[0] + left[2] == totals[0] + totals[2]) continue;
+      const std::uint32_t right[3] = {totals[0] - left[0], 0, totals[2] - left[2]};
+      const double m =
+          KsDistance(left, totals.data(), present) + KsDistance(right, totals.data(), present);
+      if (RoundMerit(m) > best_rounded) {
+        best_rounded = RoundMerit(m);
+        best_symbol = sym;
+        merit = m;
+      }
+    }
+    ASSERT_EQ(t.has_value(), merit.has_value()) << "trial " << trial;
+    if (!t) continue;
+    EXPECT_EQ(t->symbol, best_symbol) << "trial " << trial;
+    EXPECT_EQ(t->merit, *merit) << "trial " << trial;
+  }
 }
 
 TEST(NumericCounts, AddRemoveAndMergeKeepSortedDistinctEntries) {
