@@ -313,17 +313,16 @@ namespace {
 // class) order, the i-th being key(i) = {value, class}.
 template <typename Key>
 void Compress(std::size_t size, Key key, std::vector<ValueClassCount>& out) {
-  out.resize(size);
-  std::size_t n = 0;
+  out.clear();
+  out.reserve(size);
   for (std::size_t i = 0; i < size; ++i) {
     const auto [v, c] = key(i);
-    if (n > 0 && out[n - 1].value == v && out[n - 1].cls == c) {
-      ++out[n - 1].count;
+    if (!out.empty() && out.back().value == v && out.back().cls == c) {
+      ++out.back().count;
     } else {
-      out[n++] = {v, c, 1};
+      out.push_back({v, c, 1});
     }
   }
-  out.resize(n);
 }
 
 // CompressSorted is Compress() of ids sorted by (value, class) for one slot.

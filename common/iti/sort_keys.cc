@@ -28,7 +28,9 @@ void SortKeys(std::vector<SortKey>& keys) {
     return static_cast<std::uint32_t>(bits & 0xff);
   };
   for (const SortKey& k : keys) {
-    for (int d = 0; d < kDigits; ++d) ++counts[d][digit(k, d)];
+    const std::uint64_t bits = OrderBits(k.value);
+    for (int d = 0; d < 8; ++d) ++counts[d][(bits >> (8 * d)) & 0xff];
+    for (int d = 8; d < kDigits; ++d) ++counts[d][(k.cls >> (8 * (d - 8))) & 0xff];
   }
   std::vector<SortKey> scratch(keys.size());
   for (int d : {8, 9, 10, 11, 0, 1, 2, 3, 4, 5, 6, 7}) {
