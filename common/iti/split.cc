@@ -392,29 +392,39 @@ void ScanTwoClassKs(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t
   const std::uint32_t ta = s.totals()[ca], tb = s.totals()[cb];
   const double da = ta, db = tb;
   std::uint32_t la = left[ca], lb = left[cb];
-  const auto& e = chunk.entries;
-  std::size_t i = 0;
-  while (i < e.size()) {
+  // Locals, not the chunk's vector or `best`, in the loop: Offer() writes through a reference
+  // the compiler cannot tell apart from the entries, which would reload them at every step.
+  const ValueClassCount* e = chunk.entries.data();
+  const std::size_t size = chunk.entries.size();
+  std::int64_t best_rounded = best ? best->rounded : 0;
+  for (std::size_t i = 0; i < size;) {
     const double v = e[i].value;
+    const ClassId first = e[i].cls;
     std::uint32_t na = 0, nb = 0;
     std::size_t j = i;
-    for (; j < e.size() && e[j].value == v; ++j) (e[j].cls == ca ? na : nb) += e[j].count;
+    do {
+      (e[j].cls == ca ? na : nb) += e[j].count;
+    } while (++j < size && e[j].value == v);
     const bool single = j - i == 1;
-    if (prev.exists && !(single && prev.single && prev.cls == e[i].cls)) {
+    if (prev.exists && !(single && prev.single && prev.cls == first)) {
       const double ks_left = std::fabs(static_cast<double>(la) / da - static_cast<double>(lb) / db);
       double g;
       if (single) {
-        const bool is_a = e[i].cls == ca;
+        const bool is_a = first == ca;
         const std::uint32_t t = is_a ? ta : tb, n = is_a ? na : nb;
         g = std::fabs(1.0 - static_cast<double>(t - n) / static_cast<double>(t));
       } else {
         g = std::fabs(static_cast<double>(ta - na) / da - static_cast<double>(tb - nb) / db);
       }
-      Offer(a, prev.value, v, rank_base + i, ks_left + g, best);
+      const double merit = ks_left + g;
+      if (!best || !CannotReach(merit, best_rounded)) {
+        Offer(a, prev.value, v, rank_base + i, merit, best);
+        if (best) best_rounded = best->rounded;
+      }
     }
     la += na;
     lb += nb;
-    prev = {true, v, single, e[i].cls};
+    prev = {true, v, single, first};
     i = j;
   }
   left[ca] = la;
