@@ -207,12 +207,17 @@ class Scorer {
       total_ += t_[c];
     }
     right_.resize(t_.size());
+    inv_t_.resize(t_.size());
+    for (ClassId c : present_) inv_t_[c] = 1.0 / static_cast<double>(t_[c]);
     h_total_ = Entropy(t_.data(), t_.size());
   }
 
   Metric metric() const { return metric_; }
   std::span<const ClassId> present() const { return present_; }
   const std::uint32_t* totals() const { return t_.data(); }
+  // 1/T_c for the present classes (0 for the others): for bounds only, which need not be
+  // bit-exact (CannotReach() allows a margin).
+  const double* inverse_totals() const { return inv_t_.data(); }
 
   // Numeric, entropy metrics: L below the boundary.
   double NumericMerit(const std::uint32_t* left) { return EntropyMerit(left); }
@@ -267,6 +272,7 @@ class Scorer {
   std::span<const std::uint32_t> t_;
   std::vector<ClassId> present_;
   std::vector<std::uint32_t> right_;
+  std::vector<double> inv_t_;
   std::uint64_t total_ = 0;
   double h_total_ = 0;
 };
@@ -446,27 +452,31 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& le
   const bool ks = s.metric() == Metric::kKs;
   thread_local KsGrowing ks_left;
   if (ks) ks_left.Reset(left.data(), s.totals(), s.present());
-  const auto& e = chunk.entries;
+  const double* inv_t = s.inverse_totals();
+  // Locals in the loop, as in ScanTwoClassKs.
+  const ValueClassCount* e = chunk.entries.data();
+  const std::size_t size = chunk.entries.size();
+  // Whether a boundary whose KS merit is at most `bound` can be skipped.
+  auto hopeless = [&](double bound) { return prune && best && CannotReach(bound, best->rounded); };
   std::size_t i = 0;
-  while (i < e.size()) {
+  while (i < size) {
     const double v = e[i].value;
     std::size_t j = i;
     at_classes.clear();
-    while (j < e.size() && e[j].value == v) {
+    double g_bound = 0;  // max_c N_c(v)/T_c >= ks(G), computed without dividing
+    for (; j < size && e[j].value == v; ++j) {
       at[e[j].cls] = e[j].count;
       at_classes.push_back(e[j].cls);
-      ++j;
+      g_bound = std::max(g_bound, e[j].count * inv_t[e[j].cls]);
     }
     const bool single = j - i == 1;
     if (prev.exists && !(single && prev.single && prev.cls == e[i].cls)) {
-      double merit;
-      if (ks) {
-        const double g = s.KsAtValue(at.data(), at_classes);
-        merit = prune && best && CannotReach(ks_left.Spread() + g, best->rounded)
-                    ? 0
-                    : ks_left.Value() + g;
-      } else {
+      double merit = 0;
+      if (!ks) {
         merit = s.NumericMerit(left.data());
+      } else if (!hopeless(ks_left.Spread() + g_bound)) {
+        const double g = s.KsAtValue(at.data(), at_classes);
+        if (!hopeless(ks_left.Spread() + g)) merit = ks_left.Value() + g;
       }
       Offer(a, prev.value, v, rank_base + i, merit, best);
     }
