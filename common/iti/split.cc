@@ -309,6 +309,27 @@ class KsChunkBound {
     return (hi - lo) + g;
   }
 
+  // Run is Simple() for a run of consecutive chunks with `below` counts below the first: at
+  // least Simple() of each of them, at about half its cost per chunk (a sum and a max per
+  // class, no multiplication), so a run that cannot reach the best is dropped whole.
+  double Run(std::span<const NumericCounts::Chunk> run, const std::uint32_t* below) {
+    above_.assign(below, below + t_.size());
+    max_at_.assign(t_.size(), 0);
+    for (const NumericCounts::Chunk& c : run) {
+      for (ClassId k : present_) {
+        above_[k] += c.class_totals()[k];
+        max_at_[k] = std::max(max_at_[k], c.max_at_value()[k]);
+      }
+    }
+    double lo = std::numeric_limits<double>::infinity(), hi = 0, g = 0;
+    for (ClassId k : present_) {
+      lo = std::min(lo, below[k] * inv_t_[k]);
+      hi = std::max(hi, above_[k] * inv_t_[k]);
+      g = std::max(g, max_at_[k] * inv_t_[k]);
+    }
+    return (hi - lo) + g;
+  }
+
   // Tight is M(hi) + width + g as explained above.
   double Tight(const NumericCounts::Chunk& c, const std::uint32_t* below) {
     hi_.clear();
@@ -338,6 +359,7 @@ class KsChunkBound {
   std::vector<double> inv_t_;
   double weight_ = 0;
   std::vector<std::pair<double, double>> hi_;  // (hi_c, T_c)
+  std::vector<std::uint32_t> above_, max_at_;  // Run()'s working space
 };
 
 // The value groups of a numeric attribute are scanned chunk by chunk.  A boundary belongs to
@@ -560,9 +582,8 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
           below[at + c] = below[at - k + c] + chunks[ci - 1].class_totals()[c];
         }
       }
-      const double bound =
-          prune ? bounds.Simple(chunks[ci], &below[at]) : std::numeric_limits<double>::infinity();
-      pending.push_back({bound, &a, ci, rank_base, at});
+      // Bounds are computed after the hint's chunk is scanned, run by run (below).
+      pending.push_back({std::numeric_limits<double>::infinity(), &a, ci, rank_base, at});
       rank_base += chunks[ci].entries.size();
     }
   }
@@ -597,14 +618,32 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
       }
     }
     if (hinted < pending.size()) scan(pending[hinted]);
-    // The tight bound costs a small sort; only chunks the simple bound keeps get it.
+    // A run of kRun chunks of one attribute is bounded as a whole first; only the chunks of a
+    // run that may reach the best get the simple bound, and only chunks that one keeps get the
+    // tight one, which costs a small sort.
+    constexpr std::size_t kRun = 8;
     std::vector<const PendingChunk*> order;
-    for (std::size_t i = 0; i < pending.size(); ++i) {
-      PendingChunk& p = pending[i];
-      if (i == hinted || hopeless(p)) continue;
-      p.bound =
-          std::min(p.bound, bounds.Tight(p.attribute->numeric->chunks()[p.chunk], &below[p.below]));
-      if (!hopeless(p)) order.push_back(&p);
+    for (std::size_t r = 0; r < pending.size();) {
+      const AttributeView* attribute = pending[r].attribute;
+      const auto& chunks = attribute->numeric->chunks();
+      const std::size_t first = pending[r].chunk;
+      const std::size_t n = std::min(kRun, chunks.size() - first);
+      const std::size_t end = r + n;
+      if (best &&
+          CannotReach(bounds.Run(std::span(chunks).subspan(first, n), &below[pending[r].below]),
+                      best->rounded)) {
+        r = end;
+        continue;
+      }
+      for (; r < end; ++r) {
+        PendingChunk& p = pending[r];
+        if (r == hinted) continue;
+        const NumericCounts::Chunk& chunk = chunks[p.chunk];
+        p.bound = bounds.Simple(chunk, &below[p.below]);
+        if (hopeless(p)) continue;
+        p.bound = std::min(p.bound, bounds.Tight(chunk, &below[p.below]));
+        if (!hopeless(p)) order.push_back(&p);
+      }
     }
     // Most promising first, so the best merit rises fast and the rest are skipped.
     std::sort(order.begin(), order.end(), [](const PendingChunk* x, const PendingChunk* y) {
