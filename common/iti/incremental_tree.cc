@@ -427,6 +427,17 @@ bool KeyLess(const InstanceStore& store, std::uint32_t slot, InstanceId a, Insta
 
 }  // namespace
 
+SlotKeys IncrementalTree::LeafKeys(const Node& leaf) const {
+  if (leaf.sorted.empty()) return SortedBySlot(leaf.instances);
+  if (leaf.pending.empty()) {
+    const std::vector<std::vector<InstanceId>>* runs[] = {&leaf.sorted};
+    return MergeSorted(runs);
+  }
+  const std::vector<std::vector<InstanceId>> fresh = IdsOf(SortedBySlot(leaf.pending));
+  const std::vector<std::vector<InstanceId>>* runs[] = {&leaf.sorted, &fresh};
+  return MergeSorted(runs);
+}
+
 void IncrementalTree::EnsureSorted(Node& n) const {
   if (n.sorted.empty()) {
     n.sorted = IdsOf(SortedBySlot(n.instances));
@@ -609,9 +620,7 @@ void IncrementalTree::EnsureBest(Node& n) {
       ++counts_.leaf_splits;
       Spend(RebuildCost(n));
       // An impure leaf grows a subtree as a batch build would, from its own sorted lists.
-      EnsureSorted(n);
-      const std::vector<std::vector<InstanceId>>* runs[] = {&n.sorted};
-      SlotKeys sorted = MergeSorted(runs);
+      SlotKeys sorted = LeafKeys(n);
       std::vector<InstanceId> ids = std::move(n.instances);
       BuildSorted(n, std::move(ids), std::move(sorted));
     }

@@ -134,6 +134,9 @@ class IncrementalTree {
   SlotKeys MergeSorted(std::span<const std::vector<std::vector<InstanceId>>* const> runs) const;
   // IdsOf is `keys` without the keys: the sorted lists a leaf keeps.
   static std::vector<std::vector<InstanceId>> IdsOf(const SlotKeys& keys);
+  // LeafKeys returns the sorted keys of leaf `leaf`'s instances: from its sorted lists and its
+  // pending instances, or by sorting if it has no lists.  The leaf is left as it was.
+  SlotKeys LeafKeys(const Node& leaf) const;
   // EnsureSorted brings leaf `n`'s sorted lists up to date.
   void EnsureSorted(Node& n) const;
   void ForgetSorted(Node& leaf, InstanceId id) const;

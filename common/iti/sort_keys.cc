@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <memory>
 #include <utility>
 
 namespace oldex::iti::internal {
@@ -32,19 +33,25 @@ void SortKeys(std::vector<SortKey>& keys) {
     for (int d = 0; d < 8; ++d) ++counts[d][(bits >> (8 * d)) & 0xff];
     for (int d = 8; d < kDigits; ++d) ++counts[d][(k.cls >> (8 * (d - 8))) & 0xff];
   }
-  std::vector<SortKey> scratch(keys.size());
+  // Passes alternate between the keys and a buffer (not zero-filled: every slot is written).
+  const std::size_t n = keys.size();
+  std::unique_ptr<SortKey[]> buffer(new SortKey[n]);
+  SortKey* from = keys.data();
+  SortKey* to = buffer.get();
   for (int d : {8, 9, 10, 11, 0, 1, 2, 3, 4, 5, 6, 7}) {
     std::array<std::uint32_t, 256>& c = counts[d];
-    if (c[digit(keys[0], d)] == keys.size()) continue;  // every key has this byte
+    if (c[digit(from[0], d)] == n) continue;  // every key has this byte
     std::uint32_t at = 0;
     for (std::uint32_t& x : c) at += std::exchange(x, at);
-    for (const SortKey& k : keys) scratch[c[digit(k, d)]++] = k;
-    keys.swap(scratch);
+    for (std::size_t i = 0; i < n; ++i) to[c[digit(from[i], d)]++] = from[i];
+    std::swap(from, to);
   }
+  if (from != keys.data()) std::copy(from, from + n, keys.data());
 }
 
 void MergeRuns(std::vector<SortKey>& keys, std::vector<std::size_t>& ends,
                std::vector<SortKey>& scratch) {
+  if (ends.size() <= 1) return;  // one run is sorted already
   scratch.resize(keys.size());
   while (ends.size() > 1) {
     std::size_t begin = 0, runs = 0;

@@ -310,8 +310,9 @@ class KsChunkBound {
   }
 
   // Run is Simple() for a run of consecutive chunks with `below` counts below the first: at
-  // least Simple() of each of them, at about half its cost per chunk (a sum and a max per
-  // class, no multiplication), so a run that cannot reach the best is dropped whole.
+  // least Simple() of each of them (up to rounding, far inside CannotReach's margin), at about
+  // half its cost per chunk (a sum and a max per class, no multiplication), so a run that
+  // cannot reach the best is dropped whole.
   double Run(std::span<const NumericCounts::Chunk> run, const std::uint32_t* below) {
     above_.assign(below, below + t_.size());
     max_at_.assign(t_.size(), 0);

@@ -75,8 +75,10 @@ struct AttributeView {
 
 struct SearchOptions {
   Metric metric = Metric::kKs;
-  // prune lets the KS search skip chunks whose merit bound cannot reach the best found;
-  // it never changes the result (a test checks this) and is only off for that test.
+  // prune lets the KS search skip runs of chunks, chunks and boundaries whose merit bound
+  // cannot reach the best found; it never changes the result (tests check this) and is only
+  // off for them.  Without it every boundary's merit is still computed, and compared with the
+  // best before it is rounded (exact either way).
   bool prune = true;
 };
 

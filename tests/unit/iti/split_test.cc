@@ -107,14 +107,14 @@ NumericCounts Counts(std::size_t k, std::vector<std::pair<double, ClassId>> vc) 
 
 std::optional<Test> Search(std::vector<std::uint32_t> totals,
                            const std::vector<NumericCounts>& numeric, bool prune,
-                           Metric metric = Metric::kKs) {
+                           Metric metric = Metric::kKs, const Test* hint = nullptr) {
   static const std::vector<std::string> names = {"a", "b", "c", "d", "e", "f"};
   static const std::vector<std::uint32_t> no_symbols;
   std::vector<AttributeView> views;
   for (std::uint32_t i = 0; i < numeric.size(); ++i) {
     views.push_back({i, &names[i], AttributeKind::kNumeric, &numeric[i], nullptr, &no_symbols});
   }
-  return BestTest(totals, views, {.metric = metric, .prune = prune});
+  return BestTest(totals, views, {.metric = metric, .prune = prune}, hint);
 }
 
 TEST(BestTest, CutIsTheMidpointBetweenAdjacentValues) {
@@ -235,6 +235,52 @@ TEST(BestTest, PruningNeverChangesTheChosenTest) {
   EXPECT_GT(found, 50);
 }
 
+TEST(BestTest, PruningFromAHintNeverChangesTheChosenTest) {
+  // With a hint, the hint's chunk is scanned first and the best found so far drops whole runs
+  // of chunks and single chunks before they are scanned.  Hints: the full scan's own test, a
+  // cut at each chunk boundary of another attribute, and cuts inside the best attribute's runs.
+  // The signal attribute's best cut sits at a random place, often in the last chunk of a run.
+  std::mt19937_64 rng(17);
+  int hinted = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const std::size_t k = 2 + rng() % 6;
+    const int rows = 3000 + static_cast<int>(rng() % 6000);
+    std::vector<NumericCounts> attrs(3, NumericCounts(k));
+    std::vector<std::uint32_t> totals(k, 0);
+    const double step = 0.2 + static_cast<double>(rng() % 80) / 100.0;  // where the signal is
+    for (int r = 0; r < rows; ++r) {
+      const ClassId c = static_cast<ClassId>(rng() % k);
+      ++totals[c];
+      for (std::size_t a = 0; a < attrs.size(); ++a) {
+        double v = static_cast<double>(rng() % 100000) / 100000.0;
+        // Attribute 0 carries the signal: class 0 mostly below `step`, the rest above.
+        if (a == 0) v = (c == 0) == (rng() % 10 != 0) ? v * step : step + v * (1 - step);
+        attrs[a].Add(v, c);
+      }
+    }
+    const auto full = Search(totals, attrs, false);
+    ASSERT_TRUE(full) << "trial " << trial;
+    std::vector<iti::Test> hints = {*full};
+    for (std::uint32_t a : {0u, 1u}) {
+      for (const auto& chunk : attrs[a].chunks()) {
+        iti::Test h;
+        h.attribute = a;
+        h.kind = AttributeKind::kNumeric;
+        h.cut = chunk.entries.front().value;
+        hints.push_back(h);
+      }
+    }
+    for (const iti::Test& h : hints) {
+      const auto pruned = Search(totals, attrs, true, Metric::kKs, &h);
+      ASSERT_TRUE(pruned) << "trial " << trial;
+      EXPECT_EQ(*pruned, *full) << "trial " << trial << ", hint on " << h.attribute << " at "
+                                << h.cut;
+      ++hinted;
+    }
+  }
+  EXPECT_GT(hinted, 1000);
+}
+
 // The KS merit of every boundary of one numeric attribute by the plain formula (KsDistance of
 // L and of G = T - N(v)), and the boundary the search must choose: the highest rounded merit,
 // the first in cut order among equals.
@@ -274,7 +320,7 @@ std::optional<iti::Test> PlainKsSearch(const std::vector<std::uint32_t>& totals,
   return best;
 }
 
-TEST(BestTest, TwoClassKsMeritsAreThePlainFormulasBitForBit) {
+TEST(BestTest, TwoClassKsSearchMatchesThePlainFormulaBitForBit) {
   // Two classes present among four (ids 1 and 3), coarse and fine values, pruning on and off.
   std::mt19937_64 rng(5);
   int found = 0;
@@ -286,7 +332,8 @@ TEST(BestTest, TwoClassKsMeritsAreThePlainFormulasBitForBit) {
     for (int r = 0; r < rows; ++r) {
       const ClassId c = rng() % 3 == 0 ? 1 : 3;
       ++totals[c];
-      counts.Add(static_cast<double>(rng() % distinct) + (c == 3 && trial % 4 == 1 ? 7 : 0), c);
+      const bool shifted = c == 3 && (trial / 2) % 2 == 1;  // coarse and fine trials alike
+      counts.Add(static_cast<double>(rng() % distinct) + (shifted ? 7 : 0), c);
     }
     const std::optional<iti::Test> plain = PlainKsSearch(totals, counts);
     for (bool prune : {true, false}) {
@@ -301,7 +348,7 @@ TEST(BestTest, TwoClassKsMeritsAreThePlainFormulasBitForBit) {
   EXPECT_GT(found, 100);
 }
 
-TEST(BestTest, TwoClassKsMeritOfASymbolIsThePlainFormulaBitForBit) {
+TEST(BestTest, TwoClassKsSymbolSearchMatchesThePlainFormulaBitForBit) {
   std::mt19937_64 rng(9);
   for (int trial = 0; trial < 40; ++trial) {
     SymbolicCounts symbols(3);
