@@ -207,6 +207,18 @@ TEST(BestTest, PureNodeHasNoTest) {
   EXPECT_FALSE(Search({2, 0}, {a}, true));
 }
 
+// AddRows adds `rows` instances of random classes to `attrs` and counts them in `totals`; the
+// value of attribute a for an instance of class c is value(a, c).
+template <typename Value>
+void AddRows(int rows, std::mt19937_64& rng, std::vector<NumericCounts>& attrs,
+             std::vector<std::uint32_t>& totals, Value value) {
+  for (int r = 0; r < rows; ++r) {
+    const ClassId c = static_cast<ClassId>(rng() % totals.size());
+    ++totals[c];
+    for (std::size_t a = 0; a < attrs.size(); ++a) attrs[a].Add(value(a, c), c);
+  }
+}
+
 TEST(BestTest, PruningNeverChangesTheChosenTest) {
   // Large random nodes (many chunks), several attributes, ties from coarse values.
   std::mt19937_64 rng(11);
@@ -217,14 +229,10 @@ TEST(BestTest, PruningNeverChangesTheChosenTest) {
     const int distinct = trial % 3 == 0 ? 20 : 100000;
     std::vector<NumericCounts> attrs(4, NumericCounts(k));
     std::vector<std::uint32_t> totals(k, 0);
-    for (int r = 0; r < rows; ++r) {
-      const ClassId c = static_cast<ClassId>(rng() % k);
-      ++totals[c];
-      for (std::size_t a = 0; a < attrs.size(); ++a) {
-        const double signal = static_cast<int>(a) == trial % 4 ? static_cast<double>(c) * 3 : 0;
-        attrs[a].Add(std::floor(static_cast<double>(rng() % distinct) / 1000.0 + signal), c);
-      }
-    }
+    AddRows(rows, rng, attrs, totals, [&](std::size_t a, ClassId c) {
+      const double signal = static_cast<int>(a) == trial % 4 ? static_cast<double>(c) * 3 : 0;
+      return std::floor(static_cast<double>(rng() % distinct) / 1000.0 + signal);
+    });
     const auto pruned = Search(totals, attrs, true);
     const auto full = Search(totals, attrs, false);
     ASSERT_EQ(pruned.has_value(), full.has_value()) << trial;
@@ -237,9 +245,10 @@ TEST(BestTest, PruningNeverChangesTheChosenTest) {
 
 TEST(BestTest, PruningFromAHintNeverChangesTheChosenTest) {
   // With a hint, the hint's chunk is scanned first and the best found so far drops whole runs
-  // of chunks and single chunks before they are scanned.  Hints: the full scan's own test, a
-  // cut at each chunk boundary of another attribute, and cuts inside the best attribute's runs.
-  // The signal attribute's best cut sits at a random place, often in the last chunk of a run.
+  // of chunks and single chunks before they are scanned.  Hints: the full scan's own test, and
+  // a cut at the first value of every chunk of the signal attribute and of another one, so the
+  // search starts from good and from poor tests alike.  The signal's cut (`step`) falls
+  // anywhere in its attribute's range, so in any chunk of a run.
   std::mt19937_64 rng(17);
   int hinted = 0;
   for (int trial = 0; trial < 40; ++trial) {
@@ -248,16 +257,12 @@ TEST(BestTest, PruningFromAHintNeverChangesTheChosenTest) {
     std::vector<NumericCounts> attrs(3, NumericCounts(k));
     std::vector<std::uint32_t> totals(k, 0);
     const double step = 0.2 + static_cast<double>(rng() % 80) / 100.0;  // where the signal is
-    for (int r = 0; r < rows; ++r) {
-      const ClassId c = static_cast<ClassId>(rng() % k);
-      ++totals[c];
-      for (std::size_t a = 0; a < attrs.size(); ++a) {
-        double v = static_cast<double>(rng() % 100000) / 100000.0;
-        // Attribute 0 carries the signal: class 0 mostly below `step`, the rest above.
-        if (a == 0) v = (c == 0) == (rng() % 10 != 0) ? v * step : step + v * (1 - step);
-        attrs[a].Add(v, c);
-      }
-    }
+    AddRows(rows, rng, attrs, totals, [&](std::size_t a, ClassId c) {
+      const double v = static_cast<double>(rng() % 100000) / 100000.0;
+      // Attribute 0 carries the signal: class 0 mostly below `step`, the rest above.
+      if (a != 0) return v;
+      return (c == 0) == (rng() % 10 != 0) ? v * step : step + v * (1 - step);
+    });
     const auto full = Search(totals, attrs, false);
     ASSERT_TRUE(full) << "trial " << trial;
     std::vector<iti::Test> hints = {*full};
