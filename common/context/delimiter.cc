@@ -86,18 +86,20 @@ std::vector<std::string> PrunedTests(const iti::Tree& tree) {
 
 iti::Instance InstanceUnder(const iti::Schema& schema, const Example& e) {
   iti::Instance x;
-  x.values.reserve(schema.num_attributes());
-  for (const iti::Attribute& a : schema.attributes()) {
-    auto it = e.values.find(a.name);
-    double v = iti::kMissing;
-    if (it != e.values.end()) {
-      if (const double* d = std::get_if<double>(&it->second)) {
-        v = *d;
-      } else if (auto s = a.SymbolIndex(std::get<std::string>(it->second))) {
-        v = *s;
-      }
+  x.values.assign(schema.num_attributes(), iti::kMissing);
+  // The example's values and schema.by_name() are both in name order: one walk pairs them.
+  auto it = e.values.begin();
+  for (std::uint32_t i : schema.by_name()) {
+    const iti::Attribute& a = schema.attributes()[i];
+    while (it != e.values.end() && it->first < a.name) ++it;
+    if (it == e.values.end()) break;
+    if (it->first != a.name) continue;
+    if (const double* d = std::get_if<double>(&it->second)) {
+      x.values[i] = *d;
+    } else if (auto s = a.SymbolIndex(std::get<std::string>(it->second))) {
+      x.values[i] = *s;
     }
-    x.values.push_back(v);
+    ++it;
   }
   x.label = schema.ClassIndex(e.label).value_or(0);
   return x;
@@ -106,14 +108,16 @@ iti::Instance InstanceUnder(const iti::Schema& schema, const Example& e) {
 absl::Status Delimiter::Observe(Example example) {
   if (example.label.empty()) return absl::InvalidArgumentError("example without a label");
   std::vector<std::pair<const std::string*, bool>> fresh;  // names not seen before, is symbol
+  // The example's values and symbolic_ are both in name order: one walk pairs them.
+  auto it = symbolic_.begin();
   for (const auto& [name, value] : example.values) {
     if (name.empty()) return absl::InvalidArgumentError("attribute with an empty name");
     const bool symbol = std::holds_alternative<std::string>(value);
     if (!symbol && std::isinf(std::get<double>(value))) {
       return absl::InvalidArgumentError(absl::StrCat("attribute '", name, "' is infinite"));
     }
-    auto it = symbolic_.find(name);
-    if (it == symbolic_.end()) {
+    while (it != symbolic_.end() && it->first < name) ++it;
+    if (it == symbolic_.end() || it->first != name) {
       fresh.emplace_back(&name, symbol);
     } else if (it->second != symbol) {
       return absl::InvalidArgumentError(absl::StrCat(

@@ -1,5 +1,7 @@
 #include "common/iti/schema.h"
 
+#include <algorithm>
+#include <numeric>
 #include <set>
 
 #include "absl/strings/str_cat.h"
@@ -11,6 +13,15 @@ std::optional<std::uint32_t> Attribute::SymbolIndex(std::string_view symbol) con
     if (symbols[i] == symbol) return static_cast<std::uint32_t>(i);
   }
   return std::nullopt;
+}
+
+Schema::Schema(std::vector<Attribute> attributes, std::vector<std::string> classes)
+    : attributes_(std::move(attributes)), classes_(std::move(classes)) {
+  by_name_.resize(attributes_.size());
+  std::iota(by_name_.begin(), by_name_.end(), 0);
+  std::sort(by_name_.begin(), by_name_.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return attributes_[a].name < attributes_[b].name;
+  });
 }
 
 std::optional<std::size_t> Schema::AttributeIndex(std::string_view name) const {

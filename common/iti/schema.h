@@ -50,10 +50,12 @@ struct Attribute {
 class Schema {
  public:
   Schema() = default;
-  Schema(std::vector<Attribute> attributes, std::vector<std::string> classes)
-      : attributes_(std::move(attributes)), classes_(std::move(classes)) {}
+  Schema(std::vector<Attribute> attributes, std::vector<std::string> classes);
 
   const std::vector<Attribute>& attributes() const { return attributes_; }
+  // by_name lists the attributes' indices in name order, so that a reader of name-ordered
+  // values (a context::Example) matches them to the attributes in one walk.
+  const std::vector<std::uint32_t>& by_name() const { return by_name_; }
   const std::vector<std::string>& classes() const { return classes_; }
   std::size_t num_attributes() const { return attributes_.size(); }
   std::size_t num_classes() const { return classes_.size(); }
@@ -74,6 +76,7 @@ class Schema {
  private:
   std::vector<Attribute> attributes_;
   std::vector<std::string> classes_;
+  std::vector<std::uint32_t> by_name_;  // derived from attributes_
 };
 
 // Instance is one labelled example: values parallel to Schema::attributes().

@@ -305,6 +305,50 @@ TEST(Delimiter, BadExamplesAreRejectedAndKeepNothing) {
   EXPECT_EQ(p->label, "a");
 }
 
+TEST(Delimiter, ATypeChangeIsFoundWhereverTheAttributeSortsAmongTheKnownOnes) {
+  Delimiter d;
+  ASSERT_TRUE(d.Observe({"a", {{"b", 1.0}, {"m", 1.0}, {"y", std::string("red")}}}).ok());
+  // New names before, between and after the known ones, with the known ones unchanged.
+  EXPECT_TRUE(d.Observe({"a", {{"a", 1.0}, {"c", 2.0}, {"m", 3.0}, {"z", 4.0}}}).ok());
+  // Each known attribute changing its type is refused, first, middle or last in name order.
+  EXPECT_EQ(d.Observe({"a", {{"b", std::string("x")}}}).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(d.Observe({"a", {{"a", 1.0}, {"m", std::string("x")}}}).code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(d.Observe({"a", {{"b", 1.0}, {"y", 2.0}, {"zz", 1.0}}}).code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(d.Observe({"a", {{"z", std::string("x")}}}).code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(InstanceUnder, PairsValuesWithAttributesByNameInAnySchemaOrder) {
+  const iti::Schema schema(
+      {iti::Attribute::Numeric("theta3_01"), iti::Attribute::Symbolic("colour", {"red", "green"}),
+       iti::Attribute::Numeric("theta2_01"), iti::Attribute::Numeric("a")},
+      {"no", "yes"});
+  // Names the schema lacks come before, between and after its own; theta3_01 is absent.
+  const Example e{"yes",
+                  {{"0", 9.0},
+                   {"a", 1.5},
+                   {"b", 2.0},
+                   {"colour", std::string("green")},
+                   {"theta2_01", -3.0},
+                   {"theta2_02", 7.0},
+                   {"zz", 8.0}}};
+  const iti::Instance x = InstanceUnder(schema, e);
+  ASSERT_EQ(x.values.size(), 4u);
+  EXPECT_TRUE(std::isnan(x.values[0]));  // absent
+  EXPECT_EQ(x.values[1], 1.0);           // "green"
+  EXPECT_EQ(x.values[2], -3.0);
+  EXPECT_EQ(x.values[3], 1.5);
+  EXPECT_EQ(x.label, 1u);
+  // A symbol the schema does not know is missing; so is everything in an empty example.
+  const iti::Instance blue = InstanceUnder(schema, {"no", {{"colour", std::string("blue")}}});
+  EXPECT_TRUE(std::isnan(blue.values[1]));
+  EXPECT_EQ(blue.label, 0u);
+  const iti::Instance none = InstanceUnder(schema, {"maybe", {}});
+  EXPECT_TRUE(
+      std::all_of(none.values.begin(), none.values.end(), [](double v) { return std::isnan(v); }));
+}
+
 TEST(Delimiter, SymbolicStreamDriftIsSeenWhenTheTestedAttributesChange) {
   // STAGGER (docs/streams.md): concept A (small and red) for three iterations of 40,
   // then B (green or circle).
