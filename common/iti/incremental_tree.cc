@@ -433,22 +433,15 @@ SlotKeys IncrementalTree::LeafKeys(const Node& leaf) const {
     const std::vector<std::vector<InstanceId>>* runs[] = {&leaf.sorted};
     return MergeSorted(runs);
   }
+  // Sort the few new instances and merge them in: O(m) per attribute, not O(m log m).
   const std::vector<std::vector<InstanceId>> fresh = IdsOf(SortedBySlot(leaf.pending));
   const std::vector<std::vector<InstanceId>>* runs[] = {&leaf.sorted, &fresh};
   return MergeSorted(runs);
 }
 
 void IncrementalTree::EnsureSorted(Node& n) const {
-  if (n.sorted.empty()) {
-    n.sorted = IdsOf(SortedBySlot(n.instances));
-    n.pending.clear();
-    return;
-  }
-  if (n.pending.empty()) return;
-  // Sort the few new instances and merge them in: O(m) per attribute, not O(m log m).
-  const std::vector<std::vector<InstanceId>> fresh = IdsOf(SortedBySlot(n.pending));
-  const std::vector<std::vector<InstanceId>>* runs[] = {&n.sorted, &fresh};
-  n.sorted = IdsOf(MergeSorted(runs));
+  if (!n.sorted.empty() && n.pending.empty()) return;
+  n.sorted = IdsOf(LeafKeys(n));
   n.pending.clear();
 }
 
