@@ -54,6 +54,16 @@ const char* const kMigrations[] = {
 };
 static_assert(std::size(kMigrations) == SqliteStore::kSchemaVersion);
 
+// The WAL holds whole pages, and every commit rewrites the last leaf of each per-session index
+// for each session in it, so a new store gets small pages: at 4,000 sequences/s over 10
+// streams (20 ms commit window) 1 KiB pages write 1.8-1.9 KB per sequence against 2.4-2.6 KB
+// with SQLite's 4 KiB (docs/server.md, "Page size").  The page size only takes effect on a new
+// file; a store keeps the page size it was made with.
+constexpr int kNewStorePageBytes = 1024;
+// The WAL is copied into the database file once it reaches this size.  A larger WAL copies each
+// often-rewritten page (those index leaves) fewer times.
+constexpr int kWalCheckpointBytes = 8 << 20;
+
 // Statement is a prepared statement, finalised on scope exit.
 class Statement {
  public:
@@ -145,9 +155,25 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
   if (check) {
     if (auto s = store->QuickCheck(); !s.ok()) return s;
   }
+  // Before anything writes the file (switching to WAL does).
+  if (auto s = store->Exec(absl::StrCat("PRAGMA page_size=", kNewStorePageBytes).c_str());
+      !s.ok()) {
+    return s;
+  }
   for (const char* pragma :
        {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=FULL", "PRAGMA foreign_keys=ON"}) {
     if (auto s = store->Exec(pragma); !s.ok()) return s;
+  }
+  {
+    Statement page(db, "PRAGMA page_size");
+    if (!page.ok() || page.Step() != SQLITE_ROW || page.Int(0) <= 0) {
+      return store->Error("cannot read the page size");
+    }
+    const std::int64_t wal_pages = kWalCheckpointBytes / page.Int(0);
+    if (auto s = store->Exec(absl::StrCat("PRAGMA wal_autocheckpoint=", wal_pages).c_str());
+        !s.ok()) {
+      return s;
+    }
   }
   if (auto s = store->Migrate(); !s.ok()) return s;
   return store;

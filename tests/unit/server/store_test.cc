@@ -8,6 +8,7 @@
 #include <map>
 #include <thread>
 
+#include "absl/strings/str_cat.h"
 #include "server/store/postgres_store.h"
 #include "server/store/sqlite_store.h"
 #include "tests/testing/postgres_cluster.h"
@@ -235,27 +236,84 @@ TEST_F(SqliteFile, OneServerHoldsEveryLease) {
   EXPECT_TRUE(lease->held);
 }
 
+// WriteVersionOneStore writes a store as oldex with schema version 1 wrote it, with SQLite's
+// pages of `page_bytes`: session 1 with one sequence, payload "p".
+void WriteVersionOneStore(const std::string& path, int page_bytes) {
+  sqlite3* db;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  const std::string v1 = absl::StrCat(
+      "PRAGMA page_size=", page_bytes,
+      ";"
+      "CREATE TABLE sessions (id INTEGER PRIMARY KEY AUTOINCREMENT, name TEXT NOT NULL UNIQUE,"
+      " config BLOB NOT NULL, created_unix_ms INTEGER NOT NULL);"
+      "CREATE TABLE observations (seq INTEGER PRIMARY KEY AUTOINCREMENT,"
+      " session_id INTEGER NOT NULL REFERENCES sessions(id) ON DELETE CASCADE, robot_id TEXT,"
+      " sequence_id INTEGER, end_iteration INTEGER, payload BLOB,"
+      " UNIQUE (session_id, robot_id, sequence_id));"
+      "CREATE INDEX observations_by_session ON observations (session_id, seq);"
+      "INSERT INTO sessions VALUES (1, 'old', 'cfg', 3);"
+      "INSERT INTO observations (session_id, robot_id, sequence_id, payload)"
+      " VALUES (1, 'r', 4, 'p');"
+      "PRAGMA user_version=1;");
+  ASSERT_EQ(sqlite3_exec(db, v1.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+}
+
+// PageBytes reads the page size of the SQLite file at `path` (-1 if it cannot).
+int PageBytes(const std::string& path) {
+  sqlite3* db;
+  int bytes = -1;
+  if (sqlite3_open(path.c_str(), &db) == SQLITE_OK) {
+    sqlite3_stmt* st;
+    if (sqlite3_prepare_v2(db, "PRAGMA page_size", -1, &st, nullptr) == SQLITE_OK &&
+        sqlite3_step(st) == SQLITE_ROW) {
+      bytes = sqlite3_column_int(st, 0);
+    }
+    sqlite3_finalize(st);
+  }
+  sqlite3_close(db);
+  return bytes;
+}
+
+TEST_F(SqliteFile, ANewStoreHasSmallPagesAndAnOlderOneKeepsItsOwn) {
+  const std::string fresh = (dir_ / "new.db").string();
+  {
+    auto s = SqliteStore::Open(fresh);
+    ASSERT_TRUE(s.ok()) << s.status();
+    const auto id = (*s)->CreateSession("a", "", 0)->id;
+    // 12 MB in appends of 100 KB: the WAL is copied into the file at about 8 MB, not at
+    // SQLite's default of 1,000 pages (1 MB here), and no later than that.
+    for (int k = 0; k < 120; ++k) {
+      AppendItem item;
+      for (int i = 0; i < 100; ++i) {
+        item.sequences.push_back({"r", static_cast<std::uint64_t>(k * 100 + i + 1),
+                                  std::string(1000, static_cast<char>('a' + i % 26))});
+      }
+      ASSERT_TRUE((*s)->Append(id, {item}).ok());
+    }
+    const auto wal = std::filesystem::file_size(fresh + "-wal");
+    EXPECT_GT(wal, 4u << 20);
+    EXPECT_LT(wal, 12u << 20);
+  }
+  EXPECT_EQ(PageBytes(fresh), 1024);
+
+  const std::string old = (dir_ / "old.db").string();
+  WriteVersionOneStore(old, 4096);
+  {
+    auto s = SqliteStore::Open(old);
+    ASSERT_TRUE(s.ok()) << s.status();
+    ASSERT_TRUE((*s)->Append(1, {{{{"r", 5, "q"}}, 0}}).ok());
+    const auto log = Log(**s, 1);
+    ASSERT_EQ(log.size(), 2u);
+    EXPECT_EQ(log[0].sequence->payload, "p");
+    EXPECT_EQ(log[1].sequence->payload, "q");
+  }
+  EXPECT_EQ(PageBytes(old), 4096) << "an existing store keeps its pages (converting is VACUUM's)";
+}
+
 TEST_F(SqliteFile, MigratesAVersionOneStoreKeepingItsLog) {
   const std::string path = (dir_ / "v1.db").string();
-  {
-    // A store as oldex with schema version 1 wrote it.
-    sqlite3* db;
-    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
-    const char* v1 =
-        "CREATE TABLE sessions (id INTEGER PRIMARY KEY AUTOINCREMENT, name TEXT NOT NULL UNIQUE,"
-        " config BLOB NOT NULL, created_unix_ms INTEGER NOT NULL);"
-        "CREATE TABLE observations (seq INTEGER PRIMARY KEY AUTOINCREMENT,"
-        " session_id INTEGER NOT NULL REFERENCES sessions(id) ON DELETE CASCADE, robot_id TEXT,"
-        " sequence_id INTEGER, end_iteration INTEGER, payload BLOB,"
-        " UNIQUE (session_id, robot_id, sequence_id));"
-        "CREATE INDEX observations_by_session ON observations (session_id, seq);"
-        "INSERT INTO sessions VALUES (1, 'old', 'cfg', 3);"
-        "INSERT INTO observations (session_id, robot_id, sequence_id, payload)"
-        " VALUES (1, 'r', 4, 'p');"
-        "PRAGMA user_version=1;";
-    ASSERT_EQ(sqlite3_exec(db, v1, nullptr, nullptr, nullptr), SQLITE_OK);
-    sqlite3_close(db);
-  }
+  WriteVersionOneStore(path, 4096);
   auto s = SqliteStore::Open(path);
   ASSERT_TRUE(s.ok()) << s.status();
   const auto log = Log(**s, 1);
