@@ -369,9 +369,10 @@ SlotKeys IncrementalTree::SortedBySlot(std::span<const InstanceId> ids) const {
 }
 
 SlotKeys IncrementalTree::MergeSorted(
-    std::span<const std::vector<std::vector<InstanceId>>* const> runs) const {
+    std::span<const std::vector<std::vector<InstanceId>>* const> runs,
+    std::span<const InstanceId> loose) const {
   SlotKeys sorted(slots_.size());
-  thread_local std::vector<SortKey> scratch;
+  thread_local std::vector<SortKey> scratch, tail;
   thread_local std::vector<std::size_t> ends;
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active || slots_[s].attribute.kind != AttributeKind::kNumeric) continue;
@@ -380,11 +381,21 @@ SlotKeys IncrementalTree::MergeSorted(
     for (const std::vector<std::vector<InstanceId>>* run : runs) {
       if (s < run->size()) total += (*run)[s].size();
     }
-    keys.reserve(total);
+    keys.reserve(total + loose.size());
     ends.clear();
     for (const std::vector<std::vector<InstanceId>>* run : runs) {
       if (s >= run->size()) continue;
       for (InstanceId id : (*run)[s]) keys.push_back({store_.Value(s, id), store_.Label(id), id});
+      ends.push_back(keys.size());
+    }
+    if (!loose.empty()) {
+      tail.clear();
+      for (InstanceId id : loose) {
+        const double v = store_.Value(s, id);
+        if (!IsMissing(v)) tail.push_back({v, store_.Label(id), id});
+      }
+      SortKeys(tail);
+      keys.insert(keys.end(), tail.begin(), tail.end());
       ends.push_back(keys.size());
     }
     MergeRuns(keys, ends, scratch);
@@ -429,14 +440,9 @@ bool KeyLess(const InstanceStore& store, std::uint32_t slot, InstanceId a, Insta
 
 SlotKeys IncrementalTree::LeafKeys(const Node& leaf) const {
   if (leaf.sorted.empty()) return SortedBySlot(leaf.instances);
-  if (leaf.pending.empty()) {
-    const std::vector<std::vector<InstanceId>>* runs[] = {&leaf.sorted};
-    return MergeSorted(runs);
-  }
   // Sort the few new instances and merge them in: O(m) per attribute, not O(m log m).
-  const std::vector<std::vector<InstanceId>> fresh = IdsOf(SortedBySlot(leaf.pending));
-  const std::vector<std::vector<InstanceId>>* runs[] = {&leaf.sorted, &fresh};
-  return MergeSorted(runs);
+  const std::vector<std::vector<InstanceId>>* runs[] = {&leaf.sorted};
+  return MergeSorted(runs, leaf.pending);
 }
 
 void IncrementalTree::EnsureSorted(Node& n) const {
@@ -468,6 +474,20 @@ void IncrementalTree::ForgetSorted(Node& leaf, InstanceId id) const {
 // ---------------------------------------------------------------------------------------------
 // Top-down building
 
+namespace {
+
+// ForgetPureLeafLists drops the sorted lists of subtree n's pure leaves.
+void ForgetPureLeafLists(Node& n) {
+  if (!n.leaf) {
+    ForgetPureLeafLists(*n.left);
+    ForgetPureLeafLists(*n.right);
+  } else if (IsPure(n.counts)) {
+    std::vector<std::vector<InstanceId>>().swap(n.sorted);
+  }
+}
+
+}  // namespace
+
 void IncrementalTree::Rebuild() {
   std::vector<InstanceId> ids;
   ids.reserve(store_.size());
@@ -475,6 +495,7 @@ void IncrementalTree::Rebuild() {
     if (store_.Contains(id)) ids.push_back(id);
   }
   BuildSubtree(*root_, std::move(ids));
+  ForgetPureLeafLists(*root_);
 }
 
 void IncrementalTree::DropStatistics(Node& n) {
@@ -482,12 +503,11 @@ void IncrementalTree::DropStatistics(Node& n) {
   std::vector<SymbolicCounts>().swap(n.symbolic);
 }
 
-void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids,
-                               std::vector<std::vector<InstanceId>> sorted) {
+void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids, const SlotKeys& sorted) {
   n.leaf = true;
   n.stale = false;
   n.instances = std::move(ids);
-  n.sorted = std::move(sorted);
+  n.sorted = IdsOf(sorted);
   n.pending.clear();
   n.left.reset();
   n.right.reset();
@@ -504,15 +524,14 @@ void IncrementalTree::BuildSubtree(Node& n, std::vector<InstanceId> ids) {
 void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids, SlotKeys sorted) {
   n.counts.assign(num_classes_, 0);
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
-  // A leaf keeps the sorted lists it was built from (see Node::sorted).
-  if (IsPure(n.counts)) return MakeLeaf(n, std::move(ids), IdsOf(sorted));
+  if (IsPure(n.counts)) return MakeLeaf(n, std::move(ids), sorted);
   // A node that keeps no statistics searches on a scratch set of them, reused node after node.
   thread_local Node scratch;
   const bool keep = Total(n.counts) >= min_statistics_;
   Node& statistics = keep ? n : scratch;
   StatsFromSorted(ids, sorted, statistics);
   const std::optional<Test> best = Best(n, statistics);
-  if (!best) return MakeLeaf(n, std::move(ids), IdsOf(sorted));
+  if (!best) return MakeLeaf(n, std::move(ids), sorted);
   if (!keep) DropStatistics(n);
   Grow(n, *best, std::move(ids), std::move(sorted));
 }
@@ -574,14 +593,19 @@ void IncrementalTree::TakeInstances(Node& n, std::vector<InstanceId>& ids, SlotK
   std::vector<Node*> leaves;
   CollectLeaves(n, leaves);
   Spend(Total(n.counts) * ActiveSlots() * (1 + CeilLog2(leaves.size())));
+  // The leaves' sorted lists are merged; the instances of leaves without lists (pure ones) and
+  // those pending are sorted together once and merged in as one more run.
   std::vector<const std::vector<std::vector<InstanceId>>*> runs;
+  std::vector<InstanceId> loose;
   std::size_t total = 0;
-  for (Node* leaf : leaves) {
-    EnsureSorted(*leaf);
-    runs.push_back(&leaf->sorted);
+  for (const Node* leaf : leaves) {
+    const std::vector<InstanceId>& unsorted =
+        leaf->sorted.empty() ? leaf->instances : leaf->pending;
+    if (!leaf->sorted.empty()) runs.push_back(&leaf->sorted);
+    loose.insert(loose.end(), unsorted.begin(), unsorted.end());
     total += leaf->instances.size();
   }
-  sorted = MergeSorted(runs);
+  sorted = MergeSorted(runs, loose);
   ids.clear();
   ids.reserve(total);
   n.counts.assign(num_classes_, 0);
@@ -596,7 +620,7 @@ void IncrementalTree::Collapse(Node& n) {
   std::vector<InstanceId> ids;
   SlotKeys sorted;
   TakeInstances(n, ids, sorted);
-  MakeLeaf(n, std::move(ids), IdsOf(sorted));
+  MakeLeaf(n, std::move(ids), sorted);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -65,8 +65,10 @@ struct Node {
   bool leaf = true;
   std::vector<InstanceId> instances;  // leaves only
   // Leaves only: per slot, the leaf's instances with a present value, sorted by (value, class),
-  // or empty when not made yet.  `pending` are instances added since, not yet merged in.
-  // Splitting a leaf and computing its statistics use these instead of sorting again.
+  // or empty when not made yet (the pure leaves of a whole tree built at once keep none; see
+  // IncrementalTree::Rebuild).  `pending` are instances added
+  // since, not yet merged in.  Splitting a leaf and computing its statistics use these instead
+  // of sorting again.
   std::vector<std::vector<InstanceId>> sorted;
   std::vector<InstanceId> pending;
   Test test;                          // decision nodes only; test.attribute is a slot
@@ -105,7 +107,11 @@ class IncrementalTree {
   // Erase removes a stored instance and updates its path; tree left stale.
   // REQUIRES: store().Contains(id).
   void Erase(InstanceId id);
-  // Rebuild replaces the tree by a top-down build over every stored instance.
+  // Rebuild replaces the tree by a top-down build over every stored instance.  Its pure leaves
+  // keep no sorted lists: a whole tree's would hold 4 bytes per instance per numeric attribute
+  // (on a stream that repeats itself, most of a restored model), and nothing reads a pure
+  // leaf's lists before it takes part in a rebuild or turns impure, when it sorts them then.
+  // Leaves built by later rebuilds keep theirs: those are the subtrees being rebuilt again.
   void Rebuild();
   // EnsureBest restructures every stale node (see the invariant above).
   void EnsureBest();
@@ -130,8 +136,10 @@ class IncrementalTree {
   // SortedBySlot sorts the keys of `ids` by (value, class) for every active numeric slot.
   SlotKeys SortedBySlot(std::span<const InstanceId> ids) const;
   // MergeSorted merges per-slot id lists that are each sorted by (value, class) (a leaf's
-  // sorted lists, say) into one key list per active numeric slot.
-  SlotKeys MergeSorted(std::span<const std::vector<std::vector<InstanceId>>* const> runs) const;
+  // sorted lists, say), and the ids `loose` in any order, into one key list per active numeric
+  // slot.
+  SlotKeys MergeSorted(std::span<const std::vector<std::vector<InstanceId>>* const> runs,
+                       std::span<const InstanceId> loose = {}) const;
   // IdsOf is `keys` without the keys: the sorted lists a leaf keeps.
   static std::vector<std::vector<InstanceId>> IdsOf(const SlotKeys& keys);
   // LeafKeys returns the sorted keys of leaf `leaf`'s instances: from its sorted lists and its
@@ -149,9 +157,9 @@ class IncrementalTree {
   // Best(n).
   void Grow(Node& n, const Test& t, std::vector<InstanceId> ids, SlotKeys sorted);
   static void DropStatistics(Node& n);
-  // MakeLeaf makes n a leaf of `ids`.  REQUIRES: n.counts are the class counts of `ids`.
-  void MakeLeaf(Node& n, std::vector<InstanceId> ids,
-                std::vector<std::vector<InstanceId>> sorted = {});
+  // MakeLeaf makes n a leaf of `ids`, keeping their sorted lists (`sorted` without the keys).
+  // REQUIRES: n.counts are the class counts of `ids`, and `sorted` their sorted keys.
+  void MakeLeaf(Node& n, std::vector<InstanceId> ids, const SlotKeys& sorted);
   // TakeInstances sets `ids` and `sorted` to the instances of subtree n's leaves and their
   // sorted lists merged (pairwise, ⌈log2 leaves⌉ passes), and n.counts to their class counts;
   // the leaves keep their instances until the caller replaces the subtree.

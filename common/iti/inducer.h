@@ -87,7 +87,8 @@ class Inducer {
   Inducer(Inducer&&) noexcept;
   Inducer& operator=(Inducer&&) noexcept;
 
-  // BuildBatch builds the tree top-down from all instances at once.
+  // BuildBatch builds the tree top-down from all instances at once.  The instances get the ids
+  // 0, 1, … in their order (as RemoveBatch takes them).
   static absl::StatusOr<Inducer> BuildBatch(Schema schema, std::span<const Instance> instances,
                                             InducerOptions options = {});
 

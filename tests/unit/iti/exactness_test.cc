@@ -245,6 +245,43 @@ TEST_P(Exactness, EveryIterationOfANoisyStreamGivesTheBatchTree) {
   }
 }
 
+// A tree built in batch, whose pure leaves keep no sorted lists (incremental_tree.h), and then
+// streamed into is the batch tree at every step: its leaves turn impure, take part in rebuilds
+// and transpositions, and lose instances without those lists.
+TEST_P(Exactness, ATreeBuiltInBatchThenStreamedIsTheBatchTree) {
+  for (const RandomSpec& spec : Specs()) {
+    const Schema schema = RandomSchema(spec);
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      std::mt19937_64 rng(seed * 104729);
+      const std::vector<Instance> xs = RandomInstances(schema, spec, rng);
+      const std::size_t first = xs.size() / 2;
+      auto built = Inducer::BuildBatch(schema, std::span(xs).first(first), Options());
+      ASSERT_TRUE(built.ok()) << built.status();
+      Inducer& iti = *built;
+      std::vector<Instance> kept(xs.begin(), xs.begin() + static_cast<std::ptrdiff_t>(first));
+      for (std::size_t at = first; at < xs.size(); at += 10) {
+        const auto chunk = std::span(xs).subspan(at, std::min<std::size_t>(10, xs.size() - at));
+        ASSERT_TRUE(iti.AddBatch(chunk).ok());
+        kept.insert(kept.end(), chunk.begin(), chunk.end());
+        ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, kept, Options())), "")
+            << "seed " << seed << ", after " << kept.size();
+      }
+      // Take out every third of the instances built in batch (ids 0 .. first - 1).
+      std::vector<InstanceId> drop;
+      std::vector<Instance> rest;
+      for (std::size_t i = 0; i < kept.size(); ++i) {
+        if (i < first && i % 3 == 0) {
+          drop.push_back(static_cast<InstanceId>(i));
+        } else {
+          rest.push_back(kept[i]);
+        }
+      }
+      ASSERT_TRUE(iti.RemoveBatch(drop).ok());
+      ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, rest, Options())), "") << "seed " << seed;
+    }
+  }
+}
+
 std::string ParamName(const ::testing::TestParamInfo<std::tuple<Metric, Restructure>>& param_info) {
   std::string n(MetricName(std::get<0>(param_info.param)));
   std::string r(RestructureName(std::get<1>(param_info.param)));

@@ -208,6 +208,32 @@ TEST(Inducer, BadInstancesAreRejectedAndChangeNothing) {
   EXPECT_EQ(iti.num_instances(), 40u);
 }
 
+// A tree built in batch keeps no sorted lists at its pure leaves: its node records hold the
+// leaves' instance ids (4 bytes each) and little more, not 4 bytes per instance per attribute.
+TEST(Inducer, ATreeBuiltInBatchKeepsNoSortedListsAtItsPureLeaves) {
+  const int attributes = 8, n = 4000;
+  std::vector<Attribute> schema_attributes;
+  for (int a = 0; a < attributes; ++a) {
+    schema_attributes.push_back(Attribute::Numeric("x" + std::to_string(a)));
+  }
+  const Schema schema(schema_attributes, {"low", "high"});
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Instance> xs;
+  for (int i = 0; i < n; ++i) {
+    Instance x;
+    for (int a = 0; a < attributes; ++a) x.values.push_back(u(rng));
+    x.label = x.values[0] < 0.5 ? 0 : 1;  // one test, two pure leaves
+    xs.push_back(std::move(x));
+  }
+  auto iti = Inducer::BuildBatch(schema, xs);
+  ASSERT_TRUE(iti.ok()) << iti.status();
+  ASSERT_EQ(iti->Snapshot().num_tests(), 1u);
+  const std::size_t lists = std::size_t{n} * attributes * sizeof(InstanceId);
+  EXPECT_LT(iti->Memory().nodes, lists / 4) << "the leaves kept sorted lists";
+  EXPECT_GE(iti->Memory().nodes, std::size_t{n} * sizeof(InstanceId)) << "and their instances";
+}
+
 TEST(Inducer, NewClassesAndSymbolsCanArriveOnline) {
   Inducer iti = SmallTree();
   const Tree before = iti.Snapshot();
