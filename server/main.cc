@@ -320,7 +320,8 @@ int Serve(const Flags& f) {
       {owner, "", std::chrono::milliseconds(static_cast<int>(f.lease_seconds * 1000))});
   oldex::server::SetIngestNice(f.ingest_nice);
   oldex::server::ServingState state;
-  oldex::server::Metrics metrics;
+  oldex::server::Metrics metrics;  // after `sessions`, which it counts at every scrape
+  metrics.CountSessionsWith([&sessions] { return sessions.List().size(); });
   oldex::server::Auth auth(**store, f.auth);
   if (!StartAuth(f, auth, db)) return 1;
   if (!ServeMetrics(f, metrics, auth)) return 1;
@@ -345,7 +346,6 @@ int Serve(const Flags& f) {
     server->Shutdown();
     return 1;
   }
-  metrics.SetSessions(sessions.List().size());
   sessions.StartRenewing();
   // The address bound, not the one asked for (port 0 picks a free one).
   const std::string host = f.listen.substr(0, f.listen.rfind(':'));

@@ -31,7 +31,6 @@ grpc::Status LearnerService::CreateSession(grpc::ServerContext* context,
   }
   auto s = sessions_.Create(request->name(), request->config());
   if (!s.ok()) return ToGrpc(s.status());
-  metrics_.SetSessions(sessions_.List().size());
   *response = SessionMessage(**s);
   return grpc::Status::OK;
 }

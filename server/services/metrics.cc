@@ -1,8 +1,22 @@
 #include "server/services/metrics.h"
 
+#include <prometheus/collectable.h>
+
 #include "absl/strings/str_cat.h"
 
 namespace oldex::server {
+
+class Metrics::Scraped final : public prometheus::Collectable {
+ public:
+  explicit Scraped(Metrics& metrics) : metrics_(metrics) {}
+  std::vector<prometheus::MetricFamily> Collect() const override {
+    metrics_.Refresh();
+    return metrics_.registry_->Collect();
+  }
+
+ private:
+  Metrics& metrics_;
+};
 namespace {
 
 // ClassifyHistogram registers one of Classify's time histograms: buckets from 10 µs to 100 ms,
@@ -48,7 +62,9 @@ Metrics::Metrics()
                     .Name("oldex_sessions")
                     .Help("Sessions hosted")
                     .Register(*registry_)
-                    .Add({})) {}
+                    .Add({})) {
+  scraped_ = std::make_shared<Scraped>(*this);
+}
 
 absl::Status Metrics::Serve(const std::string& address,
                             std::function<bool(const std::string& password)> allow) {
@@ -65,7 +81,7 @@ absl::Status Metrics::Serve(const std::string& address,
         },
         "oldex-server metrics");
   }
-  exposer_->RegisterCollectable(registry_);
+  exposer_->RegisterCollectable(scraped_);
   return absl::OkStatus();
 }
 
@@ -87,7 +103,15 @@ void Metrics::ObserveClassify(double wall_seconds, double cpu_seconds) {
   classify_cpu_seconds_.Observe(cpu_seconds);
 }
 
-void Metrics::SetSessions(std::size_t n) { sessions_.Set(static_cast<double>(n)); }
+void Metrics::CountSessionsWith(std::function<std::size_t()> count) {
+  std::lock_guard lock(count_mu_);
+  count_sessions_ = std::move(count);
+}
+
+void Metrics::Refresh() {
+  std::lock_guard lock(count_mu_);
+  if (count_sessions_) sessions_.Set(static_cast<double>(count_sessions_()));
+}
 
 namespace {
 

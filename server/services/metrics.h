@@ -15,6 +15,7 @@
 
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "absl/status/statusor.h"
@@ -40,11 +41,18 @@ class Metrics {
   // ObserveClassify records one Classify handler's time: `wall` from its start to its answer,
   // and `cpu`, the part of it its thread ran (the rest it waited for a core or a lock).
   void ObserveClassify(double wall_seconds, double cpu_seconds);
-  void SetSessions(std::size_t n);
+  // CountSessionsWith sets how the oldex_sessions gauge is read: `count` is called at every
+  // scrape, so the gauge is right whatever changed the sessions (created, imported, deleted, a
+  // lease taken or lost).  `count` must stay callable while this object exists.
+  void CountSessionsWith(std::function<std::size_t()> count);
 
  private:
+  class Scraped;  // what the exposer collects: the registry, with the gauges read at scrape time
+  // Refresh sets the gauges read at scrape time.
+  void Refresh();
+
   std::shared_ptr<prometheus::Registry> registry_;
-  std::unique_ptr<prometheus::Exposer> exposer_;
+  std::shared_ptr<Scraped> scraped_;
   prometheus::Family<prometheus::Counter>& calls_;
   prometheus::Family<prometheus::Counter>& observations_;
   prometheus::Counter& accepted_;
@@ -52,6 +60,10 @@ class Metrics {
   prometheus::Histogram& classify_seconds_;
   prometheus::Histogram& classify_cpu_seconds_;
   prometheus::Gauge& sessions_;
+  std::mutex count_mu_;
+  std::function<std::size_t()> count_sessions_;  // guarded by count_mu_
+  // Last, so it is destroyed first: no scrape outlives what it reads.
+  std::unique_ptr<prometheus::Exposer> exposer_;
 };
 
 // CallCounting: a server interceptor that counts every RPC, whatever service answered it and

@@ -33,10 +33,7 @@ absl::StatusOr<std::shared_ptr<Session>> Sessions::LoadOne(const StoredSession& 
     return absl::DataLossError(
         absl::StrCat("session '", s.name, "': stored config does not parse"));
   }
-  // A config stored without a rule was created when the paper's rule was the only one: it keeps
-  // that meaning (new sessions have their rule set by NormalizeConfig).
-  if (config.oldex().rule() == v1::RULE_UNSPECIFIED)
-    config.mutable_oldex()->set_rule(v1::RULE_PAPER);
+  KeepThePaperRuleOfOldConfigs(config);
   auto normalized = NormalizeConfig(config, limits_);
   if (!normalized.ok()) {
     return absl::DataLossError(

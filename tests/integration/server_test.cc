@@ -1053,6 +1053,15 @@ TEST_F(Server, ServesPrometheusMetricsWhenAsked) {
       "1")
       << page;
   EXPECT_EQ(MetricValue(page, "oldex_sessions"), "1") << page;
+  // The gauge is read at every scrape: a deleted session is gone from it.
+  Create("q");
+  EXPECT_EQ(MetricValue(HttpGet(port, "/metrics"), "oldex_sessions"), "2");
+  grpc::ClientContext del_ctx;
+  v1::DeleteSessionRequest del;
+  del.set_session("q");
+  v1::DeleteSessionResponse deleted;
+  ASSERT_TRUE(admin_->DeleteSession(&del_ctx, del, &deleted).ok());
+  EXPECT_EQ(MetricValue(HttpGet(port, "/metrics"), "oldex_sessions"), "1");
 }
 
 TEST_F(Server, ReadsAConfigFileAndFlagsWinOverIt) {
