@@ -66,9 +66,8 @@ struct Node {
   std::vector<InstanceId> instances;  // leaves only
   // Leaves only: per slot, the leaf's instances with a present value, sorted by (value, class),
   // or empty when not made yet (the pure leaves of a whole tree built at once keep none; see
-  // IncrementalTree::Rebuild).  `pending` are instances added
-  // since, not yet merged in.  Splitting a leaf and computing its statistics use these instead
-  // of sorting again.
+  // IncrementalTree::Rebuild).  `pending` are instances added since, not yet merged in.
+  // Splitting a leaf and computing its statistics use these instead of sorting again.
   std::vector<std::vector<InstanceId>> sorted;
   std::vector<InstanceId> pending;
   Test test;                          // decision nodes only; test.attribute is a slot
@@ -161,7 +160,8 @@ class IncrementalTree {
   // REQUIRES: n.counts are the class counts of `ids`, and `sorted` their sorted keys.
   void MakeLeaf(Node& n, std::vector<InstanceId> ids, const SlotKeys& sorted);
   // TakeInstances sets `ids` and `sorted` to the instances of subtree n's leaves and their
-  // sorted lists merged (pairwise, ⌈log2 leaves⌉ passes), and n.counts to their class counts;
+  // sorted lists merged (pairwise, ⌈log2 leaves⌉ passes; the instances of leaves without lists
+  // and the pending ones sorted once, as one more run), and n.counts to their class counts;
   // the leaves keep their instances until the caller replaces the subtree.
   void TakeInstances(Node& n, std::vector<InstanceId>& ids, SlotKeys& sorted);
   // Collapse turns a subtree into one leaf of its leaves' instances.

@@ -17,6 +17,7 @@ class Metrics::Scraped final : public prometheus::Collectable {
  private:
   Metrics& metrics_;
 };
+
 namespace {
 
 // ClassifyHistogram registers one of Classify's time histograms: buckets from 10 µs to 100 ms,

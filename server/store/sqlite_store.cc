@@ -56,8 +56,8 @@ static_assert(std::size(kMigrations) == SqliteStore::kSchemaVersion);
 
 // The WAL holds whole pages, and every commit rewrites the last leaf of each per-session index
 // for each session in it, so a new store gets small pages: at 4,000 sequences/s over 10
-// streams (20 ms commit window) 1 KiB pages write 1.8-1.9 KB per sequence against 2.4-2.6 KB
-// with SQLite's 4 KiB (docs/server.md, "Page size").  The page size only takes effect on a new
+// streams (20 ms commit window) 1 KiB pages write 1.8 KB per sequence against 2.6 KB with
+// SQLite's 4 KiB (docs/server.md, "Page size").  The page size only takes effect on a new
 // file; a store keeps the page size it was made with.
 constexpr int kNewStorePageBytes = 1024;
 // The WAL is copied into the database file once it reaches this size.  A larger WAL copies each

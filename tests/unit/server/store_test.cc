@@ -298,7 +298,7 @@ TEST_F(SqliteFile, ANewStoreHasSmallPagesAndAnOlderOneKeepsItsOwn) {
   EXPECT_EQ(PageBytes(fresh), 1024);
 
   const std::string old = (dir_ / "old.db").string();
-  WriteVersionOneStore(old, 4096);
+  ASSERT_NO_FATAL_FAILURE(WriteVersionOneStore(old, 4096));
   {
     auto s = SqliteStore::Open(old);
     ASSERT_TRUE(s.ok()) << s.status();
@@ -313,7 +313,7 @@ TEST_F(SqliteFile, ANewStoreHasSmallPagesAndAnOlderOneKeepsItsOwn) {
 
 TEST_F(SqliteFile, MigratesAVersionOneStoreKeepingItsLog) {
   const std::string path = (dir_ / "v1.db").string();
-  WriteVersionOneStore(path, 4096);
+  ASSERT_NO_FATAL_FAILURE(WriteVersionOneStore(path, 4096));
   auto s = SqliteStore::Open(path);
   ASSERT_TRUE(s.ok()) << s.status();
   const auto log = Log(**s, 1);
