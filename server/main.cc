@@ -320,9 +320,10 @@ int Serve(const Flags& f) {
       {owner, "", std::chrono::milliseconds(static_cast<int>(f.lease_seconds * 1000))});
   oldex::server::SetIngestNice(f.ingest_nice);
   oldex::server::ServingState state;
-  oldex::server::Metrics metrics;  // after `sessions`, which it counts at every scrape
-  metrics.CountSessionsWith([&sessions] { return sessions.List().size(); });
   oldex::server::Auth auth(**store, f.auth);
+  // After `sessions` and `auth`, which a scrape reads (the count; --metrics-auth's tokens).
+  oldex::server::Metrics metrics;
+  metrics.CountSessionsWith([&sessions] { return sessions.Count(); });
   if (!StartAuth(f, auth, db)) return 1;
   if (!ServeMetrics(f, metrics, auth)) return 1;
   // The threads that train for streaming calls (StreamTrain and RobotLink): before the services,

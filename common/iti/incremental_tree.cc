@@ -372,8 +372,9 @@ SlotKeys IncrementalTree::MergeSorted(
     std::span<const std::vector<std::vector<InstanceId>>* const> runs,
     std::span<const InstanceId> loose) const {
   SlotKeys sorted(slots_.size());
-  thread_local std::vector<SortKey> scratch, tail;
+  thread_local std::vector<SortKey> scratch;
   thread_local std::vector<std::size_t> ends;
+  std::vector<SortKey> tail;  // freed on return: near the root it holds nearly every instance
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active || slots_[s].attribute.kind != AttributeKind::kNumeric) continue;
     std::vector<SortKey>& keys = sorted[s];

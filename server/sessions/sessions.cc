@@ -228,6 +228,11 @@ std::vector<std::shared_ptr<Session>> Sessions::List() const {
   return out;
 }
 
+std::size_t Sessions::Count() const {
+  std::lock_guard lock(mu_);
+  return by_name_.size();
+}
+
 absl::Status Sessions::Delete(const std::string& name) {
   // A session of another server is deleted there (Get redirects), one without a server is
   // taken over first.

@@ -73,6 +73,8 @@ class Sessions {
   // Get: NOT_FOUND; OwnedElsewhere for a session another server serves.
   absl::StatusOr<std::shared_ptr<Session>> Get(const std::string& name);
   std::vector<std::shared_ptr<Session>> List() const;
+  // Count is List().size() without copying the list.
+  std::size_t Count() const;
   absl::Status Delete(const std::string& name);
 
   // Export writes the session's configuration and log; Import creates a session from one, which

@@ -44,6 +44,17 @@ std::vector<RandomSpec> Specs() {
   return specs;
 }
 
+// NoisyStream: 1,200 rows, long and noisy enough that new tests appear deep and near the root.
+RandomSpec NoisyStream() {
+  return {.numeric = 4,
+          .symbolic = 2,
+          .classes = 3,
+          .rows = 1200,
+          .distinct = 300,
+          .missing = 0.05,
+          .noise = 0.3};
+}
+
 // Every property holds for every metric and every way of restructuring (inducer.h).
 class Exactness : public ::testing::TestWithParam<std::tuple<Metric, Restructure>> {
  protected:
@@ -201,13 +212,7 @@ TEST_P(Exactness, CloneIsIndependent) {
 // iteration: every restructuring path runs (the counts show it) and each must give the batch
 // tree of the instances so far, with numeric and symbolic attributes and missing values.
 TEST_P(Exactness, EveryIterationOfANoisyStreamGivesTheBatchTree) {
-  const RandomSpec spec{.numeric = 4,
-                        .symbolic = 2,
-                        .classes = 3,
-                        .rows = 1200,
-                        .distinct = 300,
-                        .missing = 0.05,
-                        .noise = 0.3};
+  const RandomSpec spec = NoisyStream();
   const Schema schema = RandomSchema(spec);
   std::mt19937_64 rng(17);
   const std::vector<Instance> xs = RandomInstances(schema, spec, rng);
@@ -245,41 +250,54 @@ TEST_P(Exactness, EveryIterationOfANoisyStreamGivesTheBatchTree) {
   }
 }
 
+// StreamAfterBatch builds half of `xs` in batch, streams the rest in chunks of `chunk`, and
+// checks the tree against the batch tree after every chunk; then it takes out every third of
+// the instances built in batch (ids 0 .. half - 1) and checks again.
+void StreamAfterBatch(const Schema& schema, const std::vector<Instance>& xs, std::size_t chunk,
+                      const InducerOptions& o) {
+  const std::size_t first = xs.size() / 2;
+  auto built = Inducer::BuildBatch(schema, std::span(xs).first(first), o);
+  ASSERT_TRUE(built.ok()) << built.status();
+  Inducer& iti = *built;
+  std::vector<Instance> kept(xs.begin(), xs.begin() + static_cast<std::ptrdiff_t>(first));
+  for (std::size_t at = first; at < xs.size(); at += chunk) {
+    const auto part = std::span(xs).subspan(at, std::min(chunk, xs.size() - at));
+    ASSERT_TRUE(iti.AddBatch(part).ok());
+    kept.insert(kept.end(), part.begin(), part.end());
+    ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, kept, o)), "") << "after " << kept.size();
+  }
+  std::vector<InstanceId> drop;
+  std::vector<Instance> rest;
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    if (i < first && i % 3 == 0) {
+      drop.push_back(static_cast<InstanceId>(i));
+    } else {
+      rest.push_back(kept[i]);
+    }
+  }
+  ASSERT_TRUE(iti.RemoveBatch(drop).ok());
+  ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, rest, o)), "") << "after the removals";
+}
+
 // A tree built in batch, whose pure leaves keep no sorted lists (incremental_tree.h), and then
 // streamed into is the batch tree at every step: its leaves turn impure, take part in rebuilds
-// and transpositions, and lose instances without those lists.
+// and transpositions, and lose instances without those lists.  The small specs sort the
+// instances of list-less leaves with std::sort; the 1,200-row stream with the radix sort.
 TEST_P(Exactness, ATreeBuiltInBatchThenStreamedIsTheBatchTree) {
   for (const RandomSpec& spec : Specs()) {
     const Schema schema = RandomSchema(spec);
     for (std::uint64_t seed = 1; seed <= 4; ++seed) {
       std::mt19937_64 rng(seed * 104729);
-      const std::vector<Instance> xs = RandomInstances(schema, spec, rng);
-      const std::size_t first = xs.size() / 2;
-      auto built = Inducer::BuildBatch(schema, std::span(xs).first(first), Options());
-      ASSERT_TRUE(built.ok()) << built.status();
-      Inducer& iti = *built;
-      std::vector<Instance> kept(xs.begin(), xs.begin() + static_cast<std::ptrdiff_t>(first));
-      for (std::size_t at = first; at < xs.size(); at += 10) {
-        const auto chunk = std::span(xs).subspan(at, std::min<std::size_t>(10, xs.size() - at));
-        ASSERT_TRUE(iti.AddBatch(chunk).ok());
-        kept.insert(kept.end(), chunk.begin(), chunk.end());
-        ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, kept, Options())), "")
-            << "seed " << seed << ", after " << kept.size();
-      }
-      // Take out every third of the instances built in batch (ids 0 .. first - 1).
-      std::vector<InstanceId> drop;
-      std::vector<Instance> rest;
-      for (std::size_t i = 0; i < kept.size(); ++i) {
-        if (i < first && i % 3 == 0) {
-          drop.push_back(static_cast<InstanceId>(i));
-        } else {
-          rest.push_back(kept[i]);
-        }
-      }
-      ASSERT_TRUE(iti.RemoveBatch(drop).ok());
-      ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, rest, Options())), "") << "seed " << seed;
+      SCOPED_TRACE(::testing::Message() << spec.classes << " classes, seed " << seed);
+      ASSERT_NO_FATAL_FAILURE(
+          StreamAfterBatch(schema, RandomInstances(schema, spec, rng), 10, Options()));
     }
   }
+  const RandomSpec large = NoisyStream();
+  const Schema schema = RandomSchema(large);
+  std::mt19937_64 rng(23);
+  ASSERT_NO_FATAL_FAILURE(
+      StreamAfterBatch(schema, RandomInstances(schema, large, rng), 100, Options()));
 }
 
 std::string ParamName(const ::testing::TestParamInfo<std::tuple<Metric, Restructure>>& param_info) {

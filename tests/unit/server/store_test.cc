@@ -298,7 +298,7 @@ TEST_F(SqliteFile, ANewStoreHasSmallPagesAndAnOlderOneKeepsItsOwn) {
   EXPECT_EQ(PageBytes(fresh), 1024);
 
   const std::string old = (dir_ / "old.db").string();
-  ASSERT_NO_FATAL_FAILURE(WriteVersionOneStore(old, 4096));
+  ASSERT_NO_FATAL_FAILURE(WriteVersionOneStore(old, 8192));  // neither ours nor the default
   {
     auto s = SqliteStore::Open(old);
     ASSERT_TRUE(s.ok()) << s.status();
@@ -308,7 +308,7 @@ TEST_F(SqliteFile, ANewStoreHasSmallPagesAndAnOlderOneKeepsItsOwn) {
     EXPECT_EQ(log[0].sequence->payload, "p");
     EXPECT_EQ(log[1].sequence->payload, "q");
   }
-  EXPECT_EQ(PageBytes(old), 4096) << "an existing store keeps its pages (converting is VACUUM's)";
+  EXPECT_EQ(PageBytes(old), 8192) << "an existing store keeps its pages (converting is VACUUM's)";
 }
 
 TEST_F(SqliteFile, MigratesAVersionOneStoreKeepingItsLog) {
