@@ -374,7 +374,6 @@ SlotKeys IncrementalTree::MergeSorted(
   SlotKeys sorted(slots_.size());
   thread_local std::vector<SortKey> scratch;
   thread_local std::vector<std::size_t> ends;
-  std::vector<SortKey> tail;  // freed on return: near the root it holds nearly every instance
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active || slots_[s].attribute.kind != AttributeKind::kNumeric) continue;
     std::vector<SortKey>& keys = sorted[s];
@@ -389,14 +388,13 @@ SlotKeys IncrementalTree::MergeSorted(
       for (InstanceId id : (*run)[s]) keys.push_back({store_.Value(s, id), store_.Label(id), id});
       ends.push_back(keys.size());
     }
-    if (!loose.empty()) {
-      tail.clear();
+    if (!loose.empty()) {  // one more run, sorted where it lies
+      const std::size_t from = keys.size();
       for (InstanceId id : loose) {
         const double v = store_.Value(s, id);
-        if (!IsMissing(v)) tail.push_back({v, store_.Label(id), id});
+        if (!IsMissing(v)) keys.push_back({v, store_.Label(id), id});
       }
-      SortKeys(tail);
-      keys.insert(keys.end(), tail.begin(), tail.end());
+      SortKeys(std::span(keys).subspan(from));
       ends.push_back(keys.size());
     }
     MergeRuns(keys, ends, scratch);
@@ -475,28 +473,16 @@ void IncrementalTree::ForgetSorted(Node& leaf, InstanceId id) const {
 // ---------------------------------------------------------------------------------------------
 // Top-down building
 
-namespace {
-
-// ForgetPureLeafLists drops the sorted lists of subtree n's pure leaves.
-void ForgetPureLeafLists(Node& n) {
-  if (!n.leaf) {
-    ForgetPureLeafLists(*n.left);
-    ForgetPureLeafLists(*n.right);
-  } else if (IsPure(n.counts)) {
-    std::vector<std::vector<InstanceId>>().swap(n.sorted);
-  }
-}
-
-}  // namespace
-
 void IncrementalTree::Rebuild() {
   std::vector<InstanceId> ids;
   ids.reserve(store_.size());
   for (InstanceId id = 0; id < store_.capacity(); ++id) {
     if (store_.Contains(id)) ids.push_back(id);
   }
-  BuildSubtree(*root_, std::move(ids));
-  ForgetPureLeafLists(*root_);
+  // Sort once per numeric attribute here; below, children inherit sorted keys by stable
+  // partition, so the build costs O(n · attributes · depth) after this sort.
+  SlotKeys sorted = SortedBySlot(ids);
+  BuildSorted(*root_, std::move(ids), std::move(sorted), PureLeaves::kDropLists);
 }
 
 void IncrementalTree::DropStatistics(Node& n) {
@@ -515,17 +501,14 @@ void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids, const SlotK
   DropStatistics(n);
 }
 
-void IncrementalTree::BuildSubtree(Node& n, std::vector<InstanceId> ids) {
-  // Sort once per numeric attribute here; below, children inherit sorted lists by stable
-  // partition, so the build costs O(n · attributes · depth) after this sort.
-  SlotKeys sorted = SortedBySlot(ids);
-  BuildSorted(n, std::move(ids), std::move(sorted));
-}
-
-void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids, SlotKeys sorted) {
+void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids, SlotKeys sorted,
+                                  PureLeaves pure) {
   n.counts.assign(num_classes_, 0);
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
-  if (IsPure(n.counts)) return MakeLeaf(n, std::move(ids), sorted);
+  if (IsPure(n.counts)) {
+    if (pure == PureLeaves::kDropLists) SlotKeys().swap(sorted);
+    return MakeLeaf(n, std::move(ids), sorted);
+  }
   // A node that keeps no statistics searches on a scratch set of them, reused node after node.
   thread_local Node scratch;
   const bool keep = Total(n.counts) >= min_statistics_;
@@ -534,10 +517,11 @@ void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids, SlotKeys
   const std::optional<Test> best = Best(n, statistics);
   if (!best) return MakeLeaf(n, std::move(ids), sorted);
   if (!keep) DropStatistics(n);
-  Grow(n, *best, std::move(ids), std::move(sorted));
+  Grow(n, *best, std::move(ids), std::move(sorted), pure);
 }
 
-void IncrementalTree::Grow(Node& n, const Test& t, std::vector<InstanceId> ids, SlotKeys sorted) {
+void IncrementalTree::Grow(Node& n, const Test& t, std::vector<InstanceId> ids, SlotKeys sorted,
+                           PureLeaves pure) {
   n.leaf = false;
   n.stale = false;
   n.test = t;
@@ -569,8 +553,8 @@ void IncrementalTree::Grow(Node& n, const Test& t, std::vector<InstanceId> ids, 
 
   n.left = std::make_unique<Node>();
   n.right = std::make_unique<Node>();
-  BuildSorted(*n.left, std::move(left_ids), std::move(left_sorted));
-  BuildSorted(*n.right, std::move(right_ids), std::move(right_sorted));
+  BuildSorted(*n.left, std::move(left_ids), std::move(left_sorted), pure);
+  BuildSorted(*n.right, std::move(right_ids), std::move(right_sorted), pure);
 }
 
 namespace {

@@ -148,16 +148,20 @@ class IncrementalTree {
   void EnsureSorted(Node& n) const;
   void ForgetSorted(Node& leaf, InstanceId id) const;
   void StatsFromSorted(std::span<const InstanceId> ids, const SlotKeys& sorted, Node& out) const;
-  void BuildSubtree(Node& n, std::vector<InstanceId> ids);
+  // What a build's pure leaves keep: their sorted lists, or none (Rebuild).
+  enum class PureLeaves { kKeepLists, kDropLists };
   // BuildSorted builds subtree n in batch from `ids` and their sorted keys (SortedBySlot).
-  void BuildSorted(Node& n, std::vector<InstanceId> ids, SlotKeys sorted);
+  void BuildSorted(Node& n, std::vector<InstanceId> ids, SlotKeys sorted,
+                   PureLeaves pure = PureLeaves::kKeepLists);
   // Grow installs test t at n and builds both children from the two sides of `ids` and of
   // their sorted keys.  REQUIRES: n's counts and statistics are those of `ids`, and t is
   // Best(n).
-  void Grow(Node& n, const Test& t, std::vector<InstanceId> ids, SlotKeys sorted);
+  void Grow(Node& n, const Test& t, std::vector<InstanceId> ids, SlotKeys sorted,
+            PureLeaves pure = PureLeaves::kKeepLists);
   static void DropStatistics(Node& n);
-  // MakeLeaf makes n a leaf of `ids`, keeping their sorted lists (`sorted` without the keys).
-  // REQUIRES: n.counts are the class counts of `ids`, and `sorted` their sorted keys.
+  // MakeLeaf makes n a leaf of `ids` whose sorted lists are `sorted` without the keys (none
+  // when `sorted` is empty).  REQUIRES: n.counts are the class counts of `ids`, and `sorted`
+  // is empty or their sorted keys.
   void MakeLeaf(Node& n, std::vector<InstanceId> ids, const SlotKeys& sorted);
   // TakeInstances sets `ids` and `sorted` to the instances of subtree n's leaves and their
   // sorted lists merged (pairwise, ⌈log2 leaves⌉ passes; the instances of leaves without lists

@@ -19,7 +19,7 @@ std::uint64_t OrderBits(double v) {
 }  // namespace
 
 // The class is the minor key, so its bytes go first; each pass is stable.
-void SortKeys(std::vector<SortKey>& keys) {
+void SortKeys(std::span<SortKey> keys) {
   constexpr std::size_t kRadixFrom = 256;  // below this many keys, std::sort is faster
   if (keys.size() < kRadixFrom) return std::sort(keys.begin(), keys.end());
   constexpr int kDigits = 8 + 4;  // 8 value bytes, then (from 8) 4 class bytes

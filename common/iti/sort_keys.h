@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "common/iti/inducer.h"
@@ -32,7 +33,7 @@ using SlotKeys = std::vector<std::vector<SortKey>>;  // per slot
 // SortKeys sorts `keys` by operator< (keys equal under it end in no particular order), in
 // O(n) for large n: a least-significant-digit radix sort, a byte at a time, that skips every
 // byte all the keys share.  -0 and +0 are one value, as operator< has them.
-void SortKeys(std::vector<SortKey>& keys);
+void SortKeys(std::span<SortKey> keys);
 
 // MergeRuns sorts `keys`, made of sorted runs ending at `ends`, by merging neighbouring runs
 // pairwise: ⌈log2 runs⌉ passes.  `ends` and `scratch` are working space.
