@@ -16,14 +16,35 @@ std::string AttributeName(std::string_view joint, int frame) {
   return name;
 }
 
-AttributePlace PlaceOf(const std::string& attribute) {
+namespace {
+
+// FrameSuffix is where the "_<digits>" (1 to 6 digits) that ends `attribute` starts (its '_'),
+// or npos if it has none (or nothing before it).
+std::size_t FrameSuffix(std::string_view attribute) {
   const std::size_t us = attribute.rfind('_');
-  if (us == std::string::npos || us == 0 || us + 1 == attribute.size()) return {attribute, 0};
-  for (std::size_t i = us + 1; i < attribute.size(); ++i) {
-    if (!std::isdigit(static_cast<unsigned char>(attribute[i]))) return {attribute, 0};
+  if (us == std::string_view::npos || us == 0 || us + 1 == attribute.size()) {
+    return std::string_view::npos;
   }
-  if (attribute.size() - us - 1 > 6) return {attribute, 0};
-  return {attribute.substr(0, us), std::stoi(attribute.substr(us + 1))};
+  if (attribute.size() - us - 1 > 6) return std::string_view::npos;
+  for (std::size_t i = us + 1; i < attribute.size(); ++i) {
+    if (!std::isdigit(static_cast<unsigned char>(attribute[i]))) return std::string_view::npos;
+  }
+  return us;
+}
+
+}  // namespace
+
+AttributePlace PlaceOf(const std::string& attribute) {
+  const std::size_t us = FrameSuffix(attribute);
+  if (us == std::string_view::npos) return {attribute, 0};
+  int frame = 0;
+  for (std::size_t i = us + 1; i < attribute.size(); ++i) frame = frame * 10 + (attribute[i] - '0');
+  return {attribute.substr(0, us), frame};
+}
+
+std::string_view SourceOf(std::string_view attribute) {
+  const std::size_t us = FrameSuffix(attribute);
+  return us == std::string_view::npos ? attribute : attribute.substr(0, us);
 }
 
 absl::Status Validate(const JointSequence& s, int frames) {

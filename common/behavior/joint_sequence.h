@@ -29,6 +29,8 @@ struct AttributePlace {
   int frame = 0;  // 0 for attributes without a frame number
 };
 AttributePlace PlaceOf(const std::string& attribute);
+// SourceOf is PlaceOf(attribute).source without copying it: a view into `attribute`.
+std::string_view SourceOf(std::string_view attribute);
 
 struct JointSequence {
   std::string robot_id;

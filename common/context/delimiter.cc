@@ -48,10 +48,13 @@ bool IsPresent(const Value& v) {
 }  // namespace
 
 Configuration ConfigurationOf(std::span<const Example> examples) {
-  std::set<std::string> present;
+  // Runs for every sequence trained or classified: a source is copied once, not once per frame.
+  std::set<std::string, std::less<>> present;
   for (const Example& e : examples) {
     for (const auto& [name, value] : e.values) {
-      if (IsPresent(value)) present.insert(PlaceOf(name).source);
+      if (!IsPresent(value)) continue;
+      const std::string_view source = behavior::SourceOf(name);
+      if (present.find(source) == present.end()) present.emplace(source);
     }
   }
   return {present.begin(), present.end()};

@@ -227,7 +227,39 @@ void IncrementalTree::Erase(InstanceId id) {
   store_.Remove(id);
 }
 
-void IncrementalTree::RouteAdd(Node& n, std::span<InstanceId> ids) {
+void IncrementalTree::RouteAdd(Node& n, std::span<InstanceId> ids) { RouteSorted(n, ids, {}); }
+
+namespace {
+
+// PartitionKeys moves the keys whose instance goes left to the front of `keys`, each side in
+// its order, and returns how many go left.  `scratch` is working space.
+std::size_t PartitionKeys(std::span<SortKey> keys, const std::vector<std::uint8_t>& goes_left,
+                          std::vector<SortKey>& scratch) {
+  scratch.clear();
+  std::size_t w = 0;
+  for (const SortKey& k : keys) {
+    if (goes_left[k.id]) {
+      keys[w++] = k;
+    } else {
+      scratch.push_back(k);
+    }
+  }
+  std::copy(scratch.begin(), scratch.end(), keys.begin() + static_cast<std::ptrdiff_t>(w));
+  return w;
+}
+
+}  // namespace
+
+const std::vector<std::uint8_t>& IncrementalTree::Sides(const Test& t,
+                                                        std::span<const InstanceId> ids) const {
+  thread_local std::vector<std::uint8_t> goes_left;
+  if (goes_left.size() < store_.capacity()) goes_left.resize(store_.capacity());
+  for (InstanceId id : ids) goes_left[id] = Holds(t, id);
+  return goes_left;
+}
+
+void IncrementalTree::RouteSorted(Node& n, std::span<InstanceId> ids,
+                                  std::span<const std::span<SortKey>> keys) {
   if (ids.empty()) return;
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
   n.stale = true;
@@ -236,29 +268,46 @@ void IncrementalTree::RouteAdd(Node& n, std::span<InstanceId> ids) {
     if (!n.sorted.empty()) n.pending.insert(n.pending.end(), ids.begin(), ids.end());
     return;
   }
-  thread_local std::vector<std::pair<double, ClassId>> keys;  // done with before recursing
+  // The first node on the way that keeps value counts sorts the keys, once for all below it.
+  SlotKeys made;
+  std::vector<std::span<SortKey>> made_views;
+  if (HasStatistics(n) && keys.empty()) {
+    made = SortedBySlot(ids);
+    made_views.assign(made.begin(), made.end());
+    keys = made_views;
+  }
   for (std::uint32_t s = 0; s < slots_.size() && HasStatistics(n); ++s) {
     if (!slots_[s].active) continue;
-    const bool numeric = slots_[s].attribute.kind == AttributeKind::kNumeric;
-    keys.clear();
+    if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
+      n.numeric[s].AddSorted(keys[s]);
+      continue;
+    }
     for (InstanceId id : ids) {
       const double v = store_.Value(s, id);
-      if (IsMissing(v)) continue;
-      if (numeric) {
-        keys.emplace_back(v, store_.Label(id));
-      } else {
-        n.symbolic[s].Add(static_cast<std::uint32_t>(v), store_.Label(id));
-      }
+      if (!IsMissing(v)) n.symbolic[s].Add(static_cast<std::uint32_t>(v), store_.Label(id));
     }
-    if (!numeric) continue;
-    std::sort(keys.begin(), keys.end());
-    n.numeric[s].AddSorted(keys);
   }
+  const std::vector<std::uint8_t>& goes_left = Sides(n.test, ids);
   const auto split = std::stable_partition(ids.begin(), ids.end(),
-                                           [&](InstanceId id) { return Holds(n.test, id); });
+                                           [&](InstanceId id) { return goes_left[id] != 0; });
   const auto left = static_cast<std::size_t>(split - ids.begin());
-  RouteAdd(*n.left, ids.subspan(0, left));
-  RouteAdd(*n.right, ids.subspan(left));
+  auto counted = [](const Node& c) { return !c.leaf && HasStatistics(c); };
+  if (keys.empty() || (!counted(*n.left) && !counted(*n.right))) {
+    RouteSorted(*n.left, ids.subspan(0, left), {});
+    RouteSorted(*n.right, ids.subspan(left), {});
+    return;
+  }
+  // Each slot's keys are partitioned in place by their instance's side, so both sides stay
+  // sorted and are not sorted again below.
+  thread_local std::vector<SortKey> scratch;
+  std::vector<std::span<SortKey>> left_keys(keys.size()), right_keys(keys.size());
+  for (std::size_t s = 0; s < keys.size(); ++s) {
+    const std::size_t l = PartitionKeys(keys[s], goes_left, scratch);
+    left_keys[s] = keys[s].first(l);
+    right_keys[s] = keys[s].subspan(l);
+  }
+  RouteSorted(*n.left, ids.subspan(0, left), left_keys);
+  RouteSorted(*n.right, ids.subspan(left), right_keys);
 }
 
 void IncrementalTree::RouteRemove(Node& root, InstanceId id) {
@@ -529,16 +578,11 @@ void IncrementalTree::Grow(Node& n, const Test& t, std::vector<InstanceId> ids, 
   std::vector<std::vector<InstanceId>>().swap(n.sorted);
   n.pending.clear();
 
-  // Which side each instance goes to, read once per instance rather than once per slot.
   // Each side gets at most as many of a slot's sorted ids as it gets instances: reserving that
   // once saves the vectors' regrowth (a good part of this build's allocations).
-  thread_local std::vector<std::uint8_t> goes_left;
-  if (goes_left.size() < store_.capacity()) goes_left.resize(store_.capacity());
+  const std::vector<std::uint8_t>& goes_left = Sides(t, ids);
   std::vector<InstanceId> left_ids, right_ids;
-  for (InstanceId id : ids) {
-    goes_left[id] = Holds(t, id);
-    (goes_left[id] ? left_ids : right_ids).push_back(id);
-  }
+  for (InstanceId id : ids) (goes_left[id] ? left_ids : right_ids).push_back(id);
   std::vector<InstanceId>().swap(ids);
   SlotKeys left_sorted(slots_.size()), right_sorted(slots_.size());
   for (std::uint32_t s = 0; s < sorted.size(); ++s) {

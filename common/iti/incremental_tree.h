@@ -129,7 +129,13 @@ class IncrementalTree {
   std::optional<Test> Best(const Node& n, const Node& statistics) const;
   // RouteAdd adds stored instances to subtree n: the counts along their paths, their leaves.
   // Reorders `ids` (each node's share is partitioned in place, order kept within each side).
+  // Their keys are sorted once, at the first node that keeps value counts, and each node below
+  // gets its share partitioned from its parent's (RouteSorted), not sorted again.
   void RouteAdd(Node& n, std::span<InstanceId> ids);
+  // RouteSorted is RouteAdd for `ids` given, per slot, their keys sorted (SortedBySlot: empty
+  // for symbolic and inactive slots), which it reorders in place as it does `ids`; or no keys
+  // (`keys` empty), which it then sorts itself where a node needs them.
+  void RouteSorted(Node& n, std::span<InstanceId> ids, std::span<const std::span<SortKey>> keys);
   // RouteRemove takes a stored instance out of subtree n, the reverse of RouteAdd.
   void RouteRemove(Node& n, InstanceId id);
   // SortedBySlot sorts the keys of `ids` by (value, class) for every active numeric slot.
@@ -192,6 +198,10 @@ class IncrementalTree {
   void Transpose(Node& n);
   void SetLevelOne(Node& n, std::unique_ptr<Node> left, std::unique_ptr<Node> right);
   bool Holds(const Test& t, InstanceId id) const { return t.Holds(store_.Value(t.attribute, id)); }
+  // Sides sets, for each of `ids`, whether it goes left under t: read once per instance, not
+  // once per slot.  The array is indexed by id and this thread's own; valid until the next
+  // call on this thread.
+  const std::vector<std::uint8_t>& Sides(const Test& t, std::span<const InstanceId> ids) const;
 
   std::size_t num_classes_;
   SearchOptions search_;

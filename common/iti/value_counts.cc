@@ -143,15 +143,15 @@ void NumericCounts::Remove(double value, ClassId cls) {
   }
 }
 
-void NumericCounts::AddSorted(std::span<const std::pair<double, ClassId>> xs) {
+void NumericCounts::AddSorted(std::span<const SortKey> xs) {
   if (xs.empty()) return;
   if (chunks_.empty()) {
     std::vector<ValueClassCount> entries;
-    for (const auto& [value, cls] : xs) {
-      if (!entries.empty() && entries.back().value == value && entries.back().cls == cls) {
+    for (const SortKey& x : xs) {
+      if (!entries.empty() && entries.back().value == x.value && entries.back().cls == x.cls) {
         ++entries.back().count;
       } else {
-        entries.push_back({value, cls, 1});
+        entries.push_back({x.value, x.cls, 1});
       }
     }
     *this = FromSorted(num_classes_, entries);
@@ -160,9 +160,9 @@ void NumericCounts::AddSorted(std::span<const std::pair<double, ClassId>> xs) {
   std::size_t i = 0;
   while (i < xs.size()) {
     // The run xs[i, j) belongs to chunk ci, as Add() would place each of its elements.
-    std::size_t ci = ChunkFor(xs[i].first);
+    std::size_t ci = ChunkFor(xs[i].value);
     std::size_t j = i;
-    while (j < xs.size() && (ci + 1 == chunks_.size() || xs[j].first <= last_[ci])) ++j;
+    while (j < xs.size() && (ci + 1 == chunks_.size() || xs[j].value <= last_[ci])) ++j;
     Chunk& c = chunks_[ci];
     std::vector<ValueClassCount>& e = c.entries;
     // Where each of the run's keys goes among the old entries, and how many are new to the
@@ -172,9 +172,10 @@ void NumericCounts::AddSorted(std::span<const std::pair<double, ClassId>> xs) {
     std::size_t fresh = 0;
     auto pos = e.begin();
     for (std::size_t k = i; k < j; ++k) {
-      const double value = xs[k].first;
-      const ClassId cls = xs[k].second;
-      if (k > i && xs[k] == xs[k - 1]) {  // a repeat in the run goes where its first went
+      const double value = xs[k].value;
+      const ClassId cls = xs[k].cls;
+      // A repeat in the run goes where its first went.
+      if (k > i && value == xs[k - 1].value && cls == xs[k - 1].cls) {
         place.push_back(place.back());
         continue;
       }
@@ -191,8 +192,8 @@ void NumericCounts::AddSorted(std::span<const std::pair<double, ClassId>> xs) {
     std::uint32_t* totals = c.class_totals();
     std::uint32_t* max_at = c.max_at_value();
     for (std::size_t k = j; k-- > i;) {
-      const double value = xs[k].first;
-      const ClassId cls = xs[k].second;
+      const double value = xs[k].value;
+      const ClassId cls = xs[k].cls;
       totals[cls] += 1;
       if (w < e.size() && e[w].value == value && e[w].cls == cls) {  // a repeat in the run
         max_at[cls] = std::max(max_at[cls], ++e[w].count);

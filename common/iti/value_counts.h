@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "common/iti/schema.h"
+#include "common/iti/sort_keys.h"
 
 namespace oldex::iti::internal {
 
@@ -55,9 +56,9 @@ class NumericCounts {
 
   void Add(double value, ClassId cls);
   // AddSorted adds one instance for each (value, class) of `xs`, which is sorted by (value,
-  // class): each chunk the batch reaches is merged with its part of it once, where Add() would
-  // move the chunk's tail once per instance.
-  void AddSorted(std::span<const std::pair<double, ClassId>> xs);
+  // class) (operator< of SortKey; ids are not read): each chunk the batch reaches is merged with
+  // its part of it once, where Add() would move the chunk's tail once per instance.
+  void AddSorted(std::span<const SortKey> xs);
   // Remove takes one instance away.  REQUIRES: (value, cls) is counted.
   void Remove(double value, ClassId cls);
 

@@ -31,6 +31,9 @@ TEST(JointSequence, FlattensToTwoDigitFrameAttributes) {
   EXPECT_EQ(std::get<double>(e.values.at("theta3_15")), 2.0);
   EXPECT_EQ(e.values.count("theta3_07"), 0u);
   EXPECT_EQ(AttributeName("left_arm.theta3", 9), "left_arm.theta3_09");
+  EXPECT_EQ(AttributeName("theta2", 10), "theta2_10");
+  EXPECT_EQ(AttributeName("theta2", 0), "theta2_00");
+  EXPECT_EQ(AttributeName("theta2", 120), "theta2_120");
 }
 
 TEST(JointSequence, MalformedSequencesAreInvalid) {

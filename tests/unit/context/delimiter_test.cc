@@ -288,6 +288,19 @@ TEST(PlaceOf, SplitsSourceAndFrame) {
   EXPECT_EQ(PlaceOf("left_arm.theta3_12").source, "left_arm.theta3");
   EXPECT_EQ(PlaceOf("colour").source, "colour");
   EXPECT_EQ(PlaceOf("size_").source, "size_");
+  EXPECT_EQ(PlaceOf("x_123456").frame, 123456);
+  EXPECT_EQ(PlaceOf("x_1234567").source, "x_1234567");  // more than 6 digits: not a frame
+  EXPECT_EQ(PlaceOf("x_1234567").frame, 0);
+  EXPECT_EQ(PlaceOf("_05").source, "_05");
+  EXPECT_EQ(PlaceOf("a_0b").source, "a_0b");
+}
+
+// SourceOf is PlaceOf's source, on every kind of name PlaceOf tells apart.
+TEST(PlaceOf, SourceOfIsItsSource) {
+  for (const std::string name : {"theta2_05", "left_arm.theta3_12", "a_b_07", "colour", "size_",
+                                 "_05", "x_1234567", "x_123456", "a_0b", "", "_"}) {
+    EXPECT_EQ(behavior::SourceOf(name), PlaceOf(name).source) << name;
+  }
 }
 
 TEST(Delimiter, BadExamplesAreRejectedAndKeepNothing) {

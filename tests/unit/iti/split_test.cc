@@ -476,11 +476,12 @@ TEST(NumericCounts, AddSortedEqualsAddingOneByOne) {
     NumericCounts one(4), batch(4);
     for (int round = 0; round < 12; ++round) {
       const std::size_t n = trial % 4 == 0 ? 1 : 1 + rng() % (trial % 2 ? 40 : 700);
-      std::vector<std::pair<double, ClassId>> xs;
+      std::vector<SortKey> xs;
       for (std::size_t i = 0; i < n; ++i) {
-        xs.emplace_back(static_cast<double>(rng() % 500) / 4, static_cast<ClassId>(rng() % 4));
+        xs.push_back({static_cast<double>(rng() % 500) / 4, static_cast<ClassId>(rng() % 4),
+                      static_cast<InstanceId>(i)});
       }
-      for (const auto& [v, c] : xs) one.Add(v, c);
+      for (const SortKey& x : xs) one.Add(x.value, x.cls);
       std::sort(xs.begin(), xs.end());
       batch.AddSorted(xs);
       ASSERT_EQ(batch.chunks().size() > 0, one.chunks().size() > 0);
