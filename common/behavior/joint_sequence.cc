@@ -9,9 +9,17 @@
 namespace oldex::behavior {
 
 std::string AttributeName(std::string_view joint, int frame) {
-  // "_%02d" without printf: this runs 30 times per sequence trained.
+  // "_%02d" without printf: this runs 30 times per sequence trained, so two digits (every
+  // frame a sequence has) are written in place.
+  if (frame >= 0 && frame < 100) {
+    std::string name(joint.size() + 3, '_');
+    joint.copy(name.data(), joint.size());
+    name[joint.size() + 1] = static_cast<char>('0' + frame / 10);
+    name[joint.size() + 2] = static_cast<char>('0' + frame % 10);
+    return name;
+  }
   std::string name(joint);
-  name += frame >= 0 && frame < 10 ? "_0" : "_";
+  name += '_';
   name += std::to_string(frame);
   return name;
 }

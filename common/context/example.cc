@@ -11,9 +11,13 @@ void Compensate(Example& e, const Frames& frames) {
     // The last present frame seen so far: its index and value.
     int last = -1;
     double last_value = 0;
+    // A source's names by frame are in the example's key order as well (theta2_01, theta2_02,
+    // …): each is looked for just after the last one found.
+    auto hint = e.values.begin();
     for (int i = 0; i < static_cast<int>(names.size()); ++i) {
-      auto it = e.values.find(names[i]);
+      auto it = e.values.find(hint, names[i]);
       if (it == e.values.end()) continue;
+      hint = std::next(it);
       const double* d = std::get_if<double>(&it->second);
       if (d == nullptr) break;  // symbols are not interpolated
       if (std::isnan(*d)) continue;
@@ -24,6 +28,7 @@ void Compensate(Example& e, const Frames& frames) {
           const double t = static_cast<double>(PlaceOf(names[j]).frame - f0) / (f1 - f0);
           e.values[names[j]] = last_value + t * (v - last_value);
         }
+        hint = std::next(e.values.find(names[i]));  // the insertions moved the entries
       }
       last = i;
       last_value = v;

@@ -7,7 +7,8 @@
 // is no container for large maps that grow in random order.
 //
 // The interface is the part of std::map's that such code uses, with the same meaning:
-// find/count/at/operator[]/emplace/insert_or_assign/erase, iteration in key order, ==.
+// find/count/at/operator[]/emplace/insert_or_assign/erase, iteration in key order, ==; and a
+// find with a hint, for keys looked up in order.
 // Unlike std::map, any insertion or erasure invalidates iterators and references, and
 // value_type is pair<Key, Value>: a key must not be changed through an iterator.
 #pragma once
@@ -52,6 +53,17 @@ class FlatMap {
   const_iterator find(const K& key) const {
     auto it = LowerBound(key);
     return it != end() && !(key < it->first) ? it : end();
+  }
+  // find with a hint: `hint` is where the key would be (just after the last key found, when
+  // keys are looked up in order).  O(1) when right, whether the key is there or not; else a
+  // binary search, so it is only a hint.
+  template <typename K>
+  iterator find(iterator hint, const K& key) {
+    if (hint != end() && !(hint->first < key) && !(key < hint->first)) return hint;
+    const bool after_prev = hint == begin() || std::prev(hint)->first < key;
+    const bool before_next = hint == end() || key < hint->first;
+    if (after_prev && before_next) return end();  // it would go at `hint`: not there
+    return find(key);
   }
   template <typename K>
   size_type count(const K& key) const {

@@ -33,7 +33,9 @@ TEST(JointSequence, FlattensToTwoDigitFrameAttributes) {
   EXPECT_EQ(AttributeName("left_arm.theta3", 9), "left_arm.theta3_09");
   EXPECT_EQ(AttributeName("theta2", 10), "theta2_10");
   EXPECT_EQ(AttributeName("theta2", 0), "theta2_00");
+  EXPECT_EQ(AttributeName("theta2", 99), "theta2_99");
   EXPECT_EQ(AttributeName("theta2", 120), "theta2_120");
+  EXPECT_EQ(AttributeName("theta2", -3), "theta2_-3");
 }
 
 TEST(JointSequence, MalformedSequencesAreInvalid) {

@@ -282,6 +282,29 @@ TEST(Compensate, InterpolatesInsideAJointAndNeverInventsALostOne) {
   }
 }
 
+// Two gaps in one source, and a source whose frame order is not its names' order ("a_10" sorts
+// before "a_9"): every gap is filled from its own neighbours.
+TEST(Compensate, FillsEveryGapWhateverTheOrderOfTheNames) {
+  Example e{"x", {}};
+  e.values["a_8"] = 80.0;
+  e.values["a_9"] = std::nan("");
+  e.values["a_10"] = 100.0;
+  e.values["a_12"] = 120.0;
+  e.values["b_01"] = 0.0;
+  e.values["b_03"] = 2.0;
+  e.values["b_04"] = std::nan("");
+  e.values["b_05"] = 4.0;
+  const std::map<std::string, std::vector<std::string>> frames = {
+      {"a", {"a_8", "a_9", "a_10", "a_11", "a_12"}},
+      {"b", {"b_01", "b_02", "b_03", "b_04", "b_05"}}};
+  Compensate(e, frames);
+  EXPECT_DOUBLE_EQ(std::get<double>(e.values["a_9"]), 90.0);
+  EXPECT_DOUBLE_EQ(std::get<double>(e.values["a_11"]), 110.0);
+  EXPECT_DOUBLE_EQ(std::get<double>(e.values["b_02"]), 1.0);
+  EXPECT_DOUBLE_EQ(std::get<double>(e.values["b_04"]), 3.0);
+  EXPECT_EQ(e.values.size(), 10u);
+}
+
 TEST(PlaceOf, SplitsSourceAndFrame) {
   EXPECT_EQ(PlaceOf("theta2_05").source, "theta2");
   EXPECT_EQ(PlaceOf("theta2_05").frame, 5);

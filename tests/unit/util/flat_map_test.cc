@@ -60,6 +60,35 @@ TEST(FlatMap, BehavesAsStdMapUnderRandomOperations) {
   }
 }
 
+// A hinted find finds what find finds, whatever the hint: right (keys in order, present or
+// not), one off, or anywhere.
+TEST(FlatMap, FindWithAHintIsFindForAnyHint) {
+  FlatMap<std::string, int> m;
+  for (int k = 0; k < 40; k += 2) m.emplace(std::to_string(100 + k), k);
+  std::mt19937 rng(5);
+  for (int k = -1; k < 42; ++k) {
+    const std::string key = std::to_string(100 + k);
+    const auto expected = m.find(key);
+    for (std::size_t at = 0; at <= m.size(); ++at) {
+      EXPECT_EQ(m.find(m.begin() + static_cast<std::ptrdiff_t>(at), key), expected) << key << at;
+    }
+  }
+  // In order, each hint just after the last found: every present key is found, no other.
+  auto hint = m.begin();
+  int found = 0;
+  for (int k = -1; k < 42; ++k) {
+    auto it = m.find(hint, std::to_string(100 + k));
+    if (it == m.end()) continue;
+    EXPECT_EQ(it->second, k);
+    ++found;
+    hint = std::next(it);
+  }
+  EXPECT_EQ(found, 20);
+  EXPECT_EQ(m.find(m.end(), std::string("zz")), m.end());
+  FlatMap<std::string, int> empty;
+  EXPECT_EQ(empty.find(empty.begin(), std::string("a")), empty.end());
+}
+
 TEST(FlatMap, InitializerListKeepsTheFirstOfEqualKeysAndSorts) {
   const FlatMap<std::string, double> m{{"b", 2}, {"a", 1}, {"b", 3}};
   ASSERT_EQ(m.size(), 2u);
