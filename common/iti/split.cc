@@ -101,57 +101,38 @@ double KsComplement(const std::uint32_t* n, const std::uint32_t* t,
 void KsGrowing::Reset(const std::uint32_t* x, const std::uint32_t* t,
                       std::span<const ClassId> present) {
   t_ = t;
-  order_.assign(present.begin(), present.end());
   std::size_t k = 0;
   for (ClassId c : present) k = std::max<std::size_t>(k, c + 1);
   x_.assign(k, 0);
-  p_.assign(k, 0);
-  max_p_ = 0;
+  at_.assign(k, 0);
+  order_.clear();
   for (ClassId c : present) {
     x_[c] = x[c];
-    p_[c] = static_cast<double>(x[c]) / static_cast<double>(t[c]);
-    max_p_ = std::max(max_p_, p_[c]);
+    order_.push_back({static_cast<double>(x[c]) / static_cast<double>(t[c]), c});
   }
-  sorted_ = false;
-  FindMin();
-}
-
-void KsGrowing::FindMin() {
-  if (order_.empty()) return;
-  min_class_ = order_[0];
-  for (ClassId c : order_) {
-    if (p_[c] < p_[min_class_]) min_class_ = c;
-  }
-  min_p_ = p_[min_class_];
+  std::sort(order_.begin(), order_.end(), Before);
+  for (std::size_t i = 0; i < order_.size(); ++i) at_[order_[i].cls] = i;
 }
 
 void KsGrowing::Add(ClassId c, std::uint32_t n) {
   x_[c] += n;
-  p_[c] = static_cast<double>(x_[c]) / static_cast<double>(t_[c]);
-  max_p_ = std::max(max_p_, p_[c]);
-  if (c == min_class_) FindMin();  // p only rises: the minimum moves only when its class does
-  sorted_ = false;
+  std::size_t i = at_[c];
+  const Ranked moved{static_cast<double>(x_[c]) / static_cast<double>(t_[c]), c};
+  // p only rises: the class moves forward past the classes it now ranks before, usually none
+  // or one, and every class behind it stays behind.
+  for (; i > 0 && Before(moved, order_[i - 1]); --i) {
+    order_[i] = order_[i - 1];
+    at_[order_[i].cls] = i;
+  }
+  order_[i] = moved;
+  at_[c] = i;
 }
 
-double KsGrowing::Value() {
+double KsGrowing::Value() const {
   if (order_.size() < 2) return 0;
-  if (!sorted_) {
-    // Insertion sort: since the last sort only a few classes moved, and only forward.
-    for (std::size_t i = 1; i < order_.size(); ++i) {
-      const ClassId c = order_[i];
-      std::size_t j = i;
-      while (j > 0 &&
-             (p_[order_[j - 1]] < p_[c] || (p_[order_[j - 1]] == p_[c] && order_[j - 1] > c))) {
-        order_[j] = order_[j - 1];
-        --j;
-      }
-      order_[j] = c;
-    }
-    sorted_ = true;
-  }
   return SuperclassDistance(
-      order_.size(), [&](std::size_t k) { return p_[order_[k]]; },
-      [&](std::size_t k) { return order_[k]; }, x_.data(), t_);
+      order_.size(), [&](std::size_t k) { return order_[k].p; },
+      [&](std::size_t k) { return order_[k].cls; }, x_.data(), t_);
 }
 
 double Entropy(const std::uint32_t* x, std::size_t k) {

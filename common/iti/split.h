@@ -29,10 +29,10 @@ double KsComplement(const std::uint32_t* n, const std::uint32_t* t,
                     std::span<const ClassId> present, std::span<const ClassId> n_classes);
 
 // KsGrowing is KsDistance(x, t, present) for an x that only grows, kept up to date as it does.
-// Value() orders the classes by (p descending, class ascending), the very order KsDistance()'s
-// stable sort gives, so it is bit-identical to KsDistance() at every step.  The order is only
-// brought up to date when Value() is asked (an insertion sort from the last order, which is
-// nearly right), because a search asks Spread() at every boundary and Value() at few.
+// The classes are kept ordered by (p descending, class ascending), the very order KsDistance()'s
+// stable sort gives, so Value() is bit-identical to KsDistance() at every step.  Add() moves the
+// class whose p rose forward to its place (p only rises, so nothing else moves), which keeps
+// Spread() (asked at every boundary) a subtraction and Value() (asked at few) one pass.
 // Reset() starts again for other counts and keeps the buffers.
 class KsGrowing {
  public:
@@ -43,21 +43,24 @@ class KsGrowing {
   void Reset(const std::uint32_t* x, const std::uint32_t* t, std::span<const ClassId> present);
   // Add adds n to x[c].  REQUIRES: t[c] > 0.
   void Add(ClassId c, std::uint32_t n);
-  double Value();
+  double Value() const;
   // Spread is the largest minus the smallest fraction x[c]/t[c]: an O(1) upper bound of
   // Value(), since each superclass's fraction is a weighted mean of its classes' fractions.
-  double Spread() const { return order_.size() < 2 ? 0 : max_p_ - min_p_; }
+  double Spread() const { return order_.size() < 2 ? 0 : order_.front().p - order_.back().p; }
 
  private:
-  void FindMin();
+  struct Ranked {
+    double p;  // x[cls] / t[cls]
+    ClassId cls;
+  };
+  static bool Before(const Ranked& a, const Ranked& b) {
+    return a.p > b.p || (a.p == b.p && a.cls < b.cls);
+  }
 
   const std::uint32_t* t_ = nullptr;
   std::vector<std::uint32_t> x_;  // by class
-  std::vector<double> p_;         // by class
-  std::vector<ClassId> order_;    // present classes; by (p desc, class asc) when sorted_
-  bool sorted_ = false;
-  double max_p_ = 0, min_p_ = 0;
-  ClassId min_class_ = 0;  // a present class with the smallest p
+  std::vector<std::size_t> at_;   // by class: its place in order_
+  std::vector<Ranked> order_;     // the present classes by Before
 };
 
 // Entropy of a count vector, in bits.

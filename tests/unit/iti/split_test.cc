@@ -61,7 +61,7 @@ TEST(KsGrowing, IsBitIdenticalToKsDistanceAtEveryStep) {
         lo = std::min(lo, f), hi = std::max(hi, f);
       }
       ASSERT_EQ(ks.Spread(), hi - lo) << trial << "/" << step;
-      // Value() is asked after one add or several (the order catches up lazily).
+      // Value() is asked after one add or several.
       if (rng() % 3 == 0) continue;
       const double ks_now = KsDistance(x.data(), t.data(), present);
       ASSERT_EQ(ks.Value(), ks_now) << trial << "/" << step;
