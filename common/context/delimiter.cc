@@ -54,7 +54,8 @@ Configuration ConfigurationOf(std::span<const Example> examples) {
     for (const auto& [name, value] : e.values) {
       if (!IsPresent(value)) continue;
       const std::string_view source = behavior::SourceOf(name);
-      if (present.find(source) == present.end()) present.emplace(source);
+      const auto at = present.lower_bound(source);
+      if (at == present.end() || *at != source) present.emplace_hint(at, source);
     }
   }
   return {present.begin(), present.end()};

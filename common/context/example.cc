@@ -2,6 +2,9 @@
 
 #include <cctype>
 #include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace oldex::context {
 
@@ -11,9 +14,13 @@ void Compensate(Example& e, const Frames& frames) {
     // The last present frame seen so far: its index and value.
     int last = -1;
     double last_value = 0;
-    // A source's names by frame are in the example's key order as well (theta2_01, theta2_02,
-    // …): each is looked for just after the last one found.
+    // Where frames have names of one width (theta2_01 … theta2_15, AttributeName), a source's
+    // names by frame are in the example's key order too, so each is looked for just after the
+    // last one found (a binary search when not).  The interpolated values are written after
+    // the scan, which inserting would move under the hint.
     auto hint = e.values.begin();
+    thread_local std::vector<std::pair<const std::string*, double>> filled;
+    filled.clear();
     for (int i = 0; i < static_cast<int>(names.size()); ++i) {
       auto it = e.values.find(hint, names[i]);
       if (it == e.values.end()) continue;
@@ -26,13 +33,13 @@ void Compensate(Example& e, const Frames& frames) {
         const int f0 = PlaceOf(names[last]).frame, f1 = PlaceOf(names[i]).frame;
         for (int j = last + 1; j < i; ++j) {
           const double t = static_cast<double>(PlaceOf(names[j]).frame - f0) / (f1 - f0);
-          e.values[names[j]] = last_value + t * (v - last_value);
+          filled.emplace_back(&names[j], last_value + t * (v - last_value));
         }
-        hint = std::next(e.values.find(names[i]));  // the insertions moved the entries
       }
       last = i;
       last_value = v;
     }
+    for (const auto& [name, value] : filled) e.values[*name] = value;
   }
 }
 

@@ -258,6 +258,21 @@ const std::vector<std::uint8_t>& IncrementalTree::Sides(const Test& t,
   return goes_left;
 }
 
+void IncrementalTree::AddToCounts(Node& n, std::span<const InstanceId> ids,
+                                  std::span<const std::span<SortKey>> keys) {
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (!slots_[s].active) continue;
+    if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
+      n.numeric[s].AddSorted(keys[s]);
+      continue;
+    }
+    for (InstanceId id : ids) {
+      const double v = store_.Value(s, id);
+      if (!IsMissing(v)) n.symbolic[s].Add(static_cast<std::uint32_t>(v), store_.Label(id));
+    }
+  }
+}
+
 void IncrementalTree::RouteSorted(Node& n, std::span<InstanceId> ids,
                                   std::span<const std::span<SortKey>> keys) {
   if (ids.empty()) return;
@@ -276,17 +291,7 @@ void IncrementalTree::RouteSorted(Node& n, std::span<InstanceId> ids,
     made_views.assign(made.begin(), made.end());
     keys = made_views;
   }
-  for (std::uint32_t s = 0; s < slots_.size() && HasStatistics(n); ++s) {
-    if (!slots_[s].active) continue;
-    if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
-      n.numeric[s].AddSorted(keys[s]);
-      continue;
-    }
-    for (InstanceId id : ids) {
-      const double v = store_.Value(s, id);
-      if (!IsMissing(v)) n.symbolic[s].Add(static_cast<std::uint32_t>(v), store_.Label(id));
-    }
-  }
+  if (HasStatistics(n)) AddToCounts(n, ids, keys);
   const std::vector<std::uint8_t>& goes_left = Sides(n.test, ids);
   const auto split = std::stable_partition(ids.begin(), ids.end(),
                                            [&](InstanceId id) { return goes_left[id] != 0; });

@@ -129,13 +129,19 @@ class IncrementalTree {
   std::optional<Test> Best(const Node& n, const Node& statistics) const;
   // RouteAdd adds stored instances to subtree n: the counts along their paths, their leaves.
   // Reorders `ids` (each node's share is partitioned in place, order kept within each side).
-  // Their keys are sorted once, at the first node that keeps value counts, and each node below
-  // gets its share partitioned from its parent's (RouteSorted), not sorted again.
+  // Their keys are sorted at the first node on the way that keeps value counts, and each node
+  // below gets its share partitioned from its parent's (RouteSorted) instead of sorting it
+  // again, unless neither child of a node keeps counts: the keys stop there, and a node
+  // further down that keeps counts sorts its own share.
   void RouteAdd(Node& n, std::span<InstanceId> ids);
   // RouteSorted is RouteAdd for `ids` given, per slot, their keys sorted (SortedBySlot: empty
   // for symbolic and inactive slots), which it reorders in place as it does `ids`; or no keys
   // (`keys` empty), which it then sorts itself where a node needs them.
   void RouteSorted(Node& n, std::span<InstanceId> ids, std::span<const std::span<SortKey>> keys);
+  // AddToCounts adds `ids`, whose keys per slot are `keys` (as RouteSorted's), to decision node
+  // n's value counts.  REQUIRES: HasStatistics(n).
+  void AddToCounts(Node& n, std::span<const InstanceId> ids,
+                   std::span<const std::span<SortKey>> keys);
   // RouteRemove takes a stored instance out of subtree n, the reverse of RouteAdd.
   void RouteRemove(Node& n, InstanceId id);
   // SortedBySlot sorts the keys of `ids` by (value, class) for every active numeric slot.

@@ -320,6 +320,11 @@ TEST(PlaceOf, SplitsSourceAndFrame) {
 
 // SourceOf is PlaceOf's source, on every kind of name PlaceOf tells apart.
 TEST(PlaceOf, SourceOfIsItsSource) {
+  EXPECT_EQ(behavior::SourceOf("theta2_05"), "theta2");
+  EXPECT_EQ(behavior::SourceOf("a_b_07"), "a_b");
+  EXPECT_EQ(behavior::SourceOf("a_b"), "a_b");
+  EXPECT_EQ(behavior::SourceOf("x_1234567"), "x_1234567");
+  EXPECT_EQ(behavior::SourceOf(""), "");
   for (const std::string name : {"theta2_05", "left_arm.theta3_12", "a_b_07", "colour", "size_",
                                  "_05", "x_1234567", "x_123456", "a_0b", "", "_"}) {
     EXPECT_EQ(behavior::SourceOf(name), PlaceOf(name).source) << name;

@@ -300,6 +300,16 @@ TEST_P(Exactness, ATreeBuiltInBatchThenStreamedIsTheBatchTree) {
       StreamAfterBatch(schema, RandomInstances(schema, large, rng), 100, Options()));
 }
 
+// Batches of 300 into a tree built in batch: a node's share of the keys is then large enough
+// for the radix sort (SortKeys), and every node below gets its share partitioned from it.
+TEST_P(Exactness, LargeBatchesIntoABuiltTreeMakeTheBatchTree) {
+  const RandomSpec large = NoisyStream();
+  const Schema schema = RandomSchema(large);
+  std::mt19937_64 rng(29);
+  ASSERT_NO_FATAL_FAILURE(
+      StreamAfterBatch(schema, RandomInstances(schema, large, rng), 300, Options()));
+}
+
 std::string ParamName(const ::testing::TestParamInfo<std::tuple<Metric, Restructure>>& param_info) {
   std::string n(MetricName(std::get<0>(param_info.param)));
   std::string r(RestructureName(std::get<1>(param_info.param)));

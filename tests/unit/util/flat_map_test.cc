@@ -60,12 +60,11 @@ TEST(FlatMap, BehavesAsStdMapUnderRandomOperations) {
   }
 }
 
-// A hinted find finds what find finds, whatever the hint: right (keys in order, present or
-// not), one off, or anywhere.
+// A hinted find finds what find finds, whatever the hint: every position from begin to end,
+// for keys there and keys not there.
 TEST(FlatMap, FindWithAHintIsFindForAnyHint) {
   FlatMap<std::string, int> m;
   for (int k = 0; k < 40; k += 2) m.emplace(std::to_string(100 + k), k);
-  std::mt19937 rng(5);
   for (int k = -1; k < 42; ++k) {
     const std::string key = std::to_string(100 + k);
     const auto expected = m.find(key);
