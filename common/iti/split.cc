@@ -482,7 +482,9 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& le
         const double g = s.KsAtValue(at.data(), at_classes);
         if (!hopeless(ks_left.Spread() + g)) merit = ks_left.Value() + g;
       }
-      Offer(a, prev.value, v, rank_base + i, merit, best);
+      // A merit of 0 (a boundary the bounds dropped, or one that splits nothing apart) rounds
+      // to 0, which Offer() never makes a candidate.
+      if (merit > 0) Offer(a, prev.value, v, rank_base + i, merit, best);
     }
     for (std::size_t k = i; k < j; ++k) {
       left[e[k].cls] += e[k].count;
