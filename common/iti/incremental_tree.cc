@@ -229,27 +229,6 @@ void IncrementalTree::Erase(InstanceId id) {
 
 void IncrementalTree::RouteAdd(Node& n, std::span<InstanceId> ids) { RouteSorted(n, ids, {}); }
 
-namespace {
-
-// PartitionKeys moves the keys whose instance goes left to the front of `keys`, each side in
-// its order, and returns how many go left.  `scratch` is working space.
-std::size_t PartitionKeys(std::span<SortKey> keys, const std::vector<std::uint8_t>& goes_left,
-                          std::vector<SortKey>& scratch) {
-  scratch.clear();
-  std::size_t w = 0;
-  for (const SortKey& k : keys) {
-    if (goes_left[k.id]) {
-      keys[w++] = k;
-    } else {
-      scratch.push_back(k);
-    }
-  }
-  std::copy(scratch.begin(), scratch.end(), keys.begin() + static_cast<std::ptrdiff_t>(w));
-  return w;
-}
-
-}  // namespace
-
 const std::vector<std::uint8_t>& IncrementalTree::Sides(const Test& t,
                                                         std::span<const InstanceId> ids) const {
   thread_local std::vector<std::uint8_t> goes_left;
@@ -286,12 +265,14 @@ void IncrementalTree::RouteSorted(Node& n, std::span<InstanceId> ids,
   // The first node on the way that keeps value counts sorts the keys, once for all below it.
   SlotKeys made;
   std::vector<std::span<SortKey>> made_views;
-  if (HasStatistics(n) && keys.empty()) {
-    made = SortedBySlot(ids);
-    made_views.assign(made.begin(), made.end());
-    keys = made_views;
+  if (HasStatistics(n)) {
+    if (keys.empty()) {
+      made = SortedBySlot(ids);
+      made_views.assign(made.begin(), made.end());
+      keys = made_views;
+    }
+    AddToCounts(n, ids, keys);
   }
-  if (HasStatistics(n)) AddToCounts(n, ids, keys);
   const std::vector<std::uint8_t>& goes_left = Sides(n.test, ids);
   const auto split = std::stable_partition(ids.begin(), ids.end(),
                                            [&](InstanceId id) { return goes_left[id] != 0; });
@@ -304,10 +285,12 @@ void IncrementalTree::RouteSorted(Node& n, std::span<InstanceId> ids,
   }
   // Each slot's keys are partitioned in place by their instance's side, so both sides stay
   // sorted and are not sorted again below.
-  thread_local std::vector<SortKey> scratch;
   std::vector<std::span<SortKey>> left_keys(keys.size()), right_keys(keys.size());
   for (std::size_t s = 0; s < keys.size(); ++s) {
-    const std::size_t l = PartitionKeys(keys[s], goes_left, scratch);
+    const auto l = static_cast<std::size_t>(
+        std::stable_partition(keys[s].begin(), keys[s].end(),
+                              [&](const SortKey& k) { return goes_left[k.id] != 0; }) -
+        keys[s].begin());
     left_keys[s] = keys[s].first(l);
     right_keys[s] = keys[s].subspan(l);
   }
