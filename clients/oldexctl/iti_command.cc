@@ -31,6 +31,7 @@ struct ItiArgs {
   std::string restructure = "rebuild";
   bool prune = false;
   std::string metric = "ks";
+  std::uint32_t max_depth = iti::kDefaultMaxDepth;
   std::string test;
   bool predictions = false;
   std::string tree_out;
@@ -66,7 +67,8 @@ iti::Inducer Train(const dataset::Dataset& d, const ItiArgs& a, iti::Metric metr
   const iti::InducerOptions options{
       .metric = metric,
       .restructure = iti::ParseRestructure(a.restructure).value_or(iti::Restructure::kRebuild),
-      .lazy = a.lazy};
+      .lazy = a.lazy,
+      .max_depth = a.max_depth};
   if (!a.incremental) {
     auto built = iti::Inducer::BuildBatch(d.schema, d.instances, options);
     if (!built.ok()) throw CommandError{std::string(built.status().message())};  // refused
@@ -149,6 +151,13 @@ void RunIti(const ItiArgs& a) {
   const double train_ms = MillisSince(t0);
   const iti::MemoryUsage mem = iti.Memory();
 
+  // Said even with --quiet: where the limit binds, the tree is not ITI's.
+  if (const std::size_t cut_short = full.ImpureLeavesAt(a.max_depth); cut_short > 0) {
+    std::fprintf(stderr,
+                 "oldexctl: the depth limit (--max-depth %u) left %zu impure %s at depth %u that "
+                 "ITI would grow further\n",
+                 a.max_depth, cut_short, cut_short == 1 ? "leaf" : "leaves", a.max_depth);
+  }
   if (!a.quiet) {
     std::printf("%s: %zu instances, %zu attributes, %zu classes\n", a.data.c_str(),
                 train->instances.size(), train->schema.num_attributes(),
@@ -248,6 +257,11 @@ void AddItiCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--metric", args->metric, "ks (ITI 3.10's default), gain or gain-ratio")
       ->check(CLI::IsMember({"ks", "gain", "gain-ratio"}))
+      ->capture_default_str();
+  cmd->add_option("--max-depth", args->max_depth,
+                  "nodes at this depth (the root's is 0) are leaves, pure or not; ITI's tree "
+                  "above it (docs/iti.md#depth-limit)")
+      ->check(CLI::Range(std::uint32_t{1}, static_cast<std::uint32_t>(iti::kMaxTreeDepth)))
       ->capture_default_str();
   cmd->add_option("--test", args->test, "test data: print accuracy and a confusion matrix")
       ->check(CLI::ExistingFile);

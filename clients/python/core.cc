@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
 #include "common/context/delimiter.h"
 #include "common/context/state.h"
 #include "common/iti/inducer.h"
@@ -155,9 +156,9 @@ class Inducer {
   Inducer(const std::vector<std::pair<std::string, std::optional<std::vector<std::string>>>>&
               attributes,
           std::vector<std::string> classes, const std::string& metric, bool lazy,
-          const std::string& restructure)
+          const std::string& restructure, std::int64_t max_depth)
       : inducer_(MakeSchema(attributes, std::move(classes)),
-                 MakeOptions(metric, lazy, restructure)) {}
+                 MakeOptions(metric, lazy, restructure, max_depth)) {}
 
   void AddBatch(const Matrix& x, const Labels& y) {
     std::size_t width = 0;
@@ -391,13 +392,20 @@ class Inducer {
     return schema;
   }
   static iti::InducerOptions MakeOptions(const std::string& metric, bool lazy,
-                                         const std::string& restructure) {
+                                         const std::string& restructure, std::int64_t max_depth) {
     const auto r = iti::ParseRestructure(restructure);
     if (!r) {
       throw py::value_error("restructure '" + restructure +
                             "': use 'rebuild', 'adaptive' or 'transpose'");
     }
-    return {.metric = MetricOf(metric), .restructure = *r, .lazy = lazy};
+    if (max_depth < 1 || max_depth > static_cast<std::int64_t>(iti::kMaxTreeDepth)) {
+      throw py::value_error(
+          absl::StrCat("max_depth ", max_depth, ": use 1 to ", iti::kMaxTreeDepth));
+    }
+    return {.metric = MetricOf(metric),
+            .restructure = *r,
+            .lazy = lazy,
+            .max_depth = static_cast<std::uint32_t>(max_depth)};
   }
 
   // Thread safety: one lock over the inducer.  A method that releases the GIL releases it
@@ -598,9 +606,10 @@ PYBIND11_MODULE(_core, m) {
   py::class_<Inducer>(m, "Inducer")
       .def(py::init<
                const std::vector<std::pair<std::string, std::optional<std::vector<std::string>>>>&,
-               std::vector<std::string>, const std::string&, bool, const std::string&>(),
+               std::vector<std::string>, const std::string&, bool, const std::string&,
+               std::int64_t>(),
            py::arg("attributes"), py::arg("classes"), py::arg("metric"), py::arg("lazy"),
-           py::arg("restructure"))
+           py::arg("restructure"), py::arg("max_depth"))
       .def("add_batch", &Inducer::AddBatch, py::arg("X"), py::arg("y"))
       .def("add_attribute", &Inducer::AddAttribute, py::arg("name"), py::arg("symbols"))
       .def("add_class", &Inducer::AddClass, py::arg("name"))

@@ -121,9 +121,11 @@ std::vector<std::uint32_t> SymbolOrder(const Attribute& a) {
 
 }  // namespace
 
-IncrementalTree::IncrementalTree(std::size_t num_classes, Metric metric, Restructure restructure)
+IncrementalTree::IncrementalTree(std::size_t num_classes, Metric metric, Restructure restructure,
+                                 std::uint32_t max_depth)
     : num_classes_(num_classes),
       restructure_(restructure),
+      max_depth_(max_depth),
       min_statistics_(restructure == Restructure::kTranspose ? 0 : kMinStatistics),
       root_(EmptyLeaf(num_classes)) {
   search_.metric = metric;
@@ -133,6 +135,7 @@ IncrementalTree::IncrementalTree(const IncrementalTree& other)
     : num_classes_(other.num_classes_),
       search_(other.search_),
       restructure_(other.restructure_),
+      max_depth_(other.max_depth_),
       min_statistics_(other.min_statistics_),
       slots_(other.slots_),
       store_(other.store_),
@@ -519,7 +522,7 @@ void IncrementalTree::Rebuild() {
   // Sort once per numeric attribute here; below, children inherit sorted keys by stable
   // partition, so the build costs O(n · attributes · depth) after this sort.
   SlotKeys sorted = SortedBySlot(ids);
-  BuildSorted(*root_, std::move(ids), std::move(sorted), PureLeaves::kDropLists);
+  BuildSorted(*root_, 0, std::move(ids), std::move(sorted), PureLeaves::kDropLists);
 }
 
 void IncrementalTree::DropStatistics(Node& n) {
@@ -538,14 +541,15 @@ void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids, const SlotK
   DropStatistics(n);
 }
 
-void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids, SlotKeys sorted,
-                                  PureLeaves pure) {
+void IncrementalTree::BuildSorted(Node& n, std::uint32_t depth, std::vector<InstanceId> ids,
+                                  SlotKeys sorted, PureLeaves pure) {
   n.counts.assign(num_classes_, 0);
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
   if (IsPure(n.counts)) {
     if (pure == PureLeaves::kDropLists) SlotKeys().swap(sorted);
     return MakeLeaf(n, std::move(ids), sorted);
   }
+  if (depth >= max_depth_) return MakeLeaf(n, std::move(ids), sorted);
   // A node that keeps no statistics searches on a scratch set of them, reused node after node.
   thread_local Node scratch;
   const bool keep = Total(n.counts) >= min_statistics_;
@@ -554,11 +558,11 @@ void IncrementalTree::BuildSorted(Node& n, std::vector<InstanceId> ids, SlotKeys
   const std::optional<Test> best = Best(n, statistics);
   if (!best) return MakeLeaf(n, std::move(ids), sorted);
   if (!keep) DropStatistics(n);
-  Grow(n, *best, std::move(ids), std::move(sorted), pure);
+  Grow(n, depth, *best, std::move(ids), std::move(sorted), pure);
 }
 
-void IncrementalTree::Grow(Node& n, const Test& t, std::vector<InstanceId> ids, SlotKeys sorted,
-                           PureLeaves pure) {
+void IncrementalTree::Grow(Node& n, std::uint32_t depth, const Test& t, std::vector<InstanceId> ids,
+                           SlotKeys sorted, PureLeaves pure) {
   n.leaf = false;
   n.stale = false;
   n.test = t;
@@ -585,8 +589,8 @@ void IncrementalTree::Grow(Node& n, const Test& t, std::vector<InstanceId> ids, 
 
   n.left = std::make_unique<Node>();
   n.right = std::make_unique<Node>();
-  BuildSorted(*n.left, std::move(left_ids), std::move(left_sorted), pure);
-  BuildSorted(*n.right, std::move(right_ids), std::move(right_sorted), pure);
+  BuildSorted(*n.left, depth + 1, std::move(left_ids), std::move(left_sorted), pure);
+  BuildSorted(*n.right, depth + 1, std::move(right_ids), std::move(right_sorted), pure);
 }
 
 namespace {
@@ -643,10 +647,15 @@ void IncrementalTree::Collapse(Node& n) {
 // ---------------------------------------------------------------------------------------------
 // Restructuring
 
-void IncrementalTree::EnsureBest() { EnsureBest(*root_); }
+void IncrementalTree::EnsureBest() { EnsureBest(*root_, 0); }
 
-void IncrementalTree::EnsureBest(Node& n) {
+void IncrementalTree::EnsureBest(Node& n, std::uint32_t depth) {
   if (!n.stale || abandon_) return;
+  if (depth >= max_depth_) {  // a leaf, however impure (a transposition may have split it)
+    Collapse(n);
+    n.stale = false;
+    return;
+  }
   if (n.leaf) {
     if (IsPure(n.counts)) {
       n.stale = false;
@@ -656,7 +665,7 @@ void IncrementalTree::EnsureBest(Node& n) {
       // An impure leaf grows a subtree as a batch build would, from its own sorted lists.
       SlotKeys sorted = LeafKeys(n);
       std::vector<InstanceId> ids = std::move(n.instances);
-      BuildSorted(n, std::move(ids), std::move(sorted));
+      BuildSorted(n, depth, std::move(ids), std::move(sorted));
     }
     return;
   }
@@ -665,7 +674,7 @@ void IncrementalTree::EnsureBest(Node& n) {
     std::vector<InstanceId> ids;
     SlotKeys sorted;
     TakeInstances(n, ids, sorted);
-    return BuildSorted(n, std::move(ids), std::move(sorted));
+    return BuildSorted(n, depth, std::move(ids), std::move(sorted));
   }
   Spend(Total(n.counts) * ActiveSlots());  // the search scans about this many entries
   const std::optional<Test> best = Best(n, n);
@@ -673,11 +682,11 @@ void IncrementalTree::EnsureBest(Node& n) {
     ++counts_.collapses;
     return Collapse(n);
   }
-  if (!best->SameSplit(n.test) && !ShiftCut(n, *best)) return ChangeTest(n, *best);
+  if (!best->SameSplit(n.test) && !ShiftCut(n, *best)) return ChangeTest(n, depth, *best);
   n.test = *best;
   n.stale = false;
-  EnsureBest(*n.left);
-  EnsureBest(*n.right);
+  EnsureBest(*n.left, depth + 1);
+  EnsureBest(*n.right, depth + 1);
 }
 
 // Installing a new test by transposition restructures the subtree below it twice over: the
@@ -689,11 +698,11 @@ void IncrementalTree::EnsureBest(Node& n) {
 // budget is gone abandons it and rebuilds the subtree.  After an abandoned try the next tries
 // are skipped (1, 2, 4, … up to 32 installs rebuild directly), so where transposition never
 // pays, the tries cost at most a few percent more than always rebuilding.
-void IncrementalTree::ChangeTest(Node& n, const Test& best) {
+void IncrementalTree::ChangeTest(Node& n, std::uint32_t depth, const Test& best) {
   const bool adaptive = restructure_ == Restructure::kAdaptive && !budget_open_;
   if (restructure_ == Restructure::kRebuild || (adaptive && skip_tries_ > 0)) {
     if (adaptive) --skip_tries_;
-    return RebuildSubtree(n, best);
+    return RebuildSubtree(n, depth, best);
   }
   if (adaptive) {
     budget_open_ = true;
@@ -703,8 +712,8 @@ void IncrementalTree::ChangeTest(Node& n, const Test& best) {
   if (!abandon_) {
     n.test = best;
     n.stale = false;
-    EnsureBest(*n.left);
-    EnsureBest(*n.right);
+    EnsureBest(*n.left, depth + 1);
+    EnsureBest(*n.right, depth + 1);
   }
   if (!adaptive) return;
   budget_open_ = false;
@@ -716,7 +725,7 @@ void IncrementalTree::ChangeTest(Node& n, const Test& best) {
   ++counts_.abandoned_transpositions;
   failed_tries_ = std::min(failed_tries_ + 1, 6);
   skip_tries_ = 1 << (failed_tries_ - 1);
-  RebuildSubtree(n, best);
+  RebuildSubtree(n, depth, best);
 }
 
 void IncrementalTree::Spend(std::int64_t units) {
@@ -742,13 +751,13 @@ std::int64_t IncrementalTree::RebuildCost(const Node& n) const {
 // Building a subtree anew costs O(m · attributes · (log leaves + height)) for its m instances,
 // no sort: its leaves' sorted lists are merged and the build partitions them.  Node n keeps its
 // counts, statistics (its instances do not change) and the best test already found for it.
-void IncrementalTree::RebuildSubtree(Node& n, const Test& best) {
+void IncrementalTree::RebuildSubtree(Node& n, std::uint32_t depth, const Test& best) {
   ++counts_.rebuilds;
   counts_.rebuilt_instances += static_cast<std::uint64_t>(Total(n.counts));
   std::vector<InstanceId> ids;
   SlotKeys sorted;
   TakeInstances(n, ids, sorted);
-  Grow(n, best, std::move(ids), std::move(sorted));
+  Grow(n, depth, best, std::move(ids), std::move(sorted));
 }
 
 // When only a numeric test's cut moves, the instances between the old and the new cut change

@@ -8,9 +8,11 @@
 // their sorted lists), or installs the test by pulling it up to both children (recursively) and
 // transposing the two levels — ITI's ensure_best_variable / pull_up / transpose_tree.
 //
-// Invariant after EnsureBest(): every decision node's test is BestTest() of its instances and
-// every leaf is pure or has no test with merit > 0.  That is also how BuildFrom() builds, and
-// the best test is a function of a node's instance multiset only, so the trees are equal.
+// Invariant after EnsureBest(): every decision node's test is BestTest() of its instances;
+// every leaf above the depth limit is pure or has no test with merit > 0, and every node at
+// the limit is a leaf.  That is also how Rebuild() builds, and the best test is a function of
+// a node's instance multiset only, so the trees are equal.  (Restructuring by transposition
+// may make nodes one level below the limit for a moment; EnsureBest() collapses them.)
 //
 // Attribute slots: every attribute ever added has a slot; a removed one is inactive (its
 // statistics are freed and no test uses it).  Slot numbers never change.
@@ -87,7 +89,9 @@ inline bool HasStatistics(const Node& n) { return !n.numeric.empty(); }
 
 class IncrementalTree {
  public:
-  IncrementalTree(std::size_t num_classes, Metric metric, Restructure restructure);
+  // REQUIRES: max_depth <= kMaxTreeDepth (inducer.h), which bounds every recursion here.
+  IncrementalTree(std::size_t num_classes, Metric metric, Restructure restructure,
+                  std::uint32_t max_depth);
   IncrementalTree(const IncrementalTree& other);
 
   std::uint32_t AddSlot(const Attribute& attribute);
@@ -162,14 +166,15 @@ class IncrementalTree {
   void StatsFromSorted(std::span<const InstanceId> ids, const SlotKeys& sorted, Node& out) const;
   // What a build's pure leaves keep: their sorted lists, or none (Rebuild).
   enum class PureLeaves { kKeepLists, kDropLists };
-  // BuildSorted builds subtree n in batch from `ids` and their sorted keys (SortedBySlot).
-  void BuildSorted(Node& n, std::vector<InstanceId> ids, SlotKeys sorted,
+  // BuildSorted builds subtree n, at `depth` (the root's is 0), in batch from `ids` and their
+  // sorted keys (SortedBySlot).
+  void BuildSorted(Node& n, std::uint32_t depth, std::vector<InstanceId> ids, SlotKeys sorted,
                    PureLeaves pure = PureLeaves::kKeepLists);
-  // Grow installs test t at n and builds both children from the two sides of `ids` and of
-  // their sorted keys.  REQUIRES: n's counts and statistics are those of `ids`, and t is
-  // Best(n).
-  void Grow(Node& n, const Test& t, std::vector<InstanceId> ids, SlotKeys sorted,
-            PureLeaves pure = PureLeaves::kKeepLists);
+  // Grow installs test t at n (at `depth`) and builds both children from the two sides of `ids`
+  // and of their sorted keys.  REQUIRES: n's counts and statistics are those of `ids`, t is
+  // Best(n), and depth < max_depth_.
+  void Grow(Node& n, std::uint32_t depth, const Test& t, std::vector<InstanceId> ids,
+            SlotKeys sorted, PureLeaves pure = PureLeaves::kKeepLists);
   static void DropStatistics(Node& n);
   // MakeLeaf makes n a leaf of `ids` whose sorted lists are `sorted` without the keys (none
   // when `sorted` is empty).  REQUIRES: n.counts are the class counts of `ids`, and `sorted`
@@ -182,12 +187,14 @@ class IncrementalTree {
   void TakeInstances(Node& n, std::vector<InstanceId>& ids, SlotKeys& sorted);
   // Collapse turns a subtree into one leaf of its leaves' instances.
   void Collapse(Node& n);
-  void EnsureBest(Node& n);
-  // ChangeTest gives decision node n its new best test, as restructure_ says (see the .cc).
-  void ChangeTest(Node& n, const Test& best);
-  // RebuildSubtree builds subtree n anew from the instances below it, as BuildFrom() would,
-  // with `best` at n.  REQUIRES: best is Best(n) (n's statistics are current).
-  void RebuildSubtree(Node& n, const Test& best);
+  // EnsureBest(n, depth) restores the invariant in subtree n, whose root is at `depth`.
+  void EnsureBest(Node& n, std::uint32_t depth);
+  // ChangeTest gives decision node n (at `depth`) its new best test, as restructure_ says
+  // (see the .cc).
+  void ChangeTest(Node& n, std::uint32_t depth, const Test& best);
+  // RebuildSubtree builds subtree n (at `depth`) anew from the instances below it, as
+  // Rebuild() would, with `best` at n.  REQUIRES: best is Best(n) (n's statistics are current).
+  void RebuildSubtree(Node& n, std::uint32_t depth, const Test& best);
   // RebuildCost estimates what RebuildSubtree(n) costs, in the units Spend() counts: an
   // instance-slot or an entry touched.
   std::int64_t RebuildCost(const Node& n) const;
@@ -212,6 +219,7 @@ class IncrementalTree {
   std::size_t num_classes_;
   SearchOptions search_;
   Restructure restructure_;
+  std::uint32_t max_depth_;      // nodes at this depth are leaves
   std::int64_t min_statistics_;  // kMinStatistics, or 0 for Restructure::kTranspose
   std::vector<SlotInfo> slots_;
   InstanceStore store_;

@@ -1,6 +1,7 @@
 #include "common/iti/inducer.h"
 
 #include <algorithm>
+#include <cassert>
 #include <set>
 #include <string_view>
 
@@ -17,7 +18,8 @@ Inducer::Inducer(Schema schema, InducerOptions options)
     : schema_(std::move(schema)),
       options_(options),
       tree_(std::make_unique<IncrementalTree>(schema_.num_classes(), options.metric,
-                                              options.restructure)) {
+                                              options.restructure, options.max_depth)) {
+  assert(options.max_depth <= kMaxTreeDepth);
   for (const Attribute& a : schema_.attributes()) tree_->AddSlot(a);
 }
 

@@ -45,12 +45,23 @@ enum class Restructure {
 std::string_view RestructureName(Restructure r);
 std::optional<Restructure> ParseRestructure(std::string_view name);
 
+// kDefaultMaxDepth is the depth past which a tree grows no further by default.  ITI grows every
+// leaf to purity; on natural data, noisy streams of 100,000 instances included, that stays
+// within 35 levels (docs/iti.md, "Depth limit"), but labels that alternate along a numeric
+// attribute make a chain one level per instance, whose nodes' value counts grow with the
+// square of its length.
+inline constexpr std::uint32_t kDefaultMaxDepth = 100;
+
 struct InducerOptions {
   Metric metric = Metric::kKs;
   Restructure restructure = Restructure::kRebuild;
   // lazy defers restructuring until the tree is read (Snapshot, Classify, Restructure),
   // as the 1997 paper's lazy mode does.  The tree read is the same.
   bool lazy = false;
+  // Nodes at max_depth (the root is at 0) are leaves, pure or not; above it the tree is ITI's.
+  // Exactness holds with the limit: the tree is the batch tree with the same limit.
+  // REQUIRES: max_depth <= kMaxTreeDepth (tree.h).
+  std::uint32_t max_depth = kDefaultMaxDepth;
 };
 
 // MemoryUsage is the heap the inducer holds, by part.

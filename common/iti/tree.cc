@@ -62,15 +62,29 @@ std::size_t Tree::num_leaves() const {
       std::count_if(nodes_.begin(), nodes_.end(), [](const TreeNode& n) { return n.is_leaf; }));
 }
 
-std::size_t Tree::depth() const {
+std::vector<std::size_t> Tree::Depths() const {
   // Preorder: a node's depth is known when it is reached; children follow their parent.
   std::vector<std::size_t> d(nodes_.size(), 0);
-  std::size_t deepest = 0;
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
-    deepest = std::max(deepest, d[i]);
     if (!nodes_[i].is_leaf) d[nodes_[i].left] = d[nodes_[i].right] = d[i] + 1;
   }
-  return deepest;
+  return d;
+}
+
+std::size_t Tree::depth() const {
+  const std::vector<std::size_t> d = Depths();
+  return *std::max_element(d.begin(), d.end());
+}
+
+std::size_t Tree::ImpureLeavesAt(std::size_t depth) const {
+  const std::vector<std::size_t> d = Depths();
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    if (d[i] != depth || !nodes_[i].is_leaf) continue;
+    n += std::count_if(nodes_[i].class_counts.begin(), nodes_[i].class_counts.end(),
+                       [](std::uint64_t c) { return c > 0; }) > 1;
+  }
+  return n;
 }
 
 Prediction Tree::Classify(const Instance& x) const {

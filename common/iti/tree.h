@@ -74,6 +74,11 @@ struct Prediction {
   std::uint32_t leaf = 0;
 };
 
+// kMaxTreeDepth bounds a tree's depth (edges on its longest root-to-leaf path) everywhere: the
+// inducer grows no deeper (InducerOptions::max_depth), and a tree read from a message that is
+// deeper is refused, so that the walks over a tree that recurse stay within a thread's stack.
+inline constexpr std::size_t kMaxTreeDepth = 1000;
+
 class Tree {
  public:
   // An empty tree: a single empty leaf labelled with class 0.
@@ -89,6 +94,9 @@ class Tree {
   std::size_t num_leaves() const;
   std::size_t num_tests() const { return nodes_.size() - num_leaves(); }
   std::size_t depth() const;  // edges on the longest root-to-leaf path
+  // ImpureLeavesAt counts the leaves at `depth` that hold more than one class: where an
+  // inducer's depth limit stopped it, when `depth` is that limit.
+  std::size_t ImpureLeavesAt(std::size_t depth) const;
 
   // Classify routes `x` (values parallel to schema().attributes(); label ignored) down to a
   // leaf or to a pruned node, whichever comes first.
@@ -107,6 +115,9 @@ class Tree {
   bool operator==(const Tree&) const = default;
 
  private:
+  // Depths returns every node's depth, by index.
+  std::vector<std::size_t> Depths() const;
+
   Schema schema_;
   Metric metric_;
   std::vector<TreeNode> nodes_;

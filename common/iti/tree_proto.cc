@@ -1,6 +1,8 @@
 #include "common/iti/tree_proto.h"
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "common/util/status_macros.h"
@@ -122,15 +124,20 @@ absl::StatusOr<Tree> FromProto(const oldex::v1::Tree& m) {
   }
   // The shape: a preorder walk from the root must visit exactly 0, 1, ..., n-1.  (Children
   // have larger indices than parents, so the walk ends.)
+  // Its depth is at most kMaxTreeDepth.
   std::uint32_t expected = 0;
-  std::vector<std::uint32_t> stack{0};
+  std::vector<std::pair<std::uint32_t, std::size_t>> stack{{0, 0}};  // (node, depth)
   while (!stack.empty()) {
-    const std::uint32_t i = stack.back();
+    const auto [i, depth] = stack.back();
     stack.pop_back();
     if (i != expected++) return absl::InvalidArgumentError("tree nodes are not in preorder");
+    if (depth > kMaxTreeDepth) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "node ", i, " is at depth ", depth, ", deeper than a tree may be (", kMaxTreeDepth, ")"));
+    }
     if (!nodes[i].is_leaf) {
-      stack.push_back(nodes[i].right);
-      stack.push_back(nodes[i].left);
+      stack.push_back({nodes[i].right, depth + 1});
+      stack.push_back({nodes[i].left, depth + 1});
     }
   }
   if (expected != n) return absl::InvalidArgumentError("tree has unreachable nodes");

@@ -170,6 +170,33 @@ TEST_F(OldexctlIti, ExtremeValuesOtherEncodingsAndEmptyTestsGetATreeOrAClearErro
   EXPECT_NE(r.out.find("e.arff: no instances"), std::string::npos) << r.out;
 }
 
+// Labels that alternate along a column make ITI's tree a chain, one level per row: 20,000 rows
+// crashed oldexctl (exit 139).  The depth limit stops it and says so, --quiet or not.
+TEST_F(OldexctlIti, AChainStopsAtTheDepthLimitWhichSaysSo) {
+  std::string rows = "a,class\n";
+  for (int i = 0; i < 20000; ++i) rows += std::to_string(i) + (i % 2 ? ",y\n" : ",x\n");
+  const std::string chain = Write("chain.csv", rows).string();
+  CliRun r = Oldexctl("iti " + chain);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("tree: 100 tests, 101 leaves, depth 100"), std::string::npos) << r.out;
+  const std::string said =
+      "the depth limit (--max-depth 100) left 1 impure leaf at depth 100 that ITI would grow "
+      "further";
+  EXPECT_NE(r.out.find(said), std::string::npos) << r.out;
+  r = Oldexctl("iti " + chain + " --max-depth 7 --incremental --chunk 5000 --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("--max-depth 7) left 1 impure leaf at depth 7"), std::string::npos) << r.out;
+  // Where the limit does not bind, nothing is said.
+  r = Oldexctl("iti " + ReferencePath("iti-golden/synth300/train.data") + " --max-depth 12");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(r.out.find("depth limit"), std::string::npos) << r.out;
+  for (const char* bad : {"0", "1001", "-3", "x"}) {
+    r = Oldexctl("iti " + chain + " --max-depth " + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.out;
+    EXPECT_NE(r.out.find("--max-depth"), std::string::npos) << r.out;
+  }
+}
+
 // One typo in a numeric column is an error at its cell, whether the file is the training or
 // the test data; the user may declare the column's kind instead.
 TEST_F(OldexctlIti, AStrayTokenInANumericColumnIsAnErrorNotANewKind) {

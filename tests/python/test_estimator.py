@@ -143,9 +143,26 @@ def test_bad_input_raises_with_a_clear_message_and_keeps_the_model():
         fresh.partial_fit(X[50:60], y[50:60])
     with pytest.raises(ValueError, match="metric='entropy'"):
         oldex.ITIClassifier(metric="entropy").fit(X, y)
+    for bad in (0, 1001, 2.5, True):
+        with pytest.raises(ValueError, match=f"max_depth={bad!r}: use a whole number"):
+            oldex.ITIClassifier(max_depth=bad).fit(X, y)
     with pytest.raises(ValueError, match="infinity"):
         oldex.ITIClassifier().fit(pd.DataFrame({"a": [1.0, math.inf], "s": ["x", "y"]}), [0, 1])
     assert clf.tree_ == before
+
+
+def test_max_depth_stops_the_tree_there_and_partial_fit_agrees():
+    X, y = mixed_frame(n=600, seed=11)
+    full = oldex.ITIClassifier().fit(X, y)
+    assert full.tree_.depth > 2
+    limited = oldex.ITIClassifier(max_depth=2).fit(X, y)
+    assert limited.tree_.depth == 2 and limited.tree_.num_tests < full.tree_.num_tests
+    part = oldex.ITIClassifier(max_depth=2)
+    for i in range(0, len(X), 37):
+        part.partial_fit(X.iloc[i:i + 37], y[i:i + 37], classes=["no", "yes"])
+    assert part.tree_ == limited.tree_
+    back = pickle.loads(pickle.dumps(limited))
+    assert back.tree_ == limited.tree_ and back.get_params()["max_depth"] == 2
 
 
 def test_a_failed_fit_keeps_the_model_it_had():

@@ -38,6 +38,9 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
     prune : bool, default False
         Classify with the virtually pruned view (MDL, docs/iti.md#virtual-pruning): subtrees
         that do not pay for themselves answer as leaves; the full tree is kept.
+    max_depth : int, default 100
+        Nodes at this depth (the root's is 0) are leaves, pure or not; above it the tree is
+        ITI's, and exact (docs/iti.md#depth-limit).  From 1 to 1000.
 
     Data: numpy arrays are numeric; a pandas DataFrame's categorical, object and string
     columns are symbolic. NaN (or None) is a missing value: it fails every test. A symbol
@@ -45,11 +48,13 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
     absent is missing, and a new key adds an attribute.
     """
 
-    def __init__(self, metric="ks", lazy=False, restructure="rebuild", prune=False):
+    def __init__(self, metric="ks", lazy=False, restructure="rebuild", prune=False,
+                 max_depth=100):
         self.metric = metric
         self.lazy = lazy
         self.restructure = restructure
         self.prune = prune
+        self.max_depth = max_depth
 
     # ---- learning -------------------------------------------------------------------------
 
@@ -191,6 +196,9 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
             raise ValueError(f"metric={self.metric!r}: use one of {_METRICS}")
         if self.restructure not in _RESTRUCTURE:
             raise ValueError(f"restructure={self.restructure!r}: use one of {_RESTRUCTURE}")
+        if (not isinstance(self.max_depth, (int, np.integer)) or isinstance(self.max_depth, bool)
+                or not 1 <= self.max_depth <= 1000):
+            raise ValueError(f"max_depth={self.max_depth!r}: use a whole number from 1 to 1000")
 
     def _forget(self):
         for name in ("_schema", "_inducer", "_cache", "_named_by_dicts", "classes_",
@@ -209,7 +217,7 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
     def _make_inducer(self):
         s = self._schema
         self._inducer = _core.Inducer(s.attribute_specs(), list(s.core_classes), self.metric,
-                                      bool(self.lazy), self.restructure)
+                                      bool(self.lazy), self.restructure, int(self.max_depth))
 
     def _names_changed(self):
         # feature_names_in_ as scikit-learn sets it: from a DataFrame's columns

@@ -250,6 +250,45 @@ TEST_P(Exactness, EveryIterationOfANoisyStreamGivesTheBatchTree) {
   }
 }
 
+// With a depth limit the tree is still the batch tree with the same limit, at every iteration
+// and after removals: leaves at the limit stay impure, subtrees that a new test rebuilds or
+// pulls up from below stop at it, and a node a transposition pushes past it is collapsed.
+TEST_P(Exactness, ADepthLimitGivesTheBatchTreeWithTheSameLimit) {
+  const RandomSpec spec = NoisyStream();
+  const Schema schema = RandomSchema(spec);
+  std::mt19937_64 rng(31);
+  const std::vector<Instance> xs = RandomInstances(schema, spec, rng);
+  InducerOptions o = Options();
+  o.max_depth = 4;
+  ASSERT_GT(Batch(schema, xs, Options()).depth(), 6u);  // the limit binds
+  Inducer iti(schema, o);
+  const std::size_t chunk = 100;
+  for (std::size_t at = 0; at < xs.size(); at += chunk) {
+    ASSERT_TRUE(iti.AddBatch(std::span(xs).subspan(at, std::min(chunk, xs.size() - at))).ok());
+    if ((at / chunk) % 3 != 2) continue;
+    const std::vector<Instance> so_far(
+        xs.begin(), xs.begin() + static_cast<std::ptrdiff_t>(std::min(at + chunk, xs.size())));
+    ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, so_far, o)), "") << "after " << so_far.size();
+  }
+  const Tree full = iti.Snapshot();
+  EXPECT_EQ(full.depth(), 4u);
+  EXPECT_GT(full.ImpureLeavesAt(4), 0u);
+  std::vector<InstanceId> drop;
+  std::vector<Instance> rest;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    if (i % 3 == 0) {
+      drop.push_back(static_cast<InstanceId>(i));
+    } else {
+      rest.push_back(xs[i]);
+    }
+  }
+  ASSERT_TRUE(iti.RemoveBatch(drop).ok());
+  ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, rest, o)), "") << "after the removals";
+  if (std::get<1>(GetParam()) != Restructure::kRebuild) {
+    EXPECT_GT(iti.Counts().transpositions, 0u);
+  }
+}
+
 // StreamAfterBatch builds half of `xs` in batch, streams the rest in chunks of `chunk`, and
 // checks the tree against the batch tree after every chunk; then it takes out every third of
 // the instances built in batch (ids 0 .. half - 1) and checks again.

@@ -124,6 +124,31 @@ TEST(Tree, ACutAtZeroIsPositiveZeroWhateverTheOrderOfTheZeros) {
   }
 }
 
+// Chain is `n` instances whose class alternates along x: ITI's tree for them is a chain, one
+// level per instance, with value counts at each level for every instance below it.
+std::vector<Instance> Chain(int n) {
+  std::vector<Instance> xs;
+  for (int i = 0; i < n; ++i) xs.push_back({{double(i)}, static_cast<ClassId>(i % 2)});
+  return xs;
+}
+
+// Found by an audit of unseen input: 20,000 such rows overflowed the stack (the build recurses
+// once per level) after 3 GB of value counts.  The default limit stops the chain at depth 100,
+// with one impure leaf there, and the tree is the same built one at a time.
+TEST(Tree, AChainStopsAtTheDepthLimit) {
+  Schema schema({Attribute::Numeric("x")}, {"even", "odd"});
+  auto built = Inducer::BuildBatch(schema, Chain(20000));
+  ASSERT_TRUE(built.ok()) << built.status();
+  const Tree t = built->Snapshot();
+  EXPECT_EQ(t.depth(), kDefaultMaxDepth);
+  EXPECT_EQ(t.ImpureLeavesAt(kDefaultMaxDepth), 1u);
+  EXPECT_EQ(t.ImpureLeavesAt(kDefaultMaxDepth - 1), 0u);  // pure above the limit
+  EXPECT_LT(built->Memory().total(), std::size_t{200} << 20);
+  const std::vector<Instance> xs = Chain(300);
+  EXPECT_EQ(testing::Diff(TreeOf(schema, xs, /*incremental=*/true), TreeOf(schema, xs, false)), "");
+  EXPECT_EQ(TreeOf(schema, xs, false).depth(), kDefaultMaxDepth);
+}
+
 TEST(Tree, ProtoRoundTripIsExactAndCanonical) {
   std::mt19937_64 rng(9);
   testing::RandomSpec spec{
@@ -192,6 +217,35 @@ TEST(Tree, FromProtoRejectsMalformedTrees) {
   m = good;
   m.mutable_nodes(numeric)->mutable_test()->set_merit(std::nan(""));
   expect_invalid(m, "merit NaN");
+}
+
+// Walks over a tree recurse (rendering, pruning), so a tree read from a message may be as deep
+// as an inducer grows one (kMaxTreeDepth) and no deeper.
+TEST(Tree, FromProtoTakesATreeAsDeepAsTheLimitAndNoDeeper) {
+  Schema schema({Attribute::Numeric("x")}, {"even", "odd"});
+  const std::vector<Instance> xs = Chain(static_cast<int>(kMaxTreeDepth) + 2);
+  auto limited = Inducer::BuildBatch(schema, xs, {.max_depth = kMaxTreeDepth});
+  ASSERT_TRUE(limited.ok());
+  oldex::v1::Tree m = ToProto(limited->Snapshot());
+  auto back = FromProto(m);
+  ASSERT_TRUE(back.ok()) << back.status();
+  ASSERT_EQ(back->depth(), kMaxTreeDepth);
+  // One level more: the impure leaf at the limit, split in two.
+  const int last = m.nodes_size() - 1;
+  ASSERT_FALSE(m.nodes(last).has_test());
+  const auto n = static_cast<std::uint32_t>(m.nodes_size());
+  *m.mutable_nodes(last)->mutable_test() = m.nodes(0).test();
+  m.mutable_nodes(last)->set_left(n);
+  m.mutable_nodes(last)->set_right(n + 1);
+  for (int side = 0; side < 2; ++side) {
+    oldex::v1::TreeNode* leaf = m.add_nodes();
+    leaf->add_class_counts(side == 0 ? 1 : 0);
+    leaf->add_class_counts(side == 0 ? 0 : 1);
+  }
+  const auto deeper = FromProto(m);
+  EXPECT_EQ(deeper.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(deeper.status().message().find("deeper than a tree may be (1000)"), std::string::npos)
+      << deeper.status();
 }
 
 TEST(Tree, CorruptedProtoBytesNeverCrashFromProto) {
