@@ -338,7 +338,8 @@ int Serve(const Flags& f) {
   oldex::server::LearnerService learner(sessions, **store, auth, state, metrics, training);
   oldex::server::RobotRegistry robots;
   oldex::server::Chains chains(sessions, **store, robots);
-  oldex::server::AdminService admin(sessions, robots, chains, auth, state);
+  oldex::server::AdminService admin(sessions, robots, chains, auth, state,
+                                    static_cast<std::size_t>(f.max_message_bytes));
   oldex::server::RobotLinkService link(sessions, **store, robots, auth, state, metrics, training);
 
   int port = 0;

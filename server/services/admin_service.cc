@@ -168,6 +168,15 @@ grpc::Status AdminService::ExportSession(grpc::ServerContext* context,
     return ToGrpc(a);
   auto e = sessions_.Export(request->session());
   if (!e.ok()) return ToGrpc(e.status());
+  if (const std::size_t bytes = e->ByteSizeLong(); bytes > max_reply_bytes_) {
+    return grpc::Status(
+        grpc::StatusCode::RESOURCE_EXHAUSTED,
+        absl::StrCat("session '", request->session(), "' exports to ", bytes,
+                     " bytes, more than this server's largest reply (--max-message-bytes ",
+                     max_reply_bytes_,
+                     "); start the server with a larger --max-message-bytes "
+                     "to export it"));
+  }
   *response = *std::move(e);
   return grpc::Status::OK;
 }

@@ -12,9 +12,16 @@ namespace oldex::server {
 
 class AdminService final : public v1::Admin::Service {
  public:
+  // `max_reply_bytes` is the server's largest reply (--max-message-bytes): an export larger
+  // than that is refused with a message that says so, not gRPC's own.
   AdminService(Sessions& sessions, RobotRegistry& robots, Chains& chains, Auth& auth,
-               const ServingState& state)
-      : sessions_(sessions), robots_(robots), chains_(chains), auth_(auth), state_(state) {}
+               const ServingState& state, std::size_t max_reply_bytes)
+      : sessions_(sessions),
+        robots_(robots),
+        chains_(chains),
+        auth_(auth),
+        state_(state),
+        max_reply_bytes_(max_reply_bytes) {}
 
   grpc::Status ListSessions(grpc::ServerContext*, const v1::ListSessionsRequest*,
                             v1::ListSessionsResponse* response) override;
@@ -57,6 +64,7 @@ class AdminService final : public v1::Admin::Service {
   Chains& chains_;
   Auth& auth_;
   const ServingState& state_;
+  std::size_t max_reply_bytes_;
 };
 
 }  // namespace oldex::server

@@ -1115,6 +1115,25 @@ TEST_F(Server, AnOversizedMessageIsRefusedAndTheServerCarriesOn) {
   EXPECT_EQ(Get("big").sequences(), 0u);
   EXPECT_TRUE(Train(PaperIterations("big", {.seed = 2, .repetitions = 1})[0]).ok());
   EXPECT_EQ(Get("big").sequences(), 45u);
+  // An export larger than a reply may be says which setting to raise.
+  for (const v1::TrainRequest& t : PaperIterations("big", {.seed = 3, .repetitions = 8})) {
+    ASSERT_TRUE(Train(t).ok());
+  }
+  const std::uint64_t stored = Get("big").sequences();
+  ASSERT_GT(stored, 300u);  // ~100 KB of log: more than a reply may be
+  grpc::ClientContext ctx;
+  v1::ExportSessionRequest req;
+  req.set_session("big");
+  v1::SessionExport exported;
+  const grpc::Status s = admin_->ExportSession(&ctx, req, &exported);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(s.error_message().find("more than this server's largest reply (--max-message-bytes "
+                                   "65536); start the server with a larger --max-message-bytes"),
+            std::string::npos)
+      << s.error_message();
+  EXPECT_NE(s.error_message().find("session 'big' exports to "), std::string::npos)
+      << s.error_message();
+  EXPECT_EQ(Get("big").sequences(), stored);
 }
 
 TEST_F(Server, AnOlderStoreIsMigratedOnceAndSaysSo) {
