@@ -305,7 +305,15 @@ std::shared_ptr<const Models> Session::BuildModels() {
       m.tests = closed.tests;
     } else {
       closed_trees_.erase(c.id);
-      serve(oldex_.CurrentTree(), m);
+      const iti::Tree& current = oldex_.CurrentTree();
+      if (const std::size_t cut_short = current.ImpureLeavesAt(iti::kDefaultMaxDepth);
+          cut_short > 0 && at_depth_limit_.insert(c.id).second) {
+        spdlog::warn(
+            "session '{}': context {}'s tree reached the depth limit ({} levels): {} impure "
+            "leaves there that ITI would grow further (docs/iti.md, \"Depth limit\")",
+            stored_.name, c.id, iti::kDefaultMaxDepth, cut_short);
+      }
+      serve(current, m);
     }
     models->contexts.push_back(std::move(m));
   }

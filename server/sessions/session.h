@@ -175,6 +175,8 @@ class Session {
   // Closed contexts' served trees (tree and tests), shared between snapshots: context id ->
   // (spans, model).
   std::map<int, std::pair<std::size_t, ContextModel>> closed_trees_;
+  // Contexts whose tree reached ITI's depth limit (iti::kDefaultMaxDepth), said once each.
+  std::set<int> at_depth_limit_;
 
   mutable std::mutex snapshot_mu_;  // guards the pointer only
   std::shared_ptr<const Snapshot> snapshot_;

@@ -1097,6 +1097,39 @@ TEST_F(Server, ReadsAConfigFileAndFlagsWinOverIt) {
   EXPECT_NE(f.out.find("commit_window_ms 5000 is not in 0..1000"), std::string::npos) << f.out;
 }
 
+// Sequences whose label alternates as their angles rise make ITI's tree a chain, one level
+// per sequence; at the depth limit the tree stops, and the server says so once, not at every
+// iteration.
+TEST_F(Server, ATreeAtTheDepthLimitIsLoggedOnce) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  Create("chain");
+  v1::TrainRequest r;
+  r.set_session("chain");
+  for (int i = 0; i < 240; ++i) {
+    v1::JointSequence* s = r.add_sequences();
+    s->set_robot_id("r");
+    s->set_sequence_id(static_cast<std::uint64_t>(i));
+    s->set_label(i % 2 ? "odd" : "even");
+    s->add_joint_names("theta2");
+    s->add_joint_names("theta3");
+    for (int f = 0; f < 15; ++f) {
+      v1::Frame* frame = s->add_frames();
+      frame->add_positions_deg(0.25 * i);
+      frame->add_positions_deg(0.25 * i);
+    }
+    if (i % 60 == 59) {
+      r.set_end_iteration(i / 60 + 1);
+      ASSERT_TRUE(Train(r).ok());
+      r.clear_sequences();
+    }
+  }
+  const std::string said = "context 0's tree reached the depth limit (100 levels): 1 impure";
+  const std::string log = server_->log();
+  const std::size_t at = log.find(said);
+  EXPECT_NE(at, std::string::npos) << log;
+  EXPECT_EQ(log.find(said, at + 1), std::string::npos) << "said twice: " << log;
+}
+
 TEST_F(Server, AnOversizedMessageIsRefusedAndTheServerCarriesOn) {
   server_ = std::make_unique<ServerProcess>(
       OLDEX_SERVER, std::vector<std::string>{"--data-dir", data(), "--max-message-bytes", "65536"});
