@@ -10,6 +10,15 @@ bool Less(const ValueClassCount& a, double value, ClassId cls) {
   return a.value < value || (a.value == value && a.cls < cls);
 }
 
+// MakeRoom lets `entries` take `more` entries without reallocating.  A chunk grows from
+// kChunkTarget entries to twice that and then splits; a vector's own doubling would leave it a
+// third empty on average (the incremental tree's value counts held 46 % more than their
+// entries), so it grows by an eighth at a time instead.
+void MakeRoom(std::vector<ValueClassCount>& entries, std::size_t more) {
+  const std::size_t need = entries.size() + more;
+  if (need > entries.capacity()) entries.reserve(need + need / 8);
+}
+
 }  // namespace
 
 NumericCounts NumericCounts::FromSorted(std::size_t num_classes,
@@ -95,7 +104,9 @@ void NumericCounts::Add(double value, ClassId cls) {
   if (it != c.entries.end() && it->value == value && it->cls == cls) {
     now = ++it->count;
   } else {
-    c.entries.insert(it, {value, cls, 1});
+    const auto at = it - c.entries.begin();
+    MakeRoom(c.entries, 1);
+    c.entries.insert(c.entries.begin() + at, {value, cls, 1});
   }
   c.class_totals()[cls] += 1;
   c.max_at_value()[cls] = std::max(c.max_at_value()[cls], now);
@@ -187,6 +198,7 @@ void NumericCounts::AddSorted(std::span<const SortKey> xs) {
     }
     // Merge from the back, in place: the old entries after each new key move once, as blocks.
     std::size_t r = e.size();  // old entries [0, r) not yet placed
+    MakeRoom(e, fresh);
     e.resize(e.size() + fresh);
     std::size_t w = e.size();  // entries [w, size) are final
     std::uint32_t* totals = c.class_totals();
@@ -237,10 +249,10 @@ bool NumericCounts::SplitIfLarge(std::size_t i) {
       return false;
     }
   }
+  // Both halves are copied out, so that neither keeps the whole chunk's capacity.
   Chunk hi;
   hi.entries.assign(entries.begin() + static_cast<std::ptrdiff_t>(mid), entries.end());
-  entries.resize(mid);
-  chunks_[i].entries = std::move(entries);
+  chunks_[i].entries.assign(entries.begin(), entries.begin() + static_cast<std::ptrdiff_t>(mid));
   Summarise(chunks_[i]);
   Summarise(hi);
   last_.insert(last_.begin() + static_cast<std::ptrdiff_t>(i) + 1, hi.entries.back().value);

@@ -4,7 +4,8 @@
 //   BM_Batch          batch build; counters: bytes of memory per stored instance
 //   BM_Iteration      one OLDEX iteration (100 instances) into a tree of n - 100 instances
 //   BM_OneInstance    one instance into a tree of n - 1 instances
-//   BM_Stream         the whole stream incrementally in iterations of 100
+//   BM_Stream         the whole stream incrementally in iterations of 100; the same memory
+//                     counters, for the tree the stream leaves
 //   BM_Classify       classification latency on the test set
 // Run: build/tests/bench/iti_bench  (docs/benchmarks.md has the figures and the machine).
 #include <benchmark/benchmark.h>
@@ -12,6 +13,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <optional>
 
 #include "common/dataset/dataset.h"
 #include "common/iti/inducer.h"
@@ -43,20 +45,26 @@ Inducer Build(const oldex::dataset::Dataset& d, std::size_t count) {
   return *std::move(iti);
 }
 
-void BM_Batch(benchmark::State& state) {
-  const auto& d = Data(state.range(0));
-  oldex::iti::MemoryUsage memory;
-  for (auto _ : state) {
-    Inducer iti = Build(d, d.instances.size());
-    memory = iti.Memory();
-    benchmark::DoNotOptimize(memory);
-  }
-  const double n = static_cast<double>(d.instances.size());
+// CountMemory sets the counters of the memory `iti` holds per stored instance, by part.
+void CountMemory(benchmark::State& state, const Inducer& iti) {
+  const oldex::iti::MemoryUsage memory = iti.Memory();
+  const double n = static_cast<double>(iti.num_instances());
   state.counters["bytes_per_instance"] = static_cast<double>(memory.total()) / n;
   state.counters["of_which_values"] = static_cast<double>(memory.instances) / n;
   state.counters["of_which_node_counts"] = static_cast<double>(memory.statistics) / n;
   state.counters["of_which_leaf_lists"] = static_cast<double>(memory.nodes) / n;
-  state.counters["instances"] = static_cast<double>(d.instances.size());
+  state.counters["instances"] = n;
+}
+
+void BM_Batch(benchmark::State& state) {
+  const auto& d = Data(state.range(0));
+  std::optional<Inducer> last;
+  for (auto _ : state) {
+    last.reset();
+    last = Build(d, d.instances.size());
+    benchmark::DoNotOptimize(last->num_instances());
+  }
+  CountMemory(state, *last);
 }
 
 // Adds the last `k` instances of the stream to a tree of the ones before, then takes them away
@@ -90,6 +98,9 @@ void BM_Stream(benchmark::State& state) {
     benchmark::DoNotOptimize(iti.num_instances());
     state.counters["transpositions"] = static_cast<double>(iti.Counts().transpositions);
     state.counters["cut_shifts"] = static_cast<double>(iti.Counts().cut_shifts);
+    state.PauseTiming();
+    CountMemory(state, iti);
+    state.ResumeTiming();
   }
   state.counters["iterations_of_100"] = static_cast<double>(d.instances.size()) / 100;
 }

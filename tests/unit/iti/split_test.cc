@@ -516,5 +516,34 @@ TEST(NumericCounts, AddSortedEqualsAddingOneByOne) {
   }
 }
 
+// Counts that grow a few entries at a time, as a node's do iteration after iteration, hold
+// little more memory than their entries: chunks grow by an eighth, and both halves of a split
+// are copied out (vector doubling and a split half that kept the whole chunk's buffer held
+// 46 % more than the entries in the incremental tree of paper10k).
+TEST(NumericCounts, CountsGrownInSmallBatchesKeepLittleSlack) {
+  std::mt19937_64 rng(43);
+  for (const bool one_at_a_time : {false, true}) {
+    NumericCounts counts(3);
+    for (int round = 0; round < 2000; ++round) {
+      std::vector<SortKey> xs;
+      for (int i = 0; i < 10; ++i) {
+        xs.push_back({static_cast<double>(rng() % 1000000), static_cast<ClassId>(rng() % 3),
+                      static_cast<InstanceId>(i)});
+      }
+      std::sort(xs.begin(), xs.end());
+      if (one_at_a_time) {
+        for (const SortKey& x : xs) counts.Add(x.value, x.cls);
+      } else {
+        counts.AddSorted(xs);
+      }
+    }
+    ASSERT_GT(counts.num_entries(), 19000u);
+    std::size_t capacity = 0;
+    for (const auto& c : counts.chunks()) capacity += c.entries.capacity();
+    EXPECT_LT(static_cast<double>(capacity), 1.2 * static_cast<double>(counts.num_entries()))
+        << (one_at_a_time ? "Add" : "AddSorted");
+  }
+}
+
 }  // namespace
 }  // namespace oldex::iti::internal
