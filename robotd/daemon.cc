@@ -19,6 +19,7 @@
 #include "common/behavior/servo_error.h"
 #include "common/util/exit_codes.h"
 #include "common/util/names.h"
+#include "common/util/stop_signals.h"
 #include "common/util/version.h"
 #include "robotd/body/body.h"
 #include "robotd/camera/frame_source.h"
@@ -349,8 +350,11 @@ absl::Status CheckDaemonConfig(const DaemonConfig& c) {
   if (!c.virtual_body && c.time_scale != 1) {
     return absl::InvalidArgumentError("time_scale is for virtual bodies; a real robot runs at 1");
   }
-  if (c.render.blur != 0 && c.render.blur % 2 == 0) {
-    return absl::InvalidArgumentError("render.blur must be odd (or 0)");
+  if (c.render.blur < 0 || c.render.blur > 99 || (c.render.blur != 0 && c.render.blur % 2 == 0)) {
+    return absl::InvalidArgumentError("render.blur must be 0 or an odd number up to 99");
+  }
+  if (!(c.render.noise_sigma >= 0 && c.render.noise_sigma <= 255)) {
+    return absl::InvalidArgumentError("render.noise must be from 0 to 255 grey levels");
   }
   net::ClientSecurity security = c.security;
   auto token = net::TokenFrom(c.token_file, "OLDEX_TOKEN");
@@ -375,10 +379,7 @@ util::ExitCode RunDaemon(const DaemonConfig& config) {
                config.virtual_body ? "virtual" : "real", config.session, config.server);
   std::printf("running as %s\n", config.robot_id.c_str());  // the ready line, for scripts
   std::fflush(stdout);
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
+  const sigset_t signals = util::StopSignals();  // blocked by the caller
   std::mutex mu;
   std::condition_variable cv;
   bool stopping = false;

@@ -11,6 +11,7 @@
 
 #include "CLI/CLI.hpp"
 #include "common/util/exit_codes.h"
+#include "common/util/stop_signals.h"
 #include "common/util/version.h"
 #include "robotd/daemon.h"
 #include "robotd/offline_commands.h"
@@ -96,6 +97,8 @@ void AddRun(CLI::App& app, int& exit_code) {
                   c.virtual_body ? "virtual" : "real", c.joints.joints().size());
       return;
     }
+    // RunDaemon waits for SIGINT/SIGTERM; they are blocked before its threads start.
+    oldex::util::BlockStopSignals();
     exit_code = oldex::robotd::RunDaemon(c);
   });
 }
@@ -103,14 +106,6 @@ void AddRun(CLI::App& app, int& exit_code) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // `run` takes SIGINT/SIGTERM with sigwait; block them before any thread starts.  The
-  // offline subcommands that serve until interrupted do the same.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-
   // Logs go to stderr: stdout carries the subcommands' results (JSON lines, ready lines).
   spdlog::set_default_logger(spdlog::stderr_color_mt("oldex-robotd"));
 

@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -21,6 +22,8 @@
 #include "common/sim/virtual_robot.h"
 #include "common/stickers/stickers.h"
 #include "common/util/exit_codes.h"
+#include "common/util/stop_signals.h"
+#include "common/util/strings.h"
 #include "nlohmann/json.hpp"
 #include "robotd/body/hth_motion.h"
 #include "robotd/motion/sequencer.h"
@@ -35,6 +38,20 @@ namespace {
   std::fflush(stdout);
   std::fprintf(stderr, "oldex-robotd: error: %s\n", message.c_str());
   std::exit(code);
+}
+
+// Fail with the exit code of the error's kind: a request the protocol refuses is a usage
+// error, a board that does not answer (or a line that went away) is unreachable.
+[[noreturn]] void Fail(const absl::Status& s) {
+  switch (s.code()) {
+    case absl::StatusCode::kInvalidArgument:
+      Fail(std::string(s.message()), util::kExitUsage);
+    case absl::StatusCode::kUnavailable:
+    case absl::StatusCode::kDeadlineExceeded:
+      Fail(std::string(s.message()), util::kExitUnreachable);
+    default:
+      Fail(std::string(s.message()), util::kExitRefused);
+  }
 }
 
 // DetectFrame prints one JSON line: the frame's landmarks and the left/right arm angles.
@@ -59,7 +76,33 @@ void DetectFrame(const LandmarkDetector& d, const cv::Mat& frame, const std::str
   }
   const nlohmann::json line = {
       {"source", source}, {"frame", index}, {"landmarks", marks}, {"arms", arms}};
-  std::printf("%s\n", line.dump().c_str());
+  // A file name need not be UTF-8; its other bytes are written as U+FFFD.
+  std::printf("%s\n", line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+}
+
+// ReadImage reads an image file, or an empty Mat if it is not one.  OpenCV throws for some
+// files it cannot read (a header claiming more pixels than CV_IO_MAX_IMAGE_PIXELS).
+cv::Mat ReadImage(const std::string& path) {
+  try {
+    return cv::imread(path, cv::IMREAD_COLOR);
+  } catch (const cv::Exception& e) {
+    Fail(path + ": not an image OpenCV can read (" + e.msg + ")", util::kExitUsage);
+  }
+}
+
+// OpenVideo opens a video file with a backend that reads files as videos: not OpenCV's image
+// sequence reader, which takes a name with '%' as a pattern and a text file as a sequence of
+// no frames.
+cv::VideoCapture OpenVideo(const std::string& path) {
+  for (const int api : {cv::CAP_FFMPEG, cv::CAP_GSTREAMER}) {
+    try {
+      cv::VideoCapture video(path, api);
+      if (video.isOpened()) return video;
+    } catch (const cv::Exception&) {
+      // not this backend's
+    }
+  }
+  Fail(path + " is neither an image nor a video OpenCV can read", util::kExitUsage);
 }
 
 void AddDetect(CLI::App& app) {
@@ -75,24 +118,27 @@ void AddDetect(CLI::App& app) {
       "Example:\n  oldex-robotd render --right 40,140 --out f.png && oldex-robotd detect f.png");
   cmd->callback([inputs] {
     for (const std::string& in : *inputs) {
-      cv::Mat image = cv::imread(in, cv::IMREAD_COLOR);
+      cv::Mat image = ReadImage(in);
       if (!image.empty()) {
         DetectFrame(LandmarkDetector(PaperLandmarks(image.cols, image.rows)), image, in, 0);
         continue;
       }
-      cv::VideoCapture video(in);
-      if (!video.isOpened())
-        Fail(in + " is neither an image nor a video OpenCV can read", util::kExitUsage);
+      cv::VideoCapture video = OpenVideo(in);
       std::unique_ptr<LandmarkDetector> d;
       cv::Mat frame;
-      int skipped = 0;
+      int skipped = 0, read = 0;
       for (int i = 0; video.read(frame); ++i) {
+        ++read;
         if (frame.empty() || frame.type() != CV_8UC3) {
           ++skipped;
           continue;
         }
         if (!d) d = std::make_unique<LandmarkDetector>(PaperLandmarks(frame.cols, frame.rows));
         DetectFrame(*d, frame, in, i);
+      }
+      if (read == skipped) {
+        Fail(in + " is neither an image nor a video OpenCV can read (no frame of it could be read)",
+             util::kExitUsage);
       }
       if (skipped)
         std::fprintf(stderr, "oldex-robotd: %s: %d unreadable frames skipped\n", in.c_str(),
@@ -127,6 +173,12 @@ void AddAngles(CLI::App& app) {
       "Example:\n  oldex-robotd detect frames/*.png | oldex-robotd angles --fps 15 --label "
       "waving > seq.json");
   cmd->callback([a] {
+    // CLI11's range check lets NaN through.
+    if (!(a->fps >= 0.1 && a->fps <= 10000)) Fail("--fps must be a number from 0.1 to 10000", 2);
+    // A sequence's label travels as a protobuf string, which must be UTF-8.
+    if (const auto at = util::Utf8ErrorAt(a->label)) {
+      Fail(absl::StrFormat("--label: byte %d is not UTF-8 text (or is a NUL)", *at + 1), 2);
+    }
     const LandmarkDetector detector(PaperLandmarks(640, 480));
     Sequencer seq(detector);
     int k = 0;
@@ -135,25 +187,36 @@ void AddAngles(CLI::App& app) {
       for (int n = 1; std::getline(in, line); ++n) {
         if (line.empty()) continue;
         const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-        if (j.is_discarded() || !j.contains("landmarks")) {
+        if (j.is_discarded() || !j.contains("landmarks") || !j["landmarks"].is_object()) {
           Fail(absl::StrFormat("%s:%d: not a line of `oldex-robotd detect`", name, n), 2);
         }
         std::vector<std::optional<cv::Point2d>> centres;
         for (const LandmarkSpec& spec : detector.specs()) {
           const auto& c = j["landmarks"].value(spec.name, nlohmann::json());
-          if (c.is_array() && c.size() == 2) {
+          if (c.is_null()) {
+            centres.push_back(std::nullopt);
+          } else if (c.is_array() && c.size() == 2 && c[0].is_number() && c[1].is_number()) {
             centres.push_back(cv::Point2d(c[0].get<double>(), c[1].get<double>()));
           } else {
-            centres.push_back(std::nullopt);
+            Fail(absl::StrFormat("%s:%d: landmark '%s' is %s; a centre is [x, y] or null", name, n,
+                                 spec.name,
+                                 c.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)),
+                 2);
           }
         }
         seq.AddCentres(k++ / a->fps, centres);
       }
+      if (in.bad()) Fail(name + ": read error", 2);
     };
     if (a->inputs.empty()) read(std::cin, "stdin");
     for (const std::string& f : a->inputs) {
       std::ifstream in(f);
+      if (!in) Fail("cannot open " + f, 2);
       read(in, f);
+    }
+    if (k < 2) {
+      Fail(absl::StrFormat("a sequence needs at least 2 lines of `oldex-robotd detect`; got %d", k),
+           2);
     }
     auto r = seq.Finish(0, (k - 1) / a->fps, a->frames);
     if (!r.ok()) Fail(std::string(r.status().message()));
@@ -165,19 +228,32 @@ void AddAngles(CLI::App& app) {
     std::string out;
     google::protobuf::util::JsonPrintOptions o;
     o.preserve_proto_field_names = true;
-    (void)google::protobuf::util::MessageToJsonString(api::ToProto(r->sequence), &out, o);
+    if (auto s = google::protobuf::util::MessageToJsonString(api::ToProto(r->sequence), &out, o);
+        !s.ok()) {
+      Fail("the sequence cannot be written as JSON: " + s.ToString());
+    }
     std::printf("%s\n", out.c_str());
   });
 }
 
+// ParseDegrees reads a decimal number of degrees from 0 to 180 (the ranges of both angles).
+std::optional<double> ParseDegrees(std::string_view text) {
+  double v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size() || !(v >= 0 && v <= 180)) {
+    return std::nullopt;
+  }
+  return v;
+}
+
 sim::ArmPose ParseArm(const std::string& text) {
   const std::vector<std::string> parts = absl::StrSplit(text, ',');
-  sim::ArmPose a;
-  if (parts.size() != 2 || !absl::SimpleAtod(parts[0], &a.theta2_deg) ||
-      !absl::SimpleAtod(parts[1], &a.theta3_deg)) {
-    Fail("an arm is THETA2,THETA3 in degrees, e.g. 40,140; got '" + text + "'", 2);
+  std::optional<double> t2, t3;
+  if (parts.size() == 2) t2 = ParseDegrees(parts[0]), t3 = ParseDegrees(parts[1]);
+  if (!t2 || !t3) {
+    Fail("an arm is THETA2,THETA3 in degrees from 0 to 180, e.g. 40,140; got '" + text + "'", 2);
   }
-  return a;
+  return {.theta2_deg = *t2, .theta3_deg = *t3};
 }
 
 void AddRender(CLI::App& app) {
@@ -194,11 +270,17 @@ void AddRender(CLI::App& app) {
       "angle) as a 640x480 image, with the sticker centres on stdout.");
   cmd->add_option("--left", a->left, "left arm THETA2,THETA3")->capture_default_str();
   cmd->add_option("--right", a->right, "right arm THETA2,THETA3")->capture_default_str();
-  cmd->add_option("--noise", a->noise, "pixel noise sigma")->capture_default_str();
-  cmd->add_option("--blur", a->blur, "Gaussian blur kernel (odd)")->capture_default_str();
+  cmd->add_option("--noise", a->noise, "pixel noise sigma, grey levels (0..255)")
+      ->capture_default_str();
+  cmd->add_option("--blur", a->blur, "Gaussian blur kernel: 0 (none) or odd, up to 99")
+      ->capture_default_str();
   cmd->add_option("--hide", a->hide, "landmarks not drawn, e.g. right_hand")->delimiter(',');
   cmd->add_option("--out", a->out, "image file (.png, .jpg, ...)")->required();
   cmd->callback([a] {
+    if (!(a->noise >= 0 && a->noise <= 255)) Fail("--noise must be from 0 to 255", 2);
+    if (a->blur < 0 || a->blur > 99 || (a->blur != 0 && a->blur % 2 == 0)) {
+      Fail(absl::StrFormat("--blur must be 0 or an odd number up to 99; got %d", a->blur), 2);
+    }
     sim::RenderOptions o{.noise_sigma = a->noise, .blur = a->blur};
     for (const std::string& h : a->hide) {
       const auto& names = stickers::LandmarkNames();
@@ -219,19 +301,24 @@ void AddEmulator(CLI::App& app) {
       "emulate-rcb1",
       "Run RCB-1 boards on a pseudo-terminal; prints its path, then serves until "
       "interrupted (SIGINT/SIGTERM).");
-  cmd->add_option("--boards", *boards, "board ids on the line")
+  cmd->add_option("--boards", *boards, "board ids on the line (0..31)")
       ->delimiter(',')
+      ->check(CLI::Range(0, rcb1::kMaxBoardId))
       ->capture_default_str();
   auto link = std::make_shared<std::string>();
   cmd->add_option("--link", *link,
                   "also make PATH a symbolic link to the pseudo-terminal (replacing an old "
-                  "link), so a daemon finds the line at the same path after a restart, as with "
-                  "a USB adapter; removed on exit");
+                  "link, never anything else), so a daemon finds the line at the same path after "
+                  "a restart, as with a USB adapter; removed on exit");
   cmd->callback([boards, link] {
-    sigset_t signals;  // blocked by main
-    sigemptyset(&signals);
-    sigaddset(&signals, SIGINT);
-    sigaddset(&signals, SIGTERM);
+    const sigset_t signals = util::BlockStopSignals();  // before the emulator's thread starts
+    if (!link->empty()) {
+      std::error_code ec;
+      const auto st = std::filesystem::symlink_status(*link, ec);
+      if (std::filesystem::exists(st) && !std::filesystem::is_symlink(st)) {
+        Fail("--link " + *link + " exists and is not a symbolic link; it is left alone", 2);
+      }
+    }
     rcb1::PtyRcb1 pty(*boards);
     if (!pty.ok()) Fail("cannot open a pseudo-terminal");
     if (!link->empty()) {
@@ -244,6 +331,7 @@ void AddEmulator(CLI::App& app) {
     std::fflush(stdout);
     int sig = 0;
     sigwait(&signals, &sig);
+    (void)sig;
     if (!link->empty()) std::filesystem::remove(*link);
     std::fprintf(stderr, "oldex-robotd: emulator stopped after %llu requests\n",
                  static_cast<unsigned long long>(pty.requests()));
@@ -280,7 +368,8 @@ void AddServo(CLI::App& app) {
   cmd->require_subcommand(1);
   cmd->add_option("--serial", a->serial, "serial device, e.g. /dev/ttyUSB0 (or an emulator's pty)")
       ->required();
-  cmd->add_option("--board", a->board, "board id (0: arms, 1: legs on a KHR-1)")
+  cmd->add_option("--board", a->board, "board id 0..31 (0: arms, 1: legs on a KHR-1)")
+      ->check(CLI::Range(0, rcb1::kMaxBoardId))
       ->capture_default_str();
   cmd->add_flag("!--no-dtr-low", a->dtr_low, "do not hold DTR low (only for non-Kondo cables)");
   auto driver = [a] {
@@ -295,12 +384,12 @@ void AddServo(CLI::App& app) {
   cmd->add_subcommand("read", "print the board's 12 positions (degrees)")->callback([=] {
     auto d = driver();
     auto p = d.GetPositions(a->board);
-    if (!p.ok()) Fail(std::string(p.status().message()));
+    if (!p.ok()) Fail(p.status());
     print(*p);
   });
   cmd->add_subcommand("home", "store the current pose as the board's home")->callback([=] {
     auto d = driver();
-    if (auto s = d.SetHome(a->board); !s.ok()) Fail(std::string(s.message()));
+    if (auto s = d.SetHome(a->board); !s.ok()) Fail(s);
   });
   CLI::App* set = cmd->add_subcommand("set", "move channels: CHANNEL=DEGREES..., others to 90");
   set->add_option("POSITION", a->positions, "e.g. 3=120 9=60")->required();
@@ -310,7 +399,7 @@ void AddServo(CLI::App& app) {
   set->callback([=] {
     auto d = driver();
     if (auto s = d.SetPositions(a->board, a->speed, ParsePositions(a->positions)); !s.ok()) {
-      Fail(std::string(s.message()));
+      Fail(s);
     }
   });
   auto csv = std::make_shared<std::string>();
@@ -331,12 +420,12 @@ void AddServo(CLI::App& app) {
     KhrHome home;
     for (int board : {0, 1}) {
       auto h = d.GetHome(board);
-      if (!h.ok()) Fail(std::string(h.status().message()));
+      if (!h.ok()) Fail(h.status());
       home[static_cast<std::size_t>(board)] = *h;
     }
     const absl::Status s =
         *store >= 0 ? StoreHth(d, *poses, home, *store) : PlayHth(d, *poses, home);
-    if (!s.ok()) Fail(std::string(s.message()));
+    if (!s.ok()) Fail(s);
     std::printf("%s %zu poses%s\n", *store >= 0 ? "stored" : "played", poses->size(),
                 *store >= 0 ? absl::StrFormat(" as motion %d", *store).c_str() : "");
   });
@@ -344,7 +433,7 @@ void AddServo(CLI::App& app) {
   play->add_option("N", a->motion, "motion 0..39")->required()->check(CLI::Range(0, 39));
   play->callback([=] {
     auto d = driver();
-    if (auto s = d.PlayMotion({0, 1}, a->motion); !s.ok()) Fail(std::string(s.message()));
+    if (auto s = d.PlayMotion({0, 1}, a->motion); !s.ok()) Fail(s);
   });
 }
 

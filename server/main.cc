@@ -23,6 +23,7 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
+#include "common/util/stop_signals.h"
 #include "common/util/version.h"
 #include "oldex/v1/server_config.pb.h"
 #include "server/security/auth.h"
@@ -377,10 +378,7 @@ int Serve(const Flags& f) {
   }
 
   // SIGTERM / SIGINT: stop accepting, finish in-flight calls, flush, exit 0.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
+  const sigset_t signals = oldex::util::StopSignals();  // blocked by main
   int sig = 0;
   sigwait(&signals, &sig);
   spdlog::info("{}: draining", sig == SIGTERM ? "SIGTERM" : "SIGINT");
@@ -564,11 +562,7 @@ int CheckConfig(const Flags& f) {
 
 int main(int argc, char** argv) {
   // Signals are taken by sigwait in Serve; block them before any thread starts.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  oldex::util::BlockStopSignals();
 
   Flags f;
   CLI::App app{

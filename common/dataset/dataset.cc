@@ -33,44 +33,6 @@ struct Where {
   }
 };
 
-// Utf8ErrorAt returns the offset of the first byte of `s` that does not begin a well-formed
-// UTF-8 sequence (RFC 3629: no overlong forms, no surrogates, nothing past U+10FFFF), or of its
-// first NUL byte.
-std::optional<std::size_t> Utf8ErrorAt(std::string_view s) {
-  std::size_t i = 0;
-  while (i < s.size()) {
-    const auto b = static_cast<unsigned char>(s[i]);
-    if (b == 0) return i;
-    if (b < 0x80) {
-      ++i;
-      continue;
-    }
-    // The number of continuation bytes, and the range the first of them must be in.
-    std::size_t n = 0;
-    unsigned lo = 0x80, hi = 0xBF;
-    if (b >= 0xC2 && b <= 0xDF) {
-      n = 1;
-    } else if (b >= 0xE0 && b <= 0xEF) {
-      n = 2;
-      if (b == 0xE0) lo = 0xA0;
-      if (b == 0xED) hi = 0x9F;
-    } else if (b >= 0xF0 && b <= 0xF4) {
-      n = 3;
-      if (b == 0xF0) lo = 0x90;
-      if (b == 0xF4) hi = 0x8F;
-    } else {
-      return i;
-    }
-    for (std::size_t k = 1; k <= n; ++k) {
-      if (i + k >= s.size()) return i;
-      const auto c = static_cast<unsigned char>(s[i + k]);
-      if (c < (k == 1 ? lo : 0x80u) || c > (k == 1 ? hi : 0xBFu)) return i;
-    }
-    i += n + 1;
-  }
-  return std::nullopt;
-}
-
 // CheckText drops a UTF-8 byte-order mark before the first line, and makes any line that is
 // not UTF-8 text an error at its first bad byte: names and symbols travel as UTF-8 (JSON,
 // protobuf), so a Latin-1 file is refused here rather than failing, or being altered, later.
@@ -78,7 +40,7 @@ absl::Status CheckText(std::vector<std::string>& lines, const std::string& path)
   constexpr std::string_view kBom = "\xEF\xBB\xBF";
   if (!lines.empty() && lines[0].starts_with(kBom)) lines[0].erase(0, kBom.size());
   for (std::size_t i = 0; i < lines.size(); ++i) {
-    const std::optional<std::size_t> at = Utf8ErrorAt(lines[i]);
+    const std::optional<std::size_t> at = util::Utf8ErrorAt(lines[i]);
     if (!at) continue;
     const auto byte = static_cast<unsigned char>(lines[i][*at]);
     return Where{&path, i + 1}.Error(

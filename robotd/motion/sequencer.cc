@@ -1,5 +1,7 @@
 #include "robotd/motion/sequencer.h"
 
+#include <cmath>
+
 #include <spdlog/spdlog.h>
 
 #include <utility>
@@ -24,6 +26,10 @@ void Sequencer::AddCentres(double t, const std::vector<std::optional<cv::Point2d
   if (shoulder && elbow && hand) {
     if (auto a = kinematics::ArmFromLandmarks(*shoulder, *elbow, *hand)) now.theta3 = a->theta3_deg;
   }
+  // Centres so far apart that their differences overflow give no angle: missing, and repaired
+  // and counted as such, not a NaN passed on.
+  if (now.theta2 && !std::isfinite(*now.theta2)) now.theta2.reset();
+  if (now.theta3 && !std::isfinite(*now.theta3)) now.theta3.reset();
   const std::vector<std::optional<cv::Point2d>> marks = {
       found[static_cast<std::size_t>(arm_.shoulder)], found[static_cast<std::size_t>(arm_.elbow)],
       found[static_cast<std::size_t>(arm_.hand)]};

@@ -31,19 +31,20 @@ absl::StatusOr<Packet> Rcb1Driver::Transact(
                                              " tries; last: ", last.message()));
 }
 
-absl::Status Rcb1Driver::TransactAck(const Packet& request, int board) {
-  return Transact(request, [board](const Packet& r) { return CheckAck(r, board); }).status();
+absl::Status Rcb1Driver::TransactAck(const absl::StatusOr<Packet>& request, int board) {
+  if (!request.ok()) return request.status();
+  return Transact(*request, [board](const Packet& r) { return CheckAck(r, board); }).status();
 }
 
 absl::Status Rcb1Driver::SetPositions(int board, int speed, const Positions& positions) {
-  auto p = rcb1::SetPositions(board, speed, positions);
-  if (!p.ok()) return p.status();
-  return TransactAck(*p, board);
+  return TransactAck(rcb1::SetPositions(board, speed, positions), board);
 }
 
-absl::StatusOr<Positions> Rcb1Driver::ReadPositions(const Packet& request, int board) {
+absl::StatusOr<Positions> Rcb1Driver::ReadPositions(const absl::StatusOr<Packet>& request,
+                                                    int board) {
+  if (!request.ok()) return request.status();
   auto reply =
-      Transact(request, [board](const Packet& r) { return ParsePositions(r, board).status(); });
+      Transact(*request, [board](const Packet& r) { return ParsePositions(r, board).status(); });
   if (!reply.ok()) return reply.status();
   return ParsePositions(*reply, board);
 }
@@ -60,21 +61,14 @@ absl::StatusOr<Positions> Rcb1Driver::GetHome(int board) {
 
 absl::Status Rcb1Driver::WriteMotionPosition(int board, int motion, int position, int speed,
                                              const Positions& positions) {
-  auto p = rcb1::WriteMotionPosition(board, motion, position, speed, positions);
-  if (!p.ok()) return p.status();
-  return TransactAck(*p, board);
+  return TransactAck(rcb1::WriteMotionPosition(board, motion, position, speed, positions), board);
 }
 
 absl::Status Rcb1Driver::SetMotionCount(int board, int motion, int count) {
-  auto p = rcb1::SetMotionCount(board, motion, count);
-  if (!p.ok()) return p.status();
-  return TransactAck(*p, board);
+  return TransactAck(rcb1::SetMotionCount(board, motion, count), board);
 }
 
 absl::Status Rcb1Driver::PlayMotion(const std::vector<int>& boards, int motion) {
-  if (motion < 0 || motion >= kMotions) {
-    return absl::InvalidArgumentError(absl::StrCat("motion ", motion, " is outside 0..39"));
-  }
   for (int b : boards) {
     if (auto s = TransactAck(rcb1::PlayMotion(b, motion), b); !s.ok()) return s;
   }

@@ -47,8 +47,10 @@ class Rcb1Driver {
   // Transact sends `request` and returns a reply that `check` accepts.
   absl::StatusOr<Packet> Transact(const Packet& request,
                                   const std::function<absl::Status(const Packet&)>& check);
-  absl::Status TransactAck(const Packet& request, int board);
-  absl::StatusOr<Positions> ReadPositions(const Packet& request, int board);
+  // TransactAck and ReadPositions send a request that the protocol built (its error, such as a
+  // board id out of range, is returned unsent) and check its ACK or its positions.
+  absl::Status TransactAck(const absl::StatusOr<Packet>& request, int board);
+  absl::StatusOr<Positions> ReadPositions(const absl::StatusOr<Packet>& request, int board);
 
   SerialPort port_;
   DriverOptions options_;

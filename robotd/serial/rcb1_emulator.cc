@@ -7,7 +7,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 namespace oldex::robotd::rcb1 {
 namespace {
@@ -173,9 +175,15 @@ void PtyRcb1::Run() {
   std::uint8_t buf[256];
   while (!stop_) {
     pollfd p{master_, POLLIN, 0};
-    if (poll(&p, 1, 20) <= 0 || !(p.revents & POLLIN)) continue;
-    const ssize_t n = read(master_, buf, sizeof buf);
-    if (n <= 0) continue;  // no slave open yet (EIO), or nothing
+    if (poll(&p, 1, 20) <= 0) continue;
+    // Once the last client has closed the line, the master reports a hang-up (and reads fail
+    // with EIO) at once, every time, until a client opens it again: wait a little instead of
+    // spinning.  5 ms is well within a command's reply time (10-30 ms).
+    const ssize_t n = (p.revents & POLLIN) ? read(master_, buf, sizeof buf) : -1;
+    if (n <= 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      continue;
+    }
     for (ssize_t i = 0; i < n; ++i) {
       std::optional<Packet> reply;
       {

@@ -115,11 +115,26 @@ absl::StatusOr<Packet> SetMotionCount(int board, int motion, int count) {
                static_cast<std::uint8_t>(count)});
 }
 
-Packet GetPositions(int board) { return Seal({kGetPositions, static_cast<std::uint8_t>(board)}); }
-Packet SetHome(int board) { return Seal({kSetHome, static_cast<std::uint8_t>(board)}); }
-Packet GetHome(int board) { return Seal({kGetHome, static_cast<std::uint8_t>(board)}); }
-Packet PlayMotion(int board, int motion) {
-  return Seal({kPlayMotion, static_cast<std::uint8_t>(board), static_cast<std::uint8_t>(motion)});
+namespace {
+
+// BoardRequest is the request of `command` to `board`, followed by `args`.
+absl::StatusOr<Packet> BoardRequest(std::uint8_t command, int board, Packet args = {}) {
+  if (auto s = CheckBoard(board); !s.ok()) return s;
+  Packet p{command, static_cast<std::uint8_t>(board)};
+  p.insert(p.end(), args.begin(), args.end());
+  return Seal(std::move(p));
+}
+
+}  // namespace
+
+absl::StatusOr<Packet> GetPositions(int board) { return BoardRequest(kGetPositions, board); }
+absl::StatusOr<Packet> SetHome(int board) { return BoardRequest(kSetHome, board); }
+absl::StatusOr<Packet> GetHome(int board) { return BoardRequest(kGetHome, board); }
+absl::StatusOr<Packet> PlayMotion(int board, int motion) {
+  if (motion < 0 || motion >= kMotions) {
+    return absl::InvalidArgumentError(absl::StrFormat("motion %d is outside 0..39", motion));
+  }
+  return BoardRequest(kPlayMotion, board, {static_cast<std::uint8_t>(motion)});
 }
 Packet GetBoardId() { return Seal({kGetId}); }
 

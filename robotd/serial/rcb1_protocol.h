@@ -62,10 +62,10 @@ absl::StatusOr<Packet> SetPositions(int board, int speed, const Positions& posit
 absl::StatusOr<Packet> WriteMotionPosition(int board, int motion, int position, int speed,
                                            const Positions& positions);
 absl::StatusOr<Packet> SetMotionCount(int board, int motion, int count);
-Packet GetPositions(int board);
-Packet SetHome(int board);
-Packet GetHome(int board);
-Packet PlayMotion(int board, int motion);
+absl::StatusOr<Packet> GetPositions(int board);
+absl::StatusOr<Packet> SetHome(int board);
+absl::StatusOr<Packet> GetHome(int board);
+absl::StatusOr<Packet> PlayMotion(int board, int motion);
 Packet GetBoardId();
 
 // Servo timing, the heuristic of docs/rcb1.md §1.3 (not measured on a robot): seconds per

@@ -64,6 +64,7 @@ class ChildProcess {
   ChildProcess& operator=(const ChildProcess&) = delete;
 
   bool started() const { return started_; }
+  pid_t pid() const { return pid_; }
   const std::string& ready_line() const { return line_; }
   std::string log() const { return ReadFile(log_path_); }
 

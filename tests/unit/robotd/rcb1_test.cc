@@ -31,8 +31,17 @@ TEST(Rcb1Protocol, BuildsTheReferenceTestVectors) {
   expect[2] = 0x03;
   expect[15] = 0x1C;
   EXPECT_EQ(*SetPositions(0, 3, all45), expect);
-  EXPECT_EQ(GetPositions(1), Bytes({0xFC, 0x01, 0x7D}));
-  EXPECT_EQ(PlayMotion(0, 1), Bytes({0xEF, 0x00, 0x01, 0x70}));
+  EXPECT_EQ(*GetPositions(1), Bytes({0xFC, 0x01, 0x7D}));
+  EXPECT_EQ(*PlayMotion(0, 1), Bytes({0xEF, 0x00, 0x01, 0x70}));
+  // Found by an audit: board 256 went out as board 0 (the id cut to a byte), so `servo
+  // --board 256 home` stored board 0's home.  Every request checks the id.
+  for (int board : {-1, 32, 256}) {
+    EXPECT_EQ(GetPositions(board).status().code(), absl::StatusCode::kInvalidArgument) << board;
+    EXPECT_EQ(SetHome(board).status().code(), absl::StatusCode::kInvalidArgument) << board;
+    EXPECT_EQ(GetHome(board).status().code(), absl::StatusCode::kInvalidArgument) << board;
+    EXPECT_EQ(PlayMotion(board, 0).status().code(), absl::StatusCode::kInvalidArgument) << board;
+  }
+  EXPECT_EQ(PlayMotion(0, 40).status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(*SetPositions(0, 4, kBoard0Home),
             Bytes({0xFD, 0x00, 0x04, 0x05, 0x00, 0x5A, 0x00, 0x00, 0x5A, 0xAF, 0xB4, 0x5A, 0x00,
                    0x00, 0x00, 0x77}));
@@ -73,13 +82,13 @@ TEST(Rcb1Emulator, AnswersTheTableAndResynchronises) {
   EXPECT_FALSE(feed(Bytes({0x00, 0x12, 0x5A})).has_value());
   EXPECT_EQ(*feed(*SetPositions(1, 4, kBoard1Home)), Bytes({0x01, 0x06}));
   now = 10;  // long enough for any move
-  EXPECT_EQ(*feed(GetPositions(1)), Bytes({0x01, 0x58, 0x73, 0x73, 0x5A, 0x5C, 0x00, 0x5C, 0x41,
-                                           0x41, 0x5A, 0x58, 0x00, 0x05}));
+  EXPECT_EQ(*feed(*GetPositions(1)), Bytes({0x01, 0x58, 0x73, 0x73, 0x5A, 0x5C, 0x00, 0x5C, 0x41,
+                                            0x41, 0x5A, 0x58, 0x00, 0x05}));
   // A bad checksum, or a board not on the line, gets no reply.
-  Packet bad = GetPositions(0);
+  Packet bad = *GetPositions(0);
   bad.back() ^= 1;
   EXPECT_EQ(*feed(bad), Packet{});
-  EXPECT_EQ(*feed(GetPositions(5)), Packet{});
+  EXPECT_EQ(*feed(*GetPositions(5)), Packet{});
   // Moves take time at a speed: 90 -> 0 at speed 7 takes 90 × 0.0178 s.
   Positions zero{};
   ASSERT_EQ(*feed(*SetPositions(0, 7, zero)), Bytes({0x00, 0x06}));
