@@ -154,9 +154,10 @@ void RunIti(const ItiArgs& a) {
   // Said even with --quiet: where the limit binds, the tree is not ITI's.
   if (const std::size_t cut_short = full.ImpureLeavesAt(a.max_depth); cut_short > 0) {
     std::fprintf(stderr,
-                 "oldexctl: the depth limit (--max-depth %u) left %zu impure %s at depth %u that "
-                 "ITI would grow further\n",
-                 a.max_depth, cut_short, cut_short == 1 ? "leaf" : "leaves", a.max_depth);
+                 "oldexctl: the tree reached the depth limit (--max-depth %u): %zu %s at depth %u "
+                 "%s more than one class, which ITI without the limit may split further\n",
+                 a.max_depth, cut_short, cut_short == 1 ? "leaf" : "leaves", a.max_depth,
+                 cut_short == 1 ? "holds" : "hold");
   }
   if (!a.quiet) {
     std::printf("%s: %zu instances, %zu attributes, %zu classes\n", a.data.c_str(),

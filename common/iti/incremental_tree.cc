@@ -125,7 +125,7 @@ IncrementalTree::IncrementalTree(std::size_t num_classes, Metric metric, Restruc
                                  std::uint32_t max_depth)
     : num_classes_(num_classes),
       restructure_(restructure),
-      max_depth_(max_depth),
+      max_depth_(std::min(max_depth, static_cast<std::uint32_t>(kMaxTreeDepth))),
       min_statistics_(restructure == Restructure::kTranspose ? 0 : kMinStatistics),
       root_(EmptyLeaf(num_classes)) {
   search_.metric = metric;

@@ -12,7 +12,9 @@
 // every leaf above the depth limit is pure or has no test with merit > 0, and every node at
 // the limit is a leaf.  That is also how Rebuild() builds, and the best test is a function of
 // a node's instance multiset only, so the trees are equal.  (Restructuring by transposition
-// may make nodes one level below the limit for a moment; EnsureBest() collapses them.)
+// may grow nodes below the limit for a moment, as many levels again as the limit at most,
+// until EnsureBest()'s top-down revision collapses them; recursion stays within twice the
+// limit and a few frames.)
 //
 // Attribute slots: every attribute ever added has a slot; a removed one is inactive (its
 // statistics are freed and no test uses it).  Slot numbers never change.
@@ -89,7 +91,7 @@ inline bool HasStatistics(const Node& n) { return !n.numeric.empty(); }
 
 class IncrementalTree {
  public:
-  // REQUIRES: max_depth <= kMaxTreeDepth (inducer.h), which bounds every recursion here.
+  // max_depth is taken as at most kMaxTreeDepth (tree.h), which bounds every recursion here.
   IncrementalTree(std::size_t num_classes, Metric metric, Restructure restructure,
                   std::uint32_t max_depth);
   IncrementalTree(const IncrementalTree& other);

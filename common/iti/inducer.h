@@ -46,10 +46,11 @@ std::string_view RestructureName(Restructure r);
 std::optional<Restructure> ParseRestructure(std::string_view name);
 
 // kDefaultMaxDepth is the depth past which a tree grows no further by default.  ITI grows every
-// leaf to purity; on natural data, noisy streams of 100,000 instances included, that stays
-// within 35 levels (docs/iti.md, "Depth limit"), but labels that alternate along a numeric
-// attribute make a chain one level per instance, whose nodes' value counts grow with the
-// square of its length.
+// leaf to purity; with KS or gain, on the benchmark streams (noisy ones of 100,000 instances
+// included), that stays within 58 levels (docs/iti.md, "Depth limit").  Labels that alternate
+// along a numeric attribute make a chain one level per instance, whose nodes' value counts grow
+// with the square of its length; gain ratio, which favours lopsided cuts, grows such chains on
+// noisy streams too (hundreds of levels), and the default stops them at 100.
 inline constexpr std::uint32_t kDefaultMaxDepth = 100;
 
 struct InducerOptions {
@@ -60,7 +61,8 @@ struct InducerOptions {
   bool lazy = false;
   // Nodes at max_depth (the root is at 0) are leaves, pure or not; above it the tree is ITI's.
   // Exactness holds with the limit: the tree is the batch tree with the same limit.
-  // REQUIRES: max_depth <= kMaxTreeDepth (tree.h).
+  // REQUIRES: max_depth <= kMaxTreeDepth (tree.h); a larger value is taken as that (and
+  // asserted against in debug builds).
   std::uint32_t max_depth = kDefaultMaxDepth;
 };
 

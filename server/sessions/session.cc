@@ -309,8 +309,9 @@ std::shared_ptr<const Models> Session::BuildModels() {
       if (const std::size_t cut_short = current.ImpureLeavesAt(iti::kDefaultMaxDepth);
           cut_short > 0 && at_depth_limit_.insert(c.id).second) {
         spdlog::warn(
-            "session '{}': context {}'s tree reached the depth limit ({} levels): {} impure "
-            "leaves there that ITI would grow further (docs/iti.md, \"Depth limit\")",
+            "session '{}': context {}'s tree reached the depth limit ({} levels); leaves there "
+            "that hold more than one class, which ITI without the limit may split further: {} "
+            "(docs/iti.md, \"Depth limit\")",
             stored_.name, c.id, iti::kDefaultMaxDepth, cut_short);
       }
       serve(current, m);

@@ -83,7 +83,8 @@ def generated_sets(oldexctl, quick):
 
 
 def run(oldexctl, train, test, metric, prune):
-    args = [oldexctl, "iti", train, "--test", test, "--metric", metric]
+    # ITI's trees as deep as oldexctl grows them: gain ratio's chains pass the default limit.
+    args = [oldexctl, "iti", train, "--test", test, "--metric", metric, "--max-depth", "1000"]
     if prune:
         args.append("--prune")
     out = subprocess.run(args, check=True, capture_output=True, text=True).stdout

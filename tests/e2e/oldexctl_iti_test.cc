@@ -180,12 +180,12 @@ TEST_F(OldexctlIti, AChainStopsAtTheDepthLimitWhichSaysSo) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("tree: 100 tests, 101 leaves, depth 100"), std::string::npos) << r.out;
   const std::string said =
-      "the depth limit (--max-depth 100) left 1 impure leaf at depth 100 that ITI would grow "
-      "further";
+      "the tree reached the depth limit (--max-depth 100): 1 leaf at depth 100 holds more than "
+      "one class, which ITI without the limit may split further";
   EXPECT_NE(r.out.find(said), std::string::npos) << r.out;
   r = Oldexctl("iti " + chain + " --max-depth 7 --incremental --chunk 5000 --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_NE(r.out.find("--max-depth 7) left 1 impure leaf at depth 7"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--max-depth 7): 1 leaf at depth 7 holds"), std::string::npos) << r.out;
   // Where the limit does not bind, nothing is said.
   r = Oldexctl("iti " + ReferencePath("iti-golden/synth300/train.data") + " --max-depth 12");
   ASSERT_EQ(r.exit_code, 0) << r.out;

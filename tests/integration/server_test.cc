@@ -1123,7 +1123,9 @@ TEST_F(Server, ATreeAtTheDepthLimitIsLoggedOnce) {
       r.clear_sequences();
     }
   }
-  const std::string said = "context 0's tree reached the depth limit (100 levels): 1 impure";
+  const std::string said =
+      "context 0's tree reached the depth limit (100 levels); leaves there that hold more than "
+      "one class, which ITI without the limit may split further: 1 ";
   const std::string log = server_->log();
   const std::size_t at = log.find(said);
   EXPECT_NE(at, std::string::npos) << log;

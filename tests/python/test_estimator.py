@@ -163,6 +163,20 @@ def test_max_depth_stops_the_tree_there_and_partial_fit_agrees():
     assert part.tree_ == limited.tree_
     back = pickle.loads(pickle.dumps(limited))
     assert back.tree_ == limited.tree_ and back.get_params()["max_depth"] == 2
+    # Symbols that arrive late and sort first make the core rebuild: with the limit too.
+    order = np.argsort(X["colour"].fillna("~").to_numpy() != "teal", kind="stable")
+    X, y = X.iloc[order].reset_index(drop=True), y[order]
+    late = oldex.ITIClassifier(max_depth=2)
+    for i in range(0, len(X), 50):
+        late.partial_fit(X.iloc[i:i + 50], y[i:i + 50], classes=["no", "yes"])
+    assert late.tree_ == oldex.ITIClassifier(max_depth=2).fit(X, y).tree_
+    assert late.tree_.depth == 2
+    # A model pickled before max_depth existed loads with the default.
+    state = limited.__getstate__()
+    del state["max_depth"]
+    old = oldex.ITIClassifier.__new__(oldex.ITIClassifier)
+    old.__setstate__(state)
+    assert old.max_depth == 100 and old.tree_.depth > 2
 
 
 def test_a_failed_fit_keeps_the_model_it_had():

@@ -181,6 +181,7 @@ class ITIClassifier(ClassifierMixin, BaseEstimator):
 
     def __setstate__(self, state):
         state = dict(state)
+        state.setdefault("max_depth", 100)  # a model pickled before max_depth existed
         instances = state.pop("_instances", None)
         super().__setstate__(state)
         if instances is not None:

@@ -272,7 +272,30 @@ TEST_P(Exactness, ADepthLimitGivesTheBatchTreeWithTheSameLimit) {
   }
   const Tree full = iti.Snapshot();
   EXPECT_EQ(full.depth(), 4u);
-  EXPECT_GT(full.ImpureLeavesAt(4), 0u);
+  // ImpureLeavesAt against a count of its own: the leaves at depth 4 with two classes or more.
+  std::vector<std::size_t> depth(full.nodes().size(), 0);
+  std::size_t impure_at_limit = 0, impure_above = 0;
+  for (std::size_t i = 0; i < full.nodes().size(); ++i) {
+    const TreeNode& n = full.nodes()[i];
+    if (!n.is_leaf) {
+      depth[n.left] = depth[n.right] = depth[i] + 1;
+      continue;
+    }
+    const auto classes = std::count_if(n.class_counts.begin(), n.class_counts.end(),
+                                       [](std::uint64_t c) { return c > 0; });
+    if (classes > 1) ++(depth[i] == 4 ? impure_at_limit : impure_above);
+  }
+  EXPECT_GT(impure_at_limit, 0u);
+  EXPECT_EQ(full.ImpureLeavesAt(4), impure_at_limit);
+  EXPECT_EQ(full.ImpureLeavesAt(3), 0u) << impure_above << " impure leaves above the limit";
+  // A clone keeps the limit: more instances into it give the batch tree with the limit.
+  Inducer copy = iti.Clone();
+  std::mt19937_64 more_rng(37);
+  const std::vector<Instance> more = RandomInstances(schema, spec, more_rng);
+  ASSERT_TRUE(copy.AddBatch(more).ok());
+  std::vector<Instance> all = xs;
+  all.insert(all.end(), more.begin(), more.end());
+  ASSERT_EQ(Diff(copy.Snapshot(), Batch(schema, all, o)), "") << "the clone";
   std::vector<InstanceId> drop;
   std::vector<Instance> rest;
   for (std::size_t i = 0; i < xs.size(); ++i) {
