@@ -249,9 +249,15 @@ v1::CommandDone Daemon::Handle(const v1::ServerCommand& command) {
   return done;
 }
 
+// Read sets `out` from n[key] if the key is there.  A key with no value (`key:`, `key: ~`)
+// is an error, not the text "null" (or the default): leave the key out for the default.
 template <typename T>
 absl::Status Read(const YAML::Node& n, const std::string& key, T& out) {
   if (!n[key]) return absl::OkStatus();
+  if (n[key].IsNull()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(key, ": no value (leave the key out for the default)"));
+  }
   try {
     out = n[key].as<T>();
   } catch (const YAML::Exception& e) {
@@ -262,12 +268,21 @@ absl::Status Read(const YAML::Node& n, const std::string& key, T& out) {
 
 absl::Status CheckKeys(const YAML::Node& n, const std::string& where,
                        const std::set<std::string>& known) {
-  if (!n.IsMap()) return absl::InvalidArgumentError(absl::StrCat(where, ": a mapping"));
+  if (!n.IsMap()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(where.empty() ? "the file" : where.substr(0, where.size() - 1),  // "tls."
+                     " must be a mapping of keys to values"));
+  }
+  std::set<std::string> seen;
   for (const auto& kv : n) {
     const std::string key = kv.first.as<std::string>();
     if (!known.count(key)) {
       return absl::InvalidArgumentError(
           absl::StrCat(where, key, ": unknown key (known: ", absl::StrJoin(known, ", "), ")"));
+    }
+    // yaml-cpp keeps the first of two equal keys; which one was meant is not known.
+    if (!seen.insert(key).second) {
+      return absl::InvalidArgumentError(absl::StrCat(where, key, ": given twice"));
     }
   }
   return absl::OkStatus();
