@@ -9,6 +9,7 @@
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <set>
 
 #include <google/protobuf/util/json_util.h>
 
@@ -341,6 +342,7 @@ void AddEmulator(CLI::App& app) {
 rcb1::Positions ParsePositions(const std::vector<std::string>& items) {
   rcb1::Positions p;
   p.fill(90);
+  std::set<int> given;
   for (const std::string& item : items) {
     const std::vector<std::string> kv = absl::StrSplit(item, '=');
     int ch = 0, deg = 0;
@@ -349,6 +351,10 @@ rcb1::Positions ParsePositions(const std::vector<std::string>& items) {
       Fail(
           "a position is CHANNEL=DEGREES with channel 1..12 and 0..180 degrees; got '" + item + "'",
           2);
+    }
+    if (!given.insert(ch).second) {
+      Fail(absl::StrFormat("channel %d is given twice ('%s'); which position is meant?", ch, item),
+           2);
     }
     p[static_cast<std::size_t>(ch - 1)] = static_cast<std::uint8_t>(deg);
   }

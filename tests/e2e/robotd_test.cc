@@ -254,6 +254,9 @@ TEST_F(Robotd, TheEmulatorIdlesBetweenClientsAndBoardIdsAreChecked) {
     EXPECT_EQ(r.exit_code, 2) << cmd << ": " << r.out;
     EXPECT_NE(r.out.find("--board: Value 256 not in range 0 to 31"), std::string::npos) << r.out;
   }
+  r = RunCommand(servo + " set 1=10 1=170 2>&1");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("channel 1 is given twice"), std::string::npos) << r.out;
   ASSERT_EQ(RunCommand(servo + " read").exit_code, 0);  // a client opens the line and leaves
   auto cpu_ticks = [&] {
     std::ifstream stat("/proc/" + std::to_string(emulator.pid()) + "/stat");
