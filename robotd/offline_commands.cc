@@ -332,7 +332,6 @@ void AddEmulator(CLI::App& app) {
     std::fflush(stdout);
     int sig = 0;
     sigwait(&signals, &sig);
-    (void)sig;
     if (!link->empty()) std::filesystem::remove(*link);
     std::fprintf(stderr, "oldex-robotd: emulator stopped after %llu requests\n",
                  static_cast<unsigned long long>(pty.requests()));
