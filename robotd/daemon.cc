@@ -336,8 +336,8 @@ absl::Status ParseConfig(const YAML::Node& root, DaemonConfig& c) {
 
 }  // namespace
 
-absl::StatusOr<DaemonConfig> LoadDaemonConfig(const std::string& path) {
-  DaemonConfig c;
+absl::StatusOr<DaemonConfig> LoadDaemonConfig(const std::string& path, DaemonConfig base) {
+  DaemonConfig c = std::move(base);
   try {
     if (auto s = ParseConfig(YAML::LoadFile(path), c); !s.ok()) {
       return absl::InvalidArgumentError(absl::StrCat(path, ": ", s.message()));

@@ -48,9 +48,10 @@ struct DaemonConfig {
   std::string token_file;        // the robot's token (else $OLDEX_TOKEN)
 };
 
-// LoadDaemonConfig reads robot.yaml (deploy/robotd/robot.yaml documents every key); unknown
-// keys and bad values are INVALID_ARGUMENT naming the key.
-absl::StatusOr<DaemonConfig> LoadDaemonConfig(const std::string& path);
+// LoadDaemonConfig reads robot.yaml (deploy/robotd/robot.yaml documents every key) over `base`:
+// the keys the file has replace base's settings, the others keep them.  Unknown keys and bad
+// values are INVALID_ARGUMENT naming the key.
+absl::StatusOr<DaemonConfig> LoadDaemonConfig(const std::string& path, DaemonConfig base = {});
 
 // CheckDaemonConfig: what run needs (robot id and session name by the server's rule, a body, a
 // camera unless virtual, a server address with a valid port), and TLS files and a token that can

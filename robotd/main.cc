@@ -62,18 +62,17 @@ void AddRun(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->callback([a, &exit_code] {
     spdlog::set_level(spdlog::level::from_str(a->log_level));
+    // Settings by precedence: flags, then the file, then $OLDEX_SERVER, then the defaults.
     oldex::robotd::DaemonConfig c;
+    if (const char* env = std::getenv("OLDEX_SERVER"); env && *env) c.server = env;
     if (!a->config.empty()) {
-      auto loaded = oldex::robotd::LoadDaemonConfig(a->config);
+      auto loaded = oldex::robotd::LoadDaemonConfig(a->config, std::move(c));
       if (!loaded.ok()) {
         std::fprintf(stderr, "oldex-robotd: %s\n", std::string(loaded.status().message()).c_str());
         exit_code = oldex::util::kExitUsage;
         return;
       }
       c = *std::move(loaded);
-    }
-    if (const char* env = std::getenv("OLDEX_SERVER"); env && *env && a->config.empty()) {
-      c.server = env;
     }
     if (!a->server.empty()) c.server = a->server;
     if (!a->robot_id.empty()) c.robot_id = a->robot_id;

@@ -11,7 +11,7 @@ target_compile_definitions(oldexctl_experiment_e2e_test PRIVATE OLDEXCTL="$<TARG
 add_dependencies(oldexctl_experiment_e2e_test oldexctl)
 oldex_test(robotd_e2e_test SOURCES robotd_test.cc LABELS e2e)
 target_compile_definitions(robotd_e2e_test PRIVATE ROBOTD="$<TARGET_FILE:oldex-robotd>")
-target_link_libraries(robotd_e2e_test PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(robotd_e2e_test PRIVATE nlohmann_json::nlohmann_json opencv_imgcodecs opencv_videoio)
 add_dependencies(robotd_e2e_test oldex-robotd)
 oldex_test(chain_e2e_test SOURCES chain_test.cc LABELS e2e)
 target_compile_definitions(chain_e2e_test PRIVATE OLDEX_SERVER="$<TARGET_FILE:oldex-server>"

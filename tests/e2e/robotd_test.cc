@@ -12,6 +12,9 @@
 #include <string_view>
 #include <thread>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
 #include "nlohmann/json.hpp"
 #include "tests/testing/run_command.h"
 #include "tests/testing/scratch_dir.h"
@@ -129,6 +132,23 @@ TEST_F(Robotd, AHeartToHeartCsvPlaysAndStoresOnTheBoards) {
   EXPECT_EQ(emulator.Stop(), 0) << emulator.log();
 }
 
+// Settings by precedence: flags, then the file, then $OLDEX_SERVER (which a --config file
+// without `server:` used to drop), then the defaults.
+TEST_F(Robotd, RunTakesTheServerFromFlagsThenTheFileThenTheEnvironment) {
+  const auto bare = Write("bare.yaml", "robot_id: r1\nsession: demo\nvirtual: true\n");
+  const auto named = Write("named.yaml",
+                           "robot_id: r1\nsession: demo\nvirtual: true\n"
+                           "server: 10.0.0.2:5002\n");
+  const std::string run = "OLDEX_SERVER=10.0.0.1:5001 " + std::string(ROBOTD) + " run --config ";
+  auto r = RunCommand(run + bare.string() + " --check-config 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("server 10.0.0.1:5001,"), std::string::npos) << r.out;
+  r = RunCommand(run + named.string() + " --check-config 2>&1");
+  EXPECT_NE(r.out.find("server 10.0.0.2:5002,"), std::string::npos) << r.out;
+  r = RunCommand(run + named.string() + " --server 10.0.0.3:5003 --check-config 2>&1");
+  EXPECT_NE(r.out.find("server 10.0.0.3:5003,"), std::string::npos) << r.out;
+}
+
 // Crc32 is PNG's chunk checksum (ISO 3309), for the forged headers below.
 std::uint32_t Crc32(std::string_view bytes) {
   std::uint32_t c = 0xFFFFFFFFu;
@@ -169,6 +189,26 @@ TEST_F(Robotd, DetectReadsAnImageOrSaysWhyNotAndNeverAborts) {
     EXPECT_NE(r.out.find(bad + " is neither an image nor a video OpenCV can read"),
               std::string::npos)
         << r.out;
+  }
+  // A video (written here with OpenCV, MJPG in AVI): one line per frame, read as a video.
+  {
+    const cv::Mat frame = cv::imread(png);
+    ASSERT_FALSE(frame.empty());
+    const std::string avi = (dir_ / "clip%d.avi").string();  // '%' is not a pattern here
+    cv::VideoWriter w(avi, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10, frame.size());
+    ASSERT_TRUE(w.isOpened());
+    for (int i = 0; i < 5; ++i) w.write(frame);
+    w.release();
+    r = RunCommand(std::string(ROBOTD) + " detect '" + avi + "' 2>/dev/null");
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    std::istringstream lines(r.out);
+    int n = 0;
+    for (std::string line; std::getline(lines, line); ++n) {
+      const auto j = nlohmann::json::parse(line);
+      EXPECT_EQ(j["frame"], n);
+      EXPECT_NEAR(j["arms"]["right"]["theta2"].get<double>(), 0, 1);
+    }
+    EXPECT_EQ(n, 5);
   }
   const std::filesystem::path odd = dir_ / "caf\xe9.png";  // Latin-1
   std::filesystem::copy_file(png, odd);

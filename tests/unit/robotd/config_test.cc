@@ -18,6 +18,23 @@ TEST_F(RobotYaml, TheDeployedFileLoads) {
   EXPECT_EQ(c->session, "demo");
 }
 
+// The file is read over the settings given before it ($OLDEX_SERVER, in oldex-robotd run): the
+// keys it has replace them, the others keep them (the environment's server was dropped
+// whenever --config was given, even by a file without `server:`).
+TEST_F(RobotYaml, TheFileReplacesOnlyTheSettingsItHas) {
+  DaemonConfig base;
+  base.server = "from-env:7000";
+  base.session = "kept";
+  auto c = LoadDaemonConfig(Write("a.yaml", "robot_id: r2\n").string(), base);
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_EQ(c->server, "from-env:7000");
+  EXPECT_EQ(c->session, "kept");
+  EXPECT_EQ(c->robot_id, "r2");
+  c = LoadDaemonConfig(Write("b.yaml", "server: from-file:7001\n").string(), base);
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_EQ(c->server, "from-file:7001");
+}
+
 TEST_F(RobotYaml, RefusesKeysWithoutValuesKeysGivenTwiceAndOddRenderSettings) {
   const struct {
     const char* yaml;
