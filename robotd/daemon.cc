@@ -365,10 +365,10 @@ absl::Status CheckDaemonConfig(const DaemonConfig& c) {
   if (!c.virtual_body && c.time_scale != 1) {
     return absl::InvalidArgumentError("time_scale is for virtual bodies; a real robot runs at 1");
   }
-  if (c.render.blur < 0 || c.render.blur > 99 || (c.render.blur != 0 && c.render.blur % 2 == 0)) {
+  if (!sim::IsBlurKernel(c.render.blur)) {
     return absl::InvalidArgumentError("render.blur must be 0 or an odd number up to 99");
   }
-  if (!(c.render.noise_sigma >= 0 && c.render.noise_sigma <= 255)) {
+  if (!sim::IsNoiseSigma(c.render.noise_sigma)) {
     return absl::InvalidArgumentError("render.noise must be from 0 to 255 grey levels");
   }
   net::ClientSecurity security = c.security;

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "CLI/CLI.hpp"
+#include "common/util/cli_checks.h"
 #include "common/util/exit_codes.h"
 #include "common/util/stop_signals.h"
 #include "common/util/version.h"
@@ -49,7 +50,7 @@ void AddRun(CLI::App& app, int& exit_code) {
                 "a virtual body: RCB-1 emulator on a pty (unless --serial), virtual camera");
   cmd->add_option("--time-scale", a->time_scale,
                   "virtual bodies: run this many times faster than real time")
-      ->check(CLI::Range(0.001, 1000.0));
+      ->check(oldex::util::NumberIn(0.001, 1000));
   cmd->add_option("--tls-ca", a->tls_ca, "PEM CA of the server's certificate: connect with TLS");
   cmd->add_option("--tls-cert", a->tls_cert, "PEM client certificate (mutual TLS)");
   cmd->add_option("--tls-key", a->tls_key, "PEM private key of --tls-cert");

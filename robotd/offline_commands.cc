@@ -22,6 +22,7 @@
 #include "common/kinematics/arm.h"
 #include "common/sim/virtual_robot.h"
 #include "common/stickers/stickers.h"
+#include "common/util/cli_checks.h"
 #include "common/util/exit_codes.h"
 #include "common/util/stop_signals.h"
 #include "common/util/strings.h"
@@ -164,7 +165,7 @@ void AddAngles(CLI::App& app) {
   cmd->add_option("INPUT", a->inputs, "JSON-lines files from detect (default: stdin)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--fps", a->fps, "the frames' rate (line k is at k / fps seconds)")
-      ->check(CLI::Range(0.1, 10000.0))
+      ->check(util::NumberIn(0.1, 10000))
       ->capture_default_str();
   cmd->add_option("--frames", a->frames, "frames of the sequence")
       ->check(CLI::Range(2, 1000))
@@ -174,8 +175,6 @@ void AddAngles(CLI::App& app) {
       "Example:\n  oldex-robotd detect frames/*.png | oldex-robotd angles --fps 15 --label "
       "waving > seq.json");
   cmd->callback([a] {
-    // CLI11's range check lets NaN through.
-    if (!(a->fps >= 0.1 && a->fps <= 10000)) Fail("--fps must be a number from 0.1 to 10000", 2);
     // A sequence's label travels as a protobuf string, which must be UTF-8.
     if (const auto at = util::Utf8ErrorAt(a->label)) {
       Fail(absl::StrFormat("--label: byte %d is not UTF-8 text (or is a NUL)", *at + 1), 2);
@@ -271,15 +270,15 @@ void AddRender(CLI::App& app) {
       "angle) as a 640x480 image, with the sticker centres on stdout.");
   cmd->add_option("--left", a->left, "left arm THETA2,THETA3")->capture_default_str();
   cmd->add_option("--right", a->right, "right arm THETA2,THETA3")->capture_default_str();
-  cmd->add_option("--noise", a->noise, "pixel noise sigma, grey levels (0..255)")
+  cmd->add_option("--noise", a->noise, "pixel noise sigma, grey levels")
+      ->check(util::NumberIn(0, sim::kMaxNoiseSigma))
       ->capture_default_str();
   cmd->add_option("--blur", a->blur, "Gaussian blur kernel: 0 (none) or odd, up to 99")
       ->capture_default_str();
   cmd->add_option("--hide", a->hide, "landmarks not drawn, e.g. right_hand")->delimiter(',');
   cmd->add_option("--out", a->out, "image file (.png, .jpg, ...)")->required();
   cmd->callback([a] {
-    if (!(a->noise >= 0 && a->noise <= 255)) Fail("--noise must be from 0 to 255", 2);
-    if (a->blur < 0 || a->blur > 99 || (a->blur != 0 && a->blur % 2 == 0)) {
+    if (!sim::IsBlurKernel(a->blur)) {
       Fail(absl::StrFormat("--blur must be 0 or an odd number up to 99; got %d", a->blur), 2);
     }
     sim::RenderOptions o{.noise_sigma = a->noise, .blur = a->blur};

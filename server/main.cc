@@ -23,6 +23,7 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/strings/str_cat.h"
+#include "common/util/cli_checks.h"
 #include "common/util/stop_signals.h"
 #include "common/util/version.h"
 #include "oldex/v1/server_config.pb.h"
@@ -406,7 +407,7 @@ void AddFlags(CLI::App& app, Flags& f, std::string& config, bool& check_config) 
   app.add_option("--lease-seconds", f.lease_seconds,
                  "with a shared --store: how long a session's lease lasts without renewal, so "
                  "how soon another server takes over the sessions of one that died")
-      ->check(CLI::Range(0.5, 3600.0))
+      ->check(oldex::util::NumberIn(0.5, 3600))
       ->capture_default_str();
   app.add_option("--metrics-listen", f.metrics_listen,
                  "HOST:PORT to serve Prometheus metrics on (/metrics); off by default");
@@ -446,7 +447,7 @@ void AddFlags(CLI::App& app, Flags& f, std::string& config, bool& check_config) 
       ->capture_default_str();
   app.add_option("--drain-seconds", f.drain_seconds,
                  "on SIGTERM, how long in-flight calls may take to finish")
-      ->check(CLI::Range(0.0, 3600.0))
+      ->check(oldex::util::NumberIn(0, 3600))
       ->capture_default_str();
   app.add_option("--checkpoint-every", f.checkpoint_every,
                  "sequences stored between a session's checkpoints, at least (a restart replays "
@@ -468,7 +469,7 @@ void AddFlags(CLI::App& app, Flags& f, std::string& config, bool& check_config) 
                  "made meanwhile: adds up to this much latency to an acknowledgement and, under "
                  "light load, puts more sequences into each commit, so fewer page writes and "
                  "syncs per sequence (docs/server.md, \"Commit window\"); 0 = commit at once")
-      ->check(CLI::Range(0.0, 1000.0))
+      ->check(oldex::util::NumberIn(0, 1000))
       ->capture_default_str();
   app.add_option("--tls-cert", f.tls.cert_file, "PEM certificate (chain) to serve TLS with")
       ->check(CLI::ExistingFile);

@@ -13,6 +13,7 @@
 #include "clients/common/connection.h"
 #include "clients/common/proto_json.h"
 #include "clients/oldexctl/command_error.h"
+#include "common/util/cli_checks.h"
 #include "common/util/exit_codes.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
@@ -102,7 +103,7 @@ void AddChainCommands(CLI::App& app) {
         ->check(CLI::Range(1, 10000))
         ->capture_default_str();
     k.app->add_option("--fps", *fps, "the performances' pace, frames per second")
-        ->check(CLI::Range(0.1, 1000.0))
+        ->check(util::NumberIn(0.1, 1000))
         ->capture_default_str();
     k.app
         ->add_option("--damage", *damage,
@@ -112,7 +113,7 @@ void AddChainCommands(CLI::App& app) {
     k.app
         ->add_option("--offline-timeout", *offline_timeout,
                      "seconds a robot may be offline (the chain paused) before the chain fails")
-        ->check(CLI::Range(1.0, 86400.0))
+        ->check(util::NumberIn(1, 86400))
         ->capture_default_str();
     k.app->add_flag("--repair", *repair,
                     "repair every robot first (damage lasts until repaired or until its "

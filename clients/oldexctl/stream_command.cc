@@ -2,13 +2,13 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <memory>
 #include <string>
 
 #include "clients/oldexctl/command_error.h"
 #include "clients/oldexctl/output_file.h"
 #include "common/experiments/streams.h"
+#include "common/util/cli_checks.h"
 
 namespace oldex::oldexctl {
 namespace {
@@ -34,21 +34,6 @@ struct StreamArgs {
 template <typename T>
 void Override(T& option, T given) {
   if (given >= 0) option = given;
-}
-
-// Fraction checks a number in [0, 1].  CLI::Range lets "nan" through (every comparison with NaN
-// is false), and --noise nan then fell back to the stream's default noise without a word.
-CLI::Validator Fraction() {
-  return CLI::Validator(
-      [](std::string& s) -> std::string {
-        char* end = nullptr;
-        const double v = std::strtod(s.c_str(), &end);
-        if (end == s.c_str() || *end != '\0' || !(v >= 0 && v <= 1)) {
-          return "must be a number from 0 to 1, not " + s;
-        }
-        return "";
-      },
-      "0..1");
 }
 
 // CheckLetters refuses concept letters a stream does not define.
@@ -183,7 +168,7 @@ void AddStreamCommand(CLI::App& app) {
   cmd->add_option("--chunk", args->chunk, "examples per iteration")->check(CLI::Range(1, 10000000));
   cmd->add_option("--noise", args->noise,
                   "SEA, AGRAWAL, hyperplane: probability of flipping a label")
-      ->check(Fraction());
+      ->check(util::NumberIn(0, 1));
   cmd->add_option("--dimensions", args->dimensions, "hyperplane, RBF: attributes (default 10)")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--transition", args->transition,
@@ -196,7 +181,7 @@ void AddStreamCommand(CLI::App& app) {
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--speed", args->speed,
                   "RBF: distance each centroid moves per example (default 0.0001)")
-      ->check(Fraction());
+      ->check(util::NumberIn(0, 1));
   cmd->add_option("--out", args->out, "output file; '-' for stdout")->capture_default_str();
   cmd->callback([args] { RunCommand([&] { Run(*args); }); });
 }

@@ -37,6 +37,15 @@ struct RenderOptions {
   std::set<std::string> hidden;  // landmarks not drawn (e.g. a lost forearm's)
 };
 
+// What RenderOptions' noise and blur may be, wherever they come from (flags, robot.yaml): a
+// blur kernel is 0 (none) or odd up to kMaxBlur; the noise is 0 to kMaxNoiseSigma grey levels.
+inline constexpr int kMaxBlur = 99;
+inline constexpr double kMaxNoiseSigma = 255;
+inline bool IsBlurKernel(int blur) {
+  return blur == 0 || (blur > 0 && blur <= kMaxBlur && blur % 2);
+}
+inline bool IsNoiseSigma(double sigma) { return sigma >= 0 && sigma <= kMaxNoiseSigma; }
+
 struct RenderedFrame {
   cv::Mat image;                               // CV_8UC3, BGR
   std::map<std::string, cv::Point2d> centres;  // ground truth of the visible stickers

@@ -240,7 +240,8 @@ TEST_F(Robotd, AnglesRefusesWhatIsNotACentreALabelThatIsNotUtf8AndTooFewLines) {
   EXPECT_NE(r.out.find("--label: byte 1 is not UTF-8 text"), std::string::npos) << r.out;
   r = RunCommand(angles + " --fps nan " + good.string() + " 2>&1");
   EXPECT_EQ(r.exit_code, 2) << r.out;
-  EXPECT_NE(r.out.find("--fps must be a number from 0.1 to 10000"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--fps: must be a number from 0.1 to 10000, not nan"), std::string::npos)
+      << r.out;
   r = RunCommand("head -1 " + good.string() + " | " + angles + " 2>&1");
   EXPECT_EQ(r.exit_code, 2) << r.out;
   EXPECT_NE(r.out.find("needs at least 2 lines"), std::string::npos) << r.out;
