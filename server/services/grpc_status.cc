@@ -1,6 +1,8 @@
 #include "server/services/grpc_status.h"
 
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "common/net/call.h"
 #include "server/sessions/redirect.h"
@@ -10,17 +12,24 @@ namespace {
 
 constexpr char kDetailsPrefix[] = "oldex-owner=";
 
+// SplitOwner: `status` without the owner's address ToGrpc put in its details, and that address
+// (nothing if it names none).
+std::pair<grpc::Status, std::optional<std::string>> SplitOwner(const grpc::Status& status) {
+  const std::string& details = status.error_details();
+  if (details.rfind(kDetailsPrefix, 0) != 0) return {status, std::nullopt};
+  return {grpc::Status(status.error_code(), status.error_message()),
+          details.substr(sizeof kDetailsPrefix - 1)};
+}
+
 class Redirect final : public grpc::experimental::Interceptor {
  public:
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
     if (methods->QueryInterceptionHookPoint(
             grpc::experimental::InterceptionHookPoints::PRE_SEND_STATUS)) {
-      const grpc::Status st = methods->GetSendStatus();
-      const std::string& details = st.error_details();
-      if (details.rfind(kDetailsPrefix, 0) == 0) {
-        methods->GetSendTrailingMetadata()->emplace(net::kOwnerMetadata,
-                                                    details.substr(sizeof kDetailsPrefix - 1));
-        methods->ModifySendStatus(grpc::Status(st.error_code(), st.error_message()));
+      auto [bare, owner] = SplitOwner(methods->GetSendStatus());
+      if (owner) {
+        methods->GetSendTrailingMetadata()->emplace(net::kOwnerMetadata, *std::move(owner));
+        methods->ModifySendStatus(bare);
       }
     }
     methods->Proceed();
@@ -30,8 +39,8 @@ class Redirect final : public grpc::experimental::Interceptor {
 class RedirectFactory final : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:
   grpc::experimental::Interceptor* CreateServerInterceptor(
-      grpc::experimental::ServerRpcInfo*) override {
-    return new Redirect;
+      grpc::experimental::ServerRpcInfo* info) override {
+    return ReportsItself(info->method()) ? nullptr : new Redirect;
   }
 };
 
@@ -48,6 +57,16 @@ grpc::Status ToGrpc(const absl::Status& s) {
 
 std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> RedirectToOwner() {
   return std::make_unique<RedirectFactory>();
+}
+
+grpc::Status OwnerIntoTrailer(const grpc::Status& status, grpc::ServerContextBase& context) {
+  auto [bare, owner] = SplitOwner(status);
+  if (owner) context.AddTrailingMetadata(net::kOwnerMetadata, *owner);
+  return bare;
+}
+
+bool ReportsItself(std::string_view method) {
+  return method == kStreamTrainMethod || method == kRobotLinkMethod;
 }
 
 }  // namespace oldex::server

@@ -3,6 +3,7 @@
 #include <prometheus/collectable.h>
 
 #include "absl/strings/str_cat.h"
+#include "server/services/grpc_status.h"
 
 namespace oldex::server {
 
@@ -138,7 +139,7 @@ class CallCounterFactory final : public grpc::experimental::ServerInterceptorFac
   explicit CallCounterFactory(Metrics& metrics) : metrics_(metrics) {}
   grpc::experimental::Interceptor* CreateServerInterceptor(
       grpc::experimental::ServerRpcInfo* info) override {
-    return new CallCounter(info, metrics_);
+    return ReportsItself(info->method()) ? nullptr : new CallCounter(info, metrics_);
   }
 
  private:

@@ -67,7 +67,8 @@ class Metrics {
 };
 
 // CallCounting: a server interceptor that counts every RPC, whatever service answered it and
-// however it ended (unknown sessions, refused requests and the loading phase included).
+// however it ended (unknown sessions, refused requests and the loading phase included); the
+// calls that ReportsItself() names (grpc_status.h) count themselves with CountCall.
 std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> CallCounting(
     Metrics& metrics);
 

@@ -18,6 +18,9 @@
 // cancelled or when a write fails, or OK once the client has sent everything and all of it is
 // answered.  Finishing runs on the pool, once, after the last write and before Finish.
 //
+// The call counts itself in the metrics and moves a redirect's owner into its trailing
+// metadata as it finishes: the server's interceptors skip it (grpc_status.h, ReportsItself).
+//
 // Lifetime: created with new by the service's method, deleted by OnDone.  The pool must outlive
 // every call.  Thread-safe: Send and Stop may be called from any thread until Finishing has
 // returned.
@@ -35,9 +38,18 @@
 #include <utility>
 #include <vector>
 
+#include "server/services/grpc_status.h"
+#include "server/services/metrics.h"
 #include "server/sessions/training_pool.h"
 
 namespace oldex::server {
+
+// StreamCall: the call a QueuedStream serves, and the metrics that count it.
+struct StreamCall {
+  grpc::CallbackServerContext& context;
+  const char* method;  // kStreamTrainMethod or kRobotLinkMethod (grpc_status.h)
+  Metrics& metrics;
+};
 
 template <typename In, typename Out>
 class QueuedStream : public grpc::ServerBidiReactor<In, Out> {
@@ -102,8 +114,8 @@ class QueuedStream : public grpc::ServerBidiReactor<In, Out> {
   }
 
  protected:
-  QueuedStream(TrainingPool& pool, std::size_t max_unanswered)
-      : pool_(pool), max_unanswered_(max_unanswered) {}
+  QueuedStream(StreamCall call, TrainingPool& pool, std::size_t max_unanswered)
+      : call_(call), pool_(pool), max_unanswered_(max_unanswered) {}
   ~QueuedStream() override = default;
 
   // Start reads the first message, or ends the call at once with `refusal`.
@@ -238,10 +250,12 @@ class QueuedStream : public grpc::ServerBidiReactor<In, Out> {
     // written), which no reaction may.  OnDone cannot run before Finish.
     pool_.Run([this, status] {
       Finishing(status);
-      this->Finish(status);
+      call_.metrics.CountCall(call_.method, static_cast<int>(status.error_code()));
+      this->Finish(OwnerIntoTrailer(status, call_.context));
     });
   }
 
+  const StreamCall call_;
   TrainingPool& pool_;
   const std::size_t max_unanswered_;
 

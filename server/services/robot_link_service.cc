@@ -38,7 +38,8 @@ class RobotLink final : public QueuedStream<v1::RobotMessage, v1::ServerCommand>
                         public RobotChannel {
  public:
   RobotLink(RobotLinkService& owner, grpc::CallbackServerContext& context)
-      : QueuedStream(owner.pool_, RobotLinkService::kMaxQueued),
+      : QueuedStream({context, kRobotLinkMethod, owner.metrics_}, owner.pool_,
+                     RobotLinkService::kMaxQueued),
         owner_(owner),
         context_(context),
         peer_(context.peer()),

@@ -22,11 +22,12 @@ absl::Status MayTrain(const Principal& p, const v1::TrainRequest& r, const char*
 // TrainStream: one StreamTrain call (queued_stream.h has its threading).
 class TrainStream final : public QueuedStream<v1::TrainRequest, v1::TrainResponse> {
  public:
-  TrainStream(TrainStreams& owner, Principal caller, std::string peer)
-      : QueuedStream(owner.pool_, TrainStreams::kMaxUnanswered),
+  TrainStream(TrainStreams& owner, grpc::CallbackServerContext& context, Principal caller)
+      : QueuedStream({context, kStreamTrainMethod, owner.metrics_}, owner.pool_,
+                     TrainStreams::kMaxUnanswered),
         owner_(owner),
         caller_(std::move(caller)),
-        peer_(std::move(peer)) {}
+        peer_(context.peer()) {}
 
   using QueuedStream::Start;  // REQUIRES: owner_.mu_ held, so StopAll cannot finish it first
 
@@ -87,8 +88,7 @@ grpc::ServerBidiReactor<v1::TrainRequest, v1::TrainResponse>* TrainStreams::Open
     grpc::CallbackServerContext* context, absl::StatusOr<Principal> caller) {
   std::optional<grpc::Status> refusal;
   if (!caller.ok()) refusal = ToGrpc(caller.status());
-  auto* stream =
-      new TrainStream(*this, caller.ok() ? *std::move(caller) : Principal{}, context->peer());
+  auto* stream = new TrainStream(*this, *context, caller.ok() ? *std::move(caller) : Principal{});
   std::lock_guard lock(mu_);
   live_.insert(stream);
   if (stopping_) {

@@ -129,6 +129,22 @@ TEST_F(Replicas, EachSessionHasOneServerAndTheOtherRedirects) {
   EXPECT_EQ(st.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << st.error_message();
   EXPECT_EQ(owner, a.address());
   EXPECT_NE(st.error_message().find(a.address()), std::string::npos) << st.error_message();
+  {  // A stream is redirected the same way (it moves the owner into its trailer itself).
+    grpc::ClientContext ctx;
+    auto stream = b.learner->StreamTrain(&ctx);
+    stream->Write(ra[1]);
+    stream->WritesDone();
+    v1::TrainResponse resp;
+    EXPECT_FALSE(stream->Read(&resp));
+    const grpc::Status streamed = stream->Finish();
+    EXPECT_EQ(streamed.error_code(), grpc::StatusCode::FAILED_PRECONDITION)
+        << streamed.error_message();
+    EXPECT_TRUE(streamed.error_details().empty());
+    const auto& md = ctx.GetServerTrailingMetadata();
+    const auto it = md.find("oldex-owner");
+    ASSERT_NE(it, md.end());
+    EXPECT_EQ(std::string(it->second.data(), it->second.size()), a.address());
+  }
   EXPECT_EQ(Get(a, "on-a")->iterations_ended(), 1);
   EXPECT_EQ(Get(b, "on-a").status().code(), absl::StatusCode::kFailedPrecondition);
   // Creating a name another server already has is ALREADY_EXISTS everywhere.

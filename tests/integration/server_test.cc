@@ -22,6 +22,7 @@
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "oldex/v1/admin.grpc.pb.h"
 #include "oldex/v1/learner.grpc.pb.h"
+#include "oldex/v1/robot_link.grpc.pb.h"
 #include "server/store/sqlite_store.h"
 #include "tests/testing/channel.h"
 #include "tests/testing/free_port.h"
@@ -1026,7 +1027,46 @@ TEST_F(Server, ServesPrometheusMetricsWhenAsked) {
     v1::ClassifyResponse resp;
     EXPECT_EQ(learner_->Classify(&ctx, req, &resp).ok(), std::string(session) == "p");
   }
+  // The streams count themselves (no interceptor runs on them): each call once, by its end.
+  for (const char* session : {"", "nope"}) {
+    grpc::ClientContext ctx;
+    auto stream = learner_->StreamTrain(&ctx);
+    if (*session != 0) {
+      v1::TrainRequest req;
+      req.set_session(session);
+      stream->Write(req);
+    }
+    stream->WritesDone();
+    v1::TrainResponse resp;
+    while (stream->Read(&resp)) {
+    }
+    EXPECT_EQ(stream->Finish().error_code(),
+              *session != 0 ? grpc::StatusCode::NOT_FOUND : grpc::StatusCode::OK);
+  }
+  for (const char* session : {"p", "nope"}) {
+    grpc::ClientContext ctx;
+    auto stream = v1::RobotLink::NewStub(channel_)->Connect(&ctx);
+    v1::RobotMessage hello;
+    hello.mutable_hello()->set_robot_id("r1");
+    hello.mutable_hello()->set_session(session);
+    stream->Write(hello);
+    stream->WritesDone();
+    v1::ServerCommand c;
+    while (stream->Read(&c)) {
+    }
+    EXPECT_EQ(stream->Finish().error_code(),
+              std::string(session) == "p" ? grpc::StatusCode::OK : grpc::StatusCode::NOT_FOUND);
+  }
   const std::string page = HttpGet(port, "/metrics");
+  for (const char* method : {"Learner/StreamTrain", "RobotLink/Connect"}) {
+    for (const char* code : {"0", "5"}) {
+      EXPECT_EQ(MetricValue(page, absl::StrCat("oldex_rpc_calls_total{code=\"", code,
+                                               "\",method=\"/oldex.v1.", method, "\"}")),
+                "1")
+          << method << " " << code << "\n"
+          << page;
+    }
+  }
   EXPECT_EQ(MetricValue(page, "oldex_classify_seconds_count"), "3") << page;
   EXPECT_EQ(MetricValue(page, "oldex_classify_cpu_seconds_count"), "3") << page;
   // The handler's thread ran for part of its time, never more (to the clocks' microsecond).
