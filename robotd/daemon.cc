@@ -324,6 +324,16 @@ absl::Status ParseConfig(const YAML::Node& root, DaemonConfig& c) {
                    Read(e, "seed", c.servo_error.seed), Read(e, "sign", c.servo_error.sign)}) {
       if (!s.ok()) return absl::InvalidArgumentError(absl::StrCat("servo_error.", s.message()));
     }
+    for (const auto& [joint, sign] : c.servo_error.sign) {
+      if (c.joints.Find(joint) == nullptr) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("servo_error.sign.", joint, ": not a joint of the joint map"));
+      }
+      if (sign != 1 && sign != -1) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("servo_error.sign.", joint, " is ", sign, "; 1 or -1"));
+      }
+    }
   }
   if (const YAML::Node r = root["render"]) {
     if (auto s = CheckKeys(r, "render.", {"noise", "blur"}); !s.ok()) return s;

@@ -16,6 +16,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "common/api/sequence_proto.h"
@@ -145,6 +146,15 @@ void AddDetect(CLI::App& app) {
       if (skipped)
         std::fprintf(stderr, "oldex-robotd: %s: %d unreadable frames skipped\n", in.c_str(),
                      skipped);
+      // A video cut short or damaged mid-way ends as if it were over: say so where the file
+      // says how many frames it has (a container's count may be an estimate, so only a warning).
+      const double count = video.get(cv::CAP_PROP_FRAME_COUNT);
+      if (count > read) {
+        std::fprintf(stderr,
+                     "oldex-robotd: %s: warning: %d frames read of the %.0f the file says it "
+                     "has; the rest could not be decoded (cut short or damaged?)\n",
+                     in.c_str(), read, count);
+      }
     }
   });
 }
@@ -419,7 +429,10 @@ void AddServo(CLI::App& app) {
       ->check(CLI::Range(0, 39));
   play_csv->callback([=] {
     auto poses = ReadHthCsv(*csv);
-    if (!poses.ok()) Fail(std::string(poses.status().message()), 2);
+    if (!poses.ok()) Fail(std::string(poses.status().message()), util::kExitUsage);
+    if (absl::Status s = StorableHth(*poses); *store >= 0 && !s.ok()) {
+      Fail(absl::StrCat(*csv, ": ", s.message()), util::kExitUsage);
+    }
     auto d = driver();
     KhrHome home;
     for (int board : {0, 1}) {

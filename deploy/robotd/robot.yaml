@@ -15,7 +15,7 @@ servo_error:                  # virtual only: servos settle at target + sign*sca
   scale: 1.0                  #   D = Table I's error at that angle, u uniform in [-1, 1]
   noise: 1.0
   seed: 1
-  sign: {theta2: 1, theta3: 1}
+  sign: {theta2: 1, theta3: 1}  #   per joint of joints: below, 1 or -1 (default 1)
 render:                       # virtual only: the camera's image noise (grey levels) and blur
   noise: 2
   blur: 3

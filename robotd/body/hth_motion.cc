@@ -86,12 +86,17 @@ absl::Status PlayHth(rcb1::Rcb1Driver& driver, const std::vector<HthPose>& poses
   return absl::OkStatus();
 }
 
-absl::Status StoreHth(rcb1::Rcb1Driver& driver, const std::vector<HthPose>& poses,
-                      const KhrHome& home, int motion) {
+absl::Status StorableHth(const std::vector<HthPose>& poses) {
   if (poses.size() > static_cast<std::size_t>(rcb1::kMotionPositions)) {
     return absl::InvalidArgumentError(
         absl::StrCat(poses.size(), " poses; a stored motion holds ", rcb1::kMotionPositions));
   }
+  return absl::OkStatus();
+}
+
+absl::Status StoreHth(rcb1::Rcb1Driver& driver, const std::vector<HthPose>& poses,
+                      const KhrHome& home, int motion) {
+  if (auto s = StorableHth(poses); !s.ok()) return s;
   for (int board : {0, 1}) {
     for (std::size_t i = 0; i < poses.size(); ++i) {
       if (auto s = driver.WriteMotionPosition(board, motion, static_cast<int>(i), poses[i].speed,

@@ -43,8 +43,12 @@ rcb1::Positions HthPositions(const HthPose& pose, int board, const KhrHome& home
 absl::Status PlayHth(rcb1::Rcb1Driver& driver, const std::vector<HthPose>& poses,
                      const KhrHome& home, double time_scale = 1);
 
+// StorableHth: INVALID_ARGUMENT "N poses; a stored motion holds 100" if the poses do not fit
+// one stored motion (checked before any board is written to).
+absl::Status StorableHth(const std::vector<HthPose>& poses);
+
 // StoreHth writes the poses as stored motion `motion` on both boards (F9 per pose, then F7),
-// to be played later with PlayMotion.  INVALID_ARGUMENT beyond 100 poses.
+// to be played later with PlayMotion.  StorableHth's error beyond 100 poses.
 absl::Status StoreHth(rcb1::Rcb1Driver& driver, const std::vector<HthPose>& poses,
                       const KhrHome& home, int motion);
 

@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -129,6 +130,14 @@ TEST_F(Robotd, AHeartToHeartCsvPlaysAndStoresOnTheBoards) {
   r = RunCommand(servo + " play-csv " + Write("bad.csv", "h\n0,0,9,1\n").string() + " 2>&1");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("bad.csv:2: 4 columns"), std::string::npos) << r.out;
+  // Too long for a stored motion: the error names the file.
+  std::string poses = "name,x,speed,ch...\n";
+  for (int i = 0; i < 101; ++i) poses += row + "\n";
+  const auto long_csv = Write("long.csv", poses);
+  r = RunCommand(servo + " play-csv " + long_csv.string() + " --store 6 2>&1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("long.csv: 101 poses; a stored motion holds 100"), std::string::npos)
+      << r.out;
   EXPECT_EQ(emulator.Stop(), 0) << emulator.log();
 }
 
@@ -199,8 +208,9 @@ TEST_F(Robotd, DetectReadsAnImageOrSaysWhyNotAndNeverAborts) {
     ASSERT_TRUE(w.isOpened());
     for (int i = 0; i < 5; ++i) w.write(frame);
     w.release();
-    r = RunCommand(std::string(ROBOTD) + " detect '" + avi + "' 2>/dev/null");
+    r = RunCommand(std::string(ROBOTD) + " detect '" + avi + "' 2>" + (dir_ / "err").string());
     ASSERT_EQ(r.exit_code, 0) << r.out;
+    EXPECT_EQ(oldex::testing::ReadFile(dir_ / "err"), "");
     std::istringstream lines(r.out);
     int n = 0;
     for (std::string line; std::getline(lines, line); ++n) {
@@ -209,6 +219,20 @@ TEST_F(Robotd, DetectReadsAnImageOrSaysWhyNotAndNeverAborts) {
       EXPECT_NEAR(j["arms"]["right"]["theta2"].get<double>(), 0, 1);
     }
     EXPECT_EQ(n, 5);
+    // Cut short, it gives the frames it has and a warning that says how many are missing.
+    std::string bytes = oldex::testing::ReadFile(avi);
+    const std::string cut = (dir_ / "cut.avi").string();
+    Write("cut.avi", bytes.substr(0, bytes.size() / 2));
+    r = RunCommand(std::string(ROBOTD) + " detect " + cut + " 2>" + (dir_ / "err").string());
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+    const std::string err = oldex::testing::ReadFile(dir_ / "err");
+    EXPECT_NE(err.find(cut + ": warning: "), std::string::npos) << err;
+    const std::size_t says = err.find(" frames read of the 5 the file says it has");
+    ASSERT_NE(says, std::string::npos) << err;
+    const std::size_t from = err.rfind(' ', says - 1) + 1;
+    const int printed = static_cast<int>(std::count(r.out.begin(), r.out.end(), '\n'));
+    EXPECT_EQ(err.substr(from, says - from), std::to_string(printed)) << err;
+    EXPECT_LT(printed, 5);
   }
   const std::filesystem::path odd = dir_ / "caf\xe9.png";  // Latin-1
   std::filesystem::copy_file(png, odd);

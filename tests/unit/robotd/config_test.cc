@@ -1,6 +1,7 @@
 // robot.yaml as LoadDaemonConfig reads it: the documented file, and what it refuses (each found
 // by an audit of unseen input, where the refusal was missing: a key with no value became the
-// text "null", and of two equal keys the first silently won).
+// text "null", of two equal keys the first silently won, and a servo error sign for no joint
+// was ignored).
 #include <gtest/gtest.h>
 
 #include "robotd/daemon.h"
@@ -35,7 +36,7 @@ TEST_F(RobotYaml, TheFileReplacesOnlyTheSettingsItHas) {
   EXPECT_EQ(c->server, "from-file:7001");
 }
 
-TEST_F(RobotYaml, RefusesKeysWithoutValuesKeysGivenTwiceAndOddRenderSettings) {
+TEST_F(RobotYaml, RefusesKeysWithoutValuesKeysGivenTwiceAndOddSettings) {
   const struct {
     const char* yaml;
     const char* says;
@@ -47,6 +48,9 @@ TEST_F(RobotYaml, RefusesKeysWithoutValuesKeysGivenTwiceAndOddRenderSettings) {
       {"render: {blur: 3, blur: 5}\n", "render.blur: given twice"},
       {"- a\n- b\n", "the file must be a mapping of keys to values"},
       {"tls: [1, 2]\n", "tls must be a mapping"},
+      // A sign for a joint the body does not have was ignored; any factor passed as a sign.
+      {"servo_error: {sign: {theta22: 1}}\n", "servo_error.sign.theta22: not a joint"},
+      {"servo_error: {sign: {theta2: 2}}\n", "servo_error.sign.theta2 is 2; 1 or -1"},
   };
   for (const auto& k : cases) {
     const auto path = Write("robot.yaml", k.yaml);
