@@ -354,17 +354,22 @@ struct PrevValue {
   ClassId cls = 0;
 };
 
-PrevValue LastValueOf(const NumericCounts::Chunk& c) {
-  PrevValue p;
-  p.exists = true;
-  p.value = c.entries.back().value;
-  std::size_t n = 0;
-  for (auto it = c.entries.rbegin(); it != c.entries.rend() && it->value == p.value; ++it) {
-    ++n;
-    p.cls = it->cls;
-  }
-  p.single = n == 1;
-  return p;
+// LastValueIn: the last value of entries [from, end) (end > from), as the scan leaves it.
+PrevValue LastValueIn(const ValueClassCount* e, std::size_t from, std::size_t end) {
+  std::size_t first = end - 1;
+  while (first > from && e[first - 1].value == e[end - 1].value) --first;
+  return {true, e[end - 1].value, end - first == 1, e[first].cls};
+}
+
+// The scans bound blocks of about kScanBlock entries as a whole before scanning them, and pass
+// over a block that cannot reach the best with its counts added (ScanTwoClassKs, ScanChunk).
+// BlockEnd is where the block that starts at entry i ends: at the end of a value's entries,
+// since a value's boundary is scored with all of them.
+constexpr std::size_t kScanBlock = 16;
+std::size_t BlockEnd(const ValueClassCount* e, std::size_t size, std::size_t i) {
+  std::size_t end = std::min(size, i + kScanBlock);
+  while (end < size && e[end].value == e[end - 1].value) ++end;
+  return end;
 }
 
 // Offer makes the boundary between `prev` and `v` (the upper value, the attribute's rank-th
@@ -397,12 +402,15 @@ void Offer(const AttributeView& a, double prev, double v, std::size_t rank, doub
 // present.  There each superclass is one class, so ks(L) = |L_a/T_a - L_b/T_b| and ks(G) =
 // |(T_a - N_a)/T_a - (T_b - N_b)/T_b|, or |1 - (T_c - N_c)/T_c| when class c alone has the
 // value: the expressions KsGrowing::Value() and Scorer::KsAtValue() evaluate for two classes,
-// operation for operation, so the merits are bit-identical.  The bound is not needed: with two
-// classes it is the merit itself (Spread() = ks(L)), and a merit that cannot reach the best is
-// no better than it.
+// operation for operation, so the merits are bit-identical.  A boundary needs no bound of its
+// own: with two classes Spread() = ks(L) is the merit itself, and a merit that cannot reach the
+// best is no better than it.  With `prune`, a block of entries is passed over when no boundary
+// in it can reach the best: there p_a = L_a/T_a and p_b = L_b/T_b lie between their values at
+// the block's start and its end (L only grows), so |p_a - p_b| <= max(hi_a - lo_b, hi_b - lo_a),
+// and ks(G) <= the largest N_c(v)/T_c of its entries.
 void ScanTwoClassKs(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& left,
                     PrevValue prev, const AttributeView& a, std::size_t rank_base, Scorer& s,
-                    std::optional<Candidate>& best) {
+                    bool prune, std::optional<Candidate>& best) {
   const ClassId ca = s.present()[0], cb = s.present()[1];
   const std::uint32_t ta = s.totals()[ca], tb = s.totals()[cb];
   const double da = ta, db = tb;
@@ -412,7 +420,27 @@ void ScanTwoClassKs(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t
   const ValueClassCount* e = chunk.entries.data();
   const std::size_t size = chunk.entries.size();
   std::int64_t best_rounded = best ? best->rounded : 0;
+  const double ia = s.inverse_totals()[ca], ib = s.inverse_totals()[cb];
+  std::size_t block_end = 0;  // the block being scanned ends here
   for (std::size_t i = 0; i < size;) {
+    if (prune && best && i >= block_end) {
+      block_end = BlockEnd(e, size, i);
+      std::uint32_t ba = 0, bb = 0;
+      double g = 0;
+      for (std::size_t k = i; k < block_end; ++k) {
+        const bool is_a = e[k].cls == ca;
+        (is_a ? ba : bb) += e[k].count;
+        g = std::max(g, e[k].count * (is_a ? ia : ib));
+      }
+      const double spread = std::max((la + ba) * ia - lb * ib, (lb + bb) * ib - la * ia);
+      if (CannotReach(spread + g, best_rounded)) {
+        la += ba;
+        lb += bb;
+        prev = LastValueIn(e, i, block_end);
+        i = block_end;
+        continue;
+      }
+    }
     const double v = e[i].value;
     const ClassId first = e[i].cls;
     std::uint32_t na = 0, nb = 0;
@@ -446,29 +474,78 @@ void ScanTwoClassKs(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t
   left[cb] = lb;
 }
 
+// SkipIfHopeless: for the KS metric, whether no boundary whose upper value is among entries
+// [i, end) can reach `best_rounded`, with `left` the counts below entry i; if none can, `left`
+// becomes the counts below `end` and `prev` the last value of the block.  The bound: at those
+// boundaries each p_c = L_c/T_c lies between its values at i and at `end` (L only grows), so
+// Spread() <= max_c (L_c + B_c)/T_c - min_c L_c/T_c for the block's counts B, and ks(G) <=
+// the largest N_c(v)/T_c of its entries (as in ScanChunk).  `scratch` is all zeros, one per
+// class, and is left so.
+bool SkipIfHopeless(const ValueClassCount* e, std::size_t i, std::size_t end,
+                    std::span<const ClassId> present, const double* inv_t,
+                    std::int64_t best_rounded, std::vector<std::uint32_t>& left, PrevValue& prev,
+                    std::vector<std::uint32_t>& scratch) {
+  double g = 0;
+  for (std::size_t k = i; k < end; ++k) {
+    scratch[e[k].cls] += e[k].count;
+    g = std::max(g, e[k].count * inv_t[e[k].cls]);
+  }
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  for (ClassId c : present) {
+    lo = std::min(lo, left[c] * inv_t[c]);
+    hi = std::max(hi, (left[c] + scratch[c]) * inv_t[c]);
+  }
+  const bool skip = CannotReach(hi - lo + g, best_rounded);
+  for (ClassId c : present) {
+    if (skip) left[c] += scratch[c];
+    scratch[c] = 0;
+  }
+  if (skip) prev = LastValueIn(e, i, end);
+  return skip;
+}
+
 // ScanChunk scores every candidate boundary whose upper value is in `chunk`, updating `best`.
 // With `prune` (KS only), a boundary whose bound Spread() + ks(G) cannot reach the best found
-// is not scored: Value() costs O(classes), the bound O(1).
+// is not scored: Value() costs O(classes), the bound O(1).  Before that, each block of about
+// kScanBlock entries is bounded as a whole, and a block that cannot reach the best is passed
+// over with its counts added, without keeping KsGrowing's order entry by entry (on the paper's
+// nine classes that upkeep was most of the scan).
 void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& left, PrevValue prev,
                const AttributeView& a, std::size_t rank_base, Scorer& s, bool prune,
                std::optional<Candidate>& best) {
   if (s.metric() == Metric::kKs && s.present().size() == 2) {
-    return ScanTwoClassKs(chunk, left, prev, a, rank_base, s, best);
+    return ScanTwoClassKs(chunk, left, prev, a, rank_base, s, prune, best);
   }
   thread_local std::vector<std::uint32_t> at;
   thread_local std::vector<ClassId> at_classes;
   at.assign(left.size(), 0);
   const bool ks = s.metric() == Metric::kKs;
   thread_local KsGrowing ks_left;
-  if (ks) ks_left.Reset(left.data(), s.totals(), s.present());
+  bool synced = false;  // ks_left holds `left`
   const double* inv_t = s.inverse_totals();
   // Locals in the loop, as in ScanTwoClassKs.
   const ValueClassCount* e = chunk.entries.data();
   const std::size_t size = chunk.entries.size();
   // Whether a boundary whose KS merit is at most `bound` can be skipped.
   auto hopeless = [&](double bound) { return prune && best && CannotReach(bound, best->rounded); };
+  thread_local std::vector<std::uint32_t> block_counts;
+  block_counts.assign(left.size(), 0);
+  std::size_t block_end = 0;  // the block being scanned ends here
   std::size_t i = 0;
   while (i < size) {
+    if (ks && prune && best && i >= block_end) {
+      block_end = BlockEnd(e, size, i);
+      if (SkipIfHopeless(e, i, block_end, s.present(), inv_t, best->rounded, left, prev,
+                         block_counts)) {
+        i = block_end;
+        synced = false;
+        continue;
+      }
+    }
+    if (ks && !synced) {
+      ks_left.Reset(left.data(), s.totals(), s.present());
+      synced = true;
+    }
     const double v = e[i].value;
     std::size_t j = i;
     at_classes.clear();
@@ -580,7 +657,10 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
   auto scan = [&](const PendingChunk& p) {
     const auto& chunks = p.attribute->numeric->chunks();
     PrevValue prev;
-    if (p.chunk > 0) prev = LastValueOf(chunks[p.chunk - 1]);
+    if (p.chunk > 0) {
+      const auto& e = chunks[p.chunk - 1].entries;
+      prev = LastValueIn(e.data(), 0, e.size());
+    }
     left.assign(below.begin() + static_cast<std::ptrdiff_t>(p.below),
                 below.begin() + static_cast<std::ptrdiff_t>(p.below + k));
     ScanChunk(chunks[p.chunk], left, prev, *p.attribute, p.rank_base, scorer, prune, best);
