@@ -293,7 +293,8 @@ class KsChunkBound {
   // Run is Simple() for a run of consecutive chunks with `below` counts below the first: at
   // least Simple() of each of them (up to rounding, far inside CannotReach's margin), at about
   // half its cost per chunk (a sum and a max per class, no multiplication), so a run that
-  // cannot reach the best is dropped whole.
+  // cannot reach the best is dropped whole.  Afterwards above() holds the counts below the
+  // chunk after the run.
   double Run(std::span<const NumericCounts::Chunk> run, const std::uint32_t* below) {
     above_.assign(below, below + t_.size());
     max_at_.assign(t_.size(), 0);
@@ -311,6 +312,8 @@ class KsChunkBound {
     }
     return (hi - lo) + g;
   }
+
+  const std::vector<std::uint32_t>& above() const { return above_; }
 
   // Tight is M(hi) + width + g as explained above.
   double Tight(const NumericCounts::Chunk& c, const std::uint32_t* below) {
@@ -626,101 +629,109 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
   const bool prune = options.prune && options.metric == Metric::kKs;
   const std::size_t k = totals.size();
   KsChunkBound bounds(totals, scorer.present());
+  std::vector<std::uint32_t> left(k);
+  // scan scans chunk ci of `a` with `below_ci` the counts below it and `rank` its first
+  // entry's place in the attribute.
+  auto scan = [&](const AttributeView& a, std::size_t ci, const std::uint32_t* below_ci,
+                  std::size_t rank) {
+    const auto& chunks = a.numeric->chunks();
+    PrevValue prev;
+    if (ci > 0) {
+      const auto& e = chunks[ci - 1].entries;
+      prev = LastValueIn(e.data(), 0, e.size());
+    }
+    left.assign(below_ci, below_ci + k);
+    ScanChunk(chunks[ci], left, prev, a, rank, scorer, prune, best);
+  };
 
-  // Every numeric chunk becomes a pending scan with its bound and its counts below; symbolic
-  // attributes are small and scanned at once.
-  thread_local std::vector<std::uint32_t> below;
+  // Symbolic attributes are small and scanned at once.
+  for (const AttributeView& a : attributes) {
+    if (a.kind == AttributeKind::kSymbolic) SearchSymbolic(a, scorer, best);
+  }
+  // Then the hint's chunk: the old best is usually close to the new one, so the threshold
+  // starts high and most chunks are dropped unsorted.  It is the first chunk of the hint's
+  // attribute whose last value is above the cut, or its last one.
+  const AttributeView* hinted = nullptr;
+  std::size_t hinted_chunk = 0;
+  if (prune && hint && hint->kind == AttributeKind::kNumeric) {
+    for (const AttributeView& a : attributes) {
+      if (a.kind != AttributeKind::kNumeric || a.slot != hint->attribute) continue;
+      const auto& chunks = a.numeric->chunks();
+      if (chunks.empty()) break;
+      thread_local std::vector<std::uint32_t> below_h;
+      below_h.assign(k, 0);
+      std::size_t rank = 0;
+      std::size_t ci = 0;
+      for (; ci + 1 < chunks.size() && !(chunks[ci].entries.back().value > hint->cut); ++ci) {
+        for (std::size_t c = 0; c < k; ++c) below_h[c] += chunks[ci].class_totals()[c];
+        rank += chunks[ci].entries.size();
+      }
+      scan(a, ci, below_h.data(), rank);
+      hinted = &a;
+      hinted_chunk = ci;
+      break;
+    }
+  }
+
+  // The numeric chunks, a run of kRun chunks of one attribute at a time: with pruning, a run is
+  // bounded as a whole first (its counts below and its class totals, which also give the next
+  // run's counts below), and only the chunks of a run that may reach the best get their counts
+  // below, the simple bound, and, if that one keeps them, the tight one (a small sort).  What
+  // is left is scanned most promising first (without pruning: every chunk, in order).
+  constexpr std::size_t kRun = 8;
+  thread_local std::vector<std::uint32_t> below;  // k counts per pending chunk
   thread_local std::vector<PendingChunk> pending;
   below.clear();
   pending.clear();
+  thread_local std::vector<std::uint32_t> at;  // the counts below the next chunk
   for (const AttributeView& a : attributes) {
-    if (a.kind == AttributeKind::kSymbolic) {
-      SearchSymbolic(a, scorer, best);
-      continue;
-    }
+    if (a.kind != AttributeKind::kNumeric) continue;
     const auto& chunks = a.numeric->chunks();
-    std::size_t rank_base = 0;
-    std::size_t at = below.size();
-    below.resize(below.size() + k * chunks.size(), 0);
-    for (std::size_t ci = 0; ci < chunks.size(); ++ci, at += k) {
-      if (ci > 0) {
-        for (std::size_t c = 0; c < k; ++c) {
-          below[at + c] = below[at - k + c] + chunks[ci - 1].class_totals()[c];
-        }
-      }
-      // Bounds are computed after the hint's chunk is scanned, run by run (below).
-      pending.push_back({std::numeric_limits<double>::infinity(), &a, ci, rank_base, at});
-      rank_base += chunks[ci].entries.size();
-    }
-  }
-  std::vector<std::uint32_t> left(k);
-  auto scan = [&](const PendingChunk& p) {
-    const auto& chunks = p.attribute->numeric->chunks();
-    PrevValue prev;
-    if (p.chunk > 0) {
-      const auto& e = chunks[p.chunk - 1].entries;
-      prev = LastValueIn(e.data(), 0, e.size());
-    }
-    left.assign(below.begin() + static_cast<std::ptrdiff_t>(p.below),
-                below.begin() + static_cast<std::ptrdiff_t>(p.below + k));
-    ScanChunk(chunks[p.chunk], left, prev, *p.attribute, p.rank_base, scorer, prune, best);
-  };
-  auto hopeless = [&](const PendingChunk& p) {
-    return prune && best && CannotReach(p.bound, best->rounded);
-  };
-  if (!prune) {
-    for (const PendingChunk& p : pending) scan(p);
-  } else {
-    // Scan the hint's chunk first: the old best is usually close to the new one, so the
-    // threshold starts high and most chunks are dropped unsorted.
-    std::size_t hinted = pending.size();
-    if (hint && hint->kind == AttributeKind::kNumeric) {
-      for (std::size_t i = 0; i < pending.size(); ++i) {
-        const PendingChunk& p = pending[i];
-        if (p.attribute->slot != hint->attribute) continue;
-        const auto& e = p.attribute->numeric->chunks()[p.chunk].entries;
-        if (e.back().value > hint->cut || i + 1 == pending.size() ||
-            pending[i + 1].attribute != p.attribute) {
-          hinted = i;
-          break;
-        }
-      }
-    }
-    if (hinted < pending.size()) scan(pending[hinted]);
-    // A run of kRun chunks of one attribute is bounded as a whole first; only the chunks of a
-    // run that may reach the best get the simple bound, and only chunks that one keeps get the
-    // tight one, which costs a small sort.
-    constexpr std::size_t kRun = 8;
-    std::vector<const PendingChunk*> order;
-    for (std::size_t r = 0; r < pending.size();) {
-      const AttributeView* attribute = pending[r].attribute;
-      const auto& chunks = attribute->numeric->chunks();
-      const std::size_t first = pending[r].chunk;
+    at.assign(k, 0);
+    std::size_t rank = 0;  // entries of the attribute before the next chunk
+    for (std::size_t first = 0; first < chunks.size(); first += kRun) {
       const std::size_t n = std::min(kRun, chunks.size() - first);
-      const std::size_t end = r + n;
-      if (best &&
-          CannotReach(bounds.Run(std::span(chunks).subspan(first, n), &below[pending[r].below]),
-                      best->rounded)) {
-        r = end;
+      if (prune && best &&
+          CannotReach(bounds.Run(std::span(chunks).subspan(first, n), at.data()), best->rounded)) {
+        std::copy(bounds.above().begin(), bounds.above().end(), at.begin());
+        for (std::size_t ci = first; ci < first + n; ++ci) rank += chunks[ci].entries.size();
         continue;
       }
-      for (; r < end; ++r) {
-        PendingChunk& p = pending[r];
-        if (r == hinted) continue;
-        const NumericCounts::Chunk& chunk = chunks[p.chunk];
-        p.bound = bounds.Simple(chunk, &below[p.below]);
-        if (hopeless(p)) continue;
-        p.bound = std::min(p.bound, bounds.Tight(chunk, &below[p.below]));
-        if (!hopeless(p)) order.push_back(&p);
+      for (std::size_t ci = first; ci < first + n; ++ci) {
+        const NumericCounts::Chunk& chunk = chunks[ci];
+        double bound = std::numeric_limits<double>::infinity();
+        const bool keep = !prune || [&] {
+          if (&a == hinted && ci == hinted_chunk) return false;  // scanned already
+          bound = bounds.Simple(chunk, at.data());
+          if (best && CannotReach(bound, best->rounded)) return false;
+          bound = std::min(bound, bounds.Tight(chunk, at.data()));
+          return !(best && CannotReach(bound, best->rounded));
+        }();
+        if (keep) {
+          pending.push_back({bound, &a, ci, rank, below.size()});
+          below.insert(below.end(), at.begin(), at.end());
+        }
+        for (std::size_t c = 0; c < k; ++c) at[c] += chunk.class_totals()[c];
+        rank += chunk.entries.size();
       }
     }
+  }
+  auto scan_pending = [&](const PendingChunk& p) {
+    scan(*p.attribute, p.chunk, &below[p.below], p.rank_base);
+  };
+  if (!prune) {
+    for (const PendingChunk& p : pending) scan_pending(p);
+  } else {
     // Most promising first, so the best merit rises fast and the rest are skipped.
+    std::vector<const PendingChunk*> order;
+    order.reserve(pending.size());
+    for (const PendingChunk& p : pending) order.push_back(&p);
     std::sort(order.begin(), order.end(), [](const PendingChunk* x, const PendingChunk* y) {
       return x->bound > y->bound || (x->bound == y->bound && x < y);
     });
     for (const PendingChunk* p : order) {
-      if (hopeless(*p)) break;  // sorted by bound: no later chunk can do better
-      scan(*p);
+      if (best && CannotReach(p->bound, best->rounded)) break;  // sorted: none later can do better
+      scan_pending(*p);
     }
   }
   if (!best) return std::nullopt;

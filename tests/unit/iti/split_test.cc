@@ -243,6 +243,50 @@ TEST(BestTest, PruningNeverChangesTheChosenTest) {
   EXPECT_GT(found, 50);
 }
 
+TEST(BestTest, PruningNeverChangesTheChosenTestOnSmallSkewedAndSignalledNodes) {
+  // Nodes of a few to a few thousand instances, where the blocks of entries inside a chunk and
+  // the runs of chunks do the pruning: 2 to 9 classes, coarse to unique values, classes even,
+  // skewed or sorted, a signal of varying noise on one attribute; no hint, the full scan's own
+  // test as the hint, and a cut at a random chunk of the first attribute.
+  int checks = 0;
+  for (std::uint64_t seed = 0; seed < 600; ++seed) {
+    std::mt19937_64 rng(seed);
+    const std::size_t k = 2 + rng() % 8, n = 1 + rng() % 4;
+    const int rows = std::vector<int>{5, 20, 60, 200, 1000, 5000}[rng() % 6];
+    const int distinct = std::vector<int>{2, 5, 30, 1000, 1000000}[rng() % 5];
+    const std::uint64_t skew = rng() % 3, noise = rng() % 4, signal = rng() % n;
+    std::vector<NumericCounts> attrs(n, NumericCounts(k));
+    std::vector<std::uint32_t> totals(k, 0);
+    for (int r = 0; r < rows; ++r) {
+      const ClassId c = static_cast<ClassId>(skew == 0   ? rng() % k
+                                             : skew == 1 ? (rng() % 4 ? 0 : rng() % k)
+                                                         : r * k / rows);
+      ++totals[c];
+      for (std::size_t a = 0; a < n; ++a) {
+        double v = static_cast<double>(rng() % distinct);
+        if (a == signal && rng() % 4 >= noise) v = c * static_cast<double>(distinct) + v / 2;
+        attrs[a].Add(v, c);
+      }
+    }
+    const auto full = Search(totals, attrs, false);
+    std::vector<std::optional<iti::Test>> hints = {std::nullopt, full};
+    iti::Test h;
+    h.attribute = 0;
+    h.kind = AttributeKind::kNumeric;
+    h.cut = attrs[0].chunks()[rng() % attrs[0].chunks().size()].entries.front().value;
+    hints.push_back(h);
+    for (const auto& hint : hints) {
+      const auto pruned = Search(totals, attrs, true, Metric::kKs, hint ? &*hint : nullptr);
+      ASSERT_EQ(pruned.has_value(), full.has_value()) << "seed " << seed;
+      if (full) {
+        EXPECT_EQ(*pruned, *full) << "seed " << seed;
+      }
+      ++checks;
+    }
+  }
+  EXPECT_EQ(checks, 1800);
+}
+
 TEST(BestTest, PruningFromAHintNeverChangesTheChosenTest) {
   // With a hint, the hint's chunk is scanned first and the best found so far drops whole runs
   // of chunks and single chunks before they are scanned.  Hints: the full scan's own test, and
