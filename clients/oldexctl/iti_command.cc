@@ -187,11 +187,13 @@ void RunIti(const ItiArgs& a) {
       const iti::RestructureCounts& c = iti.Counts();
       std::printf(
           "restructuring: %llu test evaluations, %llu transpositions, %llu cut shifts, "
-          "%llu leaf splits, %llu collapses, %llu subtree rebuilds (%llu after an abandoned "
-          "transposition), %llu small subtrees rebuilt; %llu instances rebuilt, %llu searched\n",
+          "%llu test swaps, %llu leaf splits, %llu collapses, %llu subtree rebuilds (%llu after "
+          "an abandoned transposition), %llu small subtrees rebuilt; %llu instances rebuilt, "
+          "%llu searched\n",
           static_cast<unsigned long long>(c.test_evaluations),
           static_cast<unsigned long long>(c.transpositions),
           static_cast<unsigned long long>(c.cut_shifts),
+          static_cast<unsigned long long>(c.test_swaps),
           static_cast<unsigned long long>(c.leaf_splits),
           static_cast<unsigned long long>(c.collapses), static_cast<unsigned long long>(c.rebuilds),
           static_cast<unsigned long long>(c.abandoned_transpositions),

@@ -301,23 +301,26 @@ void IncrementalTree::RouteSorted(Node& n, std::span<InstanceId> ids,
   RouteSorted(*n.right, ids.subspan(left), right_keys);
 }
 
-void IncrementalTree::RouteRemove(Node& root, InstanceId id) {
+void IncrementalTree::Uncount(Node& n, InstanceId id) {
   const ClassId cls = store_.Label(id);
-  Node* n = &root;
-  while (true) {
-    n->counts[cls] -= 1;
-    n->stale = true;
-    if (n->leaf) break;
-    for (std::uint32_t s = 0; s < slots_.size() && HasStatistics(*n); ++s) {
-      if (!slots_[s].active) continue;
-      const double v = store_.Value(s, id);
-      if (IsMissing(v)) continue;
-      if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
-        n->numeric[s].Remove(v, cls);
-      } else {
-        n->symbolic[s].Add(static_cast<std::uint32_t>(v), cls, -1);
-      }
+  n.counts[cls] -= 1;
+  n.stale = true;
+  if (n.leaf || !HasStatistics(n)) return;
+  for (std::uint32_t s = 0; s < slots_.size(); ++s) {
+    if (!slots_[s].active) continue;
+    const double v = store_.Value(s, id);
+    if (IsMissing(v)) continue;
+    if (slots_[s].attribute.kind == AttributeKind::kNumeric) {
+      n.numeric[s].Remove(v, cls);
+    } else {
+      n.symbolic[s].Add(static_cast<std::uint32_t>(v), cls, -1);
     }
+  }
+}
+
+void IncrementalTree::RouteRemove(Node& root, InstanceId id) {
+  Node* n = &root;
+  for (Uncount(*n, id); !n->leaf; Uncount(*n, id)) {
     n = Holds(n->test, id) ? n->left.get() : n->right.get();
   }
   auto it = std::find(n->instances.begin(), n->instances.end(), id);
@@ -325,6 +328,28 @@ void IncrementalTree::RouteRemove(Node& root, InstanceId id) {
   *it = n->instances.back();
   n->instances.pop_back();
   ForgetSorted(*n, id);
+}
+
+void IncrementalTree::RouteRemoveBatch(Node& n, std::span<const InstanceId> ids) {
+  if (ids.empty()) return;
+  for (InstanceId id : ids) Uncount(n, id);
+  if (!n.leaf) {
+    std::vector<InstanceId> left, right;
+    for (InstanceId id : ids) (Holds(n.test, id) ? left : right).push_back(id);
+    RouteRemoveBatch(*n.left, left);
+    RouteRemoveBatch(*n.right, right);
+    return;
+  }
+  thread_local std::vector<std::uint8_t> gone;
+  if (gone.size() < store_.capacity()) gone.resize(store_.capacity());
+  for (InstanceId id : ids) gone[id] = 1;
+  auto drop = [&](std::vector<InstanceId>& v) {
+    std::erase_if(v, [&](InstanceId id) { return gone[id] != 0; });
+  };
+  drop(n.instances);
+  drop(n.pending);
+  for (std::vector<InstanceId>& sorted : n.sorted) drop(sorted);
+  for (InstanceId id : ids) gone[id] = 0;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -682,7 +707,9 @@ void IncrementalTree::EnsureBest(Node& n, std::uint32_t depth) {
     ++counts_.collapses;
     return Collapse(n);
   }
-  if (!best->SameSplit(n.test) && !ShiftCut(n, *best)) return ChangeTest(n, depth, *best);
+  if (!best->SameSplit(n.test) && !ShiftCut(n, *best) && !SwapTest(n, *best)) {
+    return ChangeTest(n, depth, *best);
+  }
   n.test = *best;
   n.stale = false;
   EnsureBest(*n.left, depth + 1);
@@ -780,14 +807,59 @@ bool IncrementalTree::ShiftCut(Node& n, const Test& t) {
   ++counts_.cut_shifts;
   std::vector<InstanceId> moving;
   CollectInRange(from, t.attribute, lo, hi, moving);
-  if (budget_open_) {  // Shape() walks the subtree: only when a budget is open
-    std::size_t leaves = 0;
-    const int height = Shape(n, leaves);
-    Spend(static_cast<std::int64_t>(moving.size()) * ActiveSlots() * 2 * (height + 1));
-  }
-  for (InstanceId id : moving) RouteRemove(from, id);
+  SpendMoving(n, moving.size());
+  RouteRemoveBatch(from, moving);
   RouteAdd(to, moving);
   return true;
+}
+
+namespace {
+
+// CollectCrossing appends to `out` the instances of subtree n for which `t` holds (`holds`) or
+// not; false as soon as there are more than `most` of them.
+bool CollectCrossing(const Node& n, const InstanceStore& store, const Test& t, bool holds,
+                     std::size_t most, std::vector<InstanceId>& out) {
+  if (!n.leaf) {
+    return CollectCrossing(*n.left, store, t, holds, most, out) &&
+           CollectCrossing(*n.right, store, t, holds, most, out);
+  }
+  for (InstanceId id : n.instances) {
+    if (t.Holds(store.Value(t.attribute, id)) != holds) continue;
+    out.push_back(id);
+    if (out.size() > most) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool IncrementalTree::SwapTest(Node& n, const Test& t) {
+  if (restructure_ == Restructure::kTranspose) return false;
+  if (t.kind == AttributeKind::kNumeric && n.test.kind == AttributeKind::kNumeric &&
+      t.attribute == n.test.attribute) {
+    return false;  // ShiftCut's
+  }
+  const std::size_t most = static_cast<std::size_t>(Total(n.counts)) / 4;
+  Spend(Total(n.counts));  // every instance's side under t is read
+  std::vector<InstanceId> to_right, to_left;
+  if (!CollectCrossing(*n.left, store_, t, false, most, to_right) ||
+      !CollectCrossing(*n.right, store_, t, true, most - to_right.size(), to_left)) {
+    return false;
+  }
+  ++counts_.test_swaps;
+  SpendMoving(n, to_right.size() + to_left.size());
+  RouteRemoveBatch(*n.left, to_right);
+  RouteRemoveBatch(*n.right, to_left);
+  RouteAdd(*n.right, to_right);
+  RouteAdd(*n.left, to_left);
+  return true;
+}
+
+void IncrementalTree::SpendMoving(const Node& n, std::size_t moved) {
+  if (!budget_open_) return;  // Shape() walks the subtree: only when a budget is open
+  std::size_t leaves = 0;
+  const int height = Shape(n, leaves);
+  Spend(static_cast<std::int64_t>(moved) * ActiveSlots() * 2 * (height + 1));
 }
 
 void IncrementalTree::CollectInRange(Node& n, std::uint32_t slot, double lo, double hi,

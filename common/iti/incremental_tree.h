@@ -148,8 +148,13 @@ class IncrementalTree {
   // n's value counts.  REQUIRES: HasStatistics(n).
   void AddToCounts(Node& n, std::span<const InstanceId> ids,
                    std::span<const std::span<SortKey>> keys);
-  // RouteRemove takes a stored instance out of subtree n, the reverse of RouteAdd.
+  // RouteRemove takes a stored instance out of subtree n, the reverse of RouteAdd;
+  // RouteRemoveBatch takes several, each leaf's lists filtered once.
   void RouteRemove(Node& n, InstanceId id);
+  void RouteRemoveBatch(Node& n, std::span<const InstanceId> ids);
+  // Uncount takes instance id out of node n's counts (and a decision node's statistics), and
+  // marks n stale.
+  void Uncount(Node& n, InstanceId id);
   // SortedBySlot sorts the keys of `ids` by (value, class) for every active numeric slot.
   SlotKeys SortedBySlot(std::span<const InstanceId> ids) const;
   // MergeSorted merges per-slot id lists that are each sorted by (value, class) (a leaf's
@@ -205,7 +210,18 @@ class IncrementalTree {
   void Spend(std::int64_t units);
   // InstallTest and PullUp restructure by transposition until abandon_ is set.
   void InstallTest(Node& n, const Test& t);
+  // ShiftCut: when t is on n's numeric attribute and at most a quarter of n's instances lie
+  // between the two cuts, those are moved across and true is returned; else nothing changes.
   bool ShiftCut(Node& n, const Test& t);
+  // SwapTest is ShiftCut for a new test on another attribute (or a symbolic one): when its
+  // split sends at most a quarter of n's instances the other way than n's test does, those are
+  // moved across and true is returned; else nothing changes.  The children then hold the node
+  // sets a rebuild would give them, stale, for EnsureBest to revise.  Not with
+  // Restructure::kTranspose, which keeps ITI's rule.
+  bool SwapTest(Node& n, const Test& t);
+  // SpendMoving charges moving `moved` instances from one child of n to the other (out of one
+  // subtree's paths, into the other's).
+  void SpendMoving(const Node& n, std::size_t moved);
   void CollectInRange(Node& n, std::uint32_t slot, double lo, double hi,
                       std::vector<InstanceId>& out) const;
   void PullUp(Node& n, const Test& t);

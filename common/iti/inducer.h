@@ -79,6 +79,7 @@ struct RestructureCounts {
   std::uint64_t test_evaluations = 0;          // best-test searches at stale nodes
   std::uint64_t transpositions = 0;            // two-level swaps (pull-up of a test)
   std::uint64_t cut_shifts = 0;                // cut moved by moving instances across instead
+  std::uint64_t test_swaps = 0;                // test on another attribute installed likewise
   std::uint64_t leaf_splits = 0;               // impure leaves grown into subtrees
   std::uint64_t collapses = 0;                 // subtrees collapsed to a leaf
   std::uint64_t rebuilds = 0;                  // subtrees rebuilt for a new test

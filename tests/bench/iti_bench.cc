@@ -98,6 +98,7 @@ void BM_Stream(benchmark::State& state) {
     benchmark::DoNotOptimize(iti.num_instances());
     state.counters["transpositions"] = static_cast<double>(iti.Counts().transpositions);
     state.counters["cut_shifts"] = static_cast<double>(iti.Counts().cut_shifts);
+    state.counters["test_swaps"] = static_cast<double>(iti.Counts().test_swaps);
     state.PauseTiming();
     CountMemory(state, iti);
     state.ResumeTiming();

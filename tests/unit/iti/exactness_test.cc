@@ -2,6 +2,7 @@
 // the order of the data, the chunking, the mode, removals, or schema changes in between.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <tuple>
 
@@ -307,8 +308,14 @@ TEST_P(Exactness, ADepthLimitGivesTheBatchTreeWithTheSameLimit) {
   }
   ASSERT_TRUE(iti.RemoveBatch(drop).ok());
   ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, rest, o)), "") << "after the removals";
-  if (std::get<1>(GetParam()) != Restructure::kRebuild) {
-    EXPECT_GT(iti.Counts().transpositions, 0u);
+  // The limit was met on the way that is not a rebuild: transpositions (with kAdaptive, test
+  // swaps may have taken their place).
+  const RestructureCounts& c = iti.Counts();
+  if (std::get<1>(GetParam()) == Restructure::kTranspose) {
+    EXPECT_GT(c.transpositions, 0u);
+  }
+  if (std::get<1>(GetParam()) == Restructure::kAdaptive) {
+    EXPECT_GT(c.transpositions + c.test_swaps, 0u);
   }
 }
 
@@ -370,6 +377,52 @@ TEST_P(Exactness, LargeBatchesIntoABuiltTreeMakeTheBatchTree) {
   std::mt19937_64 rng(29);
   ASSERT_NO_FATAL_FAILURE(
       StreamAfterBatch(schema, RandomInstances(schema, large, rng), 300, Options()));
+}
+
+// Attributes that are one quantity measured several times over (the paper's frames of a joint):
+// their best tests trade places as instances arrive, with splits that differ in a few
+// instances, which a test swap moves across instead of rebuilding the subtree.  Missing values
+// (the false side of every test) and removals included.
+TEST_P(Exactness, NearIdenticalAttributesTradePlacesAndTheTreeIsTheBatchTree) {
+  std::vector<Attribute> attributes;
+  for (int a = 0; a < 4; ++a) attributes.push_back(Attribute::Numeric("f" + std::to_string(a)));
+  const Schema schema(attributes, {"low", "mid", "high"});
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Instance> xs;
+  for (int i = 0; i < 1500; ++i) {
+    const double q = u(rng) * 100;
+    Instance x;
+    for (int a = 0; a < 4; ++a) {
+      x.values.push_back(u(rng) < 0.02 ? kMissing : std::round((q + u(rng) * 3) * 10) / 10);
+    }
+    const int c = q < 30 ? 0 : q < 70 ? 1 : 2;
+    x.label = static_cast<ClassId>(u(rng) < 0.1 ? rng() % 3 : c);
+    xs.push_back(x);
+  }
+  Inducer iti(schema, Options());
+  for (std::size_t at = 0; at < xs.size(); at += 50) {
+    ASSERT_TRUE(iti.AddBatch(std::span(xs).subspan(at, 50)).ok());
+    const std::vector<Instance> so_far(xs.begin(),
+                                       xs.begin() + static_cast<std::ptrdiff_t>(at + 50));
+    ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, so_far, Options())), "") << "after " << at + 50;
+  }
+  std::vector<InstanceId> drop;
+  std::vector<Instance> rest;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    if (i % 4 == 1) {
+      drop.push_back(static_cast<InstanceId>(i));
+    } else {
+      rest.push_back(xs[i]);
+    }
+  }
+  ASSERT_TRUE(iti.RemoveBatch(drop).ok());
+  ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, rest, Options())), "") << "after the removals";
+  if (std::get<1>(GetParam()) == Restructure::kTranspose) {
+    EXPECT_EQ(iti.Counts().test_swaps, 0u);  // ITI's own rule
+  } else {
+    EXPECT_GT(iti.Counts().test_swaps, 0u);
+  }
 }
 
 std::string ParamName(const ::testing::TestParamInfo<std::tuple<Metric, Restructure>>& param_info) {
