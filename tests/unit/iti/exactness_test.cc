@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
 #include <tuple>
 
@@ -23,6 +24,24 @@ Tree Batch(const Schema& schema, const std::vector<Instance>& xs, InducerOptions
   auto iti = Inducer::BuildBatch(schema, xs, o);
   EXPECT_TRUE(iti.ok()) << iti.status();
   return iti->Snapshot();
+}
+
+// RemoveAndCheck takes the instances of `xs` (stored as ids 0, 1, … in that order) for which
+// `out(i)` holds out of `iti` in one RemoveBatch, and checks that the tree is then the batch
+// tree of the others.
+void RemoveAndCheck(Inducer& iti, const Schema& schema, const std::vector<Instance>& xs,
+                    const InducerOptions& o, const std::function<bool(std::size_t)>& out) {
+  std::vector<InstanceId> drop;
+  std::vector<Instance> rest;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    if (out(i)) {
+      drop.push_back(static_cast<InstanceId>(i));
+    } else {
+      rest.push_back(xs[i]);
+    }
+  }
+  ASSERT_TRUE(iti.RemoveBatch(drop).ok());
+  ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, rest, o)), "") << "after the removals";
 }
 
 // The specs cover: numeric only, symbolic only, mixed, missing values, 2..12 classes,
@@ -297,17 +316,8 @@ TEST_P(Exactness, ADepthLimitGivesTheBatchTreeWithTheSameLimit) {
   std::vector<Instance> all = xs;
   all.insert(all.end(), more.begin(), more.end());
   ASSERT_EQ(Diff(copy.Snapshot(), Batch(schema, all, o)), "") << "the clone";
-  std::vector<InstanceId> drop;
-  std::vector<Instance> rest;
-  for (std::size_t i = 0; i < xs.size(); ++i) {
-    if (i % 3 == 0) {
-      drop.push_back(static_cast<InstanceId>(i));
-    } else {
-      rest.push_back(xs[i]);
-    }
-  }
-  ASSERT_TRUE(iti.RemoveBatch(drop).ok());
-  ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, rest, o)), "") << "after the removals";
+  ASSERT_NO_FATAL_FAILURE(
+      RemoveAndCheck(iti, schema, xs, o, [](std::size_t i) { return i % 3 == 0; }));
   // The limit was met on the way that is not a rebuild: transpositions (with kAdaptive, test
   // swaps may have taken their place).
   const RestructureCounts& c = iti.Counts();
@@ -335,17 +345,8 @@ void StreamAfterBatch(const Schema& schema, const std::vector<Instance>& xs, std
     kept.insert(kept.end(), part.begin(), part.end());
     ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, kept, o)), "") << "after " << kept.size();
   }
-  std::vector<InstanceId> drop;
-  std::vector<Instance> rest;
-  for (std::size_t i = 0; i < kept.size(); ++i) {
-    if (i < first && i % 3 == 0) {
-      drop.push_back(static_cast<InstanceId>(i));
-    } else {
-      rest.push_back(kept[i]);
-    }
-  }
-  ASSERT_TRUE(iti.RemoveBatch(drop).ok());
-  ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, rest, o)), "") << "after the removals";
+  ASSERT_NO_FATAL_FAILURE(
+      RemoveAndCheck(iti, schema, kept, o, [&](std::size_t i) { return i < first && i % 3 == 0; }));
 }
 
 // A tree built in batch, whose pure leaves keep no sorted lists (incremental_tree.h), and then
@@ -407,17 +408,8 @@ TEST_P(Exactness, NearIdenticalAttributesTradePlacesAndTheTreeIsTheBatchTree) {
                                        xs.begin() + static_cast<std::ptrdiff_t>(at + 50));
     ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, so_far, Options())), "") << "after " << at + 50;
   }
-  std::vector<InstanceId> drop;
-  std::vector<Instance> rest;
-  for (std::size_t i = 0; i < xs.size(); ++i) {
-    if (i % 4 == 1) {
-      drop.push_back(static_cast<InstanceId>(i));
-    } else {
-      rest.push_back(xs[i]);
-    }
-  }
-  ASSERT_TRUE(iti.RemoveBatch(drop).ok());
-  ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, rest, Options())), "") << "after the removals";
+  ASSERT_NO_FATAL_FAILURE(
+      RemoveAndCheck(iti, schema, xs, Options(), [](std::size_t i) { return i % 4 == 1; }));
   if (std::get<1>(GetParam()) == Restructure::kTranspose) {
     EXPECT_EQ(iti.Counts().test_swaps, 0u);  // ITI's own rule
   } else {
