@@ -840,6 +840,15 @@ bool IncrementalTree::SwapTest(Node& n, const Test& t) {
     return false;  // ShiftCut's
   }
   const std::size_t most = static_cast<std::size_t>(Total(n.counts)) / 4;
+  // At least as many change sides as the true side's size changes by: read off n's counts.
+  std::uint64_t holds = 0;
+  if (t.kind == AttributeKind::kNumeric) {
+    holds = n.numeric[t.attribute].CountBelow(t.cut);
+  } else if (const std::uint32_t* c = n.symbolic[t.attribute].Count(t.symbol)) {
+    for (std::size_t k = 0; k < num_classes_; ++k) holds += c[k];
+  }
+  const auto held = static_cast<std::uint64_t>(Total(n.left->counts));
+  if ((holds > held ? holds - held : held - holds) > most) return false;
   Spend(Total(n.counts));  // every instance's side under t is read
   std::vector<InstanceId> to_right, to_left;
   if (!CollectCrossing(*n.left, store_, t, false, most, to_right) ||

@@ -410,7 +410,7 @@ void Offer(const AttributeView& a, double prev, double v, std::size_t rank, doub
 // best is no better than it.  With `prune`, a block of entries is passed over when no boundary
 // in it can reach the best: there p_a = L_a/T_a and p_b = L_b/T_b lie between their values at
 // the block's start and its end (L only grows), so |p_a - p_b| <= max(hi_a - lo_b, hi_b - lo_a),
-// and ks(G) <= the largest N_c(v)/T_c of its entries.
+// and ks(G) <= the chunk's largest N_c(v)/T_c (its max_at_value summary, an upper bound).
 void ScanTwoClassKs(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& left,
                     PrevValue prev, const AttributeView& a, std::size_t rank_base, Scorer& s,
                     bool prune, std::optional<Candidate>& best) {
@@ -424,19 +424,20 @@ void ScanTwoClassKs(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t
   const std::size_t size = chunk.entries.size();
   std::int64_t best_rounded = best ? best->rounded : 0;
   const double ia = s.inverse_totals()[ca], ib = s.inverse_totals()[cb];
+  const double g_chunk = std::max(chunk.max_at_value()[ca] * ia, chunk.max_at_value()[cb] * ib);
   std::size_t block_end = 0;  // the block being scanned ends here
   for (std::size_t i = 0; i < size;) {
     if (prune && best && i >= block_end) {
       block_end = BlockEnd(e, size, i);
-      std::uint32_t ba = 0, bb = 0;
-      double g = 0;
+      // Two sums without a branch or a chain through memory: all, and class a's.
+      std::uint32_t all = 0, ba = 0;
       for (std::size_t k = i; k < block_end; ++k) {
-        const bool is_a = e[k].cls == ca;
-        (is_a ? ba : bb) += e[k].count;
-        g = std::max(g, e[k].count * (is_a ? ia : ib));
+        all += e[k].count;
+        ba += e[k].cls == ca ? e[k].count : 0;
       }
+      const std::uint32_t bb = all - ba;
       const double spread = std::max((la + ba) * ia - lb * ib, (lb + bb) * ib - la * ia);
-      if (CannotReach(spread + g, best_rounded)) {
+      if (CannotReach(spread + g_chunk, best_rounded)) {
         la += ba;
         lb += bb;
         prev = LastValueIn(e, i, block_end);
@@ -481,18 +482,13 @@ void ScanTwoClassKs(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t
 // [i, end) can reach `best_rounded`, with `left` the counts below entry i; if none can, `left`
 // becomes the counts below `end` and `prev` the last value of the block.  The bound: at those
 // boundaries each p_c = L_c/T_c lies between its values at i and at `end` (L only grows), so
-// Spread() <= max_c (L_c + B_c)/T_c - min_c L_c/T_c for the block's counts B, and ks(G) <=
-// the largest N_c(v)/T_c of its entries (as in ScanChunk).  `scratch` is all zeros, one per
-// class, and is left so.
+// Spread() <= max_c (L_c + B_c)/T_c - min_c L_c/T_c for the block's counts B, and ks(G) <= `g`,
+// the chunk's largest N_c(v)/T_c.  `scratch` is all zeros, one per class, and is left so.
 bool SkipIfHopeless(const ValueClassCount* e, std::size_t i, std::size_t end,
-                    std::span<const ClassId> present, const double* inv_t,
+                    std::span<const ClassId> present, const double* inv_t, double g,
                     std::int64_t best_rounded, std::vector<std::uint32_t>& left, PrevValue& prev,
                     std::vector<std::uint32_t>& scratch) {
-  double g = 0;
-  for (std::size_t k = i; k < end; ++k) {
-    scratch[e[k].cls] += e[k].count;
-    g = std::max(g, e[k].count * inv_t[e[k].cls]);
-  }
+  for (std::size_t k = i; k < end; ++k) scratch[e[k].cls] += e[k].count;
   double lo = std::numeric_limits<double>::infinity(), hi = 0;
   for (ClassId c : present) {
     lo = std::min(lo, left[c] * inv_t[c]);
@@ -533,12 +529,14 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& le
   auto hopeless = [&](double bound) { return prune && best && CannotReach(bound, best->rounded); };
   thread_local std::vector<std::uint32_t> block_counts;
   block_counts.assign(left.size(), 0);
+  double g_chunk = 0;  // ks(G) <= this at every boundary of the chunk
+  for (ClassId c : s.present()) g_chunk = std::max(g_chunk, chunk.max_at_value()[c] * inv_t[c]);
   std::size_t block_end = 0;  // the block being scanned ends here
   std::size_t i = 0;
   while (i < size) {
     if (ks && prune && best && i >= block_end) {
       block_end = BlockEnd(e, size, i);
-      if (SkipIfHopeless(e, i, block_end, s.present(), inv_t, best->rounded, left, prev,
+      if (SkipIfHopeless(e, i, block_end, s.present(), inv_t, g_chunk, best->rounded, left, prev,
                          block_counts)) {
         i = block_end;
         synced = false;

@@ -273,6 +273,22 @@ std::uint64_t NumericCounts::CountInRange(double lo, double hi) const {
   return n;
 }
 
+std::uint64_t NumericCounts::CountBelow(double cut) const {
+  std::uint64_t n = 0;
+  for (std::size_t ci = 0; ci < chunks_.size(); ++ci) {
+    if (last_[ci] < cut) {
+      for (std::size_t c = 0; c < num_classes_; ++c) n += chunks_[ci].class_totals()[c];
+      continue;
+    }
+    for (const ValueClassCount& e : chunks_[ci].entries) {
+      if (!(e.value < cut)) break;
+      n += e.count;
+    }
+    break;
+  }
+  return n;
+}
+
 std::size_t NumericCounts::num_entries() const {
   std::size_t n = 0;
   for (const Chunk& c : chunks_) n += c.entries.size();

@@ -62,8 +62,10 @@ class NumericCounts {
   // Remove takes one instance away.  REQUIRES: (value, cls) is counted.
   void Remove(double value, ClassId cls);
 
-  // CountInRange returns how many instances have lo <= value < hi.
+  // CountInRange returns how many instances have lo <= value < hi; CountBelow, value < cut
+  // (whole chunks by their totals).
   std::uint64_t CountInRange(double lo, double hi) const;
+  std::uint64_t CountBelow(double cut) const;
 
   const std::vector<Chunk>& chunks() const { return chunks_; }
   std::size_t num_classes() const { return num_classes_; }
