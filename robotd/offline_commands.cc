@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -148,7 +149,7 @@ void AddDetect(CLI::App& app) {
                      skipped);
       // A video cut short or damaged mid-way ends as if it were over: say so where the file
       // says how many frames it has (a container's count may be an estimate, so only a warning).
-      const double count = video.get(cv::CAP_PROP_FRAME_COUNT);
+      const double count = std::floor(video.get(cv::CAP_PROP_FRAME_COUNT));  // may be fractional
       if (count > read) {
         std::fprintf(stderr,
                      "oldex-robotd: %s: warning: %d frames read of the %.0f the file says it "

@@ -849,7 +849,8 @@ bool IncrementalTree::SwapTest(Node& n, const Test& t) {
   }
   const auto held = static_cast<std::uint64_t>(Total(n.left->counts));
   if ((holds > held ? holds - held : held - holds) > most) return false;
-  Spend(Total(n.counts));  // every instance's side under t is read
+  Spend(Total(n.counts));      // every instance's side under t is read
+  if (abandon_) return false;  // the try this is part of will be rebuilt anyway
   std::vector<InstanceId> to_right, to_left;
   if (!CollectCrossing(*n.left, store_, t, false, most, to_right) ||
       !CollectCrossing(*n.right, store_, t, true, most - to_right.size(), to_left)) {

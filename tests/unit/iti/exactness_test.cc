@@ -318,8 +318,9 @@ TEST_P(Exactness, ADepthLimitGivesTheBatchTreeWithTheSameLimit) {
   ASSERT_EQ(Diff(copy.Snapshot(), Batch(schema, all, o)), "") << "the clone";
   ASSERT_NO_FATAL_FAILURE(
       RemoveAndCheck(iti, schema, xs, o, [](std::size_t i) { return i % 3 == 0; }));
-  // The limit was met on the way that is not a rebuild: transpositions (with kAdaptive, test
-  // swaps may have taken their place).
+  // The limit was met on the way that is not a rebuild: transpositions with kTranspose (the
+  // transposition code is the one kAdaptive runs, and kTranspose covers it for every metric);
+  // with kAdaptive, test swaps may take the transpositions' place (they do for gain-ratio).
   const RestructureCounts& c = iti.Counts();
   if (std::get<1>(GetParam()) == Restructure::kTranspose) {
     EXPECT_GT(c.transpositions, 0u);

@@ -248,12 +248,11 @@ TEST(BestTest, PruningNeverChangesTheChosenTestOnSmallSkewedAndSignalledNodes) {
   // the runs of chunks do the pruning: 2 to 9 classes, coarse to unique values, classes even,
   // skewed or sorted, a signal of varying noise on one attribute; no hint, the full scan's own
   // test as the hint, and a cut at a random chunk of the first attribute.
-  int checks = 0;
-  for (std::uint64_t seed = 0; seed < 600; ++seed) {
+  for (std::uint64_t seed = 0; seed < 1500; ++seed) {
     std::mt19937_64 rng(seed);
     const std::size_t k = 2 + rng() % 8, n = 1 + rng() % 4;
-    const int rows = std::vector<int>{5, 20, 60, 200, 1000, 5000}[rng() % 6];
-    const int distinct = std::vector<int>{2, 5, 30, 1000, 1000000}[rng() % 5];
+    const int rows = std::vector<int>{5, 20, 60, 200, 600, 2500}[rng() % 6];
+    const int distinct = std::vector<int>{2, 3, 5, 8, 30, 1000, 1000000}[rng() % 7];
     const std::uint64_t skew = rng() % 3, noise = rng() % 4, signal = rng() % n;
     std::vector<NumericCounts> attrs(n, NumericCounts(k));
     std::vector<std::uint32_t> totals(k, 0);
@@ -281,10 +280,8 @@ TEST(BestTest, PruningNeverChangesTheChosenTestOnSmallSkewedAndSignalledNodes) {
       if (full) {
         EXPECT_EQ(*pruned, *full) << "seed " << seed;
       }
-      ++checks;
     }
   }
-  EXPECT_EQ(checks, 1800);
 }
 
 TEST(BestTest, PruningFromAHintNeverChangesTheChosenTest) {
