@@ -284,6 +284,38 @@ TEST(BestTest, PruningNeverChangesTheChosenTestOnSmallSkewedAndSignalledNodes) {
   }
 }
 
+TEST(BestTest, TiesAfterARunDroppedWholeGoToTheFirstCut) {
+  // Two classes over unique values: 2,048 alternating (16 chunks, whose two runs cannot reach
+  // the best and are dropped whole), 1,500 of class a, then 500 pairs "a b", where every a|b
+  // boundary has the same merit, then 1,500 of class b.  The first a|b cut wins the tie, also
+  // when the search starts from its chunk as the hint and finds the others in later chunks:
+  // their places count the entries of the dropped runs.
+  NumericCounts counts(2);
+  std::vector<std::uint32_t> totals(2, 0);
+  double v = 0;
+  auto add = [&](ClassId c) {
+    counts.Add(v++, c);
+    ++totals[c];
+  };
+  for (int i = 0; i < 2048; ++i) add(i % 2 == 0 ? 1 : 0);
+  for (int i = 0; i < 1500; ++i) add(0);
+  for (int i = 0; i < 500; ++i) {
+    add(0);
+    add(1);
+  }
+  for (int i = 0; i < 1500; ++i) add(1);
+  const auto full = Search(totals, {counts}, false);
+  ASSERT_TRUE(full);
+  EXPECT_DOUBLE_EQ(full->cut, 3548.5);  // after the first a of the pairs
+  for (double at : {3548.5, 3700.5, 4500.5}) {
+    iti::Test hint = *full;
+    hint.cut = at;
+    const auto pruned = Search(totals, {counts}, true, Metric::kKs, &hint);
+    ASSERT_TRUE(pruned);
+    EXPECT_EQ(*pruned, *full) << "hint at " << at;
+  }
+}
+
 TEST(BestTest, PruningFromAHintNeverChangesTheChosenTest) {
   // With a hint, the hint's chunk is scanned first and the best found so far drops whole runs
   // of chunks and single chunks before they are scanned.  Hints: the full scan's own test, and
