@@ -571,7 +571,9 @@ void IncrementalTree::BuildSorted(Node& n, std::uint32_t depth, std::vector<Inst
   n.counts.assign(num_classes_, 0);
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
   if (IsPure(n.counts)) {
-    if (pure == PureLeaves::kDropLists) SlotKeys().swap(sorted);
+    if (pure == PureLeaves::kDropLists || Total(n.counts) < min_statistics_) {
+      SlotKeys().swap(sorted);
+    }
     return MakeLeaf(n, std::move(ids), sorted);
   }
   if (depth >= max_depth_) return MakeLeaf(n, std::move(ids), sorted);

@@ -69,9 +69,9 @@ struct Node {
   bool leaf = true;
   std::vector<InstanceId> instances;  // leaves only
   // Leaves only: per slot, the leaf's instances with a present value, sorted by (value, class),
-  // or empty when not made yet (the pure leaves of a whole tree built at once keep none; see
-  // IncrementalTree::Rebuild).  `pending` are instances added since, not yet merged in.
-  // Splitting a leaf and computing its statistics use these instead of sorting again.
+  // or empty when not made yet (small pure leaves, and the pure leaves of a whole tree built at
+  // once, keep none; see IncrementalTree::Rebuild).  `pending` are instances added since, not yet
+  // merged in. Splitting a leaf and computing its statistics use these instead of sorting again.
   std::vector<std::vector<InstanceId>> sorted;
   std::vector<InstanceId> pending;
   Test test;                          // decision nodes only; test.attribute is a slot
@@ -116,7 +116,9 @@ class IncrementalTree {
   // keep no sorted lists: a whole tree's would hold 4 bytes per instance per numeric attribute
   // (on a stream that repeats itself, most of a restored model), and nothing reads a pure
   // leaf's lists before it takes part in a rebuild or turns impure, when it sorts them then.
-  // Leaves built by later rebuilds keep theirs: those are the subtrees being rebuilt again.
+  // Leaves built by later rebuilds keep theirs if they hold min_statistics_ instances or more:
+  // those subtrees are the ones being rebuilt again, and a small leaf's instances are sorted
+  // for less than making and keeping its lists cost (PureLeaves).
   void Rebuild();
   // EnsureBest restructures every stale node (see the invariant above).
   void EnsureBest();
@@ -171,17 +173,20 @@ class IncrementalTree {
   void EnsureSorted(Node& n) const;
   void ForgetSorted(Node& leaf, InstanceId id) const;
   void StatsFromSorted(std::span<const InstanceId> ids, const SlotKeys& sorted, Node& out) const;
-  // What a build's pure leaves keep: their sorted lists, or none (Rebuild).
-  enum class PureLeaves { kKeepLists, kDropLists };
+  // What a build's pure leaves keep: the sorted lists of those with min_statistics_ instances
+  // or more, or none (Rebuild).  A small leaf's lists would cost one allocation per numeric
+  // slot for a handful of ids (most leaves on noisy streams), and it is read only when the leaf
+  // takes part in a rebuild or turns impure, which then sorts its few instances.
+  enum class PureLeaves { kKeepLargeLists, kDropLists };
   // BuildSorted builds subtree n, at `depth` (the root's is 0), in batch from `ids` and their
   // sorted keys (SortedBySlot).
   void BuildSorted(Node& n, std::uint32_t depth, std::vector<InstanceId> ids, SlotKeys sorted,
-                   PureLeaves pure = PureLeaves::kKeepLists);
+                   PureLeaves pure = PureLeaves::kKeepLargeLists);
   // Grow installs test t at n (at `depth`) and builds both children from the two sides of `ids`
   // and of their sorted keys.  REQUIRES: n's counts and statistics are those of `ids`, t is
   // Best(n), and depth < max_depth_.
   void Grow(Node& n, std::uint32_t depth, const Test& t, std::vector<InstanceId> ids,
-            SlotKeys sorted, PureLeaves pure = PureLeaves::kKeepLists);
+            SlotKeys sorted, PureLeaves pure = PureLeaves::kKeepLargeLists);
   static void DropStatistics(Node& n);
   // MakeLeaf makes n a leaf of `ids` whose sorted lists are `sorted` without the keys (none
   // when `sorted` is empty).  REQUIRES: n.counts are the class counts of `ids`, and `sorted`

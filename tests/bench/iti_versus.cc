@@ -7,7 +7,9 @@
 // The stream is DATA's rows in file order, `chunk` at a time.  Modes:
 //   rebuild, adaptive, transpose  the incremental tree (InducerOptions::restructure), brought
 //                                 up to date after every chunk;
-//   refit                         our batch build of every row so far, after every chunk (with
+//   refit                         our batch build of every row so far, after every chunk, which
+//                                 replaces (and frees) the tree before it within the time, as
+//                                 the incremental modes free what they replace (with
 //                                 --refit-every K only after every K-th chunk, and the time
 //                                 multiplied by K: an estimate, said so in the output).
 // Prints one JSON object per mode on stdout: mode, seconds, instances, chunks, tests, and for
@@ -58,6 +60,9 @@ Result Refit(const oldex::dataset::Dataset& d, std::size_t chunk, std::size_t ev
              InducerOptions o) {
   Result r;
   const std::size_t chunks = (d.instances.size() + chunk - 1) / chunk;
+  // The tree in use, which each refit replaces (as the incremental modes' trees change in place
+  // and free what they replace, within their time).
+  std::optional<Inducer> current;
   for (std::size_t c = 0; c < chunks; ++c) {
     const bool last = c + 1 == chunks;
     if ((c + 1) % every != 0 && !last) continue;
@@ -65,12 +70,12 @@ Result Refit(const oldex::dataset::Dataset& d, std::size_t chunk, std::size_t ev
     const auto t0 = Clock::now();
     auto iti = Inducer::BuildBatch(d.schema, std::span(d.instances).first(n), o);
     if (!iti.ok()) std::exit(2);
-    oldex::iti::Tree tree = iti->Snapshot();
+    current.emplace(*std::move(iti));  // frees the tree it replaces, within the time
     const double s = SecondsSince(t0);
     // The last fit is timed once however it falls; the sampled ones stand for `every` fits.
     r.seconds += last && (c + 1) % every != 0 ? s : s * static_cast<double>(every);
-    if (last) r.tree.emplace(std::move(tree));
   }
+  if (current) r.tree = current->Snapshot();  // taken once, as the incremental modes take theirs
   return r;
 }
 

@@ -1,6 +1,7 @@
 // The Tree value: classification (paths, missing values), renderings, and the proto form.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -333,30 +334,70 @@ TEST(Inducer, AddAttributesIsAddAttributeForEach) {
   EXPECT_TRUE(together.AddAttributes({}).ok());
 }
 
-// A tree built in batch keeps no sorted lists at its pure leaves: its node records hold the
-// leaves' instance ids (4 bytes each) and little more, not 4 bytes per instance per attribute.
-TEST(Inducer, ATreeBuiltInBatchKeepsNoSortedListsAtItsPureLeaves) {
-  const int attributes = 8, n = 4000;
+// UniformSchema has `attributes` numeric attributes x0, x1, ... and the classes low and high;
+// UniformInstances draws n instances of it uniform on [0, 1), labelled by label(x0, u) for a
+// uniform u of their own.
+Schema UniformSchema(int attributes) {
   std::vector<Attribute> schema_attributes;
   for (int a = 0; a < attributes; ++a) {
     schema_attributes.push_back(Attribute::Numeric("x" + std::to_string(a)));
   }
-  const Schema schema(schema_attributes, {"low", "high"});
-  std::mt19937_64 rng(5);
+  return Schema(schema_attributes, {"low", "high"});
+}
+
+template <typename Label>
+std::vector<Instance> UniformInstances(int attributes, int n, std::uint64_t seed, Label label) {
+  std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
   std::vector<Instance> xs;
   for (int i = 0; i < n; ++i) {
     Instance x;
     for (int a = 0; a < attributes; ++a) x.values.push_back(u(rng));
-    x.label = x.values[0] < 0.5 ? 0 : 1;  // one test, two pure leaves
+    x.label = label(x.values[0], u(rng));
     xs.push_back(std::move(x));
   }
+  return xs;
+}
+
+// A tree built in batch keeps no sorted lists at its pure leaves: its node records hold the
+// leaves' instance ids (4 bytes each) and little more, not 4 bytes per instance per attribute.
+TEST(Inducer, ATreeBuiltInBatchKeepsNoSortedListsAtItsPureLeaves) {
+  const int attributes = 8, n = 4000;
+  const Schema schema = UniformSchema(attributes);
+  // One test, two pure leaves.
+  const std::vector<Instance> xs =
+      UniformInstances(attributes, n, 5, [](double x0, double) { return x0 < 0.5 ? 0 : 1; });
   auto iti = Inducer::BuildBatch(schema, xs);
   ASSERT_TRUE(iti.ok()) << iti.status();
   ASSERT_EQ(iti->Snapshot().num_tests(), 1u);
   const std::size_t lists = std::size_t{n} * attributes * sizeof(InstanceId);
   EXPECT_LT(iti->Memory().nodes, lists / 4) << "the leaves kept sorted lists";
   EXPECT_GE(iti->Memory().nodes, std::size_t{n} * sizeof(InstanceId)) << "and their instances";
+}
+
+// A subtree grown or rebuilt while streaming keeps the sorted lists of its large pure leaves,
+// which take part in the rebuilds above them, and none at its small ones (incremental_tree.h,
+// PureLeaves).  Here the first batch into an empty tree grows the root leaf into one pure leaf
+// of ~2,000 instances and, where a tenth of the labels are noise, many leaves of a few.
+TEST(Inducer, AGrownSubtreeKeepsSortedListsAtItsLargePureLeavesOnly) {
+  const int attributes = 8, n = 4000;
+  const Schema schema = UniformSchema(attributes);
+  // One pure side, and one of mostly one class.
+  const std::vector<Instance> xs = UniformInstances(
+      attributes, n, 7, [](double x0, double u) { return x0 < 0.5 || u < 0.9 ? 0 : 1; });
+  const auto noisy = static_cast<std::size_t>(
+      std::count_if(xs.begin(), xs.end(), [](const Instance& x) { return x.values[0] >= 0.5; }));
+  Inducer iti(schema);
+  ASSERT_TRUE(iti.AddBatch(xs).ok());
+  auto batch = Inducer::BuildBatch(schema, xs);
+  ASSERT_TRUE(batch.ok()) << batch.status();
+  ASSERT_EQ(testing::Diff(batch->Snapshot(), iti.Snapshot()), "");
+  // The tree built in batch is the same tree without lists at any pure leaf.
+  const std::size_t lists = iti.Memory().nodes - batch->Memory().nodes;
+  const std::size_t per_instance = attributes * sizeof(InstanceId);
+  EXPECT_GE(lists, (n - noisy) * per_instance) << "the large leaf kept no lists";
+  EXPECT_LT(lists, (n - noisy) * per_instance + noisy * per_instance / 4)
+      << "the small leaves kept theirs";
 }
 
 TEST(Inducer, NewClassesAndSymbolsCanArriveOnline) {
