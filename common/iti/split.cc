@@ -727,9 +727,14 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
     std::sort(order.begin(), order.end(), [](const PendingChunk* x, const PendingChunk* y) {
       return x->bound > y->bound || (x->bound == y->bound && x < y);
     });
-    for (const PendingChunk* p : order) {
-      if (best && CannotReach(p->bound, best->rounded)) break;  // sorted: none later can do better
-      scan_pending(*p);
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      const PendingChunk& p = *order[i];
+      if (best && CannotReach(p.bound, best->rounded)) break;  // sorted: none later can do better
+      if (i + 1 < order.size()) {  // the next one's entries are fetched while this one is scanned
+        const PendingChunk& next = *order[i + 1];
+        NumericCounts::PrefetchChunk(next.attribute->numeric->chunks()[next.chunk]);
+      }
+      scan_pending(p);
     }
   }
   if (!best) return std::nullopt;

@@ -77,6 +77,16 @@ std::size_t NumericCounts::ChunkFor(double value) const {
   return static_cast<std::size_t>(it - last_.begin());
 }
 
+void NumericCounts::PrefetchChunk(const Chunk& c) {
+  const char* p = reinterpret_cast<const char*>(c.entries.data());
+  const char* end = p + c.entries.size() * sizeof(ValueClassCount);
+  for (; p < end; p += 64) __builtin_prefetch(p);  // a cache line at a time
+}
+
+void NumericCounts::Prefetch(double value) const {
+  if (!chunks_.empty()) PrefetchChunk(chunks_[ChunkFor(value)]);
+}
+
 void NumericCounts::Summarise(Chunk& c) const {
   c.summary.assign(2 * num_classes_, 0);
   std::uint32_t* totals = c.class_totals();
@@ -174,6 +184,7 @@ void NumericCounts::AddSorted(std::span<const SortKey> xs) {
     std::size_t ci = ChunkFor(xs[i].value);
     std::size_t j = i;
     while (j < xs.size() && (ci + 1 == chunks_.size() || xs[j].value <= last_[ci])) ++j;
+    if (j < xs.size()) Prefetch(xs[j].value);  // the next run's, while this one is merged
     Chunk& c = chunks_[ci];
     std::vector<ValueClassCount>& e = c.entries;
     // Where each of the run's keys goes among the old entries, and how many are new to the

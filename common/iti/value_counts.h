@@ -68,6 +68,10 @@ class NumericCounts {
   std::uint64_t CountBelow(double cut) const;
 
   const std::vector<Chunk>& chunks() const { return chunks_; }
+  // PrefetchChunk asks for a chunk's entries to be brought into the cache, ahead of reading
+  // them.  In a large node's counts most chunks an iteration reaches are cold: the binary
+  // search into one is a chain of cache misses, one per probe, and a scan starts on one.
+  static void PrefetchChunk(const Chunk& c);
   std::size_t num_classes() const { return num_classes_; }
   std::size_t num_entries() const;
   std::size_t bytes() const;  // heap bytes held
@@ -83,6 +87,9 @@ class NumericCounts {
   // ChunkFor returns the index of the chunk where `value` belongs.
   std::size_t ChunkFor(double value) const;
   void Summarise(Chunk& c) const;
+  // Prefetch is PrefetchChunk of the chunk where `value` belongs: AddSorted asks for the next
+  // run's chunk while it merges the one before, so that their cache misses overlap.
+  void Prefetch(double value) const;
   // SplitIfLarge halves chunk i if it is over 2 * kChunkTarget entries (and not one value);
   // true if it did.
   bool SplitIfLarge(std::size_t i);
