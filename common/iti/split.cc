@@ -278,30 +278,35 @@ class KsChunkBound {
     }
   }
 
-  // Simple is the max - min bound; at least Tight().
-  double Simple(const NumericCounts::Chunk& c, const std::uint32_t* below) const {
+  // Simple is the max - min bound of chunk ci of `counts`; at least Tight().
+  double Simple(const NumericCounts& counts, std::size_t ci, const std::uint32_t* below) const {
+    const std::uint32_t* totals = counts.class_totals(ci);
+    const std::uint32_t* max_at = counts.max_at_value(ci);
     double lo = std::numeric_limits<double>::infinity(), hi = 0, g = 0;
     for (ClassId k : present_) {
       const double b = below[k] * inv_t_[k];
       lo = std::min(lo, b);
-      hi = std::max(hi, b + c.class_totals()[k] * inv_t_[k]);
-      g = std::max(g, c.max_at_value()[k] * inv_t_[k]);
+      hi = std::max(hi, b + totals[k] * inv_t_[k]);
+      g = std::max(g, max_at[k] * inv_t_[k]);
     }
     return (hi - lo) + g;
   }
 
-  // Run is Simple() for a run of consecutive chunks with `below` counts below the first: at
-  // least Simple() of each of them (up to rounding, far inside CannotReach's margin), at about
-  // half its cost per chunk (a sum and a max per class, no multiplication), so a run that
-  // cannot reach the best is dropped whole.  Afterwards above() holds the counts below the
+  // Run is Simple() for chunks [first, first + n) of `counts` with `below` counts below the
+  // first: at least Simple() of each of them (up to rounding, far inside CannotReach's margin),
+  // at about half its cost per chunk (a sum and a max per class, no multiplication), so a run
+  // that cannot reach the best is dropped whole.  Afterwards above() holds the counts below the
   // chunk after the run.
-  double Run(std::span<const NumericCounts::Chunk> run, const std::uint32_t* below) {
+  double Run(const NumericCounts& counts, std::size_t first, std::size_t n,
+             const std::uint32_t* below) {
     above_.assign(below, below + t_.size());
     max_at_.assign(t_.size(), 0);
-    for (const NumericCounts::Chunk& c : run) {
+    for (std::size_t ci = first; ci < first + n; ++ci) {
+      const std::uint32_t* totals = counts.class_totals(ci);
+      const std::uint32_t* max_at = counts.max_at_value(ci);
       for (ClassId k : present_) {
-        above_[k] += c.class_totals()[k];
-        max_at_[k] = std::max(max_at_[k], c.max_at_value()[k]);
+        above_[k] += totals[k];
+        max_at_[k] = std::max(max_at_[k], max_at[k]);
       }
     }
     double lo = std::numeric_limits<double>::infinity(), hi = 0, g = 0;
@@ -315,15 +320,17 @@ class KsChunkBound {
 
   const std::vector<std::uint32_t>& above() const { return above_; }
 
-  // Tight is M(hi) + width + g as explained above.
-  double Tight(const NumericCounts::Chunk& c, const std::uint32_t* below) {
+  // Tight is M(hi) + width + g as explained above, for chunk ci of `counts`.
+  double Tight(const NumericCounts& counts, std::size_t ci, const std::uint32_t* below) {
+    const std::uint32_t* totals = counts.class_totals(ci);
+    const std::uint32_t* max_at = counts.max_at_value(ci);
     hi_.clear();
     double width = 0, g = 0, mass = 0;
     for (ClassId k : present_) {
       const double l = below[k] * inv_t_[k];
-      const double h = (below[k] + c.class_totals()[k]) * inv_t_[k];
+      const double h = (below[k] + totals[k]) * inv_t_[k];
       width = std::max(width, h - l);
-      g = std::max(g, c.max_at_value()[k] * inv_t_[k]);
+      g = std::max(g, max_at[k] * inv_t_[k]);
       hi_.emplace_back(h, static_cast<double>(t_[k]));
       mass += h * t_[k];
     }
@@ -410,10 +417,11 @@ void Offer(const AttributeView& a, double prev, double v, std::size_t rank, doub
 // best is no better than it.  With `prune`, a block of entries is passed over when no boundary
 // in it can reach the best: there p_a = L_a/T_a and p_b = L_b/T_b lie between their values at
 // the block's start and its end (L only grows), so |p_a - p_b| <= max(hi_a - lo_b, hi_b - lo_a),
-// and ks(G) <= the chunk's largest N_c(v)/T_c (its max_at_value summary, an upper bound).
-void ScanTwoClassKs(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& left,
-                    PrevValue prev, const AttributeView& a, std::size_t rank_base, Scorer& s,
-                    bool prune, std::optional<Candidate>& best) {
+// and ks(G) <= the chunk's largest N_c(v)/T_c (`max_at`, its max_at_value summary, an upper
+// bound).
+void ScanTwoClassKs(const NumericCounts::Chunk& chunk, const std::uint32_t* max_at,
+                    std::vector<std::uint32_t>& left, PrevValue prev, const AttributeView& a,
+                    std::size_t rank_base, Scorer& s, bool prune, std::optional<Candidate>& best) {
   const ClassId ca = s.present()[0], cb = s.present()[1];
   const std::uint32_t ta = s.totals()[ca], tb = s.totals()[cb];
   const double da = ta, db = tb;
@@ -424,7 +432,7 @@ void ScanTwoClassKs(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t
   const std::size_t size = chunk.entries.size();
   std::int64_t best_rounded = best ? best->rounded : 0;
   const double ia = s.inverse_totals()[ca], ib = s.inverse_totals()[cb];
-  const double g_chunk = std::max(chunk.max_at_value()[ca] * ia, chunk.max_at_value()[cb] * ib);
+  const double g_chunk = std::max(max_at[ca] * ia, max_at[cb] * ib);
   std::size_t block_end = 0;  // the block being scanned ends here
   for (std::size_t i = 0; i < size;) {
     if (prune && best && i >= block_end) {
@@ -503,17 +511,18 @@ bool SkipIfHopeless(const ValueClassCount* e, std::size_t i, std::size_t end,
   return skip;
 }
 
-// ScanChunk scores every candidate boundary whose upper value is in `chunk`, updating `best`.
+// ScanChunk scores every candidate boundary whose upper value is in `chunk`, updating `best`;
+// `max_at` is the chunk's largest count per class at any one value (its max_at_value summary).
 // With `prune` (KS only), a boundary whose bound Spread() + ks(G) cannot reach the best found
 // is not scored: Value() costs O(classes), the bound O(1).  Before that, each block of about
 // kScanBlock entries is bounded as a whole, and a block that cannot reach the best is passed
 // over with its counts added, without keeping KsGrowing's order entry by entry (on the paper's
 // nine classes that upkeep was most of the scan).
-void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& left, PrevValue prev,
-               const AttributeView& a, std::size_t rank_base, Scorer& s, bool prune,
-               std::optional<Candidate>& best) {
+void ScanChunk(const NumericCounts::Chunk& chunk, const std::uint32_t* max_at,
+               std::vector<std::uint32_t>& left, PrevValue prev, const AttributeView& a,
+               std::size_t rank_base, Scorer& s, bool prune, std::optional<Candidate>& best) {
   if (s.metric() == Metric::kKs && s.present().size() == 2) {
-    return ScanTwoClassKs(chunk, left, prev, a, rank_base, s, prune, best);
+    return ScanTwoClassKs(chunk, max_at, left, prev, a, rank_base, s, prune, best);
   }
   thread_local std::vector<std::uint32_t> at;
   thread_local std::vector<ClassId> at_classes;
@@ -530,7 +539,7 @@ void ScanChunk(const NumericCounts::Chunk& chunk, std::vector<std::uint32_t>& le
   thread_local std::vector<std::uint32_t> block_counts;
   block_counts.assign(left.size(), 0);
   double g_chunk = 0;  // ks(G) <= this at every boundary of the chunk
-  for (ClassId c : s.present()) g_chunk = std::max(g_chunk, chunk.max_at_value()[c] * inv_t[c]);
+  for (ClassId c : s.present()) g_chunk = std::max(g_chunk, max_at[c] * inv_t[c]);
   std::size_t block_end = 0;  // the block being scanned ends here
   std::size_t i = 0;
   while (i < size) {
@@ -639,7 +648,7 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
       prev = LastValueIn(e.data(), 0, e.size());
     }
     left.assign(below_ci, below_ci + k);
-    ScanChunk(chunks[ci], left, prev, a, rank, scorer, prune, best);
+    ScanChunk(chunks[ci], a.numeric->max_at_value(ci), left, prev, a, rank, scorer, prune, best);
   };
 
   // Symbolic attributes are small and scanned at once.
@@ -661,7 +670,7 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
       std::size_t rank = 0;
       std::size_t ci = 0;
       for (; ci + 1 < chunks.size() && !(chunks[ci].entries.back().value > hint->cut); ++ci) {
-        for (std::size_t c = 0; c < k; ++c) below_h[c] += chunks[ci].class_totals()[c];
+        for (std::size_t c = 0; c < k; ++c) below_h[c] += a.numeric->class_totals(ci)[c];
         rank += chunks[ci].entries.size();
       }
       scan(a, ci, below_h.data(), rank);
@@ -690,7 +699,7 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
     for (std::size_t first = 0; first < chunks.size(); first += kRun) {
       const std::size_t n = std::min(kRun, chunks.size() - first);
       if (prune && best &&
-          CannotReach(bounds.Run(std::span(chunks).subspan(first, n), at.data()), best->rounded)) {
+          CannotReach(bounds.Run(*a.numeric, first, n, at.data()), best->rounded)) {
         std::copy(bounds.above().begin(), bounds.above().end(), at.begin());
         for (std::size_t ci = first; ci < first + n; ++ci) rank += chunks[ci].entries.size();
         continue;
@@ -700,16 +709,16 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
         double bound = std::numeric_limits<double>::infinity();
         const bool keep = !prune || [&] {
           if (&a == hinted && ci == hinted_chunk) return false;  // scanned already
-          bound = bounds.Simple(chunk, at.data());
+          bound = bounds.Simple(*a.numeric, ci, at.data());
           if (best && CannotReach(bound, best->rounded)) return false;
-          bound = std::min(bound, bounds.Tight(chunk, at.data()));
+          bound = std::min(bound, bounds.Tight(*a.numeric, ci, at.data()));
           return !(best && CannotReach(bound, best->rounded));
         }();
         if (keep) {
           pending.push_back({bound, &a, ci, rank, below.size()});
           below.insert(below.end(), at.begin(), at.end());
         }
-        for (std::size_t c = 0; c < k; ++c) at[c] += chunk.class_totals()[c];
+        for (std::size_t c = 0; c < k; ++c) at[c] += a.numeric->class_totals(ci)[c];
         rank += chunk.entries.size();
       }
     }

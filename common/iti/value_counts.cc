@@ -38,10 +38,11 @@ void NumericCounts::Assign(std::size_t num_classes, std::span<const ValueClassCo
     Chunk& c = chunks_[used++];
     c.entries.assign(sorted.begin() + static_cast<std::ptrdiff_t>(i),
                      sorted.begin() + static_cast<std::ptrdiff_t>(end));
-    Summarise(c);
     i = end;
   }
   chunks_.resize(used);
+  summaries_.resize(used * 2 * num_classes_);
+  for (std::size_t ci = 0; ci < used; ++ci) Summarise(ci);
   SyncLast();
 }
 
@@ -87,23 +88,38 @@ void NumericCounts::Prefetch(double value) const {
   if (!chunks_.empty()) PrefetchChunk(chunks_[ChunkFor(value)]);
 }
 
-void NumericCounts::Summarise(Chunk& c) const {
-  c.summary.assign(2 * num_classes_, 0);
-  std::uint32_t* totals = c.class_totals();
-  std::uint32_t* max_at = c.max_at_value();
-  for (const ValueClassCount& e : c.entries) {
+void NumericCounts::Summarise(std::size_t ci) {
+  std::uint32_t* totals = mutable_class_totals(ci);
+  std::uint32_t* max_at = mutable_max_at_value(ci);
+  std::fill_n(totals, 2 * num_classes_, 0);
+  for (const ValueClassCount& e : chunks_[ci].entries) {
     totals[e.cls] += e.count;
     max_at[e.cls] = std::max(max_at[e.cls], e.count);
   }
+}
+
+void NumericCounts::InsertChunk(std::size_t i, Chunk c) {
+  const auto at = static_cast<std::ptrdiff_t>(i);
+  last_.insert(last_.begin() + at, c.entries.back().value);
+  chunks_.insert(chunks_.begin() + at, std::move(c));
+  summaries_.insert(summaries_.begin() + at * 2 * static_cast<std::ptrdiff_t>(num_classes_),
+                    2 * num_classes_, 0);
+}
+
+void NumericCounts::EraseChunk(std::size_t i) {
+  const auto at = static_cast<std::ptrdiff_t>(i);
+  const auto stride = 2 * static_cast<std::ptrdiff_t>(num_classes_);
+  chunks_.erase(chunks_.begin() + at);
+  last_.erase(last_.begin() + at);
+  summaries_.erase(summaries_.begin() + at * stride, summaries_.begin() + (at + 1) * stride);
 }
 
 void NumericCounts::Add(double value, ClassId cls) {
   if (chunks_.empty()) {
     Chunk c;
     c.entries.push_back({value, cls, 1});
-    Summarise(c);
-    chunks_.push_back(std::move(c));
-    SyncLast();
+    InsertChunk(0, std::move(c));
+    Summarise(0);
     return;
   }
   const std::size_t ci = ChunkFor(value);
@@ -118,8 +134,8 @@ void NumericCounts::Add(double value, ClassId cls) {
     MakeRoom(c.entries, 1);
     c.entries.insert(c.entries.begin() + at, {value, cls, 1});
   }
-  c.class_totals()[cls] += 1;
-  c.max_at_value()[cls] = std::max(c.max_at_value()[cls], now);
+  mutable_class_totals(ci)[cls] += 1;
+  mutable_max_at_value(ci)[cls] = std::max(max_at_value(ci)[cls], now);
   last_[ci] = c.entries.back().value;
   SplitIfLarge(ci);
 }
@@ -131,15 +147,11 @@ void NumericCounts::Remove(double value, ClassId cls) {
   auto it = std::lower_bound(c.entries.begin(), c.entries.end(), 0,
                              [&](const ValueClassCount& e, int) { return Less(e, value, cls); });
   assert(it != c.entries.end() && it->value == value && it->cls == cls);
-  const std::uint32_t max = c.max_at_value()[cls];
+  const std::uint32_t max = max_at_value(ci)[cls];
   const bool was_max = it->count == max;
   if (--it->count == 0) c.entries.erase(it);
-  c.class_totals()[cls] -= 1;
-  if (c.entries.empty()) {
-    chunks_.erase(chunks_.begin() + static_cast<std::ptrdiff_t>(ci));
-    last_.erase(last_.begin() + static_cast<std::ptrdiff_t>(ci));
-    return;
-  }
+  mutable_class_totals(ci)[cls] -= 1;
+  if (c.entries.empty()) return EraseChunk(ci);
   last_[ci] = c.entries.back().value;
   // The class's largest count falls only if no other value of it still holds that many (with
   // near-unique values, another entry of count 1 is usually found at once).
@@ -150,16 +162,15 @@ void NumericCounts::Remove(double value, ClassId cls) {
       now = std::max(now, e.count);
       if (now == max) break;
     }
-    c.max_at_value()[cls] = now;
+    mutable_max_at_value(ci)[cls] = now;
   }
   // Keep chunks from thinning out: fold a small chunk into its right neighbour.
   if (c.entries.size() < kChunkTarget / 4 && ci + 1 < chunks_.size()) {
-    Chunk& next = chunks_[ci + 1];
+    const Chunk& next = chunks_[ci + 1];
     c.entries.insert(c.entries.end(), next.entries.begin(), next.entries.end());
-    chunks_.erase(chunks_.begin() + static_cast<std::ptrdiff_t>(ci) + 1);
-    last_.erase(last_.begin() + static_cast<std::ptrdiff_t>(ci) + 1);
+    EraseChunk(ci + 1);
     last_[ci] = chunks_[ci].entries.back().value;
-    Summarise(chunks_[ci]);
+    Summarise(ci);
     SplitIfLarge(ci);
   }
 }
@@ -212,8 +223,8 @@ void NumericCounts::AddSorted(std::span<const SortKey> xs) {
     MakeRoom(e, fresh);
     e.resize(e.size() + fresh);
     std::size_t w = e.size();  // entries [w, size) are final
-    std::uint32_t* totals = c.class_totals();
-    std::uint32_t* max_at = c.max_at_value();
+    std::uint32_t* totals = mutable_class_totals(ci);
+    std::uint32_t* max_at = mutable_max_at_value(ci);
     for (std::size_t k = j; k-- > i;) {
       const double value = xs[k].value;
       const ClassId cls = xs[k].cls;
@@ -264,11 +275,10 @@ bool NumericCounts::SplitIfLarge(std::size_t i) {
   Chunk hi;
   hi.entries.assign(entries.begin() + static_cast<std::ptrdiff_t>(mid), entries.end());
   chunks_[i].entries.assign(entries.begin(), entries.begin() + static_cast<std::ptrdiff_t>(mid));
-  Summarise(chunks_[i]);
-  Summarise(hi);
-  last_.insert(last_.begin() + static_cast<std::ptrdiff_t>(i) + 1, hi.entries.back().value);
+  InsertChunk(i + 1, std::move(hi));
   last_[i] = chunks_[i].entries.back().value;
-  chunks_.insert(chunks_.begin() + static_cast<std::ptrdiff_t>(i) + 1, std::move(hi));
+  Summarise(i);
+  Summarise(i + 1);
   return true;
 }
 
@@ -288,7 +298,7 @@ std::uint64_t NumericCounts::CountBelow(double cut) const {
   std::uint64_t n = 0;
   for (std::size_t ci = 0; ci < chunks_.size(); ++ci) {
     if (last_[ci] < cut) {
-      for (std::size_t c = 0; c < num_classes_; ++c) n += chunks_[ci].class_totals()[c];
+      for (std::size_t c = 0; c < num_classes_; ++c) n += class_totals(ci)[c];
       continue;
     }
     for (const ValueClassCount& e : chunks_[ci].entries) {
@@ -307,21 +317,23 @@ std::size_t NumericCounts::num_entries() const {
 }
 
 std::size_t NumericCounts::bytes() const {
-  std::size_t b = chunks_.capacity() * sizeof(Chunk) + last_.capacity() * sizeof(double);
-  for (const Chunk& c : chunks_) {
-    b += c.entries.capacity() * sizeof(ValueClassCount) +
-         c.summary.capacity() * sizeof(std::uint32_t);
-  }
+  std::size_t b = chunks_.capacity() * sizeof(Chunk) + last_.capacity() * sizeof(double) +
+                  summaries_.capacity() * sizeof(std::uint32_t);
+  for (const Chunk& c : chunks_) b += c.entries.capacity() * sizeof(ValueClassCount);
   return b;
 }
 
 void NumericCounts::AddClass() {
-  ++num_classes_;
-  for (Chunk& c : chunks_) {
-    // [totals..., max...] -> [totals..., 0, max..., 0]
-    c.summary.insert(c.summary.begin() + static_cast<std::ptrdiff_t>(num_classes_ - 1), 0);
-    c.summary.push_back(0);
+  // Per chunk, [totals..., max...] -> [totals..., 0, max..., 0].
+  const std::size_t k = num_classes_;
+  std::vector<std::uint32_t> wider(chunks_.size() * 2 * (k + 1), 0);
+  for (std::size_t ci = 0; ci < chunks_.size(); ++ci) {
+    std::copy_n(class_totals(ci), k, wider.begin() + static_cast<std::ptrdiff_t>(ci * 2 * (k + 1)));
+    std::copy_n(max_at_value(ci), k,
+                wider.begin() + static_cast<std::ptrdiff_t>(ci * 2 * (k + 1) + k + 1));
   }
+  summaries_ = std::move(wider);
+  ++num_classes_;
 }
 
 std::vector<ValueClassCount> NumericCounts::Entries() const {

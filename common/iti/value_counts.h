@@ -4,9 +4,12 @@
 // (they go to the false side of every test; see tree.h).
 //
 // NumericCounts is a sorted list of (value, class, count) entries cut into chunks, so that an
-// insertion moves at most one chunk.  A chunk never splits the entries of one value, and keeps
-// two summaries the split search uses to skip chunks that cannot hold the best cut:
-// its class totals and, per class, the largest count of that class at any one of its values.
+// insertion moves at most one chunk.  A chunk never splits the entries of one value, and has
+// two summaries the split search uses to skip chunks that cannot hold the best cut: its class
+// totals and, per class, the largest count of that class at any one of its values.  The
+// summaries of all chunks lie in one array, in chunk order: the search bounds runs of chunks
+// from them before it reads any chunk's entries, and at a large node that read, one cache miss
+// per chunk when each chunk had its own, was most of a search's time.
 #pragma once
 
 #include <cstdint>
@@ -33,13 +36,6 @@ class NumericCounts {
 
   struct Chunk {
     std::vector<ValueClassCount> entries;  // sorted by (value, cls)
-    // Per class, the chunk's total and then (from index k) the largest count at any one of its
-    // values: one allocation for both.
-    std::vector<std::uint32_t> summary;
-    const std::uint32_t* class_totals() const { return summary.data(); }
-    const std::uint32_t* max_at_value() const { return summary.data() + summary.size() / 2; }
-    std::uint32_t* class_totals() { return summary.data(); }
-    std::uint32_t* max_at_value() { return summary.data() + summary.size() / 2; }
   };
 
   NumericCounts() = default;
@@ -68,6 +64,13 @@ class NumericCounts {
   std::uint64_t CountBelow(double cut) const;
 
   const std::vector<Chunk>& chunks() const { return chunks_; }
+  // Chunk ci's summaries, one count per class each.  REQUIRES: ci < chunks().size().
+  const std::uint32_t* class_totals(std::size_t ci) const {
+    return summaries_.data() + ci * 2 * num_classes_;
+  }
+  const std::uint32_t* max_at_value(std::size_t ci) const {
+    return class_totals(ci) + num_classes_;
+  }
   // PrefetchChunk asks for a chunk's entries to be brought into the cache, ahead of reading
   // them.  In a large node's counts most chunks an iteration reaches are cold: the binary
   // search into one is a chain of cache misses, one per probe, and a scan starts on one.
@@ -86,7 +89,18 @@ class NumericCounts {
  private:
   // ChunkFor returns the index of the chunk where `value` belongs.
   std::size_t ChunkFor(double value) const;
-  void Summarise(Chunk& c) const;
+  std::uint32_t* mutable_class_totals(std::size_t ci) {
+    return summaries_.data() + ci * 2 * num_classes_;
+  }
+  std::uint32_t* mutable_max_at_value(std::size_t ci) {
+    return mutable_class_totals(ci) + num_classes_;
+  }
+  // Summarise computes chunk ci's summaries from its entries.
+  void Summarise(std::size_t ci);
+  // InsertChunk puts `c` before chunk i (its summaries to be computed); EraseChunk takes chunk
+  // i away.  Both keep last_ and the summaries in step.
+  void InsertChunk(std::size_t i, Chunk c);
+  void EraseChunk(std::size_t i);
   // Prefetch is PrefetchChunk of the chunk where `value` belongs: AddSorted asks for the next
   // run's chunk while it merges the one before, so that their cache misses overlap.
   void Prefetch(double value) const;
@@ -100,6 +114,9 @@ class NumericCounts {
   std::size_t num_classes_ = 0;
   std::vector<Chunk> chunks_;
   std::vector<double> last_;  // last_[i] = chunks_[i].entries.back().value, for ChunkFor()
+  // Per chunk, 2 * num_classes_ counts: its class totals, then its largest count per class at
+  // any one value.
+  std::vector<std::uint32_t> summaries_;
 };
 
 // SymbolicCounts holds, per symbol, the class counts of the instances with that symbol.

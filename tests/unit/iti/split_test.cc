@@ -497,14 +497,14 @@ TEST(NumericCounts, AddRemoveAndMergeKeepSortedDistinctEntries) {
   for (std::size_t i = 0; i + 1 < chunks.size(); ++i) {
     EXPECT_LT(chunks[i].entries.back().value, chunks[i + 1].entries.front().value);
   }
-  for (const auto& c : chunks) {
+  for (std::size_t ci = 0; ci < chunks.size(); ++ci) {
     std::vector<std::uint32_t> totals(3, 0), max_at(3, 0);
-    for (const auto& x : c.entries) {
+    for (const auto& x : chunks[ci].entries) {
       totals[x.cls] += x.count;
       max_at[x.cls] = std::max(max_at[x.cls], x.count);
     }
-    EXPECT_EQ(std::vector<std::uint32_t>(c.class_totals(), c.class_totals() + 3), totals);
-    for (int k = 0; k < 3; ++k) EXPECT_GE(c.max_at_value()[k], max_at[k]);
+    EXPECT_EQ(std::vector<std::uint32_t>(m.class_totals(ci), m.class_totals(ci) + 3), totals);
+    for (int k = 0; k < 3; ++k) EXPECT_GE(m.max_at_value(ci)[k], max_at[k]);
   }
 }
 
@@ -513,29 +513,28 @@ TEST(NumericCounts, AddClassKeepsEverySummaryAndCountsTheNewClass) {
   for (int i = 0; i < 1200; ++i) n.Add(static_cast<double>(i % 400), static_cast<ClassId>(i / 700));
   ASSERT_GT(n.chunks().size(), 1u);
   std::vector<std::vector<std::uint32_t>> totals, max_at;
-  for (const auto& c : n.chunks()) {
-    totals.emplace_back(c.class_totals(), c.class_totals() + 2);
-    max_at.emplace_back(c.max_at_value(), c.max_at_value() + 2);
+  for (std::size_t i = 0; i < n.chunks().size(); ++i) {
+    totals.emplace_back(n.class_totals(i), n.class_totals(i) + 2);
+    max_at.emplace_back(n.max_at_value(i), n.max_at_value(i) + 2);
   }
   n.AddClass();
   for (std::size_t i = 0; i < n.chunks().size(); ++i) {
-    const auto& c = n.chunks()[i];
-    EXPECT_EQ(std::vector<std::uint32_t>(c.class_totals(), c.class_totals() + 3),
+    EXPECT_EQ(std::vector<std::uint32_t>(n.class_totals(i), n.class_totals(i) + 3),
               (std::vector<std::uint32_t>{totals[i][0], totals[i][1], 0}));
-    EXPECT_EQ(std::vector<std::uint32_t>(c.max_at_value(), c.max_at_value() + 3),
+    EXPECT_EQ(std::vector<std::uint32_t>(n.max_at_value(i), n.max_at_value(i) + 3),
               (std::vector<std::uint32_t>{max_at[i][0], max_at[i][1], 0}));
   }
   // The new class is counted like the others.
   n.Add(3.0, 2);
   n.Add(3.0, 2);
   std::uint32_t new_class = 0;
-  for (const auto& c : n.chunks()) {
+  for (std::size_t i = 0; i < n.chunks().size(); ++i) {
     std::vector<std::uint32_t> t(3, 0);
-    for (const auto& e : c.entries) t[e.cls] += e.count;
-    EXPECT_EQ(std::vector<std::uint32_t>(c.class_totals(), c.class_totals() + 3), t);
-    new_class += c.class_totals()[2];
+    for (const auto& e : n.chunks()[i].entries) t[e.cls] += e.count;
+    EXPECT_EQ(std::vector<std::uint32_t>(n.class_totals(i), n.class_totals(i) + 3), t);
+    new_class += n.class_totals(i)[2];
     if (t[2] > 0) {
-      EXPECT_EQ(c.max_at_value()[2], 2u);
+      EXPECT_EQ(n.max_at_value(i)[2], 2u);
     }
   }
   EXPECT_EQ(new_class, 2u);
@@ -579,8 +578,10 @@ TEST(NumericCounts, AddSortedEqualsAddingOneByOne) {
           totals[e.cls] += e.count;
           max_at[e.cls] = std::max(max_at[e.cls], e.count);
         }
-        ASSERT_EQ(std::vector<std::uint32_t>(c.class_totals(), c.class_totals() + 4), totals);
-        ASSERT_EQ(std::vector<std::uint32_t>(c.max_at_value(), c.max_at_value() + 4), max_at);
+        ASSERT_EQ(std::vector<std::uint32_t>(batch.class_totals(ci), batch.class_totals(ci) + 4),
+                  totals);
+        ASSERT_EQ(std::vector<std::uint32_t>(batch.max_at_value(ci), batch.max_at_value(ci) + 4),
+                  max_at);
         // Values here repeat at most 4 times (one entry per class), so a chunk can always be
         // cut near its middle.
         ASSERT_LE(c.entries.size(), 2 * NumericCounts::kChunkTarget + 4);
