@@ -84,10 +84,6 @@ void NumericCounts::PrefetchChunk(const Chunk& c) {
   for (; p < end; p += 64) __builtin_prefetch(p);  // a cache line at a time
 }
 
-void NumericCounts::Prefetch(double value) const {
-  if (!chunks_.empty()) PrefetchChunk(chunks_[ChunkFor(value)]);
-}
-
 void NumericCounts::Summarise(std::size_t ci) {
   std::uint32_t* totals = mutable_class_totals(ci);
   std::uint32_t* max_at = mutable_max_at_value(ci);
@@ -190,12 +186,16 @@ void NumericCounts::AddSorted(std::span<const SortKey> xs) {
     return;
   }
   std::size_t i = 0;
+  std::size_t next = ChunkFor(xs[0].value);  // the chunk of the run that starts at i
   while (i < xs.size()) {
     // The run xs[i, j) belongs to chunk ci, as Add() would place each of its elements.
-    std::size_t ci = ChunkFor(xs[i].value);
+    std::size_t ci = next;
     std::size_t j = i;
     while (j < xs.size() && (ci + 1 == chunks_.size() || xs[j].value <= last_[ci])) ++j;
-    if (j < xs.size()) Prefetch(xs[j].value);  // the next run's, while this one is merged
+    if (j < xs.size()) {  // a later chunk's: asked for now, while this run is merged
+      next = ChunkFor(xs[j].value);
+      PrefetchChunk(chunks_[next]);
+    }
     Chunk& c = chunks_[ci];
     std::vector<ValueClassCount>& e = c.entries;
     // Where each of the run's keys goes among the old entries, and how many are new to the
@@ -246,10 +246,12 @@ void NumericCounts::AddSorted(std::span<const SortKey> xs) {
       max_at[cls] = std::max(max_at[cls], placed.count);
     }
     last_[ci] = e.back().value;
-    // Halve while too large; each half is checked again, then the next run starts afresh.
+    // Halve while too large; each half is checked again.  Each split moves the next run's
+    // chunk one place on.
     for (std::size_t end = ci + 1; ci < end;) {
       if (SplitIfLarge(ci)) {
         ++end;
+        ++next;
       } else {
         ++ci;
       }

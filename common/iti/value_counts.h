@@ -74,6 +74,8 @@ class NumericCounts {
   // PrefetchChunk asks for a chunk's entries to be brought into the cache, ahead of reading
   // them.  In a large node's counts most chunks an iteration reaches are cold: the binary
   // search into one is a chain of cache misses, one per probe, and a scan starts on one.
+  // AddSorted asks for the next run's chunk while it merges the one before, and the search for
+  // the next chunk it will scan, so that those misses overlap the work.
   static void PrefetchChunk(const Chunk& c);
   std::size_t num_classes() const { return num_classes_; }
   std::size_t num_entries() const;
@@ -101,9 +103,6 @@ class NumericCounts {
   // i away.  Both keep last_ and the summaries in step.
   void InsertChunk(std::size_t i, Chunk c);
   void EraseChunk(std::size_t i);
-  // Prefetch is PrefetchChunk of the chunk where `value` belongs: AddSorted asks for the next
-  // run's chunk while it merges the one before, so that their cache misses overlap.
-  void Prefetch(double value) const;
   // SplitIfLarge halves chunk i if it is over 2 * kChunkTarget entries (and not one value);
   // true if it did.
   bool SplitIfLarge(std::size_t i);
