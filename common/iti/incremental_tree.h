@@ -116,9 +116,10 @@ class IncrementalTree {
   // keep no sorted lists: a whole tree's would hold 4 bytes per instance per numeric attribute
   // (on a stream that repeats itself, most of a restored model), and nothing reads a pure
   // leaf's lists before it takes part in a rebuild or turns impure, when it sorts them then.
-  // Leaves built by later rebuilds keep theirs if they hold min_statistics_ instances or more:
-  // those subtrees are the ones being rebuilt again, and a small leaf's instances are sorted
-  // for less than making and keeping its lists cost (PureLeaves).
+  // Pure leaves built by later rebuilds keep theirs if they hold min_statistics_ instances or
+  // more (impure ones always do): those subtrees are the ones being rebuilt again, and a small
+  // leaf's instances are sorted for less than making and keeping its lists cost (PureLeaves;
+  // with Restructure::kTranspose, whose min_statistics_ is 0, every such leaf keeps them).
   void Rebuild();
   // EnsureBest restructures every stale node (see the invariant above).
   void EnsureBest();

@@ -258,7 +258,7 @@ class Scorer {
   double h_total_ = 0;
 };
 
-// Bound on the KS merit of any boundary whose upper value v(j) lies in chunk `c`, given the
+// Bound on the KS merit of any boundary whose upper value v(j) lies in a chunk, given the
 // counts `below` the chunk.  With p_c = L_c/T_c:
 //  - ks(L) = wavg_A(p) - wavg_B(p) (T-weighted means) for a partition of *all* present classes,
 //    so ks(L) <= M(p) = the largest such difference over partitions.  An optimal partition has

@@ -85,6 +85,7 @@ void NumericCounts::PrefetchChunk(const Chunk& c) {
 }
 
 void NumericCounts::Summarise(std::size_t ci) {
+  assert(summaries_.size() == chunks_.size() * 2 * num_classes_);
   std::uint32_t* totals = mutable_class_totals(ci);
   std::uint32_t* max_at = mutable_max_at_value(ci);
   std::fill_n(totals, 2 * num_classes_, 0);
@@ -192,6 +193,7 @@ void NumericCounts::AddSorted(std::span<const SortKey> xs) {
     std::size_t ci = next;
     std::size_t j = i;
     while (j < xs.size() && (ci + 1 == chunks_.size() || xs[j].value <= last_[ci])) ++j;
+    assert(j > i);        // `next` was the run's own chunk, not one before it
     if (j < xs.size()) {  // a later chunk's: asked for now, while this run is merged
       next = ChunkFor(xs[j].value);
       PrefetchChunk(chunks_[next]);

@@ -75,7 +75,12 @@ Result Refit(const oldex::dataset::Dataset& d, std::size_t chunk, std::size_t ev
     // The last fit is timed once however it falls; the sampled ones stand for `every` fits.
     r.seconds += last && (c + 1) % every != 0 ? s : s * static_cast<double>(every);
   }
-  if (current) r.tree = current->Snapshot();  // taken once, as the incremental modes take theirs
+  // Taken once and timed, as the incremental modes take theirs.
+  if (current) {
+    const auto t0 = Clock::now();
+    r.tree = current->Snapshot();
+    r.seconds += SecondsSince(t0);
+  }
   return r;
 }
 

@@ -392,7 +392,9 @@ TEST(Inducer, AGrownSubtreeKeepsSortedListsAtItsLargePureLeavesOnly) {
   auto batch = Inducer::BuildBatch(schema, xs);
   ASSERT_TRUE(batch.ok()) << batch.status();
   ASSERT_EQ(testing::Diff(batch->Snapshot(), iti.Snapshot()), "");
-  // The tree built in batch is the same tree without lists at any pure leaf.
+  // The tree built in batch is the same tree without lists at any pure leaf.  The bounds hold
+  // for this seed's tree, whose noisy side has no pure leaf of 64 instances or more (such a
+  // leaf would keep its lists by design).
   const std::size_t lists = iti.Memory().nodes - batch->Memory().nodes;
   const std::size_t per_instance = attributes * sizeof(InstanceId);
   EXPECT_GE(lists, (n - noisy) * per_instance) << "the large leaf kept no lists";
