@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <limits>
 #include <numeric>
 
 namespace oldex::iti::internal {
@@ -845,7 +846,7 @@ bool IncrementalTree::SwapTest(Node& n, const Test& t) {
   // At least as many change sides as the true side's size changes by: read off n's counts.
   std::uint64_t holds = 0;
   if (t.kind == AttributeKind::kNumeric) {
-    holds = n.numeric[t.attribute].CountBelow(t.cut);
+    holds = n.numeric[t.attribute].CountInRange(-std::numeric_limits<double>::infinity(), t.cut);
   } else if (const std::uint32_t* c = n.symbolic[t.attribute].Count(t.symbol)) {
     for (std::size_t k = 0; k < num_classes_; ++k) holds += c[k];
   }

@@ -289,27 +289,19 @@ bool NumericCounts::SplitIfLarge(std::size_t i) {
 std::uint64_t NumericCounts::CountInRange(double lo, double hi) const {
   std::uint64_t n = 0;
   if (chunks_.empty()) return 0;
-  for (std::size_t ci = ChunkFor(lo); ci < chunks_.size(); ++ci) {
-    for (const ValueClassCount& e : chunks_[ci].entries) {
-      if (e.value >= hi) return n;
-      if (e.value >= lo) n += e.count;
-    }
-  }
-  return n;
-}
-
-std::uint64_t NumericCounts::CountBelow(double cut) const {
-  std::uint64_t n = 0;
-  for (std::size_t ci = 0; ci < chunks_.size(); ++ci) {
-    if (last_[ci] < cut) {
+  // Every chunk after the first one reached starts above lo; a chunk that also ends below hi
+  // is counted by its totals, the others entry by entry.
+  const std::size_t start = ChunkFor(lo);
+  for (std::size_t ci = start; ci < chunks_.size(); ++ci) {
+    const bool from_lo = ci > start || chunks_[ci].entries.front().value >= lo;
+    if (from_lo && last_[ci] < hi) {
       for (std::size_t c = 0; c < num_classes_; ++c) n += class_totals(ci)[c];
       continue;
     }
     for (const ValueClassCount& e : chunks_[ci].entries) {
-      if (!(e.value < cut)) break;
-      n += e.count;
+      if (e.value >= hi) return n;
+      if (e.value >= lo) n += e.count;
     }
-    break;
   }
   return n;
 }

@@ -58,10 +58,9 @@ class NumericCounts {
   // Remove takes one instance away.  REQUIRES: (value, cls) is counted.
   void Remove(double value, ClassId cls);
 
-  // CountInRange returns how many instances have lo <= value < hi; CountBelow, value < cut
-  // (whole chunks by their totals).
+  // CountInRange returns how many instances have lo <= value < hi (lo may be -infinity): the
+  // chunks wholly inside by their totals, the one or two at the ends entry by entry.
   std::uint64_t CountInRange(double lo, double hi) const;
-  std::uint64_t CountBelow(double cut) const;
 
   const std::vector<Chunk>& chunks() const { return chunks_; }
   // Chunk ci's summaries, one count per class each.  REQUIRES: ci < chunks().size().

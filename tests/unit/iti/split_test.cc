@@ -2,6 +2,7 @@
 // the chunk-bound pruning checked against the full scan.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <numeric>
 #include <random>
 #include <tuple>
@@ -616,6 +617,45 @@ TEST(NumericCounts, CountsGrownInSmallBatchesKeepLittleSlack) {
     for (const auto& c : counts.chunks()) capacity += c.entries.capacity();
     EXPECT_LT(static_cast<double>(capacity), 1.2 * static_cast<double>(counts.num_entries()))
         << (one_at_a_time ? "Add" : "AddSorted");
+  }
+}
+
+// CountInRange is the count of the entries in [lo, hi), however the range falls on the chunks:
+// inside one, across several (the middle ones counted by their totals), from -infinity, past
+// the last value, on a value exactly, and empty.
+TEST(NumericCounts, CountInRangeIsTheCountOfTheEntriesInTheRange) {
+  std::mt19937_64 rng(47);
+  for (const int distinct : {600, 5000}) {
+    NumericCounts counts(3);
+    for (int i = 0; i < 4000; ++i) {
+      counts.Add(static_cast<double>(rng() % distinct), static_cast<ClassId>(rng() % 3));
+    }
+    ASSERT_GE(counts.chunks().size(), 8u);
+    const std::vector<ValueClassCount> entries = counts.Entries();
+    auto brute = [&](double lo, double hi) {
+      std::uint64_t n = 0;
+      for (const ValueClassCount& e : entries) n += e.value >= lo && e.value < hi ? e.count : 0;
+      return n;
+    };
+    const double inf = std::numeric_limits<double>::infinity();
+    std::vector<std::pair<double, double>> ranges = {{-inf, inf},
+                                                     {-inf, 0},
+                                                     {-inf, 1},
+                                                     {0, 1},
+                                                     {-1, distinct + 1.0},
+                                                     {distinct - 1.0, inf},
+                                                     {distinct + 5.0, inf},
+                                                     {3, 3},
+                                                     {7, 2}};
+    for (int r = 0; r < 200; ++r) {
+      const double lo = static_cast<double>(rng() % distinct) - (r % 2 ? 0.5 : 0);
+      ranges.emplace_back(lo, lo + static_cast<double>(rng() % distinct));
+      ranges.emplace_back(-inf, lo);
+    }
+    for (const auto& [lo, hi] : ranges) {
+      EXPECT_EQ(counts.CountInRange(lo, hi), brute(lo, hi))
+          << "[" << lo << ", " << hi << ") of " << distinct << " values";
+    }
   }
 }
 
