@@ -133,9 +133,10 @@ class IncrementalTree {
 
  private:
   // Views and Best read a node's value counts from `statistics`: the node itself, or the
-  // scratch counts of a node built in batch that keeps none.
-  std::vector<AttributeView> Views(const Node& statistics) const;
-  std::optional<Test> Best(const Node& n, const Node& statistics) const;
+  // scratch counts of a node built in batch that keeps none.  The search may sort the
+  // counts' unsorted tails (BestTest).
+  std::vector<AttributeView> Views(Node& statistics) const;
+  std::optional<Test> Best(const Node& n, Node& statistics) const;
   // RouteAdd adds stored instances to subtree n: the counts along their paths, their leaves.
   // Reorders `ids` (each node's share is partitioned in place, order kept within each side).
   // Their keys are sorted at the first node on the way that keeps value counts, and each node

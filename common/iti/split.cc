@@ -161,7 +161,9 @@ struct Candidate {
   Test test;
   std::int64_t rounded = 0;
   const std::string* name = nullptr;
-  std::size_t rank = 0;  // position within the attribute: cut order, or symbol name order
+  // Position within the attribute: cut order (the chunk's index in the high 32 bits, the place
+  // in the chunk in the low ones), or symbol name order.
+  std::size_t rank = 0;
 };
 
 // CannotReach: a merit bound that rounds strictly below the best rounded merit found cannot
@@ -593,7 +595,6 @@ struct PendingChunk {
   double bound;
   const AttributeView* attribute;
   std::size_t chunk;
-  std::size_t rank_base;
   std::size_t below;  // offset into the search's prefix-count buffer
 };
 
@@ -637,18 +638,21 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
   const std::size_t k = totals.size();
   KsChunkBound bounds(totals, scorer.present());
   std::vector<std::uint32_t> left(k);
-  // scan scans chunk ci of `a` with `below_ci` the counts below it and `rank` its first
-  // entry's place in the attribute.
-  auto scan = [&](const AttributeView& a, std::size_t ci, const std::uint32_t* below_ci,
-                  std::size_t rank) {
-    const auto& chunks = a.numeric->chunks();
+  // scan scans chunk ci of `a` with `below_ci` the counts below it, sorting it and the chunk
+  // before it first (the scan starts from that one's last value).  A boundary's rank (the
+  // order of ties within an attribute) is its chunk's index and its place in the chunk:
+  // entry counts before it would change as the search sorts tails.
+  auto scan = [&](const AttributeView& a, std::size_t ci, const std::uint32_t* below_ci) {
     PrevValue prev;
     if (ci > 0) {
-      const auto& e = chunks[ci - 1].entries;
+      a.numeric->SortChunk(ci - 1);
+      const auto& e = a.numeric->chunks()[ci - 1].entries;
       prev = LastValueIn(e.data(), 0, e.size());
     }
+    a.numeric->SortChunk(ci);
     left.assign(below_ci, below_ci + k);
-    ScanChunk(chunks[ci], a.numeric->max_at_value(ci), left, prev, a, rank, scorer, prune, best);
+    ScanChunk(a.numeric->chunks()[ci], a.numeric->max_at_value(ci), left, prev, a,
+              static_cast<std::size_t>(ci) << 32, scorer, prune, best);
   };
 
   // Symbolic attributes are small and scanned at once.
@@ -663,17 +667,15 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
   if (prune && hint && hint->kind == AttributeKind::kNumeric) {
     for (const AttributeView& a : attributes) {
       if (a.kind != AttributeKind::kNumeric || a.slot != hint->attribute) continue;
-      const auto& chunks = a.numeric->chunks();
-      if (chunks.empty()) break;
+      const std::size_t num_chunks = a.numeric->chunks().size();
+      if (num_chunks == 0) break;
       thread_local std::vector<std::uint32_t> below_h;
       below_h.assign(k, 0);
-      std::size_t rank = 0;
       std::size_t ci = 0;
-      for (; ci + 1 < chunks.size() && !(chunks[ci].entries.back().value > hint->cut); ++ci) {
+      for (; ci + 1 < num_chunks && !(a.numeric->last_value(ci) > hint->cut); ++ci) {
         for (std::size_t c = 0; c < k; ++c) below_h[c] += a.numeric->class_totals(ci)[c];
-        rank += chunks[ci].entries.size();
       }
-      scan(a, ci, below_h.data(), rank);
+      scan(a, ci, below_h.data());
       hinted = &a;
       hinted_chunk = ci;
       break;
@@ -693,19 +695,16 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
   thread_local std::vector<std::uint32_t> at;  // the counts below the next chunk
   for (const AttributeView& a : attributes) {
     if (a.kind != AttributeKind::kNumeric) continue;
-    const auto& chunks = a.numeric->chunks();
+    const std::size_t num_chunks = a.numeric->chunks().size();
     at.assign(k, 0);
-    std::size_t rank = 0;  // entries of the attribute before the next chunk
-    for (std::size_t first = 0; first < chunks.size(); first += kRun) {
-      const std::size_t n = std::min(kRun, chunks.size() - first);
+    for (std::size_t first = 0; first < num_chunks; first += kRun) {
+      const std::size_t n = std::min(kRun, num_chunks - first);
       if (prune && best &&
           CannotReach(bounds.Run(*a.numeric, first, n, at.data()), best->rounded)) {
         std::copy(bounds.above().begin(), bounds.above().end(), at.begin());
-        for (std::size_t ci = first; ci < first + n; ++ci) rank += chunks[ci].entries.size();
         continue;
       }
       for (std::size_t ci = first; ci < first + n; ++ci) {
-        const NumericCounts::Chunk& chunk = chunks[ci];
         double bound = std::numeric_limits<double>::infinity();
         const bool keep = !prune || [&] {
           if (&a == hinted && ci == hinted_chunk) return false;  // scanned already
@@ -715,17 +714,14 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
           return !(best && CannotReach(bound, best->rounded));
         }();
         if (keep) {
-          pending.push_back({bound, &a, ci, rank, below.size()});
+          pending.push_back({bound, &a, ci, below.size()});
           below.insert(below.end(), at.begin(), at.end());
         }
         for (std::size_t c = 0; c < k; ++c) at[c] += a.numeric->class_totals(ci)[c];
-        rank += chunk.entries.size();
       }
     }
   }
-  auto scan_pending = [&](const PendingChunk& p) {
-    scan(*p.attribute, p.chunk, &below[p.below], p.rank_base);
-  };
+  auto scan_pending = [&](const PendingChunk& p) { scan(*p.attribute, p.chunk, &below[p.below]); };
   if (!prune) {
     for (const PendingChunk& p : pending) scan_pending(p);
   } else {

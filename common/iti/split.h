@@ -71,7 +71,7 @@ struct AttributeView {
   std::uint32_t slot;
   const std::string* name;
   AttributeKind kind;
-  const NumericCounts* numeric;                    // kNumeric
+  NumericCounts* numeric;                          // kNumeric: the search may sort its tails
   const SymbolicCounts* symbolic;                  // kSymbolic
   const std::vector<std::uint32_t>* symbol_order;  // kSymbolic: symbols by name
 };
@@ -94,6 +94,8 @@ bool IsPure(std::span<const std::uint32_t> counts);
 // name sorts first).
 // `hint` (optional) is a test likely to be near the best, e.g. the one installed before the
 // node's counts changed; it only orders the search and never changes its result.
+// The search sorts the unsorted tails of the numeric counts' chunks it reads
+// (NumericCounts::SortChunk), which changes nothing they count.
 std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
                              std::span<const AttributeView> attributes,
                              const SearchOptions& options, const Test* hint = nullptr);

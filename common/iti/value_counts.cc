@@ -19,7 +19,28 @@ void MakeRoom(std::vector<ValueClassCount>& entries, std::size_t more) {
   if (need > entries.capacity()) entries.reserve(need + need / 8);
 }
 
+bool SameKey(const ValueClassCount& a, const ValueClassCount& b) {
+  return a.value == b.value && a.cls == b.cls;
+}
+
 }  // namespace
+
+void NumericCounts::SortedTail(std::size_t ci, std::vector<ValueClassCount>& out) const {
+  const std::vector<ValueClassCount>& e = chunks_[ci].entries;
+  out.assign(e.end() - unsorted_[ci], e.end());
+  std::sort(out.begin(), out.end(), [](const ValueClassCount& a, const ValueClassCount& b) {
+    return Less(a, b.value, b.cls);
+  });
+  std::size_t w = 0;
+  for (std::size_t r = 0; r < out.size(); ++r) {
+    if (w > 0 && SameKey(out[w - 1], out[r])) {
+      out[w - 1].count += out[r].count;
+    } else {
+      out[w++] = out[r];
+    }
+  }
+  out.resize(w);
+}
 
 NumericCounts NumericCounts::FromSorted(std::size_t num_classes,
                                         std::span<const ValueClassCount> sorted) {
@@ -41,6 +62,7 @@ void NumericCounts::Assign(std::size_t num_classes, std::span<const ValueClassCo
     i = end;
   }
   chunks_.resize(used);
+  unsorted_.assign(used, 0);
   summaries_.resize(used * 2 * num_classes_);
   for (std::size_t ci = 0; ci < used; ++ci) Summarise(ci);
   SyncLast();
@@ -86,6 +108,7 @@ void NumericCounts::PrefetchChunk(const Chunk& c) {
 
 void NumericCounts::Summarise(std::size_t ci) {
   assert(summaries_.size() == chunks_.size() * 2 * num_classes_);
+  assert(unsorted_[ci] == 0);
   std::uint32_t* totals = mutable_class_totals(ci);
   std::uint32_t* max_at = mutable_max_at_value(ci);
   std::fill_n(totals, 2 * num_classes_, 0);
@@ -98,6 +121,7 @@ void NumericCounts::Summarise(std::size_t ci) {
 void NumericCounts::InsertChunk(std::size_t i, Chunk c) {
   const auto at = static_cast<std::ptrdiff_t>(i);
   last_.insert(last_.begin() + at, c.entries.back().value);
+  unsorted_.insert(unsorted_.begin() + at, 0);
   chunks_.insert(chunks_.begin() + at, std::move(c));
   summaries_.insert(summaries_.begin() + at * 2 * static_cast<std::ptrdiff_t>(num_classes_),
                     2 * num_classes_, 0);
@@ -108,6 +132,7 @@ void NumericCounts::EraseChunk(std::size_t i) {
   const auto stride = 2 * static_cast<std::ptrdiff_t>(num_classes_);
   chunks_.erase(chunks_.begin() + at);
   last_.erase(last_.begin() + at);
+  unsorted_.erase(unsorted_.begin() + at);
   summaries_.erase(summaries_.begin() + at * stride, summaries_.begin() + (at + 1) * stride);
 }
 
@@ -120,6 +145,7 @@ void NumericCounts::Add(double value, ClassId cls) {
     return;
   }
   const std::size_t ci = ChunkFor(value);
+  SortChunk(ci);
   Chunk& c = chunks_[ci];
   auto it = std::lower_bound(c.entries.begin(), c.entries.end(), 0,
                              [&](const ValueClassCount& e, int) { return Less(e, value, cls); });
@@ -140,6 +166,7 @@ void NumericCounts::Add(double value, ClassId cls) {
 void NumericCounts::Remove(double value, ClassId cls) {
   assert(!chunks_.empty());
   const std::size_t ci = ChunkFor(value);
+  SortChunk(ci);
   Chunk& c = chunks_[ci];
   auto it = std::lower_bound(c.entries.begin(), c.entries.end(), 0,
                              [&](const ValueClassCount& e, int) { return Less(e, value, cls); });
@@ -163,6 +190,7 @@ void NumericCounts::Remove(double value, ClassId cls) {
   }
   // Keep chunks from thinning out: fold a small chunk into its right neighbour.
   if (c.entries.size() < kChunkTarget / 4 && ci + 1 < chunks_.size()) {
+    SortChunk(ci + 1);
     const Chunk& next = chunks_[ci + 1];
     c.entries.insert(c.entries.end(), next.entries.begin(), next.entries.end());
     EraseChunk(ci + 1);
@@ -174,17 +202,21 @@ void NumericCounts::Remove(double value, ClassId cls) {
 
 void NumericCounts::AddSorted(std::span<const SortKey> xs) {
   if (xs.empty()) return;
-  if (chunks_.empty()) {
-    std::vector<ValueClassCount> entries;
-    for (const SortKey& x : xs) {
-      if (!entries.empty() && entries.back().value == x.value && entries.back().cls == x.cls) {
-        ++entries.back().count;
+  // The keys xs[i, j) as entries, repeats counted.
+  thread_local std::vector<ValueClassCount> run;
+  auto take = [&](std::size_t i, std::size_t j) {
+    run.clear();
+    for (std::size_t k = i; k < j; ++k) {
+      if (!run.empty() && run.back().value == xs[k].value && run.back().cls == xs[k].cls) {
+        ++run.back().count;
       } else {
-        entries.push_back({x.value, x.cls, 1});
+        run.push_back({xs[k].value, xs[k].cls, 1});
       }
     }
-    *this = FromSorted(num_classes_, entries);
-    return;
+  };
+  if (chunks_.empty()) {
+    take(0, xs.size());
+    return Assign(num_classes_, run);
   }
   std::size_t i = 0;
   std::size_t next = ChunkFor(xs[0].value);  // the chunk of the run that starts at i
@@ -194,75 +226,133 @@ void NumericCounts::AddSorted(std::span<const SortKey> xs) {
     std::size_t j = i;
     while (j < xs.size() && (ci + 1 == chunks_.size() || xs[j].value <= last_[ci])) ++j;
     assert(j > i);        // `next` was the run's own chunk, not one before it
-    if (j < xs.size()) {  // a later chunk's: asked for now, while this run is merged
+    if (j < xs.size()) {  // a later chunk's: asked for now, while this run goes in
       next = ChunkFor(xs[j].value);
-      PrefetchChunk(chunks_[next]);
+      PrefetchForAdd(next);
     }
-    Chunk& c = chunks_[ci];
-    std::vector<ValueClassCount>& e = c.entries;
-    // Where each of the run's keys goes among the old entries, and how many are new to the
-    // chunk.  Positions are in the old entries' indices, which the merge below reads them in.
-    thread_local std::vector<std::pair<std::size_t, bool>> place;  // (position, counted already)
-    place.clear();
-    std::size_t fresh = 0;
-    auto pos = e.begin();
-    for (std::size_t k = i; k < j; ++k) {
-      const double value = xs[k].value;
-      const ClassId cls = xs[k].cls;
-      // A repeat in the run goes where its first went.
-      if (k > i && value == xs[k - 1].value && cls == xs[k - 1].cls) {
-        place.push_back(place.back());
-        continue;
-      }
-      pos = std::lower_bound(pos, e.end(), 0,
-                             [&](const ValueClassCount& x, int) { return Less(x, value, cls); });
-      const bool counted = pos != e.end() && pos->value == value && pos->cls == cls;
-      place.emplace_back(static_cast<std::size_t>(pos - e.begin()), counted);
-      if (!counted) ++fresh;
-    }
-    // Merge from the back, in place: the old entries after each new key move once, as blocks.
-    std::size_t r = e.size();  // old entries [0, r) not yet placed
-    MakeRoom(e, fresh);
-    e.resize(e.size() + fresh);
-    std::size_t w = e.size();  // entries [w, size) are final
-    std::uint32_t* totals = mutable_class_totals(ci);
-    std::uint32_t* max_at = mutable_max_at_value(ci);
-    for (std::size_t k = j; k-- > i;) {
-      const double value = xs[k].value;
-      const ClassId cls = xs[k].cls;
-      totals[cls] += 1;
-      if (w < e.size() && e[w].value == value && e[w].cls == cls) {  // a repeat in the run
-        max_at[cls] = std::max(max_at[cls], ++e[w].count);
-        continue;
-      }
-      const auto [p, counted] = place[k - i];
-      const std::size_t above = counted ? p + 1 : p;  // old entries [above, r) sort after it
-      std::move_backward(e.begin() + static_cast<std::ptrdiff_t>(above),
-                         e.begin() + static_cast<std::ptrdiff_t>(r),
-                         e.begin() + static_cast<std::ptrdiff_t>(w));
-      w -= r - above;
-      r = p;
-      ValueClassCount placed = counted ? e[p] : ValueClassCount{value, cls, 0};
-      ++placed.count;
-      e[--w] = placed;
-      max_at[cls] = std::max(max_at[cls], placed.count);
-    }
-    last_[ci] = e.back().value;
-    // Halve while too large; each half is checked again.  Each split moves the next run's
-    // chunk one place on.
-    for (std::size_t end = ci + 1; ci < end;) {
-      if (SplitIfLarge(ci)) {
-        ++end;
-        ++next;
-      } else {
-        ++ci;
+    take(i, j);
+    const Chunk& c = chunks_[ci];
+    if (unsorted_[ci] + run.size() <= kMaxUnsorted &&
+        c.entries.size() + run.size() <= 2 * kChunkTarget) {
+      Append(ci, run);
+    } else {
+      SortChunk(ci);
+      Merge(ci, run);
+      // Halve while too large; each half is checked again.  Each split moves the next run's
+      // chunk one place on.
+      for (std::size_t end = ci + 1; ci < end;) {
+        if (SplitIfLarge(ci)) {
+          ++end;
+          ++next;
+        } else {
+          ++ci;
+        }
       }
     }
     i = j;
   }
 }
 
+void NumericCounts::PrefetchForAdd(std::size_t ci) const {
+  const Chunk& c = chunks_[ci];
+  __builtin_prefetch(class_totals(ci));
+  if (unsorted_[ci] == kMaxUnsorted) return PrefetchChunk(c);  // to be sorted
+  // Most runs are appended: the last entry's cache line and the one after it.
+  __builtin_prefetch(&c.entries.back());
+  __builtin_prefetch(c.entries.data() + c.entries.size());
+}
+
+void NumericCounts::Merge(std::size_t ci, std::span<const ValueClassCount> add) {
+  Chunk& c = chunks_[ci];
+  assert(unsorted_[ci] == 0);
+  std::vector<ValueClassCount>& e = c.entries;
+  // Where each added key goes among the old entries, and how many are new to the chunk.
+  // Positions are in the old entries' indices, which the merge below reads them in.
+  thread_local std::vector<std::pair<std::size_t, bool>> place;  // (position, counted already)
+  place.clear();
+  std::size_t fresh = 0;
+  auto pos = e.begin();
+  for (const ValueClassCount& a : add) {
+    pos = std::lower_bound(pos, e.end(), 0,
+                           [&](const ValueClassCount& x, int) { return Less(x, a.value, a.cls); });
+    const bool counted = pos != e.end() && SameKey(*pos, a);
+    place.emplace_back(static_cast<std::size_t>(pos - e.begin()), counted);
+    if (!counted) ++fresh;
+  }
+  // Merge from the back, in place: the old entries after each new key move once, as blocks.
+  std::size_t r = e.size();  // old entries [0, r) not yet placed
+  MakeRoom(e, fresh);
+  e.resize(e.size() + fresh);
+  std::size_t w = e.size();  // entries [w, size) are final
+  std::uint32_t* totals = mutable_class_totals(ci);
+  std::uint32_t* max_at = mutable_max_at_value(ci);
+  for (std::size_t k = add.size(); k-- > 0;) {
+    const ValueClassCount& a = add[k];
+    const auto [p, counted] = place[k];
+    const std::size_t above = counted ? p + 1 : p;  // old entries [above, r) sort after it
+    std::move_backward(e.begin() + static_cast<std::ptrdiff_t>(above),
+                       e.begin() + static_cast<std::ptrdiff_t>(r),
+                       e.begin() + static_cast<std::ptrdiff_t>(w));
+    w -= r - above;
+    r = p;
+    ValueClassCount placed = counted ? e[p] : ValueClassCount{a.value, a.cls, 0};
+    placed.count += a.count;
+    e[--w] = placed;
+    totals[a.cls] += a.count;
+    max_at[a.cls] = std::max(max_at[a.cls], placed.count);
+  }
+  last_[ci] = e.back().value;
+}
+
+void NumericCounts::Append(std::size_t ci, std::span<const ValueClassCount> add) {
+  Chunk& c = chunks_[ci];
+  MakeRoom(c.entries, add.size());
+  std::uint32_t* totals = mutable_class_totals(ci);
+  std::uint32_t* max_at = mutable_max_at_value(ci);
+  for (const ValueClassCount& a : add) {
+    c.entries.push_back(a);
+    totals[a.cls] += a.count;
+    max_at[a.cls] += a.count;  // the sorted entries' largest count plus the tail's
+  }
+  unsorted_[ci] = static_cast<std::uint8_t>(unsorted_[ci] + add.size());
+  last_[ci] = std::max(last_[ci], add.back().value);  // above it only in the last chunk
+}
+
+void NumericCounts::SortChunk(std::size_t ci) {
+  if (unsorted_[ci] == 0) return;
+  thread_local std::vector<ValueClassCount> tail;
+  SortedTail(ci, tail);
+  Chunk& c = chunks_[ci];
+  c.entries.resize(c.entries.size() - unsorted_[ci]);
+  unsorted_[ci] = 0;
+  // The summaries become the sorted entries' own, exact ones, and Merge adds the tail to them.
+  std::uint32_t* totals = mutable_class_totals(ci);
+  std::uint32_t* max_at = mutable_max_at_value(ci);
+  for (const ValueClassCount& a : tail) {
+    totals[a.cls] -= a.count;
+    max_at[a.cls] -= a.count;
+  }
+  Merge(ci, tail);
+}
+
+void NumericCounts::SortChunks() {
+  for (std::size_t ci = 0; ci < chunks_.size(); ++ci) SortChunk(ci);
+}
+
+void NumericCounts::AppendSorted(std::size_t ci, std::vector<ValueClassCount>& out) const {
+  const std::vector<ValueClassCount>& e = chunks_[ci].entries;
+  if (unsorted_[ci] == 0) {
+    out.insert(out.end(), e.begin(), e.end());
+    return;
+  }
+  thread_local std::vector<ValueClassCount> tail, merged;
+  SortedTail(ci, tail);
+  MergeEntries(std::span(e).first(e.size() - unsorted_[ci]), tail, merged);
+  out.insert(out.end(), merged.begin(), merged.end());
+}
+
 bool NumericCounts::SplitIfLarge(std::size_t i) {
+  assert(unsorted_[i] == 0);
   if (chunks_[i].entries.size() <= 2 * kChunkTarget) return false;
   std::vector<ValueClassCount> entries = std::move(chunks_[i].entries);
   std::size_t mid = entries.size() / 2;
@@ -291,17 +381,19 @@ std::uint64_t NumericCounts::CountInRange(double lo, double hi) const {
   if (chunks_.empty()) return 0;
   // Every chunk after the first one reached starts above lo; a chunk that also ends below hi
   // is counted by its totals, the others entry by entry.
+  // (An unsorted tail may hold the start chunk's smallest value.)
   const std::size_t start = ChunkFor(lo);
   for (std::size_t ci = start; ci < chunks_.size(); ++ci) {
-    const bool from_lo = ci > start || chunks_[ci].entries.front().value >= lo;
+    const Chunk& c = chunks_[ci];
+    const bool from_lo = ci > start || (unsorted_[ci] == 0 && c.entries.front().value >= lo);
     if (from_lo && last_[ci] < hi) {
-      for (std::size_t c = 0; c < num_classes_; ++c) n += class_totals(ci)[c];
+      for (std::size_t k = 0; k < num_classes_; ++k) n += class_totals(ci)[k];
       continue;
     }
-    for (const ValueClassCount& e : chunks_[ci].entries) {
-      if (e.value >= hi) return n;
-      if (e.value >= lo) n += e.count;
+    for (const ValueClassCount& e : c.entries) {
+      if (e.value >= lo && e.value < hi) n += e.count;
     }
+    if (last_[ci] >= hi) break;  // the later chunks' values are all above it
   }
   return n;
 }
@@ -314,7 +406,7 @@ std::size_t NumericCounts::num_entries() const {
 
 std::size_t NumericCounts::bytes() const {
   std::size_t b = chunks_.capacity() * sizeof(Chunk) + last_.capacity() * sizeof(double) +
-                  summaries_.capacity() * sizeof(std::uint32_t);
+                  unsorted_.capacity() + summaries_.capacity() * sizeof(std::uint32_t);
   for (const Chunk& c : chunks_) b += c.entries.capacity() * sizeof(ValueClassCount);
   return b;
 }
@@ -340,7 +432,7 @@ std::vector<ValueClassCount> NumericCounts::Entries() const {
 
 void NumericCounts::AppendEntries(std::vector<ValueClassCount>& out) const {
   out.reserve(out.size() + num_entries());
-  for (const Chunk& c : chunks_) out.insert(out.end(), c.entries.begin(), c.entries.end());
+  for (std::size_t ci = 0; ci < chunks_.size(); ++ci) AppendSorted(ci, out);
 }
 
 void SymbolicCounts::Add(std::uint32_t symbol, ClassId cls, std::int64_t n) {

@@ -106,9 +106,8 @@ NumericCounts Counts(std::size_t k, std::vector<std::pair<double, ClassId>> vc) 
   return n;
 }
 
-std::optional<Test> Search(std::vector<std::uint32_t> totals,
-                           const std::vector<NumericCounts>& numeric, bool prune,
-                           Metric metric = Metric::kKs, const Test* hint = nullptr) {
+std::optional<Test> Search(std::vector<std::uint32_t> totals, std::vector<NumericCounts> numeric,
+                           bool prune, Metric metric = Metric::kKs, const Test* hint = nullptr) {
   static const std::vector<std::string> names = {"a", "b", "c", "d", "e", "f"};
   static const std::vector<std::uint32_t> no_symbols;
   std::vector<AttributeView> views;
@@ -285,12 +284,65 @@ TEST(BestTest, PruningNeverChangesTheChosenTestOnSmallSkewedAndSignalledNodes) {
   }
 }
 
+// Counts grown as a large node's are, a few keys per batch, hold chunks with unsorted tails
+// (and their maxima are only bounds); the search over them, pruned, with and without a hint,
+// chooses the test that the full search over the same counts sorted chooses.
+TEST(BestTest, ChunksWithUnsortedTailsGiveTheTestOfSortedOnes) {
+  int with_tails = 0, found = 0;
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    std::mt19937_64 rng(seed);
+    const std::size_t k = 2 + rng() % 4, n = 1 + rng() % 3;
+    const int distinct = std::vector<int>{40, 1000, 1000000}[rng() % 3];
+    std::vector<NumericCounts> attrs(n, NumericCounts(k));
+    std::vector<std::uint32_t> totals(k, 0);
+    for (int batch = 0; batch < 600; ++batch) {
+      const int size = batch < 100 ? 20 : 1 + static_cast<int>(rng() % 3);
+      std::vector<std::vector<SortKey>> keys(n);
+      for (int r = 0; r < size; ++r) {
+        const ClassId c = static_cast<ClassId>(rng() % k);
+        ++totals[c];
+        for (std::size_t a = 0; a < n; ++a) {
+          double v = static_cast<double>(rng() % distinct);
+          if (a == 0 && rng() % 3 == 0) v += static_cast<double>(c * distinct) / 2;
+          keys[a].push_back({v, c, 0});
+        }
+      }
+      for (std::size_t a = 0; a < n; ++a) {
+        std::sort(keys[a].begin(), keys[a].end());
+        attrs[a].AddSorted(keys[a]);
+      }
+    }
+    for (std::size_t ci = 0; ci < attrs[0].chunks().size(); ++ci) {
+      with_tails += attrs[0].unsorted(ci) > 0;
+    }
+    std::vector<NumericCounts> sorted = attrs;
+    for (NumericCounts& counts : sorted) counts.SortChunks();
+    const auto full = Search(totals, sorted, false);
+    iti::Test h;
+    h.attribute = 0;
+    h.kind = AttributeKind::kNumeric;
+    h.cut = attrs[0].last_value(rng() % attrs[0].chunks().size());
+    for (const std::optional<iti::Test>& hint : {std::optional<iti::Test>(), full, {h}}) {
+      const auto pruned = Search(totals, attrs, true, Metric::kKs, hint ? &*hint : nullptr);
+      ASSERT_EQ(pruned.has_value(), full.has_value()) << "seed " << seed;
+      if (full) {
+        EXPECT_EQ(*pruned, *full) << "seed " << seed;
+      }
+    }
+    const auto unpruned = Search(totals, attrs, false, Metric::kGain);
+    ASSERT_EQ(unpruned, Search(totals, sorted, false, Metric::kGain)) << "seed " << seed;
+    found += full.has_value();
+  }
+  EXPECT_GT(with_tails, 1000);  // the tails this is about exist
+  EXPECT_GT(found, 150);
+}
+
 TEST(BestTest, TiesAfterARunDroppedWholeGoToTheFirstCut) {
   // Two classes over unique values: 2,048 alternating (16 chunks, whose two runs cannot reach
   // the best and are dropped whole), 1,500 of class a, then 500 pairs "a b", where every a|b
   // boundary has the same merit, then 1,500 of class b.  The first a|b cut wins the tie, also
   // when the search starts from its chunk as the hint and finds the others in later chunks:
-  // their places count the entries of the dropped runs.
+  // their places follow the chunks of the dropped runs.
   NumericCounts counts(2);
   std::vector<std::uint32_t> totals(2, 0);
   double v = 0;
@@ -541,6 +593,47 @@ TEST(NumericCounts, AddClassKeepsEverySummaryAndCountsTheNewClass) {
   EXPECT_EQ(new_class, 2u);
 }
 
+// CheckChunks checks the chunks of `counts` (4 classes, each value at most 4 entries): within
+// their size bounds, values in order across chunks and at most last_value, a tail of at most
+// kMaxUnsorted entries (none if `sorted`), a sorted part with distinct keys, exact class
+// totals, and per class the sorted part's largest count at one value plus the tail's count.
+void CheckChunks(const NumericCounts& counts, bool sorted) {
+  const auto& chunks = counts.chunks();
+  for (std::size_t ci = 0; ci < chunks.size(); ++ci) {
+    const auto& e = chunks[ci].entries;
+    ASSERT_FALSE(e.empty());
+    const std::size_t tail = counts.unsorted(ci);
+    ASSERT_LE(tail, sorted ? 0 : NumericCounts::kMaxUnsorted);
+    const double prev = ci == 0 ? -1e300 : counts.last_value(ci - 1);
+    double last = -1e300;
+    std::vector<std::uint32_t> totals(4, 0), max_at(4, 0), in_tail(4, 0);
+    for (std::size_t i = 0; i < e.size(); ++i) {
+      ASSERT_GT(e[i].value, prev) << ci;
+      last = std::max(last, e[i].value);
+      totals[e[i].cls] += e[i].count;
+      if (i + tail >= e.size()) {
+        in_tail[e[i].cls] += e[i].count;
+        continue;
+      }
+      max_at[e[i].cls] = std::max(max_at[e[i].cls], e[i].count);
+      if (i > 0) {
+        ASSERT_TRUE(e[i - 1].value < e[i].value ||
+                    (e[i - 1].value == e[i].value && e[i - 1].cls < e[i].cls))
+            << ci << " entry " << i;
+      }
+    }
+    for (std::size_t k = 0; k < 4; ++k) max_at[k] += in_tail[k];
+    ASSERT_EQ(last, counts.last_value(ci));
+    ASSERT_EQ(std::vector<std::uint32_t>(counts.class_totals(ci), counts.class_totals(ci) + 4),
+              totals);
+    ASSERT_EQ(std::vector<std::uint32_t>(counts.max_at_value(ci), counts.max_at_value(ci) + 4),
+              max_at);
+    // Values here repeat at most 4 times (one entry per class), so a chunk can always be cut
+    // near its middle.
+    ASSERT_LE(e.size(), 2 * NumericCounts::kChunkTarget + 4);
+  }
+}
+
 // AddSorted gives the very entries and summaries that adding one at a time gives: batches of
 // every size (one, a few, more than a chunk holds), repeats inside a batch, an empty start.
 TEST(NumericCounts, AddSortedEqualsAddingOneByOne) {
@@ -565,28 +658,14 @@ TEST(NumericCounts, AddSortedEqualsAddingOneByOne) {
         ASSERT_EQ(a[i].cls, b[i].cls);
         ASSERT_EQ(a[i].count, b[i].count);
       }
-      // Every chunk of the batched counts: within its size bounds, no value split, exact
-      // totals and maxima.
-      const auto& chunks = batch.chunks();
-      for (std::size_t ci = 0; ci < chunks.size(); ++ci) {
-        const auto& c = chunks[ci];
-        ASSERT_FALSE(c.entries.empty());
-        if (ci + 1 < chunks.size()) {
-          ASSERT_LT(c.entries.back().value, chunks[ci + 1].entries.front().value);
-        }
-        std::vector<std::uint32_t> totals(4, 0), max_at(4, 0);
-        for (const auto& e : c.entries) {
-          totals[e.cls] += e.count;
-          max_at[e.cls] = std::max(max_at[e.cls], e.count);
-        }
-        ASSERT_EQ(std::vector<std::uint32_t>(batch.class_totals(ci), batch.class_totals(ci) + 4),
-                  totals);
-        ASSERT_EQ(std::vector<std::uint32_t>(batch.max_at_value(ci), batch.max_at_value(ci) + 4),
-                  max_at);
-        // Values here repeat at most 4 times (one entry per class), so a chunk can always be
-        // cut near its middle.
-        ASSERT_LE(c.entries.size(), 2 * NumericCounts::kChunkTarget + 4);
-      }
+      // Every chunk of the batched counts: within its size bounds, no value split, a short
+      // unsorted tail, exact totals, and maxima that bound the true ones; once sorted, no tail
+      // and exact maxima, and the same entries.
+      CheckChunks(batch, /*sorted=*/false);
+      NumericCounts sorted = batch;
+      sorted.SortChunks();
+      CheckChunks(sorted, /*sorted=*/true);
+      ASSERT_EQ(sorted.Entries().size(), b.size());
     }
   }
 }
