@@ -163,7 +163,7 @@ struct Candidate {
   const std::string* name = nullptr;
   // Position within the attribute: cut order (the chunk's index in the high 32 bits, the place
   // in the chunk in the low ones), or symbol name order.
-  std::size_t rank = 0;
+  std::uint64_t rank = 0;
 };
 
 // CannotReach: a merit bound that rounds strictly below the best rounded merit found cannot
@@ -384,9 +384,9 @@ std::size_t BlockEnd(const ValueClassCount* e, std::size_t size, std::size_t i) 
   return end;
 }
 
-// Offer makes the boundary between `prev` and `v` (the upper value, the attribute's rank-th
-// entry) a candidate with `merit`, and the best if it is better.
-void Offer(const AttributeView& a, double prev, double v, std::size_t rank, double merit,
+// Offer makes the boundary between `prev` and `v` (the upper value, at place `rank` in the
+// attribute: see Candidate) a candidate with `merit`, and the best if it is better.
+void Offer(const AttributeView& a, double prev, double v, std::uint64_t rank, double merit,
            std::optional<Candidate>& best) {
   if (best && CannotReach(merit, best->rounded)) return;  // cheaper than rounding it
   const std::int64_t rounded = RoundMerit(merit);
@@ -423,7 +423,8 @@ void Offer(const AttributeView& a, double prev, double v, std::size_t rank, doub
 // bound).
 void ScanTwoClassKs(const NumericCounts::Chunk& chunk, const std::uint32_t* max_at,
                     std::vector<std::uint32_t>& left, PrevValue prev, const AttributeView& a,
-                    std::size_t rank_base, Scorer& s, bool prune, std::optional<Candidate>& best) {
+                    std::uint64_t rank_base, Scorer& s, bool prune,
+                    std::optional<Candidate>& best) {
   const ClassId ca = s.present()[0], cb = s.present()[1];
   const std::uint32_t ta = s.totals()[ca], tb = s.totals()[cb];
   const double da = ta, db = tb;
@@ -522,7 +523,7 @@ bool SkipIfHopeless(const ValueClassCount* e, std::size_t i, std::size_t end,
 // nine classes that upkeep was most of the scan).
 void ScanChunk(const NumericCounts::Chunk& chunk, const std::uint32_t* max_at,
                std::vector<std::uint32_t>& left, PrevValue prev, const AttributeView& a,
-               std::size_t rank_base, Scorer& s, bool prune, std::optional<Candidate>& best) {
+               std::uint64_t rank_base, Scorer& s, bool prune, std::optional<Candidate>& best) {
   if (s.metric() == Metric::kKs && s.present().size() == 2) {
     return ScanTwoClassKs(chunk, max_at, left, prev, a, rank_base, s, prune, best);
   }
@@ -652,7 +653,7 @@ std::optional<Test> BestTest(std::span<const std::uint32_t> totals,
     a.numeric->SortChunk(ci);
     left.assign(below_ci, below_ci + k);
     ScanChunk(a.numeric->chunks()[ci], a.numeric->max_at_value(ci), left, prev, a,
-              static_cast<std::size_t>(ci) << 32, scorer, prune, best);
+              std::uint64_t{ci} << 32, scorer, prune, best);
   };
 
   // Symbolic attributes are small and scanned at once.

@@ -14,9 +14,11 @@
 // A chunk may end in a short unsorted tail: at a large node an iteration's instances fall one
 // or two to a chunk, and sorting each in would read and move the whole (cold) chunk for one
 // entry.  AddSorted appends such small runs instead (the class totals stay exact; the largest
-// count per class becomes an upper bound, which is all the search needs), and a chunk is
-// sorted when its tail is full, or when it is read (SortChunk, Remove, the search).
-// What the counts hold, and every answer they give, is the same either way.
+// count per class becomes an upper bound, which is all the search needs).  A chunk is sorted
+// when a run does not fit its tail (or would take it past 2 * kChunkTarget entries), when an
+// instance is added one at a time (Add) or removed, and when the search scans the chunk or the
+// one after it (SortChunk); CountInRange and Entries read tails as they are.  What the counts
+// hold, and what CountInRange, Entries and the search answer, is the same either way.
 #pragma once
 
 #include <cstdint>
@@ -43,6 +45,7 @@ class NumericCounts {
 
   // A chunk's tail may hold up to kMaxUnsorted entries appended since it was last sorted.
   static constexpr std::size_t kMaxUnsorted = 16;
+  static_assert(kMaxUnsorted <= 255, "tail lengths are kept in a byte (unsorted_)");
 
   struct Chunk {
     // entries[0, size - unsorted(ci)) are sorted by (value, cls) with distinct keys; the rest
@@ -99,8 +102,9 @@ class NumericCounts {
   // PrefetchChunk asks for a chunk's entries to be brought into the cache, ahead of reading
   // them.  In a large node's counts most chunks an iteration reaches are cold: the binary
   // search into one is a chain of cache misses, one per probe, and a scan starts on one.
-  // AddSorted asks for the next run's chunk while it merges the one before, and the search for
-  // the next chunk it will scan, so that those misses overlap the work.
+  // AddSorted asks for what it will touch in the next run's chunk while it adds the run before
+  // (PrefetchForAdd), and the search for the next chunk it will scan, so that those misses
+  // overlap the work.
   static void PrefetchChunk(const Chunk& c);
   std::size_t num_classes() const { return num_classes_; }
   std::size_t num_entries() const;  // entries held, unsorted tails' repeats included

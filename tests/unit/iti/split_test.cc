@@ -106,8 +106,9 @@ NumericCounts Counts(std::size_t k, std::vector<std::pair<double, ClassId>> vc) 
   return n;
 }
 
-std::optional<Test> Search(std::vector<std::uint32_t> totals, std::vector<NumericCounts> numeric,
-                           bool prune, Metric metric = Metric::kKs, const Test* hint = nullptr) {
+// SearchIn is BestTest over `numeric`, which the search may sort tails of; Search over a copy.
+std::optional<Test> SearchIn(std::vector<std::uint32_t> totals, std::vector<NumericCounts>& numeric,
+                             bool prune, Metric metric = Metric::kKs, const Test* hint = nullptr) {
   static const std::vector<std::string> names = {"a", "b", "c", "d", "e", "f"};
   static const std::vector<std::uint32_t> no_symbols;
   std::vector<AttributeView> views;
@@ -115,6 +116,52 @@ std::optional<Test> Search(std::vector<std::uint32_t> totals, std::vector<Numeri
     views.push_back({i, &names[i], AttributeKind::kNumeric, &numeric[i], nullptr, &no_symbols});
   }
   return BestTest(totals, views, {.metric = metric, .prune = prune}, hint);
+}
+
+std::optional<Test> Search(std::vector<std::uint32_t> totals, std::vector<NumericCounts> numeric,
+                           bool prune, Metric metric = Metric::kKs, const Test* hint = nullptr) {
+  return SearchIn(std::move(totals), numeric, prune, metric, hint);
+}
+
+// CheckChunks checks the chunks of `counts` (each value at most one entry per class): within
+// their size bounds, values in order across chunks and at most last_value, a tail of at most
+// kMaxUnsorted entries (none if `sorted`), a sorted part with distinct keys, exact class
+// totals, and per class the sorted part's largest count at one value plus the tail's count.
+void CheckChunks(const NumericCounts& counts, bool sorted) {
+  const auto& chunks = counts.chunks();
+  const std::size_t k = counts.num_classes();
+  for (std::size_t ci = 0; ci < chunks.size(); ++ci) {
+    const auto& e = chunks[ci].entries;
+    ASSERT_FALSE(e.empty());
+    const std::size_t tail = counts.unsorted(ci);
+    ASSERT_LE(tail, sorted ? 0 : NumericCounts::kMaxUnsorted);
+    const double prev = ci == 0 ? -1e300 : counts.last_value(ci - 1);
+    double last = -1e300;
+    std::vector<std::uint32_t> totals(k, 0), max_at(k, 0), in_tail(k, 0);
+    for (std::size_t i = 0; i < e.size(); ++i) {
+      ASSERT_GT(e[i].value, prev) << ci;
+      last = std::max(last, e[i].value);
+      totals[e[i].cls] += e[i].count;
+      if (i + tail >= e.size()) {
+        in_tail[e[i].cls] += e[i].count;
+        continue;
+      }
+      max_at[e[i].cls] = std::max(max_at[e[i].cls], e[i].count);
+      if (i > 0) {
+        ASSERT_TRUE(e[i - 1].value < e[i].value ||
+                    (e[i - 1].value == e[i].value && e[i - 1].cls < e[i].cls))
+            << ci << " entry " << i;
+      }
+    }
+    for (std::size_t c = 0; c < k; ++c) max_at[c] += in_tail[c];
+    ASSERT_EQ(last, counts.last_value(ci));
+    ASSERT_EQ(std::vector<std::uint32_t>(counts.class_totals(ci), counts.class_totals(ci) + k),
+              totals);
+    ASSERT_EQ(std::vector<std::uint32_t>(counts.max_at_value(ci), counts.max_at_value(ci) + k),
+              max_at);
+    // A value has at most one entry per class, so a chunk can always be cut near its middle.
+    ASSERT_LE(e.size(), 2 * NumericCounts::kChunkTarget + k);
+  }
 }
 
 TEST(BestTest, CutIsTheMidpointBetweenAdjacentValues) {
@@ -286,7 +333,8 @@ TEST(BestTest, PruningNeverChangesTheChosenTestOnSmallSkewedAndSignalledNodes) {
 
 // Counts grown as a large node's are, a few keys per batch, hold chunks with unsorted tails
 // (and their maxima are only bounds); the search over them, pruned, with and without a hint,
-// chooses the test that the full search over the same counts sorted chooses.
+// chooses the test that the full search over the same entries chooses, counts built from them
+// at once as a batch build cuts its chunks.
 TEST(BestTest, ChunksWithUnsortedTailsGiveTheTestOfSortedOnes) {
   int with_tails = 0, found = 0;
   for (std::uint64_t seed = 0; seed < 200; ++seed) {
@@ -315,8 +363,11 @@ TEST(BestTest, ChunksWithUnsortedTailsGiveTheTestOfSortedOnes) {
     for (std::size_t ci = 0; ci < attrs[0].chunks().size(); ++ci) {
       with_tails += attrs[0].unsorted(ci) > 0;
     }
-    std::vector<NumericCounts> sorted = attrs;
-    for (NumericCounts& counts : sorted) counts.SortChunks();
+    // The reference is built at once from the entries, as a batch build cuts its chunks.
+    std::vector<NumericCounts> sorted;
+    for (const NumericCounts& counts : attrs) {
+      sorted.push_back(NumericCounts::FromSorted(k, counts.Entries()));
+    }
     const auto full = Search(totals, sorted, false);
     iti::Test h;
     h.attribute = 0;
@@ -329,6 +380,12 @@ TEST(BestTest, ChunksWithUnsortedTailsGiveTheTestOfSortedOnes) {
         EXPECT_EQ(*pruned, *full) << "seed " << seed;
       }
     }
+    // Searched again after a search has sorted some of the tails (as the tree does), the
+    // counts keep their invariants and give the same test.
+    std::vector<NumericCounts> searched = attrs;
+    ASSERT_EQ(SearchIn(totals, searched, true), full) << "seed " << seed;
+    for (const NumericCounts& counts : searched) CheckChunks(counts, /*sorted=*/false);
+    ASSERT_EQ(SearchIn(totals, searched, true, Metric::kKs, &h), full) << "seed " << seed;
     const auto unpruned = Search(totals, attrs, false, Metric::kGain);
     ASSERT_EQ(unpruned, Search(totals, sorted, false, Metric::kGain)) << "seed " << seed;
     found += full.has_value();
@@ -342,31 +399,63 @@ TEST(BestTest, TiesAfterARunDroppedWholeGoToTheFirstCut) {
   // the best and are dropped whole), 1,500 of class a, then 500 pairs "a b", where every a|b
   // boundary has the same merit, then 1,500 of class b.  The first a|b cut wins the tie, also
   // when the search starts from its chunk as the hint and finds the others in later chunks:
-  // their places follow the chunks of the dropped runs.
+  // their places follow the chunks of the dropped runs.  Also with the pairs counted twice,
+  // the second time one key at a time: the chunks there then have unsorted tails of repeated
+  // keys, which shrink as the search sorts them.
+  for (const bool tails : {false, true}) {
+    NumericCounts counts(2);
+    std::vector<std::uint32_t> totals(2, 0);
+    std::vector<SortKey> keys, again;
+    double v = 0;
+    auto add = [&](ClassId c, bool twice) {
+      keys.push_back({v, c, 0});
+      if (twice) again.push_back({v, c, 0});
+      ++v;
+    };
+    for (int i = 0; i < 2048; ++i) add(i % 2 == 0 ? 1 : 0, false);
+    for (int i = 0; i < 1500; ++i) add(0, false);
+    for (int i = 0; i < 500; ++i) {
+      add(0, tails);
+      add(1, tails);
+    }
+    for (int i = 0; i < 1500; ++i) add(1, false);
+    counts.AddSorted(keys);
+    for (const SortKey& k : again) counts.AddSorted(std::span(&k, 1));
+    for (const SortKey& k : keys) ++totals[k.cls];
+    for (const SortKey& k : again) ++totals[k.cls];
+    const auto full = Search(totals, {NumericCounts::FromSorted(2, counts.Entries())}, false);
+    ASSERT_TRUE(full);
+    EXPECT_DOUBLE_EQ(full->cut, 3548.5);  // after the first a of the pairs
+    for (double at : {3548.5, 3700.5, 4500.5}) {
+      iti::Test hint = *full;
+      hint.cut = at;
+      const auto pruned = Search(totals, {counts}, true, Metric::kKs, &hint);
+      ASSERT_TRUE(pruned);
+      EXPECT_EQ(*pruned, *full) << "hint at " << at << (tails ? ", with tails" : "");
+    }
+  }
+}
+
+// A chunk's first cut starts from the largest value of the chunk before it, which need not be
+// that chunk's last entry while it has an unsorted tail: here the best cut, 511|512, is the
+// first of its chunk, the chunk before ends in a tail entry of 400.5, and the search starts
+// from the cut's chunk (the hint).
+TEST(BestTest, AChunksFirstCutStartsFromTheLargestValueBeforeIt) {
   NumericCounts counts(2);
-  std::vector<std::uint32_t> totals(2, 0);
-  double v = 0;
-  auto add = [&](ClassId c) {
-    counts.Add(v++, c);
-    ++totals[c];
-  };
-  for (int i = 0; i < 2048; ++i) add(i % 2 == 0 ? 1 : 0);
-  for (int i = 0; i < 1500; ++i) add(0);
-  for (int i = 0; i < 500; ++i) {
-    add(0);
-    add(1);
-  }
-  for (int i = 0; i < 1500; ++i) add(1);
-  const auto full = Search(totals, {counts}, false);
-  ASSERT_TRUE(full);
-  EXPECT_DOUBLE_EQ(full->cut, 3548.5);  // after the first a of the pairs
-  for (double at : {3548.5, 3700.5, 4500.5}) {
-    iti::Test hint = *full;
-    hint.cut = at;
-    const auto pruned = Search(totals, {counts}, true, Metric::kKs, &hint);
-    ASSERT_TRUE(pruned);
-    EXPECT_EQ(*pruned, *full) << "hint at " << at;
-  }
+  std::vector<SortKey> keys;
+  for (int v = 0; v < 1024; ++v) keys.push_back({static_cast<double>(v), v < 512 ? 0u : 1u, 0});
+  counts.AddSorted(keys);  // chunks of 128 values: the fifth starts at 512
+  ASSERT_EQ(counts.last_value(3), 511);
+  const SortKey extra{400.5, 0, 0};
+  counts.AddSorted(std::span(&extra, 1));
+  ASSERT_EQ(counts.unsorted(3), 1u);
+  iti::Test hint;
+  hint.attribute = 0;
+  hint.kind = AttributeKind::kNumeric;
+  hint.cut = 511.5;
+  const auto t = Search({513, 512}, {counts}, true, Metric::kKs, &hint);
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->cut, 511.5);
 }
 
 TEST(BestTest, PruningFromAHintNeverChangesTheChosenTest) {
@@ -593,47 +682,6 @@ TEST(NumericCounts, AddClassKeepsEverySummaryAndCountsTheNewClass) {
   EXPECT_EQ(new_class, 2u);
 }
 
-// CheckChunks checks the chunks of `counts` (4 classes, each value at most 4 entries): within
-// their size bounds, values in order across chunks and at most last_value, a tail of at most
-// kMaxUnsorted entries (none if `sorted`), a sorted part with distinct keys, exact class
-// totals, and per class the sorted part's largest count at one value plus the tail's count.
-void CheckChunks(const NumericCounts& counts, bool sorted) {
-  const auto& chunks = counts.chunks();
-  for (std::size_t ci = 0; ci < chunks.size(); ++ci) {
-    const auto& e = chunks[ci].entries;
-    ASSERT_FALSE(e.empty());
-    const std::size_t tail = counts.unsorted(ci);
-    ASSERT_LE(tail, sorted ? 0 : NumericCounts::kMaxUnsorted);
-    const double prev = ci == 0 ? -1e300 : counts.last_value(ci - 1);
-    double last = -1e300;
-    std::vector<std::uint32_t> totals(4, 0), max_at(4, 0), in_tail(4, 0);
-    for (std::size_t i = 0; i < e.size(); ++i) {
-      ASSERT_GT(e[i].value, prev) << ci;
-      last = std::max(last, e[i].value);
-      totals[e[i].cls] += e[i].count;
-      if (i + tail >= e.size()) {
-        in_tail[e[i].cls] += e[i].count;
-        continue;
-      }
-      max_at[e[i].cls] = std::max(max_at[e[i].cls], e[i].count);
-      if (i > 0) {
-        ASSERT_TRUE(e[i - 1].value < e[i].value ||
-                    (e[i - 1].value == e[i].value && e[i - 1].cls < e[i].cls))
-            << ci << " entry " << i;
-      }
-    }
-    for (std::size_t k = 0; k < 4; ++k) max_at[k] += in_tail[k];
-    ASSERT_EQ(last, counts.last_value(ci));
-    ASSERT_EQ(std::vector<std::uint32_t>(counts.class_totals(ci), counts.class_totals(ci) + 4),
-              totals);
-    ASSERT_EQ(std::vector<std::uint32_t>(counts.max_at_value(ci), counts.max_at_value(ci) + 4),
-              max_at);
-    // Values here repeat at most 4 times (one entry per class), so a chunk can always be cut
-    // near its middle.
-    ASSERT_LE(e.size(), 2 * NumericCounts::kChunkTarget + 4);
-  }
-}
-
 // AddSorted gives the very entries and summaries that adding one at a time gives: batches of
 // every size (one, a few, more than a chunk holds), repeats inside a batch, an empty start.
 TEST(NumericCounts, AddSortedEqualsAddingOneByOne) {
@@ -665,7 +713,18 @@ TEST(NumericCounts, AddSortedEqualsAddingOneByOne) {
       NumericCounts sorted = batch;
       sorted.SortChunks();
       CheckChunks(sorted, /*sorted=*/true);
-      ASSERT_EQ(sorted.Entries().size(), b.size());
+      // Sorting keeps the chunks (the search's tie ranks rely on it) and what they count.
+      ASSERT_EQ(sorted.chunks().size(), batch.chunks().size());
+      for (std::size_t ci = 0; ci < batch.chunks().size(); ++ci) {
+        ASSERT_EQ(sorted.last_value(ci), batch.last_value(ci));
+      }
+      const std::vector<ValueClassCount> c = sorted.Entries();
+      ASSERT_EQ(c.size(), b.size());
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        ASSERT_EQ(c[i].value, b[i].value);
+        ASSERT_EQ(c[i].cls, b[i].cls);
+        ASSERT_EQ(c[i].count, b[i].count);
+      }
     }
   }
 }
@@ -704,16 +763,35 @@ TEST(NumericCounts, CountsGrownInSmallBatchesKeepLittleSlack) {
 // the last value, on a value exactly, and empty.
 TEST(NumericCounts, CountInRangeIsTheCountOfTheEntriesInTheRange) {
   std::mt19937_64 rng(47);
-  for (const int distinct : {600, 5000}) {
+  const std::vector<std::pair<bool, int>> cases = {
+      {false, 600}, {false, 5000}, {true, 600}, {true, 5000}};
+  for (const auto& [tails, distinct] : cases) {
+    // Added one at a time, or in batches as a large node's are, which leaves unsorted tails.
     NumericCounts counts(3);
-    for (int i = 0; i < 4000; ++i) {
-      counts.Add(static_cast<double>(rng() % distinct), static_cast<ClassId>(rng() % 3));
+    std::vector<double> values;
+    for (int i = 0; i < 4000;) {
+      const int size = !tails ? 1 : i < 2000 ? 2000 : 1 + static_cast<int>(rng() % 3);
+      std::vector<SortKey> keys;
+      for (int k = 0; k < size; ++k, ++i) {
+        keys.push_back({static_cast<double>(rng() % distinct), static_cast<ClassId>(rng() % 3), 0});
+        values.push_back(keys.back().value);
+      }
+      std::sort(keys.begin(), keys.end());
+      if (tails) {
+        counts.AddSorted(keys);
+      } else {
+        counts.Add(keys[0].value, keys[0].cls);
+      }
     }
     ASSERT_GE(counts.chunks().size(), 8u);
-    const std::vector<ValueClassCount> entries = counts.Entries();
+    std::size_t with_tails = 0;
+    for (std::size_t ci = 0; ci < counts.chunks().size(); ++ci) {
+      with_tails += counts.unsorted(ci) > 0;
+    }
+    ASSERT_EQ(with_tails > 0, tails);
     auto brute = [&](double lo, double hi) {
       std::uint64_t n = 0;
-      for (const ValueClassCount& e : entries) n += e.value >= lo && e.value < hi ? e.count : 0;
+      for (const double v : values) n += v >= lo && v < hi;
       return n;
     };
     const double inf = std::numeric_limits<double>::infinity();
@@ -726,6 +804,12 @@ TEST(NumericCounts, CountInRangeIsTheCountOfTheEntriesInTheRange) {
                                                      {distinct + 5.0, inf},
                                                      {3, 3},
                                                      {7, 2}};
+    // From each chunk's first sorted value, below which its tail may hold some.
+    for (std::size_t ci = 0; ci < counts.chunks().size(); ++ci) {
+      const double front = counts.chunks()[ci].entries.front().value;
+      ranges.emplace_back(front, inf);
+      ranges.emplace_back(front, counts.last_value(ci) + 1);
+    }
     for (int r = 0; r < 200; ++r) {
       const double lo = static_cast<double>(rng() % distinct) - (r % 2 ? 0.5 : 0);
       ranges.emplace_back(lo, lo + static_cast<double>(rng() % distinct));
@@ -733,7 +817,8 @@ TEST(NumericCounts, CountInRangeIsTheCountOfTheEntriesInTheRange) {
     }
     for (const auto& [lo, hi] : ranges) {
       EXPECT_EQ(counts.CountInRange(lo, hi), brute(lo, hi))
-          << "[" << lo << ", " << hi << ") of " << distinct << " values";
+          << "[" << lo << ", " << hi << ") of " << distinct << " values"
+          << (tails ? ", with tails" : "");
     }
   }
 }
