@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <chrono>
 #include <cmath>
 
 #include "robotd/body/body.h"
@@ -61,10 +62,19 @@ behavior::JointSequence Plan(std::vector<double> t2, std::vector<double> t3) {
   return p;
 }
 
-// Rig: a performer over the driver over emulated boards on a pty.
+// The emulated servos' clock: the steady clock slowed to `time_scale` (1: real time).
+rcb1::Rcb1Emulator::Clock ScaledClock(double time_scale) {
+  return [time_scale] {
+    const auto now = std::chrono::steady_clock::now().time_since_epoch();
+    return std::chrono::duration<double>(now).count() * time_scale;
+  };
+}
+
+// Rig: a performer over the driver over emulated boards on a pty, whose servos run on a clock
+// slowed to `time_scale`, for a performance slowed as much (Performer's time_scale).
 struct Rig {
-  explicit Rig(rcb1::Rcb1Emulator::ServoError error = {})
-      : pty({0, 1}, {}, std::move(error)),
+  explicit Rig(rcb1::Rcb1Emulator::ServoError error = {}, double time_scale = 1)
+      : pty({0, 1}, ScaledClock(time_scale), std::move(error)),
         driver(*SerialPort::Open(pty.path(), {})),
         performer(driver, JointMap::Defaults()) {}
   rcb1::PtyRcb1 pty;
@@ -73,10 +83,16 @@ struct Rig {
 };
 
 TEST(Performer, ThePoseHeldIsThePlanAtAPaceTheServosMake) {
-  Rig b;
+  // 10° a frame at 20 frames/s: the performer picks the slowest speed that makes a step in
+  // 37.5 of the frame's 50 ms (36 ms), and reads the pose back at the frame's end.  In real
+  // time that leaves 14 ms for the packets and the wake-ups, which a loaded machine's
+  // scheduling delays have exceeded (the servos read back a frame behind); on a clock ten
+  // times slower, servos and performance alike, the same pace leaves 140 ms.
+  constexpr double kSlower = 0.1;
+  Rig b({}, kSlower);
   ASSERT_TRUE(b.pty.ok());
   const auto plan = Plan({10, 20, 30, 40.4, 50}, {170, 160, 150, 140, 130.6});
-  auto body = b.performer.Perform(plan, {.frames_per_second = 20}, {});
+  auto body = b.performer.Perform(plan, {.frames_per_second = 20, .time_scale = kSlower}, {});
   ASSERT_TRUE(body.ok()) << body.status();
   ASSERT_EQ(body->joints, plan.joints);
   for (std::size_t j = 0; j < 2; ++j) {
