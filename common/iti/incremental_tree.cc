@@ -356,7 +356,7 @@ void IncrementalTree::RouteRemoveBatch(Node& n, std::span<const InstanceId> ids)
 // ---------------------------------------------------------------------------------------------
 // Statistics and the best test
 
-std::vector<AttributeView> IncrementalTree::Views(Node& statistics) const {
+std::vector<AttributeView> IncrementalTree::Views(Node& statistics) {
   std::vector<AttributeView> views;
   for (std::uint32_t s = 0; s < slots_.size(); ++s) {
     if (!slots_[s].active) continue;
@@ -366,7 +366,7 @@ std::vector<AttributeView> IncrementalTree::Views(Node& statistics) const {
   return views;
 }
 
-std::optional<Test> IncrementalTree::Best(const Node& n, Node& statistics) const {
+std::optional<Test> IncrementalTree::Best(const Node& n, Node& statistics) {
   ++counts_.test_evaluations;
   counts_.searched_instances += static_cast<std::uint64_t>(Total(n.counts));
   const std::vector<AttributeView> views = Views(statistics);

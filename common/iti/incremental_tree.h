@@ -135,8 +135,8 @@ class IncrementalTree {
   // Views and Best read a node's value counts from `statistics`: the node itself, or the
   // scratch counts of a node built in batch that keeps none.  The search may sort the
   // counts' unsorted tails (BestTest).
-  std::vector<AttributeView> Views(Node& statistics) const;
-  std::optional<Test> Best(const Node& n, Node& statistics) const;
+  std::vector<AttributeView> Views(Node& statistics);
+  std::optional<Test> Best(const Node& n, Node& statistics);
   // RouteAdd adds stored instances to subtree n: the counts along their paths, their leaves.
   // Reorders `ids` (each node's share is partitioned in place, order kept within each side).
   // Their keys are sorted at the first node on the way that keeps value counts, and each node
