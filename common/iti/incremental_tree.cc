@@ -402,12 +402,6 @@ void CompressSorted(const InstanceStore& store, std::uint32_t slot,
       out);
 }
 
-// CompressKeys is Compress() of sorted keys.
-void CompressKeys(std::span<const SortKey> sorted, std::vector<ValueClassCount>& out) {
-  Compress(
-      sorted.size(), [&](std::size_t i) { return std::pair(sorted[i].value, sorted[i].cls); }, out);
-}
-
 // AddSymbols adds the symbols of `ids` for a symbolic slot to `out`.
 void AddSymbols(const InstanceStore& store, std::span<const InstanceId> ids, std::uint32_t slot,
                 SymbolicCounts& out) {
@@ -486,7 +480,7 @@ void IncrementalTree::StatsFromSorted(std::span<const InstanceId> ids, const Slo
     out.symbolic[s].Reset(num_classes_);
     entries.clear();
     if (slots_[s].active && slots_[s].attribute.kind == AttributeKind::kNumeric) {
-      CompressKeys(sorted[s], entries);
+      NumericCounts::CompressKeys(sorted[s], entries);
     } else if (slots_[s].active) {
       AddSymbols(store_, ids, s, out.symbolic[s]);
     }

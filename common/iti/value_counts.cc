@@ -73,6 +73,19 @@ void NumericCounts::SyncLast() {
   for (std::size_t i = 0; i < chunks_.size(); ++i) last_[i] = chunks_[i].entries.back().value;
 }
 
+void NumericCounts::CompressKeys(std::span<const SortKey> sorted,
+                                 std::vector<ValueClassCount>& out) {
+  out.clear();
+  out.reserve(sorted.size());
+  for (const SortKey& k : sorted) {
+    if (!out.empty() && out.back().value == k.value && out.back().cls == k.cls) {
+      ++out.back().count;
+    } else {
+      out.push_back({k.value, k.cls, 1});
+    }
+  }
+}
+
 void NumericCounts::MergeEntries(std::span<const ValueClassCount> a,
                                  std::span<const ValueClassCount> b,
                                  std::vector<ValueClassCount>& out) {
@@ -202,20 +215,9 @@ void NumericCounts::Remove(double value, ClassId cls) {
 
 void NumericCounts::AddSorted(std::span<const SortKey> xs) {
   if (xs.empty()) return;
-  // The keys xs[i, j) as entries, repeats counted.
-  thread_local std::vector<ValueClassCount> run;
-  auto take = [&](std::size_t i, std::size_t j) {
-    run.clear();
-    for (std::size_t k = i; k < j; ++k) {
-      if (!run.empty() && run.back().value == xs[k].value && run.back().cls == xs[k].cls) {
-        ++run.back().count;
-      } else {
-        run.push_back({xs[k].value, xs[k].cls, 1});
-      }
-    }
-  };
+  thread_local std::vector<ValueClassCount> run;  // a run of keys as entries
   if (chunks_.empty()) {
-    take(0, xs.size());
+    CompressKeys(xs, run);
     return Assign(num_classes_, run);
   }
   std::size_t i = 0;
@@ -230,7 +232,7 @@ void NumericCounts::AddSorted(std::span<const SortKey> xs) {
       next = ChunkFor(xs[j].value);
       PrefetchForAdd(next);
     }
-    take(i, j);
+    CompressKeys(xs.subspan(i, j - i), run);
     const Chunk& c = chunks_[ci];
     if (unsorted_[ci] + run.size() <= kMaxUnsorted &&
         c.entries.size() + run.size() <= 2 * kChunkTarget) {

@@ -61,6 +61,9 @@ class NumericCounts {
   // makes these counts those, keeping the memory they hold where it can.
   static NumericCounts FromSorted(std::size_t num_classes, std::span<const ValueClassCount> sorted);
   void Assign(std::size_t num_classes, std::span<const ValueClassCount> sorted);
+  // CompressKeys sets `out` to the entries of keys sorted by (value, class) (operator< of
+  // SortKey; ids are not read), the counts of equal keys added up.
+  static void CompressKeys(std::span<const SortKey> sorted, std::vector<ValueClassCount>& out);
   // MergeEntries sets `out` to the union of two entry lists sorted by (value, cls) with distinct
   // keys; the counts of equal keys add up.
   static void MergeEntries(std::span<const ValueClassCount> a, std::span<const ValueClassCount> b,
