@@ -189,7 +189,7 @@ void RunIti(const ItiArgs& a) {
           "restructuring: %llu test evaluations, %llu transpositions, %llu cut shifts, "
           "%llu test swaps, %llu leaf splits, %llu collapses, %llu subtree rebuilds (%llu after "
           "an abandoned transposition), %llu small subtrees rebuilt; %llu instances rebuilt, "
-          "%llu searched\n",
+          "%llu of them in %llu reused parts; %llu searched\n",
           static_cast<unsigned long long>(c.test_evaluations),
           static_cast<unsigned long long>(c.transpositions),
           static_cast<unsigned long long>(c.cut_shifts),
@@ -199,6 +199,8 @@ void RunIti(const ItiArgs& a) {
           static_cast<unsigned long long>(c.abandoned_transpositions),
           static_cast<unsigned long long>(c.small_rebuilds),
           static_cast<unsigned long long>(c.rebuilt_instances),
+          static_cast<unsigned long long>(c.reused_instances),
+          static_cast<unsigned long long>(c.reused_subtrees),
           static_cast<unsigned long long>(c.searched_instances));
     }
   }

@@ -4,6 +4,7 @@
 #include <cassert>
 #include <limits>
 #include <numeric>
+#include <utility>
 
 namespace oldex::iti::internal {
 
@@ -562,7 +563,7 @@ void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids, const SlotK
 }
 
 void IncrementalTree::BuildSorted(Node& n, std::uint32_t depth, std::vector<InstanceId> ids,
-                                  SlotKeys sorted, PureLeaves pure) {
+                                  SlotKeys sorted, PureLeaves pure, std::uint32_t old) {
   n.counts.assign(num_classes_, 0);
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
   if (IsPure(n.counts)) {
@@ -572,6 +573,14 @@ void IncrementalTree::BuildSorted(Node& n, std::uint32_t depth, std::vector<Inst
     return MakeLeaf(n, std::move(ids), sorted);
   }
   if (depth >= max_depth_) return MakeLeaf(n, std::move(ids), sorted);
+  // Below kMinStatistics a subtree is built for less than finding its old node costs.
+  if (old != kNoOld && Total(n.counts) >= kMinStatistics) {
+    old = OldHolding(old, ids);
+    if (Reuse(n, depth, old)) return;
+    if ((*old_)[old].first_leaf == (*old_)[old].last_leaf) old = kNoOld;  // a leaf: none below
+  } else {
+    old = kNoOld;
+  }
   // A node that keeps no statistics searches on a scratch set of them, reused node after node.
   thread_local Node scratch;
   const bool keep = Total(n.counts) >= min_statistics_;
@@ -580,11 +589,11 @@ void IncrementalTree::BuildSorted(Node& n, std::uint32_t depth, std::vector<Inst
   const std::optional<Test> best = Best(n, statistics);
   if (!best) return MakeLeaf(n, std::move(ids), sorted);
   if (!keep) DropStatistics(n);
-  Grow(n, depth, *best, std::move(ids), std::move(sorted), pure);
+  Grow(n, depth, *best, std::move(ids), std::move(sorted), pure, old);
 }
 
 void IncrementalTree::Grow(Node& n, std::uint32_t depth, const Test& t, std::vector<InstanceId> ids,
-                           SlotKeys sorted, PureLeaves pure) {
+                           SlotKeys sorted, PureLeaves pure, std::uint32_t old) {
   n.leaf = false;
   n.stale = false;
   n.test = t;
@@ -611,8 +620,71 @@ void IncrementalTree::Grow(Node& n, std::uint32_t depth, const Test& t, std::vec
 
   n.left = std::make_unique<Node>();
   n.right = std::make_unique<Node>();
-  BuildSorted(*n.left, depth + 1, std::move(left_ids), std::move(left_sorted), pure);
-  BuildSorted(*n.right, depth + 1, std::move(right_ids), std::move(right_sorted), pure);
+  BuildSorted(*n.left, depth + 1, std::move(left_ids), std::move(left_sorted), pure, old);
+  BuildSorted(*n.right, depth + 1, std::move(right_ids), std::move(right_sorted), pure, old);
+}
+
+std::uint32_t IncrementalTree::NumberOld(Node& n, std::uint32_t depth, std::vector<OldNode>& out,
+                                         std::uint32_t& next_leaf) const {
+  const std::size_t at = out.size();
+  out.push_back({&n, next_leaf, next_leaf, 0, depth, 0});
+  if (n.leaf) {
+    std::vector<std::uint32_t>& leaf_of = OldLeafNumbers();
+    for (InstanceId id : n.instances) leaf_of[id] = next_leaf;
+    ++next_leaf;
+    return 0;
+  }
+  const std::uint32_t left = NumberOld(*n.left, depth + 1, out, next_leaf);
+  out[at].right = static_cast<std::uint32_t>(out.size());
+  const std::uint32_t right = NumberOld(*n.right, depth + 1, out, next_leaf);
+  out[at].last_leaf = next_leaf - 1;
+  out[at].height = 1 + std::max(left, right);
+  return out[at].height;
+}
+
+std::vector<std::uint32_t>& IncrementalTree::OldLeafNumbers() const {
+  thread_local std::vector<std::uint32_t> leaf_of;
+  if (leaf_of.size() < store_.capacity()) leaf_of.resize(store_.capacity());
+  return leaf_of;
+}
+
+std::uint32_t IncrementalTree::OldHolding(std::uint32_t from,
+                                          std::span<const InstanceId> ids) const {
+  const std::vector<std::uint32_t>& leaf_of = OldLeafNumbers();
+  std::uint32_t lo = kNoOld, hi = 0;
+  for (InstanceId id : ids) {
+    lo = std::min(lo, leaf_of[id]);
+    hi = std::max(hi, leaf_of[id]);
+  }
+  const std::vector<OldNode>& old = *old_;
+  std::uint32_t at = from;
+  while (old[at].first_leaf < old[at].last_leaf) {
+    const OldNode& left = old[at + 1];
+    const OldNode& right = old[old[at].right];
+    if (hi <= left.last_leaf) {
+      at = at + 1;
+    } else if (lo >= right.first_leaf) {
+      at = old[at].right;
+    } else {
+      break;
+    }
+  }
+  return at;
+}
+
+bool IncrementalTree::Reuse(Node& n, std::uint32_t depth, std::uint32_t old) {
+  const OldNode& o = (*old_)[old];
+  // No leaf of the old part was at the limit, so the limit shaped none of it; at n's depth its
+  // leaves are at the limit at most, so it cuts none of it.
+  if (o.first_leaf == o.last_leaf || o.depth + o.height >= max_depth_ ||
+      depth + o.height > max_depth_ || o.node->counts != n.counts) {
+    return false;
+  }
+  ++counts_.reused_subtrees;
+  counts_.reused_instances += static_cast<std::uint64_t>(Total(n.counts));
+  n = std::move(*o.node);  // its instances are n's: no later node of the build reads it
+  EnsureBest(n, depth);
+  return true;
 }
 
 namespace {
@@ -726,7 +798,7 @@ void IncrementalTree::ChangeTest(Node& n, std::uint32_t depth, const Test& best)
   const bool adaptive = restructure_ == Restructure::kAdaptive && !budget_open_;
   if (restructure_ == Restructure::kRebuild || (adaptive && skip_tries_ > 0)) {
     if (adaptive) --skip_tries_;
-    return RebuildSubtree(n, depth, best);
+    return RebuildSubtree(n, depth, best, OldSubtree::kReuse);
   }
   if (adaptive) {
     budget_open_ = true;
@@ -749,7 +821,7 @@ void IncrementalTree::ChangeTest(Node& n, std::uint32_t depth, const Test& best)
   ++counts_.abandoned_transpositions;
   failed_tries_ = std::min(failed_tries_ + 1, 6);
   skip_tries_ = 1 << (failed_tries_ - 1);
-  RebuildSubtree(n, depth, best);
+  RebuildSubtree(n, depth, best, OldSubtree::kDiscard);
 }
 
 void IncrementalTree::Spend(std::int64_t units) {
@@ -775,13 +847,25 @@ std::int64_t IncrementalTree::RebuildCost(const Node& n) const {
 // Building a subtree anew costs O(m · attributes · (log leaves + height)) for its m instances,
 // no sort: its leaves' sorted lists are merged and the build partitions them.  Node n keeps its
 // counts, statistics (its instances do not change) and the best test already found for it.
-void IncrementalTree::RebuildSubtree(Node& n, std::uint32_t depth, const Test& best) {
+void IncrementalTree::RebuildSubtree(Node& n, std::uint32_t depth, const Test& best,
+                                     OldSubtree old_subtree) {
   ++counts_.rebuilds;
   counts_.rebuilt_instances += static_cast<std::uint64_t>(Total(n.counts));
   std::vector<InstanceId> ids;
   SlotKeys sorted;
   TakeInstances(n, ids, sorted);
-  Grow(n, depth, best, std::move(ids), std::move(sorted));
+  if (old_subtree == OldSubtree::kDiscard) {
+    return Grow(n, depth, best, std::move(ids), std::move(sorted));
+  }
+  std::vector<OldNode> old;
+  std::uint32_t leaves = 0;
+  NumberOld(n, depth, old, leaves);
+  // The old subtree lives until the build is done; a Reuse() inside it (whose EnsureBest may
+  // rebuild in turn) sets old_ for its own subtree and puts this one back.
+  const std::unique_ptr<Node> old_left = std::move(n.left), old_right = std::move(n.right);
+  const std::vector<OldNode>* outer = std::exchange(old_, &old);
+  Grow(n, depth, best, std::move(ids), std::move(sorted), PureLeaves::kKeepLargeLists, 0);
+  old_ = outer;
 }
 
 // When only a numeric test's cut moves, the instances between the old and the new cut change

@@ -5,8 +5,9 @@
 // below them.  Insert/Erase update the counts along an instance's path and mark those nodes
 // stale; EnsureBest() then revisits stale nodes top-down, and where a node's best test differs
 // from the installed one, either rebuilds the subtree in batch from its leaves' instances (and
-// their sorted lists), or installs the test by pulling it up to both children (recursively) and
-// transposing the two levels — ITI's ensure_best_variable / pull_up / transpose_tree.
+// their sorted lists, keeping the old parts whose instances a new node has), or installs the
+// test by pulling it up to both children (recursively) and transposing the two levels — ITI's
+// ensure_best_variable / pull_up / transpose_tree.
 //
 // Invariant after EnsureBest(): every decision node's test is BestTest() of its instances;
 // every leaf above the depth limit is pure or has no test with merit > 0, and every node at
@@ -180,15 +181,47 @@ class IncrementalTree {
   // slot for a handful of ids (most leaves on noisy streams), and it is read only when the leaf
   // takes part in a rebuild or turns impure, which then sorts its few instances.
   enum class PureLeaves { kKeepLargeLists, kDropLists };
+  // The subtree RebuildSubtree() replaces is kept until the new one is built, so that a new
+  // node whose instances are exactly those of an old decision node takes over that node's
+  // subtree instead of being built again (Reuse): the tree is a function of a node's instance
+  // multiset, so the old subtree, brought up to date by EnsureBest(), is the one the build
+  // would give.  The old nodes are listed in preorder and their leaves numbered in that order;
+  // an old node's leaves are [first_leaf, last_leaf], and OldLeafNumbers()[id] is the number of
+  // instance id's old leaf.  A set of instances whose numbers all lie in an old node's range is
+  // a subset of its instances, and the whole of them if it is as large.
+  struct OldNode {
+    Node* node;
+    std::uint32_t first_leaf = 0, last_leaf = 0;  // equal for a leaf only
+    std::uint32_t right = 0;                      // the right child's index (decision nodes)
+    std::uint32_t depth = 0;                      // in the tree
+    std::uint32_t height = 0;                     // levels below it
+  };
+  static constexpr std::uint32_t kNoOld = ~std::uint32_t{0};
+  // NumberOld appends subtree n, at `depth`, to `out` in preorder, and numbers its leaves and
+  // their instances from `next_leaf` on.  Returns n's height.
+  std::uint32_t NumberOld(Node& n, std::uint32_t depth, std::vector<OldNode>& out,
+                          std::uint32_t& next_leaf) const;
+  // OldLeafNumbers is the leaf number of every instance of the subtree being rebuilt; indexed
+  // by id and this thread's own, as Sides().
+  std::vector<std::uint32_t>& OldLeafNumbers() const;
+  // OldHolding returns the smallest old node that holds all of `ids`, searching down from old
+  // node `from`, which does.  REQUIRES: old_ is set.
+  std::uint32_t OldHolding(std::uint32_t from, std::span<const InstanceId> ids) const;
+  // Reuse makes n, at `depth`, old node `old`'s subtree brought up to date, if `old` is a
+  // decision node with n's class counts (so n's instances exactly) clear of the depth limit at
+  // its old depth and at n's; returns whether it did.
+  bool Reuse(Node& n, std::uint32_t depth, std::uint32_t old);
   // BuildSorted builds subtree n, at `depth` (the root's is 0), in batch from `ids` and their
-  // sorted keys (SortedBySlot).
+  // sorted keys (SortedBySlot).  `old` is kNoOld, or, while RebuildSubtree() builds, an old
+  // node holding all of `ids`, whose subtree the build reuses where it can (Reuse).
   void BuildSorted(Node& n, std::uint32_t depth, std::vector<InstanceId> ids, SlotKeys sorted,
-                   PureLeaves pure = PureLeaves::kKeepLargeLists);
+                   PureLeaves pure = PureLeaves::kKeepLargeLists, std::uint32_t old = kNoOld);
   // Grow installs test t at n (at `depth`) and builds both children from the two sides of `ids`
-  // and of their sorted keys.  REQUIRES: n's counts and statistics are those of `ids`, t is
-  // Best(n), and depth < max_depth_.
+  // and of their sorted keys (`old` as BuildSorted's).  REQUIRES: n's counts and statistics are
+  // those of `ids`, t is Best(n), and depth < max_depth_.
   void Grow(Node& n, std::uint32_t depth, const Test& t, std::vector<InstanceId> ids,
-            SlotKeys sorted, PureLeaves pure = PureLeaves::kKeepLargeLists);
+            SlotKeys sorted, PureLeaves pure = PureLeaves::kKeepLargeLists,
+            std::uint32_t old = kNoOld);
   static void DropStatistics(Node& n);
   // MakeLeaf makes n a leaf of `ids` whose sorted lists are `sorted` without the keys (none
   // when `sorted` is empty).  REQUIRES: n.counts are the class counts of `ids`, and `sorted`
@@ -207,8 +240,11 @@ class IncrementalTree {
   // (see the .cc).
   void ChangeTest(Node& n, std::uint32_t depth, const Test& best);
   // RebuildSubtree builds subtree n (at `depth`) anew from the instances below it, as
-  // Rebuild() would, with `best` at n.  REQUIRES: best is Best(n) (n's statistics are current).
-  void RebuildSubtree(Node& n, std::uint32_t depth, const Test& best);
+  // Rebuild() would, with `best` at n.  With `reuse`, the old subtree's parts whose instances a
+  // new node has are kept (Reuse); not after an abandoned transposition, which leaves the old
+  // subtree half-restructured.  REQUIRES: best is Best(n) (n's statistics are current).
+  enum class OldSubtree { kReuse, kDiscard };
+  void RebuildSubtree(Node& n, std::uint32_t depth, const Test& best, OldSubtree old);
   // RebuildCost estimates what RebuildSubtree(n) costs, in the units Spend() counts: an
   // instance-slot or an entry touched.
   std::int64_t RebuildCost(const Node& n) const;
@@ -249,6 +285,7 @@ class IncrementalTree {
   std::vector<SlotInfo> slots_;
   InstanceStore store_;
   std::unique_ptr<Node> root_;
+  const std::vector<OldNode>* old_ = nullptr;  // the subtree being rebuilt, if any
   mutable RestructureCounts counts_;
   // Restructure::kAdaptive's state: whether an install is being tried and its budget, whether
   // it is being abandoned, and the back-off after abandoned tries (see ChangeTest).

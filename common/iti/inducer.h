@@ -85,6 +85,8 @@ struct RestructureCounts {
   std::uint64_t rebuilds = 0;                  // subtrees rebuilt for a new test
   std::uint64_t small_rebuilds = 0;            // changed subtrees without statistics, rebuilt
   std::uint64_t rebuilt_instances = 0;         // instances under the rebuilt subtrees
+  std::uint64_t reused_subtrees = 0;           // parts of rebuilt subtrees kept (same instances)
+  std::uint64_t reused_instances = 0;          // instances under those
   std::uint64_t searched_instances = 0;        // instances under the nodes searched
   std::uint64_t abandoned_transpositions = 0;  // tries that cost more than a rebuild
 };

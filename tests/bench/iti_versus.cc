@@ -127,13 +127,14 @@ int main(int argc, char** argv) {
         "{\"mode\": \"%s\", \"seconds\": %.4f, \"estimated\": %s, \"instances\": %zu, "
         "\"chunks\": %zu, \"tests\": %zu, \"same_tree\": %s, \"transpositions\": %llu, "
         "\"rebuilds\": %llu, \"abandoned\": %llu, \"rebuilt_instances\": %llu, "
-        "\"searched_instances\": %llu}\n",
+        "\"reused_instances\": %llu, \"searched_instances\": %llu}\n",
         mode.c_str(), r.seconds, mode == "refit" && every > 1 ? "true" : "false",
         d->instances.size(), (d->instances.size() + chunk - 1) / chunk, r.tree->num_tests(),
         same ? "true" : "false", static_cast<unsigned long long>(r.counts.transpositions),
         static_cast<unsigned long long>(r.counts.rebuilds),
         static_cast<unsigned long long>(r.counts.abandoned_transpositions),
         static_cast<unsigned long long>(r.counts.rebuilt_instances),
+        static_cast<unsigned long long>(r.counts.reused_instances),
         static_cast<unsigned long long>(r.counts.searched_instances));
     std::fflush(stdout);
   }

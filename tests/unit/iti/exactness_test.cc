@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <functional>
+#include <numeric>
 #include <random>
 #include <tuple>
 
@@ -255,17 +256,20 @@ TEST_P(Exactness, EveryIterationOfANoisyStreamGivesTheBatchTree) {
       EXPECT_GT(c.transpositions, 0u);
       EXPECT_EQ(c.rebuilds, 0u);
       EXPECT_EQ(c.small_rebuilds, 0u);  // ITI's rule keeps statistics at every node
+      EXPECT_EQ(c.reused_subtrees, 0u);
       break;
     case Restructure::kRebuild:
       EXPECT_EQ(c.transpositions, 0u);
       EXPECT_GT(c.rebuilds, 0u);
-      EXPECT_GT(c.small_rebuilds, 0u);  // subtrees under kMinStatistics, built anew
+      EXPECT_GT(c.small_rebuilds, 0u);   // subtrees under kMinStatistics, built anew
+      EXPECT_GT(c.reused_subtrees, 0u);  // parts of rebuilt subtrees that kept their instances
       break;
     case Restructure::kAdaptive:  // tries that paid, tries abandoned, and rebuilds after them
       EXPECT_GT(c.transpositions, 0u);
       EXPECT_GT(c.abandoned_transpositions, 0u);
       EXPECT_GT(c.rebuilds, c.abandoned_transpositions);
       EXPECT_GT(c.small_rebuilds, 0u);
+      EXPECT_GT(c.reused_subtrees, 0u);
       break;
   }
 }
@@ -327,6 +331,45 @@ TEST_P(Exactness, ADepthLimitGivesTheBatchTreeWithTheSameLimit) {
   }
   if (std::get<1>(GetParam()) == Restructure::kAdaptive) {
     EXPECT_GT(c.transpositions + c.test_swaps, 0u);
+  }
+}
+
+// A rebuilt subtree takes over the parts of the old one whose instances a new node has
+// (incremental_tree.h, Reuse), at whatever depth they land.  Here S (160 instances with b, c
+// and d 0, a chain of seven tests on z) sits at depth 1 under a test on c; 400 new instances move
+// the root's test to d and put S at depth 3, under d and b.  Taking out those 400 puts it back.  A
+// part is refused where the depth limit would cut it at its new depth or had cut it at its old
+// one; at every limit the tree must be the batch tree.
+TEST(ReusedParts, MeetTheDepthLimitAtTheirNewDepth) {
+  const Schema schema({Attribute::Numeric("b"), Attribute::Numeric("c"), Attribute::Numeric("d"),
+                       Attribute::Numeric("z")},
+                      {"x", "y"});
+  std::vector<Instance> first, second;
+  auto add = [](std::vector<Instance>& v, int n, double b, double c, double d, ClassId label) {
+    for (int i = 0; i < n; ++i) v.push_back({{b, c, d, 10}, label});
+  };
+  for (int i = 0; i < 160; ++i)
+    first.push_back({{0, 0, 0, static_cast<double>(i % 8)}, ClassId(i % 2)});
+  add(first, 300, 0, 1, 1, 1);
+  add(second, 200, 0, 1, 0, 0);
+  add(second, 200, 1, 1, 0, 1);
+  std::vector<Instance> all = first;
+  all.insert(all.end(), second.begin(), second.end());
+  std::vector<InstanceId> second_ids(second.size());
+  std::iota(second_ids.begin(), second_ids.end(), static_cast<InstanceId>(first.size()));
+  ASSERT_EQ(Batch(schema, first).depth(), 8u);
+  ASSERT_EQ(Batch(schema, all).depth(), 10u);
+  // Limits 9 and 10 bound S at depth 3, not at depth 1; limits 5 to 7 bound it at both.
+  for (std::uint32_t limit : {5u, 6u, 7u, 8u, 9u, 10u, 100u}) {
+    const InducerOptions o{.restructure = Restructure::kRebuild, .max_depth = limit};
+    Inducer iti(schema, o);
+    ASSERT_TRUE(iti.AddBatch(first).ok());
+    ASSERT_TRUE(iti.AddBatch(second).ok());
+    ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, all, o)), "") << "limit " << limit;
+    // S is kept where it fits at depth 3 (height 7): only under limits of 10 and more.
+    EXPECT_EQ(iti.Counts().reused_subtrees, limit >= 10 ? 1u : 0u) << "limit " << limit;
+    ASSERT_TRUE(iti.RemoveBatch(second_ids).ok());
+    ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, first, o)), "") << "back, limit " << limit;
   }
 }
 
