@@ -188,8 +188,8 @@ void RunIti(const ItiArgs& a) {
       std::printf(
           "restructuring: %llu test evaluations, %llu transpositions, %llu cut shifts, "
           "%llu test swaps, %llu leaf splits, %llu collapses, %llu subtree rebuilds (%llu after "
-          "an abandoned transposition), %llu small subtrees rebuilt; %llu instances rebuilt, "
-          "%llu of them in %llu reused parts; %llu searched\n",
+          "an abandoned transposition), %llu small subtrees rebuilt; %llu instances under the "
+          "rebuilt subtrees, %llu under the %llu parts of them reused; %llu searched\n",
           static_cast<unsigned long long>(c.test_evaluations),
           static_cast<unsigned long long>(c.transpositions),
           static_cast<unsigned long long>(c.cut_shifts),

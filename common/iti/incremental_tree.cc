@@ -563,7 +563,7 @@ void IncrementalTree::MakeLeaf(Node& n, std::vector<InstanceId> ids, const SlotK
 }
 
 void IncrementalTree::BuildSorted(Node& n, std::uint32_t depth, std::vector<InstanceId> ids,
-                                  SlotKeys sorted, PureLeaves pure, std::uint32_t old) {
+                                  SlotKeys sorted, PureLeaves pure, std::uint32_t holder) {
   n.counts.assign(num_classes_, 0);
   for (InstanceId id : ids) ++n.counts[store_.Label(id)];
   if (IsPure(n.counts)) {
@@ -574,12 +574,13 @@ void IncrementalTree::BuildSorted(Node& n, std::uint32_t depth, std::vector<Inst
   }
   if (depth >= max_depth_) return MakeLeaf(n, std::move(ids), sorted);
   // Below kMinStatistics a subtree is built for less than finding its old node costs.
-  if (old != kNoOld && Total(n.counts) >= kMinStatistics) {
-    old = OldHolding(old, ids);
-    if (Reuse(n, depth, old)) return;
-    if ((*old_)[old].first_leaf == (*old_)[old].last_leaf) old = kNoOld;  // a leaf: none below
+  if (holder != kNoOld && Total(n.counts) >= kMinStatistics) {
+    holder = OldHolding(holder, ids);
+    if (Reuse(n, depth, holder)) return;
+    const OldNode& h = (*old_)[holder];
+    if (h.first_leaf == h.last_leaf) holder = kNoOld;  // a leaf: no old node below holds more
   } else {
-    old = kNoOld;
+    holder = kNoOld;
   }
   // A node that keeps no statistics searches on a scratch set of them, reused node after node.
   thread_local Node scratch;
@@ -589,11 +590,11 @@ void IncrementalTree::BuildSorted(Node& n, std::uint32_t depth, std::vector<Inst
   const std::optional<Test> best = Best(n, statistics);
   if (!best) return MakeLeaf(n, std::move(ids), sorted);
   if (!keep) DropStatistics(n);
-  Grow(n, depth, *best, std::move(ids), std::move(sorted), pure, old);
+  Grow(n, depth, *best, std::move(ids), std::move(sorted), pure, holder);
 }
 
 void IncrementalTree::Grow(Node& n, std::uint32_t depth, const Test& t, std::vector<InstanceId> ids,
-                           SlotKeys sorted, PureLeaves pure, std::uint32_t old) {
+                           SlotKeys sorted, PureLeaves pure, std::uint32_t holder) {
   n.leaf = false;
   n.stale = false;
   n.test = t;
@@ -620,8 +621,8 @@ void IncrementalTree::Grow(Node& n, std::uint32_t depth, const Test& t, std::vec
 
   n.left = std::make_unique<Node>();
   n.right = std::make_unique<Node>();
-  BuildSorted(*n.left, depth + 1, std::move(left_ids), std::move(left_sorted), pure, old);
-  BuildSorted(*n.right, depth + 1, std::move(right_ids), std::move(right_sorted), pure, old);
+  BuildSorted(*n.left, depth + 1, std::move(left_ids), std::move(left_sorted), pure, holder);
+  BuildSorted(*n.right, depth + 1, std::move(right_ids), std::move(right_sorted), pure, holder);
 }
 
 std::uint32_t IncrementalTree::NumberOld(Node& n, std::uint32_t depth, std::vector<OldNode>& out,
@@ -672,14 +673,17 @@ std::uint32_t IncrementalTree::OldHolding(std::uint32_t from,
   return at;
 }
 
-bool IncrementalTree::Reuse(Node& n, std::uint32_t depth, std::uint32_t old) {
-  const OldNode& o = (*old_)[old];
+bool IncrementalTree::Reuse(Node& n, std::uint32_t depth, std::uint32_t holder) {
+  const OldNode& o = (*old_)[holder];
   // No leaf of the old part was at the limit, so the limit shaped none of it; at n's depth its
   // leaves are at the limit at most, so it cuts none of it.
   if (o.first_leaf == o.last_leaf || o.depth + o.height >= max_depth_ ||
       depth + o.height > max_depth_ || o.node->counts != n.counts) {
     return false;
   }
+  // Not the node being rebuilt (entry 0): a new node is on one side of its test, so it has
+  // fewer instances.
+  assert(holder != 0);
   ++counts_.reused_subtrees;
   counts_.reused_instances += static_cast<std::uint64_t>(Total(n.counts));
   n = std::move(*o.node);  // its instances are n's: no later node of the build reads it

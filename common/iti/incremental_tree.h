@@ -207,21 +207,22 @@ class IncrementalTree {
   // OldHolding returns the smallest old node that holds all of `ids`, searching down from old
   // node `from`, which does.  REQUIRES: old_ is set.
   std::uint32_t OldHolding(std::uint32_t from, std::span<const InstanceId> ids) const;
-  // Reuse makes n, at `depth`, old node `old`'s subtree brought up to date, if `old` is a
-  // decision node with n's class counts (so n's instances exactly) clear of the depth limit at
-  // its old depth and at n's; returns whether it did.
-  bool Reuse(Node& n, std::uint32_t depth, std::uint32_t old);
+  // Reuse makes n, at `depth`, old node `holder`'s subtree brought up to date, if `holder` is
+  // a decision node with n's class counts (so n's instances exactly) clear of the depth limit
+  // at its old depth and at n's; returns whether it did.  Its limit test takes the part's
+  // height, so it also refuses parts whose leaves at the limit are pure (which could be kept).
+  bool Reuse(Node& n, std::uint32_t depth, std::uint32_t holder);
   // BuildSorted builds subtree n, at `depth` (the root's is 0), in batch from `ids` and their
-  // sorted keys (SortedBySlot).  `old` is kNoOld, or, while RebuildSubtree() builds, an old
+  // sorted keys (SortedBySlot).  `holder` is kNoOld, or, while RebuildSubtree() builds, an old
   // node holding all of `ids`, whose subtree the build reuses where it can (Reuse).
   void BuildSorted(Node& n, std::uint32_t depth, std::vector<InstanceId> ids, SlotKeys sorted,
-                   PureLeaves pure = PureLeaves::kKeepLargeLists, std::uint32_t old = kNoOld);
+                   PureLeaves pure = PureLeaves::kKeepLargeLists, std::uint32_t holder = kNoOld);
   // Grow installs test t at n (at `depth`) and builds both children from the two sides of `ids`
-  // and of their sorted keys (`old` as BuildSorted's).  REQUIRES: n's counts and statistics are
+  // and of their sorted keys (`holder` as BuildSorted's).  REQUIRES: n's counts and statistics are
   // those of `ids`, t is Best(n), and depth < max_depth_.
   void Grow(Node& n, std::uint32_t depth, const Test& t, std::vector<InstanceId> ids,
             SlotKeys sorted, PureLeaves pure = PureLeaves::kKeepLargeLists,
-            std::uint32_t old = kNoOld);
+            std::uint32_t holder = kNoOld);
   static void DropStatistics(Node& n);
   // MakeLeaf makes n a leaf of `ids` whose sorted lists are `sorted` without the keys (none
   // when `sorted` is empty).  REQUIRES: n.counts are the class counts of `ids`, and `sorted`
@@ -240,9 +241,10 @@ class IncrementalTree {
   // (see the .cc).
   void ChangeTest(Node& n, std::uint32_t depth, const Test& best);
   // RebuildSubtree builds subtree n (at `depth`) anew from the instances below it, as
-  // Rebuild() would, with `best` at n.  With `reuse`, the old subtree's parts whose instances a
-  // new node has are kept (Reuse); not after an abandoned transposition, which leaves the old
-  // subtree half-restructured.  REQUIRES: best is Best(n) (n's statistics are current).
+  // Rebuild() would, with `best` at n.  With OldSubtree::kReuse, the old subtree's parts whose
+  // instances a new node has are kept (Reuse), and the old subtree lives until the new one is
+  // built (for a moment both are held); kDiscard after an abandoned transposition, which leaves
+  // the old subtree half-restructured.  REQUIRES: best is Best(n) (n's statistics are current).
   enum class OldSubtree { kReuse, kDiscard };
   void RebuildSubtree(Node& n, std::uint32_t depth, const Test& best, OldSubtree old);
   // RebuildCost estimates what RebuildSubtree(n) costs, in the units Spend() counts: an

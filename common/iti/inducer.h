@@ -74,7 +74,9 @@ struct MemoryUsage {
   std::size_t total() const { return instances + statistics + nodes; }
 };
 
-// RestructureCounts says what restructuring did since the inducer was made (cumulative).
+// RestructureCounts says what restructuring did since the inducer was made (cumulative).  A
+// subtree rebuilt inside a reused part of another rebuild (which is then revised) counts in
+// rebuilds and rebuilt_instances again, and a part reused inside it in the reused ones again.
 struct RestructureCounts {
   std::uint64_t test_evaluations = 0;          // best-test searches at stale nodes
   std::uint64_t transpositions = 0;            // two-level swaps (pull-up of a test)

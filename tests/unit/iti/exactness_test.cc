@@ -337,9 +337,10 @@ TEST_P(Exactness, ADepthLimitGivesTheBatchTreeWithTheSameLimit) {
 // A rebuilt subtree takes over the parts of the old one whose instances a new node has
 // (incremental_tree.h, Reuse), at whatever depth they land.  Here S (160 instances with b, c
 // and d 0, a chain of seven tests on z) sits at depth 1 under a test on c; 400 new instances move
-// the root's test to d and put S at depth 3, under d and b.  Taking out those 400 puts it back.  A
-// part is refused where the depth limit would cut it at its new depth or had cut it at its old
-// one; at every limit the tree must be the batch tree.
+// the root's test to d and put S at depth 3, under d and b.  Taking out those 400 puts it back,
+// and the part of S below its first test (140 instances) moves from depth 4 to depth 2.  A part
+// is refused where the depth limit would cut it at its new depth or had cut it at its old one;
+// at every limit the tree must be the batch tree.
 TEST(ReusedParts, MeetTheDepthLimitAtTheirNewDepth) {
   const Schema schema({Attribute::Numeric("b"), Attribute::Numeric("c"), Attribute::Numeric("d"),
                        Attribute::Numeric("z")},
@@ -359,17 +360,25 @@ TEST(ReusedParts, MeetTheDepthLimitAtTheirNewDepth) {
   std::iota(second_ids.begin(), second_ids.end(), static_cast<InstanceId>(first.size()));
   ASSERT_EQ(Batch(schema, first).depth(), 8u);
   ASSERT_EQ(Batch(schema, all).depth(), 10u);
-  // Limits 9 and 10 bound S at depth 3, not at depth 1; limits 5 to 7 bound it at both.
+  // S (height 7) fits at depth 3 under limits of 10 or more; under 9 it fits at depth 1 only, so
+  // the forward step must refuse it; under 5 to 8 it meets the limit at depth 1 already.  Back,
+  // under 5 to 7, the limit had cut the 140-instance part at depth 4, and it must grow again.
   for (std::uint32_t limit : {5u, 6u, 7u, 8u, 9u, 10u, 100u}) {
     const InducerOptions o{.restructure = Restructure::kRebuild, .max_depth = limit};
     Inducer iti(schema, o);
     ASSERT_TRUE(iti.AddBatch(first).ok());
     ASSERT_TRUE(iti.AddBatch(second).ok());
     ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, all, o)), "") << "limit " << limit;
-    // S is kept where it fits at depth 3 (height 7): only under limits of 10 and more.
     EXPECT_EQ(iti.Counts().reused_subtrees, limit >= 10 ? 1u : 0u) << "limit " << limit;
+    const std::uint64_t reused = iti.Counts().reused_subtrees;
     ASSERT_TRUE(iti.RemoveBatch(second_ids).ok());
     ASSERT_EQ(Diff(iti.Snapshot(), Batch(schema, first, o)), "") << "back, limit " << limit;
+    if (limit <= 7) {
+      EXPECT_EQ(iti.Counts().reused_subtrees, reused) << "back, limit " << limit;
+    }
+    if (limit == 100) {
+      EXPECT_EQ(iti.Counts().reused_subtrees, reused + 1) << "back";
+    }
   }
 }
 
