@@ -246,7 +246,7 @@ class IncrementalTree {
   // built (for a moment both are held); kDiscard after an abandoned transposition, which leaves
   // the old subtree half-restructured.  REQUIRES: best is Best(n) (n's statistics are current).
   enum class OldSubtree { kReuse, kDiscard };
-  void RebuildSubtree(Node& n, std::uint32_t depth, const Test& best, OldSubtree old);
+  void RebuildSubtree(Node& n, std::uint32_t depth, const Test& best, OldSubtree old_subtree);
   // RebuildCost estimates what RebuildSubtree(n) costs, in the units Spend() counts: an
   // instance-slot or an entry touched.
   std::int64_t RebuildCost(const Node& n) const;
