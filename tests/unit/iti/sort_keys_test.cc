@@ -1,11 +1,13 @@
 // SortKeys against std::sort with the same order, on the inputs a radix sort can get wrong:
-// negative values, -0 and +0, infinities, values that share their high bytes, many classes and
-// class ids past one byte; and MergeRuns against one sort of the same keys.
+// negative values, -0 and +0, infinities, values that share their high bytes or differ only in
+// their lowest bits, one value for most keys, many classes and class ids past one byte; and
+// MergeRuns against one sort of the same keys.
 #include "common/iti/sort_keys.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -48,7 +50,7 @@ std::vector<SortKey> RandomKeys(std::size_t n, std::uint32_t seed, auto value, C
 }
 
 TEST(SortKeys, OrdersByValueThenClassAtEverySize) {
-  for (std::size_t n : {0, 1, 2, 255, 256, 257, 1000, 20000}) {
+  for (std::size_t n : {0, 1, 2, 63, 64, 65, 255, 256, 257, 1000, 20000, 200000}) {
     SCOPED_TRACE(n);
     ExpectSortsLikeStdSort(RandomKeys(
         n, 7, [](std::mt19937& r) { return std::normal_distribution<double>(0, 50)(r); }, 3));
@@ -80,6 +82,29 @@ TEST(SortKeys, ValuesThatShareTheirHighBytesAndManyClasses) {
   // Class ids past one byte, and a single value for everything.
   ExpectSortsLikeStdSort(RandomKeys(
       5000, 5, [](std::mt19937&) { return 42.5; }, 70000));
+}
+
+TEST(SortKeys, ValuesThatDifferOnlyInTheirLowestBits) {
+  // 1 + k ulp: the keys share all but their last 18 bits, so the buckets nest.
+  ExpectSortsLikeStdSort(RandomKeys(
+      30000, 13,
+      [](std::mt19937& r) {
+        const auto k = std::uniform_int_distribution<std::uint64_t>(0, (1 << 18) - 1)(r);
+        return std::bit_cast<double>(std::bit_cast<std::uint64_t>(1.0) + k);
+      },
+      5));
+  // Two values one ulp apart, many keys of each: the last bucket pass is on the lowest bit.
+  ExpectSortsLikeStdSort(RandomKeys(
+      4000, 17, [](std::mt19937& r) { return r() % 2 == 0 ? 3.0 : std::nextafter(3.0, 4.0); }, 7));
+}
+
+TEST(SortKeys, OneValueForMostKeysAndSpreadValuesForTheRest) {
+  ExpectSortsLikeStdSort(RandomKeys(
+      20000, 19,
+      [](std::mt19937& r) {
+        return r() % 10 == 0 ? std::uniform_real_distribution<double>(-1e6, 1e6)(r) : 0.25;
+      },
+      3));
 }
 
 TEST(MergeRuns, MergingSortedRunsGivesTheSortOfTheirUnion) {
