@@ -16,8 +16,9 @@ oldex_library(oldex_server_chain SOURCES chain/chain.cc chain/robots.cc
               DEPS oldex_server_sessions oldex_behavior oldex_api_proto spdlog::spdlog)
 oldex_library(
   oldex_server_services
-  SOURCES services/grpc_status.cc services/metrics.cc services/learner_service.cc
-          services/admin_service.cc services/robot_link_service.cc services/train_stream.cc
+  SOURCES services/grpc_status.cc services/metrics.cc services/refusal_log.cc
+          services/learner_service.cc services/admin_service.cc services/robot_link_service.cc
+          services/train_stream.cc
   DEPS oldex_server_chain oldex_server_sessions oldex_server_security oldex_net spdlog::spdlog
        prometheus-cpp::pull)
 oldex_executable(oldex-server SOURCES main.cc DEPS oldex_server_services gRPC::grpc++_reflection

@@ -249,11 +249,12 @@ bool ServeMetrics(const Flags& f, oldex::server::Metrics& metrics, oldex::server
 }
 
 // BuildServer starts the gRPC server on --listen with `services`, health, reflection and the
-// interceptors (call counting, redirects); null (logged) when it cannot listen.  `port` is the
-// port bound.
+// interceptors (call counting and the log of refused calls, redirects); null (logged) when it
+// cannot listen.  `port` is the port bound.
 std::unique_ptr<grpc::Server> BuildServer(
     const Flags& f, const std::shared_ptr<grpc::ServerCredentials>& credentials,
-    oldex::server::Metrics& metrics, const std::vector<grpc::Service*>& services, int& port) {
+    oldex::server::Metrics& metrics, oldex::server::RefusalLog& refusals,
+    const std::vector<grpc::Service*>& services, int& port) {
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
@@ -261,7 +262,7 @@ std::unique_ptr<grpc::Server> BuildServer(
   builder.SetMaxReceiveMessageSize(f.max_message_bytes);
   builder.SetMaxSendMessageSize(f.max_message_bytes);
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
-  interceptors.push_back(oldex::server::CallCounting(metrics));
+  interceptors.push_back(oldex::server::CallCounting(metrics, refusals));
   interceptors.push_back(oldex::server::RedirectToOwner());
   builder.experimental().SetInterceptorCreators(std::move(interceptors));
   for (grpc::Service* service : services) builder.RegisterService(service);
@@ -331,6 +332,7 @@ int Serve(const Flags& f) {
   oldex::server::Auth auth(**store, f.auth);
   // After `sessions` and `auth`, which a scrape reads (the count; --metrics-auth's tokens).
   oldex::server::Metrics metrics;
+  oldex::server::RefusalLog refusals;
   metrics.CountSessionsWith([&sessions] { return sessions.Count(); });
   if (!StartAuth(f, auth, db)) return 1;
   if (!ServeMetrics(f, metrics, auth)) return 1;
@@ -346,7 +348,7 @@ int Serve(const Flags& f) {
 
   int port = 0;
   std::unique_ptr<grpc::Server> server =
-      BuildServer(f, *credentials, metrics, {&learner, &admin, &link}, port);
+      BuildServer(f, *credentials, metrics, refusals, {&learner, &admin, &link}, port);
   if (!server) return 1;
   SetServing(*server, false);  // health answers NOT_SERVING while the sessions load
   const auto start = std::chrono::steady_clock::now();

@@ -5,7 +5,6 @@
 #include "common/util/process_cpu.h"
 #include "server/services/grpc_status.h"
 #include "server/sessions/thread_priority.h"
-#include "spdlog/spdlog.h"
 
 namespace oldex::server {
 
@@ -40,10 +39,7 @@ grpc::Status LearnerService::Train(grpc::ServerContext* context, const v1::Train
   if (!state_.ready) return NotReady();
   auto caller = auth_.Identify(*context);
   if (!caller.ok()) return ToGrpc(caller.status());
-  if (auto a = MayTrain(*caller, *request, "Train"); !a.ok()) {
-    spdlog::warn("call from {} refused: {}", context->peer(), std::string(a.message()));
-    return ToGrpc(a);
-  }
+  if (auto a = MayTrain(*caller, *request, "Train"); !a.ok()) return ToGrpc(a);
   if (auto r = sessions_.rates().Admit({context->peer(), caller->token_id}, request->session(),
                                        static_cast<std::size_t>(request->sequences_size()));
       !r.ok()) {

@@ -1,5 +1,6 @@
 #include "server/services/metrics.h"
 
+#include <grpcpp/server_context.h>
 #include <prometheus/collectable.h>
 
 #include "absl/strings/str_cat.h"
@@ -119,38 +120,43 @@ namespace {
 
 class CallCounter final : public grpc::experimental::Interceptor {
  public:
-  CallCounter(grpc::experimental::ServerRpcInfo* info, Metrics& metrics)
-      : method_(info->method()), metrics_(metrics) {}
+  CallCounter(grpc::experimental::ServerRpcInfo* info, Metrics& metrics, RefusalLog& refusals)
+      : info_(info), metrics_(metrics), refusals_(refusals) {}
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
     if (methods->QueryInterceptionHookPoint(
             grpc::experimental::InterceptionHookPoints::PRE_SEND_STATUS)) {
-      metrics_.CountCall(method_, static_cast<int>(methods->GetSendStatus().error_code()));
+      const grpc::Status status = methods->GetSendStatus();
+      metrics_.CountCall(info_->method(), static_cast<int>(status.error_code()));
+      if (!status.ok()) refusals_.Refused(info_->method(), info_->server_context()->peer(), status);
     }
     methods->Proceed();
   }
 
  private:
-  const std::string method_;
+  grpc::experimental::ServerRpcInfo* const info_;  // outlives its interceptors
   Metrics& metrics_;
+  RefusalLog& refusals_;
 };
 
 class CallCounterFactory final : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:
-  explicit CallCounterFactory(Metrics& metrics) : metrics_(metrics) {}
+  CallCounterFactory(Metrics& metrics, RefusalLog& refusals)
+      : metrics_(metrics), refusals_(refusals) {}
   grpc::experimental::Interceptor* CreateServerInterceptor(
       grpc::experimental::ServerRpcInfo* info) override {
-    return ReportsItself(info->method()) ? nullptr : new CallCounter(info, metrics_);
+    return ReportsItself(info->method()) ? nullptr : new CallCounter(info, metrics_, refusals_);
   }
 
  private:
   Metrics& metrics_;
+  RefusalLog& refusals_;
 };
 
 }  // namespace
 
 std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> CallCounting(
-    Metrics& metrics) {
-  return std::make_unique<CallCounterFactory>(metrics);
+    Metrics& metrics, RefusalLog& refusals) {
+  return std::make_unique<CallCounterFactory>(metrics, refusals);
 }
 
 }  // namespace oldex::server

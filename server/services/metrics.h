@@ -19,6 +19,7 @@
 #include <string>
 
 #include "absl/status/statusor.h"
+#include "server/services/refusal_log.h"
 
 namespace oldex::server {
 
@@ -67,9 +68,10 @@ class Metrics {
 };
 
 // CallCounting: a server interceptor that counts every RPC, whatever service answered it and
-// however it ended (unknown sessions, refused requests and the loading phase included); the
-// calls that ReportsItself() names (grpc_status.h) count themselves with CountCall.
+// however it ended (unknown sessions, refused requests and the loading phase included), and
+// hands each one's end to `refusals`, which logs the refused ones; the calls that
+// ReportsItself() names (grpc_status.h) count themselves with CountCall and log their own ends.
 std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> CallCounting(
-    Metrics& metrics);
+    Metrics& metrics, RefusalLog& refusals);
 
 }  // namespace oldex::server

@@ -1172,6 +1172,40 @@ TEST_F(Server, ATreeAtTheDepthLimitIsLoggedOnce) {
   EXPECT_EQ(log.find(said, at + 1), std::string::npos) << "said twice: " << log;
 }
 
+// Refused calls are logged with their method, peer, code and message, once per kind (method
+// and code) per 10 s however often a client repeats them (server/services/refusal_log.h).
+TEST_F(Server, RefusedCallsAreLoggedOnceAKindWithoutFloodingTheLog) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  v1::TrainRequest r = PaperIterations("nowhere", {.seed = 3, .repetitions = 1}).front();
+  for (int i = 0; i < 30; ++i) ASSERT_EQ(Train(r).error_code(), grpc::StatusCode::NOT_FOUND);
+  grpc::ClientContext ctx;
+  v1::ClassifyRequest c;
+  c.set_session("nowhere");
+  *c.mutable_sequence() = r.sequences(0);
+  v1::ClassifyResponse resp;
+  ASSERT_EQ(learner_->Classify(&ctx, c, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+  // Lines of the log that hold every one of `words`.
+  auto lines_with = [&](std::initializer_list<std::string_view> words) {
+    std::istringstream log(server_->log());
+    int n = 0;
+    for (std::string line; std::getline(log, line);) {
+      bool all = true;
+      for (std::string_view w : words) all = all && line.find(w) != std::string::npos;
+      n += all ? 1 : 0;
+    }
+    return n;
+  };
+  EXPECT_EQ(lines_with({"/oldex.v1.Learner/Train from ipv4:127.0.0.1:", "refused: NOT_FOUND: ",
+                        "'nowhere'"}),
+            1)
+      << server_->log();
+  EXPECT_EQ(lines_with({"/oldex.v1.Learner/Classify from ipv4:127.0.0.1:", "refused: NOT_FOUND: ",
+                        "'nowhere'"}),
+            1)
+      << server_->log();
+  EXPECT_EQ(lines_with({"refused"}), 2) << server_->log();
+}
+
 TEST_F(Server, AnOversizedMessageIsRefusedAndTheServerCarriesOn) {
   server_ = std::make_unique<ServerProcess>(
       OLDEX_SERVER, std::vector<std::string>{"--data-dir", data(), "--max-message-bytes", "65536"});

@@ -15,3 +15,5 @@ oldex_test(oldex_sessions_test SOURCES sessions_test.cc DEPS oldex_server_sessio
 oldex_test(oldex_convert_test SOURCES convert_test.cc DEPS oldex_server_sessions LABELS unit)
 oldex_test(oldex_robots_test SOURCES robots_test.cc DEPS oldex_server_chain oldex_experiments
            LABELS unit)
+oldex_test(oldex_refusal_log_test SOURCES refusal_log_test.cc DEPS oldex_server_services
+           LABELS unit)

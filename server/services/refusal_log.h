@@ -1,0 +1,54 @@
+// refusal_log.h — a log line for the calls the server refuses, without letting a client that
+// repeats a refused call flood the log.
+//
+//   RefusalLog log;                                  // one line per kind per 10 s
+//   log.Refused("/oldex.v1.Learner/Train", "ipv4:127.0.0.1:5000", status);
+//
+// A refusal is a call that ends with a status other than OK or CANCELLED (a client that went
+// away refused nothing).  The first refusal of a kind — its method and status code — is
+// logged at once (warn): "/oldex.v1.Learner/Train from ipv4:127.0.0.1:5000 refused:
+// NOT_FOUND: no session 'x'".  Further ones of that kind within `every` of the last line are
+// held back and counted, and the next line written for the kind ends with how many were
+// ("; 41 more like it held back").  The server's interceptor calls it for every call but its
+// streams (CallCounting, metrics.h), which log their own ends.  Thread-safe.
+#pragma once
+
+#include <grpcpp/support/status.h>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <utility>
+
+namespace oldex::server {
+
+class RefusalLog {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  // `now` is the clock the window is measured on (tests pass their own).
+  explicit RefusalLog(Clock::duration every = std::chrono::seconds(10),
+                      std::function<Clock::time_point()> now = Clock::now)
+      : every_(every), now_(std::move(now)) {}
+
+  // Refused logs (or holds back) `status` as the end of a call of `method` from `peer`; OK and
+  // CANCELLED are not refusals and are ignored.
+  void Refused(std::string_view method, std::string_view peer, const grpc::Status& status);
+
+ private:
+  struct Kind {
+    Clock::time_point last_line;
+    std::uint64_t held = 0;  // refusals since last_line, not logged
+  };
+
+  const Clock::duration every_;
+  const std::function<Clock::time_point()> now_;
+  std::mutex mu_;
+  std::map<std::pair<std::string, int>, Kind> kinds_;  // by method and code
+};
+
+}  // namespace oldex::server

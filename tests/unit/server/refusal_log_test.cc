@@ -1,0 +1,92 @@
+// RefusalLog: one line for the first refusal of a kind (method and code), the repeats within
+// the window held back and counted in the kind's next line, and the ends that are no refusal
+// (OK, CANCELLED) not logged.  On a clock of the test's own, so nothing depends on timing.
+#include "server/services/refusal_log.h"
+
+#include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
+
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace oldex::server {
+namespace {
+
+using Clock = RefusalLog::Clock;
+
+// Lines: what spdlog's default logger writes meanwhile, one string per line (the message only).
+class Lines {
+ public:
+  Lines() : previous_(spdlog::default_logger()) {
+    auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(out_);
+    sink->set_pattern("%l %v");
+    spdlog::set_default_logger(std::make_shared<spdlog::logger>("test", sink));
+  }
+  ~Lines() { spdlog::set_default_logger(previous_); }
+  std::vector<std::string> Get() const {
+    std::vector<std::string> lines;
+    std::istringstream in(out_.str());
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    return lines;
+  }
+
+ private:
+  std::ostringstream out_;
+  std::shared_ptr<spdlog::logger> previous_;
+};
+
+constexpr char kTrain[] = "/oldex.v1.Learner/Train";
+constexpr char kClassify[] = "/oldex.v1.Learner/Classify";
+constexpr char kPeer[] = "ipv4:127.0.0.1:5000";
+
+TEST(RefusalLog, LogsTheFirstOfAKindAtOnceAndCountsTheRepeatsInItsNextLine) {
+  Lines lines;
+  Clock::time_point now{};
+  RefusalLog log(std::chrono::seconds(10), [&] { return now; });
+  const grpc::Status missing(grpc::StatusCode::NOT_FOUND, "no session 'x'");
+  log.Refused(kTrain, kPeer, missing);
+  ASSERT_EQ(lines.Get(), std::vector<std::string>{
+                             "warning /oldex.v1.Learner/Train from ipv4:127.0.0.1:5000 refused: "
+                             "NOT_FOUND: no session 'x'"});
+  for (int i = 0; i < 41; ++i) {
+    now += std::chrono::milliseconds(200);  // 8.2 s in all: within the window
+    log.Refused(kTrain, kPeer, missing);
+  }
+  EXPECT_EQ(lines.Get().size(), 1u) << "repeats within the window are held back";
+  // Another kind, by method or by code, is logged at once.
+  log.Refused(kClassify, kPeer, missing);
+  log.Refused(kTrain, kPeer, grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "bad angle"));
+  ASSERT_EQ(lines.Get().size(), 3u);
+  EXPECT_EQ(lines.Get()[1],
+            "warning /oldex.v1.Learner/Classify from ipv4:127.0.0.1:5000 refused: NOT_FOUND: no "
+            "session 'x'");
+  EXPECT_EQ(lines.Get()[2],
+            "warning /oldex.v1.Learner/Train from ipv4:127.0.0.1:5000 refused: INVALID_ARGUMENT: "
+            "bad angle");
+  // Ten seconds after the kind's last line, the next one is logged, with the count held back.
+  now = Clock::time_point{} + std::chrono::seconds(10);
+  log.Refused(kTrain, "ipv4:127.0.0.1:6000", missing);
+  ASSERT_EQ(lines.Get().size(), 4u);
+  EXPECT_EQ(lines.Get()[3],
+            "warning /oldex.v1.Learner/Train from ipv4:127.0.0.1:6000 refused: NOT_FOUND: no "
+            "session 'x'; 41 more like it held back");
+  // The count starts again from that line.
+  now += std::chrono::seconds(10);
+  log.Refused(kTrain, kPeer, missing);
+  ASSERT_EQ(lines.Get().size(), 5u);
+  EXPECT_EQ(lines.Get()[4].find("held back"), std::string::npos) << lines.Get()[4];
+}
+
+TEST(RefusalLog, OkAndCancelledAreNoRefusals) {
+  Lines lines;
+  RefusalLog log;
+  log.Refused(kTrain, kPeer, grpc::Status::OK);
+  log.Refused(kTrain, kPeer, grpc::Status(grpc::StatusCode::CANCELLED, "the client went away"));
+  EXPECT_TRUE(lines.Get().empty());
+}
+
+}  // namespace
+}  // namespace oldex::server
