@@ -339,12 +339,14 @@ int Serve(const Flags& f) {
   // The threads that train for streaming calls (StreamTrain and RobotLink): before the services,
   // so that it outlives every call.
   oldex::server::TrainingPool training(static_cast<std::size_t>(f.training_threads));
-  oldex::server::LearnerService learner(sessions, **store, auth, state, metrics, training);
+  oldex::server::LearnerService learner(sessions, **store, auth, state, metrics, refusals,
+                                        training);
   oldex::server::RobotRegistry robots;
   oldex::server::Chains chains(sessions, **store, robots);
   oldex::server::AdminService admin(sessions, robots, chains, auth, state,
                                     static_cast<std::size_t>(f.max_message_bytes));
-  oldex::server::RobotLinkService link(sessions, **store, robots, auth, state, metrics, training);
+  oldex::server::RobotLinkService link(sessions, **store, robots, auth, state, metrics, refusals,
+                                       training);
 
   int port = 0;
   std::unique_ptr<grpc::Server> server =

@@ -174,10 +174,7 @@ absl::StatusOr<Principal> Auth::Identify(const grpc::ServerContextBase& ctx) {
   if (!absl::StartsWith(value, "Bearer ")) {
     return absl::UnauthenticatedError("the authorization metadata is not \"Bearer TOKEN\"");
   }
-  auto p = Verify(std::string(value.substr(7)));
-  if (!p.ok())
-    spdlog::warn("call from {} refused: {}", ctx.peer(), std::string(p.status().message()));
-  return p;
+  return Verify(std::string(value.substr(7)));
 }
 
 bool Auth::MayReadServer(const std::string& token, const char* what) {
@@ -227,9 +224,7 @@ absl::Status Auth::Allow(const grpc::ServerContextBase& ctx, Access access,
   auto p = Identify(ctx);
   if (!p.ok()) return p.status();
   if (caller != nullptr) *caller = *p;
-  absl::Status s = Authorize(*p, access, session, method);
-  if (!s.ok()) spdlog::warn("call from {} refused: {}", ctx.peer(), std::string(s.message()));
-  return s;
+  return Authorize(*p, access, session, method);
 }
 
 absl::StatusOr<v1::CreateTokenResponse> Auth::Create(const v1::CreateTokenRequest& r) {

@@ -46,6 +46,8 @@ class RedirectFactory final : public grpc::experimental::ServerInterceptorFactor
 
 }  // namespace
 
+bool NamesOwner(const grpc::Status& status) { return SplitOwner(status).second.has_value(); }
+
 grpc::Status ToGrpc(const absl::Status& s) {
   if (s.ok()) return grpc::Status::OK;
   if (auto owner = OwnerOf(s)) {

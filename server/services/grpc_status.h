@@ -22,6 +22,10 @@ grpc::Status ToGrpc(const absl::Status& s);
 // (neither this nor CallCounting): they do the same themselves with OwnerIntoTrailer().
 std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> RedirectToOwner();
 
+// NamesOwner: whether `status` sends the client to the session's owner (ToGrpc put the owner's
+// address in its details): routing, not a refusal.
+bool NamesOwner(const grpc::Status& status);
+
 // OwnerIntoTrailer is what RedirectToOwner does to the status a call ends with, for a call it
 // does not see: the owner's address ToGrpc put in `status`'s details goes into `context`'s
 // trailing metadata, and `status` is returned without it.  Call it before Finish.

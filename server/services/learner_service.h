@@ -28,13 +28,13 @@ class LearnerService final : public v1::Learner::WithCallbackMethod_StreamTrain<
  public:
   // `pool` trains for StreamTrain (and RobotLink: robot_link_service.h).
   LearnerService(Sessions& sessions, Store& store, Auth& auth, const ServingState& state,
-                 Metrics& metrics, TrainingPool& pool)
+                 Metrics& metrics, RefusalLog& refusals, TrainingPool& pool)
       : sessions_(sessions),
         store_(store),
         auth_(auth),
         state_(state),
         metrics_(metrics),
-        streams_(sessions, store, metrics, pool) {}
+        streams_(sessions, store, metrics, refusals, pool) {}
 
   // StopStreams ends every training stream with UNAVAILABLE (the server is stopping).
   void StopStreams() { streams_.StopAll(); }

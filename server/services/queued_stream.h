@@ -18,8 +18,9 @@
 // cancelled or when a write fails, or OK once the client has sent everything and all of it is
 // answered.  Finishing runs on the pool, once, after the last write and before Finish.
 //
-// The call counts itself in the metrics and moves a redirect's owner into its trailing
-// metadata as it finishes: the server's interceptors skip it (grpc_status.h, ReportsItself).
+// The call counts itself in the metrics, logs its end if it was refused (RefusalLog), and
+// moves a redirect's owner into its trailing metadata as it finishes: the server's
+// interceptors skip it (grpc_status.h, ReportsItself).
 //
 // Lifetime: created with new by the service's method, deleted by OnDone.  The pool must outlive
 // every call.  Thread-safe: Send and Stop may be called from any thread until Finishing has
@@ -40,15 +41,18 @@
 
 #include "server/services/grpc_status.h"
 #include "server/services/metrics.h"
+#include "server/services/refusal_log.h"
 #include "server/sessions/training_pool.h"
 
 namespace oldex::server {
 
-// StreamCall: the call a QueuedStream serves, and the metrics that count it.
+// StreamCall: the call a QueuedStream serves, the metrics that count it and the log of its
+// end if refused.
 struct StreamCall {
   grpc::CallbackServerContext& context;
   const char* method;  // kStreamTrainMethod or kRobotLinkMethod (grpc_status.h)
   Metrics& metrics;
+  RefusalLog& refusals;
 };
 
 template <typename In, typename Out>
@@ -251,6 +255,7 @@ class QueuedStream : public grpc::ServerBidiReactor<In, Out> {
     pool_.Run([this, status] {
       Finishing(status);
       call_.metrics.CountCall(call_.method, static_cast<int>(status.error_code()));
+      call_.refusals.Refused(call_.method, call_.context.peer(), status);
       this->Finish(OwnerIntoTrailer(status, call_.context));
     });
   }

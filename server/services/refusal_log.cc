@@ -3,6 +3,7 @@
 #include <string>
 
 #include "common/net/call.h"
+#include "server/services/grpc_status.h"
 #include "spdlog/spdlog.h"
 
 namespace oldex::server {
@@ -10,7 +11,9 @@ namespace oldex::server {
 void RefusalLog::Refused(std::string_view method, std::string_view peer,
                          const grpc::Status& status) {
   const grpc::StatusCode code = status.error_code();
-  if (code == grpc::StatusCode::OK || code == grpc::StatusCode::CANCELLED) return;
+  if (code == grpc::StatusCode::OK || code == grpc::StatusCode::CANCELLED || NamesOwner(status)) {
+    return;
+  }
   const Clock::time_point now = now_();
   std::uint64_t held = 0;
   {

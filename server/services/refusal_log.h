@@ -4,13 +4,15 @@
 //   RefusalLog log;                                  // one line per kind per 10 s
 //   log.Refused("/oldex.v1.Learner/Train", "ipv4:127.0.0.1:5000", status);
 //
-// A refusal is a call that ends with a status other than OK or CANCELLED (a client that went
-// away refused nothing).  The first refusal of a kind — its method and status code — is
-// logged at once (warn): "/oldex.v1.Learner/Train from ipv4:127.0.0.1:5000 refused:
-// NOT_FOUND: no session 'x'".  Further ones of that kind within `every` of the last line are
-// held back and counted, and the next line written for the kind ends with how many were
-// ("; 41 more like it held back").  The server's interceptor calls it for every call but its
-// streams (CallCounting, metrics.h), which log their own ends.  Thread-safe.
+// A refusal is a call that ends with a status other than OK, CANCELLED (a client that went away
+// refused nothing) or a redirect to the session's owner (NamesOwner, grpc_status.h: routing).  The
+// first refusal of a kind — its method and status code — is logged at once (warn):
+// "/oldex.v1.Learner/Train from ipv4:127.0.0.1:5000 refused: NOT_FOUND: no session 'x'".  Further
+// ones of that kind within `every` of the last line are held back and counted, and the next line
+// written for the kind ends with how many were
+// ("; 41 more like it held back").  The server's interceptor calls it for every call
+// (CallCounting, metrics.h) but its streams, which call it as they finish (queued_stream.h).
+// Thread-safe.
 #pragma once
 
 #include <grpcpp/support/status.h>
@@ -35,8 +37,9 @@ class RefusalLog {
                       std::function<Clock::time_point()> now = Clock::now)
       : every_(every), now_(std::move(now)) {}
 
-  // Refused logs (or holds back) `status` as the end of a call of `method` from `peer`; OK and
-  // CANCELLED are not refusals and are ignored.
+  // Refused logs (or holds back) `status` as the end of a call of `method` from `peer`, unless
+  // it is no refusal (above).  Give it the status before the owner's address is moved out of
+  // its details (OwnerIntoTrailer).
   void Refused(std::string_view method, std::string_view peer, const grpc::Status& status);
 
  private:

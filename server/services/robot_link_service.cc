@@ -38,7 +38,7 @@ class RobotLink final : public QueuedStream<v1::RobotMessage, v1::ServerCommand>
                         public RobotChannel {
  public:
   RobotLink(RobotLinkService& owner, grpc::CallbackServerContext& context)
-      : QueuedStream({context, kRobotLinkMethod, owner.metrics_}, owner.pool_,
+      : QueuedStream({context, kRobotLinkMethod, owner.metrics_, owner.refusals_}, owner.pool_,
                      RobotLinkService::kMaxQueued),
         owner_(owner),
         context_(context),
@@ -110,10 +110,7 @@ class RobotLink final : public QueuedStream<v1::RobotMessage, v1::ServerCommand>
     for (absl::Status a :
          {Auth::Authorize(*caller_, Access::kWrite, hello.session(), "RobotLink.Connect"),
           Auth::AuthorizeRobot(*caller_, hello.robot_id(), "RobotLink.Connect")}) {
-      if (!a.ok()) {
-        spdlog::warn("robot connection from {} refused: {}", peer_, std::string(a.message()));
-        return a;
-      }
+      if (!a.ok()) return a;
     }
     auto session = owner_.sessions_.Get(hello.session());
     if (!session.ok()) return session.status();

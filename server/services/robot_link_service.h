@@ -35,13 +35,15 @@ class RobotLinkService final : public v1::RobotLink::CallbackService {
   // Everything given must outlive the service, which must outlive every call (the grpc::Server
   // is shut down first).
   RobotLinkService(Sessions& sessions, Store& store, RobotRegistry& robots, Auth& auth,
-                   const ServingState& state, Metrics& metrics, TrainingPool& pool)
+                   const ServingState& state, Metrics& metrics, RefusalLog& refusals,
+                   TrainingPool& pool)
       : sessions_(sessions),
         store_(store),
         robots_(robots),
         auth_(auth),
         state_(state),
         metrics_(metrics),
+        refusals_(refusals),
         pool_(pool) {}
 
   grpc::ServerBidiReactor<v1::RobotMessage, v1::ServerCommand>* Connect(
@@ -56,6 +58,7 @@ class RobotLinkService final : public v1::RobotLink::CallbackService {
   Auth& auth_;
   const ServingState& state_;
   Metrics& metrics_;
+  RefusalLog& refusals_;
   TrainingPool& pool_;
 };
 

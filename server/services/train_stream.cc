@@ -7,7 +7,6 @@
 
 #include "server/services/grpc_status.h"
 #include "server/services/queued_stream.h"
-#include "spdlog/spdlog.h"
 
 namespace oldex::server {
 
@@ -23,7 +22,7 @@ absl::Status MayTrain(const Principal& p, const v1::TrainRequest& r, const char*
 class TrainStream final : public QueuedStream<v1::TrainRequest, v1::TrainResponse> {
  public:
   TrainStream(TrainStreams& owner, grpc::CallbackServerContext& context, Principal caller)
-      : QueuedStream({context, kStreamTrainMethod, owner.metrics_}, owner.pool_,
+      : QueuedStream({context, kStreamTrainMethod, owner.metrics_, owner.refusals_}, owner.pool_,
                      TrainStreams::kMaxUnanswered),
         owner_(owner),
         caller_(std::move(caller)),
@@ -52,18 +51,12 @@ class TrainStream final : public QueuedStream<v1::TrainRequest, v1::TrainRespons
         group.push_back(&batch[j++]);
       }
       for (const v1::TrainRequest* r : group) {
-        if (auto a = MayTrain(caller_, *r, "StreamTrain"); !a.ok()) {
-          spdlog::warn("StreamTrain from {} refused: {}", peer_, std::string(a.message()));
-          return ToGrpc(a);
-        }
+        if (auto a = MayTrain(caller_, *r, "StreamTrain"); !a.ok()) return ToGrpc(a);
       }
       auto session = owner_.sessions_.Get(batch[i].session());
       if (!session.ok()) return ToGrpc(session.status());
       for (auto& r : (*session)->TrainMany(group, owner_.store_)) {
-        if (!r.ok()) {
-          spdlog::warn("StreamTrain from {}: request rejected: {}", peer_, r.status().ToString());
-          return ToGrpc(r.status());
-        }
+        if (!r.ok()) return ToGrpc(r.status());
         owner_.metrics_.AddSequences(r->accepted(), r->duplicates());
         acks.push_back(*std::move(r));
       }
@@ -79,8 +72,9 @@ class TrainStream final : public QueuedStream<v1::TrainRequest, v1::TrainRespons
   const std::string peer_;
 };
 
-TrainStreams::TrainStreams(Sessions& sessions, Store& store, Metrics& metrics, TrainingPool& pool)
-    : sessions_(sessions), store_(store), metrics_(metrics), pool_(pool) {}
+TrainStreams::TrainStreams(Sessions& sessions, Store& store, Metrics& metrics, RefusalLog& refusals,
+                           TrainingPool& pool)
+    : sessions_(sessions), store_(store), metrics_(metrics), refusals_(refusals), pool_(pool) {}
 
 TrainStreams::~TrainStreams() = default;
 

@@ -53,7 +53,8 @@ class TrainStreams {
   static constexpr std::size_t kMaxTakenAtOnce = 256;  // requests one training job takes
   static constexpr std::size_t kMaxUnanswered = 1024;  // read, not yet acknowledged
 
-  TrainStreams(Sessions& sessions, Store& store, Metrics& metrics, TrainingPool& pool);
+  TrainStreams(Sessions& sessions, Store& store, Metrics& metrics, RefusalLog& refusals,
+               TrainingPool& pool);
   ~TrainStreams();
 
   // Open: the reactor serving a new StreamTrain call by `caller` (it deletes itself when done);
@@ -70,6 +71,7 @@ class TrainStreams {
   Sessions& sessions_;
   Store& store_;
   Metrics& metrics_;
+  RefusalLog& refusals_;
   std::mutex mu_;
   std::set<TrainStream*> live_;
   bool stopping_ = false;

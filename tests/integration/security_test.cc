@@ -373,6 +373,28 @@ TEST_F(Tokens, ARobotLinkConnectsOnlyAsItsOwnRobot) {
       << server_->log();
 }
 
+// A client retrying with a bad token gets one log line per kind (method and code), a stream's
+// refusal too, and never a second line for the same call (server/services/refusal_log.h).
+TEST_F(Tokens, RefusedTokensAreLoggedOnceAKindAndOnceACall) {
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_EQ(GetSession("not-a-token", "s").error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  }
+  for (int i = 0; i < 3; ++i) {
+    grpc::ClientContext ctx;
+    testing::WithCallDeadline(ctx);
+    auto stream = v1::Learner::NewStub(Channel("not-a-token"))->StreamTrain(&ctx);
+    stream->WritesDone();
+    ASSERT_EQ(stream->Finish().error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  }
+  EXPECT_EQ(server_->LogLinesWith({"/oldex.v1.Admin/GetSession from ", "refused: UNAUTHENTICATED"}),
+            1)
+      << server_->log();
+  EXPECT_EQ(
+      server_->LogLinesWith({"/oldex.v1.Learner/StreamTrain from ", "refused: UNAUTHENTICATED"}), 1)
+      << server_->log();
+  EXPECT_EQ(server_->LogLinesWith({"refused"}), 2) << server_->log();
+}
+
 TEST_F(Tokens, SecretsAreStoredHashedAndNeverLogged) {
   const auto reader = MakeToken(v1::TOKEN_ROLE_READER);
   ASSERT_TRUE(GetSession(reader.token(), "none").error_code() == grpc::StatusCode::NOT_FOUND);

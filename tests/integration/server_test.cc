@@ -1172,8 +1172,9 @@ TEST_F(Server, ATreeAtTheDepthLimitIsLoggedOnce) {
   EXPECT_EQ(log.find(said, at + 1), std::string::npos) << "said twice: " << log;
 }
 
-// Refused calls are logged with their method, peer, code and message, once per kind (method
-// and code) per 10 s however often a client repeats them (server/services/refusal_log.h).
+// Refused calls, unary and streams, are logged with their method, peer, code and message, once
+// per kind (method and code) per 10 s however often a client repeats them
+// (server/services/refusal_log.h).
 TEST_F(Server, RefusedCallsAreLoggedOnceAKindWithoutFloodingTheLog) {
   ASSERT_NO_FATAL_FAILURE(Start());
   v1::TrainRequest r = PaperIterations("nowhere", {.seed = 3, .repetitions = 1}).front();
@@ -1184,16 +1185,20 @@ TEST_F(Server, RefusedCallsAreLoggedOnceAKindWithoutFloodingTheLog) {
   *c.mutable_sequence() = r.sequences(0);
   v1::ClassifyResponse resp;
   ASSERT_EQ(learner_->Classify(&ctx, c, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
-  // Lines of the log that hold every one of `words`.
-  auto lines_with = [&](std::initializer_list<std::string_view> words) {
-    std::istringstream log(server_->log());
-    int n = 0;
-    for (std::string line; std::getline(log, line);) {
-      bool all = true;
-      for (std::string_view w : words) all = all && line.find(w) != std::string::npos;
-      n += all ? 1 : 0;
+  // A stream to the missing session, refused as it ends.
+  for (int i = 0; i < 3; ++i) {
+    grpc::ClientContext sctx;
+    testing::WithCallDeadline(sctx);
+    auto stream = learner_->StreamTrain(&sctx);
+    stream->Write(r);
+    stream->WritesDone();
+    v1::TrainResponse ignored;
+    while (stream->Read(&ignored)) {
     }
-    return n;
+    ASSERT_EQ(stream->Finish().error_code(), grpc::StatusCode::NOT_FOUND);
+  }
+  auto lines_with = [&](std::initializer_list<std::string_view> words) {
+    return server_->LogLinesWith(words);
   };
   EXPECT_EQ(lines_with({"/oldex.v1.Learner/Train from ipv4:127.0.0.1:", "refused: NOT_FOUND: ",
                         "'nowhere'"}),
@@ -1203,7 +1208,11 @@ TEST_F(Server, RefusedCallsAreLoggedOnceAKindWithoutFloodingTheLog) {
                         "'nowhere'"}),
             1)
       << server_->log();
-  EXPECT_EQ(lines_with({"refused"}), 2) << server_->log();
+  EXPECT_EQ(lines_with({"/oldex.v1.Learner/StreamTrain from ipv4:127.0.0.1:",
+                        "refused: NOT_FOUND: ", "'nowhere'"}),
+            1)
+      << server_->log();
+  EXPECT_EQ(lines_with({"refused"}), 3) << server_->log();
 }
 
 TEST_F(Server, AnOversizedMessageIsRefusedAndTheServerCarriesOn) {

@@ -18,7 +18,10 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <initializer_list>
+#include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tests/testing/scratch_dir.h"
@@ -67,6 +70,17 @@ class ChildProcess {
   pid_t pid() const { return pid_; }
   const std::string& ready_line() const { return line_; }
   std::string log() const { return ReadFile(log_path_); }
+  // LogLinesWith: how many lines of the log hold every one of `words`.
+  int LogLinesWith(std::initializer_list<std::string_view> words) const {
+    std::istringstream lines(log());
+    int n = 0;
+    for (std::string line; std::getline(lines, line);) {
+      bool all = true;
+      for (std::string_view w : words) all = all && line.find(w) != std::string::npos;
+      n += all ? 1 : 0;
+    }
+    return n;
+  }
 
   // Signal sends `sig` and does not wait.
   void Signal(int sig) {

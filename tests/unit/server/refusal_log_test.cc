@@ -1,6 +1,7 @@
 // RefusalLog: one line for the first refusal of a kind (method and code), the repeats within
 // the window held back and counted in the kind's next line, and the ends that are no refusal
-// (OK, CANCELLED) not logged.  On a clock of the test's own, so nothing depends on timing.
+// (OK, CANCELLED, a redirect to the session's owner) not logged.  On a clock of the test's own, so
+// nothing depends on timing.
 #include "server/services/refusal_log.h"
 
 #include <gtest/gtest.h>
@@ -11,6 +12,9 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "server/services/grpc_status.h"
+#include "server/sessions/redirect.h"
 
 namespace oldex::server {
 namespace {
@@ -80,12 +84,19 @@ TEST(RefusalLog, LogsTheFirstOfAKindAtOnceAndCountsTheRepeatsInItsNextLine) {
   EXPECT_EQ(lines.Get()[4].find("held back"), std::string::npos) << lines.Get()[4];
 }
 
-TEST(RefusalLog, OkAndCancelledAreNoRefusals) {
+TEST(RefusalLog, OkCancelledAndRedirectsAreNoRefusals) {
   Lines lines;
   RefusalLog log;
   log.Refused(kTrain, kPeer, grpc::Status::OK);
   log.Refused(kTrain, kPeer, grpc::Status(grpc::StatusCode::CANCELLED, "the client went away"));
+  // A session served by another server: the client is sent there (routing, not a refusal).
+  const grpc::Status redirect = ToGrpc(OwnedElsewhere("s", "10.0.0.2:50051"));
+  ASSERT_EQ(redirect.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  log.Refused(kTrain, kPeer, redirect);
   EXPECT_TRUE(lines.Get().empty());
+  // The same code without an owner is a refusal.
+  log.Refused(kTrain, kPeer, grpc::Status(grpc::StatusCode::FAILED_PRECONDITION, "skips ahead"));
+  EXPECT_EQ(lines.Get().size(), 1u);
 }
 
 }  // namespace
