@@ -4,15 +4,14 @@
 //   RefusalLog log;                                  // one line per kind per 10 s
 //   log.Refused("/oldex.v1.Learner/Train", "ipv4:127.0.0.1:5000", status);
 //
-// A refusal is a call that ends with a status other than OK, CANCELLED (a client that went away
-// refused nothing) or a redirect to the session's owner (NamesOwner, grpc_status.h: routing).  The
-// first refusal of a kind — its method and status code — is logged at once (warn):
-// "/oldex.v1.Learner/Train from ipv4:127.0.0.1:5000 refused: NOT_FOUND: no session 'x'".  Further
-// ones of that kind within `every` of the last line are held back and counted, and the next line
-// written for the kind ends with how many were
-// ("; 41 more like it held back").  The server's interceptor calls it for every call
-// (CallCounting, metrics.h) but its streams, which call it as they finish (queued_stream.h).
-// Thread-safe.
+// A refusal is a call that ends with a status other than OK, CANCELLED (a client that went
+// away refused nothing) or a redirect to the session's owner (NamesOwner, grpc_status.h:
+// routing).  The first refusal of a kind — its method and status code — is logged at once
+// (warn): "/oldex.v1.Learner/Train from ipv4:127.0.0.1:5000 refused: NOT_FOUND: no session
+// named 'x'".  Further ones of that kind within `every` of its last line are held back and
+// counted, and the kind's next line ends with how many were ("; 41 more like it held back").
+// The server's interceptor calls it for every call (CallCounting, metrics.h) but its streams,
+// which call it as they finish (queued_stream.h).  Thread-safe.
 #pragma once
 
 #include <grpcpp/support/status.h>

@@ -176,6 +176,12 @@ TEST_F(Replicas, EachSessionHasOneServerAndTheOtherRedirects) {
   ASSERT_TRUE(link.WaitAcked(*ticket, std::chrono::seconds(10)).ok());
   link.Stop();
   EXPECT_EQ(Get(a, "on-a")->sequences(), ra[0].sequences_size() + 1u);
+  // Redirects are routing: the server that sent the calls on logs no refusal for them.
+  EXPECT_EQ(b.process->LogLinesWith({"refused"}), 0) << b.process->log();
+  EXPECT_EQ(
+      a.process->LogLinesWith({"/oldex.v1.Learner/CreateSession from ", "refused: ALREADY_EXISTS"}),
+      1)
+      << a.process->log();
 }
 
 TEST_F(Replicas, TheOtherServerTakesOverAfterKillNineWithNothingAcknowledgedLost) {
