@@ -18,7 +18,11 @@ void RefusalLog::Refused(std::string_view method, std::string_view peer,
   std::uint64_t held = 0;
   {
     std::lock_guard lock(mu_);
-    auto [it, first] = kinds_.try_emplace({std::string(method), static_cast<int>(code)});
+    std::pair<std::string, int> key(method, static_cast<int>(code));
+    if (kinds_.size() >= kMaxKinds && !kinds_.contains(key)) {
+      key.first.clear();  // the shared kind of this code
+    }
+    const auto [it, first] = kinds_.try_emplace(std::move(key));
     Kind& k = it->second;
     if (!first && now - k.last_line < every_) {
       ++k.held;

@@ -10,13 +10,16 @@
 // (warn): "/oldex.v1.Learner/Train from ipv4:127.0.0.1:5000 refused: NOT_FOUND: no session
 // named 'x'".  Further ones of that kind within `every` of its last line are held back and
 // counted, and the kind's next line ends with how many were ("; 41 more like it held back").
-// The server's interceptor calls it for every call (CallCounting, metrics.h) but its streams,
-// which call it as they finish (queued_stream.h).  Thread-safe.
+// Kinds past the first kMaxKinds (a client calling made-up method names, which the server
+// refuses UNIMPLEMENTED, say) share one kind per code, so neither the log nor the table grows
+// without bound.  The server's interceptor calls it for every call (CallCounting, metrics.h)
+// but its streams, which call it as they finish (queued_stream.h).  Thread-safe.
 #pragma once
 
 #include <grpcpp/support/status.h>
 
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -30,6 +33,7 @@ namespace oldex::server {
 class RefusalLog {
  public:
   using Clock = std::chrono::steady_clock;
+  static constexpr std::size_t kMaxKinds = 128;  // the server has about 35 methods
 
   // `now` is the clock the window is measured on (tests pass their own).
   explicit RefusalLog(Clock::duration every = std::chrono::seconds(10),

@@ -84,6 +84,34 @@ TEST(RefusalLog, LogsTheFirstOfAKindAtOnceAndCountsTheRepeatsInItsNextLine) {
   EXPECT_EQ(lines.Get()[4].find("held back"), std::string::npos) << lines.Get()[4];
 }
 
+TEST(RefusalLog, KindsPastTheFirstFewShareOnePerCode) {
+  // A client calling made-up method names: each is a kind of its own up to kMaxKinds, then they
+  // share one per code, so the log and the table stay bounded.
+  Lines lines;
+  Clock::time_point now{};
+  RefusalLog log(std::chrono::seconds(10), [&] { return now; });
+  const grpc::Status unknown(grpc::StatusCode::UNIMPLEMENTED, "");
+  const std::size_t calls = RefusalLog::kMaxKinds + 200;
+  for (std::size_t i = 0; i < calls; ++i) log.Refused("/x.Y/M" + std::to_string(i), kPeer, unknown);
+  EXPECT_EQ(lines.Get().size(), RefusalLog::kMaxKinds + 1);
+  EXPECT_EQ(lines.Get().back(), "warning /x.Y/M" + std::to_string(RefusalLog::kMaxKinds) +
+                                    " from ipv4:127.0.0.1:5000 refused: UNIMPLEMENTED: ");
+  // Another code past the limit gets a shared kind of its own.
+  log.Refused("/x.Y/Other", kPeer, grpc::Status(grpc::StatusCode::NOT_FOUND, "no"));
+  log.Refused("/x.Y/Another", kPeer, grpc::Status(grpc::StatusCode::NOT_FOUND, "no"));
+  EXPECT_EQ(lines.Get().size(), RefusalLog::kMaxKinds + 2);
+  // A kind seen before the limit keeps its own window and count.
+  now += std::chrono::seconds(10);
+  log.Refused("/x.Y/M0", kPeer, unknown);
+  log.Refused("/x.Y/M" + std::to_string(calls), kPeer, unknown);
+  ASSERT_EQ(lines.Get().size(), RefusalLog::kMaxKinds + 4);
+  EXPECT_EQ(lines.Get()[RefusalLog::kMaxKinds + 2],
+            "warning /x.Y/M0 from ipv4:127.0.0.1:5000 refused: UNIMPLEMENTED: ");
+  EXPECT_EQ(lines.Get()[RefusalLog::kMaxKinds + 3],
+            "warning /x.Y/M" + std::to_string(calls) +
+                " from ipv4:127.0.0.1:5000 refused: UNIMPLEMENTED: ; 199 more like it held back");
+}
+
 TEST(RefusalLog, OkCancelledAndRedirectsAreNoRefusals) {
   Lines lines;
   RefusalLog log;
