@@ -15,10 +15,9 @@ constexpr char kDetailsPrefix[] = "oldex-owner=";
 // SplitOwner: `status` without the owner's address ToGrpc put in its details, and that address
 // (nothing if it names none).
 std::pair<grpc::Status, std::optional<std::string>> SplitOwner(const grpc::Status& status) {
-  const std::string& details = status.error_details();
-  if (details.rfind(kDetailsPrefix, 0) != 0) return {status, std::nullopt};
+  if (!NamesOwner(status)) return {status, std::nullopt};
   return {grpc::Status(status.error_code(), status.error_message()),
-          details.substr(sizeof kDetailsPrefix - 1)};
+          status.error_details().substr(sizeof kDetailsPrefix - 1)};
 }
 
 class Redirect final : public grpc::experimental::Interceptor {
@@ -46,7 +45,9 @@ class RedirectFactory final : public grpc::experimental::ServerInterceptorFactor
 
 }  // namespace
 
-bool NamesOwner(const grpc::Status& status) { return SplitOwner(status).second.has_value(); }
+bool NamesOwner(const grpc::Status& status) {
+  return status.error_details().starts_with(kDetailsPrefix);
+}
 
 grpc::Status ToGrpc(const absl::Status& s) {
   if (s.ok()) return grpc::Status::OK;

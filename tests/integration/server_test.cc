@@ -1197,22 +1197,19 @@ TEST_F(Server, RefusedCallsAreLoggedOnceAKindWithoutFloodingTheLog) {
     }
     ASSERT_EQ(stream->Finish().error_code(), grpc::StatusCode::NOT_FOUND);
   }
-  auto lines_with = [&](std::initializer_list<std::string_view> words) {
-    return server_->LogLinesWith(words);
-  };
-  EXPECT_EQ(lines_with({"/oldex.v1.Learner/Train from ipv4:127.0.0.1:", "refused: NOT_FOUND: ",
-                        "'nowhere'"}),
+  EXPECT_EQ(server_->LogLinesWith({"/oldex.v1.Learner/Train from ipv4:127.0.0.1:",
+                                   "refused: NOT_FOUND: ", "'nowhere'"}),
             1)
       << server_->log();
-  EXPECT_EQ(lines_with({"/oldex.v1.Learner/Classify from ipv4:127.0.0.1:", "refused: NOT_FOUND: ",
-                        "'nowhere'"}),
+  EXPECT_EQ(server_->LogLinesWith({"/oldex.v1.Learner/Classify from ipv4:127.0.0.1:",
+                                   "refused: NOT_FOUND: ", "'nowhere'"}),
             1)
       << server_->log();
-  EXPECT_EQ(lines_with({"/oldex.v1.Learner/StreamTrain from ipv4:127.0.0.1:",
-                        "refused: NOT_FOUND: ", "'nowhere'"}),
+  EXPECT_EQ(server_->LogLinesWith({"/oldex.v1.Learner/StreamTrain from ipv4:127.0.0.1:",
+                                   "refused: NOT_FOUND: ", "'nowhere'"}),
             1)
       << server_->log();
-  EXPECT_EQ(lines_with({"refused"}), 3) << server_->log();
+  EXPECT_EQ(server_->LogLinesWith({"refused"}), 3) << server_->log();
 }
 
 TEST_F(Server, AnOversizedMessageIsRefusedAndTheServerCarriesOn) {
